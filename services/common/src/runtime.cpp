@@ -115,14 +115,16 @@ Runtime::Runtime(RuntimeOptions options) : options_(std::move(options)) {
   // No implicit profile file from the working directory: only ours counts.
   ::setenv("SKIP_DEFAULT_XML_FILE", "1", 1);
   loadQosFile(options_.qos_file);
+  if (!options_.participant_file.empty()) loadQosFile(options_.participant_file);
 
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   fdds::DomainParticipantQos pqos;
   if (options_.participant_profile.empty()) {
     pqos = localhostParticipantQos(options_);
   } else if (factory->get_participant_qos_from_profile(options_.participant_profile, pqos) != ReturnCode_t::RETCODE_OK) {
-    throw QosError("DDS QoS profile file '" + options_.qos_file + "': participant profile '" +
-                   options_.participant_profile + "' not found");
+    throw QosError("DDS QoS profile file '" +
+                   (options_.participant_file.empty() ? options_.qos_file : options_.participant_file) +
+                   "': participant profile '" + options_.participant_profile + "' not found");
   } else {
     pqos.name(options_.service);
   }

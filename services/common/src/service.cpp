@@ -47,11 +47,22 @@ std::optional<CommandLine> parseCommandLine(int argc, char** argv, const Service
 DdsSettings readDdsSettings(const config::Node& root, const CommandLine& cli) {
   DdsSettings s;
   const config::Node dds = root.child("dds");
-  dds.rejectUnknownKeys({"domain_id", "qos_file", "participant_profile", "heartbeat_period_ms", "max_initial_peers"});
+  dds.rejectUnknownKeys({"domain_id", "qos_file", "participant_profile", "participant_file", "heartbeat_period_ms",
+                          "max_initial_peers"});
   s.domain_id = dds.get<int>("domain_id", 0);
   if (s.domain_id < 0 || s.domain_id > 232) dds.fail("domain_id", "an integer in [0, 232]");
   s.qos_file = dds.resolvePath(dds.get<std::string>("qos_file"));
   s.participant_profile = dds.get<std::string>("participant_profile", "");
+  if (const std::string f = dds.get<std::string>("participant_file", ""); !f.empty()) s.participant_file = dds.resolvePath(f);
+  if (!s.participant_file.empty() && s.participant_profile.empty()) {
+    dds.fail("participant_profile", "a profile name in participant_file '" + s.participant_file + "'");
+  }
+  const char* env_file = std::getenv("UNDERTOW_DDS_PARTICIPANT_FILE");
+  const char* env_profile = std::getenv("UNDERTOW_DDS_PARTICIPANT_PROFILE");
+  if (env_file != nullptr && *env_file != '\0' && env_profile != nullptr && *env_profile != '\0') {
+    s.participant_file = env_file;
+    s.participant_profile = env_profile;
+  }
   s.heartbeat_period_ms = dds.get<int>("heartbeat_period_ms", 200);
   if (s.heartbeat_period_ms <= 0 || s.heartbeat_period_ms > 10000) dds.fail("heartbeat_period_ms", "an integer in [1, 10000]");
   s.max_initial_peers = dds.get<int>("max_initial_peers", 32);
@@ -74,6 +85,7 @@ RuntimeOptions runtimeOptions(const std::string& service, const DdsSettings& dds
   o.domain_id = dds.domain_id;
   o.qos_file = dds.qos_file;
   o.participant_profile = dds.participant_profile;
+  o.participant_file = dds.participant_file;
   o.max_initial_peers = dds.max_initial_peers;
   return o;
 }

@@ -71,6 +71,10 @@ struct RuntimeOptions {
   /// Empty: the built-in localhost-only participant described above. Otherwise a
   /// <participant profile_name=...> in qos_file (e.g. tether deployments).
   std::string participant_profile;
+  /// Optional second Fast DDS XML holding the participant profile (and its
+  /// transports), loaded as strictly as qos_file: deployments keep addresses
+  /// there and share qos_file's endpoint profiles (deploy/tether/).
+  std::string participant_file;
   int max_initial_peers = 32;   ///< participant ids probed on 127.0.0.1 during discovery
   std::uint32_t udp_buffer_bytes = 4u << 20;   ///< UDP socket send/receive buffer [B]
   std::uint32_t shm_segment_bytes = 8u << 20;  ///< shared-memory segment per participant [B]

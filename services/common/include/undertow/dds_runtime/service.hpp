@@ -14,6 +14,7 @@
 //     domain_id: 0                 # env UNDERTOW_DDS_DOMAIN overrides, --domain overrides both
 //     qos_file: ../dds/undertow_qos.xml   # relative to the YAML file
 //     participant_profile: ""      # "" = localhost-only participant
+//     participant_file: ""         # optional XML with that profile (relative to the YAML)
 //     heartbeat_period_ms: 200
 //     max_initial_peers: 32
 //
@@ -56,11 +57,15 @@ struct DdsSettings {
   int domain_id = 0;
   std::string qos_file;
   std::string participant_profile;
+  std::string participant_file;
   int heartbeat_period_ms = 200;
   int max_initial_peers = 32;
 };
 /// Reads root.dds (keys above; unknown keys rejected). Precedence for the
 /// domain: --domain, then env UNDERTOW_DDS_DOMAIN, then dds.domain_id.
+/// A deployment (undertow_launch --participant-file/--participant-profile)
+/// overrides the participant with env UNDERTOW_DDS_PARTICIPANT_FILE and
+/// UNDERTOW_DDS_PARTICIPANT_PROFILE (both non-empty to take effect).
 DdsSettings readDdsSettings(const config::Node& root, const CommandLine& cli);
 RuntimeOptions runtimeOptions(const std::string& service, const DdsSettings& dds);
 
