@@ -1,7 +1,9 @@
 # undertow::gateway_core: HardwareBackend lifecycle, MuJoCo backend with sensor and
 # actuator realism, trial validation and the real-time trial runner. No DDS.
 add_library(undertow_gateway_core
+  src/abort_signal.cpp
   src/hardware_backend.cpp
+  src/link_watchdog.cpp
   src/mujoco_backend.cpp
   src/trial.cpp
   src/trial_runner.cpp

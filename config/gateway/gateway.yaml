@@ -21,6 +21,7 @@ gateway:
   mujoco:
     plant_config: ../arm/paper_arm.yaml   # relative to this file
     seed: 1
+    noise_stream: per_trial              # per_trial: a re-executed trial is bit-identical | continuous
     encoder:
       enabled: true
       counts_per_rev: 65536              # at the joint (2^16)

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 #include "undertow/dds_runtime/conversions_gateway.hpp"
 #include "undertow/dds_runtime/topics.hpp"
@@ -30,9 +32,65 @@ std::string abortReason(const std::string& reason) {
   return "other";
 }
 
+struct WatchdogSettings {
+  bool enabled = true;
+  std::vector<std::string> peers{"learning", "supervisor"};
+  std::int64_t timeout_ms = 1000;
+  std::int64_t check_period_ms = 2;
+};
+
+WatchdogSettings loadWatchdog(const dds::ServiceContext& ctx) {
+  WatchdogSettings w;
+  const config::Node svc = ctx.config.child("gateway_service");
+  if (svc.has("watchdog")) {
+    const config::Node n = svc.child("watchdog");
+    n.rejectUnknownKeys({"enabled", "peers", "timeout_ms", "check_period_ms"});
+    w.enabled = n.get<bool>("enabled", w.enabled);
+    if (n.has("peers")) {
+      w.peers.clear();
+      const config::Node p = n.child("peers");
+      for (std::size_t i = 0; i < p.size(); ++i) w.peers.push_back(p.at(i).as<std::string>());
+      if (w.peers.empty()) n.fail("peers", "a non-empty list of service names");
+    }
+    w.timeout_ms = n.get<long>("timeout_ms", 1000);
+    if (w.timeout_ms < 10 || w.timeout_ms > 600000) n.fail("timeout_ms", "an integer in [10, 600000] [ms]");
+    w.check_period_ms = n.get<long>("check_period_ms", 2);
+    if (w.check_period_ms < 1 || w.check_period_ms > 100) n.fail("check_period_ms", "an integer in [1, 100] [ms]");
+  }
+  if (const char* env = std::getenv("UNDERTOW_GATEWAY_WATCHDOG_TIMEOUT_MS"); env != nullptr && *env != '\0') {
+    char* end = nullptr;
+    const long v = std::strtol(env, &end, 10);
+    if (end == env || *end != '\0' || v < 10 || v > 600000) {
+      throw config::ConfigError("environment", "UNDERTOW_GATEWAY_WATCHDOG_TIMEOUT_MS",
+                                std::string("an integer in [10, 600000] [ms], got '") + env + "'");
+    }
+    w.timeout_ms = v;
+  }
+  return w;
+}
+
+std::int64_t unixNs(std::int64_t monotonic_ns) {
+  if (monotonic_ns == 0) return 0;
+  const std::int64_t now_unix = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                    std::chrono::system_clock::now().time_since_epoch()).count();
+  return now_unix - (gateway::monotonicNowNs() - monotonic_ns);
+}
+
+double peakRatio(const Eigen::MatrixXd& u, int cols, const Eigen::VectorXd& u_min, const Eigen::VectorXd& u_max) {
+  double worst = 0.0;
+  for (int k = 0; k < std::min<int>(cols, static_cast<int>(u.cols())); ++k) {
+    for (int j = 0; j < std::min<int>(static_cast<int>(u.rows()), static_cast<int>(u_max.size())); ++j) {
+      const double v = u(j, k);
+      if (!std::isfinite(v)) continue;
+      worst = std::max(worst, v >= 0 ? v / u_max[j] : v / u_min[j]);
+    }
+  }
+  return worst;
+}
+
 CoreParts loadCore(const dds::ServiceContext& ctx, int& joint_state_period_ms) {
   const config::Node svc = ctx.config.child("gateway_service");
-  svc.rejectUnknownKeys({"core_config", "joint_state_period_ms"});
+  svc.rejectUnknownKeys({"core_config", "joint_state_period_ms", "watchdog"});
   joint_state_period_ms = svc.get<int>("joint_state_period_ms", 100);
   if (joint_state_period_ms < 1) svc.fail("joint_state_period_ms", "an integer >= 1 [ms]");
   const std::string core_file = svc.resolvePath(svc.get<std::string>("core_config"));
@@ -54,11 +112,23 @@ GatewayService::GatewayService(dds::ServiceContext& ctx)
       results_(runtime_.makeWriter<idl::TrialResult>(dds::topics::kTrialResult, dds::topics::kProfileTrial)),
       state_(runtime_.makeWriter<idl::JointState>(dds::topics::kJointState, dds::topics::kProfileState,
                                                   [](const idl::JointState& s) { return dds::check(s); })),
-      commands_(runtime_.makeReader<idl::CampaignCommand>(dds::topics::kCampaignCommand, dds::topics::kProfileCommand)),
+      commands_(runtime_.makeReader<idl::CampaignCommand>(dds::topics::kCampaignCommand, dds::topics::kProfileCommand,
+                                                          {}, [this](const idl::CampaignCommand& c) { onCommand(c); })),
       heartbeat_(runtime_, ctx.info.name, std::chrono::milliseconds(ctx.dds.heartbeat_period_ms)) {
   CoreParts core = loadCore(ctx, joint_state_period_ms_);
+  const WatchdogSettings wd = loadWatchdog(ctx);
+  if (wd.enabled) {
+    watchdog_ = std::make_unique<gateway::LinkWatchdog>(wd.peers, wd.timeout_ms);
+    watchdog_check_ms_ = wd.check_period_ms;
+    gateway::LinkWatchdog* w = watchdog_.get();
+    runtime_.makeReader<idl::Heartbeat>(dds::topics::kHeartbeat, dds::topics::kProfileHeartbeat, {},
+                                        [w](const idl::Heartbeat& h) {
+                                          if (h.state() != idl::HEALTH_STOPPING) w->beat(h.service(), gateway::monotonicNowNs());
+                                        });
+  }
   backend_ = std::move(core.backend);
   runner_ = std::make_unique<gateway::TrialRunner>(*backend_, core.config);
+  runner_->setAbortSignal(&abort_);
   const int n = backend_->joints();
   metrics::AtomicRegistry& reg = metrics_.registry();
   m_.started = reg.counter(cat::gatewayTrialsStarted());
@@ -78,11 +148,51 @@ GatewayService::GatewayService(dds::ServiceContext& ctx)
   last_qd_ = Eigen::VectorXd::Zero(n);
   last_u_ = Eigen::VectorXd::Zero(n);
   heartbeat_.setState(idl::HEALTH_OK, "idle");
+  if (watchdog_) watchdog_thread_ = std::thread([this] { watchdogLoop(); });
+  std::string peers;
+  for (const auto& p : wd.peers) peers += (peers.empty() ? "" : ",") + p;
   ctx_.log.info("gateway ready", {{"backend", backend_->kind()}, {"joints", n},
-                                  {"clock", gateway::toString(core.config.clock)}});
+                                  {"clock", gateway::toString(core.config.clock)},
+                                  {"watchdog_peers", wd.enabled ? peers : std::string("off")},
+                                  {"watchdog_timeout_ms", static_cast<long>(wd.timeout_ms)}});
+}
+
+void GatewayService::onCommand(const idl::CampaignCommand& c) {
+  if (c.kind() == idl::CAMPAIGN_ESTOP) {
+    const bool was = estopped_.exchange(true);
+    if (trial_running_.load()) abort_.trigger("e-stop (CAMPAIGN_ESTOP)");
+    if (!was) {
+      heartbeat_.setState(idl::HEALTH_DEGRADED, "e-stop active");
+      ctx_.log.warn("e-stop", {{"issuer", c.issuer()}, {"note", c.note()}});
+    }
+  } else if (c.kind() == idl::CAMPAIGN_START && estopped_.exchange(false)) {
+    heartbeat_.setState(idl::HEALTH_OK, "idle");
+    ctx_.log.info("e-stop cleared", {{"issuer", c.issuer()}});
+  }
+}
+
+void GatewayService::watchdogLoop() {
+  bool reported = false;
+  while (!stop_watchdog_.load()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(watchdog_check_ms_));
+    if (!trial_running_.load()) {
+      reported = false;
+      continue;
+    }
+    const auto status = watchdog_->check(gateway::monotonicNowNs());
+    if (status.lost && !abort_.triggered() && !reported) {
+      char reason[160];
+      std::snprintf(reason, sizeof reason, "watchdog: no heartbeat from the topside for %lld ms (timeout %lld ms)",
+                    static_cast<long long>(status.silent_ms), static_cast<long long>(watchdog_->timeoutMs()));
+      abort_.trigger(reason);
+      reported = true;
+    }
+  }
 }
 
 GatewayService::~GatewayService() {
+  stop_watchdog_ = true;
+  if (watchdog_thread_.joinable()) watchdog_thread_.join();
   heartbeat_.stop();
   runtime_.shutdown();  // no callback may run into members being destroyed
   if (backend_) backend_->deactivate();
@@ -146,15 +256,13 @@ void GatewayService::recordTrial(const gateway::TrialRequest& request) {
 }
 
 idl::TrialResult GatewayService::handle(const idl::TrialRequest& request) {
-  while (auto c = commands_.take(std::chrono::milliseconds(0))) {
-    if (c->kind() == idl::CAMPAIGN_ESTOP && !estopped_) {
-      estopped_ = true;
-      heartbeat_.setState(idl::HEALTH_DEGRADED, "e-stop active");
-      ctx_.log.warn("e-stop", {{"issuer", c->issuer()}, {"note", c->note()}});
-    } else if (c->kind() == idl::CAMPAIGN_START && estopped_) {
-      estopped_ = false;
-      heartbeat_.setState(idl::HEALTH_OK, "idle");
-      ctx_.log.info("e-stop cleared", {{"issuer", c->issuer()}});
+  for (const auto& done : recent_) {
+    if (done.trial_id() == request.trial_id() && request.trial_id() != 0) {
+      ctx_.log.info("duplicate trial request: result sent again, not executed",
+                    {{"trial_id", request.trial_id()}, {"status", static_cast<int>(done.status())}});
+      std::string why;
+      if (!results_.write(done, &why)) ctx_.log.error("cannot publish trial result", {{"trial_id", request.trial_id()}, {"error", why}});
+      return done;
     }
   }
   std::string reason = estopped_ ? std::string("e-stop active: no trial runs until the next CAMPAIGN_START")
@@ -178,11 +286,29 @@ idl::TrialResult GatewayService::handle(const idl::TrialRequest& request) {
   publishState(core.q_ref.col(0), Eigen::VectorXd::Zero(core.joints()), Eigen::VectorXd::Zero(core.joints()),
                request.trial_id(), true, 0.0);
   setBackendState(true);
+  ctx_.log.info("trial started", {{"trial_id", request.trial_id()}, {"motion", request.motion_id()},
+                                  {"purpose", request.purpose()}, {"samples", core.samples()}});
+  abort_.reset();
+  if (watchdog_) watchdog_->arm(gateway::monotonicNowNs());
+  trial_running_ = true;
+  if (estopped_.load()) abort_.trigger("e-stop (CAMPAIGN_ESTOP)");
   runner_->run(core, result_);
+  trial_running_ = false;
   setBackendState(false);
+  if (result_.abort_signal_ns != 0) {
+    const double hold_ms = result_.hold_start_ns != 0 ? static_cast<double>(result_.hold_start_ns - result_.abort_signal_ns) * 1e-6 : -1.0;
+    ctx_.log.warn("trial aborted on request: safe hold", {
+        {"trial_id", request.trial_id()}, {"reason", result_.reason}, {"sample", result_.samples_completed},
+        {"signal_unix_ns", static_cast<long long>(unixNs(result_.abort_signal_ns))},
+        {"hold_start_unix_ns", static_cast<long long>(unixNs(result_.hold_start_ns))},
+        {"signal_to_hold_ms", hold_ms},
+        {"hold_peak_current_ratio", peakRatio(result_.hold_u, static_cast<int>(result_.hold_u.cols()), core.u_min, core.u_max)}});
+  }
   recordTrial(core);
   ++trials_;
   idl::TrialResult out = dds::toIdl(result_, request.trial_id(), request.motion_id());
+  recent_.push_back(out);
+  while (recent_.size() > 8) recent_.pop_front();
   std::string why;
   if (!results_.write(out, &why)) ctx_.log.error("cannot publish trial result", {{"trial_id", request.trial_id()}, {"error", why}});
   const int done = result_.samples_completed;
@@ -196,7 +322,8 @@ idl::TrialResult GatewayService::handle(const idl::TrialRequest& request) {
   ctx_.log.info("trial done", {{"trial_id", request.trial_id()}, {"motion", request.motion_id()},
                                {"purpose", request.purpose()}, {"status", gateway::toString(result_.status)},
                                {"samples", done}, {"rms_rad", result_.rms_joint_error_rad},
-                               {"wall_s", result_.wall_time_s}, {"reason", result_.reason}});
+                               {"wall_s", result_.wall_time_s}, {"reason", result_.reason},
+                               {"peak_current_ratio", peakRatio(result_.u, done, core.u_min, core.u_max)}});
   return out;
 }
 

@@ -8,10 +8,29 @@
 //                            joint_state_period_ms while idle (the runner's
 //                            loop is not interrupted to publish)
 //   ut/heartbeat      (out)
-//   ut/campaign_command (in) CAMPAIGN_ESTOP: every later request is rejected
-//                            ("e-stop active") until a CAMPAIGN_START; a trial
-//                            already running finishes (the runner's loop has
-//                            no abort hook yet: issue 6's watchdog adds one)
+//   ut/campaign_command (in) CAMPAIGN_ESTOP: a running trial stops at once
+//                            into the safe hold (AbortSignal), and every later
+//                            request is rejected ("e-stop active") until a
+//                            CAMPAIGN_START
+//   ut/heartbeat        (in) the topside's heartbeats feed the link watchdog
+//
+// Link watchdog (the tether): while a trial runs, a thread checks every
+// check_period_ms that at least one watched topside service (learning,
+// supervisor: those that send trials) has beaten within timeout_ms
+// (gateway::LinkWatchdog). If none has, the tether (or the whole topside) is
+// gone: the trial's AbortSignal is raised, the runner stops feedforward at the
+// next period and holds the measured position with PD under the current
+// limits for hold_time_s (trial_runner.hpp), and the result says
+// TRIAL_ABORTED with reason "abort requested: watchdog: ...". The result is
+// published as usual: reliable DDS delivers it when the tether returns.
+// Worst-case detection = timeout_ms + check_period_ms + one control period
+// after the last heartbeat that arrived.
+//
+// Duplicate requests: the results of the last 8 trials are kept by trial_id; a
+// request whose trial_id is among them (a requester re-sending after a tether
+// cut or after it lost sight of the gateway) gets that result again, and is
+// not executed twice. After a gateway restart the cache is empty and the
+// re-sent trial runs again (in simulation bit-identically: per-trial noise).
 //
 // A malformed request (wrong sizes, NaN, non-positive period, limits
 // inconsistent, feedforward beyond the current limits: the structure check of
@@ -22,6 +41,9 @@
 //   gateway_service:
 //     core_config: ../gateway/gateway.yaml   # GatewayConfig + backend section
 //     joint_state_period_ms: 100
+//     watchdog: {enabled: true, peers: [learning, supervisor], timeout_ms: 1000, check_period_ms: 2}
+//   (env UNDERTOW_GATEWAY_WATCHDOG_TIMEOUT_MS overrides timeout_ms: the
+//   vehicle profile's tether setting)
 //   metrics: {enabled: true, bind_address: 127.0.0.1, port: 9464}   # service_metrics.hpp
 //
 // Metrics (catalog gateway*), all updated between trials, never inside the
@@ -32,7 +54,9 @@
 // executed sample, paper-arm geometry), backend state.
 
 #include <atomic>
+#include <deque>
 #include <map>
+#include <thread>
 #include <string>
 #include <vector>
 #include <memory>
@@ -40,6 +64,7 @@
 #include "undertow/dds_runtime/heartbeat.hpp"
 #include "undertow/dds_runtime/runtime.hpp"
 #include "undertow/dds_runtime/service.hpp"
+#include "undertow/gateway/link_watchdog.hpp"
 #include "undertow/gateway/trial_runner.hpp"
 #include "undertow/math/arm_kinematics.hpp"
 #include "undertow/service_metrics/service_metrics.hpp"
@@ -62,8 +87,17 @@ class GatewayService {
   void recordTrial(const gateway::TrialRequest& request);
   void reject(const std::string& reason_label);
   void setBackendState(bool running);
+  void onCommand(const idl::CampaignCommand& c);
+  void watchdogLoop();
 
   dds::ServiceContext& ctx_;
+  // Touched by DDS listener threads and the watchdog thread: before runtime_.
+  std::atomic<bool> estopped_{false};
+  gateway::AbortSignal abort_;
+  std::unique_ptr<gateway::LinkWatchdog> watchdog_;  ///< set before any reader exists; null = disabled
+  std::int64_t watchdog_check_ms_ = 2;
+  std::atomic<bool> trial_running_{false};
+  std::atomic<bool> stop_watchdog_{false};
   std::unique_ptr<gateway::HardwareBackend> backend_;
   std::unique_ptr<gateway::TrialRunner> runner_;
   gateway::TrialResult result_;
@@ -84,11 +118,12 @@ class GatewayService {
   dds::Writer<idl::TrialResult>& results_;
   dds::Writer<idl::JointState>& state_;
   dds::Reader<idl::CampaignCommand>& commands_;
-  bool estopped_ = false;
+  std::deque<idl::TrialResult> recent_;  ///< duplicate cache, newest last
   dds::HeartbeatPublisher heartbeat_;
   unsigned long long state_seq_ = 0;
   unsigned long long trials_ = 0;
   Eigen::VectorXd last_q_, last_qd_, last_u_;
+  std::thread watchdog_thread_;  // last: started when everything else exists
 };
 
 }  // namespace undertow::services

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -15,6 +16,7 @@
 #include "undertow/config/node.hpp"
 #include "undertow/gateway/gateway_config.hpp"
 #include "undertow/gateway/hardware_backend.hpp"
+#include "undertow/gateway/link_watchdog.hpp"
 #include "undertow/gateway/mujoco_backend.hpp"
 #include "undertow/gateway/trial_runner.hpp"
 #include "undertow/plant/underwater_arm_plant.hpp"
@@ -403,6 +405,137 @@ TEST(RealTime, NoAllocationInTheLoop) {
   EXPECT_GT(g_allocations.load(), 0);
 }
 #endif
+
+}  // namespace
+}  // namespace undertow::gateway
+
+namespace undertow::gateway {
+namespace {
+
+bool sameBits(const Eigen::MatrixXd& p, const Eigen::MatrixXd& q) {
+  return p.size() == q.size() &&
+         std::memcmp(p.data(), q.data(), sizeof(double) * static_cast<std::size_t>(p.size())) == 0;
+}
+
+TEST(Determinism, PerTrialNoiseDoesNotDependOnEarlierTrials) {
+  auto a = activeBackend(options(7));
+  auto b = activeBackend(options(7));
+  const TrialRequest first = holdRequest(300);
+  const TrialRequest second = baseMotionRequest(a->plant());
+  TrialRunner ra(*a, GatewayConfig{}), rb(*b, GatewayConfig{});
+  ra.run(first);
+  const TrialResult x = ra.run(second);  // after another trial
+  const TrialResult y = rb.run(second);  // first trial of its backend
+  ASSERT_EQ(x.status, TrialStatus::Completed);
+  EXPECT_TRUE(sameBits(x.q, y.q));
+  EXPECT_TRUE(sameBits(x.u, y.u));
+  // The continuous stream (the old behaviour) does depend on history.
+  MujocoBackendOptions cont = options(7);
+  cont.noise_per_trial = false;
+  auto c = activeBackend(cont);
+  auto d = activeBackend(cont);
+  TrialRunner rc(*c, GatewayConfig{}), rd(*d, GatewayConfig{});
+  rc.run(first);
+  EXPECT_FALSE(sameBits(rc.run(second).u, rd.run(second).u));
+}
+
+TEST(Determinism, TrialContentKeyChangesWithAnyNumber) {
+  const TrialRequest r = holdRequest(50);
+  TrialRequest copy = r;
+  EXPECT_EQ(trialContentKey(r), trialContentKey(copy));
+  copy.u_ff(2, 49) += 1e-12;
+  EXPECT_NE(trialContentKey(r), trialContentKey(copy));
+  copy = r;
+  copy.kd[0] = 0.31;
+  EXPECT_NE(trialContentKey(r), trialContentKey(copy));
+}
+
+TEST(Abort, SignalRaisedBeforeTheTrialHoldsTheStart) {
+  auto backend = activeBackend(options());
+  GatewayConfig cfg;
+  cfg.hold_time_s = 0.2;
+  TrialRunner runner(*backend, cfg);
+  AbortSignal signal;
+  runner.setAbortSignal(&signal);
+  signal.trigger("test: link lost");
+  signal.trigger("second reason is ignored");
+  const TrialResult r = runner.run(holdRequest(500));
+  ASSERT_EQ(r.status, TrialStatus::Aborted);
+  EXPECT_EQ(r.reason, "abort requested: test: link lost");
+  EXPECT_EQ(r.samples_completed, 0);
+  ASSERT_EQ(r.hold_q.cols(), 200);
+  EXPECT_GT(r.abort_signal_ns, 0);
+  EXPECT_GE(r.hold_start_ns, r.abort_signal_ns);
+  EXPECT_LE(r.hold_u.cwiseAbs().maxCoeff(), 1.0);
+  // The hold's PD targets the trial's start pose (no measurement of the trial
+  // exists yet): its current is reproduced from the record.
+  const TrialRequest req = holdRequest(500);
+  for (int h = 0; h < 200; h += 37) {
+    const Eigen::Vector3d pd = (req.kp.cwiseProduct(req.q_ref.col(0) - r.hold_q.col(h)) -
+                                req.kd.cwiseProduct(r.hold_qd.col(h))).cwiseMax(req.u_min).cwiseMin(req.u_max);
+    EXPECT_LT((pd - r.hold_u.col(h)).cwiseAbs().maxCoeff(), 1e-12) << "hold sample " << h;
+  }
+  signal.reset();
+  EXPECT_FALSE(signal.triggered());
+  EXPECT_EQ(runner.run(holdRequest(100)).status, TrialStatus::Completed);
+}
+
+TEST(Abort, SignalFromAnotherThreadStopsARealTimeTrialMidway) {
+  auto backend = activeBackend(options());
+  GatewayConfig cfg;
+  cfg.clock = ClockMode::RealTime;
+  cfg.hold_time_s = 0.1;
+  TrialRunner runner(*backend, cfg);
+  AbortSignal signal;
+  runner.setAbortSignal(&signal);
+  const TrialRequest req = baseMotionRequest(backend->plant());  // 1.8 s
+  std::thread t([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    signal.trigger("watchdog: test");
+  });
+  const TrialResult r = runner.run(req);
+  t.join();
+  ASSERT_EQ(r.status, TrialStatus::Aborted) << r.reason;
+  EXPECT_NE(r.reason.find("watchdog: test"), std::string::npos);
+  EXPECT_GT(r.samples_completed, 0);
+  EXPECT_LT(r.samples_completed, req.samples());
+  EXPECT_TRUE(std::isnan(r.u(0, r.samples_completed)));  // nothing applied after the signal
+  EXPECT_GE(r.hold_start_ns, r.abort_signal_ns);
+  EXPECT_GE(r.abort_ns, r.abort_signal_ns);
+  for (int j = 0; j < 3; ++j) {
+    EXPECT_LE(r.hold_u.row(j).maxCoeff(), req.u_max[j]);
+    EXPECT_GE(r.hold_u.row(j).minCoeff(), req.u_min[j]);
+  }
+}
+
+TEST(LinkWatchdog, LostOnlyWhenEveryPeerIsSilent) {
+  const std::int64_t ms = 1000000;
+  LinkWatchdog w({"learning", "supervisor"}, 150);
+  w.arm(1000 * ms);
+  EXPECT_FALSE(w.check(1100 * ms).lost);  // armed 100 ms ago, nobody heard yet
+  EXPECT_TRUE(w.check(1151 * ms).lost);
+  EXPECT_TRUE(w.beat("learning", 1140 * ms));
+  EXPECT_FALSE(w.beat("planner", 1300 * ms));  // not watched
+  EXPECT_FALSE(w.check(1200 * ms).lost);
+  w.beat("supervisor", 1250 * ms);
+  EXPECT_FALSE(w.check(1399 * ms).lost);  // supervisor still recent, learning silent
+  const auto s = w.check(1401 * ms);
+  EXPECT_TRUE(s.lost);
+  EXPECT_EQ(s.silent_ms, 151);
+  EXPECT_THROW(LinkWatchdog({}, 100), std::invalid_argument);
+  EXPECT_THROW(LinkWatchdog({"a", "a"}, 100), std::invalid_argument);
+  EXPECT_THROW(LinkWatchdog({"a"}, 0), std::invalid_argument);
+}
+
+TEST(AbortSignal, FirstReasonWinsAndIsTruncatedSafely) {
+  AbortSignal s;
+  EXPECT_STREQ(s.reason(), "");
+  std::string longer(1000, 'x');
+  s.trigger(longer.c_str());
+  EXPECT_EQ(std::strlen(s.reason()), static_cast<std::size_t>(AbortSignal::kMaxReason - 1));
+  s.trigger("other");
+  EXPECT_EQ(s.reason()[0], 'x');
+}
 
 }  // namespace
 }  // namespace undertow::gateway

@@ -27,3 +27,16 @@ else()
   set(_probe "")
 endif()
 set_property(TEST netns_tether APPEND PROPERTY ENVIRONMENT "UNDERTOW_DISCOVERY_PROBE=${_probe}")
+
+# The campaign split across the namespaces (gateway = vehicle, the rest =
+# topside): clean, lossy, tether cuts with the watchdog's safe hold, gateway
+# restart. Root only (skip 77 otherwise); each removes its namespaces.
+if(TARGET undertow_launch AND TARGET undertow_gateway_service)
+  foreach(_scenario split lossy cut gwrestart)
+    add_test(NAME netns_campaign_${_scenario}
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tether_campaign_test.sh ${_scenario}
+              ${PROJECT_BINARY_DIR}/services ${PROJECT_SOURCE_DIR} "${_tether}")
+    set_tests_properties(netns_campaign_${_scenario} PROPERTIES
+      LABELS "netns;tether" TIMEOUT 600 SKIP_RETURN_CODE 77 RUN_SERIAL ON)
+  endforeach()
+endif()

@@ -10,13 +10,16 @@
 namespace undertow::gateway {
 
 MujocoBackendOptions MujocoBackendOptions::fromConfig(const config::Node& n) {
-  n.rejectUnknownKeys({"plant_config", "seed", "encoder", "velocity_cutoff_hz", "current_noise",
+  n.rejectUnknownKeys({"plant_config", "seed", "noise_stream", "encoder", "velocity_cutoff_hz", "current_noise",
                        "command_delay_periods"});
   MujocoBackendOptions o;
   o.plant_config = n.resolvePath(n.get<std::string>("plant_config"));
   const long seed = n.get<long>("seed", 1);
   if (seed < 0) n.fail("seed", "a non-negative integer");
   o.seed = static_cast<std::uint64_t>(seed);
+  const std::string stream = n.get<std::string>("noise_stream", "per_trial");
+  if (stream != "per_trial" && stream != "continuous") n.fail("noise_stream", "per_trial or continuous");
+  o.noise_per_trial = stream == "per_trial";
   if (n.has("encoder")) {
     const config::Node e = n.child("encoder");
     e.rejectUnknownKeys({"enabled", "counts_per_rev", "noise_counts"});
@@ -51,6 +54,15 @@ const plant::UnderwaterArmPlant& MujocoBackend::plant() const {
 void MujocoBackend::reseed(std::uint64_t seed) {
   rng_.seed(seed);
   normal_.reset();
+}
+
+void MujocoBackend::onTrialKey(std::uint64_t key) {
+  if (!options_.noise_per_trial) return;
+  // splitmix64 of seed and key: neighbouring keys give unrelated streams.
+  std::uint64_t z = options_.seed ^ (key + 0x9e3779b97f4a7c15ULL);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  reseed(z ^ (z >> 31));
 }
 
 void MujocoBackend::setUp(const MujocoBackendOptions& options) {

@@ -111,3 +111,47 @@ std::string validateTrialRequest(const TrialRequest& r, int joints) {
 }
 
 }  // namespace undertow::gateway
+
+namespace undertow::gateway {
+namespace {
+class Fnv1a {
+ public:
+  void bytes(const void* data, std::size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < n; ++i) {
+      h_ ^= p[i];
+      h_ *= 0x100000001b3ULL;
+    }
+  }
+  template <typename M>
+  void matrix(const M& m) {
+    const std::int64_t dims[2] = {static_cast<std::int64_t>(m.rows()), static_cast<std::int64_t>(m.cols())};
+    bytes(dims, sizeof dims);
+    if (m.size() > 0) bytes(m.data(), sizeof(double) * static_cast<std::size_t>(m.size()));
+  }
+  std::uint64_t value() const { return h_; }
+
+ private:
+  std::uint64_t h_ = 0xcbf29ce484222325ULL;
+};
+}  // namespace
+
+std::uint64_t trialContentKey(const TrialRequest& r) {
+  Fnv1a h;
+  h.bytes(&r.period_s, sizeof r.period_s);
+  h.matrix(r.q_ref);
+  h.matrix(r.qd_ref);
+  h.matrix(r.u_ff);
+  h.matrix(r.kp);
+  h.matrix(r.kd);
+  h.matrix(r.u_min);
+  h.matrix(r.u_max);
+  h.matrix(r.q_min);
+  h.matrix(r.q_max);
+  h.matrix(r.qd_max);
+  const int policy = r.policy == SaturationPolicy::Abort ? 1 : 0;
+  h.bytes(&policy, sizeof policy);
+  return h.value();
+}
+
+}  // namespace undertow::gateway

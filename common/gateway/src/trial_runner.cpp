@@ -95,6 +95,7 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
   r.max_period_jitter_s = r.median_period_jitter_s = r.p99_period_jitter_s = 0.0;
   r.overruns = 0;
   r.wall_time_s = 0.0;
+  r.abort_ns = r.hold_start_ns = r.abort_signal_ns = 0;
 
   const int n = backend_.joints();
   if (backend_.state() != BackendState::Active) {
@@ -134,6 +135,7 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
   std::fill(lateness_.begin(), lateness_.end(), 0.0);
 
   start_ = req.q_ref.col(0);
+  backend_.setTrialKey(trialContentKey(req));
   if (!backend_.startTrial(start_, req.period_s)) {
     r.reason = "backend could not start the trial: " + backend_.lastError();
     return;
@@ -170,6 +172,12 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
   int k = 0;
   for (; k < N; ++k) {
     pace(k);
+    if (abort_ != nullptr && abort_->triggered()) {
+      r.reason = std::string("abort requested: ") + abort_->reason();
+      r.abort_signal_ns = abort_->triggeredAtNs();
+      aborted = true;
+      break;
+    }
     if (!backend_.read(measurement_)) {
       r.reason = "backend read failed at sample " + std::to_string(k) + ": " + backend_.lastError();
       aborted = backend_failed = true;
@@ -223,6 +231,7 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
     }
   }
   r.samples_completed = k;
+  if (aborted) r.abort_ns = nowNs();
 
   // ---- safe hold after an abort
   if (aborted && !backend_failed && H > 0) {
@@ -232,7 +241,10 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
     r.hold_q.fill(kNaN);
     r.hold_qd.fill(kNaN);
     r.hold_u.fill(kNaN);
-    hold_target_ = measurement_.q;
+    // An abort before the first read of the trial (signal already raised)
+    // holds the trial's start, where startTrial put the arm.
+    if (k == 0 && r.abort_signal_ns != 0) hold_target_ = start_;
+    else hold_target_ = measurement_.q;
     for (int h = 0; h < H; ++h) {
       pace(k + h + 1);
       if (!backend_.read(measurement_)) {
@@ -249,6 +261,7 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
         r.reason += "; backend write failed during hold: " + backend_.lastError();
         break;
       }
+      if (h == 0) r.hold_start_ns = nowNs();
     }
   } else {
     if (r.hold_q.size() != 0) {

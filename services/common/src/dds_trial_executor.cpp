@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <optional>
 
 #include "undertow/dds_runtime/conversions_gateway.hpp"
 #include "undertow/dds_runtime/topics.hpp"
@@ -58,8 +59,23 @@ gateway::TrialResult DdsTrialExecutor::execute(const gateway::TrialRequest& requ
   if (!requests_.write(sample, &why)) return transportFailure(why, request.period_s);
   const auto trial_ms = std::chrono::milliseconds(
       static_cast<long long>(std::max(0.0, request.period_s * request.samples()) * 1000.0));
-  auto answer = results_.takeIf([id](const idl::TrialResult& r) { return r.trial_id() == id; },
-                                options_.result_timeout + trial_ms);
+  // Wait in slices; whenever a gateway reader appears that was not there when
+  // the request went out (a restarted gateway, or one rediscovered after a
+  // tether cut longer than the participant lease), send the same request
+  // (same trial_id) again: a gateway that already ran it answers from its
+  // duplicate cache, one that never saw it runs it.
+  const auto deadline = std::chrono::steady_clock::now() + options_.result_timeout + trial_ms;
+  std::uint64_t matches_seen = requests_.readerMatches();
+  std::optional<idl::TrialResult> answer;
+  while (!answer && std::chrono::steady_clock::now() < deadline) {
+    answer = results_.takeIf([id](const idl::TrialResult& r) { return r.trial_id() == id; }, options_.poll_period);
+    if (answer) break;
+    const std::uint64_t matches = requests_.readerMatches();
+    if (matches != matches_seen && requests_.matchedReaders() > 0) {
+      matches_seen = matches;
+      if (requests_.write(sample, &why)) ++resent_;
+    }
+  }
   if (!answer) {
     return transportFailure("no result for trial " + std::to_string(id) + " within " +
                                 std::to_string((options_.result_timeout + trial_ms).count()) + " ms",

@@ -76,6 +76,14 @@ DdsSettings readDdsSettings(const config::Node& root, const CommandLine& cli) {
     s.domain_id = static_cast<int>(d);
   }
   if (cli.domain_id) s.domain_id = *cli.domain_id;
+  if (const char* env = std::getenv("UNDERTOW_DDS_HEARTBEAT_PERIOD_MS"); env != nullptr && *env != '\0') {
+    char* end = nullptr;
+    const long v = std::strtol(env, &end, 10);
+    if (end == env || *end != '\0' || v <= 0 || v > 10000) {
+      throw config::ConfigError("environment", "UNDERTOW_DDS_HEARTBEAT_PERIOD_MS", std::string("an integer in [1, 10000], got '") + env + "'");
+    }
+    s.heartbeat_period_ms = static_cast<int>(v);
+  }
   return s;
 }
 

@@ -78,6 +78,11 @@ class HardwareBackend {
   /// reason if the period is unsupported (e.g. not a multiple of the
   /// simulator's step) or the start is unreachable.
   bool startTrial(const Eigen::VectorXd& q_start, double period_s);
+  /// Called by TrialRunner just before startTrial() with trialContentKey() of
+  /// the request. Simulators derive the trial's noise from it (so executing
+  /// the same request again gives the same result, whatever ran before);
+  /// real hardware ignores it (the default).
+  void setTrialKey(std::uint64_t key) { onTrialKey(key); }
 
   BackendState state() const { return state_; }
   const std::string& lastError() const { return last_error_; }
@@ -90,6 +95,7 @@ class HardwareBackend {
   virtual void onActivate() {}
   virtual void onDeactivate() {}
   virtual void onStartTrial(const Eigen::VectorXd& q_start, double period_s) = 0;
+  virtual void onTrialKey(std::uint64_t /*key*/) {}
   virtual bool onRead(JointMeasurement& out) = 0;
   virtual bool onWrite(const Eigen::VectorXd& current_A) = 0;
   /// Stores a message for lastError() (implementations call it before returning false).

@@ -18,12 +18,17 @@
 //     that no feedforward can prevent).
 // The simulation advances by one control period in write() (period / plant
 // timestep integrator steps; the period must be a multiple of the step).
-// Deterministic: the noise stream depends only on `seed` and the sequence of
-// calls since configure() (or reseed()).
+// Deterministic. noise_stream: per_trial (default): every trial's noise is
+// drawn from a stream seeded by `seed` and the trial's content key
+// (HardwareBackend::setTrialKey), so a trial executed again (a retry after a
+// tether cut, a re-sent request after a gateway restart, a resumed campaign)
+// gives the bit-identical result whatever ran before it. continuous: one
+// stream from `seed` since configure() (or reseed()), through every trial.
 //
 // Config section (`gateway.mujoco`, see config/gateway/gateway.yaml):
 //   plant_config: ../arm/paper_arm.yaml   # relative to the gateway YAML
 //   seed: 1
+//   noise_stream: per_trial              # per_trial | continuous
 //   encoder: {enabled: true, counts_per_rev: 65536, noise_counts: 0.3}
 //   velocity_cutoff_hz: 100
 //   current_noise: {enabled: true, stddev_A: 0.002}
@@ -45,6 +50,7 @@ namespace undertow::gateway {
 struct MujocoBackendOptions {
   std::string plant_config;            ///< path of the plant YAML (resolved)
   std::uint64_t seed = 1;
+  bool noise_per_trial = true;         ///< noise_stream: per_trial (true) | continuous
   bool encoder_enabled = true;         ///< false: exact q, exact-difference velocity
   double encoder_counts_per_rev = 65536.0;
   double encoder_noise_counts = 0.3;   ///< std dev [counts], 0 = none
@@ -77,6 +83,7 @@ class MujocoBackend final : public HardwareBackend {
  protected:
   void onConfigure(const config::Node& node) override;
   void onStartTrial(const Eigen::VectorXd& q_start, double period_s) override;
+  void onTrialKey(std::uint64_t key) override;
   bool onRead(JointMeasurement& out) override;
   bool onWrite(const Eigen::VectorXd& current_A) override;
 

@@ -11,6 +11,7 @@
 // with q_k, qd_k the backend's measurement at s_k and sat() the per-joint
 // current limits [u_min, u_max] (policy Clamp: clamp and count; Abort: abort).
 
+#include <cstdint>
 #include <string>
 
 #include <Eigen/Core>
@@ -48,6 +49,11 @@ struct TrialRequest {
 /// [u_min, u_max], reference outside [q_min, q_max] or |qd_ref| > qd_max.
 std::string validateTrialRequest(const TrialRequest& request, int joints);
 
+/// FNV-1a 64 over every number of the request (period, trajectories, gains,
+/// limits, policy): equal requests have equal keys. Identifies a trial's
+/// content for simulators' per-trial noise (HardwareBackend::setTrialKey).
+std::uint64_t trialContentKey(const TrialRequest& request);
+
 struct TrialResult {
   TrialStatus status = TrialStatus::Rejected;
   std::string reason;        ///< empty when Completed; why it was Aborted/Rejected
@@ -82,6 +88,13 @@ struct TrialResult {
   double p99_period_jitter_s = 0.0;
   int overruns = 0;                   ///< periods that woke more than one period late
   double wall_time_s = 0.0;           ///< wall-clock duration of the loop
+
+  /// CLOCK_MONOTONIC [ns] at which the loop stopped on an abort (0 if it did
+  /// not), at which the first safe-hold command was written (0 if no hold),
+  /// and at which the AbortSignal that caused it was raised (0 if none).
+  std::int64_t abort_ns = 0;
+  std::int64_t hold_start_ns = 0;
+  std::int64_t abort_signal_ns = 0;
 };
 
 }  // namespace undertow::gateway

@@ -17,6 +17,17 @@
 //      GatewayConfig::hold_time_s: feedforward off, PD (the request's kp, kd)
 //      to the position measured at the abort with zero velocity, current
 //      clamped to [u_min, u_max].
+//   5. an AbortSignal (setAbortSignal; raised from another thread, e.g. the
+//      gateway's link watchdog when the tether is lost) is polled at the start
+//      of every period: once raised the trial stops there exactly like a limit
+//      violation (Aborted, reason "abort requested: <signal's reason>", then
+//      the same safe hold). TrialResult::abort_ns / hold_start_ns give the
+//      latency from the signal to the first hold command.
+//
+// Before startTrial the backend gets trialContentKey(request)
+// (HardwareBackend::setTrialKey): a simulator derives the trial's noise from
+// it, so a trial executed again (retry, re-send, resume after a crash) is
+// bit-identical to its first execution.
 //
 // No allocation in the loop: every buffer is sized before it. Passing the same
 // TrialResult to run() again for a request of the same size reuses its storage,
@@ -27,6 +38,7 @@
 
 #include <vector>
 
+#include "undertow/gateway/abort_signal.hpp"
 #include "undertow/gateway/gateway_config.hpp"
 #include "undertow/gateway/hardware_backend.hpp"
 #include "undertow/gateway/trial.hpp"
@@ -42,12 +54,17 @@ class TrialRunner {
   /// Convenience: a fresh result.
   TrialResult run(const TrialRequest& request);
 
+  /// Polled once per period during run() (nullptr = none). Not owned; must
+  /// outlive the runs. The caller resets it between trials.
+  void setAbortSignal(const AbortSignal* signal) { abort_ = signal; }
+
   const GatewayConfig& config() const { return config_; }
   HardwareBackend& backend() { return backend_; }
 
  private:
   HardwareBackend& backend_;
   GatewayConfig config_;
+  const AbortSignal* abort_ = nullptr;
   JointMeasurement measurement_;
   Eigen::VectorXd command_, error_, derror_, hold_target_, start_;
   std::vector<double> lateness_;

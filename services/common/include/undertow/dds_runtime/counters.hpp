@@ -18,6 +18,7 @@ struct TopicCounters {
   std::atomic<std::uint64_t> deadline_missed{0};    ///< reader: requested deadline missed
   std::atomic<std::uint64_t> liveliness_lost{0};    ///< reader: a writer lost liveliness
   std::atomic<std::int32_t> matched{0};       ///< currently matched remote endpoints
+  std::atomic<std::uint64_t> matches_total{0}; ///< remote endpoints ever matched (a restarted peer counts again)
 };
 
 /// A copy of one endpoint's counters.

@@ -9,6 +9,11 @@
 // are padded back to the request's sample count with NaN after an abort
 // (the gateway sends only the executed columns; trial.hpp's convention).
 //
+// Re-send: while it waits, a gateway reader that newly matches (a restarted
+// gateway, or the same one rediscovered after a long tether cut) gets the
+// same request again, same trial_id (the gateway answers duplicates from its
+// cache instead of running them twice); resent() counts these.
+//
 // Trial ids: (pid << 32) + counter, so that a restarted requester does not
 // collide with answers meant for its predecessor.
 
@@ -23,6 +28,7 @@ namespace undertow::dds {
 struct DdsTrialExecutorOptions {
   std::chrono::milliseconds match_timeout{10000};   ///< wait for a gateway reader
   std::chrono::milliseconds result_timeout{30000};  ///< beyond the trial's duration
+  std::chrono::milliseconds poll_period{50};        ///< re-send check while waiting
 };
 
 class DdsTrialExecutor final : public campaign::TrialExecutor {
@@ -34,6 +40,7 @@ class DdsTrialExecutor final : public campaign::TrialExecutor {
   void setLabel(unsigned long motion_id, std::string purpose);
   unsigned long long lastTrialId() const { return next_id_ - 1; }
   int executed() const { return executed_; }
+  int resent() const { return resent_; }
 
  private:
   DdsTrialExecutorOptions options_;
@@ -43,6 +50,7 @@ class DdsTrialExecutor final : public campaign::TrialExecutor {
   unsigned long motion_id_ = 0;
   std::string purpose_ = "trial";
   int executed_ = 0;
+  int resent_ = 0;
 };
 
 }  // namespace undertow::dds

@@ -144,6 +144,8 @@ class Writer : public EndpointBase, private eprosima::fastdds::dds::DataWriterLi
     return match_cv_.wait_for(lock, timeout, [&] { return counters_->matched.load() >= readers; });
   }
   int matchedReaders() const { return counters_->matched.load(); }
+  /// Readers ever matched: grows when a (restarted) reader appears.
+  std::uint64_t readerMatches() const { return counters_->matches_total.load(); }
 
  private:
   friend class Runtime;
@@ -153,6 +155,7 @@ class Writer : public EndpointBase, private eprosima::fastdds::dds::DataWriterLi
     {
       std::lock_guard<std::mutex> lock(match_mutex_);
       counters_->matched = info.current_count;
+      if (info.current_count_change > 0) counters_->matches_total += static_cast<std::uint64_t>(info.current_count_change);
     }
     match_cv_.notify_all();
   }

@@ -65,7 +65,8 @@ struct DdsSettings {
 /// domain: --domain, then env UNDERTOW_DDS_DOMAIN, then dds.domain_id.
 /// A deployment (undertow_launch --participant-file/--participant-profile)
 /// overrides the participant with env UNDERTOW_DDS_PARTICIPANT_FILE and
-/// UNDERTOW_DDS_PARTICIPANT_PROFILE (both non-empty to take effect).
+/// UNDERTOW_DDS_PARTICIPANT_PROFILE (both non-empty to take effect), and the
+/// heartbeat period with UNDERTOW_DDS_HEARTBEAT_PERIOD_MS (tether: shorter).
 DdsSettings readDdsSettings(const config::Node& root, const CommandLine& cli);
 RuntimeOptions runtimeOptions(const std::string& service, const DdsSettings& dds);
 

@@ -1,0 +1,308 @@
+#!/usr/bin/env bash
+# The campaign split across two "hosts": the gateway in ut-vehicle-<id>, the
+# topside services (learning, synthesis, planner, supervisor) in
+# ut-topside-<id>, joined only by the test's veth (deploy/netns/netns.sh), DDS
+# over UDP with the tether participant profiles (no shared memory, no
+# multicast). Each scenario compares with a single-host run of the same
+# campaign (fast clock, same seed) where that is the claim.
+#
+#   tether_campaign_test.sh <scenario> <services bin dir> <source dir> [undertow-tether]
+#
+# scenarios:
+#   split     clean tether: report identical to the single-host run
+#   lossy     10 % loss + 50 ms delay each way (undertow-tether): identical, wall time reported
+#   cut       real-time gateway; the tether is cut three times mid-trial: the
+#             gateway's watchdog holds within 250 ms (measured from the cut to
+#             the first hold command), currents never beyond the limits, the
+#             aborted trial is recorded and repeated after the restore, and
+#             the campaign finishes identical to an uncut run
+#   gwrestart kill -9 of the gateway mid-campaign, restarted on the vehicle:
+#             the topside re-sends the pending trial, the campaign finishes
+#             identical to the single-host run
+#
+# Exit 77 when not root / no `ip netns`. Everything is removed on exit.
+# DDS domains 180-189 (one per scenario). Figures go to stdout ("figure: ...").
+set -euo pipefail
+
+SCENARIO=$1
+BIN=$2
+SRC=$3
+TETHER=${4:-}
+SKIP=77
+skip() { echo "SKIP: $*"; exit $SKIP; }
+fail() { echo "FAIL: $*" >&2; exit 1; }
+pass() { echo "ok: $*"; }
+
+[ "$(id -u)" -eq 0 ] || skip "needs root (network namespaces)"
+command -v ip >/dev/null && command -v iptables >/dev/null || skip "iproute2/iptables missing"
+probe="ut-probe-$$"
+ip netns add "$probe" 2>/dev/null || skip "ip netns add not permitted here"
+ip netns delete "$probe"
+
+case "$SCENARIO" in
+  split) DOMAIN=180 ;; lossy) DOMAIN=181 ;; cut) DOMAIN=182 ;; gwrestart) DOMAIN=183 ;;
+  *) fail "unknown scenario $SCENARIO" ;;
+esac
+LAUNCH="$BIN/launcher/undertow_launch"
+NETNS="$SRC/deploy/netns/netns.sh"
+[ -x "$LAUNCH" ] || fail "no launcher at $LAUNCH"
+PY=$(command -v python3)
+
+ID="tc${SCENARIO:0:3}$$"
+ID=${ID:0:10}
+WORK=$(mktemp -d /tmp/undertow-tether-$SCENARIO.XXXXXX)
+export UT_NETNS_RUN_DIR="$WORK/run"
+VEHICLE_PID=""
+TOPSIDE_PID=""
+cleanup() {
+  local rc=$?
+  for p in $TOPSIDE_PID $VEHICLE_PID; do kill -TERM "$p" 2>/dev/null || true; done
+  sleep 0.5
+  for p in $TOPSIDE_PID $VEHICLE_PID; do kill -KILL "$p" 2>/dev/null || true; done
+  "$NETNS" down "$ID" >/dev/null 2>&1 || true
+  if [ $rc -ne 0 ]; then
+    echo "---- logs of the failed run ($WORK)" >&2
+    for f in "$WORK"/*.log; do [ -f "$f" ] && { echo "== $f" >&2; tail -n 40 "$f" >&2; }; done
+  fi
+  rm -rf "$WORK"
+  exit $rc
+}
+trap cleanup EXIT
+
+# ---- configs: copies with absolute paths (the test's own variants)
+CFG="$WORK/config"
+mkdir -p "$CFG/services" "$CFG/gateway" "$CFG/campaign"
+absolutize() {  # $1 source yaml, $2 destination; ../X -> $SRC/config/X
+  sed -e "s|\.\./|$SRC/config/|g" "$1" > "$2"
+}
+for s in gateway learning synthesis planner supervisor; do absolutize "$SRC/config/services/$s.yaml" "$CFG/services/$s.yaml"; done
+absolutize "$SRC/config/gateway/gateway.yaml" "$CFG/gateway/gateway.yaml"
+sed -i -e "s|core_config: .*|core_config: $CFG/gateway/gateway.yaml|" "$CFG/services/gateway.yaml"
+absolutize "$SRC/config/campaign/paper.yaml" "$CFG/campaign/campaign.yaml"
+sed -i -e "s|gateway_config: .*|gateway_config: $CFG/gateway/gateway.yaml|" "$CFG/campaign/campaign.yaml"
+if [ "$SCENARIO" = cut ]; then
+  # Real-time gateway (trials take their real duration, so a cut lands
+  # mid-trial), and a short campaign: 2 ILC iterations per motion.
+  sed -i -e 's/^  clock: fast/  clock: realtime/' "$CFG/gateway/gateway.yaml"
+  sed -i -e 's/^    iterations: 15/    iterations: 2/' -e 's/^    average_last: 5/    average_last: 1/' "$CFG/campaign/campaign.yaml"
+  grep -q 'clock: realtime' "$CFG/gateway/gateway.yaml" || fail "could not switch the gateway to realtime"
+  grep -q 'iterations: 2' "$CFG/campaign/campaign.yaml" || fail "could not shorten the campaign"
+fi
+profile() {  # $1 file, $2.. service names
+  local f=$1; shift
+  { echo "deployment: test"; echo "domain_id: $DOMAIN"; echo "wait_for: supervisor"; echo "stop_timeout_s: 5"; echo "services:"
+    for s in "$@"; do echo "  - {name: $s, config: $CFG/services/$s.yaml}"; done; } > "$f"
+}
+profile "$WORK/vehicle.yaml" gateway
+profile "$WORK/topside.yaml" synthesis planner learning supervisor
+profile "$WORK/local.yaml" gateway synthesis planner learning supervisor
+
+# Tether settings for both sides: 40 ms heartbeats, gateway watchdog 150 ms.
+export UNDERTOW_CAMPAIGN_CONFIG="$CFG/campaign/campaign.yaml"
+export UNDERTOW_METRICS_PORT_BASE=0
+export SKIP_DEFAULT_XML_FILE=1
+TETHER_ENV=(UNDERTOW_DDS_HEARTBEAT_PERIOD_MS=40 UNDERTOW_GATEWAY_WATCHDOG_TIMEOUT_MS=150)
+
+report_field() { "$PY" -c "import json,sys; r=json.load(open(sys.argv[1])); print(r[sys.argv[2]])" "$1" "$2"; }
+# The figures that must be identical between two runs: T_opt (plan), ILC
+# curves, tracking, trials' saturation, the signature's condition number and
+# the learned patterns' digests when the report has them.
+compare_reports() {  # $1 reference dir, $2 run dir, $3 label
+  "$PY" - "$1/report.json" "$2/report.json" "$3" <<'EOF'
+import json, sys
+a, b, label = json.load(open(sys.argv[1])), json.load(open(sys.argv[2])), sys.argv[3]
+keys = ["ok", "T_opt_s", "T_base_s", "ilc_rms_mm", "tracking_rms_mm", "saturation_count",
+        "signature_condition_number", "peak_current_ratio", "planner_binding_joint"]
+keys += [k for k in a if "digest" in k]
+bad = [k for k in keys if a.get(k) != b.get(k)]
+if not a.get("ok"):
+    sys.exit(f"{label}: reference run failed: {a.get('failure')}")
+if bad:
+    for k in bad:
+        print(f"{label}: {k} differs: {a.get(k)} vs {b.get(k)}", file=sys.stderr)
+    sys.exit(1)
+print(f"{label}: identical ({len(keys)} fields, T_opt {b['T_opt_s']} s, wall {b['campaign_wall_s']} s)")
+EOF
+}
+
+run_single_host() {  # $1 out dir: the reference, localhost DDS
+  local t0=$SECONDS
+  "$LAUNCH" --profile "$WORK/local.yaml" --domain $((DOMAIN + 5)) --out "$1" > "$WORK/single.log" 2>&1 \
+    || fail "single-host reference campaign failed"
+  echo "figure: single-host campaign wall $((SECONDS - t0)) s (launcher)"
+}
+
+"$NETNS" up "$ID" >/dev/null
+"$NETNS" profile "$ID" > "$WORK/tether_profiles.xml"
+
+start_vehicle() {
+  "$NETNS" exec "$ID" vehicle env "${TETHER_ENV[@]}" \
+    UNDERTOW_DDS_PARTICIPANT_FILE="$WORK/tether_profiles.xml" UNDERTOW_DDS_PARTICIPANT_PROFILE=tether_vehicle \
+    "$LAUNCH" --profile "$WORK/vehicle.yaml" --domain $DOMAIN >> "$WORK/vehicle.log" 2>&1 &
+  VEHICLE_PID=$!
+}
+start_topside() {  # $1 out dir
+  "$NETNS" exec "$ID" topside env "${TETHER_ENV[@]}" \
+    UNDERTOW_DDS_PARTICIPANT_FILE="$WORK/tether_profiles.xml" UNDERTOW_DDS_PARTICIPANT_PROFILE=tether_topside \
+    "$LAUNCH" --profile "$WORK/topside.yaml" --domain $DOMAIN --out "$1" > "$WORK/topside.log" 2>&1 &
+  TOPSIDE_PID=$!
+}
+wait_topside() {  # $1 timeout s -> sets TOPSIDE_RC
+  local deadline=$((SECONDS + $1))
+  while kill -0 "$TOPSIDE_PID" 2>/dev/null; do
+    [ $SECONDS -lt $deadline ] || fail "topside campaign did not finish within $1 s"
+    sleep 0.2
+  done
+  set +e; wait "$TOPSIDE_PID"; TOPSIDE_RC=$?; set -e
+  TOPSIDE_PID=""
+}
+stop_vehicle() {
+  kill -TERM "$VEHICLE_PID" 2>/dev/null || true
+  set +e; wait "$VEHICLE_PID"; set -e
+  VEHICLE_PID=""
+}
+count() { grep -c "$1" "$2" 2>/dev/null || true; }
+
+case "$SCENARIO" in
+split|lossy)
+  run_single_host "$WORK/ref"
+  if [ "$SCENARIO" = lossy ]; then
+    [ -n "$TETHER" ] && [ -x "$TETHER" ] || skip "undertow-tether not built (libnetfilter-queue-dev missing)"
+    "$NETNS" impair "$ID" --loss 10 --delay-ms 50 --seed 11 --tether "$TETHER" >/dev/null
+  fi
+  t0=$SECONDS
+  start_vehicle
+  start_topside "$WORK/split"
+  wait_topside 400
+  [ "$TOPSIDE_RC" -eq 0 ] || fail "split campaign exited $TOPSIDE_RC"
+  echo "figure: $SCENARIO tether campaign wall $((SECONDS - t0)) s (launcher), report campaign_wall_s $(report_field "$WORK/split/report.json" campaign_wall_s)"
+  if [ "$SCENARIO" = lossy ]; then
+    for side in vehicle topside; do kill -USR1 "$(cat "$UT_NETNS_RUN_DIR/$ID/tether-$side.pid")"; done
+    sleep 0.3
+    echo "figure: tether $(cat "$UT_NETNS_RUN_DIR/$ID/tether-vehicle.stats") (vehicle->topside) / $(cat "$UT_NETNS_RUN_DIR/$ID/tether-topside.stats") (topside->vehicle)"
+    dropped=$(awk '{print $4}' "$UT_NETNS_RUN_DIR/$ID/tether-vehicle.stats")
+    [ "${dropped:-0}" -gt 0 ] || fail "the tether dropped nothing: the impairment was not in the path"
+  fi
+  stop_vehicle
+  grep -q "gateway ready" "$WORK/vehicle.log" || fail "gateway did not run in the vehicle namespace"
+  compare_reports "$WORK/ref" "$WORK/split" "$SCENARIO"
+  pass "$SCENARIO campaign across the namespaces identical to the single-host run"
+  ;;
+
+cut)
+  # Reference: the same real-time, short campaign without cuts, across the tether.
+  start_vehicle
+  start_topside "$WORK/ref"
+  wait_topside 300
+  [ "$TOPSIDE_RC" -eq 0 ] || fail "uncut reference campaign exited $TOPSIDE_RC"
+  stop_vehicle
+  mv "$WORK/vehicle.log" "$WORK/vehicle-ref.log"
+  echo "figure: real-time short campaign, uncut, wall $(report_field "$WORK/ref/report.json" campaign_wall_s) s"
+
+  start_vehicle
+  start_topside "$WORK/cut"
+  : > "$WORK/cuts.txt"
+  cut_no=0
+  # Cut at three points: 0.4 s, 1.0 s and 1.6 s into a trial; the third cut
+  # lasts longer than the participant lease (3 s), so the two sides lose each
+  # other entirely and must rediscover.
+  for spec in "0.4 1.0" "1.0 1.5" "1.6 4.5"; do
+    set -- $spec
+    into=$1; length=$2
+    cut_no=$((cut_no + 1))
+    before=$(count 'msg="trial started"' "$WORK/vehicle.log")
+    deadline=$((SECONDS + 60))
+    until [ "$(count 'msg="trial started"' "$WORK/vehicle.log")" -gt "$before" ]; do
+      [ $SECONDS -lt $deadline ] || fail "no trial started for cut $cut_no"
+      sleep 0.02
+    done
+    sleep "$into"
+    cut_ns=$(date +%s%N)
+    "$NETNS" cut "$ID"
+    echo "$cut_no $cut_ns" >> "$WORK/cuts.txt"
+    deadline=$((SECONDS + 5))
+    until [ "$(count 'msg="trial aborted on request: safe hold"' "$WORK/vehicle.log")" -ge "$cut_no" ]; do
+      [ $SECONDS -lt $deadline ] || fail "cut $cut_no: the gateway did not abort into a safe hold within 5 s"
+      sleep 0.02
+    done
+    sleep "$length"
+    "$NETNS" restore "$ID"
+  done
+  wait_topside 400
+  [ "$TOPSIDE_RC" -eq 0 ] || fail "campaign with cuts exited $TOPSIDE_RC"
+  stop_vehicle
+  "$PY" - "$WORK/vehicle.log" "$WORK/cuts.txt" "$WORK/topside.log" <<'EOF'
+import re, statistics, sys
+log = open(sys.argv[1]).read().splitlines()
+cuts = [int(l.split()[1]) for l in open(sys.argv[2])]
+def field(line, key):
+    m = re.search(r'\b' + key + r'=("([^"]*)"|\S+)', line)
+    return None if m is None else (m.group(2) if m.group(2) is not None else m.group(1))
+holds = [l for l in log if 'msg="trial aborted on request: safe hold"' in l]
+if len(holds) != len(cuts):
+    sys.exit(f"{len(holds)} safe holds for {len(cuts)} cuts")
+lat = []
+for cut, h in zip(cuts, holds):
+    reason = field(h, "reason")
+    if "watchdog" not in reason:
+        sys.exit(f"hold not caused by the watchdog: {reason}")
+    ms = (int(field(h, "hold_start_unix_ns")) - cut) / 1e6
+    ratio = float(field(h, "hold_peak_current_ratio"))
+    print(f"cut: safe hold {ms:.1f} ms after the cut, hold peak |u|/limit {ratio:.3f}, reason: {reason}")
+    if ratio > 1.0 + 1e-12:
+        sys.exit(f"hold current beyond the limit: {ratio}")
+    lat.append(ms)
+print(f"figure: time to safe hold after a tether cut: median {statistics.median(lat):.1f} ms, worst {max(lat):.1f} ms (n={len(lat)})")
+if max(lat) > 250:
+    sys.exit(f"safe hold later than 250 ms after a cut: {max(lat):.1f} ms")
+done = [l for l in log if 'msg="trial done"' in l]
+peaks = [float(field(l, "peak_current_ratio")) for l in done]
+if max(peaks) > 1.0 + 1e-12:
+    sys.exit(f"a trial applied current beyond its limits: {max(peaks)}")
+aborted = [l for l in done if field(l, "status") == "aborted"]
+if len(aborted) != len(cuts):
+    sys.exit(f"{len(aborted)} trials recorded aborted for {len(cuts)} cuts")
+top = open(sys.argv[3]).read()
+retried = len(re.findall(r'msg="ilc trial".*ok=false', top)) + len(re.findall(r'msg="optimum executed".*status=aborted', top))
+print(f"cut: {len(aborted)} trials recorded aborted by the gateway; {retried} failed trials seen by the topside, repeated")
+print(f"figure: peak |u|/limit over all {len(done)} trials {max(peaks):.4f}")
+EOF
+  compare_reports "$WORK/ref" "$WORK/cut" "cut"
+  pass "three tether cuts: safe hold in time, trials repeated, campaign identical to the uncut run"
+  ;;
+
+gwrestart)
+  run_single_host "$WORK/ref"
+  start_vehicle
+  start_topside "$WORK/restart"
+  # Kill the gateway while the topside waits for a trial of motion 2 or later.
+  deadline=$((SECONDS + 120))
+  until [ "$(count 'msg="trial done"' "$WORK/vehicle.log")" -ge 20 ]; do
+    [ $SECONDS -lt $deadline ] || fail "campaign did not reach trial 20"
+    sleep 0.01
+  done
+  gw=$(ip netns pids "ut-vehicle-$ID" | while read -r p; do
+         [ "$(cat /proc/$p/comm 2>/dev/null)" = undertow_gatewa ] && echo "$p"; done | head -n 1)
+  [ -n "$gw" ] || fail "gateway process not found in the vehicle namespace"
+  done_before=$(count 'msg="trial done"' "$WORK/vehicle.log")
+  kill_ns=$(date +%s%N)
+  kill -KILL "$gw"
+  # The vehicle launcher sees its gateway die and exits; start the vehicle side again.
+  set +e; wait "$VEHICLE_PID"; set -e
+  VEHICLE_PID=""
+  start_vehicle
+  deadline=$((SECONDS + 60))
+  until [ "$(count 'msg="trial done"' "$WORK/vehicle.log")" -gt "$done_before" ]; do
+    [ $SECONDS -lt $deadline ] || fail "no trial ran within 60 s of the gateway restart"
+    sleep 0.01
+  done
+  resumed_ns=$(date +%s%N)
+  echo "figure: gateway kill -9 -> restarted gateway finished the re-sent trial: $(( (resumed_ns - kill_ns) / 1000000 )) ms"
+  wait_topside 300
+  [ "$TOPSIDE_RC" -eq 0 ] || fail "campaign with a gateway restart exited $TOPSIDE_RC"
+  stop_vehicle
+  [ "$(count 'msg="gateway ready"' "$WORK/vehicle.log")" -ge 2 ] || fail "the gateway was not restarted"
+  compare_reports "$WORK/ref" "$WORK/restart" "gwrestart"
+  pass "gateway kill -9 + restart: the pending trial was re-sent and the campaign is identical"
+  ;;
+esac
