@@ -99,6 +99,20 @@ teardown() {
   [ -z "$left" ] || die "teardown left:$left"
 }
 
+# Both veth ends report carrier (LOWER_UP). Fast DDS builds its transports from
+# the interfaces that are running when a participant starts: a service started
+# on a link that is still coming up binds nothing and never discovers anyone.
+wait_link_up() {
+  local _
+  for _ in $(seq 1 100); do
+    if ip -n "$NS_V" link show "$VETH_V" | grep -q LOWER_UP && ip -n "$NS_T" link show "$VETH_T" | grep -q LOWER_UP; then
+      return 0
+    fi
+    sleep 0.05
+  done
+  die "veth $VETH_V <-> $VETH_T did not come up within 5 s"
+}
+
 cmd_up() {
   local subnet="" block_multicast=1
   while [ $# -gt 0 ]; do
@@ -132,6 +146,7 @@ cmd_up() {
   done
   ip -n "$NS_V" link set "$VETH_V" up
   ip -n "$NS_T" link set "$VETH_T" up
+  wait_link_up
   if [ $block_multicast = 1 ]; then
     for ns in "$NS_V" "$NS_T"; do
       ip netns exec "$ns" iptables -A OUTPUT -d 224.0.0.0/4 -j DROP
@@ -187,7 +202,8 @@ case "$CMD" in
     ip -n "$NS_T" link set "$VETH_T" down ;;
   restore)
     ip -n "$NS_V" link set "$VETH_V" up
-    ip -n "$NS_T" link set "$VETH_T" up ;;
+    ip -n "$NS_T" link set "$VETH_T" up
+    wait_link_up ;;
   down) teardown ;;
   profile)
     here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)

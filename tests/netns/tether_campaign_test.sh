@@ -11,14 +11,14 @@
 # scenarios:
 #   split     clean tether: report identical to the single-host run
 #   lossy     10 % loss + 50 ms delay each way (undertow-tether): identical, wall time reported
-#   cut       real-time gateway; the tether is cut three times mid-trial: the
+#   cut       real-time gateway, short campaign; the tether is cut three times mid-trial: the
 #             gateway's watchdog holds within 250 ms (measured from the cut to
 #             the first hold command), currents never beyond the limits, the
 #             aborted trial is recorded and repeated after the restore, and
 #             the campaign finishes identical to an uncut run
-#   gwrestart kill -9 of the gateway mid-campaign, restarted on the vehicle:
-#             the topside re-sends the pending trial, the campaign finishes
-#             identical to the single-host run
+#   gwrestart kill -9 of the (real-time) gateway mid-trial, restarted on the
+#             vehicle: the topside re-sends the pending trial (same trial_id),
+#             the campaign finishes identical to the single-host run
 #
 # Exit 77 when not root / no `ip netns`. Everything is removed on exit.
 # DDS domains 180-189 (one per scenario). Figures go to stdout ("figure: ...").
@@ -80,13 +80,19 @@ absolutize "$SRC/config/gateway/gateway.yaml" "$CFG/gateway/gateway.yaml"
 sed -i -e "s|core_config: .*|core_config: $CFG/gateway/gateway.yaml|" "$CFG/services/gateway.yaml"
 absolutize "$SRC/config/campaign/paper.yaml" "$CFG/campaign/campaign.yaml"
 sed -i -e "s|gateway_config: .*|gateway_config: $CFG/gateway/gateway.yaml|" "$CFG/campaign/campaign.yaml"
-if [ "$SCENARIO" = cut ]; then
-  # Real-time gateway (trials take their real duration, so a cut lands
-  # mid-trial), and a short campaign: 2 ILC iterations per motion.
-  sed -i -e 's/^  clock: fast/  clock: realtime/' "$CFG/gateway/gateway.yaml"
+if [ "$SCENARIO" = cut ] || [ "$SCENARIO" = gwrestart ]; then
+  # The vehicle's gateway runs in real time (trials take their real duration,
+  # so a cut or a kill lands mid-trial), on a short campaign: 2 ILC iterations
+  # per motion. The single-host reference runs the same campaign with the fast
+  # clock: the results do not depend on the clock mode.
+  sed -e 's/^  clock: fast/  clock: realtime/' "$CFG/gateway/gateway.yaml" > "$CFG/gateway/gateway_rt.yaml"
+  sed -e "s|core_config: .*|core_config: $CFG/gateway/gateway_rt.yaml|" "$CFG/services/gateway.yaml" > "$CFG/services/gateway_rt.yaml"
   sed -i -e 's/^    iterations: 15/    iterations: 2/' -e 's/^    average_last: 5/    average_last: 1/' "$CFG/campaign/campaign.yaml"
-  grep -q 'clock: realtime' "$CFG/gateway/gateway.yaml" || fail "could not switch the gateway to realtime"
+  grep -q 'clock: realtime' "$CFG/gateway/gateway_rt.yaml" || fail "could not make a realtime gateway config"
   grep -q 'iterations: 2' "$CFG/campaign/campaign.yaml" || fail "could not shorten the campaign"
+  VEHICLE_GATEWAY_CONFIG="$CFG/services/gateway_rt.yaml"
+else
+  VEHICLE_GATEWAY_CONFIG="$CFG/services/gateway.yaml"
 fi
 profile() {  # $1 file, $2.. service names
   local f=$1; shift
@@ -94,6 +100,7 @@ profile() {  # $1 file, $2.. service names
     for s in "$@"; do echo "  - {name: $s, config: $CFG/services/$s.yaml}"; done; } > "$f"
 }
 profile "$WORK/vehicle.yaml" gateway
+sed -i -e "s|config: $CFG/services/gateway.yaml|config: $VEHICLE_GATEWAY_CONFIG|" "$WORK/vehicle.yaml"
 profile "$WORK/topside.yaml" synthesis planner learning supervisor
 profile "$WORK/local.yaml" gateway synthesis planner learning supervisor
 
@@ -190,15 +197,7 @@ split|lossy)
   ;;
 
 cut)
-  # Reference: the same real-time, short campaign without cuts, across the tether.
-  start_vehicle
-  start_topside "$WORK/ref"
-  wait_topside 300
-  [ "$TOPSIDE_RC" -eq 0 ] || fail "uncut reference campaign exited $TOPSIDE_RC"
-  stop_vehicle
-  mv "$WORK/vehicle.log" "$WORK/vehicle-ref.log"
-  echo "figure: real-time short campaign, uncut, wall $(report_field "$WORK/ref/report.json" campaign_wall_s) s"
-
+  run_single_host "$WORK/ref"
   start_vehicle
   start_topside "$WORK/cut"
   : > "$WORK/cuts.txt"
@@ -275,33 +274,37 @@ gwrestart)
   run_single_host "$WORK/ref"
   start_vehicle
   start_topside "$WORK/restart"
-  # Kill the gateway while the topside waits for a trial of motion 2 or later.
+  # Kill the gateway 0.8 s into its 5th trial: the topside waits for that
+  # trial's result.
   deadline=$((SECONDS + 120))
-  until [ "$(count 'msg="trial done"' "$WORK/vehicle.log")" -ge 20 ]; do
-    [ $SECONDS -lt $deadline ] || fail "campaign did not reach trial 20"
-    sleep 0.01
+  until [ "$(count 'msg="trial started"' "$WORK/vehicle.log")" -ge 5 ]; do
+    [ $SECONDS -lt $deadline ] || fail "campaign did not reach trial 5"
+    sleep 0.02
   done
+  sleep 0.8
+  pending=$(grep 'msg="trial started"' "$WORK/vehicle.log" | tail -n 1 | sed -E 's/.*trial_id=([0-9]+).*/\1/')
   gw=$(ip netns pids "ut-vehicle-$ID" | while read -r p; do
          [ "$(cat /proc/$p/comm 2>/dev/null)" = undertow_gatewa ] && echo "$p"; done | head -n 1)
   [ -n "$gw" ] || fail "gateway process not found in the vehicle namespace"
-  done_before=$(count 'msg="trial done"' "$WORK/vehicle.log")
   kill_ns=$(date +%s%N)
   kill -KILL "$gw"
   # The vehicle launcher sees its gateway die and exits; start the vehicle side again.
   set +e; wait "$VEHICLE_PID"; set -e
   VEHICLE_PID=""
+  mv "$WORK/vehicle.log" "$WORK/vehicle-killed.log"
   start_vehicle
   deadline=$((SECONDS + 60))
-  until [ "$(count 'msg="trial done"' "$WORK/vehicle.log")" -gt "$done_before" ]; do
-    [ $SECONDS -lt $deadline ] || fail "no trial ran within 60 s of the gateway restart"
+  until grep -q 'msg="trial started"' "$WORK/vehicle.log" 2>/dev/null; do
+    [ $SECONDS -lt $deadline ] || fail "no trial reached the restarted gateway within 60 s"
     sleep 0.01
   done
-  resumed_ns=$(date +%s%N)
-  echo "figure: gateway kill -9 -> restarted gateway finished the re-sent trial: $(( (resumed_ns - kill_ns) / 1000000 )) ms"
+  resent_ns=$(date +%s%N)
+  first=$(grep 'msg="trial started"' "$WORK/vehicle.log" | head -n 1 | sed -E 's/.*trial_id=([0-9]+).*/\1/')
+  [ "$first" = "$pending" ] || fail "the restarted gateway's first trial is $first, not the pending $pending"
+  echo "figure: gateway kill -9 -> the pending trial $pending re-sent and started on the restarted gateway: $(( (resent_ns - kill_ns) / 1000000 )) ms"
   wait_topside 300
   [ "$TOPSIDE_RC" -eq 0 ] || fail "campaign with a gateway restart exited $TOPSIDE_RC"
   stop_vehicle
-  [ "$(count 'msg="gateway ready"' "$WORK/vehicle.log")" -ge 2 ] || fail "the gateway was not restarted"
   compare_reports "$WORK/ref" "$WORK/restart" "gwrestart"
   pass "gateway kill -9 + restart: the pending trial was re-sent and the campaign is identical"
   ;;
