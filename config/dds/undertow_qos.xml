@@ -8,8 +8,10 @@
   round trip, platform-facts.md) with the default PREALLOCATED_WITH_REALLOC memory
   policy (PREALLOCATED silently fails for samples beyond 100 elements a sequence).
   Keyed topics allow 64 instances (motions, services).
-  Reliable writers announce heartbeats every 100 ms so that a lost fragment is
-  repaired quickly (the default is 3 s).
+  Reliable writers announce heartbeats every 50 ms and answer NACKs after 5 ms,
+  so that a lost fragment is repaired within about one tether round trip (the
+  default heartbeat is 3 s). Measured on the 10 % loss + 50 ms tether
+  (tests/netns, lossy): campaign 40.8 s with 100 ms heartbeats, 36.6 s with 50 ms.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -52,7 +54,7 @@
         <durability><kind>VOLATILE</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
       </qos>
-      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
+      <times><heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod><nackResponseDelay><sec>0</sec><nanosec>5000000</nanosec></nackResponseDelay></times>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="trial_reader">
@@ -79,7 +81,7 @@
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
       </qos>
-      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
+      <times><heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod><nackResponseDelay><sec>0</sec><nanosec>5000000</nanosec></nackResponseDelay></times>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="latched_reader">
@@ -105,7 +107,7 @@
         <durability><kind>VOLATILE</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
       </qos>
-      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
+      <times><heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod><nackResponseDelay><sec>0</sec><nanosec>5000000</nanosec></nackResponseDelay></times>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="command_reader">
