@@ -192,6 +192,9 @@ split|lossy)
   fi
   stop_vehicle
   grep -q "gateway ready" "$WORK/vehicle.log" || fail "gateway did not run in the vehicle namespace"
+  trips=$(count 'msg="trial aborted on request' "$WORK/vehicle.log")
+  echo "figure: $SCENARIO: $(count 'msg="trial done"' "$WORK/vehicle.log") trials on the gateway, $trips aborted by the watchdog"
+  [ "$trips" -eq 0 ] || fail "the watchdog tripped $trips times on a tether that was never cut"
   compare_reports "$WORK/ref" "$WORK/split" "$SCENARIO"
   pass "$SCENARIO campaign across the namespaces identical to the single-host run"
   ;;
