@@ -18,13 +18,16 @@ struct CoreParts {
 };
 namespace cat = metrics::catalog;
 
-const std::vector<std::string> kAbortReasons = {"position_limit", "velocity_limit", "current_limit", "backend_fault", "other"};
+const std::vector<std::string> kAbortReasons = {"position_limit", "velocity_limit", "current_limit", "backend_fault",
+                                                "watchdog", "estop", "other"};
 const std::vector<std::string> kRejectReasons = {"estop", "malformed", "invalid", "backend_not_ready"};
 const std::vector<std::string> kBackendStates = {"unconfigured", "inactive", "idle", "running", "error"};
 
 /// Bounded reason label of a runner abort (TrialRunner's reason texts).
 std::string abortReason(const std::string& reason) {
   auto has = [&](const char* s) { return reason.find(s) != std::string::npos; };
+  if (has("abort requested: watchdog")) return "watchdog";
+  if (has("abort requested: e-stop")) return "estop";
   if (has("position")) return "position_limit";
   if (has("velocity")) return "velocity_limit";
   if (has("saturation") || has("current")) return "current_limit";
@@ -174,7 +177,8 @@ void GatewayService::onCommand(const idl::CampaignCommand& c) {
 void GatewayService::watchdogLoop() {
   bool reported = false;
   while (!stop_watchdog_.load()) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(watchdog_check_ms_));
+    // Idle: a slow poll (the watchdog is armed at each trial's start anyway).
+    std::this_thread::sleep_for(std::chrono::milliseconds(trial_running_.load() ? watchdog_check_ms_ : 20));
     if (!trial_running_.load()) {
       reported = false;
       continue;

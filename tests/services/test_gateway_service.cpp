@@ -1,15 +1,22 @@
 // The gateway service as a separate process over DDS: malformed requests are
 // answered with a reason and never executed; a valid one runs; bad configs
 // are refused with exit code 2 and a message naming file and key; SIGTERM
-// shuts down cleanly. Domains 130..139.
+// shuts down cleanly; the link watchdog and an e-stop stop a running trial
+// into the safe hold; a duplicate request is answered from the cache, not run
+// again. Domains 130..139.
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
+#include <regex>
+#include <sstream>
 
 #include "child_process.hpp"
 #include "dds_test_support.hpp"
+#include "undertow/dds_runtime/heartbeat.hpp"
 #include "undertow/dds_runtime/runtime.hpp"
 #include "undertow/dds_runtime/topics.hpp"
 
@@ -209,6 +216,103 @@ TEST(GatewayService, InvalidQosXmlIsRefusedWithExitCode2) {
   const std::string out = gw.output();
   EXPECT_NE(out.find(xml), std::string::npos) << out;
   EXPECT_NE(out.find("XML parse error"), std::string::npos) << out;
+}
+
+
+/// A gateway service config whose core runs the real-time clock (trials take
+/// their duration, so they can be interrupted).
+std::string realtimeGatewayConfig() {
+  const std::string src = test::sourceDir();
+  std::ifstream in(src + "/config/gateway/gateway.yaml");
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string core = std::regex_replace(text.str(), std::regex("clock: fast"), "clock: realtime");
+  core = std::regex_replace(core, std::regex("\\.\\./arm/"), src + "/config/arm/");
+  const std::string core_path = ::testing::TempDir() + "/gateway_rt_core.yaml";
+  std::ofstream(core_path) << core;
+  const std::string path = ::testing::TempDir() + "/gateway_rt.yaml";
+  std::ofstream(path) << "dds:\n  qos_file: " << src << "/config/dds/undertow_qos.xml\n  heartbeat_period_ms: 50\n"
+                      << "gateway_service:\n  core_config: " << core_path << "\n"
+                      << "  watchdog: {enabled: true, peers: [learning, supervisor], timeout_ms: 1000}\n"
+                      << "metrics: {enabled: false}\n";
+  return path;
+}
+
+TEST(GatewayService, WatchdogAndEstopStopARunningTrialIntoTheHoldAndDuplicatesAreNotRunTwice) {
+  const int domain = 135;
+  ::setenv("UNDERTOW_GATEWAY_WATCHDOG_TIMEOUT_MS", "200", 1);  // the vehicle profile's override
+  test::ChildProcess gw(kGateway, {"--config", realtimeGatewayConfig(), "--domain", std::to_string(domain)},
+                        ::testing::TempDir() + "/gateway_135.log");
+  ::unsetenv("UNDERTOW_GATEWAY_WATCHDOG_TIMEOUT_MS");
+  ASSERT_GT(gw.pid(), 0);
+  Runtime client(opts(domain));
+  auto& requests = client.makeWriter<idl::TrialRequest>(topics::kTrialRequest, topics::kProfileTrial);
+  auto& results = client.makeReader<idl::TrialResult>(topics::kTrialResult, topics::kProfileTrial);
+  auto& commands = client.makeWriter<idl::CampaignCommand>(topics::kCampaignCommand, topics::kProfileCommand);
+  ASSERT_TRUE(requests.waitForReaders(1, 20s)) << gw.output();
+  ASSERT_TRUE(commands.waitForReaders(1, 20s)) << gw.output();
+  auto threeSeconds = [](unsigned long long id) {
+    idl::TrialRequest r = holdRequest(id);
+    r.reference_q_rad(constant(3, 3000, {0.0, 0.3, -0.5}));
+    r.reference_qd_rad_s(constant(3, 3000, {0, 0, 0}));
+    r.feedforward_A(constant(3, 3000, {0, 0, 0}));
+    return r;
+  };
+
+  // 1. The topside ("learning") beats, then falls silent 0.5 s into a 3 s trial.
+  {
+    auto beats = std::make_unique<HeartbeatPublisher>(client, "learning", 50ms);
+    beats->setState(idl::HEALTH_OK, "test");
+    std::this_thread::sleep_for(300ms);
+    ASSERT_TRUE(requests.write(threeSeconds(201)));
+    std::this_thread::sleep_for(500ms);
+    beats.reset();  // silent from here (its final STOPPING beat does not count)
+  }
+  auto lost = results.takeIf([](const idl::TrialResult& x) { return x.trial_id() == 201; }, 20s);
+  ASSERT_TRUE(lost.has_value()) << gw.output();
+  EXPECT_EQ(lost->status(), idl::TRIAL_ABORTED);
+  EXPECT_NE(lost->reason().find("abort requested: watchdog: no heartbeat from the topside"), std::string::npos)
+      << lost->reason();
+  EXPECT_GT(lost->samples_completed(), 300u);   // ran while the topside beat
+  EXPECT_LT(lost->samples_completed(), 2500u);  // and stopped long before the end
+
+  // 2. The same trial_id again (a requester re-sending): the cached result, not a new run.
+  ASSERT_TRUE(requests.write(threeSeconds(201)));
+  auto again = results.takeIf([](const idl::TrialResult& x) { return x.trial_id() == 201; }, 20s);
+  ASSERT_TRUE(again.has_value()) << gw.output();
+  EXPECT_EQ(again->status(), lost->status());
+  EXPECT_EQ(again->samples_completed(), lost->samples_completed());
+  EXPECT_EQ(again->q_rad().data(), lost->q_rad().data());
+
+  // 3. An e-stop 0.4 s into a trial stops it at once (the topside beating).
+  HeartbeatPublisher beats(client, "supervisor", 50ms);
+  beats.setState(idl::HEALTH_OK, "test");
+  std::this_thread::sleep_for(200ms);
+  ASSERT_TRUE(requests.write(threeSeconds(202)));
+  std::this_thread::sleep_for(600ms);
+  idl::CampaignCommand estop;
+  estop.command_id(9);
+  estop.kind(idl::CAMPAIGN_ESTOP);
+  estop.issuer("test");
+  ASSERT_TRUE(commands.write(estop));
+  auto stopped = results.takeIf([](const idl::TrialResult& x) { return x.trial_id() == 202; }, 20s);
+  ASSERT_TRUE(stopped.has_value()) << gw.output();
+  EXPECT_EQ(stopped->status(), idl::TRIAL_ABORTED);
+  EXPECT_NE(stopped->reason().find("abort requested: e-stop"), std::string::npos) << stopped->reason();
+  EXPECT_LT(stopped->samples_completed(), 2500u);
+  // Currents stayed inside the limits throughout.
+  double peak = 0.0;
+  for (double u : stopped->u_A().data()) {
+    if (std::isfinite(u)) peak = std::max(peak, std::abs(u));
+  }
+  EXPECT_LE(peak, 1.2);
+
+  gw.signal(SIGTERM);
+  EXPECT_EQ(gw.wait(20s), 0) << gw.output();
+  const std::string log = gw.output();
+  EXPECT_NE(log.find("msg=\"duplicate trial request: result sent again, not executed\" trial_id=201"), std::string::npos) << log;
+  EXPECT_NE(log.find("msg=\"trial aborted on request: safe hold\" trial_id=201"), std::string::npos) << log;
+  EXPECT_NE(log.find("msg=\"gateway stopping\" trials=2"), std::string::npos) << log;  // 201 ran once
 }
 
 TEST(GatewayService, SigintShutsDownCleanlyWithoutSharedMemoryLeft) {
