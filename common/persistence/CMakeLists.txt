@@ -1,6 +1,7 @@
 # undertow::persistence: durable state directory (atomic write-temp/fsync/rename,
 # header with magic, version, length and CRC-32) and the typed records a campaign
-# needs to resume (trial results, learned patterns, learning progress, signatures).
+# needs to resume (trial results, learned patterns, learning progress, learner
+# checkpoints, campaign records, signatures), FNV-1a digests, state directory layout.
 # Plain C++17 + Eigen, no DDS. Uses only the TrialResult struct of the gateway
 # (header), not the gateway library (which would pull MuJoCo).
 add_library(undertow_persistence
@@ -8,6 +9,8 @@ add_library(undertow_persistence
   src/state_store.cpp
   src/binary_codec.cpp
   src/records.cpp
+  src/digest.cpp
+  src/state_dir.cpp
 )
 add_library(undertow::persistence ALIAS undertow_persistence)
 target_include_directories(undertow_persistence PUBLIC

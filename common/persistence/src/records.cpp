@@ -19,6 +19,8 @@ constexpr std::uint32_t kTrialTag = tag("TRES");
 constexpr std::uint32_t kPatternTag = tag("LPAT");
 constexpr std::uint32_t kProgressTag = tag("LPRG");
 constexpr std::uint32_t kSignatureTag = tag("DSIG");
+constexpr std::uint32_t kCheckpointTag = tag("LCKP");
+constexpr std::uint32_t kCampaignTag = tag("CREC");
 constexpr std::uint32_t kRecordVersion = 1;
 
 void header(BinaryWriter& out, std::uint32_t record_tag) {
@@ -303,6 +305,93 @@ DynamicsSignature decodeDynamicsSignature(const Bytes& payload) {
   return s;
 }
 
+Bytes encodeLearnerCheckpoint(const LearnerCheckpoint& c) {
+  if (c.motion_id.empty()) throw std::invalid_argument("encodeLearnerCheckpoint: empty motion_id");
+  if (c.rms_mm.size() != c.trial_wall_s.size() || c.trials < static_cast<int>(c.rms_mm.size()) ||
+      c.clamped_feedforward_samples < 0 || c.pattern_terms < 0 || c.retries < 0) {
+    std::ostringstream os;
+    os << "encodeLearnerCheckpoint(" << c.motion_id << "): inconsistent (" << c.rms_mm.size() << " rms, "
+       << c.trial_wall_s.size() << " wall times, " << c.trials << " trials, terms " << c.pattern_terms
+       << ", retries " << c.retries << ")";
+    throw std::invalid_argument(os.str());
+  }
+  BinaryWriter out;
+  header(out, kCheckpointTag);
+  out.str(c.motion_id);
+  out.u64(c.fingerprint);
+  out.matrix(c.u_ff);
+  encodeTimeScale(out, c.pattern.scale);
+  out.f64(c.pattern.period);
+  out.matrix(c.pattern.u);
+  out.doubles(c.rms_mm);
+  out.doubles(c.trial_wall_s);
+  out.i32(c.trials);
+  out.i32(c.clamped_feedforward_samples);
+  out.u32(c.converged ? 1u : 0u);
+  out.str(c.failure);
+  out.matrix(c.pattern_sum);
+  out.i32(c.pattern_terms);
+  out.i32(c.retries);
+  return out.take();
+}
+
+LearnerCheckpoint decodeLearnerCheckpoint(const Bytes& payload) {
+  BinaryReader in(payload);
+  expectHeader(in, kCheckpointTag, "learner checkpoint");
+  LearnerCheckpoint c;
+  c.motion_id = in.str("motion_id");
+  c.fingerprint = in.u64("fingerprint");
+  c.u_ff = in.matrix("u_ff");
+  c.pattern.scale = decodeTimeScale(in);
+  c.pattern.period = in.f64("pattern.period");
+  c.pattern.u = in.matrix("pattern.u");
+  c.rms_mm = in.doubles("rms_mm");
+  c.trial_wall_s = in.doubles("trial_wall_s");
+  c.trials = in.i32("trials");
+  c.clamped_feedforward_samples = in.i32("clamped_feedforward_samples");
+  const std::uint32_t converged = in.u32("converged");
+  c.failure = in.str("failure");
+  c.pattern_sum = in.matrix("pattern_sum");
+  c.pattern_terms = in.i32("pattern_terms");
+  c.retries = in.i32("retries");
+  in.expectEnd("learner checkpoint");
+  if (converged > 1) throw DecodeError("decode: learner checkpoint 'converged' is neither 0 nor 1");
+  c.converged = converged == 1;
+  if (c.motion_id.empty() || c.rms_mm.size() != c.trial_wall_s.size() ||
+      c.trials < static_cast<int>(c.rms_mm.size()) || c.clamped_feedforward_samples < 0 || c.pattern_terms < 0 ||
+      c.retries < 0)
+    throw DecodeError("decode: learner checkpoint inconsistent (motion id / curve sizes / counts)");
+  if (c.pattern_terms > 0 && (c.pattern_sum.rows() != c.pattern.u.rows() || c.pattern_sum.cols() != c.pattern.u.cols()))
+    throw DecodeError("decode: learner checkpoint pattern_sum and pattern.u differ in size");
+  if (c.u_ff.rows() != c.pattern.u.rows() || c.u_ff.cols() < c.pattern.u.cols())
+    throw DecodeError("decode: learner checkpoint u_ff smaller than its pattern");
+  return c;
+}
+
+Bytes encodeCampaignRecord(const CampaignRecord& r) {
+  if (r.campaign_id == 0) throw std::invalid_argument("encodeCampaignRecord: campaign_id 0");
+  BinaryWriter out;
+  header(out, kCampaignTag);
+  out.u64(r.campaign_id);
+  out.u64(r.fingerprint);
+  out.u64(static_cast<std::uint64_t>(r.start_unix_ns));
+  out.str(r.stage);
+  return out.take();
+}
+
+CampaignRecord decodeCampaignRecord(const Bytes& payload) {
+  BinaryReader in(payload);
+  expectHeader(in, kCampaignTag, "campaign record");
+  CampaignRecord r;
+  r.campaign_id = in.u64("campaign_id");
+  r.fingerprint = in.u64("fingerprint");
+  r.start_unix_ns = static_cast<std::int64_t>(in.u64("start_unix_ns"));
+  r.stage = in.str("stage");
+  in.expectEnd("campaign record");
+  if (r.campaign_id == 0) throw DecodeError("decode: campaign record with campaign_id 0");
+  return r;
+}
+
 void save(const StateStore& store, const std::string& key, const gateway::TrialResult& result) {
   store.write(key, encodeTrialResult(result));
 }
@@ -314,6 +403,12 @@ void save(const StateStore& store, const std::string& key, const LearningProgres
 }
 void save(const StateStore& store, const std::string& key, const DynamicsSignature& signature) {
   store.write(key, encodeDynamicsSignature(signature));
+}
+void save(const StateStore& store, const std::string& key, const LearnerCheckpoint& checkpoint) {
+  store.write(key, encodeLearnerCheckpoint(checkpoint));
+}
+void save(const StateStore& store, const std::string& key, const CampaignRecord& record) {
+  store.write(key, encodeCampaignRecord(record));
 }
 
 gateway::TrialResult loadTrialResult(const StateStore& store, const std::string& key) {
@@ -327,6 +422,12 @@ LearningProgress loadLearningProgress(const StateStore& store, const std::string
 }
 DynamicsSignature loadDynamicsSignature(const StateStore& store, const std::string& key) {
   return decodeFromStore(store, key, decodeDynamicsSignature);
+}
+LearnerCheckpoint loadLearnerCheckpoint(const StateStore& store, const std::string& key) {
+  return decodeFromStore(store, key, decodeLearnerCheckpoint);
+}
+CampaignRecord loadCampaignRecord(const StateStore& store, const std::string& key) {
+  return decodeFromStore(store, key, decodeCampaignRecord);
 }
 
 }  // namespace undertow::persistence

@@ -14,6 +14,7 @@
 // load throws StateError (missing or damaged file: the store's message naming
 // the file) or DecodeError prefixed with the file path.
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,37 @@ struct LearningProgress {
   double period_s = 0.0;             ///< sample period of the feedforward [s]
   /// The feedforward current [A] for the next iteration, joints x samples.
   Eigen::MatrixXd feedforward;
+};
+
+/// Everything a campaign::MotionLearner needs to continue exactly where it
+/// stopped (MotionLearner::checkpoint()/restore()): the ILC state after
+/// `rms_mm.size()` completed iterations. Units as in campaign::LearningOutcome.
+struct LearnerCheckpoint {
+  std::string motion_id;            ///< e.g. "r1" (non-empty)
+  /// MotionLearner::fingerprint() of the learner that wrote it: restore()
+  /// refuses a checkpoint of another motion/configuration.
+  std::uint64_t fingerprint = 0;
+  Eigen::MatrixXd u_ff;             ///< feedforward of the next trial [A], joints x trial samples (dwell included)
+  LearnedPattern pattern;           ///< the pattern so far (scale, period [s], u [A] in motion time)
+  std::vector<double> rms_mm;       ///< (18) of each completed trial [mm]
+  std::vector<double> trial_wall_s; ///< wall time of each completed trial [s] (same size as rms_mm)
+  int trials = 0;                   ///< trials executed, failed ones included (>= rms_mm.size())
+  int clamped_feedforward_samples = 0;
+  bool converged = false;
+  std::string failure;              ///< non-empty: learning stopped on a failed trial
+  Eigen::MatrixXd pattern_sum;      ///< running sum of the averaged feedforwards [A] (empty before averaging)
+  int pattern_terms = 0;            ///< terms in pattern_sum (>= 0)
+  int retries = 0;                  ///< failed attempts of the current iteration (>= 0)
+};
+
+/// The campaign a service's state belongs to (learning, synthesis, supervisor).
+struct CampaignRecord {
+  std::uint64_t campaign_id = 0;    ///< the CAMPAIGN_START command_id (non-zero)
+  /// Fingerprint of the campaign configuration (campaign::campaignFingerprint):
+  /// state of another configuration is never resumed.
+  std::uint64_t fingerprint = 0;
+  std::int64_t start_unix_ns = 0;   ///< when the campaign started [ns since the Unix epoch, system clock]
+  std::string stage;                ///< last stage reached, free text (e.g. "learning", "execute")
 };
 
 /// Time scale: u32 kind (0 uniform, 1 polynomial, 2 sampled), then for uniform
@@ -65,14 +97,27 @@ LearningProgress decodeLearningProgress(const Bytes& payload);
 Bytes encodeDynamicsSignature(const DynamicsSignature& signature);
 DynamicsSignature decodeDynamicsSignature(const Bytes& payload);
 
+/// Throws std::invalid_argument for an inconsistent checkpoint (empty motion
+/// id, rms_mm/trial_wall_s sizes differ, trials < rms_mm.size(), negative counts).
+Bytes encodeLearnerCheckpoint(const LearnerCheckpoint& checkpoint);
+LearnerCheckpoint decodeLearnerCheckpoint(const Bytes& payload);
+
+/// Throws std::invalid_argument for campaign_id 0.
+Bytes encodeCampaignRecord(const CampaignRecord& record);
+CampaignRecord decodeCampaignRecord(const Bytes& payload);
+
 void save(const StateStore& store, const std::string& key, const gateway::TrialResult& result);
 void save(const StateStore& store, const std::string& key, const LearnedPattern& pattern);
 void save(const StateStore& store, const std::string& key, const LearningProgress& progress);
 void save(const StateStore& store, const std::string& key, const DynamicsSignature& signature);
+void save(const StateStore& store, const std::string& key, const LearnerCheckpoint& checkpoint);
+void save(const StateStore& store, const std::string& key, const CampaignRecord& record);
 
 gateway::TrialResult loadTrialResult(const StateStore& store, const std::string& key);
 LearnedPattern loadLearnedPattern(const StateStore& store, const std::string& key);
 LearningProgress loadLearningProgress(const StateStore& store, const std::string& key);
 DynamicsSignature loadDynamicsSignature(const StateStore& store, const std::string& key);
+LearnerCheckpoint loadLearnerCheckpoint(const StateStore& store, const std::string& key);
+CampaignRecord loadCampaignRecord(const StateStore& store, const std::string& key);
 
 }  // namespace undertow::persistence
