@@ -5,6 +5,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "undertow/persistence/digest.hpp"
+
 namespace undertow::campaign {
 
 std::vector<BasicMotion> paperBasicMotions() {
@@ -51,6 +53,62 @@ MotionLearner::MotionLearner(const JointPath& base, const YawPitchPitchArm& arm,
   outcome_.pattern.scale = motion_.scale;
   outcome_.pattern.period = trial.period_s;
   outcome_.pattern.u = request_.u_ff.middleCols(dwell_, m);
+
+  persistence::Fnv1a64 h;
+  h.str(motion_.id).u64(persistence::digest(request_));
+  h.i64(learning_.iterations).f64(learning_.tolerance_mm).i64(learning_.max_retries).f64(learning_.dwell_s);
+  h.i64(learning_.average_last).vector(learning_.gains.phi).vector(learning_.gains.gamma);
+  h.i64(learning_.gains.shift).f64(learning_.gains.q_cutoff_hz).i64(learning_.gains.q_order);
+  h.vector(arm_.geometry().base).f64(arm_.geometry().l1).f64(arm_.geometry().l2).f64(arm_.geometry().l3);
+  fingerprint_ = h.value();
+}
+
+persistence::LearnerCheckpoint MotionLearner::checkpoint() const {
+  persistence::LearnerCheckpoint c;
+  c.motion_id = motion_.id;
+  c.fingerprint = fingerprint_;
+  c.u_ff = request_.u_ff;
+  c.pattern = outcome_.pattern;
+  c.rms_mm = outcome_.rms_mm;
+  c.trial_wall_s = outcome_.trial_wall_s;
+  c.trials = outcome_.trials;
+  c.clamped_feedforward_samples = outcome_.clamped_feedforward_samples;
+  c.converged = outcome_.converged;
+  c.failure = outcome_.failure;
+  c.pattern_sum = pattern_sum_;
+  c.pattern_terms = pattern_terms_;
+  c.retries = retries_;
+  return c;
+}
+
+void MotionLearner::restore(const persistence::LearnerCheckpoint& c) {
+  const auto refuse = [&](const std::string& what) {
+    throw std::invalid_argument("MotionLearner(" + motion_.id + ")::restore: " + what);
+  };
+  if (c.motion_id != motion_.id) refuse("checkpoint is of motion '" + c.motion_id + "'");
+  if (c.fingerprint != fingerprint_) refuse("checkpoint was taken with another configuration (fingerprint differs)");
+  if (c.u_ff.rows() != request_.u_ff.rows() || c.u_ff.cols() != request_.u_ff.cols())
+    refuse("u_ff is " + std::to_string(c.u_ff.rows()) + "x" + std::to_string(c.u_ff.cols()) + ", expected " +
+           std::to_string(request_.u_ff.rows()) + "x" + std::to_string(request_.u_ff.cols()));
+  if (c.pattern.u.rows() != outcome_.pattern.u.rows() || c.pattern.u.cols() != outcome_.pattern.u.cols())
+    refuse("pattern size differs");
+  if (c.pattern_terms > 0 && (c.pattern_sum.rows() != c.pattern.u.rows() || c.pattern_sum.cols() != c.pattern.u.cols()))
+    refuse("pattern_sum size differs");
+  if (c.rms_mm.size() != c.trial_wall_s.size() || c.rms_mm.size() > static_cast<std::size_t>(learning_.iterations) ||
+      c.trials < static_cast<int>(c.rms_mm.size()) || c.retries < 0 || c.retries > learning_.max_retries + 1 ||
+      c.pattern_terms < 0)
+    refuse("counts inconsistent with the learning settings");
+  request_.u_ff = c.u_ff;
+  outcome_.pattern = c.pattern;
+  outcome_.rms_mm = c.rms_mm;
+  outcome_.trial_wall_s = c.trial_wall_s;
+  outcome_.trials = c.trials;
+  outcome_.clamped_feedforward_samples = c.clamped_feedforward_samples;
+  outcome_.converged = c.converged;
+  outcome_.failure = c.failure;
+  pattern_sum_ = c.pattern_sum;
+  pattern_terms_ = c.pattern_terms;
+  retries_ = c.retries;
 }
 
 bool MotionLearner::done() const {

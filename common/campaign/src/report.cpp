@@ -1,5 +1,8 @@
 #include "undertow/campaign/report.hpp"
 
+#include "undertow/campaign/journal.hpp"
+#include "undertow/persistence/digest.hpp"
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -114,6 +117,12 @@ void writeReport(const CampaignReport& r, const CampaignSettings& settings, cons
     f << "  \"ilc_rms_mm\": {";
     for (std::size_t i = 0; i < r.learning.size(); ++i) {
       f << (i ? ", " : "") << str(r.learning[i].motion_id) << ": " << list(r.learning[i].rms_mm);
+    }
+    f << "},\n";
+    f << "  \"pattern_digest\": {";
+    for (std::size_t i = 0; i < r.learning.size(); ++i) {
+      f << (i ? ", " : "") << str(r.learning[i].motion_id) << ": "
+        << str(persistence::hex64(patternDigest(r.learning[i].pattern)));
     }
     f << "},\n";
     f << "  \"tracking_rms_mm\": {\"ff_fb\": " << (ff ? num(ff->rms_mm) : "null")

@@ -20,6 +20,7 @@
 // clamped silently: the learner clamps it to the limits, counts the clamped
 // samples in the outcome, and says so in its log line.
 
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -34,6 +35,7 @@
 #include "undertow/math/resampling.hpp"
 #include "undertow/math/signature.hpp"
 #include "undertow/math/time_scale.hpp"
+#include "undertow/persistence/records.hpp"
 
 namespace undertow::campaign {
 
@@ -99,6 +101,25 @@ class MotionLearner {
   const MotionReference& reference() const { return reference_; }
   /// Samples of rest before the motion inside each trial.
   int dwellSamples() const { return dwell_; }
+  const BasicMotion& motion() const { return motion_; }
+
+  /// FNV-1a-64 (persistence/digest.hpp) of what determines this learner's
+  /// sequence of requests given the trial results: the motion id, the first
+  /// request (references, limits, gains, period) and the learning settings.
+  /// Two learners with one fingerprint, fed the same results, issue the same
+  /// requests.
+  std::uint64_t fingerprint() const { return fingerprint_; }
+
+  /// The complete learner state (feedforward of the next trial, outcome so
+  /// far, running pattern average, retry count). A learner constructed with
+  /// the same arguments and restore()d from it continues bit for bit as this
+  /// one would: the same requests, the same outcome.
+  persistence::LearnerCheckpoint checkpoint() const;
+  /// Replaces this learner's state by `checkpoint`. Throws
+  /// std::invalid_argument (naming the motion and what differs) and leaves
+  /// the learner unchanged if it was taken from another motion or
+  /// configuration (fingerprint), or its sizes do not fit this learner.
+  void restore(const persistence::LearnerCheckpoint& checkpoint);
 
  private:
   YawPitchPitchArm arm_;  // a copy: cheap, and no lifetime tie to the caller
@@ -112,6 +133,7 @@ class MotionLearner {
   Eigen::MatrixXd pattern_sum_;  // sum of the last feedforwards (motion samples)
   int pattern_terms_ = 0;
   int retries_ = 0;
+  std::uint64_t fingerprint_ = 0;
 };
 
 /// Progress of a campaign step, for logs and progress displays.

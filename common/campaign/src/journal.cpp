@@ -1,0 +1,174 @@
+#include "undertow/campaign/journal.hpp"
+
+#include <stdexcept>
+
+#include "undertow/persistence/digest.hpp"
+
+namespace undertow::campaign {
+namespace {
+
+namespace up = persistence;
+const char* const kCampaignKey = "campaign";
+const char* const kSignatureKey = "signature";
+
+std::string motionKey(std::size_t motion_index, const char* what) {
+  return "m" + std::to_string(motion_index + 1) + "-" + what;
+}
+
+}  // namespace
+
+std::uint64_t campaignFingerprint(const CampaignSettings& s) {
+  up::Fnv1a64 h;
+  h.f64(s.arm.l1).f64(s.arm.l2).f64(s.arm.l3).vector(s.arm.base).u64(s.arm.elbow_up ? 1 : 0);
+  const JointPath base = makeBasePath(s);
+  h.f64(base.grid.dt).i64(base.grid.samples).matrix(base.q).matrix(base.qd).matrix(base.qdd);
+  h.u64(s.motions.size());
+  for (const auto& m : s.motions) {
+    h.str(m.id).str(m.scale.describe()).i64(static_cast<int>(m.scale.kind()));
+    if (m.scale.kind() != TimeScale::Kind::Sampled)
+      for (double c : m.scale.polynomialCoefficients()) h.f64(c);
+  }
+  const TrialSettings& t = s.trial;
+  h.f64(t.period_s).vector(t.kp).vector(t.kd).vector(t.u_min).vector(t.u_max).vector(t.q_min).vector(t.q_max);
+  h.vector(t.qd_max).u64(static_cast<std::uint64_t>(t.policy));
+  const LearningSettings& l = s.learning;
+  h.i64(l.iterations).f64(l.tolerance_mm).i64(l.max_retries).f64(l.dwell_s).i64(l.average_last);
+  h.vector(l.gains.phi).vector(l.gains.gamma).i64(l.gains.shift).f64(l.gains.q_cutoff_hz).i64(l.gains.q_order);
+  const PlannerLimits& p = s.planner_limits;
+  h.vector(p.u_min).vector(p.u_max).f64(p.lambda_min).f64(p.lambda_max);
+  h.u64(p.joint_velocity_max ? 1 : 0);
+  if (p.joint_velocity_max) h.vector(*p.joint_velocity_max);
+  h.str(s.solver).f64(s.max_condition);
+  return h.value();
+}
+
+std::uint64_t patternDigest(const LearnedPattern& pattern) { return up::digest(pattern.u); }
+
+CampaignJournal::CampaignJournal(const std::string& directory, DamageFn on_damage)
+    : store_(directory), on_damage_(std::move(on_damage)) {
+  removed_temp_ = store_.removeLeftoverTempFiles();
+  damaged_ = store_.verifyAll();
+  for (const auto& d : damaged_) reportDamage(d.key, d.status, d.message);
+}
+
+void CampaignJournal::reportDamage(const std::string& key, up::ReadStatus status, const std::string& message) const {
+  if (on_damage_) on_damage_(key, status, message);
+}
+
+std::optional<up::CampaignRecord> CampaignJournal::campaign(std::uint64_t fingerprint, std::string* why) const {
+  const up::ReadResult r = store_.read(kCampaignKey);
+  if (r.status == up::ReadStatus::Missing) {
+    if (why) *why = "no campaign record in " + store_.directory();
+    return std::nullopt;
+  }
+  if (!r.ok()) {
+    if (why) *why = r.message;
+    return std::nullopt;
+  }
+  up::CampaignRecord record;
+  try {
+    record = up::decodeCampaignRecord(r.payload);
+  } catch (const up::DecodeError& e) {
+    if (why) *why = "state file " + store_.pathOf(kCampaignKey) + ": " + e.what();
+    return std::nullopt;
+  }
+  if (record.fingerprint != fingerprint) {
+    if (why) *why = "state file " + store_.pathOf(kCampaignKey) + " is of another campaign configuration (fingerprint " +
+                    up::hex64(record.fingerprint) + ", this configuration " + up::hex64(fingerprint) + ")";
+    return std::nullopt;
+  }
+  return record;
+}
+
+void CampaignJournal::clear() {
+  for (const auto& key : store_.list()) store_.remove(key);
+}
+
+void CampaignJournal::begin(const up::CampaignRecord& record) {
+  clear();
+  up::save(store_, kCampaignKey, record);
+}
+
+void CampaignJournal::update(const up::CampaignRecord& record) { up::save(store_, kCampaignKey, record); }
+
+void CampaignJournal::saveLearner(std::size_t motion_index, const MotionLearner& learner) const {
+  if (learner.done()) up::save(store_, motionKey(motion_index, "pattern"), learner.outcome().pattern);
+  up::save(store_, motionKey(motion_index, "checkpoint"), learner.checkpoint());
+}
+
+CampaignJournal::Restore CampaignJournal::restoreLearner(std::size_t motion_index, MotionLearner& learner,
+                                                         std::string* message) const {
+  const std::string key = motionKey(motion_index, "checkpoint");
+  const up::ReadResult r = store_.read(key);
+  if (r.status == up::ReadStatus::Missing) return Restore::Missing;
+  std::string why;
+  up::ReadStatus status = r.status;
+  if (r.ok()) {
+    try {
+      learner.restore(up::decodeLearnerCheckpoint(r.payload));
+      return Restore::Restored;
+    } catch (const std::exception& e) {  // DecodeError or MotionLearner::restore's refusal
+      why = "state file " + store_.pathOf(key) + ": " + e.what();
+      status = up::ReadStatus::Ok;
+    }
+  } else {
+    why = r.message;
+  }
+  reportDamage(key, status, why);
+  store_.remove(key);
+  if (message) *message = why;
+  return Restore::Damaged;
+}
+
+std::string CampaignJournal::learningTrialPrefix(std::size_t motion_index) { return motionKey(motion_index, "trial"); }
+
+void CampaignJournal::saveSignature(const DynamicsSignature& signature) const {
+  up::save(store_, kSignatureKey, signature);
+}
+
+std::optional<DynamicsSignature> CampaignJournal::loadSignature() const {
+  const up::ReadResult r = store_.read(kSignatureKey);
+  if (r.status == up::ReadStatus::Missing) return std::nullopt;
+  if (!r.ok()) {
+    reportDamage(kSignatureKey, r.status, r.message);
+    return std::nullopt;
+  }
+  try {
+    return up::decodeDynamicsSignature(r.payload);
+  } catch (const up::DecodeError& e) {
+    reportDamage(kSignatureKey, up::ReadStatus::Ok, "state file " + store_.pathOf(kSignatureKey) + ": " + e.what());
+    return std::nullopt;
+  }
+}
+
+JournalingExecutor::JournalingExecutor(TrialExecutor& inner, const up::StateStore* store, std::string prefix,
+                                       CampaignJournal::DamageFn on_damage)
+    : inner_(inner), store_(store), prefix_(std::move(prefix)), on_damage_(std::move(on_damage)) {}
+
+gateway::TrialResult JournalingExecutor::execute(const gateway::TrialRequest& request) {
+  last_replayed_ = false;
+  if (store_ == nullptr) return inner_.execute(request);
+  const std::string key = prefix_ + "-" + up::hex64(up::digest(request));
+  const up::ReadResult r = store_->read(key);
+  if (r.ok()) {
+    try {
+      gateway::TrialResult result = up::decodeTrialResult(r.payload);
+      if (result.status == gateway::TrialStatus::Completed && result.q.cols() == request.q_ref.cols() &&
+          result.q.rows() == request.q_ref.rows()) {
+        last_replayed_ = true;
+        ++replayed_;
+        return result;
+      }
+      if (on_damage_) on_damage_(key, up::ReadStatus::Ok, "state file " + store_->pathOf(key) + ": does not fit its request");
+    } catch (const up::DecodeError& e) {
+      if (on_damage_) on_damage_(key, up::ReadStatus::Ok, "state file " + store_->pathOf(key) + ": " + e.what());
+    }
+  } else if (r.status != up::ReadStatus::Missing && on_damage_) {
+    on_damage_(key, r.status, r.message);
+  }
+  gateway::TrialResult result = inner_.execute(request);
+  if (result.status == gateway::TrialStatus::Completed) up::save(*store_, key, result);
+  return result;
+}
+
+}  // namespace undertow::campaign
