@@ -12,6 +12,10 @@ supervisor_service:
   campaign_timeout_s: 600
   out_dir: out                              # report.json + CSVs (relative to the working directory)
   truth: true                               # model-based T* from the simulated plant (comparison only)
+  state_dir: ""                             # durable state root ("" = none); the service uses <root>/supervisor;
+                                            # env UNDERTOW_STATE_DIR (undertow_launch --state-dir) overrides;
+                                            # relative = to the working directory
+  start_resend_s: 0.25                      # re-send START (same id) at most this often while learning is idle [s]
 # Prometheus exporter (services/metrics/include/undertow/service_metrics/service_metrics.hpp;
 # port plan in deploy/prometheus/README.md). Env UNDERTOW_METRICS_PORT_BASE=B
 # (undertow_launch --metrics-port-base B) overrides the port (B + 4; 0 = ephemeral).

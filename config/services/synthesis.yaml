@@ -8,6 +8,9 @@ dds:
 synthesis_service:
   campaign_config: ../campaign/paper.yaml   # path, motions, limits (shared by every service)
   path_id: paper
+  state_dir: ""                             # durable state root ("" = none); the service uses <root>/synthesis;
+                                            # env UNDERTOW_STATE_DIR (undertow_launch --state-dir) overrides;
+                                            # relative = to the working directory
 # Prometheus exporter (services/metrics/include/undertow/service_metrics/service_metrics.hpp;
 # port plan in deploy/prometheus/README.md). Env UNDERTOW_METRICS_PORT_BASE=B
 # (undertow_launch --metrics-port-base B) overrides the port (B + 2; 0 = ephemeral).

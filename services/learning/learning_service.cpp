@@ -2,29 +2,59 @@
 // campaign config by PD-type ILC (campaign::MotionLearner), running each trial
 // on the gateway over DDS (DdsTrialExecutor), and publishes each learned
 // pattern with its learning curve (ut/learned_pattern, latched, key motion_id).
-// CAMPAIGN_STOP / CAMPAIGN_ESTOP stop between trials; a new CAMPAIGN_START
-// (a restarted supervisor) stops the running campaign and starts over.
+//
+// Campaign commands (ut/campaign_command is volatile: a restarted service
+// does not see old commands, the supervisor re-sends):
+//   - START with the campaign id being learned: ignored (a re-send);
+//   - START with the id of a persisted or earlier campaign of this process:
+//     resumed where it stopped (completed motions are republished, the current
+//     one continues from its checkpoint); a campaign already learned is only
+//     republished;
+//   - START with another id: a new campaign (the old state is cleared);
+//   - STOP / E-STOP: stop between trials (the state is kept, marked stopped:
+//     a later START with the same id resumes).
+// A service restarted after a crash in the middle of a persisted campaign
+// (record stage "learning": neither stopped nor finished) continues it at
+// once, without waiting for the supervisor's re-sent START (which it then
+// ignores): commands are volatile and the first re-sends can be lost while
+// the new participant is being discovered.
+//
+// Durable state (campaign::CampaignJournal, journal.hpp) in
+// <root>/learning, root = env UNDERTOW_STATE_DIR (undertow_launch
+// --state-dir) or learning_service.state_dir ("" = none, the default): the
+// campaign record, every completed trial's result (before the learner
+// absorbs it), the learner checkpoint after every trial, every finished
+// pattern. At start-up leftover temporary files are removed and every file
+// verified; a damaged file is logged (level error, file and status) and never
+// loaded (journal.hpp says what is started over). A persisted campaign's
+// learned patterns are republished at start-up. Heartbeat detail: "idle"
+// (waiting for a START; also after a campaign), "learning <motion>".
 //
 //   in : ut/campaign_command, ut/trial_result
 //   out: ut/trial_request, ut/learned_pattern
-// Config: learning_service.{campaign_config, trial_timeout_ms}; metrics: (service_metrics.hpp).
-// Metrics: learning iteration and latest RMS error per motion, RMS per motion
-// and iteration (iterations 1..learning.iterations, all created at start-up),
-// time per trial (request sent -> result received).
+// Config: learning_service.{campaign_config, trial_timeout_ms, state_dir};
+// metrics: (service_metrics.hpp). Metrics: learning iteration and latest RMS
+// error per motion, RMS per motion and iteration (iterations
+// 1..learning.iterations, all created at start-up), time per trial (request
+// sent -> result received).
 
 #include <cmath>
+#include <memory>
 
+#include "undertow/campaign/journal.hpp"
 #include "undertow/dds_runtime/campaign_conversions.hpp"
 #include "undertow/dds_runtime/conversions.hpp"
 #include "undertow/dds_runtime/dds_trial_executor.hpp"
 #include "undertow/dds_runtime/heartbeat.hpp"
 #include "undertow/dds_runtime/service.hpp"
 #include "undertow/dds_runtime/topics.hpp"
+#include "undertow/persistence/state_dir.hpp"
 #include "undertow/service_metrics/service_metrics.hpp"
 
 namespace ud = undertow::dds;
 namespace idl = undertow::idl;
 namespace campaign = undertow::campaign;
+namespace up = undertow::persistence;
 namespace cat = undertow::metrics::catalog;
 using namespace std::chrono_literals;
 
@@ -32,19 +62,34 @@ namespace {
 
 int serve(ud::ServiceContext& ctx) {
   const undertow::config::Node svc = ctx.config.child("learning_service");
-  svc.rejectUnknownKeys({"campaign_config", "trial_timeout_ms"});
+  svc.rejectUnknownKeys({"campaign_config", "trial_timeout_ms", "state_dir"});
   const auto settings = ud::loadCampaignSettings(svc);
   ud::DdsTrialExecutorOptions exec_options;
   exec_options.result_timeout = std::chrono::milliseconds(svc.get<int>("trial_timeout_ms", 30000));
+  const std::string state_dir =
+      up::serviceStateDirectory(svc.get<std::string>("state_dir", ""), std::getenv("UNDERTOW_STATE_DIR"), ctx.info.name);
   const undertow::JointPath base = campaign::makeBasePath(settings);
   const undertow::YawPitchPitchArm arm(settings.arm);
+  const std::uint64_t fingerprint = campaign::campaignFingerprint(settings);
+  const std::size_t motions = settings.motions.size();
+
+  const campaign::CampaignJournal::DamageFn on_damage = [&ctx](const std::string& key, up::ReadStatus status,
+                                                               const std::string& message) {
+    ctx.log.error("damaged state file not loaded", {{"key", key}, {"status", up::toString(status)}, {"error", message}});
+  };
+  std::unique_ptr<campaign::CampaignJournal> journal;
+  if (!state_dir.empty()) {
+    journal = std::make_unique<campaign::CampaignJournal>(state_dir, on_damage);
+    ctx.log.info("state directory", {{"dir", state_dir}, {"temp_files_removed", journal->removedTempFiles()},
+                                     {"damaged_files", journal->damagedAtStartup().size()}});
+  }
 
   ud::Runtime rt(ctx.runtimeOptions());
   undertow::service_metrics::ServiceMetrics metrics(ctx, rt);
   auto& reg = metrics.registry();
   std::vector<undertow::metrics::Gauge> m_iteration, m_rms;
   std::vector<std::vector<undertow::metrics::Gauge>> m_iteration_rms;
-  for (std::size_t i = 0; i < settings.motions.size(); ++i) {
+  for (std::size_t i = 0; i < motions; ++i) {
     const std::string motion = std::to_string(i + 1);
     m_iteration.push_back(reg.gauge(cat::learningIteration(), {{cat::kLabelMotion, motion}}));
     m_rms.push_back(reg.gauge(cat::learningRmsError(), {{cat::kLabelMotion, motion}}));
@@ -60,14 +105,83 @@ int serve(ud::ServiceContext& ctx) {
                                                       [](const idl::LearnedPattern& p) { return ud::check(p); });
   ud::DdsTrialExecutor executor(rt, exec_options);
   ud::HeartbeatPublisher heartbeat(rt, ctx.info.name, std::chrono::milliseconds(ctx.dds.heartbeat_period_ms));
-  heartbeat.setState(idl::HEALTH_OK, "idle");
 
-  // A STOP/E-STOP ends the running campaign; a new START (e.g. from a
-  // restarted supervisor) ends it too and is run next.
+  // The campaign this process knows (persisted or run here) and its learners.
+  unsigned long long campaign_id = 0;
+  std::vector<std::unique_ptr<campaign::MotionLearner>> learners;
+  auto freshLearners = [&]() {
+    learners.clear();
+    for (const auto& motion : settings.motions)
+      learners.push_back(std::make_unique<campaign::MotionLearner>(base, arm, motion, settings.trial, settings.learning));
+  };
+  auto publish = [&](std::size_t i) {
+    const campaign::MotionLearner& learner = *learners[i];
+    idl::LearnedPattern sample =
+        ud::toIdl(learner.outcome(), settings.motions[i], static_cast<unsigned long>(i + 1), campaign_id, base.grid);
+    std::string why;
+    if (!patterns.write(sample, &why)) ctx.log.error("cannot publish pattern", {{"motion", learner.motion().id}, {"error", why}});
+    ctx.log.info("pattern published", {{"motion", learner.motion().id}, {"campaign", campaign_id},
+                                       {"trials", learner.outcome().trials}, {"failure", learner.outcome().failure}});
+  };
+  auto setStage = [&](const char* stage) {
+    if (!journal) return;
+    std::string why;
+    if (auto record = journal->campaign(fingerprint, &why); record && record->campaign_id == campaign_id) {
+      record->stage = stage;
+      journal->update(*record);
+    }
+  };
+  auto republishDone = [&]() {
+    for (std::size_t i = 0; i < learners.size(); ++i) {
+      if (!learners[i]->done()) break;
+      publish(i);
+    }
+  };
+
+  if (journal) {
+    std::string why;
+    if (auto record = journal->campaign(fingerprint, &why)) {
+      campaign_id = record->campaign_id;
+      freshLearners();
+      int restored = 0, damaged = 0;
+      for (std::size_t i = 0; i < motions; ++i) {
+        switch (journal->restoreLearner(i, *learners[i])) {
+          case campaign::CampaignJournal::Restore::Restored: ++restored; break;
+          case campaign::CampaignJournal::Restore::Damaged: ++damaged; break;
+          case campaign::CampaignJournal::Restore::Missing: break;
+        }
+      }
+      ctx.log.info("campaign state restored", {{"campaign", campaign_id}, {"motions_restored", restored},
+                                               {"motions_damaged", damaged}, {"dir", state_dir}});
+      republishDone();
+    } else if (journal->store().read("campaign").status != up::ReadStatus::Missing) {
+      ctx.log.error("campaign state not resumed", {{"reason", why}});
+    }
+  }
+  // Resume a campaign interrupted by a crash at once (see the header).
   std::optional<idl::CampaignCommand> pending;
+  if (journal && campaign_id != 0) {
+    std::string why;
+    const auto record = journal->campaign(fingerprint, &why);
+    if (record && record->stage == "learning") {
+      idl::CampaignCommand self;
+      self.command_id(campaign_id);
+      self.kind(idl::CAMPAIGN_START);
+      self.issuer("learning (persisted campaign)");
+      pending = self;
+    }
+  }
+  heartbeat.setState(idl::HEALTH_OK, pending ? "learning (resuming)" : "idle");
+
+  // Commands during a campaign: a re-sent START of this campaign is ignored;
+  // a STOP/E-STOP or another campaign's START ends it (the START runs next).
   auto stopRequested = [&]() {
     if (ctx.shutdown.requested()) return true;
     while (auto c = commands.take(0ms)) {
+      if (c->kind() == idl::CAMPAIGN_START && c->command_id() == campaign_id) {
+        ctx.log.debug("campaign start re-sent, already running", {{"campaign", campaign_id}, {"issuer", c->issuer()}});
+        continue;
+      }
       ctx.log.warn("campaign interrupted", {{"kind", static_cast<int>(c->kind())}, {"issuer", c->issuer()},
                                             {"command", c->command_id()}});
       if (c->kind() == idl::CAMPAIGN_START) pending = *c;
@@ -84,14 +198,37 @@ int serve(ud::ServiceContext& ctx) {
       cmd = commands.take(100ms);
     }
     if (!cmd || cmd->kind() != idl::CAMPAIGN_START) continue;
-    const unsigned long long campaign_id = cmd->command_id();
-    ctx.log.info("learning started", {{"campaign", campaign_id}, {"motions", settings.motions.size()},
-                                      {"iterations", settings.learning.iterations}});
+    const bool resume = cmd->command_id() == campaign_id && !learners.empty();
+    if (!resume) {
+      campaign_id = cmd->command_id();
+      freshLearners();
+      if (journal) {
+        up::CampaignRecord record;
+        record.campaign_id = campaign_id;
+        record.fingerprint = fingerprint;
+        record.start_unix_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                   std::chrono::system_clock::now().time_since_epoch()).count();
+        record.stage = "learning";
+        journal->begin(record);
+      }
+    }
+    // Motions already learned are skipped; a campaign whose learning failed
+    // stays failed (its failure pattern is republished).
+    std::size_t first = 0;
+    while (first < motions && learners[first]->done() && learners[first]->outcome().failure.empty()) ++first;
+    if (first < motions && !learners[first]->outcome().failure.empty()) first = motions;
+    ctx.log.info(resume ? "learning resumed" : "learning started",
+                 {{"campaign", campaign_id}, {"motions", motions}, {"iterations", settings.learning.iterations},
+                  {"motions_done", first},
+                  {"iteration", first < motions ? learners[first]->iteration() : 0}});
+    if (resume) republishDone();
     bool stopped = false;
-    for (std::size_t i = 0; i < settings.motions.size() && !stopped; ++i) {
+    for (std::size_t i = first; i < motions && !stopped; ++i) {
+      campaign::MotionLearner& learner = *learners[i];
       const campaign::BasicMotion& motion = settings.motions[i];
-      campaign::MotionLearner learner(base, arm, motion, settings.trial, settings.learning);
       executor.setLabel(static_cast<unsigned long>(i + 1), "ilc");
+      campaign::JournalingExecutor jexec(executor, journal ? &journal->store() : nullptr,
+                                         campaign::CampaignJournal::learningTrialPrefix(i), on_damage);
       heartbeat.setState(idl::HEALTH_OK, "learning " + motion.id);
       while (!learner.done()) {
         if (stopRequested()) {
@@ -99,9 +236,10 @@ int serve(ud::ServiceContext& ctx) {
           break;
         }
         const auto t0 = std::chrono::steady_clock::now();
-        const undertow::gateway::TrialResult result = executor.execute(learner.nextRequest());
+        const undertow::gateway::TrialResult result = jexec.execute(learner.nextRequest());
         m_trial_time.observe(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
         const bool ok = learner.absorb(result);
+        if (journal) journal->saveLearner(i, learner);
         const auto& o = learner.outcome();
         m_iteration[i].set(learner.iteration());
         if (!o.rms_mm.empty() && std::isfinite(o.rms_mm.back())) {
@@ -111,16 +249,16 @@ int serve(ud::ServiceContext& ctx) {
         }
         ctx.log.info("ilc trial", {{"motion", motion.id}, {"iteration", learner.iteration()},
                                    {"rms_mm", o.rms_mm.empty() ? 0.0 : o.rms_mm.back()}, {"ok", ok},
-                                   {"reason", result.reason}});
+                                   {"replayed", jexec.lastReplayed()}, {"reason", result.reason}});
       }
       if (stopped) break;
-      idl::LearnedPattern sample =
-          ud::toIdl(learner.outcome(), motion, static_cast<unsigned long>(i + 1), campaign_id, base.grid);
-      std::string why;
-      if (!patterns.write(sample, &why)) ctx.log.error("cannot publish pattern", {{"motion", motion.id}, {"error", why}});
-      ctx.log.info("pattern published", {{"motion", motion.id}, {"trials", learner.outcome().trials},
-                                         {"failure", learner.outcome().failure}});
+      publish(i);
       if (!learner.outcome().failure.empty()) break;
+    }
+    if (!stopped) {
+      setStage("learned");
+    } else if (!pending && !ctx.shutdown.requested()) {
+      setStage("stopped");  // a STOP/E-STOP: wait for a START to resume
     }
     heartbeat.setState(idl::HEALTH_OK, "idle");
   }

@@ -11,8 +11,26 @@
 // campaign continues); a service whose heartbeat says DEGRADED with
 // "error: ..." ends the campaign with that reason. SIGINT/SIGTERM: CAMPAIGN_STOP to the learner, then exit.
 // Publishes progress on ut/campaign_report (latched).
+// While waiting for the patterns it re-sends the campaign's START (same id,
+// at most once per start_resend_s, default 0.25 s) whenever the learning service's heartbeat
+// says "idle": a restarted learning service then resumes from its checkpoint
+// (commands are volatile; learning_service.cpp ignores a START of the
+// campaign it is running).
+//
+// Durable state (campaign::CampaignJournal) in <root>/supervisor, root = env
+// UNDERTOW_STATE_DIR (undertow_launch --state-dir) or supervisor_service.state_dir
+// ("" = none, the default): the campaign record (id, start time, stage) and
+// the results of the FF+FB / FB-only executions. A restarted supervisor with
+// an unfinished campaign of the same configuration resumes the SAME campaign
+// (same id, START re-sent, the latched patterns/signature/plan received
+// again, executions already done not run again) and measures campaign_wall_s
+// from the original start. The state is cleared once the report is written
+// or the campaign failed; a stop by SIGINT/SIGTERM keeps it (the next start
+// resumes). Damaged files are logged (file, status) and not loaded: a damaged
+// campaign record starts a new campaign, a damaged execution result re-runs
+// that execution.
 // Config: supervisor_service.{campaign_config, watch, startup_timeout_s,
-// campaign_timeout_s, out_dir, truth}; env UNDERTOW_OUT_DIR overrides out_dir;
+// campaign_timeout_s, out_dir, truth, state_dir, start_resend_s}; env UNDERTOW_OUT_DIR overrides out_dir;
 // metrics: (service_metrics.hpp).
 // Env UNDERTOW_LINGER_S=N (undertow_launch --linger N): after the campaign
 // (done or failed) keep running, heartbeat and metrics live, for N seconds
@@ -28,9 +46,12 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <sstream>
 
+#include "undertow/campaign/journal.hpp"
 #include "undertow/campaign/report.hpp"
+#include "undertow/persistence/state_dir.hpp"
 #include "undertow/dds_runtime/campaign_conversions.hpp"
 #include "undertow/dds_runtime/conversions.hpp"
 #include "undertow/dds_runtime/dds_trial_executor.hpp"
@@ -57,10 +78,13 @@ struct Options {
   double campaign_timeout_s = 600;
   std::string out_dir = "out";
   bool truth = true;
+  std::string state_dir;       ///< this service's state directory ("" = none)
+  double start_resend_s = 0.25; ///< minimum interval between re-sent STARTs [s]
 };
 
 Options readOptions(const undertow::config::Node& svc) {
-  svc.rejectUnknownKeys({"campaign_config", "watch", "startup_timeout_s", "campaign_timeout_s", "out_dir", "truth"});
+  svc.rejectUnknownKeys({"campaign_config", "watch", "startup_timeout_s", "campaign_timeout_s", "out_dir", "truth",
+                         "state_dir", "start_resend_s"});
   Options o;
   const auto w = svc.child("watch");
   for (std::size_t i = 0; i < w.size(); ++i) o.watch.push_back(w.at(i).as<std::string>());
@@ -69,6 +93,9 @@ Options readOptions(const undertow::config::Node& svc) {
   o.out_dir = svc.get<std::string>("out_dir", "out");
   if (const char* env = std::getenv("UNDERTOW_OUT_DIR"); env != nullptr && *env != '\0') o.out_dir = env;
   o.truth = svc.get<bool>("truth", true);
+  o.state_dir = undertow::persistence::serviceStateDirectory(svc.get<std::string>("state_dir", ""),
+                                                             std::getenv("UNDERTOW_STATE_DIR"), "supervisor");
+  if (svc.has("start_resend_s")) o.start_resend_s = svc.getPositive("start_resend_s");
   return o;
 }
 
@@ -126,9 +153,47 @@ class Supervisor {
     rt_.shutdown();
   }
 
+  static long long unixNs() {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+        .count();
+  }
+
+  /// Opens the journal; resumes its campaign or begins a new one.
+  void beginOrResume() {
+    const std::uint64_t fingerprint = campaign::campaignFingerprint(settings_);
+    if (!options_.state_dir.empty()) {
+      journal_ = std::make_unique<campaign::CampaignJournal>(
+          options_.state_dir, [this](const std::string& key, undertow::persistence::ReadStatus status, const std::string& message) {
+            ctx_.log.error("damaged state file not loaded",
+                           {{"key", key}, {"status", undertow::persistence::toString(status)}, {"error", message}});
+          });
+      ctx_.log.info("state directory", {{"dir", options_.state_dir}, {"temp_files_removed", journal_->removedTempFiles()},
+                                        {"damaged_files", journal_->damagedAtStartup().size()}});
+      std::string why;
+      if (auto record = journal_->campaign(fingerprint, &why)) {
+        record_ = *record;
+        campaign_id_ = record_.campaign_id;
+        ctx_.log.info("campaign resumed", {{"campaign", campaign_id_}, {"stage", record_.stage},
+                                           {"elapsed_s", static_cast<double>(unixNs() - record_.start_unix_ns) * 1e-9}});
+        return;
+      }
+      if (journal_->store().read("campaign").status != undertow::persistence::ReadStatus::Missing) {
+        ctx_.log.error("campaign state not resumed, starting a new campaign", {{"reason", why}});
+      }
+    }
+    record_.campaign_id = static_cast<unsigned long long>(std::chrono::system_clock::now().time_since_epoch().count());
+    record_.fingerprint = fingerprint;
+    record_.start_unix_ns = unixNs();
+    record_.stage = "wait_services";
+    campaign_id_ = record_.campaign_id;
+    if (journal_) journal_->begin(record_);
+  }
+
+  /// Seconds since the campaign's (original) start.
+  double elapsedS() const { return static_cast<double>(unixNs() - record_.start_unix_ns) * 1e-9; }
+
   int campaign() {
-    const auto start = Clock::now();
-    campaign_id_ = static_cast<unsigned long long>(std::chrono::system_clock::now().time_since_epoch().count());
+    beginOrResume();
     state("wait_services", "");
     const auto startup_deadline = Clock::now() + ms(options_.startup_timeout_s);
     while (!health_.waitAlive(options_.watch, 100ms)) {
@@ -142,13 +207,23 @@ class Supervisor {
     start_cmd.kind(idl::CAMPAIGN_START);
     start_cmd.issuer(ctx_.info.name);
     commands_.write(start_cmd);
-    deadline_ = start + ms(options_.campaign_timeout_s);
+    auto last_start = Clock::now();
+    deadline_ = Clock::now() + ms(std::max(0.0, options_.campaign_timeout_s - elapsedS()));
 
     // 1. learning: one pattern per motion, of this campaign.
     state("learning", "");
     std::map<unsigned long, idl::LearnedPattern> learned;
     while (learned.size() < settings_.motions.size()) {
       if (auto why = interrupted()) return fail(*why);
+      if (Clock::now() - last_start > ms(options_.start_resend_s)) {
+        for (const auto& h : health_.snapshot()) {
+          if (h.service == "learning" && h.alive && h.detail.rfind("idle", 0) == 0) {
+            commands_.write(start_cmd);
+            last_start = Clock::now();
+            ctx_.log.info("campaign start re-sent", {{"campaign", campaign_id_}, {"reason", "learning idle"}});
+          }
+        }
+      }
       auto p = patterns_.take(100ms);
       if (!p || p->campaign_id() != campaign_id_) continue;
       ctx_.log.info("motion learned", {{"motion", p->motion_name()}, {"trials", p->iterations()},
@@ -194,12 +269,20 @@ class Supervisor {
       state("execute", id);
       executor_.setLabel(0, id);
       const bool ff = std::string(id) == "ff_fb";
-      campaign::ExecutionOutcome e = campaign::executeMotion(executor_, report.base, arm, opt,
+      campaign::JournalingExecutor jexec(executor_, journal_ ? &journal_->store() : nullptr, "exec-trial",
+                                         [this](const std::string& key, undertow::persistence::ReadStatus status,
+                                                const std::string& message) {
+                                           ctx_.log.error("damaged state file not loaded",
+                                                          {{"key", key}, {"status", undertow::persistence::toString(status)},
+                                                           {"error", message}});
+                                         });
+      campaign::ExecutionOutcome e = campaign::executeMotion(jexec, report.base, arm, opt,
                                                              ff ? report.u_opt_motion : Eigen::MatrixXd(),
                                                              settings_.trial, id);
       ++report.trials;
       ctx_.log.info("optimum executed", {{"id", id}, {"rms_mm", e.rms_mm},
-                                         {"status", undertow::gateway::toString(e.result.status)}});
+                                         {"status", undertow::gateway::toString(e.result.status)},
+                                         {"replayed", jexec.lastReplayed()}});
       if (e.result.status != undertow::gateway::TrialStatus::Completed && report.failure.empty()) {
         report.failure = std::string("execution ") + id + ": " + e.result.reason;
       }
@@ -224,7 +307,7 @@ class Supervisor {
       }
     }
     m_state_.set("report");
-    report.campaign_wall_s = std::chrono::duration<double>(Clock::now() - start).count();
+    report.campaign_wall_s = elapsedS();
     campaign::writeReport(report, settings_, context, options_.out_dir);
     std::ostringstream summary;
     campaign::printSummary(report, settings_, summary);
@@ -249,6 +332,7 @@ class Supervisor {
     out.json(js.str());
     reports_.write(out);
     m_state_.set(report.ok ? "done" : "failed");
+    if (journal_) journal_->clear();  // the report is written: nothing left to resume
     ctx_.log.info("campaign finished", {{"ok", report.ok}, {"t_opt_s", report.plan.duration_s},
                                         {"wall_s", report.campaign_wall_s}, {"trials", report.trials},
                                         {"out_dir", options_.out_dir}, {"failure", report.failure}});
@@ -304,7 +388,11 @@ class Supervisor {
     state_ = s;
     m_state_.set(s);
     heartbeat_.setState(idl::HEALTH_OK, s);
-    ctx_.log.info("campaign state", {{"state", s}, {"detail", detail}});
+    ctx_.log.info("campaign state", {{"state", s}, {"detail", detail}, {"campaign", campaign_id_}});
+    if (journal_ && record_.stage != s) {
+      record_.stage = s;
+      journal_->update(record_);
+    }
     idl::CampaignReport r;
     r.campaign_id(std::to_string(campaign_id_));
     r.state(s);
@@ -321,6 +409,8 @@ class Supervisor {
     r.detail(why);
     r.finished(true);
     reports_.write(r);
+    // A failed campaign is not resumed; one stopped by a signal is.
+    if (journal_ && !ctx_.shutdown.requested()) journal_->clear();
     return ctx_.shutdown.requested() ? 0 : 1;
   }
 
@@ -341,6 +431,8 @@ class Supervisor {
   undertow::service_metrics::StateGauge m_state_;
   std::vector<std::pair<std::string, undertow::metrics::Gauge>> m_peer_healthy_;
   unsigned long long campaign_id_ = 0;
+  std::unique_ptr<campaign::CampaignJournal> journal_;
+  undertow::persistence::CampaignRecord record_;
   Clock::time_point deadline_ = Clock::now() + 24h;
   std::string state_ = "init";
   std::string last_missing_;

@@ -7,13 +7,27 @@
 // The signature is recovered (math recoverSignature, timescale-math.md
 // section 3) once a pattern of every configured motion is present and all of
 // them carry the same campaign_id; it is recomputed when a new complete set
-// arrives. Config: synthesis_service.{campaign_config, path_id}; metrics:
+// arrives.
+//
+// Durable state (campaign::CampaignJournal) in <root>/synthesis, root = env
+// UNDERTOW_STATE_DIR (undertow_launch --state-dir) or synthesis_service.state_dir
+// ("" = none, the default): the last published signature with its campaign
+// record, written before it is published. A restarted service restores it
+// (damaged files are logged with file and status and not loaded) and
+// republishes it (latched) as soon as a learned pattern of that same campaign
+// arrives (the patterns are latched too, so this happens right after
+// discovery), without recomputing it; it never republishes a signature of a
+// campaign nobody runs any more.
+// Config: synthesis_service.{campaign_config, path_id, state_dir}; metrics:
 // (service_metrics.hpp). Metrics: condition number of the last recovered
 // signature; duration of each recovery and each synthesis answer.
 
 #include <cmath>
 #include <map>
+#include <memory>
 
+#include "undertow/campaign/journal.hpp"
+#include "undertow/persistence/state_dir.hpp"
 #include "undertow/dds_runtime/campaign_conversions.hpp"
 #include "undertow/dds_runtime/conversions.hpp"
 #include "undertow/dds_runtime/heartbeat.hpp"
@@ -29,8 +43,21 @@ namespace {
 
 int serve(ud::ServiceContext& ctx) {
   const undertow::config::Node svc = ctx.config.child("synthesis_service");
-  svc.rejectUnknownKeys({"campaign_config", "path_id"});
+  svc.rejectUnknownKeys({"campaign_config", "path_id", "state_dir"});
   const auto settings = ud::loadCampaignSettings(svc);
+  const std::string state_dir = undertow::persistence::serviceStateDirectory(
+      svc.get<std::string>("state_dir", ""), std::getenv("UNDERTOW_STATE_DIR"), ctx.info.name);
+  const std::uint64_t fingerprint = undertow::campaign::campaignFingerprint(settings);
+  std::unique_ptr<undertow::campaign::CampaignJournal> journal;
+  if (!state_dir.empty()) {
+    journal = std::make_unique<undertow::campaign::CampaignJournal>(
+        state_dir, [&ctx](const std::string& key, undertow::persistence::ReadStatus status, const std::string& message) {
+          ctx.log.error("damaged state file not loaded",
+                        {{"key", key}, {"status", undertow::persistence::toString(status)}, {"error", message}});
+        });
+    ctx.log.info("state directory", {{"dir", state_dir}, {"temp_files_removed", journal->removedTempFiles()},
+                                     {"damaged_files", journal->damagedAtStartup().size()}});
+  }
   const std::string path_id = svc.get<std::string>("path_id", "path");
   const undertow::BaseGrid grid = undertow::campaign::makeBasePath(settings).grid;
   const std::size_t motions = settings.motions.size();
@@ -57,11 +84,41 @@ int serve(ud::ServiceContext& ctx) {
   std::map<unsigned long, idl::LearnedPattern> latest;
   std::optional<undertow::DynamicsSignature> signature;
   unsigned long long published_for = 0;
+  // A restored signature waits for evidence that its campaign still runs.
+  std::optional<undertow::DynamicsSignature> restored;
+  unsigned long long restored_for = 0;
+  if (journal) {
+    std::string why;
+    if (auto record = journal->campaign(fingerprint, &why)) {
+      if ((restored = journal->loadSignature())) {
+        restored_for = record->campaign_id;
+        ctx.log.info("signature restored", {{"campaign", restored_for}, {"dir", state_dir}});
+      }
+    } else if (journal->store().read("campaign").status != undertow::persistence::ReadStatus::Missing) {
+      ctx.log.error("signature state not resumed", {{"reason", why}});
+    }
+  }
   while (!ctx.shutdown.requested()) {
     bool changed = false;
     while (auto p = patterns.take(0ms)) {
       ctx.log.info("pattern received", {{"motion", p->motion_name()}, {"campaign", p->campaign_id()},
                                         {"samples", p->pattern_A().cols()}});
+      if (restored && p->campaign_id() == restored_for && published_for != restored_for) {
+        idl::DynamicsSignature out = ud::toIdl(*restored, path_id);
+        out.campaign_id(restored_for);
+        std::string why;
+        if (signature_out.write(out, &why)) {
+          const double condition = restored->condition_number;
+          signature = std::move(restored);
+          published_for = restored_for;
+          if (std::isfinite(condition)) m_condition.set(condition);
+          heartbeat.setState(idl::HEALTH_OK, "signature published");
+          ctx.log.info("signature republished", {{"campaign", restored_for}, {"condition_number", condition}});
+        } else {
+          ctx.log.error("cannot republish signature", {{"error", why}});
+        }
+        restored.reset();
+      }
       latest[p->motion_id()] = std::move(*p);
       changed = true;
     }
@@ -80,6 +137,16 @@ int serve(ud::ServiceContext& ctx) {
           if (std::isfinite(signature->condition_number)) m_condition.set(signature->condition_number);
           idl::DynamicsSignature out = ud::toIdl(*signature, path_id);
           out.campaign_id(campaign);
+          if (journal) {  // durable before anyone can have seen it
+            undertow::persistence::CampaignRecord record;
+            record.campaign_id = campaign;
+            record.fingerprint = fingerprint;
+            record.start_unix_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                       std::chrono::system_clock::now().time_since_epoch()).count();
+            record.stage = "signature";
+            journal->begin(record);
+            journal->saveSignature(*signature);
+          }
           signature_out.write(out);
           published_for = campaign;
           heartbeat.setState(idl::HEALTH_OK, "signature published");
