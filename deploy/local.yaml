@@ -1,9 +1,12 @@
 # Every service on this host, separate processes, localhost-only DDS.
-#   build/services/launcher/undertow_launch --profile deploy/local.yaml
+#   build/services/launcher/undertow_launch --profile deploy/local.yaml [--state-dir DIR]
 deployment: local
 domain_id: 42            # every service gets --domain 42 (the launcher's --domain overrides)
 wait_for: supervisor     # the campaign ends when the supervisor exits; the others are then stopped
 stop_timeout_s: 5
+# No durable state by default (state_dir ""); with --state-dir DIR a crashed
+# service is restarted and resumes (deploy/README.md "Crash and resume").
+restart: {policy: on-crash, max_restarts: 5, backoff_ms: 100}
 services:                # started in this order
   - {name: gateway, config: ../config/services/gateway.yaml}
   - {name: synthesis, config: ../config/services/synthesis.yaml}

@@ -1,25 +1,50 @@
 // undertow_launch: starts the services of a deployment profile (deploy/*.yaml)
 // as separate processes, waits for the one named `wait_for` to exit (or for
 // SIGINT/SIGTERM), then stops the others with SIGTERM (SIGKILL after
-// stop_timeout_s) and exits with the waited service's exit code.
+// stop_timeout_s) and exits with the waited service's exit code. Restarts a
+// service that crashed, if the profile says so.
 //
 //   undertow_launch --profile deploy/local.yaml [--domain N] [--bin-dir DIR] [--only a,b]
 //                   [--campaign FILE] [--out DIR] [--linger S] [--metrics-port-base B]
+//                   [--state-dir DIR] [--participant-file F] [--participant-profile P]
 // --campaign sets UNDERTOW_CAMPAIGN_CONFIG (every service runs that experiment
 // instead of its YAML's campaign_config); --out sets UNDERTOW_OUT_DIR (the
 // supervisor's report directory); --linger sets UNDERTOW_LINGER_S (the
 // supervisor stays up S seconds after the campaign, so the services' metrics
 // can still be scraped); --metrics-port-base sets UNDERTOW_METRICS_PORT_BASE
 // (service i of gateway, learning, synthesis, planner, supervisor serves its
-// metrics on B + i; 0 = ephemeral ports; see service_metrics.hpp).
+// metrics on B + i; 0 = ephemeral ports; see service_metrics.hpp);
+// --state-dir sets UNDERTOW_STATE_DIR (durable state root: each service keeps
+// its state in DIR/<service>, see persistence/state_dir.hpp);
+// --participant-file / --participant-profile set UNDERTOW_DDS_PARTICIPANT_FILE /
+// UNDERTOW_DDS_PARTICIPANT_PROFILE (the DDS participant of every service,
+// e.g. deploy/netns/tether_profiles.xml + tether_topside; both are needed).
+// A command-line flag overrides the profile's key or env entry of the same
+// variable. Relative paths of flags are made absolute against the launcher's
+// working directory, relative paths in the profile against the profile file.
 //
 // Profile:
 //   deployment: local
 //   domain_id: 42                 # passed to every service as --domain (--domain overrides)
 //   wait_for: supervisor          # "" = run until a signal
 //   stop_timeout_s: 5
+//   state_dir: ""                 # optional: UNDERTOW_STATE_DIR ("" = no durable state)
+//   participant_file: ""          # optional: UNDERTOW_DDS_PARTICIPANT_FILE (relative to the profile)
+//   participant_profile: ""       # optional: UNDERTOW_DDS_PARTICIPANT_PROFILE
+//   env: {NAME: value, ...}       # optional: set for every service (before the flags)
+//   restart:                      # optional, default policy never
+//     policy: on-crash            # never | on-crash
+//     max_restarts: 5             # per service, over the launcher's lifetime (>= 0)
+//     backoff_ms: 200             # wait before each restart [ms] (>= 0)
 //   services:
 //     - {name: gateway, config: ../config/services/gateway.yaml}   # relative to the profile
+//     - {name: learning, config: ..., restart: {policy: never}}   # per-service override (keys as above)
+// on-crash restarts a service that died of a signal (kill -9, segfault, abort)
+// or exited with a code other than 0 (done), 1 (failure it reported) or 2 (bad
+// configuration): those three are final. Nothing is restarted once the
+// launcher is stopping (signal received, or wait_for exited). Each restart is
+// logged (msg="service restarted" service=... pid=... restart=k exit_code=...);
+// a service beyond max_restarts ends the launch like a failed service.
 // Executables: <bin-dir>/<name>/undertow_<name> (default: this build's services/).
 
 #include <signal.h>
@@ -29,6 +54,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <iostream>
 #include <map>
 #include <set>
@@ -37,6 +63,8 @@
 #include <thread>
 #include <vector>
 
+#include <yaml-cpp/yaml.h>
+
 #include "undertow/config/node.hpp"
 #include "undertow/dds_runtime/log.hpp"
 
@@ -44,21 +72,56 @@ extern char** environ;
 
 namespace {
 
+using Clock = std::chrono::steady_clock;
+
 volatile sig_atomic_t g_signal = 0;
 void onSignal(int s) { g_signal = s; }
 
+struct RestartPolicy {
+  bool on_crash = false;
+  int max_restarts = 5;
+  int backoff_ms = 200;
+};
+
 struct Service {
   std::string name, config;
+  RestartPolicy restart;
   pid_t pid = -1;
   bool running = false;
   int exit_code = -1;
+  bool crashed = false;        ///< died of a signal or exited with a code other than 0/1/2
+  int restarts = 0;
+  bool restart_pending = false;
+  Clock::time_point restart_at;
 };
 
 int usage(int rc) {
   std::cout << "usage: undertow_launch --profile FILE [--domain N] [--bin-dir DIR] [--only a,b,...]\n"
                "                       [--campaign FILE] [--out DIR] [--linger S] [--metrics-port-base B]\n"
+               "                       [--state-dir DIR] [--participant-file F] [--participant-profile P]\n"
                "Starts the services of a deployment profile as separate processes (see deploy/README.md).\n";
   return rc;
+}
+
+RestartPolicy readRestart(const undertow::config::Node& node, RestartPolicy base) {
+  node.rejectUnknownKeys({"policy", "max_restarts", "backoff_ms"});
+  if (node.has("policy")) base.on_crash = node.getEnum("policy", {"never", "on-crash"}) == "on-crash";
+  if (node.has("max_restarts")) {
+    base.max_restarts = node.get<int>("max_restarts");
+    if (base.max_restarts < 0) node.fail("max_restarts", "an integer >= 0");
+  }
+  if (node.has("backoff_ms")) {
+    base.backoff_ms = node.get<int>("backoff_ms");
+    if (base.backoff_ms < 0) node.fail("backoff_ms", "an integer >= 0 [ms]");
+  }
+  return base;
+}
+
+std::string absolute(const std::string& path) {
+  if (path.empty()) return path;
+  std::error_code ec;
+  const auto p = std::filesystem::absolute(path, ec);
+  return ec ? path : p.lexically_normal().string();
 }
 
 }  // namespace
@@ -67,6 +130,7 @@ int main(int argc, char** argv) {
   undertow::dds::Logger log("launcher");
   std::string profile, bin_dir = UNDERTOW_SERVICES_BIN_DIR, only;
   int domain = -1;
+  std::map<std::string, std::string> flag_env;  // applied after the profile's
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") return usage(0);
@@ -75,10 +139,13 @@ int main(int argc, char** argv) {
     else if (a == "--domain") domain = std::atoi(argv[++i]);
     else if (a == "--bin-dir") bin_dir = argv[++i];
     else if (a == "--only") only = argv[++i];
-    else if (a == "--campaign") ::setenv("UNDERTOW_CAMPAIGN_CONFIG", argv[++i], 1);
-    else if (a == "--out") ::setenv("UNDERTOW_OUT_DIR", argv[++i], 1);
-    else if (a == "--linger") ::setenv("UNDERTOW_LINGER_S", argv[++i], 1);
-    else if (a == "--metrics-port-base") ::setenv("UNDERTOW_METRICS_PORT_BASE", argv[++i], 1);
+    else if (a == "--campaign") flag_env["UNDERTOW_CAMPAIGN_CONFIG"] = argv[++i];
+    else if (a == "--out") flag_env["UNDERTOW_OUT_DIR"] = argv[++i];
+    else if (a == "--linger") flag_env["UNDERTOW_LINGER_S"] = argv[++i];
+    else if (a == "--metrics-port-base") flag_env["UNDERTOW_METRICS_PORT_BASE"] = argv[++i];
+    else if (a == "--state-dir") flag_env["UNDERTOW_STATE_DIR"] = absolute(argv[++i]);
+    else if (a == "--participant-file") flag_env["UNDERTOW_DDS_PARTICIPANT_FILE"] = absolute(argv[++i]);
+    else if (a == "--participant-profile") flag_env["UNDERTOW_DDS_PARTICIPANT_PROFILE"] = argv[++i];
     else return usage(2);
   }
   if (profile.empty()) return usage(2);
@@ -86,20 +153,43 @@ int main(int argc, char** argv) {
   std::vector<Service> services;
   std::string wait_for;
   double stop_timeout_s = 5;
+  std::map<std::string, std::string> profile_env;
   try {
     const auto root = undertow::config::Node::loadFile(profile);
-    root.rejectUnknownKeys({"deployment", "domain_id", "wait_for", "stop_timeout_s", "services"});
+    root.rejectUnknownKeys({"deployment", "domain_id", "wait_for", "stop_timeout_s", "services", "restart", "env",
+                            "state_dir", "participant_file", "participant_profile"});
     if (domain < 0) domain = root.get<int>("domain_id", 0);
     wait_for = root.get<std::string>("wait_for", "");
     stop_timeout_s = root.get<double>("stop_timeout_s", 5.0);
+    RestartPolicy restart;
+    if (root.has("restart")) restart = readRestart(root.child("restart"), restart);
+    if (root.has("env")) {
+      // The config facade validates; yaml-cpp lists the map's entries.
+      const YAML::Node env = YAML::LoadFile(profile)["env"];
+      if (!env.IsMap()) root.fail("env", "a map of environment variable names to scalar values");
+      for (const auto& kv : env) {
+        const std::string name = kv.first.as<std::string>();
+        if (!kv.second.IsScalar() || name.empty() || name.find('=') != std::string::npos)
+          root.fail("env." + name, "a scalar value for an environment variable name without '='");
+        profile_env[name] = kv.second.as<std::string>();
+      }
+    }
+    if (const auto v = root.get<std::string>("state_dir", ""); !v.empty()) profile_env["UNDERTOW_STATE_DIR"] = root.resolvePath(v);
+    if (const auto v = root.get<std::string>("participant_file", ""); !v.empty())
+      profile_env["UNDERTOW_DDS_PARTICIPANT_FILE"] = root.resolvePath(v);
+    if (const auto v = root.get<std::string>("participant_profile", ""); !v.empty())
+      profile_env["UNDERTOW_DDS_PARTICIPANT_PROFILE"] = v;
     std::set<std::string> selected;
     std::stringstream ss(only);
     for (std::string s; std::getline(ss, s, ',');) selected.insert(s);
     const auto list = root.child("services");
     for (std::size_t i = 0; i < list.size(); ++i) {
       const auto s = list.at(i);
-      s.rejectUnknownKeys({"name", "config"});
-      Service svc{s.get<std::string>("name"), s.resolvePath(s.get<std::string>("config"))};
+      s.rejectUnknownKeys({"name", "config", "restart"});
+      Service svc;
+      svc.name = s.get<std::string>("name");
+      svc.config = s.resolvePath(s.get<std::string>("config"));
+      svc.restart = s.has("restart") ? readRestart(s.child("restart"), restart) : restart;
       if (selected.empty() || selected.count(svc.name)) services.push_back(svc);
     }
   } catch (const undertow::config::ConfigError& e) {
@@ -109,13 +199,16 @@ int main(int argc, char** argv) {
   if (!wait_for.empty() && std::none_of(services.begin(), services.end(), [&](const Service& s) { return s.name == wait_for; })) {
     wait_for.clear();
   }
+  // Environment of every service: the launcher's, then the profile's, then the flags'.
+  for (const auto& [k, v] : profile_env) ::setenv(k.c_str(), v.c_str(), 1);
+  for (const auto& [k, v] : flag_env) ::setenv(k.c_str(), v.c_str(), 1);
 
   struct sigaction sa {};
   sa.sa_handler = onSignal;
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
 
-  for (auto& s : services) {
+  auto spawn = [&](Service& s) {
     const std::string exe = bin_dir + "/" + s.name + "/undertow_" + s.name;
     std::vector<std::string> args{exe, "--config", s.config, "--domain", std::to_string(domain)};
     std::vector<char*> av;
@@ -123,15 +216,21 @@ int main(int argc, char** argv) {
     av.push_back(nullptr);
     if (posix_spawn(&s.pid, exe.c_str(), nullptr, nullptr, av.data(), environ) != 0) {
       log.error("cannot start service", {{"service", s.name}, {"exe", exe}});
+      return false;
+    }
+    s.running = true;
+    return true;
+  };
+  for (auto& s : services) {
+    if (!spawn(s)) {
       g_signal = SIGTERM;
       break;
     }
-    s.running = true;
     log.info("service started", {{"service", s.name}, {"pid", static_cast<long>(s.pid)}, {"domain", domain},
-                                 {"config", s.config}});
+                                 {"config", s.config}, {"restart", s.restart.on_crash ? "on-crash" : "never"}});
   }
 
-  int rc = 0;
+  bool stopping = false;
   auto reap = [&](bool block) {
     for (auto& s : services) {
       if (!s.running) continue;
@@ -139,28 +238,59 @@ int main(int argc, char** argv) {
       if (::waitpid(s.pid, &st, block ? 0 : WNOHANG) == s.pid) {
         s.running = false;
         s.exit_code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-        log.info("service exited", {{"service", s.name}, {"exit_code", s.exit_code}});
+        s.crashed = WIFSIGNALED(st) || (s.exit_code != 0 && s.exit_code != 1 && s.exit_code != 2);
+        if (WIFSIGNALED(st)) {
+          log.warn("service exited", {{"service", s.name}, {"pid", static_cast<long>(s.pid)},
+                                      {"exit_code", s.exit_code}, {"signal", WTERMSIG(st)}});
+        } else {
+          log.info("service exited", {{"service", s.name}, {"pid", static_cast<long>(s.pid)}, {"exit_code", s.exit_code}});
+        }
+        if (!stopping && !g_signal && s.crashed && s.restart.on_crash) {
+          if (s.restarts < s.restart.max_restarts) {
+            s.restart_pending = true;
+            s.restart_at = Clock::now() + std::chrono::milliseconds(s.restart.backoff_ms);
+          } else {
+            log.error("service crashed too often, not restarted",
+                      {{"service", s.name}, {"restarts", s.restarts}, {"max_restarts", s.restart.max_restarts}});
+          }
+        }
       }
     }
   };
+  int rc = 0;
   for (;;) {
     reap(false);
     if (g_signal) break;
+    for (auto& s : services) {
+      if (!s.restart_pending || Clock::now() < s.restart_at) continue;
+      s.restart_pending = false;
+      const int previous = s.exit_code;
+      if (spawn(s)) {
+        ++s.restarts;
+        s.exit_code = -1;
+        s.crashed = false;
+        log.warn("service restarted", {{"service", s.name}, {"pid", static_cast<long>(s.pid)}, {"restart", s.restarts},
+                                       {"max_restarts", s.restart.max_restarts}, {"exit_code", previous}});
+      }
+    }
     bool done = false;
     for (const auto& s : services) {
-      if (!s.running && (s.name == wait_for || wait_for.empty() || s.exit_code != 0)) done = true;
-      if (!s.running && s.name == wait_for) rc = s.exit_code;
-      else if (!s.running && s.exit_code != 0 && rc == 0) rc = s.exit_code;
+      if (s.running || s.restart_pending) continue;
+      if (s.name == wait_for || wait_for.empty() || s.exit_code != 0) done = true;
+      if (s.name == wait_for) rc = s.exit_code;
+      else if (s.exit_code != 0 && rc == 0) rc = s.exit_code;
     }
     if (done) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+  stopping = true;
   for (auto& s : services) {
+    s.restart_pending = false;
     if (s.running) ::kill(s.pid, SIGTERM);
   }
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<long>(stop_timeout_s * 1000));
+  const auto deadline = Clock::now() + std::chrono::milliseconds(static_cast<long>(stop_timeout_s * 1000));
   while (std::any_of(services.begin(), services.end(), [](const Service& s) { return s.running; }) &&
-         std::chrono::steady_clock::now() < deadline) {
+         Clock::now() < deadline) {
     reap(false);
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
@@ -171,7 +301,6 @@ int main(int argc, char** argv) {
     }
   }
   reap(true);
-  if (g_signal && rc == 0) rc = 0;
   log.info("launcher done", {{"exit_code", rc}});
   return rc;
 }

@@ -1,0 +1,21 @@
+# The topside side of a tether deployment: learning, synthesis, planner and
+# supervisor on the support ship.
+#   undertow_launch --profile deploy/topside.yaml [--state-dir DIR] [--out DIR]
+#                   [--participant-file F --participant-profile P]
+# The campaign ends when the supervisor exits; a service killed by a signal (or
+# exiting with a code other than 0/1/2) is restarted and resumes from its
+# durable state in <state_dir>/<service> (the supervisor resumes the same
+# campaign, see deploy/README.md "Crash and resume").
+deployment: topside
+domain_id: 42
+wait_for: supervisor
+stop_timeout_s: 5
+state_dir: /var/lib/undertow   # --state-dir overrides (systemd: StateDirectory=undertow)
+participant_file: netns/tether_profiles.xml   # subnet 0 addresses; --participant-file overrides
+participant_profile: tether_topside
+restart: {policy: on-crash, max_restarts: 10, backoff_ms: 500}
+services:                # started in this order
+  - {name: synthesis, config: ../config/services/synthesis.yaml}
+  - {name: planner, config: ../config/services/planner.yaml}
+  - {name: learning, config: ../config/services/learning.yaml}
+  - {name: supervisor, config: ../config/services/supervisor.yaml}

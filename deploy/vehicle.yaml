@@ -1,0 +1,17 @@
+# The vehicle side of a tether deployment: the gateway only, next to the arm.
+#   undertow_launch --profile deploy/vehicle.yaml [--participant-file F --participant-profile P]
+# No wait_for service: the launcher runs until SIGTERM (systemd stop) and
+# restarts the gateway if it crashes (signal, or an exit code other than 0/1/2).
+deployment: vehicle
+domain_id: 42
+wait_for: ""
+stop_timeout_s: 5
+# The tether participant (UDPv4 on the tether address only, 1400-byte messages,
+# 4 MiB buffers, no multicast): written for netns subnet 0 (10.213.0.1 vehicle,
+# 10.213.0.2 topside); a real tether uses its own copy with its addresses
+# (--participant-file overrides this one).
+participant_file: netns/tether_profiles.xml
+participant_profile: tether_vehicle
+restart: {policy: on-crash, max_restarts: 10, backoff_ms: 500}
+services:
+  - {name: gateway, config: ../config/services/gateway.yaml}
