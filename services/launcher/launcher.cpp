@@ -46,13 +46,17 @@
 // logged (msg="service restarted" service=... pid=... restart=k exit_code=...);
 // a service beyond max_restarts ends the launch like a failed service.
 // Executables: <bin-dir>/<name>/undertow_<name> (default: this build's services/).
+// Each service is started with PR_SET_PDEATHSIG = SIGTERM: if the launcher
+// itself is killed (kill -9), its services are stopped, not orphaned.
 
 #include <signal.h>
-#include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <chrono>
 #include <filesystem>
 #include <iostream>
@@ -208,16 +212,39 @@ int main(int argc, char** argv) {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
 
+  // fork + exec so that each service gets SIGTERM if the launcher dies
+  // without stopping it (kill -9): no orphaned service keeps running.
+  const pid_t launcher_pid = ::getpid();
   auto spawn = [&](Service& s) {
     const std::string exe = bin_dir + "/" + s.name + "/undertow_" + s.name;
+    if (::access(exe.c_str(), X_OK) != 0) {
+      log.error("cannot start service", {{"service", s.name}, {"exe", exe}, {"error", std::strerror(errno)}});
+      return false;
+    }
     std::vector<std::string> args{exe, "--config", s.config, "--domain", std::to_string(domain)};
     std::vector<char*> av;
     for (auto& a : args) av.push_back(a.data());
     av.push_back(nullptr);
-    if (posix_spawn(&s.pid, exe.c_str(), nullptr, nullptr, av.data(), environ) != 0) {
-      log.error("cannot start service", {{"service", s.name}, {"exe", exe}});
+    const pid_t pid = ::fork();
+    if (pid < 0) {
+      log.error("cannot start service", {{"service", s.name}, {"exe", exe}, {"error", std::strerror(errno)}});
       return false;
     }
+    if (pid == 0) {
+      // Child: only async-signal-safe calls until execve.
+      sigset_t none;
+      sigemptyset(&none);
+      sigprocmask(SIG_SETMASK, &none, nullptr);
+      struct sigaction dfl {};
+      dfl.sa_handler = SIG_DFL;
+      sigaction(SIGINT, &dfl, nullptr);
+      sigaction(SIGTERM, &dfl, nullptr);
+      ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+      if (::getppid() != launcher_pid) ::_exit(127);  // the launcher died before prctl
+      ::execve(exe.c_str(), av.data(), environ);
+      ::_exit(127);
+    }
+    s.pid = pid;
     s.running = true;
     return true;
   };

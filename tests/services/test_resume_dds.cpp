@@ -1,0 +1,526 @@
+// Crash and resume over DDS (issue 6): the launcher runs the five services on
+// localhost (fast mode) with a state directory and restart on crash; the
+// topside services are killed with SIGKILL at random points, in turn, and the
+// campaign must finish with T_opt, every learning curve and every learned
+// pattern (FNV-1a-64 digest of its doubles, report.json pattern_digest)
+// identical to an uninterrupted run of the same (reduced) configuration.
+// Also: a damaged state file is detected, reported naming the file, and not
+// loaded; the launcher restarts a crashed gateway when it runs it alone.
+//
+// Random kill points: seeded (env UNDERTOW_RESUME_SEED, else the clock), the
+// seed is printed. Resume times (kill -> the restarted process's first
+// heartbeat; kill -> the campaign progressing again) are printed as a
+// "resume figures" line, not asserted (no timed tests). Domains 170..179.
+
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <optional>
+#include <map>
+#include <mutex>
+#include <random>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "child_process.hpp"
+#include "dds_test_support.hpp"
+#include "undertow/dds_runtime/heartbeat.hpp"
+#include "undertow/dds_runtime/runtime.hpp"
+#include "undertow/dds_runtime/topics.hpp"
+#include "undertow/persistence/records.hpp"
+#include "undertow/persistence/state_store.hpp"
+
+namespace undertow::dds {
+namespace {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+const std::string kBin = UNDERTOW_SERVICES_BIN_DIR;
+
+std::string readFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::size_t count(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + what.size())) ++n;
+  return n;
+}
+
+std::string tail(const std::string& s, std::size_t n = 8000) { return s.substr(s.size() > n ? s.size() - n : 0); }
+
+/// The text of "key": <value> in report.json up to the end of its line.
+std::string jsonLine(const std::string& json, const std::string& key) {
+  const auto at = json.find("\"" + key + "\":");
+  if (at == std::string::npos) return "";
+  return json.substr(at, json.find('\n', at) - at);
+}
+
+/// A reduced campaign: paper.yaml with `iterations` ILC trials per motion
+/// (mean of the last 3), written next to the work directory.
+std::string reducedCampaign(const std::string& dir, int iterations) {
+  std::string text = readFile(test::sourceDir() + "/config/campaign/paper.yaml");
+  text = std::regex_replace(text, std::regex("iterations: 15"), "iterations: " + std::to_string(iterations));
+  text = std::regex_replace(text, std::regex("average_last: 5"), "average_last: 3");
+  text = std::regex_replace(text, std::regex("gateway_config: \\.\\./gateway/gateway.yaml"),
+                            "gateway_config: " + test::sourceDir() + "/config/gateway/gateway.yaml");
+  const std::string path = dir + "/campaign.yaml";
+  std::ofstream(path) << text;
+  return path;
+}
+
+/// The gateway service config with the MuJoCo backend's sensor noise off
+/// (encoder noise 0, no current noise): trials then depend only on their
+/// request, whatever ran before, so a trial re-executed after a kill gives
+/// the identical result with any gateway.
+std::string noiseFreeGateway(const std::string& dir) {
+  std::string core = readFile(test::sourceDir() + "/config/gateway/gateway.yaml");
+  core = std::regex_replace(core, std::regex("noise_counts: [0-9.]+"), "noise_counts: 0.0");
+  core = std::regex_replace(core, std::regex("current_noise:\\n      enabled: true"), "current_noise:\n      enabled: false");
+  core = std::regex_replace(core, std::regex("plant_config: \\.\\./arm/"), "plant_config: " + test::sourceDir() + "/config/arm/");
+  std::ofstream(dir + "/gateway_core.yaml") << core;
+  std::string svc = readFile(test::sourceDir() + "/config/services/gateway.yaml");
+  svc = std::regex_replace(svc, std::regex("qos_file: \\.\\./dds/"), "qos_file: " + test::sourceDir() + "/config/dds/");
+  svc = std::regex_replace(svc, std::regex("core_config: \\.\\./gateway/gateway.yaml"), "core_config: " + dir + "/gateway_core.yaml");
+  std::ofstream(dir + "/gateway.yaml") << svc;
+  return dir + "/gateway.yaml";
+}
+
+std::string profile(const std::string& dir, const std::string& restart = "{policy: on-crash, max_restarts: 3, backoff_ms: 100}",
+                    const std::string& gateway_config = "") {
+  const std::string cfg = test::sourceDir() + "/config/services/";
+  std::ostringstream p;
+  p << "deployment: test\ndomain_id: 0\nwait_for: supervisor\nstop_timeout_s: 5\nrestart: " << restart << "\n"
+    << "env: {UNDERTOW_TEST_MARKER: resume}\nservices:\n";
+  for (const std::string s : {"gateway", "synthesis", "planner", "learning", "supervisor"})
+    p << "  - {name: " << s << ", config: " << (s == "gateway" && !gateway_config.empty() ? gateway_config : cfg + s + ".yaml")
+      << "}\n";
+  const std::string path = dir + "/profile.yaml";
+  std::ofstream(path) << p.str();
+  return path;
+}
+
+/// Watches every service's heartbeat: when a process started after a given
+/// instant is first heard (arrival - uptime > that instant).
+class HeartbeatWatch {
+ public:
+  HeartbeatWatch(int domain, const std::string& participant_file) {
+    RuntimeOptions o;
+    o.service = "resume_test";
+    o.domain_id = domain;
+    o.qos_file = test::qosFile();
+    o.participant_file = participant_file;
+    o.participant_profile = "localhost_udp_only";
+    rt_ = std::make_unique<Runtime>(o);
+    rt_->makeReader<idl::Heartbeat>(topics::kHeartbeat, topics::kProfileHeartbeat, {}, [this](const idl::Heartbeat& h) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      const auto now = Clock::now();
+      seen_[h.service()].push_back({now, now - std::chrono::milliseconds(h.uptime_ms())});
+    });
+  }
+  ~HeartbeatWatch() { rt_->shutdown(); }
+  /// First time a `service` process started after `since` was heard.
+  std::optional<Clock::time_point> restartedAfter(const std::string& service, Clock::time_point since) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& b : seen_[service])
+      if (b.started > since) return b.arrived;
+    return std::nullopt;
+  }
+
+ private:
+  struct Beat {
+    Clock::time_point arrived, started;
+  };
+  std::unique_ptr<Runtime> rt_;
+  std::mutex mutex_;
+  std::map<std::string, std::vector<Beat>> seen_;
+};
+
+/// A localhost participant without shared memory (UDPv4 on 127.0.0.1 only,
+/// unicast discovery), like the tether profiles of the vehicle/topside
+/// deployment. Fast DDS 2.9's shared-memory transport can lose a restarted
+/// process's traffic for good after a kill -9 (the dead process's port is a
+/// "zombie" that the newcomer reuses; fixed upstream after 2.9), which the
+/// default localhost participant would expose here.
+std::string udpOnlyParticipant(const std::string& dir) {
+  const std::string path = dir + "/participant_udp.xml";
+  std::ofstream(path) << R"(<?xml version="1.0" encoding="UTF-8" ?>
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>localhost_udp</transport_id>
+        <type>UDPv4</type>
+        <sendBufferSize>4194304</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
+        <maxInitialPeersRange>32</maxInitialPeersRange>
+        <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
+      </transport_descriptor>
+    </transport_descriptors>
+    <participant profile_name="localhost_udp_only">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports><transport_id>localhost_udp</transport_id></userTransports>
+        <defaultUnicastLocatorList>
+          <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+        </defaultUnicastLocatorList>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>3</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+            <initialAnnouncements><count>10</count><period><sec>0</sec><nanosec>100000000</nanosec></period></initialAnnouncements>
+          </discovery_config>
+          <metatrafficUnicastLocatorList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </metatrafficUnicastLocatorList>
+          <initialPeersList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </initialPeersList>
+        </builtin>
+      </rtps>
+    </participant>
+  </profiles>
+</dds>
+)";
+  return path;
+}
+
+/// One launcher run in its own work directory.
+struct LaunchRun {
+  std::string work;
+  std::unique_ptr<test::ChildProcess> launcher;
+
+  LaunchRun(const std::string& name, int domain_id, int iterations, bool noise = true) : domain(domain_id) {
+    work = ::testing::TempDir() + "/resume_" + name;
+    fs::remove_all(work);
+    fs::create_directories(work);
+    const std::string p = profile(work, "{policy: on-crash, max_restarts: 3, backoff_ms: 100}", noise ? "" : noiseFreeGateway(work));
+    std::vector<std::string> args{"--profile", p, "--domain", std::to_string(domain), "--campaign",
+                                  reducedCampaign(work, iterations), "--out", work + "/out", "--state-dir",
+                                  work + "/state", "--participant-file", udpOnlyParticipant(work),
+                                  "--participant-profile", "localhost_udp_only"};
+    launcher = std::make_unique<test::ChildProcess>(kBin + "/launcher/undertow_launch", args, work + "/launch.log");
+  }
+  /// Never leaves a service behind: SIGTERM to the launcher (it stops its
+  /// services), then SIGKILL to every service pid it logged and to itself.
+  ~LaunchRun() {
+    if (exit_code >= 0) return;
+    launcher->signal(SIGTERM);
+    if (wait(15s) >= 0) return;
+    // Still there: SIGKILL each service of this run that is still alive
+    // (its command line names this run's domain; a pid is never reused
+    // for another process while that check holds).
+    const std::string text = log();
+    const std::regex re("msg=\"service (started|restarted)\" service=[a-z]+ pid=([0-9]+)");
+    for (auto it = std::sregex_iterator(text.begin(), text.end(), re); it != std::sregex_iterator(); ++it) {
+      const std::string pid = (*it)[2];
+      std::string cmdline = readFile("/proc/" + pid + "/cmdline");
+      std::replace(cmdline.begin(), cmdline.end(), '\0', ' ');
+      if (cmdline.find("undertow_") != std::string::npos && cmdline.find("--domain " + std::to_string(domain) + " ") != std::string::npos)
+        ::kill(static_cast<pid_t>(std::stol(pid)), SIGKILL);
+    }
+  }
+  /// The launcher's exit code, -1 while it runs (waits up to `timeout`).
+  int wait(std::chrono::milliseconds timeout) {
+    if (exit_code < 0) exit_code = launcher->wait(timeout);
+    return exit_code;
+  }
+  int exit_code = -1;
+  int domain = 0;
+  std::string log() const { return launcher->output(); }
+  /// The newest pid the launcher started for `service` (-1 if none yet).
+  pid_t pid(const std::string& service) const {
+    const std::string text = log();
+    const std::regex re("msg=\"service (started|restarted)\" service=" + service + " pid=([0-9]+)");
+    pid_t pid = -1;
+    for (auto it = std::sregex_iterator(text.begin(), text.end(), re); it != std::sregex_iterator(); ++it)
+      pid = static_cast<pid_t>(std::stol((*it)[2]));
+    return pid;
+  }
+  bool waitFor(const std::function<bool(const std::string&)>& pred, std::chrono::milliseconds timeout) const {
+    const auto end = Clock::now() + timeout;
+    while (Clock::now() < end) {
+      if (pred(log())) return true;
+      std::this_thread::sleep_for(5ms);
+    }
+    return false;
+  }
+  std::string report() const { return readFile(work + "/out/report.json"); }
+};
+
+double median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+std::string figures(const std::vector<double>& v) {
+  std::ostringstream os;
+  for (double x : v) os << (os.tellp() ? "," : "") << x;
+  return os.str();
+}
+
+void expectSameResults(const std::string& reference, const std::string& resumed) {
+  ASSERT_FALSE(reference.empty());
+  ASSERT_FALSE(resumed.empty());
+  for (const char* key : {"ok", "T_opt_s", "pattern_digest", "ilc_rms_mm", "trials", "signature_condition_number"}) {
+    EXPECT_EQ(jsonLine(resumed, key), jsonLine(reference, key)) << key;
+    EXPECT_FALSE(jsonLine(reference, key).empty()) << key;
+  }
+  EXPECT_EQ(jsonLine(reference, "ok"), "\"ok\": true,");
+}
+
+constexpr int kIterations = 10;  // 4 x 10 ILC trials + FF+FB + FB-only
+
+/// report.json of an uninterrupted run (once per noise setting).
+const std::string& referenceReport(bool noise = true) {
+  static std::map<bool, std::string> reports;
+  auto it = reports.find(noise);
+  if (it == reports.end()) {
+    LaunchRun run(noise ? "reference" : "reference_noise_free", noise ? 170 : 175, kIterations, noise);
+    const int rc = run.wait(120s);
+    EXPECT_EQ(rc, 0) << tail(run.log());
+    EXPECT_EQ(count(run.log(), "msg=\"service restarted\""), 0u);
+    it = reports.emplace(noise, run.report()).first;
+  }
+  return it->second;
+}
+
+/// Kills learning, synthesis, planner and supervisor in turn at random
+/// points (seeded) and compares with the uninterrupted run.
+void killEachInTurn(bool noise) {
+  const std::string& reference = referenceReport(noise);
+  ASSERT_FALSE(reference.empty());
+  unsigned seed = static_cast<unsigned>(std::chrono::system_clock::now().time_since_epoch().count() % 1000000);
+  if (const char* s = std::getenv("UNDERTOW_RESUME_SEED")) seed = static_cast<unsigned>(std::atoi(s));
+  std::printf("%s: resume kill seed %u (UNDERTOW_RESUME_SEED=%u reproduces the kill points)\n", noise ? "noise on" : "noise off", seed, seed);
+  std::mt19937 rng(seed);
+  auto between = [&](int lo, int hi) { return std::uniform_int_distribution<int>(lo, hi)(rng); };
+
+  const int domain = noise ? 171 : 176;
+  LaunchRun run(noise ? "kills" : "kills_noise_free", domain, kIterations, noise);
+  HeartbeatWatch watch(domain, run.work + "/participant_udp.xml");
+  const std::string trial = "msg=\"ilc trial\"";
+  auto learningOver = [](const std::string& l) { return l.find("msg=\"pattern published\" motion=r4") != std::string::npos; };
+  std::vector<double> progress_s;
+  std::vector<std::pair<std::string, Clock::time_point>> kills;
+  std::size_t trials_seen = 0;
+  for (const std::string service : {"learning", "synthesis", "planner", "supervisor"}) {
+    // A random number of further ILC trials (or now, if learning is over).
+    const std::size_t at = trials_seen + static_cast<std::size_t>(service == "learning" ? between(2, 8) : between(1, 3));
+    ASSERT_TRUE(run.waitFor([&](const std::string& l) { return count(l, trial) >= at || learningOver(l); }, 60s))
+        << tail(run.log());
+    const std::string before = run.log();
+    ASSERT_EQ(before.find("msg=\"campaign finished\""), std::string::npos) << "the campaign ended before " << service << " was killed";
+    trials_seen = count(before, trial);
+    const pid_t pid = run.pid(service);
+    ASSERT_GT(pid, 0) << tail(before);
+    const std::size_t restarts_before = count(before, "msg=\"service restarted\" service=" + service);
+    const std::size_t states_before = count(before, "msg=\"campaign state\" state=learning");
+    const auto killed = Clock::now();
+    ASSERT_EQ(::kill(pid, SIGKILL), 0) << service;
+    kills.emplace_back(service, killed);
+    std::printf("killed %s (pid %d) after %zu ILC trials%s\n", service.c_str(), static_cast<int>(pid), trials_seen,
+                learningOver(before) ? " (learning over)" : "");
+    ASSERT_TRUE(run.waitFor([&](const std::string& l) {
+      return count(l, "msg=\"service restarted\" service=" + service) > restarts_before;
+    }, 20s)) << service << "\n" << tail(run.log());
+    // Campaign progressing again: learning -> its next trial; supervisor -> it
+    // reached the learning stage again (services alive, START re-sent).
+    if (service == "learning") {
+      ASSERT_TRUE(run.waitFor([&](const std::string& l) { return count(l, trial) > trials_seen; }, 30s)) << tail(run.log());
+      progress_s.push_back(std::chrono::duration<double>(Clock::now() - killed).count());
+      EXPECT_NE(run.log().find("msg=\"learning resumed\""), std::string::npos) << tail(run.log());
+    } else if (service == "supervisor") {
+      ASSERT_TRUE(run.waitFor([&](const std::string& l) { return count(l, "msg=\"campaign state\" state=learning") > states_before; }, 30s))
+          << tail(run.log());
+      progress_s.push_back(std::chrono::duration<double>(Clock::now() - killed).count());
+      EXPECT_NE(run.log().find("msg=\"campaign resumed\""), std::string::npos) << tail(run.log());
+    }
+    trials_seen = count(run.log(), trial);
+  }
+  std::vector<double> back_s;
+  for (const auto& [service, killed] : kills) {
+    const auto deadline = Clock::now() + 20s;
+    std::optional<Clock::time_point> back;
+    while (!(back = watch.restartedAfter(service, killed)) && Clock::now() < deadline) std::this_thread::sleep_for(5ms);
+    EXPECT_TRUE(back.has_value()) << service << " never heard again";
+    if (back) back_s.push_back(std::chrono::duration<double>(*back - killed).count());
+  }
+  const int rc = run.wait(120s);
+  const std::string log = run.log();
+  ASSERT_EQ(rc, 0) << tail(log);
+  EXPECT_NE(log.find("msg=\"campaign finished\" ok=true"), std::string::npos);
+  // Each killed service was restarted (a service that crashes by itself is
+  // restarted too and must not change the results either: noted, not failed).
+  for (const char* s : {"learning", "synthesis", "planner", "supervisor"}) {
+    const std::size_t n = count(log, std::string("msg=\"service restarted\" service=") + s);
+    EXPECT_GE(n, 1u) << s;
+    if (n > 1) std::printf("note: %s restarted %zu times (crashed by itself besides the kill)\n", s, n);
+  }
+  // One campaign: the restarted supervisor kept its id.
+  std::smatch m;
+  std::set<std::string> ids;
+  const std::regex id_re("service=supervisor level=info msg=\"campaign state\" state=[a-z_]+ detail=\"?[^\"]*\"? campaign=([0-9]+)");
+  for (auto it = std::sregex_iterator(log.begin(), log.end(), id_re); it != std::sregex_iterator(); ++it) ids.insert((*it)[1]);
+  EXPECT_EQ(ids.size(), 1u) << "campaign ids: " << ids.size();
+  SCOPED_TRACE(noise ? "sensor noise on: a trial running when learning was killed is executed again; identical only "
+                      "if the gateway's noise depends on the trial alone (or the gateway answers a repeated request from its cache)"
+                    : "sensor noise off");
+  expectSameResults(reference, run.report());
+  std::printf("resume figures: back (kill -> restarted process heard) learning,synthesis,planner,supervisor = %s s, "
+              "median %.3f s; progress (kill -> learning's next trial / supervisor back in the campaign) = %s s, median %.3f s\n",
+              figures(back_s).c_str(), median(back_s), figures(progress_s).c_str(), median(progress_s));
+}
+
+// As issue 6 specifies: the gateway's configuration as deployed (sensor noise
+// on). A trial that was running when learning was killed is executed again;
+// its result is identical only if the backend's noise depends on the trial
+// alone (not on how many trials ran before).
+TEST(ResumeOverDds, EachTopsideServiceKilledAtARandomPointAndTheCampaignFinishesIdentically) { killEachInTurn(true); }
+
+// The same with the backend's sensor noise off: the resume logic itself,
+// whatever the backend's noise does.
+TEST(ResumeOverDds, EachTopsideServiceKilledAtARandomPointNoiseFreeGatewayIdentical) { killEachInTurn(false); }
+
+TEST(ResumeOverDds, PersistedSignatureAndExecutionAreReusedAfterAKill) {
+  const std::string& reference = referenceReport();
+  ASSERT_FALSE(reference.empty());
+  LaunchRun run("late_kills", 172, kIterations);
+  // Synthesis killed right after it published (and persisted) the signature:
+  // the restarted one republishes the persisted signature, it does not recompute.
+  ASSERT_TRUE(run.waitFor([](const std::string& l) { return l.find("msg=\"signature published\"") != std::string::npos; }, 60s))
+      << tail(run.log());
+  ASSERT_EQ(::kill(run.pid("synthesis"), SIGKILL), 0);
+  // Supervisor killed right after the FF+FB execution: the restarted one gets
+  // that execution's result from its state directory and runs only FB-only.
+  ASSERT_TRUE(run.waitFor([](const std::string& l) { return l.find("msg=\"optimum executed\" id=ff_fb") != std::string::npos; }, 60s))
+      << tail(run.log());
+  ASSERT_EQ(::kill(run.pid("supervisor"), SIGKILL), 0);
+  const int rc = run.wait(120s);
+  const std::string log = run.log();
+  ASSERT_EQ(rc, 0) << tail(log);
+  EXPECT_NE(log.find("msg=\"signature restored\""), std::string::npos) << tail(log);
+  EXPECT_NE(log.find("msg=\"campaign resumed\""), std::string::npos) << tail(log);
+  EXPECT_NE(log.find("msg=\"optimum executed\" id=ff_fb rms_mm="), std::string::npos);
+  EXPECT_NE(log.find("status=completed replayed=true"), std::string::npos) << tail(log);
+  expectSameResults(reference, run.report());
+  // The finished campaign leaves nothing to resume in the supervisor's state.
+  fs::path sup = run.work + "/state/supervisor";
+  EXPECT_TRUE(fs::exists(sup));
+  EXPECT_TRUE(fs::is_empty(sup));
+}
+
+TEST(ResumeOverDds, DamagedStateIsReportedNamingTheFileAndNotLoaded) {
+  const std::string work = ::testing::TempDir() + "/resume_damaged";
+  fs::remove_all(work);
+  const std::string dir = work + "/state/learning";
+  persistence::StateStore store(dir);
+  persistence::save(store, "campaign", persistence::CampaignRecord{4242, 1, 1, "learning"});
+  persistence::LearnerCheckpoint cp;
+  cp.motion_id = "r1";
+  persistence::save(store, "m1-checkpoint", cp);
+  std::filesystem::resize_file(store.pathOf("campaign"), std::filesystem::file_size(store.pathOf("campaign")) - 5);
+  {  // one flipped payload bit
+    std::fstream io(store.pathOf("m1-checkpoint"), std::ios::in | std::ios::out | std::ios::binary);
+    io.seekp(40);
+    io.put('\x7f');
+  }
+  std::ofstream(dir + "/.m2-checkpoint.utstate.tmp.999.0") << "interrupted write";
+  ::setenv("UNDERTOW_STATE_DIR", (work + "/state").c_str(), 1);
+  test::ChildProcess learning(kBin + "/learning/undertow_learning",
+                              {"--config", test::sourceDir() + "/config/services/learning.yaml", "--domain", "173"},
+                              work + "/learning.log");
+  ::unsetenv("UNDERTOW_STATE_DIR");
+  RuntimeOptions o;
+  o.service = "resume_test";
+  o.domain_id = 173;
+  o.qos_file = test::qosFile();
+  Runtime rt(o);
+  HealthMonitor health(rt, 1000ms);
+  ASSERT_TRUE(health.waitAlive({"learning"}, 30s)) << learning.output();
+  std::this_thread::sleep_for(300ms);
+  EXPECT_TRUE(health.alive("learning"));  // it did not crash on damaged state
+  const std::string out = learning.output();
+  EXPECT_NE(out.find("msg=\"damaged state file not loaded\" key=campaign status=truncated"), std::string::npos) << out;
+  EXPECT_NE(out.find(store.pathOf("campaign")), std::string::npos) << out;
+  EXPECT_NE(out.find("key=m1-checkpoint status=\"payload checksum mismatch\""), std::string::npos) << out;
+  EXPECT_NE(out.find(store.pathOf("m1-checkpoint")), std::string::npos) << out;
+  EXPECT_NE(out.find("temp_files_removed=1"), std::string::npos) << out;
+  EXPECT_NE(out.find("msg=\"campaign state not resumed\""), std::string::npos) << out;
+  EXPECT_EQ(out.find("msg=\"campaign state restored\""), std::string::npos) << out;  // nothing loaded
+  EXPECT_FALSE(fs::exists(dir + "/.m2-checkpoint.utstate.tmp.999.0"));
+  learning.signal(SIGTERM);
+  EXPECT_EQ(learning.wait(10s), 0) << learning.output();
+  fs::remove_all(work);
+}
+
+TEST(ResumeOverDds, LauncherAloneWithTheGatewayRestartsItOnCrashAndStopsOnSigterm) {
+  const std::string work = ::testing::TempDir() + "/resume_gateway_only";
+  fs::remove_all(work);
+  fs::create_directories(work);
+  const std::string p = profile(work);
+  test::ChildProcess launcher(kBin + "/launcher/undertow_launch", {"--profile", p, "--only", "gateway", "--domain", "174"},
+                              work + "/launch.log");
+  auto pidOf = [&]() {
+    const std::string text = launcher.output();
+    const std::regex re("msg=\"service (started|restarted)\" service=gateway pid=([0-9]+)");
+    pid_t pid = -1;
+    for (auto it = std::sregex_iterator(text.begin(), text.end(), re); it != std::sregex_iterator(); ++it)
+      pid = static_cast<pid_t>(std::stol((*it)[2]));
+    return pid;
+  };
+  auto waitLine = [&](const std::string& what, std::size_t n) {
+    const auto end = Clock::now() + 20s;
+    while (Clock::now() < end) {
+      if (count(launcher.output(), what) >= n) return true;
+      std::this_thread::sleep_for(10ms);
+    }
+    return false;
+  };
+  ASSERT_TRUE(waitLine("service=gateway level=info msg=starting", 1)) << launcher.output();
+  const pid_t first = pidOf();
+  ASSERT_GT(first, 0);
+  ASSERT_EQ(::kill(first, SIGKILL), 0);
+  ASSERT_TRUE(waitLine("msg=\"service restarted\" service=gateway", 1)) << launcher.output();
+  ASSERT_TRUE(waitLine("service=gateway level=info msg=starting", 2)) << launcher.output();
+  EXPECT_NE(pidOf(), first);
+  std::this_thread::sleep_for(300ms);
+  EXPECT_EQ(launcher.wait(300ms), -1) << "the launcher must keep running without a wait_for service";
+  launcher.signal(SIGTERM);
+  EXPECT_EQ(launcher.wait(20s), 0) << launcher.output();
+  EXPECT_EQ(count(launcher.output(), "msg=\"service restarted\""), 1u) << "restarted while stopping";
+  fs::remove_all(work);
+}
+
+TEST(ResumeOverDds, LauncherRefusesABadRestartPolicyNamingTheKey) {
+  const std::string work = ::testing::TempDir() + "/resume_bad_policy";
+  fs::create_directories(work);
+  const std::string p = profile(work, "{policy: always}");
+  test::ChildProcess launcher(kBin + "/launcher/undertow_launch", {"--profile", p}, work + "/launch.log");
+  EXPECT_EQ(launcher.wait(20s), 2);
+  const std::string out = launcher.output();
+  EXPECT_NE(out.find(p), std::string::npos) << out;
+  EXPECT_NE(out.find("restart.policy"), std::string::npos) << out;
+  fs::remove_all(work);
+}
+
+}  // namespace
+}  // namespace undertow::dds
