@@ -5,7 +5,9 @@ domain_id: 42            # every service gets --domain 42 (the launcher's --doma
 wait_for: supervisor     # the campaign ends when the supervisor exits; the others are then stopped
 stop_timeout_s: 5
 # No durable state by default (state_dir ""); with --state-dir DIR a crashed
-# service is restarted and resumes (deploy/README.md "Crash and resume").
+# service is restarted and resumes (deploy/README.md "Crash and resume"; the
+# default localhost participant uses shared memory, which Fast DDS 2.9 does
+# not always recover after a kill -9: see there).
 restart: {policy: on-crash, max_restarts: 5, backoff_ms: 100}
 services:                # started in this order
   - {name: gateway, config: ../config/services/gateway.yaml}
