@@ -45,7 +45,9 @@
 // launcher is stopping (signal received, or wait_for exited). Each restart is
 // logged (msg="service restarted" service=... pid=... restart=k exit_code=...);
 // a service beyond max_restarts ends the launch like a failed service.
-// Executables: <bin-dir>/<name>/undertow_<name> (default: this build's services/).
+// Executables: <bin-dir>/<name>/undertow_<name> (default: this build's services/);
+// one that cannot be started ends the launch with exit code 1 (127 for a
+// restart that cannot be started).
 // Each service is started with PR_SET_PDEATHSIG = SIGTERM: if the launcher
 // itself is killed (kill -9), its services are stopped, not orphaned.
 
@@ -248,9 +250,10 @@ int main(int argc, char** argv) {
     s.running = true;
     return true;
   };
+  bool start_failed = false;
   for (auto& s : services) {
     if (!spawn(s)) {
-      g_signal = SIGTERM;
+      start_failed = true;
       break;
     }
     log.info("service started", {{"service", s.name}, {"pid", static_cast<long>(s.pid)}, {"domain", domain},
@@ -284,10 +287,10 @@ int main(int argc, char** argv) {
       }
     }
   };
-  int rc = 0;
+  int rc = start_failed ? 1 : 0;
   for (;;) {
     reap(false);
-    if (g_signal) break;
+    if (g_signal || start_failed) break;
     for (auto& s : services) {
       if (!s.restart_pending || Clock::now() < s.restart_at) continue;
       s.restart_pending = false;
@@ -298,6 +301,8 @@ int main(int argc, char** argv) {
         s.crashed = false;
         log.warn("service restarted", {{"service", s.name}, {"pid", static_cast<long>(s.pid)}, {"restart", s.restarts},
                                        {"max_restarts", s.restart.max_restarts}, {"exit_code", previous}});
+      } else {
+        s.exit_code = 127;  // counts as a failed service below
       }
     }
     bool done = false;
