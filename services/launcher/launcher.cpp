@@ -48,7 +48,8 @@
 // Executables: <bin-dir>/<name>/undertow_<name> (default: this build's services/);
 // one that cannot be started ends the launch with exit code 1 (127 for a
 // restart that cannot be started).
-// Each service is started with PR_SET_PDEATHSIG = SIGTERM: if the launcher
+// Each service gets env UNDERTOW_RESTART_COUNT (0 at the first start, k at
+// the k-th restart) and is started with PR_SET_PDEATHSIG = SIGTERM: if the launcher
 // itself is killed (kill -9), its services are stopped, not orphaned.
 
 #include <signal.h>
@@ -217,7 +218,7 @@ int main(int argc, char** argv) {
   // fork + exec so that each service gets SIGTERM if the launcher dies
   // without stopping it (kill -9): no orphaned service keeps running.
   const pid_t launcher_pid = ::getpid();
-  auto spawn = [&](Service& s) {
+  auto spawn = [&](Service& s, int restart_count) {
     const std::string exe = bin_dir + "/" + s.name + "/undertow_" + s.name;
     if (::access(exe.c_str(), X_OK) != 0) {
       log.error("cannot start service", {{"service", s.name}, {"exe", exe}, {"error", std::strerror(errno)}});
@@ -227,6 +228,14 @@ int main(int argc, char** argv) {
     std::vector<char*> av;
     for (auto& a : args) av.push_back(a.data());
     av.push_back(nullptr);
+    // Environment: the launcher's, plus how often this service was restarted.
+    std::vector<std::string> env_strings;
+    for (char** e = environ; *e != nullptr; ++e)
+      if (std::strncmp(*e, "UNDERTOW_RESTART_COUNT=", 23) != 0) env_strings.emplace_back(*e);
+    env_strings.push_back("UNDERTOW_RESTART_COUNT=" + std::to_string(restart_count));
+    std::vector<char*> ev;
+    for (auto& e : env_strings) ev.push_back(e.data());
+    ev.push_back(nullptr);
     const pid_t pid = ::fork();
     if (pid < 0) {
       log.error("cannot start service", {{"service", s.name}, {"exe", exe}, {"error", std::strerror(errno)}});
@@ -243,7 +252,7 @@ int main(int argc, char** argv) {
       sigaction(SIGTERM, &dfl, nullptr);
       ::prctl(PR_SET_PDEATHSIG, SIGTERM);
       if (::getppid() != launcher_pid) ::_exit(127);  // the launcher died before prctl
-      ::execve(exe.c_str(), av.data(), environ);
+      ::execve(exe.c_str(), av.data(), ev.data());
       ::_exit(127);
     }
     s.pid = pid;
@@ -252,7 +261,7 @@ int main(int argc, char** argv) {
   };
   bool start_failed = false;
   for (auto& s : services) {
-    if (!spawn(s)) {
+    if (!spawn(s, 0)) {
       start_failed = true;
       break;
     }
@@ -295,7 +304,7 @@ int main(int argc, char** argv) {
       if (!s.restart_pending || Clock::now() < s.restart_at) continue;
       s.restart_pending = false;
       const int previous = s.exit_code;
-      if (spawn(s)) {
+      if (spawn(s, s.restarts + 1)) {
         ++s.restarts;
         s.exit_code = -1;
         s.crashed = false;

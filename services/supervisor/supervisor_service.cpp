@@ -24,8 +24,11 @@
 // an unfinished campaign of the same configuration resumes the SAME campaign
 // (same id, START re-sent, the latched patterns/signature/plan received
 // again, executions already done not run again) and measures campaign_wall_s
-// from the original start. The state is cleared once the report is written
-// or the campaign failed; a stop by SIGINT/SIGTERM keeps it (the next start
+// from the original start. Once the report is written the state is reduced
+// to the campaign record with stage "done": a launcher restart of this
+// service (env UNDERTOW_RESTART_COUNT > 0, killed before it could exit) then
+// exits 0 at once, any other start begins a new campaign. A failed campaign's
+// state is cleared; a stop by SIGINT/SIGTERM keeps it (the next start
 // resumes). Damaged files are logged (file, status) and not loaded: a damaged
 // campaign record starts a new campaign, a damaged execution result re-runs
 // that execution.
@@ -158,8 +161,11 @@ class Supervisor {
         .count();
   }
 
-  /// Opens the journal; resumes its campaign or begins a new one.
-  void beginOrResume() {
+  /// Opens the journal; resumes its campaign or begins a new one. Returns
+  /// false when this process is a launcher restart (env
+  /// UNDERTOW_RESTART_COUNT > 0) of a supervisor whose campaign had already
+  /// finished (killed between writing the report and exiting): nothing to do.
+  bool beginOrResume() {
     const std::uint64_t fingerprint = campaign::campaignFingerprint(settings_);
     if (!options_.state_dir.empty()) {
       journal_ = std::make_unique<campaign::CampaignJournal>(
@@ -170,14 +176,26 @@ class Supervisor {
       ctx_.log.info("state directory", {{"dir", options_.state_dir}, {"temp_files_removed", journal_->removedTempFiles()},
                                         {"damaged_files", journal_->damagedAtStartup().size()}});
       std::string why;
-      if (auto record = journal_->campaign(fingerprint, &why)) {
+      const char* restarts = std::getenv("UNDERTOW_RESTART_COUNT");
+      const bool restarted = restarts != nullptr && std::atoi(restarts) > 0;
+      auto record = journal_->campaign(fingerprint, &why);
+      if (record && record->stage == "done") {
+        if (restarted) {
+          ctx_.log.info("campaign already finished, nothing to resume",
+                        {{"campaign", record->campaign_id}, {"restart", restarts}});
+          return false;
+        }
+        record.reset();  // a new launch: a new campaign
+      }
+      if (record) {
         record_ = *record;
         campaign_id_ = record_.campaign_id;
         ctx_.log.info("campaign resumed", {{"campaign", campaign_id_}, {"stage", record_.stage},
                                            {"elapsed_s", static_cast<double>(unixNs() - record_.start_unix_ns) * 1e-9}});
-        return;
+        return true;
       }
-      if (journal_->store().read("campaign").status != undertow::persistence::ReadStatus::Missing) {
+      if (!why.empty() && journal_->store().read("campaign").status != undertow::persistence::ReadStatus::Missing &&
+          !journal_->campaign(fingerprint)) {
         ctx_.log.error("campaign state not resumed, starting a new campaign", {{"reason", why}});
       }
     }
@@ -187,13 +205,14 @@ class Supervisor {
     record_.stage = "wait_services";
     campaign_id_ = record_.campaign_id;
     if (journal_) journal_->begin(record_);
+    return true;
   }
 
   /// Seconds since the campaign's (original) start.
   double elapsedS() const { return static_cast<double>(unixNs() - record_.start_unix_ns) * 1e-9; }
 
   int campaign() {
-    beginOrResume();
+    if (!beginOrResume()) return 0;
     state("wait_services", "");
     const auto startup_deadline = Clock::now() + ms(options_.startup_timeout_s);
     while (!health_.waitAlive(options_.watch, 100ms)) {
@@ -332,7 +351,11 @@ class Supervisor {
     out.json(js.str());
     reports_.write(out);
     m_state_.set(report.ok ? "done" : "failed");
-    if (journal_) journal_->clear();  // the report is written: nothing left to resume
+    if (journal_) {  // the report is written: nothing left to resume but the fact
+      journal_->clear();
+      record_.stage = "done";
+      journal_->update(record_);
+    }
     ctx_.log.info("campaign finished", {{"ok", report.ok}, {"t_opt_s", report.plan.duration_s},
                                         {"wall_s", report.campaign_wall_s}, {"trials", report.trials},
                                         {"out_dir", options_.out_dir}, {"failure", report.failure}});

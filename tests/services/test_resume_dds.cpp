@@ -422,10 +422,39 @@ TEST(ResumeOverDds, PersistedSignatureAndExecutionAreReusedAfterAKill) {
   EXPECT_NE(log.find("msg=\"optimum executed\" id=ff_fb rms_mm="), std::string::npos);
   EXPECT_NE(log.find("status=completed replayed=true"), std::string::npos) << tail(log);
   expectSameResults(reference, run.report());
-  // The finished campaign leaves nothing to resume in the supervisor's state.
-  fs::path sup = run.work + "/state/supervisor";
-  EXPECT_TRUE(fs::exists(sup));
-  EXPECT_TRUE(fs::is_empty(sup));
+  // The finished campaign leaves only its record (stage "done") in the
+  // supervisor's state: a launcher restart of the supervisor (killed after
+  // the report, before it exited) exits at once; a new launch starts a new
+  // campaign.
+  const std::string sup = run.work + "/state/supervisor";
+  persistence::StateStore store(sup);
+  ASSERT_EQ(store.list(), std::vector<std::string>{"campaign"});
+  const persistence::CampaignRecord done = persistence::loadCampaignRecord(store, "campaign");
+  EXPECT_EQ(done.stage, "done");
+  auto startSupervisor = [&](const std::string& restarts, const std::string& log_name) {
+    ::setenv("UNDERTOW_STATE_DIR", (run.work + "/state").c_str(), 1);
+    ::setenv("UNDERTOW_CAMPAIGN_CONFIG", (run.work + "/campaign.yaml").c_str(), 1);
+    ::setenv("UNDERTOW_RESTART_COUNT", restarts.c_str(), 1);
+    auto p = std::make_unique<test::ChildProcess>(
+        kBin + "/supervisor/undertow_supervisor",
+        std::vector<std::string>{"--config", test::sourceDir() + "/config/services/supervisor.yaml", "--domain", "177"},
+        run.work + "/" + log_name);
+    for (const char* v : {"UNDERTOW_STATE_DIR", "UNDERTOW_CAMPAIGN_CONFIG", "UNDERTOW_RESTART_COUNT"}) ::unsetenv(v);
+    return p;
+  };
+  auto restarted = startSupervisor("1", "supervisor_restarted.log");
+  EXPECT_EQ(restarted->wait(20s), 0) << restarted->output();
+  EXPECT_NE(restarted->output().find("msg=\"campaign already finished, nothing to resume\""), std::string::npos)
+      << restarted->output();
+  auto fresh = startSupervisor("0", "supervisor_fresh.log");
+  const auto until = Clock::now() + 20s;
+  while (fresh->output().find("state=wait_services") == std::string::npos && Clock::now() < until)
+    std::this_thread::sleep_for(20ms);
+  const std::string out = fresh->output();
+  EXPECT_NE(out.find("state=wait_services"), std::string::npos) << out;
+  EXPECT_EQ(out.find("campaign=" + std::to_string(done.campaign_id)), std::string::npos) << "not a new campaign: " << out;
+  fresh->signal(SIGTERM);
+  EXPECT_EQ(fresh->wait(20s), 0) << fresh->output();
 }
 
 TEST(ResumeOverDds, DamagedStateIsReportedNamingTheFileAndNotLoaded) {
