@@ -13,6 +13,8 @@ stop_timeout_s: 5
 state_dir: /var/lib/undertow   # --state-dir overrides (systemd: StateDirectory=undertow)
 participant_file: netns/tether_profiles.xml   # subnet 0 addresses; --participant-file overrides
 participant_profile: tether_topside
+env:                     # 40 ms heartbeats: what the vehicle's 150 ms watchdog expects
+  UNDERTOW_DDS_HEARTBEAT_PERIOD_MS: "40"
 restart: {policy: on-crash, max_restarts: 10, backoff_ms: 500}
 services:                # started in this order
   - {name: synthesis, config: ../config/services/synthesis.yaml}

@@ -12,6 +12,9 @@ stop_timeout_s: 5
 # (--participant-file overrides this one).
 participant_file: netns/tether_profiles.xml
 participant_profile: tether_vehicle
+env:                     # the tether's timing: 40 ms heartbeats, the gateway's watchdog holds after 150 ms of topside silence
+  UNDERTOW_DDS_HEARTBEAT_PERIOD_MS: "40"
+  UNDERTOW_GATEWAY_WATCHDOG_TIMEOUT_MS: "150"
 restart: {policy: on-crash, max_restarts: 10, backoff_ms: 500}
 services:
   - {name: gateway, config: ../config/services/gateway.yaml}

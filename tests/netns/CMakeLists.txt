@@ -32,7 +32,7 @@ set_property(TEST netns_tether APPEND PROPERTY ENVIRONMENT "UNDERTOW_DISCOVERY_P
 # topside): clean, lossy, tether cuts with the watchdog's safe hold, gateway
 # restart. Root only (skip 77 otherwise); each removes its namespaces.
 if(TARGET undertow_launch AND TARGET undertow_gateway_service)
-  foreach(_scenario split lossy cut gwrestart)
+  foreach(_scenario split lossy cut gwrestart crash)
     add_test(NAME netns_campaign_${_scenario}
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tether_campaign_test.sh ${_scenario}
               ${PROJECT_BINARY_DIR}/services ${PROJECT_SOURCE_DIR} "${_tether}")

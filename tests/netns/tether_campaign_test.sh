@@ -16,12 +16,16 @@
 #             the first hold command), currents never beyond the limits, the
 #             aborted trial is recorded and repeated after the restore, and
 #             the campaign finishes identical to an uncut run
-#   gwrestart kill -9 of the (real-time) gateway mid-trial, restarted on the
-#             vehicle: the topside re-sends the pending trial (same trial_id),
-#             the campaign finishes identical to the single-host run
+#   gwrestart kill -9 of the (real-time) gateway mid-trial, restarted by the
+#             vehicle's launcher: the topside re-sends the pending trial (same
+#             trial_id), the campaign finishes identical to the single-host run
+#   crash     kill -9 of learning, synthesis, planner and supervisor in turn at
+#             seeded random points (UNDERTOW_CRASH_SEED), each restarted by the
+#             topside launcher and resumed from its state directory: no damaged
+#             state, the campaign identical to the single-host run
 #
 # Exit 77 when not root / no `ip netns`. Everything is removed on exit.
-# DDS domains 180-189 (one per scenario). Figures go to stdout ("figure: ...").
+# DDS domains 180-189 (one per scenario, +5 for the single-host reference). Figures go to stdout ("figure: ...").
 set -euo pipefail
 
 SCENARIO=$1
@@ -40,7 +44,7 @@ ip netns add "$probe" 2>/dev/null || skip "ip netns add not permitted here"
 ip netns delete "$probe"
 
 case "$SCENARIO" in
-  split) DOMAIN=180 ;; lossy) DOMAIN=181 ;; cut) DOMAIN=182 ;; gwrestart) DOMAIN=183 ;;
+  split) DOMAIN=180 ;; lossy) DOMAIN=181 ;; cut) DOMAIN=182 ;; gwrestart) DOMAIN=183 ;; crash) DOMAIN=184 ;;
   *) fail "unknown scenario $SCENARIO" ;;
 esac
 LAUNCH="$BIN/launcher/undertow_launch"
@@ -94,21 +98,27 @@ if [ "$SCENARIO" = cut ] || [ "$SCENARIO" = gwrestart ]; then
 else
   VEHICLE_GATEWAY_CONFIG="$CFG/services/gateway.yaml"
 fi
-profile() {  # $1 file, $2.. service names
-  local f=$1; shift
-  { echo "deployment: test"; echo "domain_id: $DOMAIN"; echo "wait_for: supervisor"; echo "stop_timeout_s: 5"; echo "services:"
-    for s in "$@"; do echo "  - {name: $s, config: $CFG/services/$s.yaml}"; done; } > "$f"
-}
-profile "$WORK/vehicle.yaml" gateway
-sed -i -e "s|config: $CFG/services/gateway.yaml|config: $VEHICLE_GATEWAY_CONFIG|" "$WORK/vehicle.yaml"
-profile "$WORK/topside.yaml" synthesis planner learning supervisor
-profile "$WORK/local.yaml" gateway synthesis planner learning supervisor
+# The shipped deployment profiles (deploy/vehicle.yaml, deploy/topside.yaml:
+# restart on crash, tether timing in env, participant profiles), pointed at the
+# test's configs, rendered tether profile and state directory; the single-host
+# reference is deploy/local.yaml's service list on the same configs.
+sed -e "s|\.\./config/services/gateway.yaml|$VEHICLE_GATEWAY_CONFIG|" \
+    -e "s|participant_file: .*|participant_file: $WORK/tether_profiles.xml|" \
+    "$SRC/deploy/vehicle.yaml" > "$WORK/vehicle.yaml"
+sed -e "s|\.\./config/services/|$CFG/services/|" \
+    -e "s|participant_file: .*|participant_file: $WORK/tether_profiles.xml|" \
+    -e "s|^state_dir: .*|state_dir: $WORK/state|" \
+    "$SRC/deploy/topside.yaml" > "$WORK/topside.yaml"
+sed -e "s|\.\./config/services/|$CFG/services/|" "$SRC/deploy/local.yaml" > "$WORK/local.yaml"
+for f in vehicle topside local; do
+  grep -q "$SRC/deploy\|\.\./config" "$WORK/$f.yaml" && fail "profile $f.yaml still points into the source tree"
+done
+grep -q "$VEHICLE_GATEWAY_CONFIG" "$WORK/vehicle.yaml" || fail "vehicle profile: gateway config not replaced"
+grep -q "state_dir: $WORK/state" "$WORK/topside.yaml" || fail "topside profile: state_dir not replaced"
 
-# Tether settings for both sides: 40 ms heartbeats, gateway watchdog 150 ms.
 export UNDERTOW_CAMPAIGN_CONFIG="$CFG/campaign/campaign.yaml"
 export UNDERTOW_METRICS_PORT_BASE=0
 export SKIP_DEFAULT_XML_FILE=1
-TETHER_ENV=(UNDERTOW_DDS_HEARTBEAT_PERIOD_MS=40 UNDERTOW_GATEWAY_WATCHDOG_TIMEOUT_MS=150)
 
 report_field() { "$PY" -c "import json,sys; r=json.load(open(sys.argv[1])); print(r[sys.argv[2]])" "$1" "$2"; }
 # The figures that must be identical between two runs: T_opt (plan), ILC
@@ -143,15 +153,12 @@ run_single_host() {  # $1 out dir: the reference, localhost DDS
 "$NETNS" profile "$ID" > "$WORK/tether_profiles.xml"
 
 start_vehicle() {
-  "$NETNS" exec "$ID" vehicle env "${TETHER_ENV[@]}" \
-    UNDERTOW_DDS_PARTICIPANT_FILE="$WORK/tether_profiles.xml" UNDERTOW_DDS_PARTICIPANT_PROFILE=tether_vehicle \
-    "$LAUNCH" --profile "$WORK/vehicle.yaml" --domain $DOMAIN >> "$WORK/vehicle.log" 2>&1 &
+  "$NETNS" exec "$ID" vehicle "$LAUNCH" --profile "$WORK/vehicle.yaml" --domain $DOMAIN >> "$WORK/vehicle.log" 2>&1 &
   VEHICLE_PID=$!
 }
 start_topside() {  # $1 out dir
-  "$NETNS" exec "$ID" topside env "${TETHER_ENV[@]}" \
-    UNDERTOW_DDS_PARTICIPANT_FILE="$WORK/tether_profiles.xml" UNDERTOW_DDS_PARTICIPANT_PROFILE=tether_topside \
-    "$LAUNCH" --profile "$WORK/topside.yaml" --domain $DOMAIN --out "$1" > "$WORK/topside.log" 2>&1 &
+  rm -rf "$WORK/state"
+  "$NETNS" exec "$ID" topside "$LAUNCH" --profile "$WORK/topside.yaml" --domain $DOMAIN --out "$1" > "$WORK/topside.log" 2>&1 &
   TOPSIDE_PID=$!
 }
 wait_topside() {  # $1 timeout s -> sets TOPSIDE_RC
@@ -169,6 +176,14 @@ stop_vehicle() {
   VEHICLE_PID=""
 }
 count() { grep -c "$1" "$2" 2>/dev/null || true; }
+# First pid in namespace $1 whose comm is $2 (cut to the kernel's 15 characters).
+pid_of() {
+  local want=${2:0:15} p
+  for p in $(ip netns pids "$1"); do
+    if [ "$(cat /proc/$p/comm 2>/dev/null)" = "$want" ]; then echo "$p"; return 0; fi
+  done
+  return 0
+}
 
 case "$SCENARIO" in
 split|lossy)
@@ -286,23 +301,23 @@ gwrestart)
   done
   sleep 0.8
   pending=$(grep 'msg="trial started"' "$WORK/vehicle.log" | tail -n 1 | sed -E 's/.*trial_id=([0-9]+).*/\1/')
-  gw=$(ip netns pids "ut-vehicle-$ID" | while read -r p; do
-         [ "$(cat /proc/$p/comm 2>/dev/null)" = undertow_gatewa ] && echo "$p"; done | head -n 1)
+  gw=$(pid_of "ut-vehicle-$ID" undertow_gateway)
   [ -n "$gw" ] || fail "gateway process not found in the vehicle namespace"
   kill_ns=$(date +%s%N)
   kill -KILL "$gw"
-  # The vehicle launcher sees its gateway die and exits; start the vehicle side again.
-  set +e; wait "$VEHICLE_PID"; set -e
-  VEHICLE_PID=""
-  mv "$WORK/vehicle.log" "$WORK/vehicle-killed.log"
-  start_vehicle
+  # The vehicle's launcher restarts its gateway (deploy/vehicle.yaml: on-crash).
   deadline=$((SECONDS + 60))
-  until grep -q 'msg="trial started"' "$WORK/vehicle.log" 2>/dev/null; do
+  until grep -q 'msg="service restarted" service=gateway' "$WORK/vehicle.log"; do
+    [ $SECONDS -lt $deadline ] || fail "the vehicle launcher did not restart the gateway"
+    sleep 0.01
+  done
+  after() { sed -n '/msg="service restarted" service=gateway/,$p' "$WORK/vehicle.log"; }
+  until after | grep -q 'msg="trial started"'; do
     [ $SECONDS -lt $deadline ] || fail "no trial reached the restarted gateway within 60 s"
     sleep 0.01
   done
   resent_ns=$(date +%s%N)
-  first=$(grep 'msg="trial started"' "$WORK/vehicle.log" | head -n 1 | sed -E 's/.*trial_id=([0-9]+).*/\1/')
+  first=$(after | grep 'msg="trial started"' | head -n 1 | sed -E 's/.*trial_id=([0-9]+).*/\1/')
   [ "$first" = "$pending" ] || fail "the restarted gateway's first trial is $first, not the pending $pending"
   echo "figure: gateway kill -9 -> the pending trial $pending re-sent and started on the restarted gateway: $(( (resent_ns - kill_ns) / 1000000 )) ms"
   wait_topside 300
@@ -310,5 +325,49 @@ gwrestart)
   stop_vehicle
   compare_reports "$WORK/ref" "$WORK/restart" "gwrestart"
   pass "gateway kill -9 + restart: the pending trial was re-sent and the campaign is identical"
+  ;;
+crash)
+  # kill -9 each topside service in turn at seeded random points; the
+  # topside launcher restarts it (deploy/topside.yaml: on-crash) and it
+  # resumes from its state directory.
+  run_single_host "$WORK/ref"
+  seed=${UNDERTOW_CRASH_SEED:-$(( $(date +%s) % 10000 ))}
+  echo "crash: seed $seed (UNDERTOW_CRASH_SEED=$seed repeats the kill points)"
+  RANDOM=$seed
+  start_vehicle
+  start_topside "$WORK/crash"
+  # Kill points in campaign progress (trials done on the gateway, of 62):
+  # seeded, increasing, all inside the learning stage (60 trials), so every
+  # kill lands mid-campaign whatever the machine's speed.
+  at=0
+  for svc in learning synthesis planner supervisor; do
+    at=$(( at + 4 + RANDOM % 10 ))
+    deadline=$((SECONDS + 120))
+    until [ "$(count 'msg="trial done"' "$WORK/vehicle.log")" -ge "$at" ]; do
+      [ $SECONDS -lt $deadline ] || fail "campaign did not reach trial $at before killing $svc (seed $seed)"
+      kill -0 "$TOPSIDE_PID" 2>/dev/null || fail "the topside ended before trial $at (seed $seed)"
+      sleep 0.005
+    done
+    kill -0 "$TOPSIDE_PID" 2>/dev/null || fail "the campaign ended before $svc could be killed (seed $seed)"
+    pid=$(pid_of "ut-topside-$ID" "undertow_$svc")
+    [ -n "$pid" ] || fail "$svc not running in the topside namespace"
+    before=$(count "msg=\"service restarted\" service=$svc" "$WORK/topside.log")
+    echo "crash: killing $svc: pid $pid ($(tr '\0' ' ' < /proc/$pid/cmdline | cut -c1-120))"
+    kill_ns=$(date +%s%N)
+    kill -KILL "$pid"
+    deadline=$((SECONDS + 30))
+    until [ "$(count "msg=\"service restarted\" service=$svc" "$WORK/topside.log")" -gt "$before" ]; do
+      [ $SECONDS -lt $deadline ] || fail "$svc was not restarted"
+      sleep 0.01
+    done
+    back_ns=$(date +%s%N)  # the launcher has started it again (time to resume: test_resume_dds)
+    echo "crash: killed $svc after trial $at; the launcher restarted it $(( (back_ns - kill_ns) / 1000000 )) ms later"
+  done
+  wait_topside 400
+  [ "$TOPSIDE_RC" -eq 0 ] || fail "campaign with four crashes exited $TOPSIDE_RC (seed $seed)"
+  stop_vehicle
+  grep -q 'msg="damaged state file' "$WORK/topside.log" && fail "a kill -9 left damaged state (seed $seed)"
+  compare_reports "$WORK/ref" "$WORK/crash" "crash (seed $seed)"
+  pass "kill -9 of learning, synthesis, planner, supervisor in turn: restarted, resumed, identical"
   ;;
 esac
