@@ -1,14 +1,16 @@
 find_package(tinyxml2 REQUIRED)
+find_package(OpenSSL REQUIRED)
 
 add_library(undertow_dds_runtime
   src/runtime.cpp
   src/log.cpp
   src/heartbeat.cpp
   src/service.cpp
+  src/security.cpp
 )
 add_library(undertow::dds_runtime ALIAS undertow_dds_runtime)
 target_include_directories(undertow_dds_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(undertow_dds_runtime PUBLIC undertow::idl undertow::config fastrtps fastcdr PRIVATE tinyxml2::tinyxml2)
+target_link_libraries(undertow_dds_runtime PUBLIC undertow::idl undertow::config fastrtps fastcdr PRIVATE tinyxml2::tinyxml2 OpenSSL::Crypto)
 undertow_project_options(undertow_dds_runtime)
 
 # IDL <-> core conversions (needs the cores; parts skipped until they exist).

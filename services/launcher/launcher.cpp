@@ -11,7 +11,10 @@
 // supervisor stays up S seconds after the campaign, so the services' metrics
 // can still be scraped); --metrics-port-base sets UNDERTOW_METRICS_PORT_BASE
 // (service i of gateway, learning, synthesis, planner, supervisor serves its
-// metrics on B + i; 0 = ephemeral ports; see service_metrics.hpp).
+// metrics on B + i; 0 = ephemeral ports; see service_metrics.hpp);
+// --security-dir sets UNDERTOW_DDS_SECURITY_DIR (DDS-Security on, every
+// service's certificate, key and documents from that PKI directory, named
+// after the service: deploy/security/README.md).
 //
 // Profile:
 //   deployment: local
@@ -57,6 +60,7 @@ struct Service {
 int usage(int rc) {
   std::cout << "usage: undertow_launch --profile FILE [--domain N] [--bin-dir DIR] [--only a,b,...]\n"
                "                       [--campaign FILE] [--out DIR] [--linger S] [--metrics-port-base B]\n"
+               "                       [--security-dir PKI_DIR]\n"
                "Starts the services of a deployment profile as separate processes (see deploy/README.md).\n";
   return rc;
 }
@@ -79,6 +83,7 @@ int main(int argc, char** argv) {
     else if (a == "--out") ::setenv("UNDERTOW_OUT_DIR", argv[++i], 1);
     else if (a == "--linger") ::setenv("UNDERTOW_LINGER_S", argv[++i], 1);
     else if (a == "--metrics-port-base") ::setenv("UNDERTOW_METRICS_PORT_BASE", argv[++i], 1);
+    else if (a == "--security-dir") ::setenv("UNDERTOW_DDS_SECURITY_DIR", argv[++i], 1);
     else return usage(2);
   }
   if (profile.empty()) return usage(2);

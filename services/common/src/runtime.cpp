@@ -128,6 +128,8 @@ Runtime::Runtime(RuntimeOptions options) : options_(std::move(options)) {
   } else {
     pqos.name(options_.service);
   }
+  validateSecurityFiles(options_.security, options_.domain_id);
+  applySecurity(pqos, options_.security);
   {
     // Create disabled, register every type, then enable (discovery starts).
     std::lock_guard<std::mutex> lock(factoryMutex());
@@ -139,13 +141,24 @@ Runtime::Runtime(RuntimeOptions options) : options_(std::move(options)) {
     fq.entity_factory().autoenable_created_entities = true;
     factory->set_qos(fq);
   }
+  if (participant_ == nullptr && options_.security.enabled) {
+    throw SecurityError("DDS security: Fast DDS refused the security configuration of '" + options_.service +
+                        "' (certificate '" + options_.security.certificate + "'; see its log)");
+  }
   if (participant_ == nullptr) {
     throw std::runtime_error("DDS: cannot create participant for '" + options_.service + "' on domain " +
                              std::to_string(options_.domain_id));
   }
   try {
     registerAllTypes(participant_);
-    if (participant_->enable() != ReturnCode_t::RETCODE_OK) throw std::runtime_error("DDS: cannot enable participant");
+    if (participant_->enable() != ReturnCode_t::RETCODE_OK) {
+      if (options_.security.enabled) {
+        throw SecurityError("DDS security: Fast DDS refused the security configuration of '" + options_.service +
+                            "' (certificate '" + options_.security.certificate + "', permissions '" +
+                            options_.security.permissions + "'; see its log)");
+      }
+      throw std::runtime_error("DDS: cannot enable participant");
+    }
   } catch (...) {
     shutdown();
     throw;

@@ -44,11 +44,62 @@ std::optional<CommandLine> parseCommandLine(int argc, char** argv, const Service
   return cl;
 }
 
+namespace {
+
+void readSecuritySettings(const config::Node& dds, DdsSettings::Security& sec) {
+  if (dds.has("security")) {
+    const config::Node n = dds.child("security");
+    n.rejectUnknownKeys({"enabled", "dir", "identity", "identity_ca", "certificate", "private_key", "permissions_ca",
+                         "governance", "permissions"});
+    sec.enabled = n.get<bool>("enabled", false);
+    if (const std::string d = n.get<std::string>("dir", ""); !d.empty()) sec.dir = n.resolvePath(d);
+    sec.identity = n.get<std::string>("identity", "");
+    auto file = [&](const char* key, std::string& out) {
+      if (const std::string f = n.get<std::string>(key, ""); !f.empty()) out = n.resolvePath(f);
+      if (sec.enabled && out.empty() && sec.dir.empty()) n.fail(key, "a file path (or security.dir)");
+    };
+    file("identity_ca", sec.files.identity_ca);
+    file("certificate", sec.files.certificate);
+    file("private_key", sec.files.private_key);
+    file("permissions_ca", sec.files.permissions_ca);
+    file("governance", sec.files.governance);
+    file("permissions", sec.files.permissions);
+  }
+  if (const char* env = std::getenv("UNDERTOW_DDS_SECURITY"); env != nullptr && *env != '\0') {
+    const std::string v = env;
+    if (v == "on" || v == "1" || v == "true") {
+      sec.enabled = true;
+    } else if (v == "off" || v == "0" || v == "false") {
+      sec.enabled = false;
+    } else {
+      throw config::ConfigError("environment", "UNDERTOW_DDS_SECURITY", "on or off, got '" + v + "'");
+    }
+  }
+  if (const char* env = std::getenv("UNDERTOW_DDS_SECURITY_DIR"); env != nullptr && *env != '\0') {
+    const char* sw = std::getenv("UNDERTOW_DDS_SECURITY");
+    if (sw == nullptr || *sw == '\0') sec.enabled = true;  // the dir switches it on unless explicitly off
+    sec.dir = env;
+    sec.files = SecurityOptions{};
+  }
+  if (sec.enabled && sec.dir.empty()) {
+    const SecurityOptions& f = sec.files;
+    for (const std::string* p : {&f.identity_ca, &f.certificate, &f.private_key, &f.permissions_ca, &f.governance,
+                                 &f.permissions}) {
+      if (p->empty()) {
+        throw config::ConfigError(dds.file(), "dds.security",
+                                  "security.dir or all six security files when security is enabled (env UNDERTOW_DDS_SECURITY=on)");
+      }
+    }
+  }
+}
+
+}  // namespace
+
 DdsSettings readDdsSettings(const config::Node& root, const CommandLine& cli) {
   DdsSettings s;
   const config::Node dds = root.child("dds");
   dds.rejectUnknownKeys({"domain_id", "qos_file", "participant_profile", "participant_file", "heartbeat_period_ms",
-                          "max_initial_peers"});
+                          "max_initial_peers", "security"});
   s.domain_id = dds.get<int>("domain_id", 0);
   if (s.domain_id < 0 || s.domain_id > 232) dds.fail("domain_id", "an integer in [0, 232]");
   s.qos_file = dds.resolvePath(dds.get<std::string>("qos_file"));
@@ -76,6 +127,7 @@ DdsSettings readDdsSettings(const config::Node& root, const CommandLine& cli) {
     s.domain_id = static_cast<int>(d);
   }
   if (cli.domain_id) s.domain_id = *cli.domain_id;
+  readSecuritySettings(dds, s.security);
   return s;
 }
 
@@ -87,6 +139,21 @@ RuntimeOptions runtimeOptions(const std::string& service, const DdsSettings& dds
   o.participant_profile = dds.participant_profile;
   o.participant_file = dds.participant_file;
   o.max_initial_peers = dds.max_initial_peers;
+  if (dds.security.enabled) {
+    const auto& sec = dds.security;
+    SecurityOptions derived;
+    if (!sec.dir.empty()) derived = securityFromDir(sec.dir, sec.identity.empty() ? service : sec.identity);
+    auto pick = [](const std::string& explicit_file, const std::string& from_dir) {
+      return explicit_file.empty() ? from_dir : explicit_file;
+    };
+    o.security.enabled = true;
+    o.security.identity_ca = pick(sec.files.identity_ca, derived.identity_ca);
+    o.security.certificate = pick(sec.files.certificate, derived.certificate);
+    o.security.private_key = pick(sec.files.private_key, derived.private_key);
+    o.security.permissions_ca = pick(sec.files.permissions_ca, derived.permissions_ca);
+    o.security.governance = pick(sec.files.governance, derived.governance);
+    o.security.permissions = pick(sec.files.permissions, derived.permissions);
+  }
   return o;
 }
 
@@ -148,7 +215,8 @@ int runService(int argc, char** argv, const ServiceInfo& info, const std::functi
       root.fail("log_level", "one of debug, info, warn, error");
     }
     ServiceContext ctx{info, root, readDdsSettings(root, cli), log, shutdown};
-    log.info("starting", {{"config", cli.config_path}, {"domain", ctx.dds.domain_id}, {"qos_file", ctx.dds.qos_file}});
+    log.info("starting", {{"config", cli.config_path}, {"domain", ctx.dds.domain_id}, {"qos_file", ctx.dds.qos_file},
+                          {"security", ctx.dds.security.enabled ? "on" : "off"}});
     const int rc = body(ctx);
     log.info("stopped", {{"exit_code", rc}, {"signal", shutdown.signal()}});
     return rc;
@@ -157,6 +225,9 @@ int runService(int argc, char** argv, const ServiceInfo& info, const std::functi
     return 2;
   } catch (const QosError& e) {
     log.error("invalid DDS QoS profile", {{"error", e.what()}});
+    return 2;
+  } catch (const SecurityError& e) {
+    log.error("invalid DDS security configuration", {{"error", e.what()}});
     return 2;
   } catch (const std::exception& e) {
     log.error("failed", {{"error", e.what()}});

@@ -48,6 +48,7 @@
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 
 #include "undertow/dds_runtime/counters.hpp"
+#include "undertow/dds_runtime/security.hpp"
 #include "undertow/dds_runtime/type_traits.hpp"
 
 namespace eprosima::fastdds::dds {
@@ -78,6 +79,9 @@ struct RuntimeOptions {
   int max_initial_peers = 32;   ///< participant ids probed on 127.0.0.1 during discovery
   std::uint32_t udp_buffer_bytes = 4u << 20;   ///< UDP socket send/receive buffer [B]
   std::uint32_t shm_segment_bytes = 8u << 20;  ///< shared-memory segment per participant [B]
+  /// DDS-Security (security.hpp): validated, then set on the participant QoS
+  /// built from the profile or the localhost default. Throws SecurityError.
+  SecurityOptions security;
 };
 
 /// Returns "" when a sample is acceptable, else the reason it is not.

@@ -17,10 +17,23 @@
 //     participant_file: ""         # optional XML with that profile (relative to the YAML)
 //     heartbeat_period_ms: 200
 //     max_initial_peers: 32
+//     security:                    # DDS-Security (security.hpp); off unless enabled
+//       enabled: false             # env UNDERTOW_DDS_SECURITY=on|off overrides
+//       dir: ""                    # PKI dir (deploy/security/make_pki.sh), relative to the YAML;
+//                                  #   files derived from identity (below)
+//       identity: ""               # "" = the service name
+//       identity_ca: ""            # each of these six overrides the file derived from dir
+//       certificate: ""
+//       private_key: ""
+//       permissions_ca: ""
+//       governance: ""
+//       permissions: ""
+//   Env UNDERTOW_DDS_SECURITY_DIR=DIR (undertow_launch --security-dir DIR) turns
+//   security on with every file from DIR (the six keys above are then ignored).
 //
 // and hands the rest (ctx.config, e.g. ctx.config.child("planner")) to the body.
-// Exit codes: 0 clean, 2 bad command line or config (ConfigError, QosError:
-// message names file, key/profile and expectation), 1 any other failure.
+// Exit codes: 0 clean, 2 bad command line or config (ConfigError, QosError,
+// SecurityError: message names file, key/profile and expectation), 1 any other failure.
 // SIGINT/SIGTERM: ctx.shutdown.requested() becomes true; the body returns,
 // and its Runtime (declared inside the body) deletes every DDS entity.
 
@@ -60,6 +73,13 @@ struct DdsSettings {
   std::string participant_file;
   int heartbeat_period_ms = 200;
   int max_initial_peers = 32;
+  /// dds.security with env overrides; files still relative-resolved, identity
+  /// derivation (dir + service name) done in runtimeOptions().
+  struct Security {
+    bool enabled = false;
+    std::string dir, identity;
+    SecurityOptions files;  ///< explicit files (empty = derived from dir)
+  } security;
 };
 /// Reads root.dds (keys above; unknown keys rejected). Precedence for the
 /// domain: --domain, then env UNDERTOW_DDS_DOMAIN, then dds.domain_id.
