@@ -130,6 +130,8 @@ Runtime::Runtime(RuntimeOptions options) : options_(std::move(options)) {
   }
   validateSecurityFiles(options_.security, options_.domain_id);
   applySecurity(pqos, options_.security);
+  checkHandshakeFits(pqos, options_.security,
+                     options_.participant_file.empty() ? options_.qos_file : options_.participant_file);
   {
     // Create disabled, register every type, then enable (discovery starts).
     std::lock_guard<std::mutex> lock(factoryMutex());

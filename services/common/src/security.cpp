@@ -203,6 +203,25 @@ SecurityOptions securityFromDir(const std::string& dir, const std::string& ident
   return s;
 }
 
+void checkHandshakeFits(const eprosima::fastdds::dds::DomainParticipantQos& qos, const SecurityOptions& s,
+                        const std::string& where) {
+  if (!s.enabled) return;
+  std::error_code ec;
+  const auto cert = fs::file_size(s.certificate, ec);
+  const auto perm = ec ? 0 : fs::file_size(s.permissions, ec);
+  if (ec) return;  // validateSecurityFiles reports missing files
+  const std::uintmax_t needed = cert + perm + 1024;
+  for (const auto& t : qos.transport().user_transports) {
+    if (t && t->max_message_size() < needed) {
+      throw SecurityError("DDS security: participant profile in '" + where + "': a transport's maxMessageSize " +
+                          std::to_string(t->max_message_size()) + " B is below the " + std::to_string(needed) +
+                          " B the authentication handshake needs (certificate '" + s.certificate +
+                          "' + permissions '" + s.permissions + "' + 1 KiB; Fast DDS does not fragment it): "
+                          "raise maxMessageSize (e.g. 8192) for secure deployments");
+    }
+  }
+}
+
 std::string certificateSubject(const std::string& cert_file) {
   Cert cert = loadCert("identity certificate", cert_file);
   return subjectOf(cert.get());

@@ -60,6 +60,14 @@ void validateSecurityFiles(const SecurityOptions& s, int domain_id);
 /// (replacing any the participant profile had). No-op when disabled.
 void applySecurity(eprosima::fastdds::dds::DomainParticipantQos& qos, const SecurityOptions& s);
 
+/// The authentication handshake carries the certificate and the signed
+/// permissions in one best-effort message that Fast DDS 2.9 does not fragment:
+/// throws SecurityError (naming `where`, the participant's profile file) when
+/// a transport of `qos` has a maxMessageSize below their size + 1 KiB. No-op
+/// when disabled.
+void checkHandshakeFits(const eprosima::fastdds::dds::DomainParticipantQos& qos, const SecurityOptions& s,
+                        const std::string& where);
+
 /// The subject of a PEM certificate in RFC 2253 form, as Fast DDS compares it
 /// with a grant's subject_name (e.g. "CN=gateway,O=undertow"). Throws SecurityError.
 std::string certificateSubject(const std::string& cert_file);

@@ -1,0 +1,32 @@
+# DDS-Security tests (issue 8), label security. Domains 150..159 (single host),
+# 160..169 (namespaces). The fixture security_pki makes the test PKIs with
+# openssl (deploy/security/make_pki.sh) in the build tree; nothing is downloaded.
+set(UNDERTOW_TEST_PKI ${CMAKE_CURRENT_BINARY_DIR}/pki-root)
+add_test(NAME security_pki
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/make_test_pki.sh ${PROJECT_SOURCE_DIR} ${UNDERTOW_TEST_PKI})
+set_tests_properties(security_pki PROPERTIES LABELS security TIMEOUT 120 FIXTURES_SETUP security_pki)
+
+if(TARGET undertow_supervisor_service AND TARGET undertow_gateway_service)
+  undertow_add_gtest(test_security
+    SOURCES test_security.cpp
+    LIBS undertow::dds_runtime
+    LABELS "security;dds;integration" TIMEOUT 300)
+  target_include_directories(test_security PRIVATE ${PROJECT_SOURCE_DIR}/tests/services)
+  target_compile_definitions(test_security PRIVATE
+    UNDERTOW_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    UNDERTOW_SERVICES_BIN_DIR="${PROJECT_BINARY_DIR}/services"
+    UNDERTOW_TEST_PKI="${UNDERTOW_TEST_PKI}")
+  set_tests_properties(test_security PROPERTIES FIXTURES_REQUIRED security_pki)
+  add_dependencies(test_security undertow_launch undertow_gateway_service undertow_learning_service
+    undertow_synthesis_service undertow_planner_service undertow_supervisor_service)
+endif()
+
+# Encryption on the wire across the two namespaces (root, tshark; else skipped).
+add_executable(security_probe security_probe.cpp)
+target_link_libraries(security_probe PRIVATE undertow::dds_runtime)
+undertow_project_options(security_probe)
+add_test(NAME security_encryption_netns
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/encryption_netns_test.sh ${PROJECT_SOURCE_DIR}
+    $<TARGET_FILE:security_probe> ${UNDERTOW_TEST_PKI}/pki ${PROJECT_SOURCE_DIR}/config/dds/undertow_qos.xml)
+set_tests_properties(security_encryption_netns PROPERTIES LABELS "security;netns" TIMEOUT 150
+  SKIP_RETURN_CODE 77 RUN_SERIAL ON FIXTURES_REQUIRED security_pki)
