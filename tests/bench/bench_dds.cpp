@@ -7,6 +7,8 @@
 // (5401 samples): request 3 matrices = 389 KB, result 4 matrices = 519 KB.
 // Reports median and p99 [ms] as counters (plus Google Benchmark's mean).
 //   bench_dds [--benchmark_min_time=...]   domain 200 (UNDERTOW_BENCH_DOMAIN overrides)
+// UNDERTOW_BENCH_SECURITY_DIR=PKI (deploy/security/make_pki.sh): both sides
+// with DDS-Security (requester = learning identity, echo = gateway identity).
 
 #include <benchmark/benchmark.h>
 #include <signal.h>
@@ -39,6 +41,9 @@ ud::RuntimeOptions opts(const char* name) {
   o.service = name;
   o.domain_id = domain();
   o.qos_file = UNDERTOW_QOS_FILE;
+  if (const char* pki = std::getenv("UNDERTOW_BENCH_SECURITY_DIR"); pki != nullptr && *pki != '\0') {
+    o.security = ud::securityFromDir(pki, std::string(name) == "bench_echo" ? "gateway" : "learning");
+  }
   return o;
 }
 
