@@ -30,3 +30,10 @@ add_test(NAME security_encryption_netns
     $<TARGET_FILE:security_probe> ${UNDERTOW_TEST_PKI}/pki ${PROJECT_SOURCE_DIR}/config/dds/undertow_qos.xml)
 set_tests_properties(security_encryption_netns PROPERTIES LABELS "security;netns" TIMEOUT 150
   SKIP_RETURN_CODE 77 RUN_SERIAL ON FIXTURES_REQUIRED security_pki)
+
+# The campaign split across the two namespaces, security off and on (root; else skipped).
+add_test(NAME security_campaign_netns
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/campaign_netns_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}
+    ${UNDERTOW_TEST_PKI}/pki)
+set_tests_properties(security_campaign_netns PROPERTIES LABELS "security;netns" TIMEOUT 240
+  SKIP_RETURN_CODE 77 RUN_SERIAL ON FIXTURES_REQUIRED security_pki)
