@@ -14,13 +14,16 @@
 // metrics on B + i; 0 = ephemeral ports; see service_metrics.hpp);
 // --security-dir sets UNDERTOW_DDS_SECURITY_DIR (DDS-Security on, every
 // service's certificate, key and documents from that PKI directory, named
-// after the service: deploy/security/README.md).
+// after the service: deploy/security/README.md); the profile key security_dir
+// (relative to the profile) does the same unless a directory was given;
+// --no-security sets UNDERTOW_DDS_SECURITY=off (wins over both).
 //
 // Profile:
 //   deployment: local
 //   domain_id: 42                 # passed to every service as --domain (--domain overrides)
 //   wait_for: supervisor          # "" = run until a signal
 //   stop_timeout_s: 5
+//   security_dir: /etc/undertow/pki   # optional: DDS-Security on (deploy/security/README.md)
 //   services:
 //     - {name: gateway, config: ../config/services/gateway.yaml}   # relative to the profile
 // Executables: <bin-dir>/<name>/undertow_<name> (default: this build's services/).
@@ -31,6 +34,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <chrono>
 #include <iostream>
 #include <map>
@@ -60,7 +64,7 @@ struct Service {
 int usage(int rc) {
   std::cout << "usage: undertow_launch --profile FILE [--domain N] [--bin-dir DIR] [--only a,b,...]\n"
                "                       [--campaign FILE] [--out DIR] [--linger S] [--metrics-port-base B]\n"
-               "                       [--security-dir PKI_DIR]\n"
+               "                       [--security-dir PKI_DIR | --no-security]\n"
                "Starts the services of a deployment profile as separate processes (see deploy/README.md).\n";
   return rc;
 }
@@ -74,6 +78,10 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") return usage(0);
+    if (a == "--no-security") {  // overrides --security-dir and the profile's security_dir
+      ::setenv("UNDERTOW_DDS_SECURITY", "off", 1);
+      continue;
+    }
     if (i + 1 >= argc) return usage(2);
     if (a == "--profile") profile = argv[++i];
     else if (a == "--domain") domain = std::atoi(argv[++i]);
@@ -93,7 +101,13 @@ int main(int argc, char** argv) {
   double stop_timeout_s = 5;
   try {
     const auto root = undertow::config::Node::loadFile(profile);
-    root.rejectUnknownKeys({"deployment", "domain_id", "wait_for", "stop_timeout_s", "services"});
+    root.rejectUnknownKeys({"deployment", "domain_id", "wait_for", "stop_timeout_s", "services", "security_dir"});
+    // security_dir (relative to the profile): DDS-Security on for every service
+    // unless --security-dir / env UNDERTOW_DDS_SECURITY_DIR already chose a directory.
+    if (const std::string d = root.get<std::string>("security_dir", ""); !d.empty()) {
+      const char* env = std::getenv("UNDERTOW_DDS_SECURITY_DIR");
+      if (env == nullptr || *env == '\0') ::setenv("UNDERTOW_DDS_SECURITY_DIR", root.resolvePath(d).c_str(), 1);
+    }
     if (domain < 0) domain = root.get<int>("domain_id", 0);
     wait_for = root.get<std::string>("wait_for", "");
     stop_timeout_s = root.get<double>("stop_timeout_s", 5.0);

@@ -229,6 +229,35 @@ TEST(SecurityStartup, BadFilesMakeTheServiceExitWithCode2NamingTheFile) {
   EXPECT_EQ(p.wait(15s), 0) << p.output();
 }
 
+TEST(SecurityStartup, LauncherProfileKeySwitchesSecurityOnAndNoSecurityOff) {
+  ScopedEnv metrics("UNDERTOW_METRICS_PORT_BASE", "0");
+  ::unsetenv("UNDERTOW_DDS_SECURITY_DIR");
+  ::unsetenv("UNDERTOW_DDS_SECURITY");
+  const std::string dir = (fs::path(::testing::TempDir()) / "sec_launch").lexically_normal().string();
+  fs::create_directories(dir);
+  const std::string profile = dir + "/profile.yaml";
+  std::ofstream(profile) << "deployment: test\nwait_for: planner\nsecurity_dir: missing_pki\nservices:\n"
+                            "  - {name: planner, config: " << config("planner") << "}\n";
+  const std::string launch = kBin + "/launcher/undertow_launch";
+  {  // the profile's directory is used (and a missing one is named)
+    test::ChildProcess p(launch, {"--profile", profile, "--domain", "155"}, dir + "/missing.log");
+    EXPECT_EQ(p.wait(30s), 2) << p.output();
+    EXPECT_NE(p.output().find(dir + "/missing_pki/identity_ca.pem"), std::string::npos) << p.output();
+  }
+  {  // --security-dir wins over the profile's directory
+    test::ChildProcess p(launch, {"--profile", profile, "--domain", "155", "--security-dir", pki()}, dir + "/good.log");
+    EXPECT_TRUE(waitForText(p, "security=on", 20s)) << p.output();
+    p.signal(SIGTERM);
+    EXPECT_EQ(p.wait(20s), 0) << p.output();
+  }
+  {  // --no-security wins over both
+    test::ChildProcess p(launch, {"--profile", profile, "--domain", "155", "--no-security"}, dir + "/off.log");
+    EXPECT_TRUE(waitForText(p, "security=off", 20s)) << p.output();
+    p.signal(SIGTERM);
+    EXPECT_EQ(p.wait(20s), 0) << p.output();
+  }
+}
+
 // ------------------------------------------------------------------ access
 
 struct Intruder {
