@@ -16,7 +16,22 @@ if(TARGET undertow_supervisor_service AND TARGET undertow_gateway_service)
     UNDERTOW_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     UNDERTOW_SERVICES_BIN_DIR="${PROJECT_BINARY_DIR}/services"
     UNDERTOW_TEST_PKI="${UNDERTOW_TEST_PKI}")
+  # Two ctest entries from one executable: files and start-up (in-process
+  # validation, no secure participant here) and access/campaign (secure
+  # participants in this process).
   set_tests_properties(test_security PROPERTIES FIXTURES_REQUIRED security_pki)
+  set_property(TEST test_security APPEND PROPERTY ENVIRONMENT "GTEST_FILTER=SecurityConfig.*:SecurityStartup.*")
+  add_test(NAME test_security_access
+    COMMAND test_security --gtest_color=no --gtest_filter=SecurityAccess.*:SecurityCampaign.*)
+  set_tests_properties(test_security_access PROPERTIES LABELS "security;dds;integration" TIMEOUT 300
+    FIXTURES_REQUIRED security_pki ENVIRONMENT "UNDERTOW_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  if(UNDERTOW_SANITIZE)
+    # Fast DDS 2.9.1's PKIDH::begin_handshake_reply leaks the remote's parsed
+    # certificate when it fails to verify (the participant from another CA);
+    # the fast unwinder stops inside libcrypto, so the suppression names it.
+    set_property(TEST test_security_access APPEND PROPERTY ENVIRONMENT
+      "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_fastdds_pkidh.supp")
+  endif()
   add_dependencies(test_security undertow_launch undertow_gateway_service undertow_learning_service
     undertow_synthesis_service undertow_planner_service undertow_supervisor_service)
 endif()
