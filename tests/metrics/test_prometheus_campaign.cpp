@@ -67,7 +67,8 @@ TEST(PrometheusLiveCampaign, EveryPanelQueryReturnsDataFromTheFiveServicesOfACam
   std::vector<mt::ScrapeTarget> targets;
   for (std::size_t i = 0; i < services.size(); ++i) targets.push_back({services[i], static_cast<std::uint16_t>(base + i)});
 
-  const std::string domain = std::to_string(150 + ::getpid() % 60);
+  // 170..199: clear of the security tests (150..169) and bench_dds (200).
+  const std::string domain = std::to_string(170 + ::getpid() % 30);
   const std::string launch_log = (dir.path() / "launch.log").string();
   mt::ChildProcess* launcher = nullptr;
   mt::ChildProcess* workers = nullptr;
