@@ -22,6 +22,12 @@
 // A command-line flag overrides the profile's key or env entry of the same
 // variable. Relative paths of flags are made absolute against the launcher's
 // working directory, relative paths in the profile against the profile file.
+// --security-dir sets UNDERTOW_DDS_SECURITY_DIR (DDS-Security on, every
+// service's certificate, key and documents from that PKI directory, named
+// after the service: deploy/security/README.md); the profile key security_dir
+// (relative to the profile) does the same unless the launcher's environment or
+// --security-dir already chose a directory; --no-security sets
+// UNDERTOW_DDS_SECURITY=off (wins over both).
 //
 // Profile:
 //   deployment: local
@@ -32,6 +38,7 @@
 //   participant_file: ""          # optional: UNDERTOW_DDS_PARTICIPANT_FILE (relative to the profile)
 //   participant_profile: ""       # optional: UNDERTOW_DDS_PARTICIPANT_PROFILE
 //   env: {NAME: value, ...}       # optional: set for every service (before the flags)
+//   security_dir: /etc/undertow/pki   # optional: DDS-Security on (deploy/security/README.md)
 //   restart:                      # optional, default policy never
 //     policy: on-crash            # never | on-crash
 //     max_restarts: 5             # per service, over the launcher's lifetime (>= 0)
@@ -106,6 +113,7 @@ int usage(int rc) {
   std::cout << "usage: undertow_launch --profile FILE [--domain N] [--bin-dir DIR] [--only a,b,...]\n"
                "                       [--campaign FILE] [--out DIR] [--linger S] [--metrics-port-base B]\n"
                "                       [--state-dir DIR] [--participant-file F] [--participant-profile P]\n"
+               "                       [--security-dir PKI_DIR | --no-security]\n"
                "Starts the services of a deployment profile as separate processes (see deploy/README.md).\n";
   return rc;
 }
@@ -141,6 +149,10 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") return usage(0);
+    if (a == "--no-security") {  // overrides --security-dir and the profile's security_dir
+      flag_env["UNDERTOW_DDS_SECURITY"] = "off";
+      continue;
+    }
     if (i + 1 >= argc) return usage(2);
     if (a == "--profile") profile = argv[++i];
     else if (a == "--domain") domain = std::atoi(argv[++i]);
@@ -153,6 +165,7 @@ int main(int argc, char** argv) {
     else if (a == "--state-dir") flag_env["UNDERTOW_STATE_DIR"] = absolute(argv[++i]);
     else if (a == "--participant-file") flag_env["UNDERTOW_DDS_PARTICIPANT_FILE"] = absolute(argv[++i]);
     else if (a == "--participant-profile") flag_env["UNDERTOW_DDS_PARTICIPANT_PROFILE"] = argv[++i];
+    else if (a == "--security-dir") flag_env["UNDERTOW_DDS_SECURITY_DIR"] = absolute(argv[++i]);
     else return usage(2);
   }
   if (profile.empty()) return usage(2);
@@ -164,7 +177,11 @@ int main(int argc, char** argv) {
   try {
     const auto root = undertow::config::Node::loadFile(profile);
     root.rejectUnknownKeys({"deployment", "domain_id", "wait_for", "stop_timeout_s", "services", "restart", "env",
-                            "state_dir", "participant_file", "participant_profile"});
+                            "state_dir", "participant_file", "participant_profile", "security_dir"});
+    if (const std::string d = root.get<std::string>("security_dir", ""); !d.empty()) {
+      const char* env = std::getenv("UNDERTOW_DDS_SECURITY_DIR");
+      if (env == nullptr || *env == '\0') profile_env["UNDERTOW_DDS_SECURITY_DIR"] = root.resolvePath(d);
+    }
     if (domain < 0) domain = root.get<int>("domain_id", 0);
     wait_for = root.get<std::string>("wait_for", "");
     stop_timeout_s = root.get<double>("stop_timeout_s", 5.0);
