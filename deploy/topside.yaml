@@ -12,9 +12,15 @@ wait_for: supervisor
 stop_timeout_s: 5
 state_dir: /var/lib/undertow   # --state-dir overrides (systemd: StateDirectory=undertow)
 participant_file: netns/tether_profiles.xml   # subnet 0 addresses; --participant-file overrides
-participant_profile: tether_topside
+participant_profile: tether_secure_topside   # 8192-byte messages: room for the security handshake
 env:                     # 40 ms heartbeats: what the vehicle's 150 ms watchdog expects
   UNDERTOW_DDS_HEARTBEAT_PERIOD_MS: "40"
+# DDS-Security on by default (deploy/security/README.md): this side's
+# certificate, key, CA and signed governance/permissions from this directory
+# (deploy/security/make_pki.sh makes a test PKI; a real vehicle uses its own
+# CA). --security-dir overrides it; --no-security (with --participant-profile
+# tether_topside, 1400-byte messages) runs without, e.g. on a closed test bench.
+security_dir: /etc/undertow/pki
 restart: {policy: on-crash, max_restarts: 10, backoff_ms: 500}
 services:                # started in this order
   - {name: synthesis, config: ../config/services/synthesis.yaml}

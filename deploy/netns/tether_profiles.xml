@@ -19,6 +19,12 @@
   - maxMessageSize 1400: below the veth MTU, so one lost packet costs one
     1400-byte fragment and not a 64 KB datagram.
   - Reliable writers: 50 ms heartbeat (default 3 s), synchronous publishing.
+  - tether_secure_vehicle / tether_secure_topside: the same with maxMessageSize
+    8192, for DDS-Security (deploy/security/README.md): the authentication
+    handshake (certificate + signed permissions, ~5 KB) travels in one RTPS
+    message that Fast DDS 2.9 does not fragment, and a secure service refuses a
+    smaller maxMessageSize at start-up. On a lossy tether the price is IP
+    fragmentation (one lost 1400-byte packet loses the 8 KB datagram).
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -40,6 +46,28 @@
         <sendBufferSize>4194304</sendBufferSize>
         <receiveBufferSize>4194304</receiveBufferSize>
         <maxMessageSize>1400</maxMessageSize>
+        <maxInitialPeersRange>16</maxInitialPeersRange>
+        <interfaceWhiteList>
+          <address>10.213.0.2</address>
+        </interfaceWhiteList>
+      </transport_descriptor>
+      <transport_descriptor>
+        <transport_id>tether_udp_secure_vehicle</transport_id>
+        <type>UDPv4</type>
+        <sendBufferSize>4194304</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
+        <maxMessageSize>8192</maxMessageSize>
+        <maxInitialPeersRange>16</maxInitialPeersRange>
+        <interfaceWhiteList>
+          <address>10.213.0.1</address>
+        </interfaceWhiteList>
+      </transport_descriptor>
+      <transport_descriptor>
+        <transport_id>tether_udp_secure_topside</transport_id>
+        <type>UDPv4</type>
+        <sendBufferSize>4194304</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
+        <maxMessageSize>8192</maxMessageSize>
         <maxInitialPeersRange>16</maxInitialPeersRange>
         <interfaceWhiteList>
           <address>10.213.0.2</address>
@@ -83,6 +111,66 @@
         <useBuiltinTransports>false</useBuiltinTransports>
         <userTransports>
           <transport_id>tether_udp_topside</transport_id>
+        </userTransports>
+        <defaultUnicastLocatorList>
+          <locator><udpv4><address>10.213.0.2</address></udpv4></locator>
+        </defaultUnicastLocatorList>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>3</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+            <initialAnnouncements>
+              <count>10</count>
+              <period><sec>0</sec><nanosec>100000000</nanosec></period>
+            </initialAnnouncements>
+          </discovery_config>
+          <metatrafficUnicastLocatorList>
+            <locator><udpv4><address>10.213.0.2</address></udpv4></locator>
+          </metatrafficUnicastLocatorList>
+          <initialPeersList>
+            <locator><udpv4><address>10.213.0.1</address></udpv4></locator>
+            <locator><udpv4><address>10.213.0.2</address></udpv4></locator>
+          </initialPeersList>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <participant profile_name="tether_secure_vehicle">
+      <rtps>
+        <name>undertow_vehicle</name>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports>
+          <transport_id>tether_udp_secure_vehicle</transport_id>
+        </userTransports>
+        <defaultUnicastLocatorList>
+          <locator><udpv4><address>10.213.0.1</address></udpv4></locator>
+        </defaultUnicastLocatorList>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>3</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+            <initialAnnouncements>
+              <count>10</count>
+              <period><sec>0</sec><nanosec>100000000</nanosec></period>
+            </initialAnnouncements>
+          </discovery_config>
+          <metatrafficUnicastLocatorList>
+            <locator><udpv4><address>10.213.0.1</address></udpv4></locator>
+          </metatrafficUnicastLocatorList>
+          <initialPeersList>
+            <locator><udpv4><address>10.213.0.2</address></udpv4></locator>
+            <locator><udpv4><address>10.213.0.1</address></udpv4></locator>
+          </initialPeersList>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <participant profile_name="tether_secure_topside">
+      <rtps>
+        <name>undertow_topside</name>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports>
+          <transport_id>tether_udp_secure_topside</transport_id>
         </userTransports>
         <defaultUnicastLocatorList>
           <locator><udpv4><address>10.213.0.2</address></udpv4></locator>

@@ -295,13 +295,21 @@ class Supervisor {
                                                           {{"key", key}, {"status", undertow::persistence::toString(status)},
                                                            {"error", message}});
                                          });
-      campaign::ExecutionOutcome e = campaign::executeMotion(jexec, report.base, arm, opt,
-                                                             ff ? report.u_opt_motion : Eigen::MatrixXd(),
-                                                             settings_.trial, id);
-      ++report.trials;
-      ctx_.log.info("optimum executed", {{"id", id}, {"rms_mm", e.rms_mm},
-                                         {"status", undertow::gateway::toString(e.result.status)},
-                                         {"replayed", jexec.lastReplayed()}});
+      // A trial that did not complete (aborted by the gateway's watchdog on a
+      // tether cut, or no answer in time) is repeated, up to max_retries times
+      // as in learning: in simulation the repeat is bit-identical.
+      campaign::ExecutionOutcome e;
+      for (int attempt = 0;; ++attempt) {
+        e = campaign::executeMotion(jexec, report.base, arm, opt, ff ? report.u_opt_motion : Eigen::MatrixXd(),
+                                    settings_.trial, id);
+        ++report.trials;
+        ctx_.log.info("optimum executed", {{"id", id}, {"rms_mm", e.rms_mm},
+                                           {"status", undertow::gateway::toString(e.result.status)},
+                                           {"replayed", jexec.lastReplayed()}, {"attempt", attempt + 1}});
+        if (e.result.status == undertow::gateway::TrialStatus::Completed || attempt >= settings_.learning.max_retries) break;
+        if (auto why = interrupted()) return fail(*why);
+        ctx_.log.warn("execution did not complete, repeating it", {{"id", id}, {"reason", e.result.reason}});
+      }
       if (e.result.status != undertow::gateway::TrialStatus::Completed && report.failure.empty()) {
         report.failure = std::string("execution ") + id + ": " + e.result.reason;
       }

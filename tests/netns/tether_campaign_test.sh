@@ -11,7 +11,8 @@
 # scenarios:
 #   split     clean tether: report identical to the single-host run
 #   lossy     10 % loss + 50 ms delay each way (undertow-tether): identical, wall time reported
-#   cut       real-time gateway, short campaign; the tether is cut three times mid-trial: the
+#   cut       real-time gateway, short campaign; the tether is cut four times mid-trial
+#             (three ILC trials, the optimum's FF+FB execution): the
 #             gateway's watchdog holds within 250 ms (measured from the cut to
 #             the first hold command), currents never beyond the limits, the
 #             aborted trial is recorded and repeated after the restore, and
@@ -100,14 +101,20 @@ else
 fi
 # The shipped deployment profiles (deploy/vehicle.yaml, deploy/topside.yaml:
 # restart on crash, tether timing in env, participant profiles), pointed at the
-# test's configs, rendered tether profile and state directory; the single-host
-# reference is deploy/local.yaml's service list on the same configs.
+# test's configs, rendered tether profile and state directory, with security
+# off and the 1400-byte tether participants (security across the namespaces:
+# tests/security/campaign_netns_test.sh); the single-host reference is
+# deploy/local.yaml's service list on the same configs.
 sed -e "s|\.\./config/services/gateway.yaml|$VEHICLE_GATEWAY_CONFIG|" \
     -e "s|participant_file: .*|participant_file: $WORK/tether_profiles.xml|" \
+    -e "s|participant_profile: tether_secure_vehicle.*|participant_profile: tether_vehicle|" \
+    -e "/^security_dir:/d" \
     "$SRC/deploy/vehicle.yaml" > "$WORK/vehicle.yaml"
 sed -e "s|\.\./config/services/|$CFG/services/|" \
     -e "s|participant_file: .*|participant_file: $WORK/tether_profiles.xml|" \
     -e "s|^state_dir: .*|state_dir: $WORK/state|" \
+    -e "s|participant_profile: tether_secure_topside.*|participant_profile: tether_topside|" \
+    -e "/^security_dir:/d" \
     "$SRC/deploy/topside.yaml" > "$WORK/topside.yaml"
 sed -e "s|\.\./config/services/|$CFG/services/|" "$SRC/deploy/local.yaml" > "$WORK/local.yaml"
 for f in vehicle topside local; do
@@ -115,6 +122,8 @@ for f in vehicle topside local; do
 done
 grep -q "$VEHICLE_GATEWAY_CONFIG" "$WORK/vehicle.yaml" || fail "vehicle profile: gateway config not replaced"
 grep -q "state_dir: $WORK/state" "$WORK/topside.yaml" || fail "topside profile: state_dir not replaced"
+grep -q "participant_profile: tether_vehicle$" "$WORK/vehicle.yaml" || fail "vehicle profile: participant not replaced"
+grep -q "participant_profile: tether_topside$" "$WORK/topside.yaml" || fail "topside profile: participant not replaced"
 
 export UNDERTOW_CAMPAIGN_CONFIG="$CFG/campaign/campaign.yaml"
 export UNDERTOW_METRICS_PORT_BASE=0
@@ -223,13 +232,16 @@ cut)
   # Cut at three points: 0.4 s, 1.0 s and 1.6 s into a trial; the third cut
   # lasts longer than the participant lease (3 s), so the two sides lose each
   # other entirely and must rediscover.
-  for spec in "0.4 1.0" "1.0 1.5" "1.6 4.5"; do
+  # A fourth cut lands 0.2 s into the optimum's FF+FB execution (the
+  # supervisor's trial, 0.54 s long).
+  for spec in "0.4 1.0 ilc" "1.0 1.5 ilc" "1.6 4.5 ilc" "0.2 1.0 ff_fb"; do
     set -- $spec
-    into=$1; length=$2
+    into=$1; length=$2; purpose=$3
     cut_no=$((cut_no + 1))
-    before=$(count 'msg="trial started"' "$WORK/vehicle.log")
-    deadline=$((SECONDS + 60))
-    until [ "$(count 'msg="trial started"' "$WORK/vehicle.log")" -gt "$before" ]; do
+    started="msg=\"trial started\".*purpose=$purpose"
+    before=$(count "$started" "$WORK/vehicle.log")
+    deadline=$((SECONDS + 120))
+    until [ "$(count "$started" "$WORK/vehicle.log")" -gt "$before" ]; do
       [ $SECONDS -lt $deadline ] || fail "no trial started for cut $cut_no"
       sleep 0.02
     done
@@ -285,7 +297,9 @@ print(f"cut: {len(aborted)} trials recorded aborted by the gateway; {retried} fa
 print(f"figure: peak |u|/limit over all {len(done)} trials {max(peaks):.4f}")
 EOF
   compare_reports "$WORK/ref" "$WORK/cut" "cut"
-  pass "three tether cuts: safe hold in time, trials repeated, campaign identical to the uncut run"
+  grep -q 'msg="execution did not complete, repeating it" id=ff_fb' "$WORK/topside.log" \
+    || fail "the supervisor did not repeat the cut FF+FB execution"
+  pass "four tether cuts: safe hold in time, trials repeated, campaign identical to the uncut run"
   ;;
 
 gwrestart)

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <memory>
+#include <cstdint>
 #include <set>
 #include <sstream>
 #include <string>
@@ -47,7 +48,8 @@ class TetherProfiles : public ::testing::Test {
   }
 };
 
-void checkParticipant(const std::string& profile, const std::string& own, const std::string& other) {
+void checkParticipant(const std::string& profile, const std::string& own, const std::string& other,
+                      std::uint32_t max_message = 1400) {
   fdds::DomainParticipantQos qos;
   ASSERT_EQ(fdds::DomainParticipantFactory::get_instance()->get_participant_qos_from_profile(profile, qos),
             ReturnCode_t::RETCODE_OK)
@@ -59,7 +61,7 @@ void checkParticipant(const std::string& profile, const std::string& own, const 
   ASSERT_TRUE(udp) << profile << ": the transport is not UDPv4";
   EXPECT_EQ(udp->sendBufferSize, 4u << 20);
   EXPECT_EQ(udp->receiveBufferSize, 4u << 20);
-  EXPECT_EQ(udp->maxMessageSize, 1400u);
+  EXPECT_EQ(udp->maxMessageSize, max_message) << profile;
   EXPECT_GE(udp->maxInitialPeersRange, 8u);
   EXPECT_EQ(udp->interfaceWhiteList, std::vector<std::string>{own});
   const auto& builtin = qos.wire_protocol().builtin;
@@ -78,6 +80,12 @@ TEST_F(TetherProfiles, VehicleParticipantIsUnicastUdpOnTheTether) {
 
 TEST_F(TetherProfiles, TopsideParticipantIsUnicastUdpOnTheTether) {
   checkParticipant("tether_topside", "10.213.0.2", "10.213.0.1");
+}
+
+// The secure variants: the same, with room for the DDS-Security handshake.
+TEST_F(TetherProfiles, SecureParticipantsCarryTheSecurityHandshake) {
+  checkParticipant("tether_secure_vehicle", "10.213.0.1", "10.213.0.2", 8192);
+  checkParticipant("tether_secure_topside", "10.213.0.2", "10.213.0.1", 8192);
 }
 
 TEST_F(TetherProfiles, ReliableWriterHeartbeatsEvery50ms) {
