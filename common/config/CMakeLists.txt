@@ -1,4 +1,5 @@
 add_library(undertow_config
+  src/environment.cpp
   src/node.cpp
 )
 add_library(undertow::config ALIAS undertow_config)

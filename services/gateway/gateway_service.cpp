@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "undertow/config/environment.hpp"
 #include "undertow/dds_runtime/conversions_gateway.hpp"
 #include "undertow/dds_runtime/topics.hpp"
 #include "undertow/gateway/gateway_config.hpp"
@@ -60,15 +61,7 @@ WatchdogSettings loadWatchdog(const dds::ServiceContext& ctx) {
     w.check_period_ms = n.get<long>("check_period_ms", 2);
     if (w.check_period_ms < 1 || w.check_period_ms > 100) n.fail("check_period_ms", "an integer in [1, 100] [ms]");
   }
-  if (const char* env = std::getenv("UNDERTOW_GATEWAY_WATCHDOG_TIMEOUT_MS"); env != nullptr && *env != '\0') {
-    char* end = nullptr;
-    const long v = std::strtol(env, &end, 10);
-    if (end == env || *end != '\0' || v < 10 || v > 600000) {
-      throw config::ConfigError("environment", "UNDERTOW_GATEWAY_WATCHDOG_TIMEOUT_MS",
-                                std::string("an integer in [10, 600000] [ms], got '") + env + "'");
-    }
-    w.timeout_ms = v;
-  }
+  if (const auto v = config::envInteger("UNDERTOW_GATEWAY_WATCHDOG_TIMEOUT_MS", 10, 600000)) w.timeout_ms = *v;
   return w;
 }
 

@@ -16,6 +16,7 @@
 
 #include "child_process.hpp"
 #include "dds_test_support.hpp"
+#include "trial_samples.hpp"
 #include "undertow/dds_runtime/heartbeat.hpp"
 #include "undertow/dds_runtime/runtime.hpp"
 #include "undertow/dds_runtime/topics.hpp"
@@ -36,36 +37,8 @@ RuntimeOptions opts(int domain) {
   return o;
 }
 
-idl::Matrix constant(uint32_t rows, uint32_t cols, const std::vector<double>& per_row) {
-  idl::Matrix m;
-  m.rows(rows);
-  m.cols(cols);
-  m.data().resize(static_cast<std::size_t>(rows) * cols);
-  for (uint32_t k = 0; k < cols; ++k)
-    for (uint32_t j = 0; j < rows; ++j) m.data()[k * rows + j] = per_row[j];
-  return m;
-}
-
-/// Hold a pose for 0.2 s at 1 kHz under PD: a request the gateway accepts.
-idl::TrialRequest holdRequest(unsigned long long id) {
-  idl::TrialRequest r;
-  r.trial_id(id);
-  r.motion_id(0);
-  r.purpose("test");
-  r.control_period_s(0.001);
-  r.reference_q_rad(constant(3, 200, {0.0, 0.3, -0.5}));
-  r.reference_qd_rad_s(constant(3, 200, {0, 0, 0}));
-  r.feedforward_A(constant(3, 200, {0, 0, 0}));
-  r.kp_A_per_rad({8, 8, 8});
-  r.kd_A_s_per_rad({0.4, 0.4, 0.4});
-  r.current_min_A({-1.2, -1.2, -1.2});
-  r.current_max_A({1.2, 1.2, 1.2});
-  r.position_min_rad({-2.5, -1.5, -2.8});
-  r.position_max_rad({2.5, 1.5, 2.8});
-  r.velocity_max_rad_s({6, 6, 6});
-  r.abort_on_saturation(false);
-  return r;
-}
+using test::constant;
+using test::holdRequest;
 
 TEST(GatewayService, MalformedRequestsAreRejectedWithReasonAndNeverExecuted) {
   const int domain = 130;

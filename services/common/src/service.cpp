@@ -1,5 +1,7 @@
 #include "undertow/dds_runtime/service.hpp"
 
+#include "undertow/config/environment.hpp"
+
 #include <csignal>
 #include <cstdlib>
 #include <iostream>
@@ -118,23 +120,9 @@ DdsSettings readDdsSettings(const config::Node& root, const CommandLine& cli) {
   if (s.heartbeat_period_ms <= 0 || s.heartbeat_period_ms > 10000) dds.fail("heartbeat_period_ms", "an integer in [1, 10000]");
   s.max_initial_peers = dds.get<int>("max_initial_peers", 32);
   if (s.max_initial_peers < 1 || s.max_initial_peers > 120) dds.fail("max_initial_peers", "an integer in [1, 120]");
-  if (const char* env = std::getenv("UNDERTOW_DDS_DOMAIN"); env != nullptr && *env != '\0') {
-    char* end = nullptr;
-    const long d = std::strtol(env, &end, 10);
-    if (end == env || *end != '\0' || d < 0 || d > 232) {
-      throw config::ConfigError("environment", "UNDERTOW_DDS_DOMAIN", std::string("an integer in [0, 232], got '") + env + "'");
-    }
-    s.domain_id = static_cast<int>(d);
-  }
+  if (const auto d = config::envInteger("UNDERTOW_DDS_DOMAIN", 0, 232)) s.domain_id = static_cast<int>(*d);
   if (cli.domain_id) s.domain_id = *cli.domain_id;
-  if (const char* env = std::getenv("UNDERTOW_DDS_HEARTBEAT_PERIOD_MS"); env != nullptr && *env != '\0') {
-    char* end = nullptr;
-    const long v = std::strtol(env, &end, 10);
-    if (end == env || *end != '\0' || v <= 0 || v > 10000) {
-      throw config::ConfigError("environment", "UNDERTOW_DDS_HEARTBEAT_PERIOD_MS", std::string("an integer in [1, 10000], got '") + env + "'");
-    }
-    s.heartbeat_period_ms = static_cast<int>(v);
-  }
+  if (const auto v = config::envInteger("UNDERTOW_DDS_HEARTBEAT_PERIOD_MS", 1, 10000)) s.heartbeat_period_ms = static_cast<int>(*v);
   readSecuritySettings(dds, s.security);
   return s;
 }

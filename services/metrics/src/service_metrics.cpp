@@ -1,5 +1,7 @@
 #include "undertow/service_metrics/service_metrics.hpp"
 
+#include "undertow/config/environment.hpp"
+
 #include <algorithm>
 #include <cstdlib>
 #include <stdexcept>
@@ -9,17 +11,6 @@
 namespace undertow::service_metrics {
 
 namespace {
-long envInteger(const char* name, long lo, long hi) {
-  const char* env = std::getenv(name);
-  if (env == nullptr || *env == '\0') return -1;
-  char* end = nullptr;
-  const long v = std::strtol(env, &end, 10);
-  if (end == env || *end != '\0' || v < lo || v > hi) {
-    throw config::ConfigError("environment", name,
-                              "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got '" + env + "'");
-  }
-  return v;
-}
 }  // namespace
 
 metrics_prometheus::ExporterConfig exporterConfigFor(const config::Node& root, const std::string& service) {
@@ -29,10 +20,10 @@ metrics_prometheus::ExporterConfig exporterConfigFor(const config::Node& root, c
   const auto it = std::find(services.begin(), services.end(), service);
   if (it == services.end()) throw std::invalid_argument("service metrics: unknown service '" + service + "'");
   const long index = static_cast<long>(it - services.begin());
-  const long base = envInteger("UNDERTOW_METRICS_PORT_BASE", 0, 65535 - static_cast<long>(services.size()));
+  const long base = config::envInteger("UNDERTOW_METRICS_PORT_BASE", 0, 65535 - static_cast<long>(services.size())).value_or(-1);
   if (base == 0) cfg.port = 0;
   if (base > 0) cfg.port = static_cast<std::uint16_t>(base + index);
-  const long enabled = envInteger("UNDERTOW_METRICS_ENABLED", 0, 1);
+  const long enabled = config::envInteger("UNDERTOW_METRICS_ENABLED", 0, 1).value_or(-1);
   if (enabled >= 0) cfg.enabled = enabled == 1;
   return cfg;
 }
