@@ -7,7 +7,8 @@ stop_timeout_s: 5
 # No durable state by default (state_dir ""); with --state-dir DIR a crashed
 # service is restarted and resumes (deploy/README.md "Crash and resume"; the
 # default localhost participant uses shared memory, which Fast DDS 2.9 does
-# not always recover after a kill -9: see there).
+# not always recover after a kill -9: add env: {UNDERTOW_DDS_SHARED_MEMORY: "0"}
+# for crash-prone runs, see there).
 restart: {policy: on-crash, max_restarts: 5, backoff_ms: 100}
 services:                # started in this order
   - {name: gateway, config: ../config/services/gateway.yaml}

@@ -252,5 +252,22 @@ TEST(DdsRuntime, ShutdownLeavesNoSharedMemoryOfItsOwn) {
   EXPECT_TRUE(leaked.empty()) << "left in /dev/shm: " << (leaked.empty() ? "" : leaked.front());
 }
 
+TEST(DdsRuntime, WithoutSharedMemoryTheLargestSampleGoesOverLoopbackUdp) {
+  RuntimeOptions oa = opts("a", 121), ob = opts("b", 121);
+  oa.shared_memory = ob.shared_memory = false;
+  Runtime a(oa), b(ob);
+  auto& writer = a.makeWriter<idl::TrialResult>(topics::kTrialResult, topics::kProfileTrial);
+  auto& reader = b.makeReader<idl::TrialResult>(topics::kTrialResult, topics::kProfileTrial, checkResult);
+  ASSERT_TRUE(writer.waitForReaders(1, 10s));
+  idl::TrialResult r;
+  r.trial_id(43);
+  r.u_A(matrix(3, 5401, 0.3));
+  ASSERT_TRUE(writer.write(r));
+  auto got = reader.take(10s);
+  ASSERT_TRUE(got.has_value());
+  EXPECT_EQ(got->u_A().data(), r.u_A().data());
+  EXPECT_TRUE(test::mappedShm().empty()) << "a participant without shared memory mapped " << *test::mappedShm().begin();
+}
+
 }  // namespace
 }  // namespace undertow::dds

@@ -61,10 +61,12 @@ fdds::DomainParticipantQos localhostParticipantQos(const RuntimeOptions& o) {
   udp->sendBufferSize = o.udp_buffer_bytes;
   udp->receiveBufferSize = o.udp_buffer_bytes;
   udp->maxInitialPeersRange = static_cast<std::uint32_t>(o.max_initial_peers);
-  auto shm = std::make_shared<SharedMemTransportDescriptor>();
-  shm->segment_size(o.shm_segment_bytes);
-  shm->maxInitialPeersRange = static_cast<std::uint32_t>(o.max_initial_peers);
-  qos.transport().user_transports.push_back(shm);
+  if (o.shared_memory) {
+    auto shm = std::make_shared<SharedMemTransportDescriptor>();
+    shm->segment_size(o.shm_segment_bytes);
+    shm->maxInitialPeersRange = static_cast<std::uint32_t>(o.max_initial_peers);
+    qos.transport().user_transports.push_back(shm);
+  }
   qos.transport().user_transports.push_back(udp);
   qos.transport().send_socket_buffer_size = o.udp_buffer_bytes;
   qos.transport().listen_socket_buffer_size = o.udp_buffer_bytes;

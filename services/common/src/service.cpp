@@ -100,7 +100,7 @@ void readSecuritySettings(const config::Node& dds, DdsSettings::Security& sec) {
 DdsSettings readDdsSettings(const config::Node& root, const CommandLine& cli) {
   DdsSettings s;
   const config::Node dds = root.child("dds");
-  dds.rejectUnknownKeys({"domain_id", "qos_file", "participant_profile", "participant_file", "heartbeat_period_ms",
+  dds.rejectUnknownKeys({"domain_id", "qos_file", "participant_profile", "participant_file", "shared_memory", "heartbeat_period_ms",
                           "max_initial_peers", "security"});
   s.domain_id = dds.get<int>("domain_id", 0);
   if (s.domain_id < 0 || s.domain_id > 232) dds.fail("domain_id", "an integer in [0, 232]");
@@ -123,6 +123,8 @@ DdsSettings readDdsSettings(const config::Node& root, const CommandLine& cli) {
   if (const auto d = config::envInteger("UNDERTOW_DDS_DOMAIN", 0, 232)) s.domain_id = static_cast<int>(*d);
   if (cli.domain_id) s.domain_id = *cli.domain_id;
   if (const auto v = config::envInteger("UNDERTOW_DDS_HEARTBEAT_PERIOD_MS", 1, 10000)) s.heartbeat_period_ms = static_cast<int>(*v);
+  s.shared_memory = dds.get<bool>("shared_memory", true);
+  if (const auto v = config::envInteger("UNDERTOW_DDS_SHARED_MEMORY", 0, 1)) s.shared_memory = *v == 1;
   readSecuritySettings(dds, s.security);
   return s;
 }
@@ -134,6 +136,7 @@ RuntimeOptions runtimeOptions(const std::string& service, const DdsSettings& dds
   o.qos_file = dds.qos_file;
   o.participant_profile = dds.participant_profile;
   o.participant_file = dds.participant_file;
+  o.shared_memory = dds.shared_memory;
   o.max_initial_peers = dds.max_initial_peers;
   if (dds.security.enabled) {
     const auto& sec = dds.security;

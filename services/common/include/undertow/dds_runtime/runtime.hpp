@@ -79,6 +79,12 @@ struct RuntimeOptions {
   int max_initial_peers = 32;   ///< participant ids probed on 127.0.0.1 during discovery
   std::uint32_t udp_buffer_bytes = 4u << 20;   ///< UDP socket send/receive buffer [B]
   std::uint32_t shm_segment_bytes = 8u << 20;  ///< shared-memory segment per participant [B]
+  /// Localhost participant only: false = UDPv4 on 127.0.0.1 alone. Fast DDS
+  /// 2.9.1's shared-memory transport does not always recover the traffic of a
+  /// process restarted after kill -9 (eProsima/Fast-DDS#4728: a restarted
+  /// service sometimes never receives a latched sample), so a one-host
+  /// deployment that restarts and resumes services should turn it off.
+  bool shared_memory = true;
   /// DDS-Security (security.hpp): validated, then set on the participant QoS
   /// built from the profile or the localhost default. Throws SecurityError.
   SecurityOptions security;

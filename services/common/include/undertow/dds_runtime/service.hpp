@@ -15,6 +15,8 @@
 //     qos_file: ../dds/undertow_qos.xml   # relative to the YAML file
 //     participant_profile: ""      # "" = localhost-only participant
 //     participant_file: ""         # optional XML with that profile (relative to the YAML)
+//     shared_memory: true          # localhost participant: false = UDP on 127.0.0.1 only
+//                                  # (env UNDERTOW_DDS_SHARED_MEMORY=0|1 overrides; see runtime.hpp)
 //     heartbeat_period_ms: 200
 //     max_initial_peers: 32
 //     security:                    # DDS-Security (security.hpp); off unless enabled
@@ -71,6 +73,7 @@ struct DdsSettings {
   std::string qos_file;
   std::string participant_profile;
   std::string participant_file;
+  bool shared_memory = true;
   int heartbeat_period_ms = 200;
   int max_initial_peers = 32;
   /// dds.security with env overrides; files still relative-resolved, identity
