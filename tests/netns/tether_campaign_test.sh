@@ -232,9 +232,9 @@ cut)
   # Cut at three points: 0.4 s, 1.0 s and 1.6 s into a trial; the third cut
   # lasts longer than the participant lease (3 s), so the two sides lose each
   # other entirely and must rediscover.
-  # A fourth cut lands 0.2 s into the optimum's FF+FB execution (the
-  # supervisor's trial, 0.54 s long).
-  for spec in "0.4 1.0 ilc" "1.0 1.5 ilc" "1.6 4.5 ilc" "0.2 1.0 ff_fb"; do
+  # A fourth cut lands at the start of the optimum's FF+FB execution (the
+  # supervisor's trial, ~0.5 s long: the watchdog needs 150 ms of it).
+  for spec in "0.4 1.0 ilc" "1.0 1.5 ilc" "1.6 4.5 ilc" "0.0 1.0 ff_fb"; do
     set -- $spec
     into=$1; length=$2; purpose=$3
     cut_no=$((cut_no + 1))
@@ -243,7 +243,7 @@ cut)
     deadline=$((SECONDS + 120))
     until [ "$(count "$started" "$WORK/vehicle.log")" -gt "$before" ]; do
       [ $SECONDS -lt $deadline ] || fail "no trial started for cut $cut_no"
-      sleep 0.02
+      sleep 0.005
     done
     sleep "$into"
     cut_ns=$(date +%s%N)
