@@ -66,13 +66,17 @@ gateway::TrialResult DdsTrialExecutor::execute(const gateway::TrialRequest& requ
   // duplicate cache, one that never saw it runs it.
   const auto deadline = std::chrono::steady_clock::now() + options_.result_timeout + trial_ms;
   std::uint64_t matches_seen = requests_.readerMatches();
+  auto last_sent = std::chrono::steady_clock::now();
   std::optional<idl::TrialResult> answer;
   while (!answer && std::chrono::steady_clock::now() < deadline) {
     answer = results_.takeIf([id](const idl::TrialResult& r) { return r.trial_id() == id; }, options_.poll_period);
     if (answer) break;
     const std::uint64_t matches = requests_.readerMatches();
-    if (matches != matches_seen && requests_.matchedReaders() > 0) {
+    const bool rematched = matches != matches_seen && requests_.matchedReaders() > 0;
+    const bool overdue = std::chrono::steady_clock::now() - last_sent >= trial_ms + options_.resend_after;
+    if (rematched || overdue) {
       matches_seen = matches;
+      last_sent = std::chrono::steady_clock::now();
       if (requests_.write(sample, &why)) ++resent_;
     }
   }

@@ -11,8 +11,12 @@
 //
 // Re-send: while it waits, a gateway reader that newly matches (a restarted
 // gateway, or the same one rediscovered after a long tether cut) gets the
-// same request again, same trial_id (the gateway answers duplicates from its
-// cache instead of running them twice); resent() counts these.
+// same request again, same trial_id, and so does a request whose result is
+// overdue (the trial's duration + resend_after without an answer: after a cut
+// longer than the participant lease the two sides can drop each other at
+// different times, and a sample in flight is then lost without any rematch
+// on this side). The gateway answers duplicates from its cache instead of
+// running them twice; resent() counts the re-sends.
 //
 // Trial ids: (pid << 32) + counter, so that a restarted requester does not
 // collide with answers meant for its predecessor.
@@ -29,6 +33,7 @@ struct DdsTrialExecutorOptions {
   std::chrono::milliseconds match_timeout{10000};   ///< wait for a gateway reader
   std::chrono::milliseconds result_timeout{30000};  ///< beyond the trial's duration
   std::chrono::milliseconds poll_period{50};        ///< re-send check while waiting
+  std::chrono::milliseconds resend_after{5000};     ///< beyond the trial's duration, then re-send
 };
 
 class DdsTrialExecutor final : public campaign::TrialExecutor {
