@@ -256,6 +256,15 @@ cut)
     done
     sleep "$length"
     "$NETNS" restore "$ID"
+    # The next cut hits another trial: wait until a trial completes (the
+    # repeat of the cut one); three cuts of one trial would exceed the
+    # learner's max_retries (2) and end the campaign, by design.
+    done_before=$(count 'msg="trial done".*status=completed' "$WORK/vehicle.log")
+    deadline=$((SECONDS + 120))
+    until [ "$(count 'msg="trial done".*status=completed' "$WORK/vehicle.log")" -gt "$done_before" ]; do
+      [ $SECONDS -lt $deadline ] || fail "no trial completed after cut $cut_no"
+      sleep 0.02
+    done
   done
   wait_topside 400
   [ "$TOPSIDE_RC" -eq 0 ] || fail "campaign with cuts exited $TOPSIDE_RC"
