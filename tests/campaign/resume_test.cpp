@@ -9,6 +9,7 @@
 // from that recording by request digest (ReplayExecutor): every learner of a
 // test therefore sees the same plant, and a request the uninterrupted run did
 // not make fails the test.
+#include <algorithm>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -20,6 +21,7 @@
 #include <memory>
 #include <string>
 
+#include "../support/test_support.hpp"
 #include "undertow/campaign/campaign.hpp"
 #include "undertow/campaign/journal.hpp"
 #include "undertow/persistence/digest.hpp"
@@ -34,10 +36,7 @@ std::string sourceDir() {
   return d ? d : ".";
 }
 
-bool sameBits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  return a.rows() == b.rows() && a.cols() == b.cols() &&
-         (a.size() == 0 || std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0);
-}
+using undertow::test::sameBits;
 
 void expectSameOutcome(const campaign::LearningOutcome& a, const campaign::LearningOutcome& b) {
   EXPECT_EQ(a.motion_id, b.motion_id);
@@ -71,22 +70,8 @@ class ReplayExecutor final : public campaign::TrialExecutor {
   const std::map<std::uint64_t, gateway::TrialResult>& recording_;
 };
 
-class TempDir {
- public:
-  TempDir() {
-    char pattern[] = "/tmp/undertow-resume-XXXXXX";
-    const char* made = ::mkdtemp(pattern);
-    if (made == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = made;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
+struct TempDir : undertow::test::TempDir {
+  TempDir() : undertow::test::TempDir("undertow-resume") {}
 };
 
 /// One motion (r1) with a short learning (6 iterations, mean of the last 3,
@@ -250,17 +235,21 @@ TEST(CampaignJournal, DamagedTrialResultIsRunAgainAndDamagedCampaignRecordIsNotR
   const std::uint64_t fp = campaign::campaignFingerprint(f.settings);
   TempDir dir;
   ReplayExecutor gateway(f.recording);
+  std::vector<std::string> before_third;
   {
     campaign::CampaignJournal journal(dir.path());
     journal.begin({79, fp, 1, "learning"});
     campaign::MotionLearner learner = f.make();
-    runJournaled(journal, learner, gateway, 3, /*checkpoint_last=*/false);  // trial 3 persisted, not its checkpoint
+    runJournaled(journal, learner, gateway, 2);
+    before_third = up::StateStore(dir.path()).list();
+    runJournaled(journal, learner, gateway, 1, /*checkpoint_last=*/false);  // trial 3 persisted, not its checkpoint
   }
   up::StateStore store(dir.path());
+  // The newest trial result: the key trial 3 added (file times can tie on a
+  // busy machine, so not by modification time).
   std::string trial_key;
   for (const auto& k : store.list())
-    if (k.rfind("m1-trial-", 0) == 0 && (trial_key.empty() || std::filesystem::last_write_time(store.pathOf(k)) >
-                                                                 std::filesystem::last_write_time(store.pathOf(trial_key))))
+    if (k.rfind("m1-trial-", 0) == 0 && std::find(before_third.begin(), before_third.end(), k) == before_third.end())
       trial_key = k;
   ASSERT_FALSE(trial_key.empty());
   {  // flip one payload bit of the newest trial result
