@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include "../support/test_support.hpp"
 #include "../plant/base_path.hpp"
 #include "undertow/config/node.hpp"
 #include "undertow/gateway/gateway_config.hpp"
@@ -412,10 +413,7 @@ TEST(RealTime, NoAllocationInTheLoop) {
 namespace undertow::gateway {
 namespace {
 
-bool sameBits(const Eigen::MatrixXd& p, const Eigen::MatrixXd& q) {
-  return p.size() == q.size() &&
-         std::memcmp(p.data(), q.data(), sizeof(double) * static_cast<std::size_t>(p.size())) == 0;
-}
+using undertow::test::sameBits;
 
 TEST(Determinism, PerTrialNoiseDoesNotDependOnEarlierTrials) {
   auto a = activeBackend(options(7));

@@ -11,6 +11,7 @@
 #include <limits>
 #include <random>
 
+#include "../support/test_support.hpp"
 #include "undertow/persistence/digest.hpp"
 #include "undertow/persistence/records.hpp"
 #include "undertow/persistence/state_dir.hpp"
@@ -29,10 +30,7 @@ Eigen::MatrixXd randomMatrix(int rows, int cols, unsigned seed) {
   return m;
 }
 
-bool sameBits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  return a.rows() == b.rows() && a.cols() == b.cols() &&
-         (a.size() == 0 || std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0);
-}
+using undertow::test::sameBits;
 bool sameBits(const std::vector<double>& a, const std::vector<double>& b) {
   return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), sizeof(double) * a.size()) == 0);
 }
@@ -55,22 +53,8 @@ up::LearnerCheckpoint checkpoint() {
   return c;
 }
 
-class TempDir {
- public:
-  TempDir() {
-    char pattern[] = "/tmp/undertow-ckpt-XXXXXX";
-    const char* made = ::mkdtemp(pattern);
-    if (made == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = made;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
+struct TempDir : undertow::test::TempDir {
+  TempDir() : undertow::test::TempDir("undertow-ckpt") {}
 };
 
 void everyPrefixAndTrailingByteThrow(const up::Bytes& full, const std::function<void(const up::Bytes&)>& decode) {

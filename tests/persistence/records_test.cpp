@@ -9,6 +9,7 @@
 #include <limits>
 #include <random>
 
+#include "../support/test_support.hpp"
 #include "undertow/persistence/records.hpp"
 
 namespace up = undertow::persistence;
@@ -29,11 +30,7 @@ Eigen::MatrixXd randomMatrix(int rows, int cols, unsigned seed) {
   return m;
 }
 
-// Bitwise equality (NaN == NaN with the same bits).
-bool sameBits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  return a.rows() == b.rows() && a.cols() == b.cols() &&
-         (a.size() == 0 || std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0);
-}
+using undertow::test::sameBits;
 bool sameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 ug::TrialResult abortedTrial() {

@@ -15,6 +15,7 @@
 #include <string>
 #include <thread>
 
+#include "../support/test_support.hpp"
 #include "undertow/persistence/crc32.hpp"
 #include "undertow/persistence/state_store.hpp"
 
@@ -23,22 +24,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-class TempDir {
- public:
-  TempDir() {
-    char pattern[] = "/tmp/undertow-persist-XXXXXX";
-    const char* made = ::mkdtemp(pattern);
-    if (made == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = made;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
+struct TempDir : undertow::test::TempDir {
+  TempDir() : undertow::test::TempDir("undertow-persist") {}
 };
 
 up::Bytes fileBytes(const std::string& path) {
