@@ -26,7 +26,7 @@ plant:
     added_mass_coefficient: 1.0
   # Drive: Table I gear 1:50; input is motor current [A]; joint torque = current_to_torque * current.
   # current_to_torque is chosen so the base motion (path (16), T1 = 1.8 s) peaks at
-  # ~0.7 A on its busiest joint (tests/plant/plant_calibration_test.cpp measures it from
+  # ~0.7 A on its busiest joint (tests/plant/plant_test.cpp measures it from
   # mj_inverse along the base path and checks this value). The motor torque constant it
   # implies is current_to_torque / gear_ratio (here 0.117 N m/A).
   # Measured: base-motion peak joint torques 1.346, 4.095, 0.915 N m (joint 2 busiest,

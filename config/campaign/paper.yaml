@@ -17,7 +17,7 @@ campaign:
 
   base_dt_s: 0.0025          # base grid step (the paper's dt): 721 samples
 
-  motions:                   # basic motions r_i(t) (timescale-math.md section 1)
+  motions:                   # basic motions r_i(t) (docs/maths.md section 1)
     - {id: r1, scale: uniform, k: 1.0}          # 1.8 s
     - {id: r2, scale: uniform, k: 3.0}          # 5.4 s
     - {id: r3, scale: uniform, k: 1.5}          # 2.7 s

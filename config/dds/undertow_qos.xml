@@ -5,7 +5,7 @@
   error. Each topic class has "<name>_writer" and "<name>_reader"; topics.hpp lists
   which topic uses which class.
   All writers publish SYNCHRONOUSLY (asynchronous mode measured 13-22 ms per 320 KB
-  round trip, platform-facts.md) with the default PREALLOCATED_WITH_REALLOC memory
+  round trip, docs/architecture.md section 4) with the default PREALLOCATED_WITH_REALLOC memory
   policy (PREALLOCATED silently fails for samples beyond 100 elements a sequence).
   Keyed topics allow 64 instances (motions, services).
   Reliable writers announce heartbeats every 50 ms and answer NACKs after 5 ms,

@@ -1,7 +1,7 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!--
   Fast DDS 2.9 profiles for the vehicle/topside split over a lossy tether
-  (issue 6; measured in /work/shared/design/platform-facts.md: with 10 % loss and
+  (docs/architecture.md sections 1 and 4; measured here: with 10 % loss and
   20 ms delay a 320 KB sample never arrived with the defaults, and arrived in
   ~0.3 s median with 1400-byte messages, 4 MiB buffers and a 50 ms heartbeat).
 

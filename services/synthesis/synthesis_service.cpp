@@ -4,7 +4,7 @@
 //   in : ut/learned_pattern (latched, one per motion), ut/synthesis_request
 //   out: ut/signature (latched), ut/torque_pattern
 //
-// The signature is recovered (math recoverSignature, timescale-math.md
+// The signature is recovered (math recoverSignature, docs/maths.md
 // section 3) once a pattern of every configured motion is present and all of
 // them carry the same campaign_id; it is recomputed when a new complete set
 // arrives.

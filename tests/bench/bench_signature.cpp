@@ -1,6 +1,6 @@
 // Signature recovery + synthesis for the paper's grid (N = 720 intervals,
 // 721 samples, 3 joints, 4 basic motions). Target: <= 1 ms for recovery +
-// synthesis (issue 2, section 4).
+// synthesis (docs/maths.md sections 3 and 4).
 #include <benchmark/benchmark.h>
 
 #include "undertow/math/cartesian_path.hpp"

@@ -40,7 +40,7 @@ TEST(PaperCampaign, LearnsPlansAndExecutesCloseToTheModelBasedOptimum) {
   ASSERT_EQ(r.learning.size(), 4u);
   for (const auto& o : r.learning) {
     ASSERT_EQ(o.rms_mm.size(), 15u) << o.motion_id;
-    EXPECT_LT(o.rms_mm.back(), 0.5) << o.motion_id;                 // issue 3 target
+    EXPECT_LT(o.rms_mm.back(), 0.5) << o.motion_id;                 // the ILC target
     EXPECT_LT(o.rms_mm.back(), o.rms_mm.front() / 20.0) << o.motion_id;
     EXPECT_EQ(o.clamped_feedforward_samples, 0) << o.motion_id;
   }
@@ -50,7 +50,7 @@ TEST(PaperCampaign, LearnsPlansAndExecutesCloseToTheModelBasedOptimum) {
   ASSERT_TRUE(r.truth_plan.has_value());
   ASSERT_EQ(r.truth_plan->status, PlanStatus::Optimal);
   // The optimum is much faster than the base motion, and the model-free plan
-  // comes close to the model-based one. Issue 3's target is 1%; measured here
+  // comes close to the model-based one. The target is 1%; measured here
   // ~4.7% (see the README): this asserts the measured state, not the target.
   EXPECT_LT(r.plan.duration_s, 0.5 * r.T_base_s);
   EXPECT_LT(std::abs(r.plan.duration_s / r.truth_plan->duration_s - 1.0), 0.10);
@@ -67,7 +67,7 @@ TEST(PaperCampaign, LearnsPlansAndExecutesCloseToTheModelBasedOptimum) {
   EXPECT_EQ(fb.id, "fb_only");
   EXPECT_EQ(ff.result.status, gateway::TrialStatus::Completed) << ff.result.reason;
   EXPECT_EQ(fb.result.status, gateway::TrialStatus::Completed) << fb.result.reason;
-  // Issue 3's target is >= 20x; measured ~15x with these gains (README).
+  // The target is >= 20x; measured ~15x with these gains (README).
   EXPECT_GT(fb.rms_mm / ff.rms_mm, 10.0);
 }
 

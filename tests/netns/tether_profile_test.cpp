@@ -1,5 +1,5 @@
 // deploy/netns/tether_profiles.xml loads in Fast DDS and says what the tether
-// needs (platform-facts.md): UDPv4 only, 4 MiB buffers, 1400-byte messages,
+// needs (docs/architecture.md section 4): UDPv4 only, 4 MiB buffers, 1400-byte messages,
 // unicast-only discovery with initial peers, 50 ms heartbeat on reliable writers.
 #include <gtest/gtest.h>
 

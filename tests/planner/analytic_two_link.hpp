@@ -8,7 +8,7 @@
 //   C = [-c sin q2 (2 qd1 qd2 + qd2^2),  c sin q2 qd1^2]
 //   g = [G1 cos q1 + G2 cos(q1 + q2),  G2 cos(q1 + q2)]
 //
-// and its signature (timescale-math.md section 2): f1 = g + H sgn(q1'),
+// and its signature (docs/maths.md section 2): f1 = g + H sgn(q1'),
 // f2 = B q1', f3 = M q1'' + C(q1, q1') + D |q1'| o q1', f4 = M q1'.
 
 #include <cmath>

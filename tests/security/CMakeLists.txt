@@ -1,4 +1,4 @@
-# DDS-Security tests (issue 8), label security. Domains 150..159 (single host),
+# DDS-Security tests, label security. Domains 150..159 (single host),
 # 160..169 (namespaces). The fixture security_pki makes the test PKIs with
 # openssl (deploy/security/make_pki.sh) in the build tree; nothing is downloaded.
 set(UNDERTOW_TEST_PKI ${CMAKE_CURRENT_BINARY_DIR}/pki-root)

@@ -1,4 +1,4 @@
-// DDS-Security (issue 8) on one host, localhost-only participants, domains
+// DDS-Security on one host, localhost-only participants, domains
 // 150..159. The PKIs come from the fixture make_test_pki.sh (UNDERTOW_TEST_PKI):
 // pki/ (the deployment's test PKI), rogue/ (another CA), bad/ (expired and
 // not-yet-valid certificates, a lax governance).

@@ -41,7 +41,7 @@ if(TARGET undertow_supervisor_service AND TARGET undertow_gateway_service)
     undertow_synthesis_service undertow_planner_service undertow_supervisor_service)
 endif()
 
-# Crash and resume (issue 6): kill -9 of each topside service under the
+# Crash and resume (docs/operations.md section 3): kill -9 of each topside service under the
 # launcher with a state directory; results identical to an uninterrupted run.
 # Domains 170-179.
 if(TARGET undertow_supervisor_service AND TARGET undertow_gateway_service)

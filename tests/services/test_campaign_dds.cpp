@@ -70,7 +70,7 @@ void expectReport(const std::string& dir) {
   const double ff = jsonNumber(json, "ff_fb"), fb = jsonNumber(json, "fb_only");
   EXPECT_LT(ff, fb) << "feedforward must improve tracking";
   // The measured state of the method (README): ILC converged on every motion,
-  // the model-free optimum within 10% of the model-based one (issue 3's target
+  // the model-free optimum within 10% of the model-based one (the target
   // is 1%, measured ~5.5%), the pattern inside its limits, FB-only >= 10x worse.
   for (const char* motion : {"r1", "r2", "r3", "r4"}) {
     const std::vector<double> curve = jsonList(json, motion);

@@ -1,4 +1,4 @@
-// Crash and resume over DDS (issue 6): the launcher runs the five services on
+// Crash and resume over DDS (docs/operations.md section 3): the launcher runs the five services on
 // localhost (fast mode) with a state directory and restart on crash; the
 // topside services are killed with SIGKILL at random points, in turn, and the
 // campaign must finish with T_opt, every learning curve and every learned
@@ -390,7 +390,7 @@ void killEachInTurn(bool noise) {
               figures(back_s).c_str(), median(back_s), figures(progress_s).c_str(), median(progress_s));
 }
 
-// As issue 6 specifies: the gateway's configuration as deployed (sensor noise
+// As deployed: the gateway's configuration as deployed (sensor noise
 // on). A trial that was running when learning was killed is executed again;
 // its result is identical only if the backend's noise depends on the trial
 // alone (not on how many trials ran before).

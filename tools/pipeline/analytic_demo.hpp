@@ -1,6 +1,6 @@
 #pragma once
 // `undertow-pipeline analytic`: the core maths on the analytic reference arm
-// (issue 2's demo). Path (16) -> IK -> model signature -> both planners.
+// (docs/maths.md sections 1-5). Path (16) -> IK -> model signature -> both planners.
 
 #include <ostream>
 

@@ -1,6 +1,6 @@
 #pragma once
 // `undertow-pipeline experiment`: the paper's experiment in one process on the
-// gateway core (issue 3, section 3): learn the basic motions by ILC on the
+// gateway core (docs/maths.md section 3): learn the basic motions by ILC on the
 // configured backend, recover the signature, plan, execute FF+FB and FB-only,
 // compare with the model-based truth, print the table and write out/.
 

@@ -1,5 +1,5 @@
 // undertow-pipeline: the method in one process (no DDS).
-//   undertow-pipeline analytic                       core maths on the analytic arm (issue 2)
+//   undertow-pipeline analytic                       core maths on the analytic arm
 //   undertow-pipeline experiment --config FILE [--out DIR] [--quiet] [--truth-plant FILE]
 #include <cstring>
 #include <exception>

@@ -3,7 +3,7 @@
 //
 //   1. learn the basic motions by ILC (learning.hpp);
 //   2. recover the dynamics signature f1..f4 from the learned patterns
-//      (timescale-math.md section 3);
+//      (docs/maths.md section 3);
 //   3. plan the minimum-time speed pattern under the current (and velocity)
 //      limits (section 5), and synthesise its pattern u_opt (section 4);
 //   4. execute the optimal motion with FF + FB and with FB only, and compare

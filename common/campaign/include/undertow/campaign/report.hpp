@@ -2,7 +2,7 @@
 // Writes a campaign's results for anyone to check with their own tools:
 //   report.json   T_base_s, T_opt_s, T_star_s, ilc_rms_mm, tracking_rms_mm,
 //                 peak_current_ratio, planner_solve_ms, campaign_wall_s, trials,
-//                 model_file, current_to_torque, ... (issue 4's key list),
+//                 model_file, current_to_torque, ... (every key: writeReport),
 //                 pattern_digest {motion: 16 hex digits, FNV-1a-64 of the learned
 //                 pattern's doubles (journal.hpp patternDigest)} to compare runs bit for bit
 //   path.csv      base time, q1, q1', q1'' per joint

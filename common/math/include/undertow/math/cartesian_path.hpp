@@ -1,6 +1,6 @@
 #pragma once
 // Cartesian end-effector paths in base time t in [0, T1] and their joint-space
-// image on the base grid (the base motion q1(t) of timescale-math.md, section 1).
+// image on the base grid (the base motion q1(t) of docs/maths.md, section 1).
 //
 // Units: metres, seconds, radians; world frame of arm_kinematics.hpp (z up).
 

@@ -1,5 +1,5 @@
 #pragma once
-// The dynamics signature of a fixed path (timescale-math.md, section 2).
+// The dynamics signature of a fixed path (docs/maths.md, section 2).
 //
 // Along the base motion q1(t), t in [0, T1], the input (motor current [A], or
 // joint torque [N m]: whatever unit the learned patterns carry) that realises

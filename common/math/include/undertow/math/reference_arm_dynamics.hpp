@@ -20,7 +20,7 @@
 // about the link's transverse axes, g = 9.81 m/s^2, buoyancy rho V g at the
 // centre. sgn(0) = 0 exactly.
 // Units: N m, rad, s. Every term scales with a fixed power of the speed
-// ratio, so (S) of timescale-math.md holds exactly.
+// ratio, so (S) of docs/maths.md holds exactly.
 
 #include <array>
 

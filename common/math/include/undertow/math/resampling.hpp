@@ -1,6 +1,6 @@
 #pragma once
 // Moving between base time t (the base grid) and a motion's own time s = r(t)
-// sampled at a control period (timescale-math.md, sections 1-4).
+// sampled at a control period (docs/maths.md, sections 1-4).
 //
 // Sample count in motion time: a motion on scale r lasts T = r(T1); it is
 // sampled at s_m = m * period, m = 0 .. M-1 with

@@ -1,6 +1,6 @@
 #pragma once
 // Recovering the dynamics signature f1..f4 from learned patterns and
-// synthesising the input for a new speed pattern (timescale-math.md,
+// synthesising the input for a new speed pattern (docs/maths.md,
 // sections 3 and 4). Every matrix is joints x samples.
 
 #include <vector>

@@ -1,6 +1,6 @@
 #pragma once
 // Time scales r(t): base time t (the path parameter, [s]) -> time s = r(t) of
-// another motion along the same path (timescale-math.md, section 1):
+// another motion along the same path (docs/maths.md, section 1):
 //     q(r(t)) = q1(t),   r(0) = 0,   r in C^2,   lambda(t) = r'(t) > 0,
 //     a = 1/lambda (speed ratio, a > 1 is faster than the base),
 //     b = r''(t) = lambda'(t).

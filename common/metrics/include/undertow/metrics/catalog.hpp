@@ -113,7 +113,7 @@ const MetricSpec& learningTrialDuration();
 
 // --- synthesis -------------------------------------------------------------
 /// undertow_synthesis_signature_condition_number{service}: worst condition
-/// number of the per-sample signature recovery (timescale-math.md); large =
+/// number of the per-sample signature recovery (docs/maths.md); large =
 /// the four motions do not separate f1..f4 well.
 const MetricSpec& synthesisConditionNumber();
 /// undertow_synthesis_duration_seconds{service}: time to recover the

@@ -1,5 +1,5 @@
 #pragma once
-// Time-optimal speed pattern along a fixed path (timescale-math.md, section 5;
+// Time-optimal speed pattern along a fixed path (docs/maths.md, section 5;
 // the paper, section III, eqs. (11)-(15)).
 //
 // Given the dynamics signature f1..f4 of the base motion q1(t), t in [0, T1]
@@ -67,7 +67,7 @@
 //     (lambda_i' - lambda_i)/dt (paper (12)-(13)); cost dt (lambda_i +
 //     lambda_i')/2. It checks (11) only at the grid points and its result moves
 //     with d lambda (it can fall below the true optimum as d lambda shrinks,
-//     timescale-math.md section 5): a plausibility reference. Compare the two
+//     docs/maths.md section 5): a plausibility reference. Compare the two
 //     at converged resolutions.
 //
 // Infinite speed at rest. Where f2 = f3 = f4 = 0 at a sample (the base path at

@@ -4,7 +4,7 @@
 //
 // Along the base motion q1(t) (joints x samples, with q1', q1'' in base time),
 // the current that realises the path on a time scale with a = 1/lambda,
-// b = lambda' is (timescale-math.md, (S))
+// b = lambda' is (docs/maths.md, (S))
 //
 //     u = f1 + a f2 + a^2 f3 - a^3 b f4 .
 //

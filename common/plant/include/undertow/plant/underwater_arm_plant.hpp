@@ -10,7 +10,7 @@
 //     blunt drag, slender drag, angular drag, Kutta lift, Magnus lift). The lift
 //     coefficients default to 0: MuJoCo's Kutta/Magnus terms are not exactly
 //     quadratic in speed and break the time-scale structure (S) by ~1.4e-3 N m
-//     (platform-facts.md); without them (S) holds to ~1e-10 N m, so the ground
+//     (docs/maths.md section 7); without them (S) holds to ~1e-10 N m, so the ground
 //     truth stays a meaningful reference. They can be switched on in the YAML.
 //   - Buoyancy (absent in MuJoCo 2.2.2): a force -rho V g at each fluid geom's
 //     centre of volume (geom_xpos), V the geom's volume, applied in the global
@@ -40,7 +40,7 @@
 //     current_j (current_to_torque = gear ratio x motor torque constant, a
 //     MuJoCo motor actuator with that gear). Its value in the YAML is chosen so
 //     that the paper's base motion (path (16), T1 = 1.8 s) peaks at ~0.7 A on
-//     its busiest joint (measured by tests/plant/plant_calibration_test.cpp).
+//     its busiest joint (measured by tests/plant/plant_test.cpp).
 //   - Integrator RK4 at 1 ms (configurable).
 //
 // Thread safety: an UnderwaterArmPlant is not thread-safe (one thread per

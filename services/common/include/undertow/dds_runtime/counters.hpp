@@ -1,6 +1,6 @@
 #pragma once
 // Per-topic sample counters of one process, readable without knowing DDS
-// (metrics, issue 5, read them through CounterSource).
+// (services/metrics reads them through CounterSource).
 
 #include <atomic>
 #include <cstdint>

@@ -74,7 +74,7 @@ struct RuntimeOptions {
   std::string participant_profile;
   /// Optional second Fast DDS XML holding the participant profile (and its
   /// transports), loaded as strictly as qos_file: deployments keep addresses
-  /// there and share qos_file's endpoint profiles (deploy/tether/).
+  /// there and share qos_file's endpoint profiles (deploy/netns/tether_profiles.xml).
   std::string participant_file;
   int max_initial_peers = 32;   ///< participant ids probed on 127.0.0.1 during discovery
   std::uint32_t udp_buffer_bytes = 4u << 20;   ///< UDP socket send/receive buffer [B]

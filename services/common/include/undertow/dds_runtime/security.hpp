@@ -1,5 +1,5 @@
 #pragma once
-// DDS-Security for a service's participant (issue 8): the builtin plugins of
+// DDS-Security for a service's participant (docs/operations.md section 2): the builtin plugins of
 // Fast DDS 2.9 (PKI-DH authentication, Access-Permissions access control,
 // AES-GCM-GMAC cryptography), configured from six files:
 //

@@ -1,5 +1,5 @@
 #pragma once
-// What every undertow service does for its metrics (issue 5), in one place:
+// What every undertow service does for its metrics, in one place:
 //
 //   dds::Runtime rt(ctx.runtimeOptions());                 // declared first
 //   service_metrics::ServiceMetrics metrics(ctx, rt);      // declared after: destroyed first
