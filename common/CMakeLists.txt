@@ -1,6 +1,7 @@
 # Cores: plain C++17 on Eigen, no DDS. One library per component.
 add_subdirectory(config)    # undertow::config   validated YAML (file, key, expectation in every error)
 add_subdirectory(math)      # undertow::math     path, IK, time scales, ILC law, signature, synthesis
+add_subdirectory(kinematics) # undertow::kinematics serial chains from MJCF/URDF: FK, Jacobian, IK, paths
 add_subdirectory(planner)   # undertow::planner  time-optimal speed pattern (reachability + grid reference)
 add_subdirectory(plant)     # undertow::plant    MuJoCo underwater arm + ground-truth inverse dynamics
 add_subdirectory(gateway)   # undertow::gateway_core  HardwareBackend, trial runner (real-time loop)

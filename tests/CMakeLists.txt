@@ -1,5 +1,6 @@
 add_subdirectory(config)
 add_subdirectory(math)
+add_subdirectory(kinematics)
 add_subdirectory(planner)
 add_subdirectory(plant)
 add_subdirectory(gateway)

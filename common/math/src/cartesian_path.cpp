@@ -11,14 +11,14 @@ namespace undertow {
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 
-// sigma(tau) = 6 tau^5 - 15 tau^4 + 10 tau^3 and its tau-derivatives.
-struct Blend { double s, d1, d2, d3; };
-Blend quinticBlend(double tau) {
+using Blend = QuinticBlend;
+}  // namespace
+
+QuinticBlend quinticBlend(double tau) {
   const double t2 = tau * tau, t3 = t2 * tau, t4 = t3 * tau, t5 = t4 * tau;
   return {6 * t5 - 15 * t4 + 10 * t3, 30 * t4 - 60 * t3 + 30 * t2, 120 * t3 - 180 * t2 + 60 * tau,
           360 * t2 - 360 * tau + 60};
 }
-}  // namespace
 
 void CartesianPath::checkTime(double t, const char* who) const {
   if (!(t >= -1e-12 && t <= duration() + 1e-12)) {

@@ -14,6 +14,11 @@
 
 namespace undertow {
 
+/// The quintic rest-to-rest blend sigma(tau) = 6 tau^5 - 15 tau^4 + 10 tau^3,
+/// tau in [0, 1], and its first three tau-derivatives.
+struct QuinticBlend { double s, d1, d2, d3; };
+QuinticBlend quinticBlend(double tau);
+
 /// A rest-to-rest end-effector path p(t), t in [0, duration()], with analytic
 /// derivatives. Arguments outside [0, duration()] throw std::out_of_range.
 class CartesianPath {
