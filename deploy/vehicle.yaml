@@ -15,6 +15,9 @@ participant_profile: tether_secure_vehicle   # 8192-byte messages: room for the 
 env:                     # the tether's timing: 40 ms heartbeats, the gateway's watchdog holds after 150 ms of topside silence
   UNDERTOW_DDS_HEARTBEAT_PERIOD_MS: "40"
   UNDERTOW_GATEWAY_WATCHDOG_TIMEOUT_MS: "150"
+  # the gateway's metrics on the tether address, for the topside Prometheus
+  # (deploy/prometheus/split.yml scrapes 10.213.0.1:9464); a real tether sets its own
+  UNDERTOW_METRICS_BIND_ADDRESS: "10.213.0.1"
 # DDS-Security on by default (deploy/security/README.md): this side's
 # certificate, key, CA and signed governance/permissions from this directory
 # (deploy/security/make_pki.sh makes a test PKI; a real vehicle uses its own

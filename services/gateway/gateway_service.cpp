@@ -136,6 +136,8 @@ GatewayService::GatewayService(dds::ServiceContext& ctx)
     const metrics::Labels joint{{cat::kLabelJoint, std::to_string(j + 1)}};
     m_.saturated.push_back(reg.counter(cat::gatewaySaturatedSamples(), joint));
     m_.peak_ratio.push_back(reg.gauge(cat::gatewayPeakCurrentRatio(), joint));
+    m_.joint_position.push_back(reg.gauge(cat::gatewayJointPosition(), joint));
+    m_.joint_current.push_back(reg.gauge(cat::gatewayJointCurrent(), joint));
   }
   m_.tracking_error = reg.gauge(cat::gatewayTrackingError());
   m_.backend_state = std::make_unique<service_metrics::StateGauge>(reg, cat::gatewayBackendState(), kBackendStates, "idle");
@@ -242,6 +244,8 @@ void GatewayService::recordTrial(const gateway::TrialRequest& request) {
       const double limit = std::max(std::abs(request.u_min[j]), std::abs(request.u_max[j]));
       const double peak = r.u.row(j).leftCols(done).cwiseAbs().maxCoeff();
       if (limit > 0 && std::isfinite(peak)) m_.peak_ratio[static_cast<std::size_t>(j)].set(peak / limit);
+      m_.joint_current[static_cast<std::size_t>(j)].set(r.u(j, done - 1));
+      if (r.q.rows() == r.u.rows() && r.q.cols() >= done) m_.joint_position[static_cast<std::size_t>(j)].set(r.q(j, done - 1));
     }
   }
   if (done > 0 && r.q.rows() == 3 && request.q_ref.rows() == 3) {

@@ -50,7 +50,8 @@
 // runner's control loop: trials started/completed/aborted{reason}, requests
 // rejected{reason}, control period (three observations per trial: period +
 // the trial's median, p99 and max wake-up lateness), saturated samples and
-// peak |u|/limit per joint, tracking error (end-effector distance at the last
+// peak |u|/limit per joint, joint angle and commanded current at the last
+// executed sample per joint, tracking error (end-effector distance at the last
 // executed sample, paper-arm geometry), backend state.
 
 #include <atomic>
@@ -110,6 +111,7 @@ class GatewayService {
     metrics::Histogram period;
     std::vector<metrics::Counter> saturated;
     std::vector<metrics::Gauge> peak_ratio;
+    std::vector<metrics::Gauge> joint_position, joint_current;  ///< last executed sample, per joint
     metrics::Gauge tracking_error;
     std::unique_ptr<service_metrics::StateGauge> backend_state;
   } m_;

@@ -30,3 +30,13 @@ if(TARGET undertow::metrics_dds)
   target_link_libraries(undertow_service_metrics PUBLIC undertow::metrics_prometheus undertow::metrics_dds undertow::dds_runtime)
   undertow_project_options(undertow_service_metrics)
 endif()
+
+# undertow::campaign_metrics: a finished campaign's report as the catalog's
+# undertow_supervisor_campaign_* gauges (plain C++: metrics facade + campaign core).
+if(TARGET undertow::campaign)
+  add_library(undertow_campaign_metrics src/campaign_metrics.cpp)
+  add_library(undertow::campaign_metrics ALIAS undertow_campaign_metrics)
+  target_include_directories(undertow_campaign_metrics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(undertow_campaign_metrics PUBLIC undertow::metrics undertow::campaign)
+  undertow_project_options(undertow_campaign_metrics)
+endif()

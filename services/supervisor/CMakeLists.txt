@@ -1,6 +1,6 @@
 if(TARGET undertow::dds_campaign AND TARGET undertow::plant)
   add_executable(undertow_supervisor_service supervisor_service.cpp)
   set_target_properties(undertow_supervisor_service PROPERTIES OUTPUT_NAME undertow_supervisor)
-  target_link_libraries(undertow_supervisor_service PRIVATE undertow::dds_campaign undertow::plant undertow::service_metrics)
+  target_link_libraries(undertow_supervisor_service PRIVATE undertow::dds_campaign undertow::plant undertow::service_metrics undertow::campaign_metrics)
   undertow_project_options(undertow_supervisor_service)
 endif()

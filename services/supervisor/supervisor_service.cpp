@@ -61,6 +61,7 @@
 #include "undertow/dds_runtime/heartbeat.hpp"
 #include "undertow/dds_runtime/service.hpp"
 #include "undertow/dds_runtime/topics.hpp"
+#include "undertow/service_metrics/campaign_metrics.hpp"
 #include "undertow/service_metrics/service_metrics.hpp"
 #include "undertow/math/resampling.hpp"
 #include "undertow/plant/ground_truth.hpp"
@@ -336,6 +337,7 @@ class Supervisor {
     m_state_.set("report");
     report.campaign_wall_s = elapsedS();
     campaign::writeReport(report, settings_, context, options_.out_dir);
+    undertow::service_metrics::publishCampaignFigures(metrics_.registry(), std::to_string(campaign_id_), report, settings_, m_state_.secondsPerState());
     std::ostringstream summary;
     campaign::printSummary(report, settings_, summary);
     std::fputs(summary.str().c_str(), stdout);

@@ -45,9 +45,35 @@ if(TARGET undertow_launch AND TARGET undertow_supervisor_service)
                    undertow_synthesis_service undertow_planner_service undertow_supervisor_service)
 endif()
 
+# The console templates (the dashboard without Grafana) in headless chromium
+# during and after a short real-time campaign (label browser; DDS domains
+# 210..219, free loopback ports; screenshots in the build tree).
+if(TARGET undertow_launch AND TARGET undertow_supervisor_service)
+  add_test(NAME test_console_browser
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/console_browser_test.sh ${PROJECT_SOURCE_DIR}
+            $<TARGET_FILE:undertow_launch> ${CMAKE_CURRENT_BINARY_DIR}/console_browser)
+  set_tests_properties(test_console_browser PROPERTIES LABELS "browser;prometheus;dds;integration" TIMEOUT 120)
+endif()
+
+if(TARGET undertow::campaign_metrics)
+  undertow_add_gtest(test_campaign_metrics
+    SOURCES test_campaign_metrics.cpp
+    LIBS undertow::campaign_metrics
+    LABELS unit TIMEOUT 60)
+endif()
+
 if(TARGET undertow::service_metrics)
   undertow_add_gtest(test_service_metrics
     SOURCES test_service_metrics.cpp
     LIBS undertow::service_metrics
     LABELS unit TIMEOUT 60)
 endif()
+
+# Per-deployment Prometheus configuration (promtool check config, no target
+# twice, the vehicle's tether address) and the alert rules (promtool test rules).
+add_test(NAME prometheus_config
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/prometheus_config_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(prometheus_config PROPERTIES LABELS "unit;prometheus" TIMEOUT 60)
+add_test(NAME prometheus_alert_rules COMMAND promtool test rules alerts_test.yml
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/deploy/prometheus)
+set_tests_properties(prometheus_alert_rules PROPERTIES LABELS "unit;prometheus" TIMEOUT 60)

@@ -19,6 +19,15 @@ inline std::vector<std::string> sampleValues(const std::string& label, const std
   if (label == catalog::kLabelReason) return {"wrong_size", "current_limit"};
   if (label == catalog::kLabelState) return {"idle", "running"};
   if (label == catalog::kLabelIteration) return {"0", "1", "2"};
+  if (label == catalog::kLabelCampaign) return {"1765950000000000000"};
+  if (label == catalog::kLabelStage) return {"learning", "total"};
+  // The figures the dashboards select (campaign_metrics.hpp); each family
+  // gets all of them here, which is harmless for the panel check.
+  if (label == catalog::kLabelFigure) {
+    return {"t_base", "t_opt", "t_star", "first", "final", "ff_fb", "fb_only", "plan_peak", "applied_ff_fb",
+            "applied_fb_only", "t_opt_over_t_star", "tracking_fb_only_over_ff_fb", "ok", "trials",
+            "signature_condition_number"};
+  }
   if (label == catalog::kLabelPeer) {
     std::vector<std::string> peers;
     for (const auto& s : catalog::kServices) {

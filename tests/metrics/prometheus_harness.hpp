@@ -125,8 +125,8 @@ struct ScrapeTarget {
   std::uint16_t port;
 };
 
-/// Same job name and target labels as deploy/prometheus/prometheus.yml's
-/// local profile, 1 s scrape.
+/// Same job name and target labels as deploy/prometheus/local.yml's
+/// job, 1 s scrape.
 inline std::string prometheusConfig(const std::vector<ScrapeTarget>& targets) {
   std::ostringstream y;
   y << "global:\n  scrape_interval: 1s\n  scrape_timeout: 900ms\n  evaluation_interval: 1s\n"

@@ -76,7 +76,7 @@ TEST(MetricsExposition, WholeCatalogPassesPromtool) {
 TEST(MetricsExposition, HistogramTextMatchesTheObservations) {
   auto registry = std::make_shared<m::AtomicRegistry>(m::Labels{{"service", "planner"}});
   const m::Histogram h = registry->histogram(m::catalog::plannerSolveDuration());
-  // bounds 1e-4 * 2^k: 0.00015 -> le=0.0002 bucket; 0.5 -> le=0.8192; 100 -> +Inf only.
+  // bounds 100 us .. 10 s in 1-2-5 steps: 0.00015 -> le=0.0002 bucket; 0.5 -> le=0.5; 100 -> +Inf only.
   for (double v : {0.00015, 0.5, 100.0}) h.observe(v);
   const std::string text = mp::renderText(*registry);
   auto bucket = [&](const std::string& le) {
@@ -87,8 +87,9 @@ TEST(MetricsExposition, HistogramTextMatchesTheObservations) {
   };
   EXPECT_EQ(bucket("0.0001"), 0) << text;
   EXPECT_EQ(bucket("0.0002"), 1);
-  EXPECT_EQ(bucket("0.4096"), 1);
-  EXPECT_EQ(bucket("0.8192"), 2);
+  EXPECT_EQ(bucket("0.2"), 1);
+  EXPECT_EQ(bucket("0.5"), 2);
+  EXPECT_EQ(bucket("10"), 2);
   EXPECT_EQ(bucket("+Inf"), 3);
   EXPECT_NE(text.find("undertow_planner_solve_duration_seconds_count{service=\"planner\"} 3"), std::string::npos);
 }
@@ -167,8 +168,10 @@ std::string sourceDir() {
 }  // namespace
 
 TEST(MetricsDeployFiles, PrometheusConfigIsValid) {
-  const CommandResult check = run("/usr/bin/promtool check config " + sourceDir() + "/deploy/prometheus/prometheus.yml");
-  EXPECT_EQ(check.exit_code, 0) << check.output;
+  for (const char* file : {"local.yml", "split.yml"}) {
+    const CommandResult check = run("/usr/bin/promtool check config " + sourceDir() + "/deploy/prometheus/" + file);
+    EXPECT_EQ(check.exit_code, 0) << file << ": " << check.output;
+  }
 }
 
 TEST(MetricsDeployFiles, DashboardIsImportableAndCoversTheCatalog) {
@@ -178,6 +181,11 @@ TEST(MetricsDeployFiles, DashboardIsImportableAndCoversTheCatalog) {
   EXPECT_FALSE(dashboard["uid"].string.empty());
   ASSERT_TRUE(dashboard.has("__inputs"));
   EXPECT_EQ(dashboard["__inputs"].array.at(0)["name"].string, "DS_PROMETHEUS");
+
+  // Templating by deployment and campaign (the consoles' parameters).
+  std::set<std::string> variables;
+  for (const mt::Json& v : dashboard["templating"]["list"].array) variables.insert(v["name"].string);
+  EXPECT_EQ(variables, (std::set<std::string>{"deployment", "campaign"}));
 
   std::set<double> ids;
   for (const mt::Json& panel : dashboard["panels"].array) {
@@ -192,7 +200,18 @@ TEST(MetricsDeployFiles, DashboardIsImportableAndCoversTheCatalog) {
   ASSERT_GE(queries.size(), 20u);
   for (const auto& q : queries) {
     EXPECT_FALSE(q.expr.empty()) << q.panel_title;
-    EXPECT_EQ(q.expr.find('$'), std::string::npos) << "template variable in " << q.panel_title << ": " << q.expr;
+    // Only the dashboard's own variables; every selector scoped by deployment.
+    EXPECT_EQ(q.expr.find('$'), std::string::npos) << "unknown template variable in " << q.panel_title << ": " << q.raw_expr;
+    const std::string scope = "{job=~\"undertow-.*\",deployment=~\"$deployment\"";
+    for (std::size_t at = q.raw_expr.find("undertow_"); at != std::string::npos; at = q.raw_expr.find("undertow_", at + 1)) {
+      const std::size_t brace = q.raw_expr.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_", at);
+      EXPECT_TRUE(brace != std::string::npos && q.raw_expr.compare(brace, scope.size(), scope) == 0)
+          << "metric not scoped by " << scope << "...} in " << q.panel_title << ": " << q.raw_expr;
+      at = brace == std::string::npos ? q.raw_expr.size() : brace;
+    }
+    for (const char* window : {"[1m]", "[5m]"}) {
+      EXPECT_EQ(q.raw_expr.find(window), std::string::npos) << "fixed window instead of $__rate_interval in " << q.panel_title;
+    }
   }
   // Every catalog metric is on some panel, and every undertow_ name a panel
   // uses is in the catalog (no typo can pass).

@@ -105,3 +105,39 @@ TEST(StateGauge, ExactlyTheCurrentStateIsOne) {
   EXPECT_THROW(state.set("learnig"), std::invalid_argument);
   EXPECT_EQ(state.current(), "done");
 }
+
+TEST(StateGauge, TimesEachStateEnteredInEntryOrderAndAddsUpRevisits) {
+  undertow::metrics::AtomicRegistry registry(undertow::metrics::Labels{{cat::kLabelService, "supervisor"}});
+  sm::StateGauge state(registry, cat::supervisorCampaignState(), {"init", "learning", "plan", "done"}, "init");
+  state.set("learning");
+  state.set("plan");
+  state.set("learning");  // a revisit adds to the first entry, no second row
+  const auto seconds = state.secondsPerState();
+  ASSERT_EQ(seconds.size(), 3u);
+  EXPECT_EQ(seconds[0].first, "init");
+  EXPECT_EQ(seconds[1].first, "learning");
+  EXPECT_EQ(seconds[2].first, "plan");
+  for (const auto& [name, s] : seconds) EXPECT_GE(s, 0.0) << name;
+  // Never-entered states have no row.
+  for (const auto& [name, s] : seconds) EXPECT_NE(name, "done");
+}
+
+TEST(ServiceMetricsConfig, BindAddressOverrideFromTheEnvironment) {
+  ScopedEnv base("UNDERTOW_METRICS_PORT_BASE", nullptr);
+  {
+    ScopedEnv bind("UNDERTOW_METRICS_BIND_ADDRESS", "10.213.0.1");
+    const auto cfg = sm::exporterConfigFor(Node::loadString(kYaml), "gateway");
+    EXPECT_EQ(cfg.bind_address, "10.213.0.1");
+    EXPECT_EQ(cfg.port, 9467);
+  }
+  {
+    ScopedEnv bind("UNDERTOW_METRICS_BIND_ADDRESS", "vehicle.local");
+    try {
+      sm::exporterConfigFor(Node::loadString(kYaml), "gateway");
+      ADD_FAILURE() << "a host name was accepted as bind address";
+    } catch (const undertow::config::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("UNDERTOW_METRICS_BIND_ADDRESS"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(sm::exporterConfigFor(Node::loadString(kYaml), "gateway").bind_address, "127.0.0.1");
+}

@@ -19,6 +19,22 @@ constexpr MetricKind H = MetricKind::histogram;
 
 }  // namespace
 
+const std::vector<double>& latencyBuckets() {
+  static const std::vector<double> bounds = {1e-4, 2e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2, 2e-2,
+                                             5e-2, 0.1,  0.2,  0.5,  1.0,  2.0,  5.0,  10.0};
+  return bounds;
+}
+
+const std::vector<double>& controlPeriodBuckets() {
+  static const std::vector<double> bounds = [] {
+    std::vector<double> b = latencyBuckets();
+    b.insert(b.end(), {9e-4, 9.9e-4, 9.99e-4, 1.001e-3, 1.01e-3, 1.1e-3});
+    std::sort(b.begin(), b.end());
+    return b;
+  }();
+  return bounds;
+}
+
 const std::vector<std::string> kServices = {"gateway", "learning", "synthesis", "planner", "supervisor"};
 
 #define UNDERTOW_METRIC(fn, ...)            \
@@ -55,15 +71,21 @@ UNDERTOW_METRIC(gatewayRequestsRejected, "undertow_gateway_requests_rejected_tot
                 {kLabelService, kLabelReason})
 UNDERTOW_METRIC(gatewayControlPeriod, "undertow_gateway_control_period_seconds",
                 "Measured time between consecutive control steps", H, "seconds", {kLabelService},
-                {1e-6, 1e-5, 1e-4, 5e-4, 9e-4, 9.9e-4, 9.99e-4, 1.001e-3, 1.01e-3, 1.1e-3, 1.5e-3, 2e-3, 5e-3})
+                controlPeriodBuckets())
 UNDERTOW_METRIC(gatewaySaturatedSamples, "undertow_gateway_saturated_samples_total",
                 "Control samples whose commanded current reached the joint's limit", C, "",
                 {kLabelService, kLabelJoint})
 UNDERTOW_METRIC(gatewayPeakCurrentRatio, "undertow_gateway_peak_current_ratio",
                 "Peak absolute commanded current over its limit in the last trial, per joint", G, "ratio",
                 {kLabelService, kLabelJoint})
+UNDERTOW_METRIC(gatewayJointPosition, "undertow_gateway_joint_position_radians",
+                "Measured joint angle at the last executed sample of the last trial", G, "radians",
+                {kLabelService, kLabelJoint})
+UNDERTOW_METRIC(gatewayJointCurrent, "undertow_gateway_joint_current_amperes",
+                "Commanded joint current at the last executed sample of the last trial", G, "amperes",
+                {kLabelService, kLabelJoint})
 UNDERTOW_METRIC(gatewayTrackingError, "undertow_gateway_tracking_error_meters",
-                "End-effector tracking error of the running trial", G, "meters", {kLabelService})
+                "End-effector tracking error at the last executed sample of the last trial", G, "meters", {kLabelService})
 UNDERTOW_METRIC(gatewayBackendState, "undertow_gateway_backend_state",
                 "1 for the hardware backend's current state, 0 for the others", G, "",
                 {kLabelService, kLabelState})
@@ -78,16 +100,16 @@ UNDERTOW_METRIC(learningIterationRmsError, "undertow_learning_iteration_rms_erro
                 {kLabelService, kLabelMotion, kLabelIteration})
 UNDERTOW_METRIC(learningTrialDuration, "undertow_learning_trial_duration_seconds",
                 "Wall time per trial, request sent to result received", H, "seconds", {kLabelService},
-                exponentialBuckets(0.01, 2.0, 12))
+                latencyBuckets())
 
 UNDERTOW_METRIC(synthesisConditionNumber, "undertow_synthesis_signature_condition_number",
                 "Worst condition number of the per-sample signature recovery", G, "", {kLabelService})
 UNDERTOW_METRIC(synthesisDuration, "undertow_synthesis_duration_seconds",
                 "Time to recover the signature or synthesize one torque pattern", H, "seconds", {kLabelService},
-                exponentialBuckets(1e-4, 4.0, 10))
+                latencyBuckets())
 
 UNDERTOW_METRIC(plannerSolveDuration, "undertow_planner_solve_duration_seconds", "Time-optimal planner solve time",
-                H, "seconds", {kLabelService}, exponentialBuckets(1e-4, 2.0, 16))
+                H, "seconds", {kLabelService}, latencyBuckets())
 UNDERTOW_METRIC(plannerOptimalDuration, "undertow_planner_optimal_duration_seconds",
                 "Duration T_opt of the last time-optimal plan", G, "seconds", {kLabelService})
 UNDERTOW_METRIC(plannerLimitMargin, "undertow_planner_limit_margin_amperes",
@@ -103,6 +125,31 @@ UNDERTOW_METRIC(supervisorPeerHealthy, "undertow_supervisor_peer_healthy",
 UNDERTOW_METRIC(supervisorEstops, "undertow_supervisor_estops_total", "Emergency stops, per reason", C, "",
                 {kLabelService, kLabelReason})
 
+UNDERTOW_METRIC(supervisorCampaignMotionDuration, "undertow_supervisor_campaign_motion_duration_seconds",
+                "Motion durations of the last campaign: t_base, t_opt (learned), t_star (model-based)", G, "seconds",
+                {kLabelService, kLabelCampaign, kLabelFigure})
+UNDERTOW_METRIC(supervisorCampaignStageDuration, "undertow_supervisor_campaign_stage_duration_seconds",
+                "Wall time of each stage of the last campaign (total = the whole campaign)", G, "seconds",
+                {kLabelService, kLabelCampaign, kLabelStage})
+UNDERTOW_METRIC(supervisorCampaignIlcRmsError, "undertow_supervisor_campaign_ilc_rms_error_meters",
+                "RMS end-effector error of the first and final ILC trial per motion of the last campaign", G,
+                "meters", {kLabelService, kLabelCampaign, kLabelMotion, kLabelFigure})
+UNDERTOW_METRIC(supervisorCampaignTrackingRmsError, "undertow_supervisor_campaign_tracking_rms_error_meters",
+                "RMS end-effector error of the optimum run FF+FB and FB only in the last campaign", G, "meters",
+                {kLabelService, kLabelCampaign, kLabelFigure})
+UNDERTOW_METRIC(supervisorCampaignCurrentRatio, "undertow_supervisor_campaign_current_ratio",
+                "Peak absolute current over its limit per joint in the last campaign (planned, applied)", G, "ratio",
+                {kLabelService, kLabelCampaign, kLabelJoint, kLabelFigure})
+UNDERTOW_METRIC(supervisorCampaignRatio, "undertow_supervisor_campaign_ratio",
+                "Dimensionless comparisons of the last campaign (T_opt over T*, FB-only over FF+FB tracking)", G,
+                "ratio", {kLabelService, kLabelCampaign, kLabelFigure})
+UNDERTOW_METRIC(supervisorCampaignFigure, "undertow_supervisor_campaign_figure",
+                "Counts and flags of the last campaign (ok, trials, signature condition number, ...)", G, "",
+                {kLabelService, kLabelCampaign, kLabelFigure})
+UNDERTOW_METRIC(supervisorCampaignFinishedTime, "undertow_supervisor_campaign_finished_time_seconds",
+                "Time the last campaign's report was written since the Unix epoch", G, "seconds",
+                {kLabelService, kLabelCampaign})
+
 #undef UNDERTOW_METRIC
 
 const std::vector<const MetricSpec*>& all() {
@@ -112,10 +159,13 @@ const std::vector<const MetricSpec*>& all() {
         &ddsSamplesReceived(), &ddsSamplesRejected(),      &ddsMatchedPeers(),         &gatewayTrialsStarted(),
         &gatewayTrialsCompleted(), &gatewayTrialsAborted(), &gatewayRequestsRejected(), &gatewayControlPeriod(),
         &gatewaySaturatedSamples(), &gatewayPeakCurrentRatio(), &gatewayTrackingError(), &gatewayBackendState(),
+        &gatewayJointPosition(), &gatewayJointCurrent(),
         &learningIteration(),  &learningRmsError(),        &learningIterationRmsError(), &learningTrialDuration(),
         &synthesisConditionNumber(), &synthesisDuration(), &plannerSolveDuration(),    &plannerOptimalDuration(),
         &plannerLimitMargin(), &plannerInfeasible(),       &supervisorCampaignState(), &supervisorPeerHealthy(),
-        &supervisorEstops()};
+        &supervisorEstops(),   &supervisorCampaignMotionDuration(), &supervisorCampaignStageDuration(),
+        &supervisorCampaignIlcRmsError(), &supervisorCampaignTrackingRmsError(), &supervisorCampaignCurrentRatio(),
+        &supervisorCampaignRatio(), &supervisorCampaignFigure(), &supervisorCampaignFinishedTime()};
     std::sort(v.begin(), v.end(), [](const MetricSpec* a, const MetricSpec* b) { return a->name < b->name; });
     return v;
   }();

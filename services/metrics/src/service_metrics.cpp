@@ -1,6 +1,9 @@
 #include "undertow/service_metrics/service_metrics.hpp"
 
 #include "undertow/config/environment.hpp"
+#include "undertow/config/node.hpp"
+
+#include <arpa/inet.h>
 
 #include <algorithm>
 #include <cstdlib>
@@ -9,9 +12,6 @@
 #include "undertow/metrics_dds/dds_counters.hpp"
 
 namespace undertow::service_metrics {
-
-namespace {
-}  // namespace
 
 metrics_prometheus::ExporterConfig exporterConfigFor(const config::Node& root, const std::string& service) {
   metrics_prometheus::ExporterConfig cfg;
@@ -23,6 +23,14 @@ metrics_prometheus::ExporterConfig exporterConfigFor(const config::Node& root, c
   const long base = config::envInteger("UNDERTOW_METRICS_PORT_BASE", 0, 65535 - static_cast<long>(services.size())).value_or(-1);
   if (base == 0) cfg.port = 0;
   if (base > 0) cfg.port = static_cast<std::uint16_t>(base + index);
+  if (const char* bind = std::getenv("UNDERTOW_METRICS_BIND_ADDRESS"); bind != nullptr && *bind != '\0') {
+    in_addr parsed{};
+    if (inet_pton(AF_INET, bind, &parsed) != 1) {
+      throw config::ConfigError("environment", "UNDERTOW_METRICS_BIND_ADDRESS",
+                                std::string("an IPv4 address such as 127.0.0.1, got '") + bind + "'");
+    }
+    cfg.bind_address = bind;
+  }
   const long enabled = config::envInteger("UNDERTOW_METRICS_ENABLED", 0, 1).value_or(-1);
   if (enabled >= 0) cfg.enabled = enabled == 1;
   return cfg;
@@ -62,11 +70,34 @@ StateGauge::StateGauge(metrics::MetricsRegistry& registry, const metrics::Metric
   set(initial);
 }
 
+namespace {
+
+void addSeconds(std::vector<std::pair<std::string, double>>& acc, const std::string& state, double seconds) {
+  for (auto& [name, total] : acc) {
+    if (name == state) {
+      total += seconds;
+      return;
+    }
+  }
+  acc.emplace_back(state, seconds);
+}
+
+}  // namespace
+
 void StateGauge::set(const std::string& state) {
   const auto it = std::find(states_.begin(), states_.end(), state);
   if (it == states_.end()) throw std::invalid_argument("state gauge: unknown state '" + state + "'");
   for (std::size_t i = 0; i < states_.size(); ++i) gauges_[i].set(states_[i] == state ? 1.0 : 0.0);
+  const auto now = Clock::now();
+  if (!current_.empty()) addSeconds(seconds_, current_, std::chrono::duration<double>(now - entered_).count());
+  entered_ = now;
   current_ = state;
+}
+
+std::vector<std::pair<std::string, double>> StateGauge::secondsPerState() const {
+  auto out = seconds_;
+  addSeconds(out, current_, std::chrono::duration<double>(Clock::now() - entered_).count());
+  return out;
 }
 
 }  // namespace undertow::service_metrics

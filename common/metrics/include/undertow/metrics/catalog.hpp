@@ -17,6 +17,12 @@
 //             current state, 0 for the others (Prometheus' enum pattern)
 //   peer      a service another one watches (supervisor health)
 //   iteration ILC iteration number "0".."N" (bounded by the configured count)
+//   campaign  campaign id (decimal, the supervisor's CAMPAIGN_START id): one
+//             supervisor process runs one campaign, so a process exports the
+//             series of one campaign id; Prometheus keeps the earlier ones
+//   figure    which figure of a campaign family (short snake_case, fixed in
+//             services/metrics/include/undertow/service_metrics/campaign_metrics.hpp)
+//   stage     a campaign stage (the supervisor's states, "total" = wall time)
 //
 // Which service registers what:
 //   every service:  process* (by undertow::metrics_prometheus::PrometheusExporter),
@@ -49,6 +55,18 @@ inline constexpr const char* kLabelReason = "reason";
 inline constexpr const char* kLabelState = "state";
 inline constexpr const char* kLabelPeer = "peer";
 inline constexpr const char* kLabelIteration = "iteration";
+inline constexpr const char* kLabelCampaign = "campaign";
+inline constexpr const char* kLabelFigure = "figure";
+inline constexpr const char* kLabelStage = "stage";
+
+/// Histogram bounds of every time the services measure, 100 us .. 10 s
+/// (1-2-5 steps; +Inf implicit): a fast-mode answer of 0.2 ms and a stalled
+/// real-time round trip of seconds both land inside the buckets.
+const std::vector<double>& latencyBuckets();
+/// Bounds of the control period, 100 us .. 10 s: latencyBuckets() plus fine
+/// steps around the 1 ms period (0.9, 0.99, 0.999, 1.001, 1.01, 1.1 ms), so
+/// p99 of a real-time loop resolves its jitter and a stall up to 10 s shows.
+const std::vector<double>& controlPeriodBuckets();
 
 /// The five services, as used in the `service` label and in deploy/*.yaml.
 extern const std::vector<std::string> kServices;
@@ -83,7 +101,7 @@ const MetricSpec& gatewayTrialsAborted();
 const MetricSpec& gatewayRequestsRejected();
 /// undertow_gateway_control_period_seconds{service}: measured time between
 /// consecutive control steps (jitter = spread around the nominal period).
-/// Buckets resolve 1 ms +- 1 us .. +- 1 ms.
+/// Buckets: controlPeriodBuckets() (1 ms +- 1 us .. +- 0.1 ms, up to 10 s).
 const MetricSpec& gatewayControlPeriod();
 /// undertow_gateway_saturated_samples_total{service,joint}: control samples
 /// whose commanded current reached that joint's limit.
@@ -91,8 +109,15 @@ const MetricSpec& gatewaySaturatedSamples();
 /// undertow_gateway_peak_current_ratio{service,joint}: peak |u| / limit of the
 /// last trial (1 = at the limit).
 const MetricSpec& gatewayPeakCurrentRatio();
+/// undertow_gateway_joint_position_radians{service,joint}: measured joint
+/// angle at the last executed sample of the last trial.
+const MetricSpec& gatewayJointPosition();
+/// undertow_gateway_joint_current_amperes{service,joint}: commanded current
+/// (FF + PD, after the limits) at the last executed sample of the last trial.
+const MetricSpec& gatewayJointCurrent();
 /// undertow_gateway_tracking_error_meters{service}: end-effector
-/// tracking error of the running trial (latest sample).
+/// tracking error at the last executed sample of the last trial (the whole
+/// trial's RMS of the optimum: supervisorCampaignTrackingRmsError()).
 const MetricSpec& gatewayTrackingError();
 /// undertow_gateway_backend_state{service,state}: 1 for the backend's state
 /// (idle, running, fault, ...), 0 otherwise.
@@ -139,6 +164,38 @@ const MetricSpec& supervisorCampaignState();
 const MetricSpec& supervisorPeerHealthy();
 /// undertow_supervisor_estops_total{service,reason}
 const MetricSpec& supervisorEstops();
+
+// --- supervisor: the figures of the last finished campaign -------------------
+// Gauges set once, when the campaign's report is written (a fast campaign can
+// finish between two scrapes: these keep its result after the counters'
+// rates are gone), labelled by campaign id. Which `figure` values exist is
+// campaign_metrics.hpp's (services/metrics).
+/// undertow_supervisor_campaign_motion_duration_seconds{service,campaign,figure}:
+/// t_base (the base motion), t_opt (the optimum on the learned signature),
+/// t_star (the same planner on the model-based truth, simulation only).
+const MetricSpec& supervisorCampaignMotionDuration();
+/// undertow_supervisor_campaign_stage_duration_seconds{service,campaign,stage}:
+/// wall time the supervisor spent in each stage; stage "total" = campaign_wall_s.
+const MetricSpec& supervisorCampaignStageDuration();
+/// undertow_supervisor_campaign_ilc_rms_error_meters{service,campaign,motion,figure}:
+/// RMS end-effector error (18) of the first and the final ILC trial per motion.
+const MetricSpec& supervisorCampaignIlcRmsError();
+/// undertow_supervisor_campaign_tracking_rms_error_meters{service,campaign,figure}:
+/// RMS end-effector error (18) of the optimum run ff_fb and fb_only.
+const MetricSpec& supervisorCampaignTrackingRmsError();
+/// undertow_supervisor_campaign_current_ratio{service,campaign,joint,figure}:
+/// peak |current| / limit per joint (plan_peak: the planned u_opt; applied_ff_fb,
+/// applied_fb_only: the currents the gateway applied in those runs).
+const MetricSpec& supervisorCampaignCurrentRatio();
+/// undertow_supervisor_campaign_ratio{service,campaign,figure}: dimensionless
+/// comparisons (t_opt_over_t_star, tracking_fb_only_over_ff_fb).
+const MetricSpec& supervisorCampaignRatio();
+/// undertow_supervisor_campaign_figure{service,campaign,figure}: counts and
+/// flags (ok 1/0, trials, signature_condition_number, ...).
+const MetricSpec& supervisorCampaignFigure();
+/// undertow_supervisor_campaign_finished_time_seconds{service,campaign}: Unix
+/// time the report was written (the latest campaign is the largest).
+const MetricSpec& supervisorCampaignFinishedTime();
 
 /// Every spec above, sorted by name.
 const std::vector<const MetricSpec*>& all();

@@ -20,6 +20,10 @@
 //                                  is B = 9464); B = 0: every service on an
 //                                  ephemeral port (logged).
 //   UNDERTOW_METRICS_ENABLED=0     no HTTP server (metrics still count).
+//   UNDERTOW_METRICS_BIND_ADDRESS=A  listen on IPv4 address A instead of the
+//                                  YAML's bind_address (deploy/vehicle.yaml:
+//                                  the gateway on the vehicle's tether address,
+//                                  for the topside Prometheus).
 //
 // A port that cannot be bound (another run of the same profile, a parallel
 // test) does not stop the service: metrics are not part of the control path.
@@ -28,9 +32,11 @@
 //
 // StateGauge implements the catalog's enum pattern for `*_state` gauges.
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "undertow/dds_runtime/runtime.hpp"
@@ -67,17 +73,26 @@ class ServiceMetrics {
 /// A `*_state` gauge family: one series per state (label `state`), created at
 /// construction, the current one 1 and all others 0. set() of a state not in
 /// the list throws std::invalid_argument naming it.
+/// It also times the states (steady clock, this process only: a restarted
+/// process starts counting again): secondsPerState() is the wall time spent in
+/// each state entered so far, in the order first entered, the current one up
+/// to now (what campaign_metrics.hpp publishes as stage durations).
 class StateGauge {
  public:
   StateGauge(metrics::MetricsRegistry& registry, const metrics::MetricSpec& spec, std::vector<std::string> states,
              const std::string& initial);
   void set(const std::string& state);
   const std::string& current() const { return current_; }
+  /// [s] per state entered (the initial state included), in entry order.
+  std::vector<std::pair<std::string, double>> secondsPerState() const;
 
  private:
+  using Clock = std::chrono::steady_clock;
   std::vector<std::string> states_;
   std::vector<metrics::Gauge> gauges_;
   std::string current_;
+  std::vector<std::pair<std::string, double>> seconds_;  ///< closed intervals, entry order
+  Clock::time_point entered_ = Clock::now();
 };
 
 }  // namespace undertow::service_metrics
