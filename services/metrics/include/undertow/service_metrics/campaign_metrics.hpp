@@ -25,10 +25,14 @@
 // A figure whose source is missing (no truth plan, no FB-only run, a zero
 // divisor) is not set at all: no series rather than a made-up 0.
 //
-// Adding a figure is one line in campaignFigures() (campaign_metrics.cpp):
-//   add(catalog::supervisorCampaignRatio(), "applied_over_planned_peak", value);
-// (a new family also needs its catalog entry and a dashboard panel, which
-// tests/metrics checks).
+// Adding a figure is one line in campaignFigures() (campaign_metrics.cpp), in
+// an existing family (no catalog change; the Grafana panels of the family
+// show it by its label), e.g.
+//   add(cat::supervisorCampaignFigure(), "refinement_rounds", r.refinement_rounds);
+//   add(cat::supervisorCampaignFigure(), "refinement_rollbacks", r.refinement_rollbacks);  // alerts.yml: UndertowRefinementRolledBack
+//   perJoint("applied_peak", r.applied_peak_current_ratio.cwiseProduct(u_max));             // per joint, as a ratio of u_max
+// A new family needs its catalog entry and a Grafana panel (tests/metrics
+// checks that every catalog metric is on one).
 //
 // Plain C++ on the metrics facade and the campaign core: no DDS, no HTTP.
 
