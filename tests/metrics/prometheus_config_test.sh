@@ -8,6 +8,7 @@
 #   - split.yml scrapes the gateway at the vehicle's tether address, the one
 #     of deploy/netns/tether_profiles.xml's vehicle participant and of
 #     deploy/vehicle.yaml's UNDERTOW_METRICS_BIND_ADDRESS, and the topside on loopback.
+#   - every metric name the consoles and alerts.yml use is in the catalog.
 #   prometheus_config_test.sh <source dir>
 set -euo pipefail
 SRC="$1"
@@ -41,3 +42,14 @@ for port in 9465 9466 9467 9468; do
   targets "$P/split.yml" | grep -qx "127.0.0.1:$port" || fail "split.yml: topside port $port not on loopback"
 done
 echo "ok: split.yml scrapes the gateway at the vehicle's tether address $vehicle_xml"
+
+# Every metric the consoles and the alert rules use is in the catalog (no typo
+# can pass: a misspelt name would only show "-" or never fire).
+known=$(grep -oE '"undertow_[a-z0-9_]+"' "$SRC/common/metrics/src/catalog.cpp" | tr -d '"' | sort -u)
+[ -n "$known" ] || fail "no metric names found in common/metrics/src/catalog.cpp"
+used=$(cat "$P"/consoles/*.html "$P"/console_libraries/*.lib "$P/alerts.yml" | grep -oE 'undertow_[a-z0-9_]+' |
+  sed -E 's/_(bucket|sum|count)$//' | sort -u)
+for name in $used; do
+  echo "$known" | grep -qx "$name" || fail "$name (consoles or alerts.yml) is not in the metrics catalog"
+done
+echo "ok: $(echo "$used" | wc -l) metric names of the consoles and alerts are in the catalog"
