@@ -3,6 +3,7 @@
 add_library(undertow_plant
   src/underwater_arm_plant.cpp
   src/ground_truth.cpp
+  src/tip_path_check.cpp
 )
 add_library(undertow::plant ALIAS undertow_plant)
 target_include_directories(undertow_plant PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

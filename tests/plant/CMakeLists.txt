@@ -8,3 +8,8 @@ undertow_add_gtest(plant_math_test
   LIBS undertow::plant undertow::math
   LABELS plant
   TIMEOUT 120)
+undertow_add_gtest(tip_path_check_test
+  SOURCES tip_path_check_test.cpp
+  LIBS undertow::plant undertow::math
+  LABELS plant
+  TIMEOUT 60)

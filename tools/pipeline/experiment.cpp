@@ -2,14 +2,32 @@
 
 #include <iomanip>
 #include <optional>
+#include <sstream>
 
 #include "undertow/campaign/campaign.hpp"
 #include "undertow/campaign/report.hpp"
 #include "undertow/config/node.hpp"
+#include "undertow/gateway/mujoco_backend.hpp"
 #include "undertow/plant/ground_truth.hpp"
+#include "undertow/plant/tip_path_check.hpp"
 #include "undertow/plant/underwater_arm_plant.hpp"
 
 namespace undertow::tools {
+
+void checkArmModels(const campaign::CampaignSettings& settings, gateway::HardwareBackend& backend,
+                    const plant::UnderwaterArmPlant* truth_plant, std::ostream& out) {
+  const JointPath base = campaign::makeBasePath(settings);
+  const Eigen::MatrixXd points = campaign::basePathPoints(settings);
+  auto check = [&](const plant::UnderwaterArmPlant& plant, const char* role) {
+    for (const std::string& line : plant.overrides()) out << "  plant YAML overrides the MJCF (" << role << "): " << line << "\n";
+    const plant::TipPathCheck c = plant::checkTipFollowsPath(plant, base.q, points, base.grid.dt);
+    std::ostringstream os;
+    os << std::scientific << std::setprecision(1) << c.max_deviation_m;
+    out << "  arm model (" << role << " plant): tip on the campaign path to " << os.str() << " m\n";
+  };
+  if (const auto* mujoco = dynamic_cast<const gateway::MujocoBackend*>(&backend)) check(mujoco->plant(), "trial");
+  if (truth_plant != nullptr) check(*truth_plant, "truth");
+}
 
 int runExperiment(const ExperimentOptions& options, std::ostream& out) {
   const campaign::CampaignSettings settings = campaign::CampaignSettings::loadFile(options.campaign_config);
@@ -26,6 +44,7 @@ int runExperiment(const ExperimentOptions& options, std::ostream& out) {
   if (!plant_yaml.empty()) truth_plant.emplace(plant::UnderwaterArmPlant::fromConfig(plant_yaml));
 
   auto executor = campaign::InProcessTrialExecutor::fromConfigFile(settings.gateway_config);
+  checkArmModels(settings, executor->backend(), truth_plant ? &*truth_plant : nullptr, out);
   out << "undertow experiment (in process): " << settings.motions.size() << " basic motions x "
       << settings.learning.iterations << " ILC trials on the " << executor->backend().kind() << " backend\n";
   out << std::fixed << std::setprecision(3);

@@ -7,6 +7,16 @@
 #include <ostream>
 #include <string>
 
+namespace undertow::campaign {
+struct CampaignSettings;
+}
+namespace undertow::gateway {
+class HardwareBackend;
+}
+namespace undertow::plant {
+class UnderwaterArmPlant;
+}
+
 namespace undertow::tools {
 
 struct ExperimentOptions {
@@ -17,6 +27,13 @@ struct ExperimentOptions {
   /// gateway config's `mujoco.plant_config` if it has one, else no truth.
   std::string truth_plant;
 };
+
+/// Before the first trial: logs each plant YAML override of an MJCF value and
+/// checks that the trial plant (MuJoCo backend) and the truth plant put the tip
+/// on the campaign path (plant/tip_path_check.hpp); throws
+/// plant::ArmModelMismatch otherwise. Other backends are not checked (no model).
+void checkArmModels(const campaign::CampaignSettings& settings, gateway::HardwareBackend& backend,
+                    const plant::UnderwaterArmPlant* truth_plant, std::ostream& out);
 
 int runExperiment(const ExperimentOptions& options, std::ostream& out);
 

@@ -131,11 +131,21 @@ CampaignSettings CampaignSettings::loadFile(const std::string& path) {
   return fromConfig(config::Node::loadFile(path).child("campaign"));
 }
 
+std::unique_ptr<CartesianPath> makeCartesianPath(const CampaignSettings& s) {
+  if (s.path_kind == "polyline") return std::make_unique<PolylinePath>(s.waypoints, s.path_duration_s);
+  return std::make_unique<PaperPath>(s.path_duration_s);
+}
+
 JointPath makeBasePath(const CampaignSettings& s) {
-  const YawPitchPitchArm arm(s.arm);
+  return sampleJointPath(*makeCartesianPath(s), YawPitchPitchArm(s.arm), paperGrid(s.base_dt_s, s.path_duration_s));
+}
+
+Eigen::MatrixXd basePathPoints(const CampaignSettings& s) {
+  const auto path = makeCartesianPath(s);
   const BaseGrid grid = paperGrid(s.base_dt_s, s.path_duration_s);
-  if (s.path_kind == "polyline") return sampleJointPath(PolylinePath(s.waypoints, s.path_duration_s), arm, grid);
-  return sampleJointPath(PaperPath(s.path_duration_s), arm, grid);
+  Eigen::MatrixXd p(3, grid.samples);
+  for (int k = 0; k < grid.samples; ++k) p.col(k) = path->position(std::min(grid.time(k), path->duration()));
+  return p;
 }
 
 Plan planWith(const CampaignSettings& settings, const DynamicsSignature& signature, const JointPath& base) {

@@ -1,6 +1,7 @@
 #include "undertow/gateway/mujoco_backend.hpp"
 
 #include <cmath>
+#include <iostream>
 #include <stdexcept>
 #include <string>
 
@@ -71,6 +72,9 @@ void MujocoBackend::setUp(const MujocoBackendOptions& options) {
     throw std::invalid_argument("command_delay_periods must be in 0 .. 10");
   }
   plant_ = std::make_unique<plant::UnderwaterArmPlant>(plant::UnderwaterArmPlant::fromConfig(options.plant_config));
+  for (const std::string& line : plant_->overrides()) {
+    std::clog << "undertow gateway: plant YAML '" << options.plant_config << "' overrides the MJCF: " << line << "\n";
+  }
   options_ = options;
   reseed(options.seed);
   const int n = plant_->joints();

@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <mutex>
+#include <sstream>
 #include <stdexcept>
 #include <utility>
 
@@ -131,6 +132,26 @@ std::array<double, 3> geomExtents(const mjModel* m, int g) {
 
 void quatToMat(const mjtNum q[4], double r[9]) { mju_quat2Mat(r, q); }
 
+std::string numbers(const double* v, int n) {
+  std::ostringstream os;
+  os.precision(12);
+  for (int i = 0; i < n; ++i) os << (i ? " " : "") << v[i];
+  return os.str();
+}
+
+// Notes `what` when the MJCF gave a value (not MuJoCo's default) that the YAML replaces by another.
+void noteOverride(std::vector<std::string>& out, const std::string& what, const double* mjcf, const double* mujoco_default,
+                  const double* yaml, int n, const std::string& yaml_key) {
+  bool given = false, differs = false;
+  for (int i = 0; i < n; ++i) {
+    given = given || mjcf[i] != mujoco_default[i];
+    differs = differs || std::abs(mjcf[i] - yaml[i]) > 1e-12 * std::max(1.0, std::abs(yaml[i]));
+  }
+  if (given && differs) {
+    out.push_back(what + ": MJCF " + numbers(mjcf, n) + ", plant YAML " + yaml_key + " " + numbers(yaml, n));
+  }
+}
+
 struct ModelDeleter {
   void operator()(mjModel* m) const { mj_deleteModel(m); }
 };
@@ -209,6 +230,7 @@ struct UnderwaterArmPlant::Impl {
   int tip_site = -1;
   InverseDynamicsTerms truth_terms;
   bool registered = false;
+  std::vector<std::string> overrides;
 
   ~Impl() {
     if (registered) {
@@ -289,6 +311,9 @@ UnderwaterArmPlant::UnderwaterArmPlant(const PlantParameters& parameters) : impl
     s.qpos_adr.push_back(m->jnt_qposadr[jid]);
     s.dof_adr.push_back(dof);
     // Current in, torque out: gear = current_to_torque, no gain/bias dynamics, no hidden clamping.
+    const double one = 1.0;
+    noteOverride(s.overrides, "actuator " + std::to_string(i) + " gear", &m->actuator_gear[6 * i], &one,
+                 &jd.current_to_torque, 1, "current_to_torque_Nm_per_A");
     m->actuator_gear[6 * i] = jd.current_to_torque;
     for (int k = 1; k < 6; ++k) m->actuator_gear[6 * i + k] = 0.0;
     m->actuator_ctrllimited[i] = 0;
@@ -297,6 +322,15 @@ UnderwaterArmPlant::UnderwaterArmPlant(const PlantParameters& parameters) : impl
     m->actuator_gaintype[i] = mjGAIN_FIXED;
     m->actuator_biastype[i] = mjBIAS_NONE;
     m->actuator_gainprm[mjNGAIN * i] = 1.0;
+    const std::string jname = "joint '" + jd.name + "'";
+    const double zero = 0.0, armature = jd.rotor_inertia * jd.gear_ratio * jd.gear_ratio;
+    noteOverride(s.overrides, jname + " damping", &m->dof_damping[dof], &zero, &jd.viscous_damping, 1,
+                 "viscous_damping_Nm_s_per_rad");
+    noteOverride(s.overrides, jname + " armature", &m->dof_armature[dof], &zero, &armature, 1,
+                 "rotor_inertia_kg_m2 x gear_ratio^2");
+    noteOverride(s.overrides, jname + " frictionloss", &m->dof_frictionloss[dof], &zero, &zero, 1,
+                 "(smooth Coulomb friction instead) coulomb_friction_Nm, frictionloss");
+    noteOverride(s.overrides, jname + " stiffness", &m->jnt_stiffness[jid], &zero, &zero, 1, "(no springs)");
     m->dof_damping[dof] = jd.viscous_damping;
     m->dof_armature[dof] = jd.rotor_inertia * jd.gear_ratio * jd.gear_ratio;
     m->dof_frictionloss[dof] = 0.0;
@@ -307,10 +341,31 @@ UnderwaterArmPlant::UnderwaterArmPlant(const PlantParameters& parameters) : impl
 
   const int base = mj_name2id(m, mjOBJ_BODY, parameters.base_body.c_str());
   if (base < 0) throw std::runtime_error(where + ": no body named '" + parameters.base_body + "' (config plant.base_body)");
+  {
+    const Eigen::Vector3d mjcf_base(m->body_pos[3 * base], m->body_pos[3 * base + 1], m->body_pos[3 * base + 2]);
+    if ((mjcf_base - parameters.base_position).norm() > 1e-12) {
+      s.overrides.push_back("body '" + parameters.base_body + "' pos: MJCF " + numbers(mjcf_base.data(), 3) +
+                            ", plant YAML base_position_m " + numbers(parameters.base_position.data(), 3));
+    }
+  }
   for (int k = 0; k < 3; ++k) m->body_pos[3 * base + k] = parameters.base_position[k];
   s.tip_site = mj_name2id(m, mjOBJ_SITE, parameters.tip_site.c_str());
   if (s.tip_site < 0) throw std::runtime_error(where + ": no site named '" + parameters.tip_site + "' (config plant.tip_site)");
 
+  {
+    const double default_timestep = 0.002, default_gravity[3] = {0.0, 0.0, -9.81}, zero = 0.0;
+    noteOverride(s.overrides, "option timestep", &m->opt.timestep, &default_timestep, &parameters.timestep, 1, "timestep_s");
+    noteOverride(s.overrides, "option gravity", m->opt.gravity, default_gravity, parameters.gravity.data(), 3, "gravity_m_s2");
+    noteOverride(s.overrides, "option density", &m->opt.density, &zero, &parameters.water_density, 1, "water.density_kg_m3");
+    noteOverride(s.overrides, "option viscosity", &m->opt.viscosity, &zero, &parameters.water_viscosity, 1,
+                 "water.viscosity_Pa_s");
+    const char* names[] = {"Euler", "RK4", "implicit"};
+    const int yaml_integrator = parameters.integrator == "RK4" ? mjINT_RK4 : parameters.integrator == "Euler" ? mjINT_EULER : mjINT_IMPLICIT;
+    if (m->opt.integrator != mjINT_EULER && m->opt.integrator != yaml_integrator) {
+      s.overrides.push_back(std::string("option integrator: MJCF ") + names[m->opt.integrator] + ", plant YAML integrator " +
+                            parameters.integrator);
+    }
+  }
   if (parameters.integrator == "RK4") m->opt.integrator = mjINT_RK4;
   else if (parameters.integrator == "Euler") m->opt.integrator = mjINT_EULER;
   else m->opt.integrator = mjINT_IMPLICIT;
@@ -325,6 +380,12 @@ UnderwaterArmPlant::UnderwaterArmPlant(const PlantParameters& parameters) : impl
   s.extras.buoyancy_on = parameters.buoyancy;
   for (int g = 0; g < m->ngeom; ++g) {
     if (m->geom_fluid[mjNFLUID * g] <= 0.0) continue;  // not an ellipsoid-fluid geom
+    {
+      const double default_coef[5] = {0.5, 0.25, 1.5, 1.0, 1.0};
+      const char* gname = mj_id2name(m, mjOBJ_GEOM, g);
+      noteOverride(s.overrides, "geom '" + std::string(gname ? gname : std::to_string(g)) + "' fluidcoef",
+                   m->geom_fluid + mjNFLUID * g + 1, default_coef, parameters.fluidcoef.data(), 5, "water.fluidcoef");
+    }
     for (int k = 0; k < 5; ++k) m->geom_fluid[mjNFLUID * g + 1 + k] = parameters.fluidcoef[k];
     const int body = m->geom_bodyid[g];
     const double volume = geomVolume(m, g, where);
@@ -395,6 +456,7 @@ double UnderwaterArmPlant::timestep() const { return impl_->model->opt.timestep;
 const PlantParameters& UnderwaterArmPlant::parameters() const { return impl_->params; }
 const Eigen::VectorXd& UnderwaterArmPlant::currentToTorque() const { return impl_->current_to_torque; }
 const mjModel* UnderwaterArmPlant::model() const { return impl_->model.get(); }
+const std::vector<std::string>& UnderwaterArmPlant::overrides() const { return impl_->overrides; }
 const mjData* UnderwaterArmPlant::data() const { return impl_->data.get(); }
 const PlantState& UnderwaterArmPlant::state() const { return impl_->state; }
 

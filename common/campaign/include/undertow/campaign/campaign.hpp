@@ -14,6 +14,7 @@
 // steps 1-4 sees it.
 
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -53,8 +54,13 @@ struct CampaignSettings {
   static CampaignSettings loadFile(const std::string& path);
 };
 
+/// The campaign's Cartesian path (16) or polyline, from `path`.
+std::unique_ptr<CartesianPath> makeCartesianPath(const CampaignSettings& settings);
 /// The base path: the Cartesian path sampled through IK on the base grid.
 JointPath makeBasePath(const CampaignSettings& settings);
+/// The Cartesian path's points p(t_k) on the base grid, 3 x samples [m, world]
+/// (what the plant's tip must follow: plant/tip_path_check.hpp).
+Eigen::MatrixXd basePathPoints(const CampaignSettings& settings);
 
 /// The executed optimum (one of FF + FB, FB only).
 struct ExecutionOutcome {

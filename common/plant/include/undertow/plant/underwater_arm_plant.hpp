@@ -172,6 +172,15 @@ class UnderwaterArmPlant {
   Eigen::VectorXd inverseDynamicsCurrentDry(const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
                                             const Eigen::VectorXd& qdd) const;
 
+  /// Values the MJCF gives (differing from MuJoCo's built-in default) that the
+  /// plant YAML replaced with a different value, one readable line each, e.g.
+  ///   "joint 'j1' damping: MJCF 0.5, plant YAML viscous_damping_Nm_s_per_rad 0.2".
+  /// Covered: joint damping, armature, frictionloss and stiffness (set to 0),
+  /// actuator gear, base body position, geom fluidcoef, timestep, integrator,
+  /// gravity, density, viscosity. Empty when the files agree. Callers log them
+  /// (gateway start-up, the experiment tool).
+  const std::vector<std::string>& overrides() const;
+
   /// The stepping model/data (read-only access for tests and viewers).
   const mjModel_* model() const;
   const mjData_* data() const;
