@@ -8,6 +8,7 @@ add_library(undertow_kinematics
   src/model_file.cpp
   src/inverse_kinematics.cpp
   src/chain_paths.cpp
+  src/yaw_pitch_pitch.cpp
 )
 add_library(undertow::kinematics ALIAS undertow_kinematics)
 target_include_directories(undertow_kinematics PUBLIC

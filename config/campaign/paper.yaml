@@ -4,12 +4,9 @@
 campaign:
   gateway_config: ../gateway/gateway.yaml   # in-process runs: the gateway core and backend to use
 
-  arm:                       # kinematics for IK and the error (18); must match the plant's MJCF
-    l1: 0.328                # [m] Table I
-    l2: 0.216
-    l3: 0.200
-    base: [0.12, 0.0, 0.472] # [m] yaw-axis foot in the world frame (see arm_kinematics.hpp)
-    elbow_up: true
+  arm:                       # kinematics for IK and the error (18), read from the arm's own model
+    model: ../arm/paper_arm.xml   # MJCF or URDF; lengths and base from its bodies (Table I)
+    elbow_up: true           # closed-form IK branch (arm_kinematics.hpp)
 
   path:
     kind: paper              # paper: (16) | polyline: waypoints with a smooth rest-to-rest timing

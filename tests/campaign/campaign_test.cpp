@@ -97,3 +97,27 @@ TEST(PaperCampaign, BadConfigNamesFileAndKey) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(PaperCampaign, ArmGeometryIsReadFromTheModelFileItNames) {
+  const auto s = undertow::campaign::CampaignSettings::loadFile(sourceDir() + "/config/campaign/paper.yaml");
+  EXPECT_NE(s.arm_model.find("paper_arm.xml"), std::string::npos) << s.arm_model;
+  const undertow::ArmGeometry table1;  // Table I, as typed before
+  EXPECT_EQ(s.arm.l1, table1.l1);
+  EXPECT_EQ(s.arm.l2, table1.l2);
+  EXPECT_EQ(s.arm.l3, table1.l3);
+  EXPECT_TRUE(s.arm.base == table1.base);
+  EXPECT_TRUE(s.arm.elbow_up);
+  // An arm the campaign's closed form cannot serve is refused at the key.
+  const std::string text = "campaign:\n  arm: {model: " + sourceDir() + "/config/arm/compact4.xml}\n";
+  try {
+    undertow::campaign::CampaignSettings::fromConfig(undertow::config::Node::loadString(text, "four.yaml").child("campaign"));
+    FAIL() << "accepted a 4-joint arm";
+  } catch (const undertow::config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("four.yaml: key 'campaign.arm.model'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("4 joints, not 3"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace

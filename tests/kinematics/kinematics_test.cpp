@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <random>
 #include <string>
 
@@ -19,6 +20,7 @@
 #include "undertow/kinematics/chain_paths.hpp"
 #include "undertow/kinematics/inverse_kinematics.hpp"
 #include "undertow/kinematics/model_file.hpp"
+#include "undertow/kinematics/yaw_pitch_pitch.hpp"
 #include "undertow/math/arm_kinematics.hpp"
 #include "undertow/math/cartesian_path.hpp"
 
@@ -66,6 +68,29 @@ TEST(PaperArmFromMjcf, MatchesClosedFormForwardAndJacobian) {
     EXPECT_LE((chain.jacobian(q).topRows(3) - arm.jacobian(q)).norm(), 1e-12);
     const Eigen::Vector3d qd(0.3, -0.7, 1.1);
     EXPECT_LE((chain.jacobianDotTimesVelocity(q, qd).head<3>() - arm.jacobianDotTimesVelocity(q, qd)).norm(), 1e-12);
+  }
+}
+
+TEST(PaperArmFromMjcf, GeometryIsReadOffTheModelBitExactly) {
+  const ArmGeometry g = yawPitchPitchGeometry(loadArmChain(armFile("paper_arm.xml")));
+  const ArmGeometry table1;  // the hand-typed Table I values
+  EXPECT_EQ(g.l1, table1.l1);
+  EXPECT_EQ(g.l2, table1.l2);
+  EXPECT_EQ(g.l3, table1.l3);
+  EXPECT_TRUE(test::sameBits(g.base, table1.base));
+  EXPECT_FALSE(yawPitchPitchGeometry(loadArmChain(armFile("paper_arm.xml")), false).elbow_up);
+  // Not that structure: an offset arm, and the paper arm with a flipped pitch axis.
+  EXPECT_THROW(yawPitchPitchGeometry(loadArmChain(armFile("compact4.xml"))), std::invalid_argument);
+  const test::TempDir dir("undertow-kin");
+  std::ifstream in(armFile("paper_arm.xml"));
+  std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  xml.replace(xml.find("<joint name=\"j3\" axis=\"0 -1 0\"/>"), 32, "<joint name=\"j3\" axis=\"0 1 0\"/>");
+  std::ofstream(dir.path() + "/flipped.xml") << xml;
+  try {
+    yawPitchPitchGeometry(loadArmChain(dir.path() + "/flipped.xml"));
+    ADD_FAILURE() << "a flipped elbow axis was taken for the paper arm";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("'j3'"), std::string::npos) << e.what();
   }
 }
 

@@ -5,6 +5,8 @@
 #include <stdexcept>
 
 #include "undertow/config/node.hpp"
+#include "undertow/kinematics/model_file.hpp"
+#include "undertow/kinematics/yaw_pitch_pitch.hpp"
 #include "undertow/math/resampling.hpp"
 #include "undertow/math/signature.hpp"
 
@@ -38,13 +40,24 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
   if (c.has("gateway_config")) s.gateway_config = c.resolvePath(c.get<std::string>("gateway_config"));
 
   const config::Node arm = c.child("arm");
-  arm.rejectUnknownKeys({"l1", "l2", "l3", "base", "elbow_up"});
-  s.arm.l1 = arm.getPositive("l1");
-  s.arm.l2 = arm.getPositive("l2");
-  s.arm.l3 = arm.getPositive("l3");
-  const auto base = arm.getVector("base", 3);
-  s.arm.base = Eigen::Vector3d(base[0], base[1], base[2]);
-  s.arm.elbow_up = arm.get<bool>("elbow_up", true);
+  if (arm.has("model")) {
+    arm.rejectUnknownKeys({"model", "tip", "elbow_up"});
+    s.arm_model = arm.resolvePath(arm.get<std::string>("model"));
+    try {
+      s.arm = kinematics::yawPitchPitchGeometry(kinematics::loadArmChain(s.arm_model, arm.get<std::string>("tip", "tip")),
+                                                arm.get<bool>("elbow_up", true));
+    } catch (const std::exception& e) {  // ModelFileError or not the yaw-pitch-pitch structure
+      arm.fail("model", std::string("the yaw-pitch-pitch arm's model file (") + e.what() + ")");
+    }
+  } else {
+    arm.rejectUnknownKeys({"l1", "l2", "l3", "base", "elbow_up"});
+    s.arm.l1 = arm.getPositive("l1");
+    s.arm.l2 = arm.getPositive("l2");
+    s.arm.l3 = arm.getPositive("l3");
+    const auto base = arm.getVector("base", 3);
+    s.arm.base = Eigen::Vector3d(base[0], base[1], base[2]);
+    s.arm.elbow_up = arm.get<bool>("elbow_up", true);
+  }
 
   const config::Node path = c.child("path");
   path.rejectUnknownKeys({"kind", "duration_s", "waypoints"});

@@ -35,7 +35,11 @@ namespace undertow::campaign {
 /// `campaign`; see config/campaign/paper.yaml for every key with its unit).
 struct CampaignSettings {
   std::string source_file;           ///< the YAML it came from ("" if built in code)
-  ArmGeometry arm;                   ///< kinematics used for IK and (18)
+  /// Kinematics used for IK and (18). From `arm.model` (the arm's MJCF or URDF,
+  /// read by undertow::kinematics and required to be the yaw-pitch-pitch arm,
+  /// kinematics/yaw_pitch_pitch.hpp), or, older files, typed as l1, l2, l3, base.
+  ArmGeometry arm;
+  std::string arm_model;             ///< resolved path of `arm.model` ("" if typed)
   std::string path_kind = "paper";   ///< "paper" (16) or "polyline"
   double path_duration_s = 1.8;      ///< T1 [s]
   std::vector<Eigen::Vector3d> waypoints;  ///< polyline only [m]
