@@ -81,6 +81,7 @@ std::string reducedCampaign(const std::string& dir, int iterations) {
   text = std::regex_replace(text, std::regex("average_last: 5"), "average_last: 3");
   text = std::regex_replace(text, std::regex("gateway_config: \\.\\./gateway/gateway.yaml"),
                             "gateway_config: " + test::sourceDir() + "/config/gateway/gateway.yaml");
+  text = std::regex_replace(text, std::regex("model: \\.\\./arm/"), "model: " + test::sourceDir() + "/config/arm/");
   const std::string path = dir + "/campaign.yaml";
   std::ofstream(path) << text;
   return path;
