@@ -9,6 +9,7 @@
 #include "undertow/dds_runtime/conversions_gateway.hpp"
 #include "undertow/dds_runtime/topics.hpp"
 #include "undertow/gateway/gateway_config.hpp"
+#include "undertow/kinematics/model_file.hpp"
 
 namespace undertow::services {
 
@@ -16,6 +17,7 @@ namespace {
 struct CoreParts {
   gateway::GatewayConfig config;
   std::unique_ptr<gateway::HardwareBackend> backend;
+  std::optional<kinematics::SerialChain> arm;
 };
 namespace cat = metrics::catalog;
 
@@ -86,7 +88,7 @@ double peakRatio(const Eigen::MatrixXd& u, int cols, const Eigen::VectorXd& u_mi
 
 CoreParts loadCore(const dds::ServiceContext& ctx, int& joint_state_period_ms) {
   const config::Node svc = ctx.config.child("gateway_service");
-  svc.rejectUnknownKeys({"core_config", "joint_state_period_ms", "watchdog"});
+  svc.rejectUnknownKeys({"core_config", "joint_state_period_ms", "watchdog", "arm_model"});
   joint_state_period_ms = svc.get<int>("joint_state_period_ms", 100);
   if (joint_state_period_ms < 1) svc.fail("joint_state_period_ms", "an integer >= 1 [ms]");
   const std::string core_file = svc.resolvePath(svc.get<std::string>("core_config"));
@@ -96,6 +98,17 @@ CoreParts loadCore(const dds::ServiceContext& ctx, int& joint_state_period_ms) {
   parts.config = gateway::GatewayConfig::fromConfig(gw);
   parts.backend = gateway::createConfiguredBackend(gw);
   if (!parts.backend->activate()) throw std::runtime_error("gateway backend: " + parts.backend->lastError());
+  if (svc.has("arm_model")) {
+    try {
+      parts.arm.emplace(kinematics::loadArmChain(svc.resolvePath(svc.get<std::string>("arm_model"))));
+    } catch (const kinematics::ModelFileError& e) {
+      svc.fail("arm_model", std::string("the arm's MJCF or URDF (") + e.what() + ")");
+    }
+    if (parts.arm->joints() != parts.backend->joints()) {
+      svc.fail("arm_model", "a model with the backend's " + std::to_string(parts.backend->joints()) + " joints, it has " +
+                                std::to_string(parts.arm->joints()));
+    }
+  }
   return parts;
 }
 }  // namespace
@@ -123,6 +136,7 @@ GatewayService::GatewayService(dds::ServiceContext& ctx)
                                         });
   }
   backend_ = std::move(core.backend);
+  arm_ = std::move(core.arm);
   runner_ = std::make_unique<gateway::TrialRunner>(*backend_, core.config);
   runner_->setAbortSignal(&abort_);
   const int n = backend_->joints();
@@ -248,10 +262,10 @@ void GatewayService::recordTrial(const gateway::TrialRequest& request) {
       if (r.q.rows() == r.u.rows() && r.q.cols() >= done) m_.joint_position[static_cast<std::size_t>(j)].set(r.q(j, done - 1));
     }
   }
-  if (done > 0 && r.q.rows() == 3 && request.q_ref.rows() == 3) {
-    const Eigen::Vector3d q = r.q.col(done - 1);
-    const Eigen::Vector3d q_ref = request.q_ref.col(done - 1);
-    const double error_m = (arm_.forward(q_ref) - arm_.forward(q)).norm();
+  if (arm_ && done > 0 && r.q.rows() == arm_->joints() && request.q_ref.rows() == arm_->joints() &&
+      r.q.col(done - 1).allFinite() && request.q_ref.col(done - 1).allFinite()) {
+    const double error_m =
+        (arm_->tipPosition(request.q_ref.col(done - 1)) - arm_->tipPosition(r.q.col(done - 1))).norm();
     if (std::isfinite(error_m)) m_.tracking_error.set(error_m);
   }
 }

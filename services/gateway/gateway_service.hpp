@@ -41,6 +41,7 @@
 //   gateway_service:
 //     core_config: ../gateway/gateway.yaml   # GatewayConfig + backend section
 //     joint_state_period_ms: 100
+//     arm_model: ../arm/paper_arm.xml        # MJCF/URDF for the tracking metric (optional)
 //     watchdog: {enabled: true, peers: [learning, supervisor], timeout_ms: 1000, check_period_ms: 2}
 //   (env UNDERTOW_GATEWAY_WATCHDOG_TIMEOUT_MS overrides timeout_ms: the
 //   vehicle profile's tether setting)
@@ -52,7 +53,9 @@
 // the trial's median, p99 and max wake-up lateness), saturated samples and
 // peak |u|/limit per joint, joint angle and commanded current at the last
 // executed sample per joint, tracking error (end-effector distance at the last
-// executed sample, paper-arm geometry), backend state.
+// executed sample, |tip(q_ref) - tip(q)| of the chain read from
+// `gateway_service.arm_model`, any joint count; not published without that
+// key), backend state.
 
 #include <atomic>
 #include <deque>
@@ -61,13 +64,14 @@
 #include <string>
 #include <vector>
 #include <memory>
+#include <optional>
 
 #include "undertow/dds_runtime/heartbeat.hpp"
 #include "undertow/dds_runtime/runtime.hpp"
 #include "undertow/dds_runtime/service.hpp"
 #include "undertow/gateway/link_watchdog.hpp"
 #include "undertow/gateway/trial_runner.hpp"
-#include "undertow/math/arm_kinematics.hpp"
+#include "undertow/kinematics/serial_chain.hpp"
 #include "undertow/service_metrics/service_metrics.hpp"
 
 namespace undertow::services {
@@ -115,7 +119,7 @@ class GatewayService {
     metrics::Gauge tracking_error;
     std::unique_ptr<service_metrics::StateGauge> backend_state;
   } m_;
-  YawPitchPitchArm arm_;
+  std::optional<kinematics::SerialChain> arm_;  ///< from gateway_service.arm_model, for the tracking metric
   dds::Reader<idl::TrialRequest>& requests_;
   dds::Writer<idl::TrialResult>& results_;
   dds::Writer<idl::JointState>& state_;

@@ -178,6 +178,20 @@ TEST(GatewayService, MissingQosFileIsRefusedWithExitCode2NamingTheFile) {
   EXPECT_NE(out.find("msg=\"invalid DDS QoS profile\""), std::string::npos) << out;
 }
 
+TEST(GatewayService, AnArmModelWithAnotherJointCountIsRefusedWithExitCode2) {
+  const std::string src = test::sourceDir();
+  const std::string path = writeConfig("gw_arm4.yaml",
+                                       "dds:\n  domain_id: 135\n  qos_file: " + src + "/config/dds/undertow_qos.xml\n"
+                                       "gateway_service:\n  core_config: " + src + "/config/gateway/gateway.yaml\n"
+                                       "  arm_model: " + src + "/config/arm/compact4.xml\n"
+                                       "metrics: {enabled: false}\n");
+  test::ChildProcess gw(kGateway, {"--config", path}, ::testing::TempDir() + "/gateway_135.log");
+  EXPECT_EQ(gw.wait(20s), 2);
+  const std::string out = gw.output();
+  EXPECT_NE(out.find("gateway_service.arm_model"), std::string::npos) << out;
+  EXPECT_NE(out.find("the backend's 3 joints, it has 4"), std::string::npos) << out;
+}
+
 TEST(GatewayService, InvalidQosXmlIsRefusedWithExitCode2) {
   const std::string src = test::sourceDir();
   const std::string xml = writeConfig("broken.xml", "<dds><profiles><data_writer profile_name=\"x\"></dds>");
