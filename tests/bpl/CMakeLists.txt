@@ -17,6 +17,14 @@ add_dependencies(bpl_backend_test bpl-emulator)
 target_compile_definitions(bpl_backend_test PRIVATE
   BPL_EMULATOR_PATH="$<TARGET_FILE:bpl-emulator>" UNDERTOW_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
 
+# --- hostile and broken input on the BPL path (scripted arm, emulator process)
+undertow_add_gtest(bpl_hostile_test SOURCES hostile_test.cpp
+  LIBS undertow::bpl_backend undertow::gateway_core undertow::config
+  LABELS integration TIMEOUT 120)
+add_dependencies(bpl_hostile_test bpl-emulator)
+target_compile_definitions(bpl_hostile_test PRIVATE
+  BPL_EMULATOR_PATH="$<TARGET_FILE:bpl-emulator>" UNDERTOW_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+
 # --- registration by linking the object library only
 undertow_add_gtest(bpl_autoregister_test SOURCES autoregister_test.cpp
   LIBS undertow::bpl_autoregister undertow::gateway_core

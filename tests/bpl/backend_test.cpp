@@ -143,7 +143,7 @@ TEST(BplBackend, StateArrivesAtTheHeartbeatRateInRealTime) {
   int k = 0;
   while (Clock::now() - t0 < std::chrono::seconds(1)) {
     ASSERT_TRUE(bpl.read(m)) << bpl.lastError();
-    ASSERT_TRUE(bpl.write(demandAt(k++)));
+    ASSERT_TRUE(bpl.write(demandAt(k++))) << bpl.lastError();
     next += std::chrono::milliseconds(1);
     std::this_thread::sleep_until(next);
   }

@@ -4,6 +4,8 @@
 // trips, every malformed-frame class and stream resynchronisation.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cstdint>
 #include <cstdlib>
 #include <fstream>
@@ -248,6 +250,36 @@ TEST(Decoder, ResynchronisesAfterGarbageAndKeepsCounting) {
     ASSERT_EQ(n, 1);
     EXPECT_EQ(p.floatAt(0), 1.0f);
   }
+}
+
+// One 9-byte datagram without its 0x00 delimiter (a fragment) before a valid
+// datagram: with endDatagram() at each datagram boundary the fragment is
+// counted as Unterminated and the next datagram's first packet still decodes.
+TEST(Decoder, AFragmentIsDroppedAtItsDatagramBoundaryNotWithTheNextPacket) {
+  const Bytes a = wire(makeFloatPacket(packet_id::kCurrent, 5, 120.0f));
+  const Bytes b = wire(makeFloatPacket(packet_id::kCurrent, 4, -80.0f));
+  const Bytes fragment(a.begin(), a.begin() + 9);  // 9 bytes, no delimiter
+  ASSERT_EQ(fragment.size(), 9u);
+  ASSERT_EQ(std::count(fragment.begin(), fragment.end(), 0), 0);
+  StreamDecoder d;
+  Packet p;
+  std::vector<Packet> got;
+  for (const Bytes& datagram : {fragment, cat(a, b)}) {
+    for (std::uint8_t byte : datagram) {
+      if (d.push(byte, p)) got.push_back(p);
+    }
+    d.endDatagram();
+  }
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_EQ(got[0].device_id, 5);
+  EXPECT_EQ(got[0].floatAt(0), 120.0f);
+  EXPECT_EQ(got[1].device_id, 4);
+  EXPECT_EQ(d.errors(DecodeError::Unterminated), 1u);
+  EXPECT_EQ(d.errors(), 1u);
+  EXPECT_EQ(d.lastError(), DecodeError::Unterminated);
+  // A complete datagram leaves nothing behind: endDatagram() counts nothing.
+  EXPECT_FALSE(d.endDatagram());
+  EXPECT_EQ(d.errors(), 1u);
 }
 
 std::string sourceDir() {

@@ -80,6 +80,16 @@ class EmulatorProcess {
   int udpPort() const { return std::stoi(endpoint_.substr(endpoint_.rfind(':') + 1)); }
   std::string serialDevice() const { return endpoint_.substr(endpoint_.find(' ') + 1); }
   pid_t pid() const { return pid_; }
+  /// False once the process has exited (crashed or quit).
+  bool alive() {
+    if (pid_ <= 0) return false;
+    int status = 0;
+    if (waitpid(pid_, &status, WNOHANG) == pid_) {
+      pid_ = -1;
+      return false;
+    }
+    return true;
+  }
 
   /// SIGTERM and wait (the emulator processes what arrived, writes --record).
   void stop() {

@@ -111,6 +111,30 @@ TEST(UdpTransport, ClientAndServerOnLoopbackAndOnlyThePeerIsHeard) {
   EXPECT_EQ(client.receive(b, sizeof b, 50000), 0);
 }
 
+// A datagram longer than the receive buffer (the backend's is 4096 bytes) is
+// dropped whole and counted: no silently cut packet reaches the decoder, and
+// the next datagram arrives intact.
+TEST(UdpTransport, ADatagramLongerThanTheBufferIsDroppedAndCountedNotCut) {
+  UdpTransport server = UdpTransport::bind("127.0.0.1", 0);
+  UdpTransport client = UdpTransport::connect("127.0.0.1", server.localPort());
+  EXPECT_TRUE(client.datagrams());
+  std::vector<std::uint8_t> big;
+  std::uint8_t w[kMaxEncodedBytes];
+  while (big.size() <= 5000) {
+    const std::size_t n = encodePacket(makeFloatPacket(packet_id::kCurrent, 5, 1.0f), w, sizeof w);
+    big.insert(big.end(), w, w + n);
+  }
+  ASSERT_TRUE(client.send(big.data(), big.size()));
+  const std::size_t small = encodePacket(makeFloatPacket(packet_id::kCurrent, 4, 2.0f), w, sizeof w);
+  ASSERT_TRUE(client.send(w, small));
+  std::vector<std::uint8_t> buffer(4096);
+  EXPECT_EQ(server.receive(buffer.data(), buffer.size(), 200000), 0);  // the long one: dropped
+  EXPECT_EQ(server.truncatedDatagrams(), 1u);
+  EXPECT_FALSE(server.hasPeer());  // a dropped datagram's sender is not taken as the peer
+  EXPECT_EQ(server.receive(buffer.data(), buffer.size(), 200000), static_cast<long>(small));
+  EXPECT_EQ(server.truncatedDatagrams(), 1u);
+}
+
 TEST(UdpTransport, BadAddressesNameTheEndpoint) {
   EXPECT_THROW(UdpTransport::connect("not-an-ip", 6789), std::runtime_error);
   EXPECT_THROW(UdpTransport::connect("127.0.0.1", 70000), std::runtime_error);

@@ -11,6 +11,21 @@
 //   timing: lockstep                    # lockstep | realtime
 //   control_period_s: 0.001             # plant advance per step
 //   transport_delay_s: 0.0              # added in each direction (packets in and out)
+//   max_current_mA: 4000                # |CURRENT| above this is rejected (not clamped)
+//   max_position_rad: 6.2832            # |POSITION| above this is rejected
+//
+// Hostile input: every rejection is counted by reason, logged on stderr (the
+// first 5 of each reason, then every 1000th) and summed up at exit; nothing
+// received ends the process. Rejected: non-finite or out-of-range CURRENT and
+// POSITION demands, a POSITION set the plant cannot take, a second CURRENT
+// for the same joint within one demand set, unknown ids in REQUEST and
+// HEARTBEAT_SET, and REQUEST to the broadcast device (it would make one
+// datagram answer for every joint). Over UDP each datagram is decoded on its
+// own (a fragment without delimiter is dropped at its end) and, in lock-step,
+// a demand set is the CURRENT packets of one datagram: a set left incomplete
+// at the datagram's end is dropped, so injected or duplicated CURRENT frames
+// never shift the sets. A REQUEST is answered once per (joint, id) per
+// datagram whatever it repeats; reply datagrams stay <= kMaxReplyBytes.
 //
 // Timing:
 //   realtime : the plant advances by control_period_s on the wall clock
@@ -44,12 +59,14 @@
 #include <stdlib.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <deque>
+#include <map>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -80,6 +97,8 @@ struct Options {
   bool lockstep = true;
   double period_s = 0.001;
   double delay_s = 0.0;
+  double max_current_mA = 4000.0;
+  double max_position_rad = 6.2832;
   long silent_after = -1;
   std::string record;
 };
@@ -106,7 +125,7 @@ Options parse(int argc, char** argv) {
   const config::Node root = config::Node::loadFile(o.config);
   const config::Node e = root.child("emulator");
   e.rejectUnknownKeys({"mujoco_of", "device_ids", "home_rad", "udp", "serial", "timing", "control_period_s",
-                       "transport_delay_s"});
+                       "transport_delay_s", "max_current_mA", "max_position_rad"});
   const config::Node gw = config::Node::loadFile(e.resolvePath(e.get<std::string>("mujoco_of"))).child("gateway");
   o.mujoco = gateway::MujocoBackendOptions::fromConfig(gw.child("mujoco"));
   for (double id : e.getVector("device_ids")) {
@@ -127,6 +146,8 @@ Options parse(int argc, char** argv) {
   o.lockstep = e.getEnum("timing", {"lockstep", "realtime"}) == "lockstep";
   o.period_s = e.getPositive("control_period_s");
   o.delay_s = e.has("transport_delay_s") ? e.getPositive("transport_delay_s", true) : 0.0;
+  if (e.has("max_current_mA")) o.max_current_mA = e.getPositive("max_current_mA");
+  if (e.has("max_position_rad")) o.max_position_rad = e.getPositive("max_position_rad");
   if (!timing.empty()) {
     if (timing != "lockstep" && timing != "realtime") throw std::runtime_error("--timing: lockstep or realtime");
     o.lockstep = timing == "lockstep";
@@ -149,6 +170,7 @@ class Emulator {
     joint_of_.assign(256, -1);
     for (int j = 0; j < n; ++j) joint_of_[o_.device_ids[static_cast<std::size_t>(j)]] = j;
     mode_.assign(static_cast<std::size_t>(n), Mode::Standby);
+    requested_.assign(static_cast<std::size_t>(n), 0u);
     current_A_ = Eigen::VectorXd::Zero(n);
     target_ = Eigen::VectorXd::Zero(n);
     all_ = (1u << n) - 1u;
@@ -178,6 +200,9 @@ class Emulator {
 
   const std::string& endpoint() const { return endpoint_; }
 
+  /// Rejections so far, by reason.
+  const std::map<std::string, long>& rejections() const { return rejected_; }
+
   void run() {
     epoch_ = Clock::now();
     double next_tick = now() + o_.period_s, next_beat = now();
@@ -191,7 +216,7 @@ class Emulator {
       receiveOnce(buffer, timeout_us);
       const double t = now();
       while (!incoming_.empty() && incoming_.front().first <= t) {
-        handle(incoming_.front().second);
+        handleDatagram(incoming_.front().second);
         incoming_.pop_front();
       }
       if (!o_.lockstep) {
@@ -211,10 +236,15 @@ class Emulator {
     while (receiveOnce(buffer, 20000) > 0) {
     }
     while (!incoming_.empty()) {
-      handle(incoming_.front().second);
+      handleDatagram(incoming_.front().second);
       incoming_.pop_front();
     }
     flushOutgoing(true);
+    if (transport_->truncatedDatagrams() > 0) {
+      rejected_["datagram longer than the receive buffer"] += static_cast<long>(transport_->truncatedDatagrams());
+    }
+    if (decoder_.errors() > 0) rejected_["malformed frame"] += static_cast<long>(decoder_.errors());
+    for (const auto& [why, count] : rejected_) std::fprintf(stderr, "bpl-emulator: rejected %ld x %s\n", count, why.c_str());
   }
 
  private:
@@ -223,16 +253,51 @@ class Emulator {
 
   long receiveOnce(std::vector<std::uint8_t>& buffer, long timeout_us) {
     const long got = transport_->receive(buffer.data(), buffer.size(), timeout_us);
+    if (got <= 0) return got;
+    std::vector<Packet> packets;
     Packet p;
     for (long i = 0; i < got; ++i) {
-      if (!decoder_.push(buffer[static_cast<std::size_t>(i)], p)) continue;
-      if (o_.delay_s > 0.0) {
-        incoming_.emplace_back(now() + o_.delay_s, p);
-      } else {
-        handle(p);
-      }
+      if (decoder_.push(buffer[static_cast<std::size_t>(i)], p)) packets.push_back(p);
+    }
+    if (transport_->datagrams() && decoder_.endDatagram()) reject("datagram ended inside a frame (no 0x00)");
+    if (o_.delay_s > 0.0) {
+      incoming_.emplace_back(now() + o_.delay_s, std::move(packets));
+    } else {
+      handleDatagram(packets);
     }
     return got;
+  }
+
+  // Counts a rejection; logs the first few of each reason, then every 1000th.
+  void reject(const std::string& why) {
+    const long count = ++rejected_[why];
+    if (count <= 5 || count % 1000 == 0) std::fprintf(stderr, "bpl-emulator: rejected (%ld so far): %s\n", count, why.c_str());
+  }
+
+  // One datagram (UDP) or one read (serial): its packets, then the answers to
+  // its REQUESTs (once per joint and id) and, over UDP in lock-step, the end
+  // of its demand set.
+  void handleDatagram(const std::vector<Packet>& packets) {
+    for (const Packet& p : packets) handle(p);
+    if (o_.lockstep && transport_->datagrams() && demanded_ != 0) {
+      reject("incomplete CURRENT demand set in one datagram (dropped)");
+      demanded_ = 0;
+    }
+    for (std::size_t j = 0; j < requested_.size(); ++j) {
+      for (std::uint8_t id : kReportIds) {
+        if (requested_[j] & reportBit(id)) queueReport(id, static_cast<int>(j));
+      }
+      requested_[j] = 0;
+    }
+  }
+
+  static constexpr std::uint8_t kReportIds[4] = {packet_id::kPosition, packet_id::kVelocity, packet_id::kCurrent,
+                                                 packet_id::kMode};
+  static unsigned reportBit(std::uint8_t id) {
+    for (unsigned b = 0; b < 4; ++b) {
+      if (kReportIds[b] == id) return 1u << b;
+    }
+    return 0;
   }
 
   bool allInMode(Mode m) const {
@@ -245,6 +310,21 @@ class Emulator {
   void place(const Eigen::VectorXd& q) {
     if (!arm_.startTrial(q, o_.period_s)) throw std::runtime_error(arm_.lastError());
     if (!arm_.read(m_)) throw std::runtime_error(arm_.lastError());
+  }
+
+  // A POSITION set from the wire: the plant refusing it is a rejection, not an exit.
+  void placeFromWire(const Eigen::VectorXd& q) {
+    const Eigen::VectorXd before_q = m_.q;
+    if (arm_.startTrial(q, o_.period_s) && arm_.read(m_)) return;
+    reject("POSITION set the plant refused: " + arm_.lastError());
+    if (arm_.state() != gateway::BackendState::Active) {
+      if (!arm_.configure(o_.mujoco) || !arm_.activate()) {
+        std::fprintf(stderr, "bpl-emulator: plant cannot be restarted: %s\n", arm_.lastError().c_str());
+        g_stop = 1;
+        return;
+      }
+    }
+    place(before_q);
   }
 
   // Position demands equal (as float32) to the position last reported: a hold
@@ -275,6 +355,10 @@ class Emulator {
   void handle(const Packet& p) {
     record(p);
     if (p.device_id == kBroadcastDevice) {
+      if (p.packet_id == packet_id::kRequest) {
+        reject("REQUEST to the broadcast device (not answered)");
+        return;
+      }
       for (std::uint8_t d : o_.device_ids) {
         Packet q = p;
         q.device_id = d;
@@ -297,9 +381,22 @@ class Emulator {
         }
         if (mode_[jj] != Mode::Position) placed_ &= ~(1u << j);
         break;
-      case packet_id::kCurrent:
+      case packet_id::kCurrent: {
         if (mode_[jj] != Mode::Current || p.floatCount() < 1) break;
-        current_A_(j) = static_cast<double>(p.floatAt(0)) / 1000.0;
+        const double mA = static_cast<double>(p.floatAt(0));
+        if (!std::isfinite(mA)) {
+          reject("non-finite CURRENT demand");
+          break;
+        }
+        if (std::abs(mA) > o_.max_current_mA) {
+          reject("CURRENT demand beyond max_current_mA");
+          break;
+        }
+        if (o_.lockstep && (demanded_ & (1u << j))) {
+          reject("second CURRENT for one joint within a demand set (duplicate ignored)");
+          break;
+        }
+        current_A_(j) = mA / 1000.0;
         demanded_ |= 1u << j;
         if (o_.lockstep && demanded_ == all_) {
           demanded_ = 0;
@@ -311,21 +408,44 @@ class Emulator {
           ++demand_sets_;
         }
         break;
-      case packet_id::kPosition:
+      }
+      case packet_id::kPosition: {
         if (mode_[jj] != Mode::Position || p.floatCount() < 1) break;
-        target_(j) = static_cast<double>(p.floatAt(0));
+        const double q = static_cast<double>(p.floatAt(0));
+        if (!std::isfinite(q)) {
+          reject("non-finite POSITION demand");
+          break;
+        }
+        if (std::abs(q) > o_.max_position_rad) {
+          reject("POSITION demand beyond max_position_rad");
+          break;
+        }
+        target_(j) = q;
         placed_ |= 1u << j;
         if (placed_ == all_) {
           placed_ = 0;
-          if (!isHoldHere()) place(target_);
+          if (!isHoldHere()) placeFromWire(target_);
           if (o_.lockstep && beat_hz_ > 0) sendHeartbeat();
         }
         break;
+      }
       case packet_id::kRequest:
-        for (std::size_t k = 0; k < p.size; ++k) queueReport(p.data[k], j);
+        for (std::size_t k = 0; k < p.size; ++k) {
+          const unsigned bit = reportBit(p.data[k]);
+          if (bit == 0) reject("REQUEST for an unknown packet id");
+          requested_[jj] |= bit;
+        }
         break;
       case packet_id::kHeartbeatSet:
-        beat_ids_.assign(p.data.begin(), p.data.begin() + p.size);
+        beat_ids_.clear();
+        for (std::size_t k = 0; k < p.size; ++k) {
+          const std::uint8_t id = p.data[k];
+          if (reportBit(id) == 0) {
+            reject("HEARTBEAT_SET with an unknown packet id");
+          } else if (std::find(beat_ids_.begin(), beat_ids_.end(), id) == beat_ids_.end()) {
+            beat_ids_.push_back(id);
+          }
+        }
         break;
       case packet_id::kHeartbeatFrequency:
         if (p.size >= 1) beat_hz_ = p.data[0];
@@ -347,7 +467,8 @@ class Emulator {
     }
     std::vector<std::uint8_t> bytes(kMaxEncodedBytes);
     bytes.resize(encodePacket(p, bytes.data(), bytes.size()));
-    if (!outgoing_.empty() && outgoing_.back().first == pending_time_) {
+    if (!outgoing_.empty() && outgoing_.back().first == pending_time_ &&
+        outgoing_.back().second.size() + bytes.size() <= kMaxReplyBytes) {
       outgoing_.back().second.insert(outgoing_.back().second.end(), bytes.begin(), bytes.end());
     } else {
       pending_time_ = now() + o_.delay_s;
@@ -373,6 +494,8 @@ class Emulator {
     pending_time_ = -1.0;
   }
 
+  static constexpr std::size_t kMaxReplyBytes = 1400;  ///< one reply datagram, below a 1500-byte MTU
+
   Options o_;
   gateway::MujocoBackend arm_;
   gateway::JointMeasurement m_;
@@ -386,7 +509,9 @@ class Emulator {
   long demand_sets_ = 0;
   std::vector<std::uint8_t> beat_ids_;
   int beat_hz_ = 0;
-  std::deque<std::pair<double, Packet>> incoming_;
+  std::vector<unsigned> requested_;  ///< per joint: reportBit()s asked for in this datagram
+  std::map<std::string, long> rejected_;
+  std::deque<std::pair<double, std::vector<Packet>>> incoming_;
   std::deque<std::pair<double, std::vector<std::uint8_t>>> outgoing_;
   double pending_time_ = -1.0;
   Clock::time_point epoch_ = Clock::now();

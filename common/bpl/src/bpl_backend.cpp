@@ -10,11 +10,20 @@ namespace undertow::bpl {
 
 namespace {
 constexpr std::uint8_t kStateIds[2] = {packet_id::kPosition, packet_id::kVelocity};
+
+// First joint with a non-finite position or velocity in the first n, or -1.
+template <class Q>
+int firstNonFinite(const Q& q, const Q& qd, int n) {
+  for (int j = 0; j < n; ++j) {
+    if (!std::isfinite(q[static_cast<std::size_t>(j)]) || !std::isfinite(qd[static_cast<std::size_t>(j)])) return j;
+  }
+  return -1;
 }
+}  // namespace
 
 BplBackendOptions BplBackendOptions::fromConfig(const config::Node& n) {
   n.rejectUnknownKeys({"transport", "udp", "serial", "device_ids", "state", "heartbeat_hz", "sync", "state_timeout_s",
-                       "activate_timeout_s", "demand_timeout_s", "start"});
+                       "activate_timeout_s", "demand_timeout_s", "max_current_mA", "start"});
   BplBackendOptions o;
   o.transport = n.getEnum("transport", {"udp", "serial"});
   if (o.transport == "udp") {
@@ -48,6 +57,7 @@ BplBackendOptions BplBackendOptions::fromConfig(const config::Node& n) {
   o.state_timeout_s = n.getPositive("state_timeout_s");
   if (n.has("activate_timeout_s")) o.activate_timeout_s = n.getPositive("activate_timeout_s");
   if (n.has("demand_timeout_s")) o.demand_timeout_s = n.getPositive("demand_timeout_s");
+  if (n.has("max_current_mA")) o.max_current_mA = n.getPositive("max_current_mA");
   if (n.has("start")) {
     const config::Node s = n.child("start");
     s.rejectUnknownKeys({"position_tolerance_rad", "velocity_tolerance_rad_s", "settle_time_s", "settle_timeout_s"});
@@ -82,6 +92,9 @@ void BplBackend::onConfigure(const config::Node& node) {
 void BplBackend::setUp(const BplBackendOptions& o) {
   if (o.device_ids.empty() || o.device_ids.size() > static_cast<std::size_t>(kMaxJoints)) {
     throw std::invalid_argument("bpl: 1 .. 8 device ids needed");
+  }
+  if (!(o.max_current_mA > 0.0) || !std::isfinite(o.max_current_mA)) {
+    throw std::invalid_argument("bpl: max_current_mA must be finite and > 0");
   }
   options_ = o;
   joint_of_device_.fill(-1);
@@ -123,32 +136,47 @@ void BplBackend::receiveLoop() {
   std::vector<std::uint8_t> hold(static_cast<std::size_t>(kMaxJoints) * 2 * kMaxEncodedBytes);
   StreamDecoder decoder;
   Packet packet;
-  std::array<double, kMaxJoints> q{}, qd{};
+  std::array<double, kMaxJoints> q{}, qd{}, finite_q{};
   const int n = joints();
   const unsigned all = (1u << (2 * n)) - 1u;
-  unsigned have = 0;
+  unsigned have = 0, finite_known = 0;
+  const bool datagrams = transport_->datagrams();
   while (running_.load(std::memory_order_relaxed)) {
     const long got = transport_->receive(buffer.data(), buffer.size(), 5000);
-    watchdog(hold);
+    watchdog(hold, finite_q, finite_known);
     if (got <= 0) continue;  // timeouts; errors show up as a silent arm
     for (long i = 0; i < got; ++i) {
       if (!decoder.push(buffer[static_cast<std::size_t>(i)], packet)) continue;
       packets_.fetch_add(1, std::memory_order_relaxed);
       const int j = joint_of_device_[packet.device_id];
       if (j < 0 || packet.floatCount() < 1) continue;
+      const auto jj = static_cast<std::size_t>(j);
       const double value = static_cast<double>(packet.floatAt(0));
+      const bool state_packet = packet.packet_id == packet_id::kPosition || packet.packet_id == packet_id::kVelocity;
+      if (state_packet && !std::isfinite(value)) nonfinite_.fetch_add(1, std::memory_order_relaxed);
       if (packet.packet_id == packet_id::kPosition) {
-        q[static_cast<std::size_t>(j)] = value;
+        q[jj] = value;
         have |= 1u << (2 * j);
+        if (std::isfinite(value)) {
+          finite_q[jj] = value;
+          finite_known |= 1u << j;
+        }
       } else if (packet.packet_id == packet_id::kVelocity) {
-        qd[static_cast<std::size_t>(j)] = value;
+        qd[jj] = value;
         have |= 1u << (2 * j + 1);
       }
       if (have == all) {
+        // Published as received (NaN included): read() and the settle loop refuse it with a reason.
         publish(q, qd);
         have = 0;
+        const double demand = last_demand_s_.load(std::memory_order_relaxed);
+        if (answered_demand_s_ != demand) {
+          answered_demand_s_ = demand;
+          answered_at_s_ = now();
+        }
       }
     }
+    if (datagrams) decoder.endDatagram();
     malformed_.store(decoder.errors(), std::memory_order_relaxed);
   }
 }
@@ -166,17 +194,29 @@ void BplBackend::publish(const std::array<double, kMaxJoints>& q, const std::arr
   shared_.seq.store(s + 2, std::memory_order_release);
 }
 
-void BplBackend::watchdog(std::vector<std::uint8_t>& buffer) {
+void BplBackend::watchdog(std::vector<std::uint8_t>& buffer, const std::array<double, kMaxJoints>& hold_q,
+                          unsigned finite_q) {
   if (!watchdog_armed_.load(std::memory_order_acquire)) return;
-  if (now() - last_demand_s_.load(std::memory_order_relaxed) <= options_.demand_timeout_s) return;
+  double since = last_demand_s_.load(std::memory_order_relaxed);
+  if (options_.sync == SyncMode::Lockstep) {
+    // The plant waits for the demand: time spent waiting for its answer is
+    // not a stall (read() times out on a silent arm); count from the answer.
+    const bool no_demand_yet = since == armed_s_.load(std::memory_order_relaxed);
+    if (!no_demand_yet) {
+      if (answered_demand_s_ != since) return;
+      since = answered_at_s_;
+    }
+  }
+  if (now() - since <= options_.demand_timeout_s) return;
   watchdog_armed_.store(false);
   watchdog_fired_.store(true);
-  const Snapshot s = snapshot();
   std::size_t n = 0;
   for (std::size_t j = 0; j < options_.device_ids.size(); ++j) {
     const std::uint8_t d = options_.device_ids[j];
     n += encodePacket(makeModePacket(d, Mode::Position), buffer.data() + n, buffer.size() - n);
-    n += encodePacket(makeFloatPacket(packet_id::kPosition, d, static_cast<float>(s.q[j])), buffer.data() + n,
+    // Without a finite position MODE position alone: the arm's own loop holds where it is.
+    if (!(finite_q & (1u << j))) continue;
+    n += encodePacket(makeFloatPacket(packet_id::kPosition, d, static_cast<float>(hold_q[j])), buffer.data() + n,
                       buffer.size() - n);
   }
   sendLocked(buffer.data(), n);
@@ -295,6 +335,7 @@ void BplBackend::onStartTrial(const Eigen::VectorXd& q_start, double period_s) {
                                 std::to_string(n) + " joints");
   }
   if (!(period_s > 0.0)) throw std::invalid_argument("startTrial: period must be > 0");
+  if (!q_start.allFinite()) throw std::invalid_argument("startTrial: non-finite q_start (never sent to the arm)");
   watchdog_armed_.store(false);
   watchdog_fired_.store(false);
   tx_fill_ = 0;
@@ -324,6 +365,11 @@ void BplBackend::onStartTrial(const Eigen::VectorXd& q_start, double period_s) {
       throw std::runtime_error("arm silent while moving to the trial start");
     }
     seen = s.count;
+    if (const int bad = firstNonFinite(s.q, s.qd, n); bad >= 0) {
+      sendSafeStop();
+      throw std::runtime_error("arm reported a non-finite position or velocity of joint " + std::to_string(bad) +
+                               " while moving to the trial start");
+    }
     worst_q = worst_qd = 0.0;
     for (int j = 0; j < n; ++j) {
       worst_q = std::max(worst_q, std::abs(s.q[static_cast<std::size_t>(j)] - q_start(j)));
@@ -354,7 +400,9 @@ void BplBackend::onStartTrial(const Eigen::VectorXd& q_start, double period_s) {
   }
   consumed_count_ = s.count;
   awaiting_state_ = false;
-  last_demand_s_.store(now(), std::memory_order_relaxed);
+  const double armed = now();
+  armed_s_.store(armed, std::memory_order_relaxed);
+  last_demand_s_.store(armed, std::memory_order_relaxed);
   watchdog_armed_.store(true, std::memory_order_release);
 }
 
@@ -373,6 +421,10 @@ bool BplBackend::onRead(gateway::JointMeasurement& out) {
     if (s.count == 0 || now() - s.time_s > options_.state_timeout_s) {
       return failIo("arm silent: newest state older than state_timeout_s");
     }
+  }
+  if (firstNonFinite(s.q, s.qd, n) >= 0) return failIo("read: the arm reported a non-finite position or velocity");
+  if (options_.sync == SyncMode::Lockstep && s.count > consumed_count_ + 1) {
+    unrequested_.fetch_add(s.count - consumed_count_ - 1, std::memory_order_relaxed);
   }
   for (int j = 0; j < n; ++j) {
     out.q(j) = s.q[static_cast<std::size_t>(j)];
@@ -393,9 +445,11 @@ bool BplBackend::onWrite(const Eigen::VectorXd& current_A) {
   if (current_A.size() != n) return failIo("write: current vector size is not the arm's joint count");
   tx_fill_ = 0;
   for (int j = 0; j < n; ++j) {
-    if (!std::isfinite(current_A(j))) return failIo("write: non-finite current demand");
+    const double mA = current_A(j) * 1000.0;
+    if (!std::isfinite(mA)) return failIo("write: non-finite current demand (not sent)");
+    if (std::abs(mA) > options_.max_current_mA) return failIo("write: current demand beyond max_current_mA (not sent)");
     const std::uint8_t d = options_.device_ids[static_cast<std::size_t>(j)];
-    queue(makeFloatPacket(packet_id::kCurrent, d, static_cast<float>(current_A(j) * 1000.0)));
+    queue(makeFloatPacket(packet_id::kCurrent, d, static_cast<float>(mA)));
   }
   if (options_.state == StateSource::Request) {
     for (std::uint8_t d : options_.device_ids) queueRequest(d);

@@ -40,6 +40,7 @@ const char* toString(DecodeError error) {
     case DecodeError::Length: return "bad length";
     case DecodeError::Crc: return "bad CRC";
     case DecodeError::Overflow: return "frame too long";
+    case DecodeError::Unterminated: return "datagram ended inside a frame";
   }
   return "?";
 }
@@ -184,6 +185,7 @@ bool StreamDecoder::push(std::uint8_t byte, Packet& out) {
     case DecodeError::Length: ++errors_length_; break;
     case DecodeError::Crc: ++errors_crc_; break;
     case DecodeError::Overflow: ++errors_overflow_; break;
+    case DecodeError::Unterminated: ++errors_unterminated_; break;
   }
   last_error_ = error;
   return false;
@@ -194,6 +196,14 @@ void StreamDecoder::reset() {
   overflowed_ = false;
 }
 
+bool StreamDecoder::endDatagram() {
+  if (fill_ == 0 && !overflowed_) return false;
+  reset();
+  ++errors_unterminated_;
+  last_error_ = DecodeError::Unterminated;
+  return true;
+}
+
 std::uint64_t StreamDecoder::errors(DecodeError kind) const {
   switch (kind) {
     case DecodeError::None: return 0;
@@ -201,6 +211,7 @@ std::uint64_t StreamDecoder::errors(DecodeError kind) const {
     case DecodeError::Length: return errors_length_;
     case DecodeError::Crc: return errors_crc_;
     case DecodeError::Overflow: return errors_overflow_;
+    case DecodeError::Unterminated: return errors_unterminated_;
   }
   return 0;
 }

@@ -115,6 +115,7 @@ UdpTransport& UdpTransport::operator=(UdpTransport&& o) noexcept {
     has_peer_ = o.has_peer_;
     std::memcpy(peer_, o.peer_, sizeof peer_);
     name_ = std::move(o.name_);
+    truncated_.store(o.truncated_.load());
   }
   return *this;
 }
@@ -145,13 +146,19 @@ long UdpTransport::receive(std::uint8_t* buffer, std::size_t capacity, long time
   if (!waitReadable(fd_, timeout_us)) return 0;
   sockaddr_in from{};
   socklen_t from_size = sizeof from;
-  const ssize_t r = ::recvfrom(fd_, buffer, capacity, MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&from), &from_size);
+  // MSG_TRUNC: r is the datagram's real length even when it exceeds capacity.
+  const ssize_t r =
+      ::recvfrom(fd_, buffer, capacity, MSG_DONTWAIT | MSG_TRUNC, reinterpret_cast<sockaddr*>(&from), &from_size);
   if (r < 0) {
     if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) return 0;
     // A client's ICMP "port unreachable" (arm not there yet) is not fatal.
     if (!server_ && errno == ECONNREFUSED) return 0;
     setErrno("udp receive");
     return -1;
+  }
+  if (static_cast<std::size_t>(r) > capacity) {
+    truncated_.fetch_add(1, std::memory_order_relaxed);
+    return 0;  // dropped whole (and its sender not taken as the peer)
   }
   if (server_) {
     std::memcpy(peer_, &from, sizeof from);

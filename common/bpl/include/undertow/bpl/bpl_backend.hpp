@@ -25,19 +25,33 @@
 //                  after settle_timeout_s); then MODE current. The current
 //                  demand starts with the first write().
 //   write(u)     : CURRENT u * 1000 mA to every device in one datagram
-//                  (state: request adds REQUEST [POSITION, VELOCITY]).
+//                  (state: request adds REQUEST [POSITION, VELOCITY]). A
+//                  non-finite demand or one beyond max_current_mA is never
+//                  sent: Error with the reason, safe stop.
 //   read()       : the latest complete state (POSITION and VELOCITY of every
-//                  joint) assembled by the receive thread.
+//                  joint) assembled by the receive thread. A state with a
+//                  non-finite value is never passed up: Error ("non-finite
+//                  state"), safe stop; it never counts as settled either.
+// Hostile input (counted, see the accessors): datagrams are decoded one at a
+// time (a fragment without delimiter is dropped at its datagram's end),
+// datagrams longer than the 4096-byte receive buffer are dropped whole,
+// non-finite POSITION/VELOCITY values are counted, and in lock-step a state
+// that no demand asked for (a duplicated or injected demand set) is counted.
 //   deactivate(), any read/write error, destruction while active:
 //                  CURRENT 0 and MODE disable to every device, then
 //                  HEARTBEAT_FREQUENCY 0.
 //   demand watchdog: in current mode, if no write() came for
 //                  demand_timeout_s (the trial ended, or the control loop
 //                  stalled), the receive thread sends MODE position and
-//                  POSITION = the latest measured q to every device (hold
+//                  POSITION = the latest finite measured q to every device (hold
 //                  where it is, as the arm's own position loop does); a later
 //                  write() in that trial fails (Error, safe stop). The next
-//                  startTrial() re-arms it. TrialRunner writes nothing after a
+//                  startTrial() re-arms it. In lock-step the time runs from
+//                  the first state after the last demand: a slow answer (the
+//                  emulator descheduled on a loaded machine) is not a stall
+//                  of the control loop, and the lock-step plant does not move
+//                  meanwhile (a missing answer fails read() after
+//                  state_timeout_s instead). TrialRunner writes nothing after a
 //                  completed trial, so this is what stops the last current
 //                  demand from staying in force between trials.
 //
@@ -64,6 +78,7 @@
 //   state_timeout_s: 0.05               # silent arm -> Error
 //   activate_timeout_s: 2.0
 //   demand_timeout_s: 0.1               # current mode without demands -> position hold
+//   max_current_mA: 4000                # |demand| above this is refused (Error), never sent
 //   start: {position_tolerance_rad: 0.01, velocity_tolerance_rad_s: 0.02,
 //           settle_time_s: 0.2, settle_timeout_s: 20.0}
 
@@ -99,6 +114,7 @@ struct BplBackendOptions {
   double state_timeout_s = 0.05;   ///< > 0
   double activate_timeout_s = 2.0;
   double demand_timeout_s = 0.1;   ///< > 0, watchdog of the current demands
+  double max_current_mA = 4000.0;  ///< > 0, largest |CURRENT| demand ever sent [mA]
   double position_tolerance_rad = 0.01;
   double velocity_tolerance_rad_s = 0.02;
   double settle_time_s = 0.2;
@@ -128,6 +144,13 @@ class BplBackend final : public gateway::HardwareBackend {
   /// Packets the receive thread decoded / dropped as malformed.
   std::uint64_t packetsReceived() const { return packets_.load(std::memory_order_relaxed); }
   std::uint64_t malformedReceived() const { return malformed_.load(std::memory_order_relaxed); }
+  /// Datagrams dropped whole because longer than the receive buffer.
+  std::uint64_t truncatedReceived() const { return transport_ ? transport_->truncatedDatagrams() : 0; }
+  /// POSITION/VELOCITY packets carrying NaN or Inf.
+  std::uint64_t nonFiniteReceived() const { return nonfinite_.load(std::memory_order_relaxed); }
+  /// Lock-step: complete states that arrived although no demand was waiting
+  /// for one (a duplicated or injected demand set stepped the emulator).
+  std::uint64_t unrequestedStates() const { return unrequested_.load(std::memory_order_relaxed); }
 
  protected:
   void onConfigure(const config::Node& node) override;
@@ -168,7 +191,8 @@ class BplBackend final : public gateway::HardwareBackend {
   bool waitForState(std::uint64_t after, double deadline_s, double poll_s, Snapshot& out);
   bool failIo(const char* what);
   bool sendLocked(const std::uint8_t* bytes, std::size_t n);
-  void watchdog(std::vector<std::uint8_t>& buffer);
+  /// `hold_q`/`finite_q`: the latest finite position of each joint (bit j set if known).
+  void watchdog(std::vector<std::uint8_t>& buffer, const std::array<double, kMaxJoints>& hold_q, unsigned finite_q);
 
   BplBackendOptions options_;
   std::unique_ptr<BplBackendOptions> direct_options_;
@@ -177,7 +201,7 @@ class BplBackend final : public gateway::HardwareBackend {
   std::thread receiver_;
   std::atomic<bool> running_{false};
   SharedState shared_;
-  std::atomic<std::uint64_t> packets_{0}, malformed_{0};
+  std::atomic<std::uint64_t> packets_{0}, malformed_{0}, nonfinite_{0}, unrequested_{0};
   std::chrono::steady_clock::time_point epoch_;
   std::vector<std::uint8_t> tx_;
   std::size_t tx_fill_ = 0;
@@ -187,7 +211,8 @@ class BplBackend final : public gateway::HardwareBackend {
   std::string endpoint_;
   std::mutex send_mutex_;  ///< serialises the control thread's and the watchdog's writes
   std::atomic<bool> watchdog_armed_{false}, watchdog_fired_{false};
-  std::atomic<double> last_demand_s_{0.0};
+  std::atomic<double> last_demand_s_{0.0}, armed_s_{-1.0};
+  double answered_demand_s_ = -1.0, answered_at_s_ = 0.0;  ///< receive thread only: first state after a demand
 };
 
 /// Registers kind "bpl" with the gateway's backend factory (idempotent).

@@ -91,6 +91,7 @@ enum class DecodeError : std::uint8_t {
   Length,    ///< decoded frame shorter than 4 bytes or length byte != frame size
   Crc,       ///< CRC mismatch
   Overflow,  ///< more bytes than any valid frame before a delimiter
+  Unterminated,  ///< a datagram ended inside a frame (no 0x00 delimiter): dropped at the boundary
 };
 const char* toString(DecodeError error);
 
@@ -100,6 +101,11 @@ DecodeError decodeFrame(const std::uint8_t* encoded, std::size_t n, Packet& out)
 /// Streaming decoder: feed bytes as they arrive (any split); it returns each
 /// complete valid packet and resynchronises on the next 0x00 after garbage.
 /// Empty frames (0x00 0x00) are skipped without counting as errors.
+/// On a datagram transport (UDP) every datagram holds whole packets: call
+/// endDatagram() after the last byte of each datagram, so a fragment without
+/// its delimiter (one stray datagram) is counted and dropped there instead of
+/// swallowing the first packet of the next datagram. A serial stream never
+/// calls it (packets may span reads).
 /// No allocation; fixed buffer of kMaxEncodedBytes.
 class StreamDecoder {
  public:
@@ -108,9 +114,14 @@ class StreamDecoder {
   bool push(std::uint8_t byte, Packet& out);
   /// Drops a partial frame (e.g. after a transport reconnect).
   void reset();
+  /// Datagram boundary: a partial frame left over is counted as
+  /// DecodeError::Unterminated and dropped. Returns true if one was.
+  bool endDatagram();
 
   std::uint64_t packets() const { return packets_; }
-  std::uint64_t errors() const { return errors_cobs_ + errors_length_ + errors_crc_ + errors_overflow_; }
+  std::uint64_t errors() const {
+    return errors_cobs_ + errors_length_ + errors_crc_ + errors_overflow_ + errors_unterminated_;
+  }
   std::uint64_t errors(DecodeError kind) const;
   DecodeError lastError() const { return last_error_; }
 
@@ -119,7 +130,7 @@ class StreamDecoder {
   std::size_t fill_ = 0;
   bool overflowed_ = false;
   std::uint64_t packets_ = 0;
-  std::uint64_t errors_cobs_ = 0, errors_length_ = 0, errors_crc_ = 0, errors_overflow_ = 0;
+  std::uint64_t errors_cobs_ = 0, errors_length_ = 0, errors_crc_ = 0, errors_overflow_ = 0, errors_unterminated_ = 0;
   DecodeError last_error_ = DecodeError::None;
 };
 

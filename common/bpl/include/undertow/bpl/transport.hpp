@@ -11,9 +11,13 @@
 //                    termios; also works on a pseudo-terminal (tests).
 //
 // send() writes whole encoded packets (one datagram for UDP). receive() waits
-// at most `timeout_us` for bytes. Neither allocates. Both are safe to call
+// at most `timeout_us` for bytes; on UDP each call returns one whole datagram
+// (datagrams() is true: decoders call StreamDecoder::endDatagram() after it),
+// and a datagram longer than the caller's buffer is dropped whole and counted
+// (truncatedDatagrams()), never cut silently. Neither allocates. Both are safe to call
 // from one sending thread and one receiving thread at the same time.
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -31,6 +35,10 @@ class Transport {
   virtual long receive(std::uint8_t* buffer, std::size_t capacity, long timeout_us) = 0;
   /// Human-readable endpoint ("udp 127.0.0.1:6789", "serial /dev/ttyUSB0").
   virtual std::string describe() const = 0;
+  /// True if each receive() returns one whole datagram (UDP), false for a byte stream.
+  virtual bool datagrams() const { return false; }
+  /// Datagrams dropped because they were longer than the receive buffer.
+  virtual std::uint64_t truncatedDatagrams() const { return 0; }
   /// errno text of the last failure.
   const std::string& errorText() const { return error_; }
 
@@ -56,6 +64,8 @@ class UdpTransport final : public Transport {
   bool send(const std::uint8_t* bytes, std::size_t n) override;
   long receive(std::uint8_t* buffer, std::size_t capacity, long timeout_us) override;
   std::string describe() const override;
+  bool datagrams() const override { return true; }
+  std::uint64_t truncatedDatagrams() const override { return truncated_.load(std::memory_order_relaxed); }
   int localPort() const;
   /// Server: true once a datagram arrived (there is a peer to reply to).
   bool hasPeer() const { return has_peer_; }
@@ -67,6 +77,7 @@ class UdpTransport final : public Transport {
   bool has_peer_ = false;
   unsigned char peer_[16] = {};  // sockaddr_in
   std::string name_;
+  std::atomic<std::uint64_t> truncated_{0};
 };
 
 class SerialTransport final : public Transport {
