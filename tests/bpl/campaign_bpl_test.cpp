@@ -18,6 +18,14 @@ using namespace undertow;
 using undertow::bpl::test::EmulatorProcess;
 using undertow::bpl::test::sourceDir;
 
+// Trials that completed: every learning iteration recorded plus the executions.
+int completedTrials(const campaign::CampaignReport& r) {
+  int n = 0;
+  for (const auto& l : r.learning) n += static_cast<int>(l.rms_mm.size());
+  for (const auto& e : r.executions) n += e.result.status == gateway::TrialStatus::Completed ? 1 : 0;
+  return n;
+}
+
 TEST(BplCampaign, CompletesThroughTheProtocolWithTheDirectBackendsOptimum) {
   bpl::registerBplBackend();
   campaign::CampaignSettings settings =
@@ -38,7 +46,12 @@ TEST(BplCampaign, CompletesThroughTheProtocolWithTheDirectBackendsOptimum) {
   const auto t2 = std::chrono::steady_clock::now();
   ASSERT_TRUE(over_bpl.ok) << over_bpl.failure;
 
-  EXPECT_EQ(over_bpl.trials, direct.trials);
+  // A transient demand-watchdog hold (a stalled control loop on a loaded
+  // machine) costs one trial, which is repeated: the completed trials are the
+  // same, the repeats are counted.
+  EXPECT_EQ(completedTrials(over_bpl), completedTrials(direct));
+  EXPECT_EQ(direct.trials, completedTrials(direct));
+  EXPECT_LE(over_bpl.trials - completedTrials(over_bpl), 3) << "more than three trials repeated";
   ASSERT_EQ(over_bpl.plan.status, PlanStatus::Optimal) << over_bpl.plan.message;
   const double ratio = over_bpl.plan.duration_s / direct.plan.duration_s;
   EXPECT_LT(std::abs(ratio - 1.0), 0.02) << "T_opt over BPL " << over_bpl.plan.duration_s << " s, direct "
@@ -53,8 +66,8 @@ TEST(BplCampaign, CompletesThroughTheProtocolWithTheDirectBackendsOptimum) {
     EXPECT_LT(over_bpl.learning[i].rms_mm.back(), 2.0 * direct.learning[i].rms_mm.back() + 0.05)
         << over_bpl.learning[i].motion_id;
   }
-  std::printf("T_opt direct %.6f s, over BPL %.6f s (ratio %.6f); wall: direct %.1f s, BPL lock-step %.1f s\n",
-              direct.plan.duration_s, over_bpl.plan.duration_s, ratio,
+  std::printf("T_opt direct %.6f s, over BPL %.6f s (ratio %.6f), %d trial(s) repeated; wall: direct %.1f s, BPL lock-step %.1f s\n",
+              direct.plan.duration_s, over_bpl.plan.duration_s, ratio, over_bpl.trials - completedTrials(over_bpl),
               std::chrono::duration<double>(t1 - t0).count(), std::chrono::duration<double>(t2 - t1).count());
 }
 

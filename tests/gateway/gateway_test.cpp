@@ -321,6 +321,97 @@ TEST(Limits, JointLimitViolationAbortsIntoHold) {
   EXPECT_LT(res2.hold_qd.col(999).cwiseAbs().maxCoeff(), 0.05);
 }
 
+// A scripted 3-joint arm: q = q0 except a NaN in joint `nan_joint` from sample
+// `nan_from` on (position or velocity); a write fails at `fail_write_at`
+// (once, or always); every command written is recorded.
+class ScriptedBackend final : public HardwareBackend {
+ public:
+  std::string kind() const override { return "scripted"; }
+  int joints() const override { return 3; }
+  int nan_from = -1, nan_joint = 1, fail_write_at = -1;
+  bool nan_velocity = false, fail_always = false;
+  int activations = 0;
+  std::vector<Eigen::VectorXd> written;
+
+ protected:
+  void onConfigure(const config::Node&) override {}
+  void onActivate() override { ++activations; }
+  void onStartTrial(const Eigen::VectorXd& q_start, double) override {
+    q0_ = q_start;
+    k_ = 0;
+  }
+  bool onRead(JointMeasurement& out) override {
+    out.q = q0_;
+    out.qd.setZero();
+    if (nan_from >= 0 && k_ >= nan_from) (nan_velocity ? out.qd : out.q)(nan_joint) = std::nan("");
+    return true;
+  }
+  bool onWrite(const Eigen::VectorXd& u) override {
+    written.push_back(u);
+    if (k_++ == fail_write_at) {
+      if (!fail_always) fail_write_at = -1;
+      setError("scripted: the demand watchdog had put the arm on position hold");
+      return false;
+    }
+    return true;
+  }
+
+ private:
+  Eigen::VectorXd q0_ = Eigen::VectorXd::Zero(3);
+  int k_ = 0;
+};
+
+TEST(Limits, NonFiniteMeasurementFailsTheLimitChecksAndNoNonFiniteCommandIsWritten) {
+  for (const bool velocity : {false, true}) {
+    ScriptedBackend backend;
+    ASSERT_TRUE(backend.configure(config::Node::loadString("{}", "<test>")));
+    ASSERT_TRUE(backend.activate());
+    backend.nan_from = 5;
+    backend.nan_velocity = velocity;
+    GatewayConfig cfg;
+    cfg.hold_time_s = 0.01;
+    TrialRunner runner(backend, cfg);
+    const TrialResult res = runner.run(holdRequest(50));
+    ASSERT_EQ(res.status, TrialStatus::Aborted) << res.reason;
+    EXPECT_EQ(res.samples_completed, 5);
+    EXPECT_NE(res.reason.find(velocity ? "velocity" : "position"), std::string::npos) << res.reason;
+    EXPECT_NE(res.reason.find("joint 1"), std::string::npos) << res.reason;
+    ASSERT_FALSE(backend.written.empty());
+    for (const Eigen::VectorXd& u : backend.written) EXPECT_TRUE(u.allFinite()) << u.transpose();
+  }
+}
+
+TEST(Recovery, ABackendFaultCostsOneTrialAndTheNextOneRecoversTheBackend) {
+  ScriptedBackend backend;
+  ASSERT_TRUE(backend.configure(config::Node::loadString("{}", "<test>")));
+  ASSERT_TRUE(backend.activate());
+  backend.fail_write_at = 3;
+  TrialRunner runner(backend, GatewayConfig{});
+  const TrialResult first = runner.run(holdRequest(20));
+  ASSERT_EQ(first.status, TrialStatus::Aborted);
+  EXPECT_NE(first.reason.find("watchdog"), std::string::npos) << first.reason;
+  EXPECT_EQ(backend.state(), BackendState::Error);
+  const TrialResult second = runner.run(holdRequest(20));
+  EXPECT_EQ(second.status, TrialStatus::Completed) << second.reason;
+  EXPECT_EQ(backend.state(), BackendState::Active);
+  EXPECT_EQ(backend.activations, 2);
+  EXPECT_EQ(runner.recoveries(), 1);
+
+  // A backend that fails every trial is recovered maxRecoveries() times in a row, then left in Error.
+  backend.fail_write_at = 0;
+  backend.fail_always = true;
+  int aborted = 0;
+  TrialResult last;
+  for (int t = 0; t < 6; ++t) {
+    last = runner.run(holdRequest(20));
+    if (last.status == TrialStatus::Aborted) ++aborted;
+  }
+  EXPECT_EQ(aborted, 1 + runner.maxRecoveries());
+  EXPECT_EQ(last.status, TrialStatus::Rejected);
+  EXPECT_NE(last.reason.find("not active"), std::string::npos) << last.reason;
+  EXPECT_EQ(runner.recoveries(), 1 + runner.maxRecoveries());
+}
+
 TEST(Limits, SaturationIsClampedAndCountedOrAborts) {
   auto backend = activeBackend(options());
   TrialRunner runner(*backend, GatewayConfig{});

@@ -261,6 +261,13 @@ CampaignReport runCampaign(TrialExecutor& executor, const CampaignSettings& sett
     ExecutionOutcome e = executeMotion(executor, report.base, arm, opt, ff ? report.u_opt_motion : Eigen::MatrixXd(),
                                        settings.trial, id);
     ++report.trials;
+    // As a learning trial: one that did not complete (e.g. a transient backend fault) is repeated up to max_retries.
+    for (int retry = 0; e.result.status != gateway::TrialStatus::Completed && retry < settings.learning.max_retries;
+         ++retry) {
+      say("execute", std::string(id) + " " + gateway::toString(e.result.status) + " (" + e.result.reason + "), repeated");
+      e = executeMotion(executor, report.base, arm, opt, ff ? report.u_opt_motion : Eigen::MatrixXd(), settings.trial, id);
+      ++report.trials;
+    }
     if (progress) progress(Progress{"execute", id, 1, e.rms_mm, gateway::toString(e.result.status)});
     if (e.result.status != gateway::TrialStatus::Completed && report.failure.empty()) {
       report.failure = std::string("execution ") + id + ": " + e.result.reason;

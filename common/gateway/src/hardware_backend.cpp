@@ -41,13 +41,19 @@ void HardwareBackend::setError(const char* message) { last_error_ = message; }
 
 bool HardwareBackend::configure(const config::Node& node) {
   if (state_ == BackendState::Active) return fail(kind() + ": configure() while active; deactivate first");
+  was_active_ = false;
+  config_error_ = nullptr;
   try {
     onConfigure(node);
+  } catch (const config::ConfigError& e) {
+    config_error_ = std::current_exception();
+    return fail(kind() + ": configure failed: " + e.what());
   } catch (const std::exception& e) {
     return fail(kind() + ": configure failed: " + e.what());
   }
   last_error_.clear();
   state_ = BackendState::Inactive;
+  was_active_ = false;
   return true;
 }
 
@@ -60,6 +66,23 @@ bool HardwareBackend::activate() {
   } catch (const std::exception& e) {
     return fail(kind() + ": activate failed: " + e.what());
   }
+  state_ = BackendState::Active;
+  was_active_ = true;
+  return true;
+}
+
+bool HardwareBackend::recover() {
+  if (!canRecover()) return fail(kind() + ": recover() needs state error after an activation, was " + toString(state_));
+  try {
+    onDeactivate();
+  } catch (const std::exception&) {
+  }
+  try {
+    onActivate();
+  } catch (const std::exception& e) {
+    return fail(kind() + ": recover failed: " + e.what());
+  }
+  last_error_.clear();
   state_ = BackendState::Active;
   return true;
 }
@@ -158,7 +181,10 @@ std::unique_ptr<HardwareBackend> createConfiguredBackend(const config::Node& gat
   } catch (const std::invalid_argument& e) {
     gateway_node.fail("backend", e.what());
   }
-  if (!backend->configure(gateway_node.child(kind))) throw std::runtime_error(backend->lastError());
+  if (!backend->configure(gateway_node.child(kind))) {
+    if (backend->configError()) std::rethrow_exception(backend->configError());  // exit code 2 in the services
+    throw std::runtime_error(backend->lastError());
+  }
   return backend;
 }
 

@@ -98,6 +98,15 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
   r.abort_ns = r.hold_start_ns = r.abort_signal_ns = 0;
 
   const int n = backend_.joints();
+  if (backend_.state() == BackendState::Error && backend_.canRecover() && recoveries_in_a_row_ < max_recoveries_) {
+    ++recoveries_in_a_row_;
+    ++recoveries_;
+    const std::string fault = backend_.lastError();
+    if (!backend_.recover()) {
+      r.reason = "backend '" + backend_.kind() + "' did not recover from \"" + fault + "\": " + backend_.lastError();
+      return;
+    }
+  }
   if (backend_.state() != BackendState::Active) {
     r.reason = "backend '" + backend_.kind() + "' is not active (state " + toString(backend_.state()) + ")" +
                (backend_.lastError().empty() ? std::string() : ": " + backend_.lastError());
@@ -197,10 +206,11 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
     if (measurement_.has_truth) r.q_true.col(k) = measurement_.q_true;
     for (int j = 0; j < n && !aborted; ++j) {
       const double q = measurement_.q[j], qd = measurement_.qd[j];
-      if (q < req.q_min[j] || q > req.q_max[j]) {
+      // Negated comparisons: NaN fails every limit.
+      if (!(q >= req.q_min[j]) || !(q <= req.q_max[j])) {
         r.reason = describeLimit("position [rad]", j, k, q, req.q_min[j], req.q_max[j]);
         aborted = true;
-      } else if (std::abs(qd) > req.qd_max[j]) {
+      } else if (!(std::abs(qd) <= req.qd_max[j])) {
         r.reason = describeLimit("velocity [rad/s]", j, k, qd, -req.qd_max[j], req.qd_max[j]);
         aborted = true;
       }
@@ -211,7 +221,10 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
     command_ = req.u_ff.col(k) + req.kp.cwiseProduct(error_) + req.kd.cwiseProduct(derror_);
     for (int j = 0; j < n && !aborted; ++j) {
       const double lo = req.u_min[j], hi = req.u_max[j];
-      if (command_[j] < lo || command_[j] > hi) {
+      if (!std::isfinite(command_[j])) {
+        r.reason = describeLimit("non-finite command [A]", j, k, command_[j], lo, hi);
+        aborted = true;
+      } else if (command_[j] < lo || command_[j] > hi) {
         ++r.saturation_count[j];
         if (req.policy == SaturationPolicy::Abort) {
           r.reason = "current saturation (policy abort): " +
@@ -243,8 +256,15 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
     r.hold_u.fill(kNaN);
     // An abort before the first read of the trial (signal already raised)
     // holds the trial's start, where startTrial put the arm.
-    if (k == 0 && r.abort_signal_ns != 0) hold_target_ = start_;
+    // A non-finite measurement (the reason of the abort) holds the last finite one.
+    if ((k == 0 && r.abort_signal_ns != 0) || !measurement_.q.allFinite()) hold_target_ = start_;
     else hold_target_ = measurement_.q;
+    for (int s = k - 1; s >= 0 && !measurement_.q.allFinite(); --s) {
+      if (r.q.col(s).allFinite()) {
+        hold_target_ = r.q.col(s);
+        break;
+      }
+    }
     for (int h = 0; h < H; ++h) {
       pace(k + h + 1);
       if (!backend_.read(measurement_)) {
@@ -253,6 +273,10 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
       }
       r.hold_q.col(h) = measurement_.q;
       r.hold_qd.col(h) = measurement_.qd;
+      if (!measurement_.q.allFinite() || !measurement_.qd.allFinite()) {
+        r.reason += "; hold ended: non-finite measurement (no command sent)";
+        break;
+      }
       error_.noalias() = hold_target_ - measurement_.q;
       command_ = req.kp.cwiseProduct(error_) - req.kd.cwiseProduct(measurement_.qd);
       command_ = command_.cwiseMax(req.u_min).cwiseMin(req.u_max);
@@ -272,6 +296,7 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
   }
   r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   r.status = aborted ? TrialStatus::Aborted : TrialStatus::Completed;
+  if (!aborted) recoveries_in_a_row_ = 0;
 
   // ---- statistics (no allocation: in-place selection on the preallocated buffer)
   double sum = 0.0, worst = 0.0;

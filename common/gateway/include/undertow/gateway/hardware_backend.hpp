@@ -15,6 +15,7 @@
 // startTrial may allocate.
 
 #include <cstdint>
+#include <exception>
 #include <functional>
 #include <memory>
 #include <string>
@@ -69,6 +70,13 @@ class HardwareBackend {
   bool write(const Eigen::VectorXd& current_A);
   /// Active -> Inactive (hardware: zero currents, engage brakes).
   bool deactivate();
+  /// Error -> Active for a backend that had been active (an I/O fault such
+  /// as a demand-watchdog hold or a lost state): onDeactivate() (the safe
+  /// stop; its failure is ignored), then onActivate(). False (state Error,
+  /// lastError() says why) if it cannot; see canRecover().
+  bool recover();
+  /// True in state Error if the backend had been activated since its last configure().
+  bool canRecover() const { return state_ == BackendState::Error && was_active_; }
 
   /// Active only. Prepares a trial with control period `period_s`: brings the
   /// arm to `q_start` at rest and clears filters and command delay lines.
@@ -86,6 +94,9 @@ class HardwareBackend {
 
   BackendState state() const { return state_; }
   const std::string& lastError() const { return last_error_; }
+  /// The config::ConfigError (file, key, expectation) if the last configure()
+  /// failed on the config itself, else null; createConfiguredBackend rethrows it.
+  std::exception_ptr configError() const { return config_error_; }
 
  protected:
   // Implementations override these; throwing (any std::exception) or returning
@@ -104,6 +115,8 @@ class HardwareBackend {
  private:
   bool fail(const std::string& message);
   BackendState state_ = BackendState::Unconfigured;
+  bool was_active_ = false;
+  std::exception_ptr config_error_;
   std::string last_error_;
 };
 

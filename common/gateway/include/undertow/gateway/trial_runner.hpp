@@ -3,7 +3,12 @@
 //
 // run():
 //   1. validates the request (validateTrialRequest) and the backend state
-//      (Active) -> Rejected with the reason otherwise;
+//      (Active) -> Rejected with the reason otherwise. A backend in Error after
+//      an I/O fault of an earlier trial (a demand-watchdog hold, a lost state)
+//      is first recovered (HardwareBackend::recover: safe stop, activate anew),
+//      at most maxRecoveries() times in a row without a completed trial, so a
+//      transient fault costs one trial (which the campaign repeats), not the
+//      campaign;
 //   2. backend.startTrial(q_ref(:,0), period): the arm at rest at the start
 //      (MuJoCo: reset; a real arm: settle there first, see HardwareBackend);
 //   3. the loop, once per period k: read -> limits check -> PD + FF -> current
@@ -11,12 +16,15 @@
 //      absolute deadline t0 + k period (clock_nanosleep, CLOCK_MONOTONIC) and its
 //      lateness is recorded; in Fast mode there is no waiting (deterministic
 //      for a seed, bit for bit);
-//   4. on a joint position/velocity limit violation (or saturation with policy
-//      Abort, or a backend I/O failure) the trial stops: Aborted with a reason,
+//   4. on a joint position/velocity limit violation (negated comparisons: a
+//      NaN position or velocity violates every limit), a non-finite command
+//      (never written), saturation with policy Abort, or a backend I/O failure
+//      the trial stops: Aborted with a reason,
 //      then (if the backend still works) the safe hold for
 //      GatewayConfig::hold_time_s: feedforward off, PD (the request's kp, kd)
-//      to the position measured at the abort with zero velocity, current
-//      clamped to [u_min, u_max].
+//      to the position measured at the abort (the last finite one if that is
+//      not finite) with zero velocity, current clamped to [u_min, u_max]; a
+//      non-finite measurement during the hold ends it without a command.
 //   5. an AbortSignal (setAbortSignal; raised from another thread, e.g. the
 //      gateway's link watchdog when the tether is lost) is polled at the start
 //      of every period: once raised the trial stops there exactly like a limit
@@ -58,6 +66,12 @@ class TrialRunner {
   /// outlive the runs. The caller resets it between trials.
   void setAbortSignal(const AbortSignal* signal) { abort_ = signal; }
 
+  /// Consecutive backend recoveries allowed without a completed trial (default 3; 0 = never recover).
+  void setMaxRecoveries(int count) { max_recoveries_ = count; }
+  int maxRecoveries() const { return max_recoveries_; }
+  /// Backend recoveries performed so far (all runs).
+  int recoveries() const { return recoveries_; }
+
   const GatewayConfig& config() const { return config_; }
   HardwareBackend& backend() { return backend_; }
 
@@ -65,6 +79,7 @@ class TrialRunner {
   HardwareBackend& backend_;
   GatewayConfig config_;
   const AbortSignal* abort_ = nullptr;
+  int max_recoveries_ = 3, recoveries_ = 0, recoveries_in_a_row_ = 0;
   JointMeasurement measurement_;
   Eigen::VectorXd command_, error_, derror_, hold_target_, start_;
   std::vector<double> lateness_;
