@@ -185,6 +185,7 @@ int main(int argc, char** argv) {
     if (domain < 0) domain = root.get<int>("domain_id", 0);
     wait_for = root.get<std::string>("wait_for", "");
     stop_timeout_s = root.get<double>("stop_timeout_s", 5.0);
+    if (!(stop_timeout_s >= 0.0) || stop_timeout_s > 3600.0) root.fail("stop_timeout_s", "seconds in [0, 3600]");
     RestartPolicy restart;
     if (root.has("restart")) restart = readRestart(root.child("restart"), restart);
     if (root.has("env")) {
@@ -206,6 +207,7 @@ int main(int argc, char** argv) {
     std::set<std::string> selected;
     std::stringstream ss(only);
     for (std::string s; std::getline(ss, s, ',');) selected.insert(s);
+    std::set<std::string> unmatched = selected;
     const auto list = root.child("services");
     for (std::size_t i = 0; i < list.size(); ++i) {
       const auto s = list.at(i);
@@ -215,7 +217,9 @@ int main(int argc, char** argv) {
       svc.config = s.resolvePath(s.get<std::string>("config"));
       svc.restart = s.has("restart") ? readRestart(s.child("restart"), restart) : restart;
       if (selected.empty() || selected.count(svc.name)) services.push_back(svc);
+      unmatched.erase(svc.name);
     }
+    if (!unmatched.empty()) root.fail("services", "a service named '" + *unmatched.begin() + "' (given to --only)");
   } catch (const undertow::config::ConfigError& e) {
     log.error("invalid deployment profile", {{"error", e.what()}});
     return 2;

@@ -65,7 +65,9 @@ int serve(ud::ServiceContext& ctx) {
   svc.rejectUnknownKeys({"campaign_config", "trial_timeout_ms", "state_dir"});
   const auto settings = ud::loadCampaignSettings(svc);
   ud::DdsTrialExecutorOptions exec_options;
-  exec_options.result_timeout = std::chrono::milliseconds(svc.get<int>("trial_timeout_ms", 30000));
+  const int trial_timeout_ms = svc.get<int>("trial_timeout_ms", 30000);
+  if (trial_timeout_ms <= 0) svc.fail("trial_timeout_ms", "an integer > 0 [ms]");
+  exec_options.result_timeout = std::chrono::milliseconds(trial_timeout_ms);
   const std::string state_dir =
       up::serviceStateDirectory(svc.get<std::string>("state_dir", ""), std::getenv("UNDERTOW_STATE_DIR"), ctx.info.name);
   const undertow::JointPath base = campaign::makeBasePath(settings);

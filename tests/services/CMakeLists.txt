@@ -55,3 +55,15 @@ if(TARGET undertow_supervisor_service AND TARGET undertow_gateway_service)
   add_dependencies(test_resume_dds undertow_launch undertow_gateway_service undertow_learning_service
     undertow_synthesis_service undertow_planner_service undertow_supervisor_service)
 endif()
+
+# Broken configuration refused by every service binary and the launcher (exit 2, file and key named).
+if(TARGET undertow_supervisor_service AND TARGET undertow_gateway_service)
+  undertow_add_gtest(test_bad_config
+    SOURCES test_bad_config.cpp
+    LABELS dds TIMEOUT 120)
+  target_compile_definitions(test_bad_config PRIVATE
+    UNDERTOW_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    UNDERTOW_SERVICES_BIN_DIR="${PROJECT_BINARY_DIR}/services")
+  add_dependencies(test_bad_config undertow_launch undertow_gateway_service undertow_learning_service
+                   undertow_planner_service undertow_synthesis_service undertow_supervisor_service)
+endif()

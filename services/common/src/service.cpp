@@ -207,6 +207,9 @@ int runService(int argc, char** argv, const ServiceInfo& info, const std::functi
   ShutdownSignals shutdown;
   try {
     config::Node root = config::Node::loadFile(cli.config_path);
+    // A typo at the top level (e.g. `metricz:`) would otherwise be ignored silently.
+    const std::string own_section = info.name + "_service";
+    root.rejectUnknownKeys({"log_level", "dds", "metrics", own_section.c_str()});
     const std::string level = cli.log_level ? *cli.log_level : root.get<std::string>("log_level", "info");
     try {
       log.setMinLevel(parseLogLevel(level));
