@@ -122,7 +122,8 @@ GatewayService::GatewayService(dds::ServiceContext& ctx)
       state_(runtime_.makeWriter<idl::JointState>(dds::topics::kJointState, dds::topics::kProfileState,
                                                   [](const idl::JointState& s) { return dds::check(s); })),
       commands_(runtime_.makeReader<idl::CampaignCommand>(dds::topics::kCampaignCommand, dds::topics::kProfileCommand,
-                                                          {}, [this](const idl::CampaignCommand& c) { onCommand(c); })),
+                                                          [](const idl::CampaignCommand& c) { return dds::check(c); },
+                                                          [this](const idl::CampaignCommand& c) { onCommand(c); })),
       heartbeat_(runtime_, ctx.info.name, std::chrono::milliseconds(ctx.dds.heartbeat_period_ms)) {
   CoreParts core = loadCore(ctx, joint_state_period_ms_);
   const WatchdogSettings wd = loadWatchdog(ctx);
@@ -130,7 +131,8 @@ GatewayService::GatewayService(dds::ServiceContext& ctx)
     watchdog_ = std::make_unique<gateway::LinkWatchdog>(wd.peers, wd.timeout_ms);
     watchdog_check_ms_ = wd.check_period_ms;
     gateway::LinkWatchdog* w = watchdog_.get();
-    runtime_.makeReader<idl::Heartbeat>(dds::topics::kHeartbeat, dds::topics::kProfileHeartbeat, {},
+    runtime_.makeReader<idl::Heartbeat>(dds::topics::kHeartbeat, dds::topics::kProfileHeartbeat,
+                                        [](const idl::Heartbeat& h) { return dds::check(h); },
                                         [w](const idl::Heartbeat& h) {
                                           if (h.state() != idl::HEALTH_STOPPING) w->beat(h.service(), gateway::monotonicNowNs());
                                         });

@@ -259,6 +259,27 @@ TEST(Records, DynamicsSignatureRoundTripsAndChecksSizes) {
   EXPECT_THROW(up::encodeDynamicsSignature(bad), std::invalid_argument);
 }
 
+TEST(Records, NonFiniteNumbersAreRefusedOnLoadNamingTheField) {
+  LearnedPattern p{TimeScale::uniform(1.0), 0.001, randomMatrix(3, 20, 51)};
+  p.u(1, 7) = std::nan("");
+  try {
+    up::decodeLearnedPattern(up::encodeLearnedPattern(p));
+    FAIL() << "a NaN in a learned pattern was loaded";
+  } catch (const up::DecodeError& e) {
+    EXPECT_NE(std::string(e.what()).find("learned pattern u"), std::string::npos) << e.what();
+  }
+  DynamicsSignature s = signature();
+  s.f2(0, 3) = INFINITY;
+  EXPECT_THROW(up::decodeDynamicsSignature(up::encodeDynamicsSignature(s)), up::DecodeError);
+  // A trial result: NaN after samples_completed (an abort) is by design, before it refused.
+  ug::TrialResult r = abortedTrial();
+  ASSERT_GT(r.samples_completed, 1);
+  ug::TrialResult nan_inside = r;
+  nan_inside.q(0, r.samples_completed - 1) = std::nan("");
+  EXPECT_THROW(up::decodeTrialResult(up::encodeTrialResult(nan_inside)), up::DecodeError);
+  EXPECT_NO_THROW(up::decodeTrialResult(up::encodeTrialResult(r)));
+}
+
 TEST(Records, WrongRecordTypeAndEveryTruncationThrowDecodeError) {
   const up::Bytes trial = up::encodeTrialResult(abortedTrial());
   EXPECT_THROW(up::decodeLearnedPattern(trial), up::DecodeError);

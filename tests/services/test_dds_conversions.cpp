@@ -205,3 +205,39 @@ TEST(DdsConversions, TrialRequestAndResultRoundTrip) {
 
 }  // namespace
 }  // namespace undertow::dds
+
+namespace {
+
+TEST(DdsConversions, CampaignControlAndHealthSamplesAreChecked) {
+  using namespace undertow;
+  idl::CampaignCommand c;
+  c.kind(idl::CAMPAIGN_ESTOP);
+  c.issuer("operator");
+  EXPECT_EQ(dds::check(c), "");
+  c.kind(static_cast<idl::CampaignCommandKind>(7));
+  EXPECT_NE(dds::check(c).find("CampaignCommand.kind"), std::string::npos);
+  c.kind(idl::CAMPAIGN_START);
+  c.note(std::string(dds::kMaxTextBytes + 1, 'x'));
+  EXPECT_NE(dds::check(c).find("CampaignCommand.note"), std::string::npos);
+
+  idl::Heartbeat h;
+  h.service("gateway");
+  h.state(idl::HEALTH_OK);
+  EXPECT_EQ(dds::check(h), "");
+  h.service("");
+  EXPECT_NE(dds::check(h).find("Heartbeat.service"), std::string::npos);
+  h.service("gateway");
+  h.state(static_cast<idl::HealthState>(99));
+  EXPECT_NE(dds::check(h).find("Heartbeat.state"), std::string::npos);
+
+  idl::CampaignReport r;
+  r.campaign_id("1");
+  r.t_opt_s(std::nan(""));  // not known yet
+  EXPECT_EQ(dds::check(r), "");
+  r.t_opt_s(INFINITY);
+  EXPECT_NE(dds::check(r).find("CampaignReport.t_opt_s"), std::string::npos);
+  r.t_opt_s(-1.0);
+  EXPECT_NE(dds::check(r).find("CampaignReport.t_opt_s"), std::string::npos);
+}
+
+}  // namespace

@@ -1,9 +1,11 @@
 #include "undertow/persistence/records.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 namespace undertow::persistence {
 namespace {
@@ -22,6 +24,21 @@ constexpr std::uint32_t kSignatureTag = tag("DSIG");
 constexpr std::uint32_t kCheckpointTag = tag("LCKP");
 constexpr std::uint32_t kCampaignTag = tag("CREC");
 constexpr std::uint32_t kRecordVersion = 1;
+
+// Loaded numbers feed the learner and the arm: NaN/Inf in a record (a bug
+// or a hand-edited file with a fixed-up digest) is refused, naming the field.
+void requireFinite(const Eigen::MatrixXd& m, const char* record, const char* field, Eigen::Index cols = -1) {
+  const Eigen::Index n = cols < 0 ? m.cols() : std::min(cols, m.cols());
+  if (!m.leftCols(n).allFinite()) throw DecodeError(std::string("decode: ") + record + " " + field + " has a non-finite value");
+}
+void requireFinite(const std::vector<double>& v, const char* record, const char* field) {
+  for (double x : v) {
+    if (!std::isfinite(x)) throw DecodeError(std::string("decode: ") + record + " " + field + " has a non-finite value");
+  }
+}
+void requirePeriod(double period, const char* record) {
+  if (!(std::isfinite(period) && period > 0.0)) throw DecodeError(std::string("decode: ") + record + " period not finite and > 0");
+}
 
 void header(BinaryWriter& out, std::uint32_t record_tag) {
   out.u32(record_tag);
@@ -208,6 +225,9 @@ gateway::TrialResult decodeTrialResult(const Bytes& payload) {
     throw DecodeError("decode: trial result q, qd, u differ in size");
   if (r.samples_completed < 0 || r.samples_completed > r.q.cols())
     throw DecodeError("decode: trial result samples_completed outside [0, samples]");
+  for (const auto& [m, field] : {std::pair{&r.q, "q"}, std::pair{&r.qd, "qd"}, std::pair{&r.u, "u"}}) {
+    requireFinite(*m, "trial result", field, r.samples_completed);  // columns after an abort are NaN by design
+  }
   return r;
 }
 
@@ -228,6 +248,8 @@ LearnedPattern decodeLearnedPattern(const Bytes& payload) {
   p.period = in.f64("period");
   p.u = in.matrix("u");
   in.expectEnd("learned pattern");
+  requirePeriod(p.period, "learned pattern");
+  requireFinite(p.u, "learned pattern", "u");
   return p;
 }
 
@@ -261,6 +283,9 @@ LearningProgress decodeLearningProgress(const Bytes& payload) {
   in.expectEnd("learning progress");
   if (p.motion_id.empty() || p.iteration < 0 || p.learning_curve.size() != static_cast<std::size_t>(p.iteration))
     throw DecodeError("decode: learning progress inconsistent (motion id / iteration / curve length)");
+  requirePeriod(p.period_s, "learning progress");
+  requireFinite(p.learning_curve, "learning progress", "learning_curve");
+  requireFinite(p.feedforward, "learning progress", "feedforward");
   return p;
 }
 
@@ -302,6 +327,11 @@ DynamicsSignature decodeDynamicsSignature(const Bytes& payload) {
   for (const auto* f : fs)
     if (f->rows() != s.f1.rows() || f->cols() != s.grid.samples)
       throw DecodeError("decode: dynamics signature f1..f4 are not all joints x grid.samples");
+  requirePeriod(s.grid.dt, "dynamics signature");
+  requireFinite(s.f1, "dynamics signature", "f1");
+  requireFinite(s.f2, "dynamics signature", "f2");
+  requireFinite(s.f3, "dynamics signature", "f3");
+  requireFinite(s.f4, "dynamics signature", "f4");
   return s;
 }
 
@@ -365,6 +395,9 @@ LearnerCheckpoint decodeLearnerCheckpoint(const Bytes& payload) {
     throw DecodeError("decode: learner checkpoint pattern_sum and pattern.u differ in size");
   if (c.u_ff.rows() != c.pattern.u.rows() || c.u_ff.cols() < c.pattern.u.cols())
     throw DecodeError("decode: learner checkpoint u_ff smaller than its pattern");
+  requireFinite(c.u_ff, "learner checkpoint", "u_ff");
+  requireFinite(c.pattern.u, "learner checkpoint", "pattern.u");
+  requireFinite(c.pattern_sum, "learner checkpoint", "pattern_sum");
   return c;
 }
 

@@ -316,6 +316,44 @@ std::string check(const idl::TrialResult& r) {
                             : std::string("TrialResult.saturation_counts: expected one per joint")});
 }
 
+namespace {
+std::string checkText(const std::string& s, const char* field, bool required = false) {
+  if (required && s.empty()) return std::string(field) + ": empty";
+  if (s.size() > kMaxTextBytes) return std::string(field) + ": longer than " + std::to_string(kMaxTextBytes) + " bytes";
+  return {};
+}
+std::string checkFigure(double v, const char* field) {
+  if (std::isnan(v)) return {};
+  return std::isfinite(v) && v >= 0.0 ? std::string() : std::string(field) + ": expected finite and >= 0 (or NaN: unknown)";
+}
+}  // namespace
+
+std::string check(const idl::CampaignCommand& c) {
+  const auto kind = static_cast<int>(c.kind());
+  if (kind < static_cast<int>(idl::CAMPAIGN_START) || kind > static_cast<int>(idl::CAMPAIGN_ESTOP)) {
+    return "CampaignCommand.kind: unknown (" + std::to_string(kind) + ")";
+  }
+  return firstNonEmpty({checkText(c.issuer(), "CampaignCommand.issuer"), checkText(c.note(), "CampaignCommand.note")});
+}
+
+std::string check(const idl::CampaignReport& r) {
+  return firstNonEmpty({checkText(r.campaign_id(), "CampaignReport.campaign_id"), checkText(r.state(), "CampaignReport.state"),
+                        checkText(r.detail(), "CampaignReport.detail"), checkFigure(r.t_base_s(), "CampaignReport.t_base_s"),
+                        checkFigure(r.t_opt_s(), "CampaignReport.t_opt_s"),
+                        checkFigure(r.tracking_rms_ff_fb_mm(), "CampaignReport.tracking_rms_ff_fb_mm"),
+                        checkFigure(r.tracking_rms_fb_only_mm(), "CampaignReport.tracking_rms_fb_only_mm"),
+                        checkFigure(r.planner_solve_ms(), "CampaignReport.planner_solve_ms"),
+                        checkFigure(r.campaign_wall_s(), "CampaignReport.campaign_wall_s")});
+}
+
+std::string check(const idl::Heartbeat& h) {
+  const auto state = static_cast<int>(h.state());
+  if (state < static_cast<int>(idl::HEALTH_STARTING) || state > static_cast<int>(idl::HEALTH_STOPPING)) {
+    return "Heartbeat.state: unknown (" + std::to_string(state) + ")";
+  }
+  return firstNonEmpty({checkText(h.service(), "Heartbeat.service", true), checkText(h.detail(), "Heartbeat.detail")});
+}
+
 std::string check(const idl::JointState& s) {
   const long n = static_cast<long>(s.q_rad().size());
   return firstNonEmpty({checkVector(s.q_rad(), "JointState.q_rad"), checkVector(s.qd_rad_s(), "JointState.qd_rad_s", n),

@@ -71,4 +71,12 @@ std::string check(const idl::TrialRequest& r);
 std::string check(const idl::TrialResult& r);
 std::string check(const idl::JointState& s);
 
+// ---- campaign control and health (every sample type has a check)
+/// Strings at most kMaxTextBytes, kind/state inside the enum, numbers finite
+/// (CampaignReport: NaN allowed for a figure not known yet, never Inf or < 0).
+constexpr std::size_t kMaxTextBytes = 4096;
+std::string check(const idl::CampaignCommand& c);
+std::string check(const idl::CampaignReport& r);
+std::string check(const idl::Heartbeat& h);
+
 }  // namespace undertow::dds
