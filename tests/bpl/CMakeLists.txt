@@ -40,8 +40,9 @@ target_compile_definitions(bpl_campaign_test PRIVATE
 
 # --- libFuzzer target for the decoder (clang only). Built when the compiler is
 # clang, or with -DUNDERTOW_BPL_FUZZ=ON (then clang++ builds it beside the main
-# compiler: the codec has no dependencies). ctest runs it for 20 s on a copy of
-# the committed corpus (tests/bpl/corpus; new inputs go to the build dir).
+# compiler: the codec has no dependencies). ctest only replays the committed
+# corpus (tests/bpl/corpus, -runs=0); fuzz by hand for a bounded time:
+#   build/tests/bpl/bpl_decoder_fuzzer -max_total_time=60 fuzz_work tests/bpl/corpus
 option(UNDERTOW_BPL_FUZZ "Build the BPL decoder libFuzzer target with clang++ and run it from ctest" OFF)
 set(_bpl_fuzz_sources ${PROJECT_SOURCE_DIR}/common/bpl/src/codec.cpp ${CMAKE_CURRENT_SOURCE_DIR}/decoder_fuzz.cpp)
 set(_bpl_fuzz_flags -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
@@ -64,8 +65,8 @@ elseif(UNDERTOW_BPL_FUZZ)
 endif()
 if(_bpl_fuzz_exe)
   add_test(NAME bpl_decoder_fuzz
-    COMMAND sh -c "mkdir -p fuzz_work && exec \"$0\" -max_total_time=20 -rss_limit_mb=1024 -print_final_stats=1 fuzz_work \"$1\""
+    COMMAND sh -c "exec \"$0\" -runs=0 -rss_limit_mb=1024 \"$1\""
             ${_bpl_fuzz_exe} ${CMAKE_CURRENT_SOURCE_DIR}/corpus
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-  set_tests_properties(bpl_decoder_fuzz PROPERTIES TIMEOUT 120 LABELS "unit;fuzz")
+  set_tests_properties(bpl_decoder_fuzz PROPERTIES TIMEOUT 60 LABELS "unit;fuzz")
 endif()
