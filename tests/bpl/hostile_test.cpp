@@ -215,18 +215,14 @@ TEST(BplHostile, NonFiniteOrHugeCurrentDemandsAreNeverSent) {
 
 // ---- against the lock-step emulator
 
+// The scripted arm's options, for the lock-step emulator (heartbeat state).
 BplBackendOptions emulatorOptions(const EmulatorProcess& e) {
-  BplBackendOptions o;
-  o.udp_host = "127.0.0.1";
-  o.udp_port = e.udpPort();
-  o.device_ids = kDevices;
+  BplBackendOptions o = scriptedOptions(e.udpPort());
   o.state = StateSource::Heartbeat;
   o.heartbeat_hz = 200;
   o.sync = SyncMode::Lockstep;
-  o.state_timeout_s = 0.5;
   o.activate_timeout_s = 3.0;
   o.demand_timeout_s = 1.0;
-  o.settle_time_s = 0.0;
   o.settle_timeout_s = 5.0;
   o.velocity_tolerance_rad_s = 0.05;
   return o;
