@@ -222,7 +222,7 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
     for (int j = 0; j < n && !aborted; ++j) {
       const double lo = req.u_min[j], hi = req.u_max[j];
       if (!std::isfinite(command_[j])) {
-        r.reason = describeLimit("non-finite command [A]", j, k, command_[j], lo, hi);
+        r.reason = describeLimit("non-finite current command [A]", j, k, command_[j], lo, hi);
         aborted = true;
       } else if (command_[j] < lo || command_[j] > hi) {
         ++r.saturation_count[j];
