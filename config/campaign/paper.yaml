@@ -44,8 +44,9 @@ campaign:
       q_order: 2
 
   planner:
-    current_limit_A: [1.0, 1.0, 1.0]   # the paper's (19)
+    current_limit_A: [1.0, 1.0, 1.0]   # the paper's (19): upper limit, > 0 [A]
+    # current_min_A: [-1.0, -1.0, -1.0]  # lower limit [A], default -current_limit_A (asymmetric allowed)
+    # x_start: [0.0, 1.0e9]             # bounds on x = 1/lambda^2 at the first / last sample (planner.hpp)
     solver: reachability               # reachability (default) | grid (the paper's search)
     joint_velocity_max: [5.0, 5.0, 5.0]  # [rad/s] below the trial abort limit qd_max
     max_condition: 1.0e6
-    fine_grid_tightening: 30           # re-plan with tightened limits where a 4x finer grid exceeds them (planner.hpp)

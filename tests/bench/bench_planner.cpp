@@ -1,14 +1,17 @@
 // Planner benchmarks: 3 joints (the math library's analytic underwater arm),
 // N = 100, 720, 2000 grid points; fast reachability solver (reused
 // workspace, validation included) and the paper's grid search reference.
-// The counter "s_per_point" is wall time per grid point (target for the fast
-// solver: <= 0.5 us).
+// The counter "s_per_point" is wall time per grid point; the label carries
+// T_opt and the worst excess over the limits on the 8x check grid.
+// BM_ReachabilityNewLimits re-solves a stored signature with limits that
+// change every iteration (the service's PlanRequest case).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
 #include <string>
 #include <utility>
 
+#include "undertow/math/cartesian_path.hpp"
 #include "undertow/math/reference_arm_dynamics.hpp"
 #include "undertow/planner/planner.hpp"
 
@@ -64,10 +67,30 @@ void BM_Reachability(benchmark::State& state) {
     planner.solve(p.sig, p.lim, plan);
     benchmark::DoNotOptimize(std::as_const(plan).duration_s);  // const: 1.7.1's non-const overload garbles doubles on GCC
   }
-  state.SetLabel("T_opt=" + std::to_string(plan.duration_s) + " s");
+  state.SetLabel("T_opt=" + std::to_string(plan.duration_s) + " s excess=" +
+                 std::to_string(plan.worst_excess_fine.maxCoeff()));
   perPoint(state, N);
 }
 BENCHMARK(BM_Reachability)->Arg(100)->Arg(720)->Arg(2000)->Unit(benchmark::kMicrosecond);
+
+void BM_ReachabilityNewLimits(benchmark::State& state) {
+  const int N = static_cast<int>(state.range(0));
+  const Problem p = makeProblem(N);
+  PlannerLimits other = p.lim;
+  other.u_max *= 0.8;
+  other.u_min = -1.1 * other.u_max;
+  ReachabilityPlanner planner;
+  Plan plan;
+  bool flip = false;
+  for (auto _ : state) {
+    planner.solve(p.sig, flip ? other : p.lim, plan);
+    flip = !flip;
+    if (plan.status != PlanStatus::Optimal) state.SkipWithError(plan.message.c_str());
+    benchmark::DoNotOptimize(std::as_const(plan).duration_s);
+  }
+  perPoint(state, N);
+}
+BENCHMARK(BM_ReachabilityNewLimits)->Arg(100)->Arg(720)->Arg(2000)->Unit(benchmark::kMicrosecond);
 
 void BM_ReachabilityNoFineValidation(benchmark::State& state) {
   const int N = static_cast<int>(state.range(0));
@@ -83,6 +106,47 @@ void BM_ReachabilityNoFineValidation(benchmark::State& state) {
   perPoint(state, N);
 }
 BENCHMARK(BM_ReachabilityNoFineValidation)->Arg(100)->Arg(720)->Arg(2000)->Unit(benchmark::kMicrosecond);
+
+// The paper's path (16) on the analytic arm, limits at 80% of the base
+// motion's peak torque: T_opt at N and its distance to a 32x finer grid.
+Problem paperProblem(int N) {
+  const ReferenceArmDynamics model;
+  const PaperPath path;
+  const JointPath base = sampleJointPath(path, model.arm(), paperGrid(path.duration() / (N - 1), path.duration()));
+  Problem p;
+  p.sig = signatureFromModel(model, base);
+  const Eigen::VectorXd peak = (p.sig.f1 + p.sig.f2 + p.sig.f3).cwiseAbs().rowwise().maxCoeff();
+  p.lim.u_max = 0.8 * peak;
+  p.lim.u_min = -p.lim.u_max;
+  return p;
+}
+
+void BM_PaperPath(benchmark::State& state) {
+  const int N = static_cast<int>(state.range(0));
+  const Problem p = paperProblem(N);
+  static const double converged = [] {
+    const Problem q = paperProblem(32 * 720 + 1);
+    PlannerLimits lim = q.lim;
+    lim.u_max = paperProblem(721).lim.u_max;  // the same limits as at N = 721
+    lim.u_min = -lim.u_max;
+    return planTimeOptimal(q.sig, lim).duration_s;
+  }();
+  PlannerLimits lim = p.lim;
+  lim.u_max = paperProblem(721).lim.u_max;
+  lim.u_min = -lim.u_max;
+  ReachabilityPlanner planner;
+  Plan plan;
+  for (auto _ : state) {
+    planner.solve(p.sig, lim, plan);
+    benchmark::DoNotOptimize(std::as_const(plan).duration_s);
+  }
+  if (plan.status != PlanStatus::Optimal) state.SkipWithError(plan.message.c_str());
+  state.SetLabel("T_opt=" + std::to_string(plan.duration_s) + " s, vs 32x grid " +
+                 std::to_string(100.0 * (plan.duration_s / converged - 1.0)) + " %, excess=" +
+                 std::to_string(plan.worst_excess_fine.maxCoeff()));
+  perPoint(state, N);
+}
+BENCHMARK(BM_PaperPath)->Arg(201)->Arg(721)->Arg(2001)->Unit(benchmark::kMicrosecond);
 
 void BM_GridReference(benchmark::State& state) {
   const int N = static_cast<int>(state.range(0));

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "analytic_two_link.hpp"
+#include "undertow/math/cartesian_path.hpp"
 #include "undertow/math/reference_arm_dynamics.hpp"
 #include "undertow/planner/planner.hpp"
 
@@ -48,10 +49,32 @@ PlannerLimits symmetric(double a, double b) {
   return l;
 }
 
-double trapezoid(const Eigen::VectorXd& v, double dt) {
-  double s = 0.0;
-  for (int k = 0; k < v.size(); ++k) s += (k == 0 || k == v.size() - 1) ? 0.5 * v(k) : v(k);
-  return s * dt;
+// The exact duration of x linear per interval with lambda = 1/sqrt(x).
+double linearXDuration(const Eigen::VectorXd& lambda, double dt) {
+  double T = 0.0;
+  for (int k = 0; k + 1 < lambda.size(); ++k) T += 2.0 * dt / (1.0 / lambda(k) + 1.0 / lambda(k + 1));
+  return T;
+}
+
+// Current of joint j at fraction tau of interval k, x linear with the
+// interval's slope, f1..f4 linear (the first-order-hold model).
+double intervalCurrent(const DynamicsSignature& s, const Plan& p, int j, int k, double tau) {
+  const double x0 = 1.0 / (p.lambda(k) * p.lambda(k)), x1 = 1.0 / (p.lambda(k + 1) * p.lambda(k + 1));
+  const double x = (1 - tau) * x0 + tau * x1;
+  auto at = [&](const Eigen::MatrixXd& f) { return (1 - tau) * f(j, k) + tau * f(j, k + 1); };
+  return at(s.f1) + at(s.f2) * std::sqrt(x) + at(s.f3) * x + at(s.f4) * 0.5 * (x1 - x0) / s.grid.dt;
+}
+
+// Worst margin over both ends of every interval (the imposed conditions).
+double endMargin(const DynamicsSignature& s, const Plan& p, const PlannerLimits& l, int k) {
+  double worst = std::numeric_limits<double>::infinity();
+  for (int j = 0; j < s.joints(); ++j) {
+    for (double tau : {0.0, 1.0}) {
+      const double u = intervalCurrent(s, p, j, k, tau);
+      worst = std::min({worst, u - l.u_min(j), l.u_max(j) - u});
+    }
+  }
+  return worst;
 }
 
 double sampleMargin(const Plan& p, const PlannerLimits& l) {
@@ -119,7 +142,8 @@ TEST(ReachabilityPlanner, PlanInputMatchesInverseDynamicsAndStaysInsideLimits) {
       ASSERT_EQ(p.status, PlanStatus::Optimal) << p.message;
       ASSERT_EQ(p.lambda.size(), g.samples);
       EXPECT_GT(p.lambda.minCoeff(), 0.0);
-      EXPECT_NEAR(p.duration_s, trapezoid(p.lambda, g.dt), 1e-12);
+      EXPECT_NEAR(p.duration_s, linearXDuration(p.lambda, g.dt), 1e-12);
+      for (int k = 0; k + 1 < g.samples; ++k) EXPECT_GE(endMargin(sig, p, lim, k), -1e-9) << k;
       EXPECT_GE(sampleMargin(p, lim), -1e-9);
       EXPECT_NEAR(p.worst_margin, sampleMargin(p, lim), 1e-12);
       // Independent reference: the plant's inverse dynamics along the scaled
@@ -144,13 +168,11 @@ TEST(ReachabilityPlanner, OneJointRidesItsLimit) {
   for (const PlannerLimits& lim : {symmetric(1.0, 0.5), symmetric(0.7, 0.7), symmetric(2.0, 0.3)}) {
     const Plan p = planTimeOptimal(sig, lim);
     ASSERT_EQ(p.status, PlanStatus::Optimal) << p.message;
-    int riding = 0;
-    for (int k = 0; k < g.samples; ++k) {
-      double m = std::numeric_limits<double>::infinity();
-      for (int j = 0; j < 2; ++j) m = std::min({m, p.u(j, k) - lim.u_min(j), lim.u_max(j) - p.u(j, k)});
-      if (m < 1e-3) ++riding;
+    int riding = 0;  // intervals with a joint at a limit at one of their ends
+    for (int k = 0; k + 1 < g.samples; ++k) {
+      if (endMargin(sig, p, lim, k) < 1e-3) ++riding;
     }
-    EXPECT_GT(riding, 0.9 * g.samples) << p.message;
+    EXPECT_GT(riding, 0.9 * (g.samples - 1)) << p.message;
     EXPECT_GT(p.binding_fraction, 0.6) << p.message;
   }
 }
@@ -189,50 +211,50 @@ TEST(ReachabilityPlanner, EndBoundComesFromTheStaticTerms) {
 // ---------------------------------------------------- brute force, tiny size
 
 // Exhaustive search over x on a fine level set (DP over all level sequences,
-// which visits every sequence's cost implicitly), same discretisation as the
-// planner: u_k = f4_k (x_{k+1} - x_k)/(2 dt) + f3_k x_k + f2_k sqrt(x_k) + f1_k,
-// x' = 0 at the last sample.
+// which visits every sequence's cost implicitly), the planner's
+// first-order-hold discretisation written out independently: x linear per
+// interval, the limits at both ends and the midpoint with the interval's
+// slope, cost
+// 2 dt / (sqrt(x_k) + sqrt(x_{k+1})).
 double bruteForceDuration(const DynamicsSignature& s, const PlannerLimits& l, double x_max,
                           int levels) {
   const int N = s.grid.samples, n = s.joints();
   const double dt = s.grid.dt;
-  std::vector<double> xs(static_cast<std::size_t>(levels));
+  const double w_min = 1.0 / l.lambda_max;
+  std::vector<double> ws(static_cast<std::size_t>(levels));
   for (int i = 0; i < levels; ++i) {
-    const double w = std::sqrt(x_max) * (i + 1) / levels;
-    xs[static_cast<std::size_t>(i)] = w * w;
+    ws[static_cast<std::size_t>(i)] = w_min + (std::sqrt(x_max) - w_min) * i / (levels - 1);
   }
-  auto ok = [&](int k, double x, double y) {
+  auto ok = [&](int k, double wa, double wb) {
+    const double xa = wa * wa, xb = wb * wb, half = (xb - xa) / (2 * dt);
     for (int j = 0; j < n; ++j) {
-      const double u = s.f4(j, k) * (y - x) / (2 * dt) + s.f3(j, k) * x + s.f2(j, k) * std::sqrt(x) +
-                       s.f1(j, k);
-      if (u < l.u_min(j) || u > l.u_max(j)) return false;
+      const double u0 = s.f4(j, k) * half + s.f3(j, k) * xa + s.f2(j, k) * wa + s.f1(j, k);
+      const double u1 = s.f4(j, k + 1) * half + s.f3(j, k + 1) * xb + s.f2(j, k + 1) * wb + s.f1(j, k + 1);
+      const double xm = 0.5 * (xa + xb);
+      auto mid = [&](const Eigen::MatrixXd& f) { return 0.5 * (f(j, k) + f(j, k + 1)); };
+      const double um = mid(s.f4) * half + mid(s.f3) * xm + mid(s.f2) * std::sqrt(xm) + mid(s.f1);
+      for (double u : {u0, u1, um}) {
+        if (u < l.u_min(j) || u > l.u_max(j)) return false;
+      }
     }
     return true;
   };
   const double inf = std::numeric_limits<double>::infinity();
-  std::vector<double> cost(static_cast<std::size_t>(levels)), next(static_cast<std::size_t>(levels));
-  for (int i = 0; i < levels; ++i) {  // last sample: static condition
-    const double x = xs[static_cast<std::size_t>(i)];
-    bool good = true;
-    for (int j = 0; j < n; ++j) {
-      const double u = s.f3(j, N - 1) * x + s.f2(j, N - 1) * std::sqrt(x) + s.f1(j, N - 1);
-      good = good && u >= l.u_min(j) && u <= l.u_max(j);
-    }
-    cost[static_cast<std::size_t>(i)] = good ? 0.5 / std::sqrt(x) : inf;
-  }
+  std::vector<double> cost(static_cast<std::size_t>(levels), 0.0), next(static_cast<std::size_t>(levels));
   for (int k = N - 2; k >= 0; --k) {
-    const double w = (k == 0) ? 0.5 : 1.0;
     for (int i = 0; i < levels; ++i) {
+      const double wa = ws[static_cast<std::size_t>(i)];
       double best = inf;
       for (int i2 = 0; i2 < levels; ++i2) {
-        const double c = cost[static_cast<std::size_t>(i2)];
-        if (c < best && ok(k, xs[static_cast<std::size_t>(i)], xs[static_cast<std::size_t>(i2)])) best = c;
+        const double wb = ws[static_cast<std::size_t>(i2)];
+        const double c = cost[static_cast<std::size_t>(i2)] + 2 * dt / (wa + wb);
+        if (c < best && ok(k, wa, wb)) best = c;
       }
-      next[static_cast<std::size_t>(i)] = best + w / std::sqrt(xs[static_cast<std::size_t>(i)]);
+      next[static_cast<std::size_t>(i)] = best;
     }
     cost.swap(next);
   }
-  return *std::min_element(cost.begin(), cost.end()) * dt;
+  return *std::min_element(cost.begin(), cost.end());
 }
 
 TEST(ReachabilityPlanner, MatchesExhaustiveSearchOnTinyProblems) {
@@ -242,28 +264,22 @@ TEST(ReachabilityPlanner, MatchesExhaustiveSearchOnTinyProblems) {
         signatureOf(fullModel(), g,
                     variant == 0 ? motionOf(g, Profile::Cosine)
                                  : movingThrough(g, kQ0, kDelta * (variant == 1 ? 0.3 : 0.2)));
-    const PlannerLimits lim = variant == 2 ? symmetric(0.6, 0.4) : symmetric(1.0, 0.5);
+    PlannerLimits lim = variant == 2 ? symmetric(0.6, 0.4) : symmetric(1.0, 0.5);
+    lim.lambda_max = 40.0;
     const Plan p = planTimeOptimal(sig, lim);
     ASSERT_EQ(p.status, PlanStatus::Optimal) << p.message;
     ASSERT_EQ(p.skipped_island_stages, 0);
     const double x_max = 1.0 / std::pow(p.lambda.minCoeff(), 2) * 1.5;
-    const double coarse = bruteForceDuration(sig, lim, x_max, 400);
-    const double fine = bruteForceDuration(sig, lim, x_max, 1600);
+    const double coarse = bruteForceDuration(sig, lim, x_max, 300);
+    const double fine = bruteForceDuration(sig, lim, x_max, 1200);
     const std::string info = "variant " + std::to_string(variant) + " T=" +
                              std::to_string(p.duration_s) + " coarse " + std::to_string(coarse) +
-                             " fine " + std::to_string(fine) + " look-ahead stages " +
-                             std::to_string(p.lookahead_stages);
-    EXPECT_GE(coarse, fine * (1 - 1e-12));
-    if (p.lookahead_stages == 0) {
-      // Exact claim: no discretised sequence beats the planner, and the
-      // search approaches it as its levels refine.
-      EXPECT_GE(fine, p.duration_s * (1 - 1e-9)) << info;
-      EXPECT_LT(fine - p.duration_s, 0.5 * (coarse - p.duration_s) + 1e-9 * p.duration_s) << info;
-    } else {
-      // Singular stages (dt = 0.1 s here): near-optimal claim.
-      EXPECT_GE(fine, p.duration_s * (1 - 5e-3)) << info;
-      EXPECT_LT(fine, p.duration_s * (1 + 5e-3)) << info;
-    }
+                             " fine " + std::to_string(fine);
+    EXPECT_GE(coarse, fine * (1 - 1e-12)) << info;
+    // No discretised sequence beats the planner, and the search approaches
+    // it as its levels refine.
+    EXPECT_GE(fine, p.duration_s * (1 - 1e-9)) << info;
+    EXPECT_LT(fine - p.duration_s, 0.5 * (coarse - p.duration_s) + 1e-9 * p.duration_s) << info;
   }
 }
 
@@ -277,8 +293,7 @@ TEST(GridReference, ConvergesToTheFastSolverWithItsLambdaStep) {
   for (const PlannerLimits& lim : {symmetric(1.0, 0.5), symmetric(0.8, 0.8), symmetric(1.5, 0.35)}) {
     const Plan fast = planTimeOptimal(sig, lim);
     ASSERT_EQ(fast.status, PlanStatus::Optimal) << fast.message;
-    std::vector<double> gap;
-    double last_T = 0.0, step_change = 0.0;
+    std::vector<double> T;
     for (double dl : {0.002, 0.001, 0.0005, 0.00025}) {
       GridSearchOptions o;
       o.dlambda = dl;
@@ -288,17 +303,39 @@ TEST(GridReference, ConvergesToTheFastSolverWithItsLambdaStep) {
       ASSERT_EQ(ref.status, PlanStatus::Optimal) << ref.message;
       EXPECT_FALSE(ref.slow_bound_active);
       EXPECT_GE(ref.worst_margin, -1e-9);
-      gap.push_back(std::abs(ref.duration_s - fast.duration_s));
-      step_change = std::abs(ref.duration_s - last_T);
-      last_T = ref.duration_s;
+      T.push_back(ref.duration_s);
     }
-    for (std::size_t i = 1; i < gap.size(); ++i) EXPECT_LT(gap[i], gap[i - 1]);
-    // Within the grid's resolution: its remaining gap is of the order of its
-    // change over the last halving of d lambda (first-order convergence or
-    // slower), and small.
-    EXPECT_LT(gap.back(), 3.0 * step_change) << "fast " << fast.duration_s << " grid " << last_T;
-    EXPECT_LT(gap.back(), 0.03 * fast.duration_s);
+    // It converges with d lambda (first order or faster) ...
+    for (std::size_t i = 2; i < T.size(); ++i) {
+      EXPECT_LT(std::abs(T[i] - T[i - 1]), 0.75 * std::abs(T[i - 1] - T[i - 2]) + 1e-12);
+    }
+    // ... to the optimum of its own problem (forward-difference lambda',
+    // limits at the samples only, trapezoid duration, dt = 0.02 s here),
+    // which differs from the first-order hold's by a few per cent at this
+    // coarse step: a plausibility reference.
+    EXPECT_LT(std::abs(T.back() - fast.duration_s), 0.08 * fast.duration_s) << "fast " << fast.duration_s;
   }
+}
+
+TEST(GridReference, IsInfeasibleBetweenItsSamples) {
+  // The paper's grid search imposes (11) only at its samples with a
+  // forward-difference lambda'; on the first-order-hold model of each
+  // interval (x linear, its own slope, 8x check grid) its plan leaves the
+  // limits, the fast solver's does not.
+  const BaseGrid g = gridOf(361);
+  const DynamicsSignature sig = signatureOf(fullModel(), g, motionOf(g, Profile::Cosine));
+  const PlannerLimits lim = symmetric(1.0, 0.5);
+  GridSearchOptions o;
+  o.dt = 0.0;
+  o.validation_refinement = 8;
+  const Plan ref = planGridReference(sig, lim, o);
+  ASSERT_EQ(ref.status, PlanStatus::Optimal) << ref.message;
+  EXPECT_GE(ref.worst_margin, -1e-9);
+  EXPECT_LT(ref.worst_margin_fine, -0.05) << ref.message;
+  EXPECT_GT(ref.worst_excess_fine.maxCoeff(), 0.05);
+  const Plan fast = planTimeOptimal(sig, lim);
+  ASSERT_EQ(fast.status, PlanStatus::Optimal);
+  EXPECT_LE(fast.worst_excess_fine.maxCoeff(), 1e-4) << fast.message;
 }
 
 // ------------------------------------------------------------- infeasibility
@@ -447,40 +484,51 @@ TEST(ReachabilityPlanner, NoisySignatureGivesSmoothNearOptimalPlan) {
   }
 }
 
-// ------------------------------------------------------ fine-grid tightening
+// ------------------------------------------------- feasible between samples
 
-TEST(ReachabilityPlanner, FineGridTighteningRemovesViolationsBetweenSamples) {
-  const BaseGrid g = gridOf(721);
-  const DynamicsSignature sig = signatureOf(fullModel(), g, motionOf(g, Profile::Quintic));
+TEST(ReachabilityPlanner, FirstOrderHoldIsFeasibleBetweenSamples) {
+  // Cosine timing (the base path accelerates from rest): feasible on the 8x
+  // check grid to 1e-4 everywhere. Quintic timing (zero acceleration at the
+  // rest ends, where x grows without bound and f3 -> 0): the same away from
+  // the ends; within the first/last 4 intervals a residual of the bend of
+  // f3 x between the three checked points remains (known limitation,
+  // planner.hpp), bounded here and not growing with N.
   const PlannerLimits lim = symmetric(1.0, 0.5);
-  const Plan plain = planTimeOptimal(sig, lim);
-  ASSERT_EQ(plain.status, PlanStatus::Optimal);
-  PlannerOptions o;
-  o.fine_grid_tightening = 30;
-  o.fine_grid_tolerance = 1e-6;
-  const Plan tight = planTimeOptimal(sig, lim, o);
-  ASSERT_EQ(tight.status, PlanStatus::Optimal) << tight.message;
-  EXPECT_LT(plain.worst_margin_fine, -1e-3);  // the rest-point artefact exists
-  EXPECT_GT(tight.tightening_iterations, 0);
-  EXPECT_GE(tight.worst_margin_fine, -1e-4) << tight.message;
-  EXPECT_GE(tight.worst_margin, -1e-9);
-  EXPECT_GE(tight.duration_s, plain.duration_s * (1 - 1e-12));
-  EXPECT_LT(tight.duration_s, plain.duration_s * 1.01);
-  // Independent re-check of the fine grid (f and x linear between samples).
-  double worst = std::numeric_limits<double>::infinity();
-  for (int k = 0; k + 1 < g.samples; ++k) {
-    const double x0 = 1 / std::pow(tight.lambda(k), 2), x1 = 1 / std::pow(tight.lambda(k + 1), 2);
-    for (double tau : {0.25, 0.5, 0.75}) {
-      const double x = (1 - tau) * x0 + tau * x1;
-      for (int j = 0; j < 2; ++j) {
-        auto at = [&](const Eigen::MatrixXd& f) { return (1 - tau) * f(j, k) + tau * f(j, k + 1); };
-        const double u = at(sig.f1) + at(sig.f2) * std::sqrt(x) + at(sig.f3) * x +
-                         at(sig.f4) * 0.5 * (x1 - x0) / g.dt;
-        worst = std::min({worst, u - lim.u_min(j), lim.u_max(j) - u});
+  for (int N : {241, 721}) {
+    for (Profile prof : {Profile::Cosine, Profile::Quintic}) {
+      const BaseGrid g = gridOf(N);
+      const DynamicsSignature sig = signatureOf(fullModel(), g, motionOf(g, prof));
+      const Plan p = planTimeOptimal(sig, lim);
+      ASSERT_EQ(p.status, PlanStatus::Optimal) << p.message;
+      ASSERT_EQ(p.worst_excess_fine.size(), 2);
+      // Independent re-check on an 8x finer grid (f and x linear per interval).
+      Eigen::Vector2d excess = Eigen::Vector2d::Zero();
+      double interior = 0.0;
+      for (int k = 0; k + 1 < g.samples; ++k) {
+        for (int m = 0; m <= 8; ++m) {
+          for (int j = 0; j < 2; ++j) {
+            const double u = intervalCurrent(sig, p, j, k, m / 8.0);
+            const double e = std::max(u - lim.u_max(j), lim.u_min(j) - u);
+            excess(j) = std::max(excess(j), e);
+            if (k >= 4 && k + 1 < g.samples - 4) interior = std::max(interior, e);
+          }
+        }
       }
+      const std::string info = "N " + std::to_string(N) + (prof == Profile::Cosine ? " cosine" : " quintic");
+      for (int j = 0; j < 2; ++j) {
+        EXPECT_NEAR(excess(j), p.worst_excess_fine(j), 1e-9) << info << " joint " << j;
+      }
+      EXPECT_LE(interior, 1e-4) << info;
+      EXPECT_LE(excess.maxCoeff(), prof == Profile::Cosine ? 1e-4 : 0.02) << info;
+      EXPECT_NEAR(-p.worst_margin_fine, std::max(0.0, excess.maxCoeff()), 1e-9) << info;
+      // The old tightening option is accepted and changes nothing.
+      PlannerOptions o;
+      o.fine_grid_tightening = 30;
+      const Plan q = planTimeOptimal(sig, lim, o);
+      EXPECT_EQ((q.lambda - p.lambda).cwiseAbs().maxCoeff(), 0.0);
+      EXPECT_EQ(q.tightening_iterations, 0);
     }
   }
-  EXPECT_NEAR(worst, tight.worst_margin_fine, 1e-9);
 }
 
 // ------------------------------------------------------------------ reuse, arm
@@ -533,6 +581,39 @@ TEST(ReachabilityPlanner, ReferenceArmSignature) {
     max_err = std::max(max_err, (u - p.u.col(k)).cwiseAbs().maxCoeff());
   }
   EXPECT_LT(max_err, 1e-7);
+}
+
+TEST(ReachabilityPlanner, PolylineStopsHaveFiniteDurationsAndConverge) {
+  // The arm stops at the interior corner (f2 = f3 = f4 = 0 there): lambda
+  // there comes from the neighbouring intervals, not from lambda_max, and
+  // the exact per-interval duration converges as the grid refines.
+  const ReferenceArmDynamics model;
+  const PolylinePath path({Eigen::Vector3d(0.35, -0.25, 0.75), Eigen::Vector3d(0.35, 0.0, 0.65),
+                           Eigen::Vector3d(0.35, 0.25, 0.75)},
+                          1.8);
+  std::vector<double> T;
+  Eigen::VectorXd u_max;
+  for (int N : {361, 1441, 5761}) {
+    const DynamicsSignature sig =
+        signatureFromModel(model, sampleJointPath(path, model.arm(), paperGrid(1.8 / (N - 1), 1.8)));
+    if (u_max.size() == 0) {  // 80 % of the base motion's peak, enough to hold the arm at rest
+      u_max = (0.8 * (sig.f1 + sig.f2 + sig.f3).cwiseAbs().rowwise().maxCoeff())
+                  .cwiseMax((sig.f1.cwiseAbs().rowwise().maxCoeff().array() + 0.2).matrix());
+    }
+    PlannerLimits lim;
+    lim.u_max = u_max;
+    lim.u_min = -u_max;
+    const Plan p = planTimeOptimal(sig, lim);
+    ASSERT_EQ(p.status, PlanStatus::Optimal) << p.message;
+    EXPECT_FALSE(p.slow_bound_active) << "N " << N;
+    EXPECT_LT(p.lambda.maxCoeff(), 0.5 * lim.lambda_max) << "N " << N;
+    // The stops have zero acceleration: the residual of the first-order hold
+    // next to them (see FirstOrderHoldIsFeasibleBetweenSamples) is bounded.
+    EXPECT_LE(p.worst_excess_fine.maxCoeff(), 0.06) << "N " << N << ": " << p.message;
+    T.push_back(p.duration_s);
+  }
+  EXPECT_LT(std::abs(T[2] - T[1]), 2e-3 * T[2]) << T[0] << " " << T[1] << " " << T[2];
+  EXPECT_LT(std::abs(T[2] - T[1]), std::abs(T[1] - T[0]) + 1e-12);
 }
 
 }  // namespace

@@ -24,9 +24,6 @@ int runAnalyticDemo(const AnalyticDemoOptions& options, std::ostream& out) {
   limits.u_min = -limits.u_max;
 
   const Plan fast = planTimeOptimal(signature, limits);
-  PlannerOptions tightened;
-  tightened.fine_grid_tightening = 30;
-  const Plan fast_tight = planTimeOptimal(signature, limits, tightened);
   const Plan grid = planGridReference(signature, limits);
 
   out << std::fixed << std::setprecision(4);
@@ -48,12 +45,10 @@ int runAnalyticDemo(const AnalyticDemoOptions& options, std::ostream& out) {
         << ")   binding joint " << p.binding_joint + 1 << "\n";
   };
   row("T_opt reachability (default)", fast);
-  row("T_opt reachability + tightening", fast_tight);
   row("T_opt grid search (paper)", grid);
   out << "  ratio T_opt/T_base                " << fast.duration_s / base.grid.duration() << "\n";
   out << "  (margins: distance to the nearest limit at the plan's samples; 'fine grid' re-evaluates (11)\n"
-         "   on a 4x finer grid: near the rest points the first-order step can exceed the limits between\n"
-         "   samples unless the plan is tightened, see planner.hpp)\n";
+         "   on an 8x finer grid with x linear per interval, the first-order-hold model, see planner.hpp)\n";
   return fast.status == PlanStatus::Optimal ? 0 : 1;
 }
 

@@ -126,12 +126,28 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
   if (s.learning.gains.q_order != 1 && s.learning.gains.q_order != 2) ilc.fail("q_order", "1 or 2");
 
   const config::Node planner = c.child("planner");
-  planner.rejectUnknownKeys(
-      {"current_limit_A", "solver", "joint_velocity_max", "max_condition", "fine_grid_tightening"});
-  s.planner_options.fine_grid_tightening = planner.get<int>("fine_grid_tightening", 0);
-  if (s.planner_options.fine_grid_tightening < 0) planner.fail("fine_grid_tightening", "an integer >= 0");
+  planner.rejectUnknownKeys({"current_limit_A", "current_min_A", "solver", "joint_velocity_max",
+                             "max_condition", "fine_grid_tightening", "x_start", "x_end"});
+  // fine_grid_tightening: accepted for old files, unnecessary (planner.hpp).
+  if (planner.get<int>("fine_grid_tightening", 0) < 0) planner.fail("fine_grid_tightening", "an integer >= 0");
   s.planner_limits.u_max = toVector(planner.getVector("current_limit_A", n));
-  s.planner_limits.u_min = -s.planner_limits.u_max;
+  for (Eigen::Index j = 0; j < s.planner_limits.u_max.size(); ++j) {
+    if (!(s.planner_limits.u_max(j) > 0)) planner.fail("current_limit_A", "limits > 0 [A], one per joint");
+  }
+  s.planner_limits.u_min = planner.has("current_min_A") ? toVector(planner.getVector("current_min_A", n))
+                                                        : Eigen::VectorXd(-s.planner_limits.u_max);
+  for (Eigen::Index j = 0; j < s.planner_limits.u_max.size(); ++j) {
+    if (!(s.planner_limits.u_min(j) < s.planner_limits.u_max(j))) {
+      planner.fail("current_min_A", "lower limits [A] below current_limit_A, joint by joint");
+    }
+  }
+  for (const char* key : {"x_start", "x_end"}) {  // [min, max] of x = 1/lambda^2 (planner.hpp)
+    if (!planner.has(key)) continue;
+    const std::vector<double> b = planner.getVector(key, 2);
+    if (!(b[0] >= 0 && b[1] >= b[0] && b[1] > 0)) planner.fail(key, "[min, max] with 0 <= min <= max, max > 0");
+    (key[2] == 's' ? s.planner_limits.x_start_min : s.planner_limits.x_end_min) = b[0];
+    (key[2] == 's' ? s.planner_limits.x_start_max : s.planner_limits.x_end_max) = b[1];
+  }
   s.solver = planner.getEnum("solver", {"reachability", "grid"});
   if (planner.has("joint_velocity_max")) {
     s.planner_limits.joint_velocity_max = toVector(planner.getVector("joint_velocity_max", n));

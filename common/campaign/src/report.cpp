@@ -269,7 +269,7 @@ void printSummary(const CampaignReport& r, const CampaignSettings& settings, std
     out << "\n";
   }
   out << "  planner solve                  " << std::setw(9) << r.plan.solve_time_ms << " ms   worst margin "
-      << r.plan.worst_margin << " A (4x finer grid " << r.plan.worst_margin_fine << " A)\n";
+      << r.plan.worst_margin << " A (8x finer grid " << r.plan.worst_margin_fine << " A)\n";
   out << "  signature condition number     " << std::setw(9) << r.signature.condition_number << "\n";
   out << "  trials " << r.trials << ", campaign wall time " << r.campaign_wall_s << " s\n";
   if (!r.failure.empty()) out << "  FAILED: " << r.failure << "\n";

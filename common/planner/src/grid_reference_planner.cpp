@@ -113,6 +113,12 @@ Plan planGridReference(const DynamicsSignature& signature, const PlannerLimits& 
       lim_resampled.base_joint_velocity =
           resampleColumns(limits.base_joint_velocity, signature.grid.dt, g.samples, g.dt);
     }
+    if (limits.u_min_path.size() != 0) {
+      lim_resampled.u_min_path = resampleColumns(limits.u_min_path, signature.grid.dt, g.samples, g.dt);
+    }
+    if (limits.u_max_path.size() != 0) {
+      lim_resampled.u_max_path = resampleColumns(limits.u_max_path, signature.grid.dt, g.samples, g.dt);
+    }
     sig = &sig_resampled;
     lim = &lim_resampled;
   }
@@ -186,7 +192,7 @@ Plan planGridReference(const DynamicsSignature& signature, const PlannerLimits& 
       if (only >= 0 && j != only) continue;
       const double X2 = sig->f1(j, k) + sig->f2(j, k) * inv + sig->f3(j, k) * inv * inv;
       const double X1 = -sig->f4(j, k) * inv * inv * inv;
-      const double umin = lim->u_min(j), umax = lim->u_max(j);
+      const double umin = detail::uMinAt(*lim, j, k), umax = detail::uMaxAt(*lim, j, k);
       if (X1 == 0.0) {
         if (X2 < umin || X2 > umax) {
           lo = kInf;

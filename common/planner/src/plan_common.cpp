@@ -4,6 +4,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "undertow/planner/planner.hpp"
@@ -87,6 +88,31 @@ void validatePlannerInput(const DynamicsSignature& signature, const PlannerLimit
     fail("limits.lambda_max must be finite and > lambda_min, got " +
          std::to_string(limits.lambda_max));
   }
+  for (const auto& [m, name] : {std::pair<const Eigen::MatrixXd*, const char*>{&limits.u_min_path, "limits.u_min_path"},
+                                {&limits.u_max_path, "limits.u_max_path"}}) {
+    if (m->size() != 0) checkMatrix(*m, name, n, grid.samples);
+  }
+  for (int k = 0; k < grid.samples; ++k) {
+    for (int j = 0; j < n; ++j) {
+      if (!(detail::uMinAt(limits, j, k) < detail::uMaxAt(limits, j, k))) {
+        std::ostringstream os;
+        os << "limits for joint " << j << " at sample " << k << " (u_min/u_max with u_min_path/"
+           << "u_max_path) must have u_min < u_max, got [" << detail::uMinAt(limits, j, k) << ", "
+           << detail::uMaxAt(limits, j, k) << "]";
+        fail(os.str());
+      }
+    }
+  }
+  auto check_x = [&](double lo, double hi, const char* name) {
+    if (!std::isfinite(lo) || lo < 0.0 || std::isnan(hi) || !(hi >= lo) || !(hi > 0.0)) {
+      std::ostringstream os;
+      os << "limits." << name << "_min / " << name << "_max (bounds on x = 1/lambda^2) must satisfy "
+         << "0 <= min <= max, max > 0, min finite; got [" << lo << ", " << hi << "]";
+      fail(os.str());
+    }
+  };
+  check_x(limits.x_start_min, limits.x_start_max, "x_start");
+  check_x(limits.x_end_min, limits.x_end_max, "x_end");
   if (limits.joint_velocity_max) {
     const Eigen::VectorXd& v = *limits.joint_velocity_max;
     if (v.size() != n) {
@@ -110,6 +136,8 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
   const int N = sig.grid.samples;
   const double dt = sig.grid.dt;
   if (plan.u.rows() != n || plan.u.cols() != N) plan.u.resize(n, N);
+  if (plan.worst_excess_fine.size() != n) plan.worst_excess_fine.resize(n);
+  plan.worst_excess_fine.setZero();
   double worst = std::numeric_limits<double>::infinity();
   std::vector<int> near(static_cast<std::size_t>(n), 0);
   for (int k = 0; k < N; ++k) {
@@ -120,9 +148,22 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
     for (int j = 0; j < n; ++j) {
       const double u = sig.f1(j, k) + sig.f2(j, k) * inv + sig.f3(j, k) * x + sig.f4(j, k) * acc;
       plan.u(j, k) = u;
-      const double m = std::min(u - limits.u_min(j), limits.u_max(j) - u);
+      const double lo = detail::uMinAt(limits, j, k), hi = detail::uMaxAt(limits, j, k);
+      const double m = std::min(u - lo, hi - u);
       if (m < worst) worst = m;
-      if (m < binding_tolerance) ++near[static_cast<std::size_t>(j)];
+      if (-m > plan.worst_excess_fine(j)) plan.worst_excess_fine(j) = -m;
+      // Riding: either one-sided current (the intervals' ends) near a limit.
+      double ride = m;
+      for (int side = 0; side < 2; ++side) {
+        const int k0 = side == 0 ? k - 1 : k;
+        if (k0 < 0 || k0 + 1 >= N) continue;
+        const double xa = 1.0 / (plan.lambda(k0) * plan.lambda(k0));
+        const double xb = 1.0 / (plan.lambda(k0 + 1) * plan.lambda(k0 + 1));
+        const double us = sig.f1(j, k) + sig.f2(j, k) * inv + sig.f3(j, k) * x +
+                          sig.f4(j, k) * 0.5 * (xb - xa) / dt;
+        ride = std::min({ride, us - lo, hi - us});
+      }
+      if (ride < binding_tolerance) ++near[static_cast<std::size_t>(j)];
     }
   }
   double worst_fine = worst;
@@ -131,7 +172,7 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
     const double x0 = 1.0 / (plan.lambda(k) * plan.lambda(k));
     const double x1 = 1.0 / (plan.lambda(k + 1) * plan.lambda(k + 1));
     const double half_dx = 0.5 * (x1 - x0) / dt;
-    for (int m = 1; m < R; ++m) {
+    for (int m = 0; m <= R; ++m) {
       const double tau = static_cast<double>(m) / R;
       const double x = (1.0 - tau) * x0 + tau * x1;
       const double w = std::sqrt(x);
@@ -141,8 +182,11 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
         const double f3 = (1.0 - tau) * sig.f3(j, k) + tau * sig.f3(j, k + 1);
         const double f4 = (1.0 - tau) * sig.f4(j, k) + tau * sig.f4(j, k + 1);
         const double u = f1 + f2 * w + f3 * x + f4 * half_dx;
-        const double mg = std::min(u - limits.u_min(j), limits.u_max(j) - u);
+        const double lo = (1.0 - tau) * detail::uMinAt(limits, j, k) + tau * detail::uMinAt(limits, j, k + 1);
+        const double hi = (1.0 - tau) * detail::uMaxAt(limits, j, k) + tau * detail::uMaxAt(limits, j, k + 1);
+        const double mg = std::min(u - lo, hi - u);
         if (mg < worst_fine) worst_fine = mg;
+        if (-mg > plan.worst_excess_fine(j)) plan.worst_excess_fine(j) = -mg;
       }
     }
   }

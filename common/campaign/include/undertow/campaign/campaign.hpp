@@ -48,7 +48,7 @@ struct CampaignSettings {
   TrialSettings trial;               ///< gains and limits of every trial
   LearningSettings learning;
   PlannerLimits planner_limits;      ///< u_min/u_max [A] (+ optional velocity limits)
-  PlannerOptions planner_options;    ///< reachability solver options (fine-grid tightening)
+  PlannerOptions planner_options;    ///< reachability solver options (check grid, binding tolerance)
   std::string solver = "reachability";  ///< "reachability" or "grid"
   double max_condition = 1e6;        ///< refuse worse-conditioned signature designs
   std::string gateway_config;        ///< gateway YAML for in-process runs (resolved path)

@@ -31,33 +31,75 @@
 //
 //         u = f4 (x'/2) + f3 x + f2 sqrt(x) + f1.
 //
-//     Discretisation: x_k at the grid points t_k = k dt. On interval k
-//     (k = 0 .. N-2) x is linear, x' = (x_{k+1} - x_k)/dt, and (11) is imposed
-//     at grid point k with that forward difference:
+//     Discretisation (first-order hold): x_k at the grid points t_k = k dt,
+//     x linear in base time t on each interval [t_k, t_{k+1}] (x' constant,
+//     a_k = (x_{k+1} - x_k)/dt, i.e. constant path acceleration), and the
+//     limits of (11) are imposed at BOTH ends of every interval with that
+//     interval's slope:
 //
-//         u_k = f4_k (x_{k+1} - x_k)/(2 dt) + f3_k x_k + f2_k sqrt(x_k) + f1_k.
+//         u_k^+     = f4_k     a_k/2 + f3_k     x_k     + f2_k     sqrt(x_k)     + f1_k
+//         u_{k+1}^- = f4_{k+1} a_k/2 + f3_{k+1} x_{k+1} + f2_{k+1} sqrt(x_{k+1}) + f1_{k+1}
 //
-//     At the last grid point x' = 0 is used (the base path is at rest there, so
-//     f4 = 0 and the term vanishes anyway; for a learned signature f4(T1) is
-//     only approximately 0). The sqrt(x) viscous term is kept exactly: in
-//     w = sqrt(x) every condition of a stage is a quadratic inequality, solved
-//     in closed form (no linearisation, no dropped term).
-//     Backward pass: controllable sets K_k = [x_k^min, x_k^max] (states from
-//     which the end can be reached inside every constraint), K_{N-1} from the
-//     static condition at the end. Because of the sqrt term the admissible set
-//     of a stage need not be one interval; the solver keeps its lowest
-//     connected component (the slow side, which always contains the
-//     continuation it was computed from) and counts the stages where a faster,
-//     disconnected island existed (Plan::skipped_island_stages; 0 means the
-//     result is the exact optimum of the discrete problem).
-//     Forward pass: x_0 = x_0^max (x is free at both ends: the base path is
-//     rest-to-rest, so any finite lambda is rest-to-rest), then greedily the
-//     largest admissible x_{k+1} in K_{k+1}. Cost O(N n^2), no allocation in
-//     the passes (ReachabilityPlanner keeps the workspace).
-//     Plan::dlambda is defined from the same forward difference,
-//         dlambda_k = -lambda_k^3 (x_{k+1} - x_k) / (2 dt),  dlambda_{N-1} = 0,
-//     so the synthesis formula above with (lambda_k, dlambda_k) reproduces the
-//     planned u_k exactly (the plan's u is what the constraints were imposed on).
+//     and, third, at the interval's midpoint (f1..f4 and the limits averaged,
+//     x = (x_k + x_{k+1})/2, same slope). Between the ends u is not linear in
+//     t: f3(t) x(t) bends by -tau (1 - tau) (f3_{k+1} - f3_k)(x_{k+1} - x_k),
+//     which is O(1) next to rest ends of a quintic timing (x grows without
+//     bound there while f3 -> 0); the midpoint condition holds that bend. So
+//     the plan is feasible between grid points up to O(dt^2) terms (no
+//     tightening loop; Plan::worst_excess_fine reports what is left on the
+//     check grid). The viscous sqrt(x) term is kept exactly. The passes:
+//       sampleBoxes       per-sample bounds [x_floor_k, x_cap_k] from
+//                         lambda_max, lambda_min, velocity limits and the
+//                         start / end bounds (x_start_*, x_end_*);
+//       controllableSets  backward pass, K_{N-1} = its box, K_k = {x_k : some
+//                         x_{k+1} in K_{k+1} satisfies interval k's
+//                         conditions} (detail::controllableStage: in w =
+//                         sqrt(x_k) every y-bound of an interval is quadratic,
+//                         1-D Helly turns "a common x_{k+1} exists" into
+//                         quadratic inequalities solved in closed form; the
+//                         sqrt terms of the far end and the midpoint are
+//                         replaced by their chords from the bottom of K_{k+1}
+//                         to the optimum's x_{k+1} (refined in three rounds),
+//                         so the bound is exact at both ends; an active-set
+//                         walk from the bottom finds the first crossing pair,
+//                         all pairs are built only when it cannot decide.
+//                         The top of K_k is then lowered by a relative
+//                         1e-12 so that the forward step never meets an empty
+//                         set by rounding).
+//                         The lowest connected component is kept; stages
+//                         where a faster disconnected island existed are
+//                         counted in Plan::skipped_island_stages;
+//       greedyForward     x_0 = max K_0, then the largest x_{k+1} in K_{k+1}
+//                         reachable from x_k, exactly (detail::reachHighest:
+//                         the far end is a quadratic in sqrt(x_{k+1}), the
+//                         midpoint one in sqrt((x_k + x_{k+1})/2)). At a
+//                         singular stage (detail::singularStage: near rest
+//                         points with zero acceleration, where |f4|/(2 dt) <
+//                         |f3|, a larger x_k can lower the reachable x_{k+1})
+//                         and only if a slightly smaller x_k is really better
+//                         there, x_k minimises the cost of its interval and
+//                         the next two under the greedy continuation (scan
+//                         and golden section, chooseState; counted in
+//                         Plan::lookahead_stages);
+//       planFromStates    lambda, dlambda and the exact duration (below);
+//       evaluatePlan      validation on the samples and the check grid.
+//     Cost O(N n^2), no allocation in the passes (ReachabilityPlanner keeps
+//     the workspace).
+//
+//     Duration: with x linear in t on an interval, lambda = 1/sqrt(x) and
+//         T = sum_k 2 dt / (sqrt(x_k) + sqrt(x_{k+1}))   (detail::exactDuration)
+//     exactly; finite where x = 0 at one end (a stop), no lambda_max needed.
+//
+//     Plan::lambda_k = 1/sqrt(x_k); Plan::dlambda_k = -lambda_k^3 x'_k / 2 with
+//     x'_k the mean of the slopes of the two intervals meeting at t_k (one-
+//     sided at the ends). synthesizeOnBaseGrid(sig, lambda, dlambda) therefore
+//     gives u_k = (u_k^- + u_k^+)/2 at interior samples (u_0^+, u_{N-1}^- at the
+//     ends): a convex combination of two currents inside the limits, so inside
+//     them too, and exactly the Plan::u that evaluatePlan reports. campaign::
+//     planTimeScale passes the same (lambda, dlambda) to TimeScale::
+//     fromLambdaSamples (cubic Hermite lambda): its lambda and lambda' agree at
+//     the samples, so the executed current at the samples is Plan::u; its
+//     duration differs from Plan::duration_s by the interpolation (O(dt^2)).
 //
 // (a) planGridReference: the paper's "iterative counting" on the (t, lambda)
 //     plane (d lambda = 0.002, dt = 0.0025), implemented as a minimum-integral
@@ -70,43 +112,23 @@
 //     docs/maths.md section 5): a plausibility reference. Compare the two
 //     at converged resolutions.
 //
-// Infinite speed at rest. Where f2 = f3 = f4 = 0 at a sample (the base path at
-// rest with zero acceleration, e.g. the ends of a quintic) no constraint bounds
-// lambda from below there (the continuous optimum has lambda -> 0 at such a
-// point). Such a "free" sample is tied to its neighbour: it takes the
-// neighbour's x (x' = 0 on the interval joining them, so the neighbour's stage
-// condition is the static one). This keeps lambda > 0 and finite for the
-// time-scale library; the samples are counted in Plan::unbounded_samples. If
-// lambda is unbounded below at a sample where the path moves, the status is
-// Unbounded: give lambda_min or velocity limits.
-//
-// Singular stages. Near rest points |f4| is small against 2 dt |f3| (and a
-// noisy learned f4 can change sign there); at such a stage a larger x_k can
-// shrink the largest reachable x_{k+1}, and the greedy choice is not optimal
-// (it trades one fast sample for a very slow next one). The backward pass
-// flags these stages; from 4 stages before a run of them to 4 after (at most
-// 48 stages) the forward pass solves a local dynamic programme instead: 32
-// values of x per sample, uniform in sqrt(x) over K_k, exact transition test,
-// minimum sum of lambda over the window (and, within 2 samples of a singular
-// stage, each greedy step takes the x minimising lambda over a 2-sample greedy
-// continuation rather than the largest x). The plan with these windows is kept
-// only if it is shorter than the pure greedy one (the windows' stages are then
-// counted in Plan::lookahead_stages). Finally an isolated slow sample
-// (x_k < min(x_{k-1}, x_{k+1}) / 4) is repaired by re-choosing (x_{k-2},
-// x_{k-1}, x_k) with x_{k-3} and x_{k+1} fixed (also counted). Where lookahead_stages = 0 and
-// skipped_island_stages = 0 the result is the exact optimum of the discrete
-// problem; otherwise it is feasible and near-optimal (to the level spacing;
-// tests compare against an exhaustive search).
+// Infinite speed at rest. Where nothing bounds x (f2 = f3 = f4 = 0 around a
+// sample and no speed cap) the reachable top is unbounded; the forward pass
+// then holds x (x_{k+1} = x_k). If K_0 is unbounded the status is Unbounded:
+// give lambda_min or velocity limits.
 
-// Validation (both solvers): u is re-evaluated at every sample, and on a grid
-// PlannerOptions::validation_refinement times finer where f1..f4 are linearly
-// interpolated and lambda between samples is lambda = 1/sqrt(x) with x linear
-// (the discretisation's own model of the interval, x' constant); the worst
-// margins are reported. Bad sizes, non-finite values or inconsistent limits
+// Validation (both solvers, evaluatePlan): u is re-evaluated at every sample
+// (Plan::u, from lambda and dlambda as above), and on a grid
+// PlannerOptions::validation_refinement times finer (both ends of every
+// interval included) where f1..f4 and per-sample limits are linearly
+// interpolated and x is linear with the interval's slope (the
+// discretisation's own model of the interval); the worst margins and the
+// worst excess per joint are reported. Bad sizes, non-finite values or inconsistent limits
 // throw std::invalid_argument naming the field, joint and sample.
 
 #include <Eigen/Core>
 
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -118,8 +140,14 @@ namespace undertow {
 /// The limits of one planning problem. Every speed bound is explicit here.
 struct PlannerLimits {
   /// Input limits per joint, pattern units (the paper: [-1, 1] A). Size =
-  /// joints, u_min_j < u_max_j.
+  /// joints, u_min_j < u_max_j; asymmetric limits (u_min_j != -u_max_j) are
+  /// allowed.
   Eigen::VectorXd u_min, u_max;
+  /// Optional limits that vary along the path (e.g. from a thermal or payload
+  /// model), joints x samples of the signature's grid, or empty (none). The
+  /// limit of joint j at sample k is the tighter of u_min_j / u_max_j and
+  /// these; between samples it is interpolated linearly (check grid).
+  Eigen::MatrixXd u_min_path, u_max_path;
   /// Optional joint velocity limits [rad/s], size = joints, > 0. Imposes
   /// |q1_j'(t_k)| / lambda_k <= v_max_j, i.e. x_k <= (v_max_j / |q1_j'(t_k)|)^2.
   /// Needs base_joint_velocity.
@@ -133,27 +161,26 @@ struct PlannerLimits {
   /// Explicit upper bound on lambda: the slowest allowed instant, lambda_max
   /// times slower than the base. Finite and > lambda_min. A problem that
   /// needs slower motion somewhere is reported Infeasible; Plan::
-  /// slow_bound_active says when it binds. It also keeps the discrete
-  /// problem from trading one nearly stopped sample for faster neighbours at
-  /// singular stages of noisy learned signatures (raise it only if needed).
+  /// slow_bound_active says when it binds.
   double lambda_max = 10.0;
+  /// Bounds on the speed ratio at the first / last sample, in x = 1/lambda^2
+  /// (a motion that continues another, or is continued: x_0 = 1/lambda_0^2;
+  /// min = max fixes it). Defaults: free. 0 <= min <= max, max > 0.
+  double x_start_min = 0.0, x_start_max = std::numeric_limits<double>::infinity();
+  double x_end_min = 0.0, x_end_max = std::numeric_limits<double>::infinity();
 };
 
 struct PlannerOptions {
-  /// Validation grid refinement factor (>= 1; 1 = samples only).
-  int validation_refinement = 4;
+  /// Check grid refinement factor (>= 1; 1 = samples only).
+  int validation_refinement = 8;
   /// A joint "rides its limit" at a sample when its margin is below this
   /// [pattern units]; used for Plan::binding_joint and binding_fraction.
   double binding_tolerance = 1e-3;
-  /// Fine-grid tightening (explicit, off by default): when > 0, up to this
-  /// many re-plans in which the limits at both ends of every interval whose
-  /// interior violates them on the validation grid (by more than
-  /// fine_grid_tolerance) are tightened by the violation. Near rest points,
-  /// where lambda -> 0, the first-order step leaves O(1) violations between
-  /// samples that do not shrink with dt; this removes them at a small cost in
-  /// T. Plan::tightening_iterations says how many re-plans were made.
+  /// Unnecessary since the first-order-hold discretisation (the plan meets
+  /// the limits at both ends of every interval); accepted and ignored so
+  /// that old configurations still load. Plan::tightening_iterations is 0.
   int fine_grid_tightening = 0;
-  double fine_grid_tolerance = 1e-6;  ///< [pattern units]
+  double fine_grid_tolerance = 1e-6;  ///< ignored, see fine_grid_tightening
 };
 
 struct GridSearchOptions {
@@ -167,7 +194,7 @@ struct GridSearchOptions {
   /// PlannerLimits::lambda_max; the smaller is used). Plan::slow_bound_active
   /// tells when the optimum touched it.
   double lambda_search_max = 4.0;
-  int validation_refinement = 4;
+  int validation_refinement = 8;
   double binding_tolerance = 1e-3;
 };
 
@@ -181,7 +208,8 @@ struct Plan {
   BaseGrid grid;              ///< base grid of the plan (the signature's for (b))
   Eigen::VectorXd lambda;     ///< lambda(t_k) = r0'(t_k) > 0
   Eigen::VectorXd dlambda;    ///< lambda'(t_k) [1/s], see the header comment
-  /// T_opt = integral lambda dt by the trapezoid rule on the grid [s].
+  /// T_opt = integral lambda dt [s]: for (b) exact for x linear per interval
+  /// (header comment, "Duration"); for (a) the trapezoid rule on its grid.
   double duration_s = 0.0;
   /// Synthesised u_opt(r0(t_k)) = f1 + f2/l + f3/l^2 - (l'/l^3) f4, joints x samples.
   Eigen::MatrixXd u;
@@ -192,11 +220,16 @@ struct Plan {
   /// min over samples and joints of the distance to the nearest limit
   /// (pattern units; negative = violation). At the grid samples.
   double worst_margin = 0.0;
-  /// The same on the refined validation grid (includes the samples).
+  /// The same on the refined check grid (includes the samples and both ends
+  /// of every interval with its own slope).
   double worst_margin_fine = 0.0;
+  /// Per joint: the largest excess over the limits on the check grid
+  /// (max(0, u - u_max, u_min - u), pattern units), size = joints.
+  Eigen::VectorXd worst_excess_fine;
   /// Joint with the most samples within binding_tolerance of a limit.
   int binding_joint = -1;
-  /// Fraction of samples at which binding_joint is within binding_tolerance.
+  /// Fraction of samples at which binding_joint is within binding_tolerance
+  /// (at the sample, or at the end of one of its two intervals).
   double binding_fraction = 0.0;
   /// A speed bound (lambda_min or a velocity limit) is active at some sample.
   bool speed_bound_active = false;
@@ -206,10 +239,10 @@ struct Plan {
   bool slow_bound_active = false;
   int skipped_island_stages = 0;  ///< see header comment, reachability only
   int unbounded_samples = 0;      ///< see header comment
-  /// Stages planned by the local dynamic programme at singular stages (see
-  /// header comment), reachability only.
+  /// Samples where greedyForward chose x_k below the greedy maximum because
+  /// the stage was singular (header comment), reachability only.
   int lookahead_stages = 0;
-  /// Re-plans made by PlannerOptions::fine_grid_tightening (0 if off).
+  /// Always 0: no tightening re-plans since the first-order hold.
   int tightening_iterations = 0;
   double solve_time_ms = 0.0;     ///< wall time of the whole call [ms]
 };
@@ -224,12 +257,55 @@ void validatePlannerInput(const DynamicsSignature& signature, const PlannerLimit
 void evaluatePlan(const DynamicsSignature& signature, const PlannerLimits& limits,
                   int validation_refinement, double binding_tolerance, Plan& plan);
 
+/// Fills lambda, dlambda and duration_s of `plan` from states x_k (size =
+/// grid samples, > 0), by the conventions of the header comment.
+void planFromStates(const DynamicsSignature& signature, const Eigen::VectorXd& x, Plan& plan);
+
 namespace detail {
 /// Up to two disjoint closed intervals [a0, b0] u [a1, b1] (a0 <= b0 < a1 <= b1).
 struct IntervalPair {
   double a0 = 0, b0 = 0, a1 = 0, b1 = 0;
   int n = 0;
 };
+/// {w in [lo, hi] : al w^2 + be w + ga >= 0}.
+IntervalPair quadraticSet(double al, double be, double ga, double lo, double hi);
+/// Lowest connected component [a, b] of the intersection of the sets within
+/// [lo, hi]; false if the intersection is empty.
+bool lowestComponent(const IntervalPair* sets, int count, double lo, double hi, double& a, double& b);
+/// A bound on x_{k+1} as a function of w = sqrt(x_k): p w^2 + q w + r.
+struct YBound {
+  double p = 0, q = 0, r = 0;
+  int source = -1;  ///< 3 j (start end), 3 j + 1 (far end), 3 j + 2 (midpoint), -1 (K_{k+1})
+};
+struct StageWorkspace {
+  std::vector<YBound> lower, upper;
+  std::vector<IntervalPair> sets;
+  void reserve(int joints);
+};
+/// Effective limits of joint j at sample k (PlannerLimits::u_*_path).
+double uMinAt(const PlannerLimits& limits, int j, int k);
+double uMaxAt(const PlannerLimits& limits, int j, int k);
+/// Worst margin of interval k's conditions (both ends) for x_k = s,
+/// x_{k+1} = y; one joint or all (joint < 0).
+double intervalMargin(const DynamicsSignature& signature, const PlannerLimits& limits, int k,
+                      double s, double y, int joint = -1);
+/// One backward stage: [lo, hi] = the lowest component of {x_k in [s_lo,
+/// s_hi] : some x_{k+1} in [L, H] (H may be infinite) meets interval k}.
+/// only_joint >= 0 keeps that joint's conditions only (diagnosis). island:
+/// set if a disjoint faster component exists. False if empty.
+bool controllableStage(const DynamicsSignature& signature, const PlannerLimits& limits, int k,
+                       double L, double H, double s_lo, double s_hi, StageWorkspace& ws,
+                       double& lo, double& hi, int only_joint = -1, bool* island = nullptr);
+/// One forward step: y = the largest x_{k+1} in [L, H] reachable from x_k = s
+/// (exact). False (y = the nearest bound) if none is, e.g. by rounding.
+bool reachHighest(const DynamicsSignature& signature, const PlannerLimits& limits, int k, double s,
+                  double L, double H, StageWorkspace& ws, double& y, double* y_low = nullptr);
+/// Stage k may be singular: for some joint at t_k or t_{k+1} the inertia
+/// coefficient |f4|/(2 dt) is below |f3|, so a larger x_k can lower the
+/// largest reachable x_{k+1} (near rest points with zero acceleration).
+bool singularStage(const DynamicsSignature& signature, int k);
+/// T = sum_k 2 dt / (sqrt(x_k) + sqrt(x_{k+1})) [s].
+double exactDuration(const Eigen::VectorXd& x, double dt);
 }  // namespace detail
 
 /// Solver (b) with a reusable, preallocated workspace: repeated solves of the
@@ -240,16 +316,26 @@ class ReachabilityPlanner {
   /// Solves into `plan` (its storage is reused when the sizes match).
   void solve(const DynamicsSignature& signature, const PlannerLimits& limits, Plan& plan);
   Plan solve(const DynamicsSignature& signature, const PlannerLimits& limits);
+  /// The passes of solve (header comment), public for tests: each needs the
+  /// previous one on the same signature and limits.
+  bool sampleBoxes(const DynamicsSignature& signature, const PlannerLimits& limits, Plan& plan);
+  bool controllableSets(const DynamicsSignature& signature, const PlannerLimits& limits, Plan& plan);
+  void greedyForward(const DynamicsSignature& signature, const PlannerLimits& limits, Plan& plan);
+  const Eigen::VectorXd& setLower() const { return x_lo_; }   ///< K_k lower ends
+  const Eigen::VectorXd& setUpper() const { return x_hi_; }   ///< K_k upper ends
+  const Eigen::VectorXd& states() const { return x_; }        ///< x_k of the forward pass
+  /// Sizes the workspace for `signature` (solve does it itself).
+  void prepare(const DynamicsSignature& signature);
 
  private:
+  double chooseState(const DynamicsSignature& sig, const PlannerLimits& lim, int i, double lo,
+                     double hi, double prev, int& lookahead);
+  static void fail(Plan& plan, const DynamicsSignature& sig, PlanStatus status, int k, int joint,
+                   const std::string& why);
   PlannerOptions options_;
-  Eigen::VectorXd x_lo_, x_hi_, x_cap_, x_, x_greedy_;  // per sample: K_k, speed cap, solution
-  Eigen::MatrixXd joint_;  // 6 x joints: per-stage constraint coefficients
-  Eigen::MatrixXd tighten_lo_, tighten_hi_;  // joints x samples, fine-grid tightening
-  Eigen::VectorXi singular_;                 // per stage: see "Singular stages"
-  Eigen::MatrixXd dp_value_, dp_table_;      // local DP workspace
-  Eigen::MatrixXi dp_arg_, dp_table_arg_;
-  std::vector<detail::IntervalPair> sets_;  // one per stage condition
+  // per sample: K_k, box, speed cap (lambda_min / velocity), forward states
+  Eigen::VectorXd x_lo_, x_hi_, x_cap_, x_floor_, x_speed_cap_, x_;
+  detail::StageWorkspace ws_;
 };
 
 /// Solver (b), the default.
