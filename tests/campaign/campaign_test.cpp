@@ -2,6 +2,9 @@
 // (noise model on), against the model-based truth of the same plant.
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <iterator>
+
 #include <cstdlib>
 #include <string>
 
@@ -94,6 +97,32 @@ TEST(PaperCampaign, BadConfigNamesFileAndKey) {
   } catch (const config::ConfigError& e) {
     EXPECT_EQ(std::string(e.what()), "bad.yaml: key 'campaign.arm.base': expected a sequence of 3 numbers, got 2 elements");
   }
+}
+
+TEST(PaperCampaign, PlannerLimitsAreCheckedAtLoad) {
+  // A planner current limit <= 0, or a lower limit not below it, is refused
+  // when the file is read (before any trial), naming file and key.
+  std::ifstream in(sourceDir() + "/config/campaign/paper.yaml");
+  const std::string paper((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string key = "    current_limit_A: [1.0, 1.0, 1.0]   # the paper's (19)";
+  ASSERT_NE(paper.find(key), std::string::npos);
+  auto message = [&](const std::string& replacement) {
+    std::string text = paper;
+    const std::size_t at = text.find(key);
+    text.replace(at, text.find('\n', at) - at, replacement);  // the whole line
+    try {
+      campaign::CampaignSettings::fromConfig(config::Node::loadString(text, "p.yaml").child("campaign"));
+    } catch (const config::ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(message("    current_limit_A: [1.0, 0.0, 1.0]").find("p.yaml: key 'campaign.planner.current_limit_A'"),
+            std::string::npos) << message("    current_limit_A: [1.0, 0.0, 1.0]");
+  EXPECT_NE(message("    current_limit_A: [1.0, 1.0, 1.0]\n    current_min_A: [-1.0, 1.0, -1.0]")
+                .find("'campaign.planner.current_min_A'"),
+            std::string::npos);
+  EXPECT_EQ(message("    current_limit_A: [1.0, 1.0, 1.0]\n    current_min_A: [-0.5, -1.0, -1.0]"), "accepted");
 }
 
 }  // namespace

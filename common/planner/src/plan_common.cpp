@@ -168,26 +168,32 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
   }
   double worst_fine = worst;
   const int R = validation_refinement < 1 ? 1 : validation_refinement;
+  std::vector<double> ws(static_cast<std::size_t>(R + 1)), xs(static_cast<std::size_t>(R + 1));
   for (int k = 0; k + 1 < N && R > 1; ++k) {
     const double x0 = 1.0 / (plan.lambda(k) * plan.lambda(k));
     const double x1 = 1.0 / (plan.lambda(k + 1) * plan.lambda(k + 1));
     const double half_dx = 0.5 * (x1 - x0) / dt;
     for (int m = 0; m <= R; ++m) {
       const double tau = static_cast<double>(m) / R;
-      const double x = (1.0 - tau) * x0 + tau * x1;
-      const double w = std::sqrt(x);
-      for (int j = 0; j < n; ++j) {
-        const double f1 = (1.0 - tau) * sig.f1(j, k) + tau * sig.f1(j, k + 1);
-        const double f2 = (1.0 - tau) * sig.f2(j, k) + tau * sig.f2(j, k + 1);
-        const double f3 = (1.0 - tau) * sig.f3(j, k) + tau * sig.f3(j, k + 1);
-        const double f4 = (1.0 - tau) * sig.f4(j, k) + tau * sig.f4(j, k + 1);
-        const double u = f1 + f2 * w + f3 * x + f4 * half_dx;
-        const double lo = (1.0 - tau) * detail::uMinAt(limits, j, k) + tau * detail::uMinAt(limits, j, k + 1);
-        const double hi = (1.0 - tau) * detail::uMaxAt(limits, j, k) + tau * detail::uMaxAt(limits, j, k + 1);
-        const double mg = std::min(u - lo, hi - u);
+      xs[static_cast<std::size_t>(m)] = (1.0 - tau) * x0 + tau * x1;
+      ws[static_cast<std::size_t>(m)] = std::sqrt(xs[static_cast<std::size_t>(m)]);
+    }
+    for (int j = 0; j < n; ++j) {
+      const double a1 = sig.f1(j, k), b1 = sig.f1(j, k + 1), a2 = sig.f2(j, k), b2 = sig.f2(j, k + 1);
+      const double a3 = sig.f3(j, k), b3 = sig.f3(j, k + 1);
+      const double a4 = sig.f4(j, k) * half_dx, b4 = sig.f4(j, k + 1) * half_dx;
+      const double lo0 = detail::uMinAt(limits, j, k), lo1 = detail::uMinAt(limits, j, k + 1);
+      const double hi0 = detail::uMaxAt(limits, j, k), hi1 = detail::uMaxAt(limits, j, k + 1);
+      double excess = plan.worst_excess_fine(j);
+      for (int m = 0; m <= R; ++m) {
+        const double tau = static_cast<double>(m) / R, rest = 1.0 - tau;
+        const double x = xs[static_cast<std::size_t>(m)], w = ws[static_cast<std::size_t>(m)];
+        const double u = rest * (a1 + a2 * w + a3 * x + a4) + tau * (b1 + b2 * w + b3 * x + b4);
+        const double mg = std::min(u - (rest * lo0 + tau * lo1), (rest * hi0 + tau * hi1) - u);
         if (mg < worst_fine) worst_fine = mg;
-        if (-mg > plan.worst_excess_fine(j)) plan.worst_excess_fine(j) = -mg;
+        if (-mg > excess) excess = -mg;
       }
+      plan.worst_excess_fine(j) = excess;
     }
   }
   plan.worst_margin = worst;

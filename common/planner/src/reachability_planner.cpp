@@ -13,7 +13,8 @@ namespace detail {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr int kRounds = 3;  // tangent rounds of controllableStage with viscous terms
+constexpr int kRounds = 3;         // chord rounds of controllableStage with viscous terms
+constexpr double kShrink = 1e-12;  // relative lowering of the top of K_k in w (rounding)
 
 void pushInterval(IntervalPair& s, double a, double b, double lo, double hi) {
   a = std::max(a, lo);
@@ -101,12 +102,26 @@ namespace {
 // top itself satisfies all pairs. False: undecided (the caller builds all
 // pair sets instead).
 bool activeSetComponent(const StageWorkspace& ws, int nl, int nu, int single_sets, double wlo,
-                        double whi, double& a, double& b) {
+                        double whi, double w_hint, double& a, double& b) {
   double sa = wlo, sb = whi;
   if (single_sets > 0 && !lowestComponent(ws.sets.data(), single_sets, wlo, whi, sa, sb)) return false;
   int im = -1, ip = -1;
   if (nu == 0 || !(gapAt(ws, nl, nu, sa, im, ip) >= 0.0)) return false;
+  // A violated point above sa (from the hint, growing), or all of [sa, sb].
   double top = sb;
+  if (!std::isinf(top) && gapAt(ws, nl, nu, top, im, ip) >= 0.0) {
+    a = sa;
+    b = top;
+    return true;
+  }
+  if (std::isinf(top)) {
+    top = std::max(w_hint, 1.01 * sa + 1e-9);
+    int grow = 0;
+    while (gapAt(ws, nl, nu, top, im, ip) >= 0.0) {
+      if (++grow > 60) return false;
+      top *= 1.5;
+    }
+  }
   for (int it = 0; it < 12; ++it) {
     const YBound& lb = ws.lower[static_cast<std::size_t>(im)];
     const YBound& ub = ws.upper[static_cast<std::size_t>(ip)];
@@ -114,7 +129,7 @@ bool activeSetComponent(const StageWorkspace& ws, int nl, int nu, int single_set
     if (f.n == 0 || f.a0 > sa) return false;
     top = f.b0;
     if (std::isinf(top)) return false;
-    const double used = std::max(sa, top * (1.0 - 1e-12));
+    const double used = std::max(sa, top * (1.0 - kShrink));
     if (gapAt(ws, nl, nu, used, im, ip) >= 0.0) {
       a = sa;
       b = top;
@@ -303,7 +318,7 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     const int nu_bounds = nu_count;
     // Fast path: from the lowest feasible w, follow the active (lower, upper)
     // pair to the first crossing; the full construction below if in doubt.
-    used_full = !activeSetComponent(ws, nl, nu_bounds, count, wlo, whi, a, b);
+    used_full = !activeSetComponent(ws, nl, nu_bounds, count, wlo, whi, 1.1 * omega, a, b);
     if (used_full) {
     // 1-D Helly: the y intervals have a common point in [L, H] iff every
     // lower bound is below every upper bound.
@@ -337,7 +352,7 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     }
   }
   lo = a * a;
-  hi = std::isinf(b) ? b : std::max(a, b * (1.0 - 1e-12)) * std::max(a, b * (1.0 - 1e-12));
+  hi = std::isinf(b) ? b : std::max(a, b * (1.0 - kShrink)) * std::max(a, b * (1.0 - kShrink));
   return true;
 }
 

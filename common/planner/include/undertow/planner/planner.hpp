@@ -64,7 +64,7 @@
 //                         walk from the bottom finds the first crossing pair,
 //                         all pairs are built only when it cannot decide.
 //                         The top of K_k is then lowered by a relative
-//                         1e-12 so that the forward step never meets an empty
+//                         1e-12 (in sqrt x) so that the forward step never meets an empty
 //                         set by rounding).
 //                         The lowest connected component is kept; stages
 //                         where a faster disconnected island existed are
