@@ -62,7 +62,10 @@ void BM_Reachability(benchmark::State& state) {
   ReachabilityPlanner planner;
   Plan plan;
   planner.solve(p.sig, p.lim, plan);
-  if (plan.status != PlanStatus::Optimal) state.SkipWithError(plan.message.c_str());
+  if (plan.status != PlanStatus::Optimal) {
+    state.SkipWithError(plan.message.c_str());
+    return;
+  }
   for (auto _ : state) {
     planner.solve(p.sig, p.lim, plan);
     benchmark::DoNotOptimize(std::as_const(plan).duration_s);  // const: 1.7.1's non-const overload garbles doubles on GCC
@@ -108,7 +111,8 @@ void BM_ReachabilityNoFineValidation(benchmark::State& state) {
 BENCHMARK(BM_ReachabilityNoFineValidation)->Arg(100)->Arg(720)->Arg(2000)->Unit(benchmark::kMicrosecond);
 
 // The paper's path (16) on the analytic arm, limits at 80% of the base
-// motion's peak torque: T_opt at N and its distance to a 32x finer grid.
+// motion's peak torque (at least the static load + 0.2 N m): T_opt at N and
+// its distance to a 32x finer grid.
 Problem paperProblem(int N) {
   const ReferenceArmDynamics model;
   const PaperPath path;
@@ -116,7 +120,7 @@ Problem paperProblem(int N) {
   Problem p;
   p.sig = signatureFromModel(model, base);
   const Eigen::VectorXd peak = (p.sig.f1 + p.sig.f2 + p.sig.f3).cwiseAbs().rowwise().maxCoeff();
-  p.lim.u_max = 0.8 * peak;
+  p.lim.u_max = (0.8 * peak).cwiseMax((p.sig.f1.cwiseAbs().rowwise().maxCoeff().array() + 0.2).matrix());
   p.lim.u_min = -p.lim.u_max;
   return p;
 }
@@ -140,7 +144,10 @@ void BM_PaperPath(benchmark::State& state) {
     planner.solve(p.sig, lim, plan);
     benchmark::DoNotOptimize(std::as_const(plan).duration_s);
   }
-  if (plan.status != PlanStatus::Optimal) state.SkipWithError(plan.message.c_str());
+  if (plan.status != PlanStatus::Optimal) {
+    state.SkipWithError(plan.message.c_str());
+    return;
+  }
   state.SetLabel("T_opt=" + std::to_string(plan.duration_s) + " s, vs 32x grid " +
                  std::to_string(100.0 * (plan.duration_s / converged - 1.0)) + " %, excess=" +
                  std::to_string(plan.worst_excess_fine.maxCoeff()));
