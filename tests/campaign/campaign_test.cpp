@@ -111,7 +111,8 @@ TEST(PaperCampaign, PlannerLimitsAreCheckedAtLoad) {
     const std::size_t at = text.find(key);
     text.replace(at, text.find('\n', at) - at, replacement);  // the whole line
     try {
-      campaign::CampaignSettings::fromConfig(config::Node::loadString(text, "p.yaml").child("campaign"));
+      campaign::CampaignSettings::fromConfig(
+          config::Node::loadString(text, sourceDir() + "/config/campaign/p.yaml").child("campaign"));
     } catch (const config::ConfigError& e) {
       return std::string(e.what());
     }
