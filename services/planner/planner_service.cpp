@@ -73,6 +73,12 @@ int serve(ud::ServiceContext& ctx) {
       settings.planner_limits.u_max = limits.u_max;
       settings.planner_limits.lambda_min = limits.lambda_min;
       settings.planner_limits.lambda_max = limits.lambda_max;
+      settings.planner_limits.u_min_path = limits.u_min_path;  // checked against the signature by the planner
+      settings.planner_limits.u_max_path = limits.u_max_path;
+      settings.planner_limits.x_start_min = limits.x_start_min;
+      settings.planner_limits.x_start_max = limits.x_start_max;
+      settings.planner_limits.x_end_min = limits.x_end_min;
+      settings.planner_limits.x_end_max = limits.x_end_max;
       if (limits.joint_velocity_max) settings.planner_limits.joint_velocity_max = limits.joint_velocity_max;
       request_id = r->request_id();
       replan = true;

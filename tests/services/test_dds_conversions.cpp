@@ -112,6 +112,26 @@ TEST(DdsConversions, PlanRoundTripAndLimits) {
   const PlannerLimits l = toCore(req);
   EXPECT_EQ(l.u_max.size(), 3);
   EXPECT_FALSE(l.joint_velocity_max.has_value());
+  EXPECT_TRUE(std::isinf(l.x_start_max));  // 0 = no bound
+  EXPECT_EQ(l.u_min_path.size(), 0);
+  // Asymmetric, per-sample and end-speed limits reach the core.
+  idl::PlanRequest more = req;
+  more.current_min_A({-0.4, -1, -1});
+  more.current_max_path_A(toIdl(Eigen::MatrixXd::Constant(3, 7, 0.8)));
+  more.x_start_min(0.25);
+  more.x_start_max(0.25);
+  more.x_end_max(2.0);
+  const PlannerLimits m = toCore(more);
+  EXPECT_EQ(m.u_min(0), -0.4);
+  EXPECT_EQ(m.u_max_path.cols(), 7);
+  EXPECT_EQ(m.x_start_min, 0.25);
+  EXPECT_EQ(m.x_start_max, 0.25);
+  EXPECT_EQ(m.x_end_max, 2.0);
+  more.current_max_path_A(toIdl(Eigen::MatrixXd::Constant(2, 7, 0.8)));
+  EXPECT_NE(check(more).find("PlanRequest.current_max_path_A"), std::string::npos) << check(more);
+  more.current_max_path_A(idl::Matrix());
+  more.x_end_min(3.0);
+  EXPECT_NE(check(more).find("PlanRequest.x_end"), std::string::npos) << check(more);
   req.current_max_A({1, -2, 1});
   EXPECT_EQ(check(req), "PlanRequest: joint 1 needs current_min_A < current_max_A");
 }

@@ -1,6 +1,8 @@
 #include "undertow/dds_runtime/conversions.hpp"
 
 #include <cmath>
+#include <limits>
+#include <tuple>
 #include <stdexcept>
 
 namespace undertow::dds {
@@ -210,6 +212,20 @@ std::string check(const idl::PlanRequest& r) {
   if (!(std::isfinite(r.lambda_max()) && r.lambda_max() > r.lambda_min())) {
     return "PlanRequest.lambda_max: expected finite and > lambda_min";
   }
+  for (const auto* m : {&r.current_min_path_A(), &r.current_max_path_A()}) {
+    const std::string field = m == &r.current_min_path_A() ? "PlanRequest.current_min_path_A" : "PlanRequest.current_max_path_A";
+    if (m->rows() == 0 && m->cols() == 0) continue;
+    if (static_cast<long>(m->rows()) != n) return field + ": expected " + std::to_string(n) + " rows (joints) or 0 x 0";
+    why = checkMatrix(*m, field);
+    if (!why.empty()) return why;
+  }
+  for (const auto& [lo, hi, name] : {std::tuple{r.x_start_min(), r.x_start_max(), "x_start"},
+                                     std::tuple{r.x_end_min(), r.x_end_max(), "x_end"}}) {
+    if (!(std::isfinite(lo) && lo >= 0.0 && std::isfinite(hi) && (hi == 0.0 || hi >= lo))) {
+      return std::string("PlanRequest.") + name + "_min / " + name +
+             "_max: expected 0 <= min, max = 0 (none) or max >= min";
+    }
+  }
   return {};
 }
 
@@ -221,6 +237,13 @@ PlannerLimits toCore(const idl::PlanRequest& r) {
   if (!r.velocity_max_rad_s().empty()) l.joint_velocity_max = toEigen(r.velocity_max_rad_s(), "PlanRequest.velocity_max_rad_s");
   l.lambda_min = r.lambda_min();
   l.lambda_max = r.lambda_max();
+  if (r.current_min_path_A().rows() != 0) l.u_min_path = toEigen(r.current_min_path_A(), "PlanRequest.current_min_path_A");
+  if (r.current_max_path_A().rows() != 0) l.u_max_path = toEigen(r.current_max_path_A(), "PlanRequest.current_max_path_A");
+  const double none = std::numeric_limits<double>::infinity();
+  l.x_start_min = r.x_start_min();
+  l.x_start_max = r.x_start_max() == 0.0 ? none : r.x_start_max();
+  l.x_end_min = r.x_end_min();
+  l.x_end_max = r.x_end_max() == 0.0 ? none : r.x_end_max();
   return l;
 }
 
