@@ -4,13 +4,14 @@ add_executable(undertow-pipeline
   pipeline/experiment.cpp
 )
 target_link_libraries(undertow-pipeline PRIVATE
-  undertow::campaign undertow::plant undertow::planner undertow::math undertow::config
+  undertow::campaign undertow::in_process_executor undertow::plant undertow::planner undertow::math undertow::config
+  undertow::mujoco_autoregister  # gateway.backend: mujoco (the simulated arm)
   undertow::bpl_autoregister)  # gateway.backend: bpl (a real Reach arm or the emulator)
 undertow_project_options(undertow-pipeline)
 
 # --- BPL arm emulator (owner: bpl)
 add_executable(bpl-emulator bpl_emulator/main.cpp)
-target_link_libraries(bpl-emulator PRIVATE undertow::bpl undertow::gateway_core undertow::config)
+target_link_libraries(bpl-emulator PRIVATE undertow::bpl undertow::mujoco_backend undertow::config)
 undertow_project_options(bpl-emulator)
 
 # --- undertow-tether NFQUEUE loss/delay tool (owner: tether/netns)

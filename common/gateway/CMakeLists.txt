@@ -1,17 +1,44 @@
-# undertow::gateway_core: HardwareBackend lifecycle, MuJoCo backend with sensor and
-# actuator realism, trial validation and the real-time trial runner. No DDS.
+# Three targets, so that only a gateway that simulates links MuJoCo
+# (docs/architecture.md section 3):
+#   undertow::trial           trial request/result types, validation, the one
+#                             content digest (noise seed and journal key). Eigen only.
+#   undertow::gateway_core    HardwareBackend interface and factory, trial runner,
+#                             abort signal, link watchdog, gateway config. No MuJoCo.
+#   undertow::mujoco_backend  the simulated backend (undertow::plant, MuJoCo);
+#   undertow::mujoco_autoregister  link it to register kind "mujoco" (an OBJECT
+#                             library, so the linker cannot drop the registration).
+add_library(undertow_trial
+  src/trial.cpp
+)
+add_library(undertow::trial ALIAS undertow_trial)
+target_include_directories(undertow_trial PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(undertow_trial PUBLIC Eigen3::Eigen)
+undertow_project_options(undertow_trial)
+
 add_library(undertow_gateway_core
   src/abort_signal.cpp
   src/hardware_backend.cpp
   src/link_watchdog.cpp
-  src/mujoco_backend.cpp
-  src/trial.cpp
   src/trial_runner.cpp
   src/gateway_config.cpp
 )
 add_library(undertow::gateway_core ALIAS undertow_gateway_core)
 target_include_directories(undertow_gateway_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(undertow_gateway_core
-  PUBLIC Eigen3::Eigen undertow::plant
+  PUBLIC Eigen3::Eigen undertow::trial
   PRIVATE undertow::config)
 undertow_project_options(undertow_gateway_core)
+
+add_library(undertow_mujoco_backend
+  src/mujoco_backend.cpp
+)
+add_library(undertow::mujoco_backend ALIAS undertow_mujoco_backend)
+target_link_libraries(undertow_mujoco_backend
+  PUBLIC undertow::gateway_core undertow::plant
+  PRIVATE undertow::config)
+undertow_project_options(undertow_mujoco_backend)
+
+add_library(undertow_mujoco_autoregister OBJECT src/mujoco_autoregister.cpp)
+add_library(undertow::mujoco_autoregister ALIAS undertow_mujoco_autoregister)
+target_link_libraries(undertow_mujoco_autoregister PUBLIC undertow::mujoco_backend)
+undertow_project_options(undertow_mujoco_autoregister)

@@ -1,53 +1,6 @@
-# The paper's experiment through the BPL protocol (start bpl-emulator --config config/bpl/emulator.yaml first)
-# Otherwise as paper.yaml: path (16), four basic motions, 15 ILC
-# trials each, the minimum-time motion under +/-1.0 A, executed FF+FB and FB-only.
-# Units are in the key names. Loaded by undertow::campaign::CampaignSettings.
+# The paper's experiment (paper.yaml) through the BPL protocol: start
+# bpl-emulator --config config/bpl/emulator.yaml first (or point
+# gateway_bpl.yaml at a real Reach arm). Its only difference from paper.yaml:
+extends: paper.yaml
 campaign:
   gateway_config: ../gateway/gateway_bpl.yaml   # the gateway core on the BPL backend (a Reach arm, or bpl-emulator)
-
-  arm:                       # kinematics for IK and the error (18), read from the arm's own model
-    model: ../arm/paper_arm.xml   # MJCF or URDF; lengths and base from its bodies (Table I)
-    elbow_up: true           # closed-form IK branch (arm_kinematics.hpp)
-
-  path:
-    kind: paper              # paper: (16) | polyline: waypoints with a smooth rest-to-rest timing
-    duration_s: 1.8          # T1
-
-  base_dt_s: 0.0025          # base grid step (the paper's dt): 721 samples
-
-  motions:                   # basic motions r_i(t) (docs/maths.md section 1)
-    - {id: r1, scale: uniform, k: 1.0}          # 1.8 s
-    - {id: r2, scale: uniform, k: 3.0}          # 5.4 s
-    - {id: r3, scale: uniform, k: 1.5}          # 2.7 s
-    - {id: r4, scale: polynomial, coeffs: [0.0, 1.0, 0.2]}   # r = 0 + t + t^2/5, 2.448 s
-
-  trial:                     # what the gateway applies in every trial
-    period_s: 0.001          # control period
-    kp: [15.0, 15.0, 15.0]   # local PD feedback [A/rad] (joint 2: ~4 Hz closed loop, damping ~0.6)
-    kd: [0.75, 0.75, 0.75]      # [A/(rad/s)]
-    current_limit_A: [1.2, 1.2, 1.2]   # drive limit; the plan's pattern stays inside planner.current_limit_A
-    q_min: [-2.5, -1.5, -2.8]          # [rad] leaving them aborts into a safe hold
-    q_max: [2.5, 1.5, 2.8]
-    qd_max: [6.0, 6.0, 6.0]            # [rad/s]
-    saturation: clamp                  # clamp (and count) | abort
-
-  learning:
-    iterations: 15
-    tolerance_mm: 0          # 0: always run all iterations
-    max_retries: 2
-    average_last: 5          # learned pattern = mean of the last 5 taught feedforwards (lowers noise)
-    dwell_s: 0.3             # rest at the start/end poses inside each trial (ILC edge effects land there)
-    ilc:                     # u_{k+1} = Q[u_k + phi e_k(s+shift) + gamma de_k(s+shift)]
-      phi: [7.5, 7.5, 7.5]   # [A/rad] (half the feedback gains: robust with the Q filter)
-      gamma: [0.375, 0.375, 0.375] # [A s/rad]
-      shift_samples: 3          # forward shift: covers the 1-period command delay and the loop lag
-      q_cutoff_hz: 10
-      q_order: 2
-
-  planner:
-    current_limit_A: [1.0, 1.0, 1.0]   # the paper's (19): upper limit, > 0 [A]
-    # current_min_A: [-1.0, -1.0, -1.0]  # lower limit [A], default -current_limit_A (asymmetric allowed)
-    # x_start: [0.0, 1.0e9]             # bounds on x = 1/lambda^2 at the first / last sample (planner.hpp)
-    solver: reachability               # reachability (default) | grid (the paper's search)
-    joint_velocity_max: [5.0, 5.0, 5.0]  # [rad/s] below the trial abort limit qd_max
-    max_condition: 1.0e6

@@ -5,7 +5,14 @@ if(TARGET undertow::gateway_core)
   undertow_project_options(undertow_gateway_adapter)
   add_executable(undertow_gateway_service main.cpp)
   set_target_properties(undertow_gateway_service PROPERTIES OUTPUT_NAME undertow_gateway)
-  # backend: bpl in the gateway YAML selects the Reach BPL backend (common/bpl)
-  target_link_libraries(undertow_gateway_service PRIVATE undertow_gateway_adapter undertow::bpl_autoregister)
+  # backend: mujoco (the simulated arm) or bpl (a Reach arm, common/bpl) in the gateway YAML
+  target_link_libraries(undertow_gateway_service PRIVATE undertow_gateway_adapter
+    undertow::mujoco_autoregister undertow::bpl_autoregister)
   undertow_project_options(undertow_gateway_service)
+  # The vehicle's gateway for a real arm: the BPL backend only, no MuJoCo
+  # (tests/structure checks it with ldd).
+  add_executable(undertow_gateway_bpl_service main.cpp)
+  set_target_properties(undertow_gateway_bpl_service PROPERTIES OUTPUT_NAME undertow_gateway_bpl)
+  target_link_libraries(undertow_gateway_bpl_service PRIVATE undertow_gateway_adapter undertow::bpl_autoregister)
+  undertow_project_options(undertow_gateway_bpl_service)
 endif()

@@ -79,6 +79,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "undertow/config/environment.hpp"
 #include "undertow/config/node.hpp"
 #include "undertow/dds_runtime/log.hpp"
 
@@ -179,7 +180,7 @@ int main(int argc, char** argv) {
     root.rejectUnknownKeys({"deployment", "domain_id", "wait_for", "stop_timeout_s", "services", "restart", "env",
                             "state_dir", "participant_file", "participant_profile", "security_dir"});
     if (const std::string d = root.get<std::string>("security_dir", ""); !d.empty()) {
-      const char* env = std::getenv("UNDERTOW_DDS_SECURITY_DIR");
+      const char* env = undertow::config::envValue("UNDERTOW_DDS_SECURITY_DIR");
       if (env == nullptr || *env == '\0') profile_env["UNDERTOW_DDS_SECURITY_DIR"] = root.resolvePath(d);
     }
     if (domain < 0) domain = root.get<int>("domain_id", 0);

@@ -41,6 +41,7 @@
 #include <cmath>
 #include <memory>
 
+#include "undertow/config/environment.hpp"
 #include "undertow/campaign/journal.hpp"
 #include "undertow/dds_runtime/campaign_conversions.hpp"
 #include "undertow/dds_runtime/conversions.hpp"
@@ -69,7 +70,7 @@ int serve(ud::ServiceContext& ctx) {
   if (trial_timeout_ms <= 0) svc.fail("trial_timeout_ms", "an integer > 0 [ms]");
   exec_options.result_timeout = std::chrono::milliseconds(trial_timeout_ms);
   const std::string state_dir =
-      up::serviceStateDirectory(svc.get<std::string>("state_dir", ""), std::getenv("UNDERTOW_STATE_DIR"), ctx.info.name);
+      up::serviceStateDirectory(svc.get<std::string>("state_dir", ""), undertow::config::envValue("UNDERTOW_STATE_DIR"), ctx.info.name);
   const undertow::JointPath base = campaign::makeBasePath(settings);
   const undertow::YawPitchPitchArm arm(settings.arm);
   const std::uint64_t fingerprint = campaign::campaignFingerprint(settings);

@@ -52,6 +52,7 @@
 #include <memory>
 #include <sstream>
 
+#include "undertow/config/environment.hpp"
 #include "undertow/campaign/journal.hpp"
 #include "undertow/campaign/report.hpp"
 #include "undertow/persistence/state_dir.hpp"
@@ -64,8 +65,7 @@
 #include "undertow/service_metrics/campaign_metrics.hpp"
 #include "undertow/service_metrics/service_metrics.hpp"
 #include "undertow/math/resampling.hpp"
-#include "undertow/plant/ground_truth.hpp"
-#include "undertow/plant/underwater_arm_plant.hpp"
+#include "undertow/campaign/model_truth.hpp"
 
 namespace ud = undertow::dds;
 namespace idl = undertow::idl;
@@ -95,10 +95,10 @@ Options readOptions(const undertow::config::Node& svc) {
   o.startup_timeout_s = svc.getPositive("startup_timeout_s");
   o.campaign_timeout_s = svc.getPositive("campaign_timeout_s");
   o.out_dir = svc.get<std::string>("out_dir", "out");
-  if (const char* env = std::getenv("UNDERTOW_OUT_DIR"); env != nullptr && *env != '\0') o.out_dir = env;
+  if (const char* env = undertow::config::envValue("UNDERTOW_OUT_DIR"); env != nullptr && *env != '\0') o.out_dir = env;
   o.truth = svc.get<bool>("truth", true);
   o.state_dir = undertow::persistence::serviceStateDirectory(svc.get<std::string>("state_dir", ""),
-                                                             std::getenv("UNDERTOW_STATE_DIR"), "supervisor");
+                                                             undertow::config::envValue("UNDERTOW_STATE_DIR"), "supervisor");
   if (svc.has("start_resend_s")) o.start_resend_s = svc.getPositive("start_resend_s");
   return o;
 }
@@ -136,7 +136,7 @@ class Supervisor {
   int run() {
     const int rc = campaign();
     double linger_s = 0;
-    if (const char* env = std::getenv("UNDERTOW_LINGER_S"); env != nullptr && *env != '\0') {
+    if (const char* env = undertow::config::envValue("UNDERTOW_LINGER_S"); env != nullptr && *env != '\0') {
       char* end = nullptr;
       linger_s = std::strtod(env, &end);
       if (end == env || *end != '\0' || !(linger_s >= 0)) {
@@ -177,7 +177,7 @@ class Supervisor {
       ctx_.log.info("state directory", {{"dir", options_.state_dir}, {"temp_files_removed", journal_->removedTempFiles()},
                                         {"damaged_files", journal_->damagedAtStartup().size()}});
       std::string why;
-      const char* restarts = std::getenv("UNDERTOW_RESTART_COUNT");
+      const char* restarts = undertow::config::envValue("UNDERTOW_RESTART_COUNT");
       const bool restarted = restarts != nullptr && std::atoi(restarts) > 0;
       auto record = journal_->campaign(fingerprint, &why);
       if (record && record->stage == "done") {
@@ -322,14 +322,12 @@ class Supervisor {
     campaign::ReportContext context;
     if (options_.truth && !settings_.gateway_config.empty()) {
       try {
-        const auto gw = undertow::config::Node::loadFile(settings_.gateway_config).child("gateway");
-        const auto mj = gw.child("mujoco");
-        const auto plant = undertow::plant::UnderwaterArmPlant::fromConfig(mj.resolvePath(mj.get<std::string>("plant_config")));
-        report.truth_signature = undertow::plant::groundTruthSignature(plant, report.base.grid, report.base.q,
-                                                                       report.base.qd, report.base.qdd);
+        auto truth = campaign::computeModelTruth(campaign::modelTruthHelperPath(),
+                                                 campaign::plantConfigOfGateway(settings_.gateway_config), report.base);
+        report.truth_signature = std::move(truth.signature);
         report.truth_plan = campaign::planWith(settings_, *report.truth_signature, report.base);
-        context.model_file = plant.parameters().mjcf_path;
-        context.current_to_torque = plant.currentToTorque();
+        context.model_file = truth.model_file;
+        context.current_to_torque = truth.current_to_torque;
       } catch (const std::exception& e) {
         ctx_.log.warn("no model-based truth", {{"error", e.what()}});
       }

@@ -26,6 +26,7 @@
 #include <map>
 #include <memory>
 
+#include "undertow/config/environment.hpp"
 #include "undertow/campaign/journal.hpp"
 #include "undertow/persistence/state_dir.hpp"
 #include "undertow/dds_runtime/campaign_conversions.hpp"
@@ -46,7 +47,7 @@ int serve(ud::ServiceContext& ctx) {
   svc.rejectUnknownKeys({"campaign_config", "path_id", "state_dir"});
   const auto settings = ud::loadCampaignSettings(svc);
   const std::string state_dir = undertow::persistence::serviceStateDirectory(
-      svc.get<std::string>("state_dir", ""), std::getenv("UNDERTOW_STATE_DIR"), ctx.info.name);
+      svc.get<std::string>("state_dir", ""), undertow::config::envValue("UNDERTOW_STATE_DIR"), ctx.info.name);
   const std::uint64_t fingerprint = undertow::campaign::campaignFingerprint(settings);
   std::unique_ptr<undertow::campaign::CampaignJournal> journal;
   if (!state_dir.empty()) {

@@ -8,6 +8,7 @@
 #include <string>
 #include <utility>
 
+#include "undertow/campaign/in_process_executor.hpp"
 #include "undertow/campaign/campaign.hpp"
 
 namespace {

@@ -2,7 +2,6 @@
 undertow_add_gtest(bpl_codec_test SOURCES codec_test.cpp
   LIBS undertow::bpl
   LABELS unit TIMEOUT 60)
-target_compile_definitions(bpl_codec_test PRIVATE UNDERTOW_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
 
 # --- transports: serial over a pty pair, UDP on loopback
 undertow_add_gtest(bpl_transport_test SOURCES transport_test.cpp
@@ -11,11 +10,10 @@ undertow_add_gtest(bpl_transport_test SOURCES transport_test.cpp
 
 # --- BPL backend against the emulator process (loopback UDP, pty)
 undertow_add_gtest(bpl_backend_test SOURCES backend_test.cpp
-  LIBS undertow::bpl_backend undertow::gateway_core undertow::config
+  LIBS undertow::bpl_backend undertow::mujoco_backend undertow::config
   LABELS integration TIMEOUT 120)
 add_dependencies(bpl_backend_test bpl-emulator)
-target_compile_definitions(bpl_backend_test PRIVATE
-  BPL_EMULATOR_PATH="$<TARGET_FILE:bpl-emulator>" UNDERTOW_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(bpl_backend_test PRIVATE BPL_EMULATOR_PATH="$<TARGET_FILE:bpl-emulator>")
 
 # --- hostile and broken input on the BPL path (scripted arm, emulator process)
 undertow_add_gtest(bpl_hostile_test SOURCES hostile_test.cpp
@@ -32,11 +30,10 @@ undertow_add_gtest(bpl_autoregister_test SOURCES autoregister_test.cpp
 
 # --- the whole campaign through BPL (emulator on 127.0.0.1:6789) vs the direct MuJoCo backend
 undertow_add_gtest(bpl_campaign_test SOURCES campaign_bpl_test.cpp
-  LIBS undertow::bpl_backend undertow::campaign undertow::config
+  LIBS undertow::bpl_backend undertow::in_process_executor undertow::mujoco_autoregister undertow::config
   LABELS integration slow TIMEOUT 600)
 add_dependencies(bpl_campaign_test bpl-emulator)
-target_compile_definitions(bpl_campaign_test PRIVATE
-  BPL_EMULATOR_PATH="$<TARGET_FILE:bpl-emulator>" UNDERTOW_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(bpl_campaign_test PRIVATE BPL_EMULATOR_PATH="$<TARGET_FILE:bpl-emulator>")
 
 # --- libFuzzer target for the decoder (clang only). Built when the compiler is
 # clang, or with -DUNDERTOW_BPL_FUZZ=ON (then clang++ builds it beside the main
@@ -68,5 +65,5 @@ if(_bpl_fuzz_exe)
     COMMAND sh -c "exec \"$0\" -runs=0 -rss_limit_mb=1024 \"$1\""
             ${_bpl_fuzz_exe} ${CMAKE_CURRENT_SOURCE_DIR}/corpus
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-  set_tests_properties(bpl_decoder_fuzz PROPERTIES TIMEOUT 60 LABELS "unit;fuzz")
+  set_tests_properties(bpl_decoder_fuzz PROPERTIES TIMEOUT 60 LABELS fuzz)
 endif()

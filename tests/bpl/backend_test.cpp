@@ -49,6 +49,23 @@ BplBackendOptions optionsFor(const EmulatorProcess& e, SyncMode sync, StateSourc
   return o;
 }
 
+Eigen::VectorXd pose(double q1, double q2, double q3) {
+  Eigen::VectorXd q(3);
+  q << q1, q2, q3;
+  return q;
+}
+
+// The set-up the backend tests share: configure `bpl` with `o`, activate it,
+// start a trial at `q0` with a 1 ms period, size `m` for the 3 joints.
+// Call it as ASSERT_NO_FATAL_FAILURE(startArm(...)).
+void startArm(BplBackend& bpl, const BplBackendOptions& o, gateway::JointMeasurement& m,
+              const Eigen::VectorXd& q0 = pose(0.0, 0.6, -1.5)) {
+  ASSERT_TRUE(bpl.configure(o)) << bpl.lastError();
+  ASSERT_TRUE(bpl.activate()) << bpl.lastError();
+  ASSERT_TRUE(bpl.startTrial(q0, 0.001)) << bpl.lastError();
+  m.resize(3);
+}
+
 Eigen::VectorXd demandAt(int k) {
   Eigen::VectorXd u(3);
   u << 0.05 * std::sin(0.01 * k), 0.4 + 0.001 * k, -0.1;
@@ -70,8 +87,7 @@ TEST(BplBackend, LockstepRunMatchesTheDirectMujocoBackendAndPutsTheProtocolOnThe
   ASSERT_TRUE(direct.configure(gw.child("mujoco"))) << direct.lastError();
   ASSERT_TRUE(direct.activate());
 
-  Eigen::VectorXd q0(3);
-  q0 << 0.2, 0.55, -1.6;
+  const Eigen::VectorXd q0 = pose(0.2, 0.55, -1.6);
   ASSERT_TRUE(bpl.startTrial(q0, 0.001)) << bpl.lastError();
   ASSERT_TRUE(direct.startTrial(q0, 0.001));
   gateway::JointMeasurement mb, md;
@@ -130,13 +146,8 @@ TEST(BplBackend, StateArrivesAtTheHeartbeatRateInRealTime) {
   EmulatorProcess emulator({"--config", emulatorConfig(), "--port", "0", "--timing", "realtime"});
   BplBackend bpl;
   // A generous timeout: this test is about the rate, not silence (2 shared cores).
-  ASSERT_TRUE(bpl.configure(optionsFor(emulator, SyncMode::Latest, StateSource::Heartbeat, 0.5))) << bpl.lastError();
-  ASSERT_TRUE(bpl.activate()) << bpl.lastError();
-  Eigen::VectorXd q0(3);
-  q0 << 0.0, 0.6, -1.5;
-  ASSERT_TRUE(bpl.startTrial(q0, 0.001)) << bpl.lastError();
   gateway::JointMeasurement m;
-  m.resize(3);
+  ASSERT_NO_FATAL_FAILURE(startArm(bpl, optionsFor(emulator, SyncMode::Latest, StateSource::Heartbeat, 0.5), m));
   const std::uint64_t before = bpl.statesReceived();
   const auto t0 = Clock::now();
   auto next = t0;
@@ -158,13 +169,8 @@ TEST(BplBackend, StateArrivesAtTheHeartbeatRateInRealTime) {
 TEST(BplBackend, RequestModeGivesOneStatePerDemand) {
   EmulatorProcess emulator({"--config", emulatorConfig(), "--port", "0", "--timing", "lockstep"});
   BplBackend bpl;
-  ASSERT_TRUE(bpl.configure(optionsFor(emulator, SyncMode::Lockstep, StateSource::Request, 0.5))) << bpl.lastError();
-  ASSERT_TRUE(bpl.activate()) << bpl.lastError();
-  Eigen::VectorXd q0(3);
-  q0 << 0.0, 0.6, -1.5;
-  ASSERT_TRUE(bpl.startTrial(q0, 0.001)) << bpl.lastError();
   gateway::JointMeasurement m;
-  m.resize(3);
+  ASSERT_NO_FATAL_FAILURE(startArm(bpl, optionsFor(emulator, SyncMode::Lockstep, StateSource::Request, 0.5), m));
   const std::uint64_t before = bpl.statesReceived();
   for (int k = 0; k < 100; ++k) {
     ASSERT_TRUE(bpl.read(m)) << bpl.lastError();
@@ -181,13 +187,8 @@ TEST(BplBackend, SilentArmIsAnErrorWithinTheTimeoutAndGetsTheSafeStop) {
                             "--silent-after-demands", "200", "--record", record});
   const double timeout_s = 0.1;
   BplBackend bpl;
-  ASSERT_TRUE(bpl.configure(optionsFor(emulator, SyncMode::Latest, StateSource::Heartbeat, timeout_s)));
-  ASSERT_TRUE(bpl.activate()) << bpl.lastError();
-  Eigen::VectorXd q0(3);
-  q0 << 0.0, 0.6, -1.5;
-  ASSERT_TRUE(bpl.startTrial(q0, 0.001)) << bpl.lastError();
   gateway::JointMeasurement m;
-  m.resize(3);
+  ASSERT_NO_FATAL_FAILURE(startArm(bpl, optionsFor(emulator, SyncMode::Latest, StateSource::Heartbeat, timeout_s), m));
   std::uint64_t seen = bpl.statesReceived();
   auto last_state = Clock::now();
   const auto t0 = Clock::now();
@@ -236,13 +237,8 @@ TEST(BplBackend, LockstepReadFailsAfterTheTimeoutWhenTheArmStopsAnswering) {
       {"--config", emulatorConfig(), "--port", "0", "--timing", "lockstep", "--silent-after-demands", "10"});
   const double timeout_s = 0.1;
   BplBackend bpl;
-  ASSERT_TRUE(bpl.configure(optionsFor(emulator, SyncMode::Lockstep, StateSource::Heartbeat, timeout_s)));
-  ASSERT_TRUE(bpl.activate()) << bpl.lastError();
-  Eigen::VectorXd q0(3);
-  q0 << 0.0, 0.6, -1.5;
-  ASSERT_TRUE(bpl.startTrial(q0, 0.001)) << bpl.lastError();
   gateway::JointMeasurement m;
-  m.resize(3);
+  ASSERT_NO_FATAL_FAILURE(startArm(bpl, optionsFor(emulator, SyncMode::Lockstep, StateSource::Heartbeat, timeout_s), m));
   int k = 0;
   auto t = Clock::now();
   for (; k < 20; ++k) {
@@ -266,13 +262,8 @@ TEST(BplBackend, DemandWatchdogPutsTheArmOnPositionHoldWhenDemandsStop) {
   BplBackendOptions o = optionsFor(emulator, SyncMode::Lockstep, StateSource::Heartbeat, 0.5);
   o.demand_timeout_s = 0.05;
   BplBackend bpl;
-  ASSERT_TRUE(bpl.configure(o));
-  ASSERT_TRUE(bpl.activate()) << bpl.lastError();
-  Eigen::VectorXd q0(3);
-  q0 << 0.0, 0.6, -1.5;
-  ASSERT_TRUE(bpl.startTrial(q0, 0.001)) << bpl.lastError();
   gateway::JointMeasurement m;
-  m.resize(3);
+  ASSERT_NO_FATAL_FAILURE(startArm(bpl, o, m));
   for (int k = 0; k < 50; ++k) {
     ASSERT_TRUE(bpl.read(m));
     ASSERT_TRUE(bpl.write(demandAt(k)));
@@ -307,6 +298,7 @@ TEST(BplBackend, DemandWatchdogPutsTheArmOnPositionHoldWhenDemandsStop) {
 TEST(BplBackend, RealTimeTrialRunsAtOneKilohertzAgainstTheRealTimeEmulator) {
   EmulatorProcess emulator({"--config", emulatorConfig(), "--port", "0", "--timing", "realtime"});
   const gateway::GatewayConfig gw = gateway::GatewayConfig::loadFile(sourceDir() + "/config/gateway/gateway_bpl.yaml");
+  const gateway::GatewayConfig td = gateway::GatewayConfig::loadFile(sourceDir() + "/tests/support/trial_defaults.yaml");
   gateway::GatewayConfig cfg = gw;
   cfg.clock = gateway::ClockMode::RealTime;
   auto bpl = std::make_unique<BplBackend>();
@@ -315,11 +307,10 @@ TEST(BplBackend, RealTimeTrialRunsAtOneKilohertzAgainstTheRealTimeEmulator) {
   ASSERT_TRUE(bpl->activate()) << bpl->lastError();
   gateway::TrialRunner runner(*bpl, cfg);
   const int samples = 1000;  // 1 s at 1 kHz: hold the start pose under PD
-  Eigen::VectorXd q0(3);
-  q0 << 0.0, 0.6, -1.5;
+  const Eigen::VectorXd q0 = pose(0.0, 0.6, -1.5);
   const Eigen::MatrixXd q_ref = q0.replicate(1, samples);
   const Eigen::MatrixXd zeros = Eigen::MatrixXd::Zero(3, samples);
-  gateway::TrialRequest req = gateway::makeTrialRequest(gw.trial_defaults, q_ref, zeros, zeros);
+  gateway::TrialRequest req = gateway::makeTrialRequest(td.trial_defaults, q_ref, zeros, zeros);
   const std::uint64_t before = bpl->statesReceived();
   const gateway::TrialResult r = runner.run(req);
   ASSERT_EQ(r.status, gateway::TrialStatus::Completed) << r.reason;
@@ -334,13 +325,8 @@ TEST(BplBackend, RealTimeTrialRunsAtOneKilohertzAgainstTheRealTimeEmulator) {
 TEST(BplBackend, TransportDelayOfTheEmulatorShowsInTheRoundTrip) {
   EmulatorProcess emulator({"--config", emulatorConfig(), "--port", "0", "--timing", "realtime", "--delay-ms", "5"});
   BplBackend bpl;
-  ASSERT_TRUE(bpl.configure(optionsFor(emulator, SyncMode::Latest, StateSource::Request, 0.2))) << bpl.lastError();
-  ASSERT_TRUE(bpl.activate()) << bpl.lastError();
-  Eigen::VectorXd q0(3);
-  q0 << 0.0, 0.6, -1.5;
-  ASSERT_TRUE(bpl.startTrial(q0, 0.001)) << bpl.lastError();
   gateway::JointMeasurement m;
-  m.resize(3);
+  ASSERT_NO_FATAL_FAILURE(startArm(bpl, optionsFor(emulator, SyncMode::Latest, StateSource::Request, 0.2), m));
   std::this_thread::sleep_for(std::chrono::milliseconds(50));  // answers to the settle polls arrive
   std::vector<double> rt;
   for (int k = 0; k < 20; ++k) {
@@ -382,13 +368,8 @@ TEST(BplBackend, WorksOverSerialThroughAPseudoTerminal) {
   o.settle_time_s = 0.0;
   o.velocity_tolerance_rad_s = 0.05;
   BplBackend bpl;
-  ASSERT_TRUE(bpl.configure(o)) << bpl.lastError();
-  ASSERT_TRUE(bpl.activate()) << bpl.lastError();
-  Eigen::VectorXd q0(3);
-  q0 << 0.1, 0.6, -1.5;
-  ASSERT_TRUE(bpl.startTrial(q0, 0.001)) << bpl.lastError();
   gateway::JointMeasurement m;
-  m.resize(3);
+  ASSERT_NO_FATAL_FAILURE(startArm(bpl, o, m, pose(0.1, 0.6, -1.5)));
   for (int k = 0; k < 50; ++k) {
     ASSERT_TRUE(bpl.read(m)) << k << ": " << bpl.lastError();
     if (k == 0) {

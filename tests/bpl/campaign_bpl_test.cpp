@@ -9,6 +9,7 @@
 #include <cstdio>
 
 #include "emulator_process.hpp"
+#include "undertow/campaign/in_process_executor.hpp"
 #include "undertow/bpl/bpl_backend.hpp"
 #include "undertow/campaign/campaign.hpp"
 

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "undertow/bpl/codec.hpp"
+#include "../support/test_support.hpp"
 
 namespace {
 
@@ -282,10 +283,7 @@ TEST(Decoder, AFragmentIsDroppedAtItsDatagramBoundaryNotWithTheNextPacket) {
   EXPECT_EQ(d.errors(), 1u);
 }
 
-std::string sourceDir() {
-  const char* d = std::getenv("UNDERTOW_SOURCE_DIR");
-  return d ? d : UNDERTOW_SOURCE_DIR_DEFAULT;
-}
+using undertow::test::sourceDir;
 
 Bytes readFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

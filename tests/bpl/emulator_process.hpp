@@ -16,13 +16,11 @@
 #include <string>
 #include <thread>
 #include <vector>
+#include "../support/test_support.hpp"
 
 namespace undertow::bpl::test {
 
-inline std::string sourceDir() {
-  const char* d = std::getenv("UNDERTOW_SOURCE_DIR");
-  return d ? d : UNDERTOW_SOURCE_DIR_DEFAULT;
-}
+using undertow::test::sourceDir;
 
 /// One received packet as the emulator's --record file lists it.
 struct Recorded {

@@ -1,9 +1,9 @@
 undertow_add_gtest(campaign_test SOURCES campaign_test.cpp
-  LIBS undertow::campaign undertow::plant undertow::config
+  LIBS undertow::campaign undertow::in_process_executor undertow::mujoco_autoregister undertow::plant undertow::config
   LABELS integration TIMEOUT 600)
 
 # Checkpoint/restore of the learner and the campaign journal (MuJoCo trials
 # recorded once, then replayed by request digest).
 undertow_add_gtest(resume_test SOURCES resume_test.cpp
-  LIBS undertow::campaign undertow::config
+  LIBS undertow::campaign undertow::in_process_executor undertow::mujoco_autoregister undertow::config
   LABELS integration resume TIMEOUT 300)

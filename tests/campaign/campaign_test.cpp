@@ -8,19 +8,18 @@
 #include <cstdlib>
 #include <string>
 
+#include "undertow/campaign/in_process_executor.hpp"
 #include "undertow/campaign/campaign.hpp"
 #include "undertow/config/node.hpp"
 #include "undertow/plant/ground_truth.hpp"
 #include "undertow/plant/underwater_arm_plant.hpp"
+#include "../support/test_support.hpp"
 
 namespace {
 
 using namespace undertow;
 
-std::string sourceDir() {
-  const char* d = std::getenv("UNDERTOW_SOURCE_DIR");
-  return d ? d : ".";
-}
+using undertow::test::sourceDir;
 
 struct Fixture {
   campaign::CampaignSettings settings =

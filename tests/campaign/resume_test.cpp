@@ -22,6 +22,7 @@
 #include <string>
 
 #include "../support/test_support.hpp"
+#include "undertow/campaign/in_process_executor.hpp"
 #include "undertow/campaign/campaign.hpp"
 #include "undertow/campaign/journal.hpp"
 #include "undertow/persistence/digest.hpp"
@@ -31,10 +32,7 @@ namespace {
 using namespace undertow;
 namespace up = undertow::persistence;
 
-std::string sourceDir() {
-  const char* d = std::getenv("UNDERTOW_SOURCE_DIR");
-  return d ? d : ".";
-}
+using undertow::test::sourceDir;
 
 using undertow::test::sameBits;
 

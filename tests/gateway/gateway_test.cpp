@@ -54,10 +54,7 @@ void* realloc(void* p, std::size_t size) {
 namespace undertow::gateway {
 namespace {
 
-std::string sourceDir() {
-  const char* src = std::getenv("UNDERTOW_SOURCE_DIR");
-  return src ? src : ".";
-}
+using undertow::test::sourceDir;
 
 MujocoBackendOptions options(std::uint64_t seed = 1) {
   MujocoBackendOptions o;
@@ -197,10 +194,12 @@ TEST(Factory, CreatesBackendsByConfigName) {
   EXPECT_EQ(mj->options().command_delay_periods, 1);
   EXPECT_THROW(GatewayConfig::fromConfig(config::Node::loadString("clock: warp\n", "g.yaml")), config::ConfigError);
   // Trial defaults: the base motion with its ground-truth feedforward is a valid request.
-  ASSERT_TRUE(cfg.has_trial_defaults);
-  EXPECT_EQ(cfg.trial_defaults.joints(), 3);
+  EXPECT_FALSE(cfg.has_trial_defaults);  // test-only values are not in the production file
+  const GatewayConfig td = GatewayConfig::loadFile(undertow::test::sourcePath("tests/support/trial_defaults.yaml"));
+  ASSERT_TRUE(td.has_trial_defaults);
+  EXPECT_EQ(td.trial_defaults.joints(), 3);
   const TrialRequest base = baseMotionRequest(mj->plant());
-  EXPECT_EQ(validateTrialRequest(makeTrialRequest(cfg.trial_defaults, base.q_ref, base.qd_ref, base.u_ff), 3), "");
+  EXPECT_EQ(validateTrialRequest(makeTrialRequest(td.trial_defaults, base.q_ref, base.qd_ref, base.u_ff), 3), "");
   try {
     GatewayConfig::fromConfig(config::Node::loadString(
         "trial_defaults: {period_s: 0.001, kp_A_per_rad: [1, 1], kd_A_s_per_rad: [1], u_min_A: [-1, -1], "

@@ -24,6 +24,7 @@
 #include "dashboard_queries.hpp"
 #include "http_get.hpp"
 #include "undertow/metrics/catalog.hpp"
+#include "../support/test_support.hpp"
 
 namespace undertow::metrics::testing {
 
@@ -32,10 +33,7 @@ using Clock = std::chrono::steady_clock;
 namespace mt = undertow::metrics::testing;
 
 
-inline std::string sourceDir() {
-  const char* dir = std::getenv("UNDERTOW_SOURCE_DIR");
-  return dir != nullptr ? dir : UNDERTOW_TEST_SOURCE_DIR;
-}
+using undertow::test::sourceDir;
 
 /// A child process started with fork/exec, stdout+stderr to a log file;
 /// stopped (SIGTERM, SIGKILL after 5 s) by its PID when this goes away.

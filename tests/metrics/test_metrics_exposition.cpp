@@ -159,13 +159,9 @@ TEST(MetricsExposition, ConfigFromYaml) {
 // --- deploy/ files (no server needed) ---------------------------------------
 
 #include "dashboard_queries.hpp"
+#include "../support/test_support.hpp"
 
-namespace {
-std::string sourceDir() {
-  const char* dir = std::getenv("UNDERTOW_SOURCE_DIR");
-  return dir != nullptr ? dir : UNDERTOW_TEST_SOURCE_DIR;
-}
-}  // namespace
+using undertow::test::sourceDir;
 
 TEST(MetricsDeployFiles, PrometheusConfigIsValid) {
   for (const char* file : {"local.yml", "split.yml"}) {

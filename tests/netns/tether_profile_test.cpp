@@ -19,6 +19,7 @@
 #include <fastrtps/attributes/SubscriberAttributes.h>
 #include <fastrtps/utils/IPLocator.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
+#include "../support/test_support.hpp"
 
 namespace fdds = eprosima::fastdds::dds;
 using eprosima::fastrtps::rtps::IPLocator;
@@ -29,8 +30,7 @@ using eprosima::fastrtps::xmlparser::XMLProfileManager;
 namespace {
 
 std::string profilesPath() {
-  const char* source = std::getenv("UNDERTOW_SOURCE_DIR");
-  return std::string(source ? source : ".") + "/deploy/netns/tether_profiles.xml";
+  return undertow::test::sourcePath("deploy/netns/tether_profiles.xml");
 }
 
 std::set<std::string> addresses(const LocatorList_t& list) {

@@ -17,13 +17,13 @@
 #include "undertow/config/node.hpp"
 #include "undertow/plant/ground_truth.hpp"
 #include "undertow/plant/underwater_arm_plant.hpp"
+#include "../support/test_support.hpp"
 
 namespace undertow::plant {
 namespace {
 
 std::string configPath() {
-  const char* src = std::getenv("UNDERTOW_SOURCE_DIR");
-  return std::string(src ? src : ".") + "/config/arm/paper_arm.yaml";
+  return undertow::test::sourcePath("config/arm/paper_arm.yaml");
 }
 
 const UnderwaterArmPlant& paperPlant() {

@@ -8,13 +8,11 @@
 #include <set>
 #include <string>
 #include <vector>
+#include "../support/test_support.hpp"
 
 namespace undertow::dds::test {
 
-inline std::string sourceDir() {
-  const char* s = std::getenv("UNDERTOW_SOURCE_DIR");
-  return s ? s : UNDERTOW_TEST_SOURCE_DIR;
-}
+using undertow::test::sourceDir;
 inline std::string qosFile() { return sourceDir() + "/config/dds/undertow_qos.xml"; }
 
 /// fastrtps_* entries in /dev/shm.

@@ -1,5 +1,6 @@
 #pragma once
-// Small helpers shared by the core test suites (no DDS): a temporary
+// Small helpers shared by the test suites (target undertow_test_support,
+// linked by every undertow_add_gtest): the source tree's paths, a temporary
 // directory removed with everything in it, and bitwise matrix equality.
 
 #include <stdlib.h>
@@ -12,6 +13,12 @@
 #include <Eigen/Core>
 
 namespace undertow::test {
+
+/// The repository's root (compiled in: UNDERTOW_TEST_SOURCE_DIR), so a test
+/// finds config/, deploy/ and docs/ from any working directory.
+inline std::string sourceDir() { return UNDERTOW_TEST_SOURCE_DIR; }
+/// sourceDir() + "/" + relative, e.g. sourcePath("config/arm/paper_arm.yaml").
+inline std::string sourcePath(const std::string& relative) { return sourceDir() + "/" + relative; }
 
 /// mkdtemp("/tmp/<prefix>-XXXXXX"), removed (recursively) on destruction.
 class TempDir {

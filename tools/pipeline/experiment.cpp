@@ -4,6 +4,7 @@
 #include <optional>
 #include <sstream>
 
+#include "undertow/campaign/in_process_executor.hpp"
 #include "undertow/campaign/campaign.hpp"
 #include "undertow/campaign/report.hpp"
 #include "undertow/config/node.hpp"

@@ -61,13 +61,50 @@ ConfigError::ConfigError(std::string file, std::string key, std::string expected
       key_(std::move(key)),
       expected_(std::move(expected)) {}
 
-Node Node::loadFile(const std::string& path) {
+namespace {
+// `overlay` merged onto a copy of `base`: maps key by key (recursively), any
+// other value of the overlay replaces the base's.
+YAML::Node merged(const YAML::Node& base, const YAML::Node& overlay) {
+  if (!base.IsMap() || !overlay.IsMap()) return YAML::Clone(overlay);
+  YAML::Node out = YAML::Clone(base);
+  for (const auto& entry : overlay) {
+    const std::string key = entry.first.as<std::string>();
+    out[key] = out[key] ? merged(out[key], entry.second) : YAML::Clone(entry.second);
+  }
+  return out;
+}
+
+YAML::Node loadWithExtends(const std::string& path, int depth) {
   std::ifstream in(path);
   if (!in) throw ConfigError(path, "", "a readable YAML file (cannot open it)");
   std::stringstream buf;
   buf << in.rdbuf();
-  return loadString(buf.str(), path);
+  YAML::Node root;
+  try {
+    root = YAML::Load(buf.str());
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(path, "", "valid YAML (" + std::string(e.what()) + ")");
+  }
+  if (!root.IsMap()) throw ConfigError(path, "", "a YAML map at the top level, got " + describe(root));
+  const YAML::Node ext = root["extends"];
+  if (!ext) return root;
+  if (!ext.IsScalar() || ext.as<std::string>().empty()) {
+    throw ConfigError(path, "extends", "the name of a YAML file in the same directory, got " + describe(ext));
+  }
+  const std::string name = ext.as<std::string>();
+  if (name.find('/') != std::string::npos) {
+    throw ConfigError(path, "extends",
+                      "a file in the same directory (relative paths of both files must mean the same), got '" +
+                          name + "'");
+  }
+  if (depth >= 8) throw ConfigError(path, "extends", "at most 8 levels of extends (a cycle?), got more");
+  const std::string base_path = (std::filesystem::path(path).parent_path() / name).string();
+  root.remove("extends");
+  return merged(loadWithExtends(base_path, depth + 1), root);
 }
+}  // namespace
+
+Node Node::loadFile(const std::string& path) { return Node(nullptr, loadWithExtends(path, 0), path, ""); }
 
 Node Node::loadString(const std::string& text, const std::string& origin) {
   YAML::Node root;

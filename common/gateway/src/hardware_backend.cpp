@@ -6,7 +6,6 @@
 #include <stdexcept>
 
 #include "undertow/config/node.hpp"
-#include "undertow/gateway/mujoco_backend.hpp"
 
 namespace undertow::gateway {
 
@@ -140,8 +139,7 @@ std::mutex& factoryMutex() {
   return m;
 }
 std::map<std::string, BackendFactory>& factories() {
-  static std::map<std::string, BackendFactory> f{
-      {"mujoco", [] { return std::unique_ptr<HardwareBackend>(std::make_unique<MujocoBackend>()); }}};
+  static std::map<std::string, BackendFactory> f;
   return f;
 }
 }  // namespace

@@ -199,4 +199,8 @@ bool MujocoBackend::onWrite(const Eigen::VectorXd& current_A) {
   return true;
 }
 
+void registerMujocoBackend() {
+  registerBackendFactory("mujoco", [] { return std::unique_ptr<HardwareBackend>(std::make_unique<MujocoBackend>()); });
+}
+
 }  // namespace undertow::gateway

@@ -38,13 +38,7 @@ Fnv1a64& Fnv1a64::matrix(const Eigen::MatrixXd& m) {
   return *this;
 }
 
-std::uint64_t digest(const gateway::TrialRequest& r) {
-  Fnv1a64 h;
-  h.f64(r.period_s).matrix(r.q_ref).matrix(r.qd_ref).matrix(r.u_ff);
-  h.vector(r.kp).vector(r.kd).vector(r.u_min).vector(r.u_max).vector(r.q_min).vector(r.q_max).vector(r.qd_max);
-  h.u64(static_cast<std::uint64_t>(r.policy));
-  return h.value();
-}
+std::uint64_t digest(const gateway::TrialRequest& r) { return gateway::trialContentKey(r); }
 
 std::uint64_t digest(const Eigen::MatrixXd& m) { return Fnv1a64().matrix(m).value(); }
 

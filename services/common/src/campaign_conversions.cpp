@@ -1,3 +1,4 @@
+#include "undertow/config/environment.hpp"
 #include "undertow/dds_runtime/campaign_conversions.hpp"
 
 #include <cstdlib>
@@ -44,7 +45,7 @@ campaign::LearningOutcome toCore(const idl::LearnedPattern& p, const std::string
 
 campaign::CampaignSettings loadCampaignSettings(const config::Node& service_node) {
   std::string file = service_node.resolvePath(service_node.get<std::string>("campaign_config"));
-  if (const char* env = std::getenv("UNDERTOW_CAMPAIGN_CONFIG"); env != nullptr && *env != '\0') file = env;
+  if (const char* env = undertow::config::envValue("UNDERTOW_CAMPAIGN_CONFIG"); env != nullptr && *env != '\0') file = env;
   return campaign::CampaignSettings::loadFile(file);
 }
 

@@ -67,7 +67,7 @@ void readSecuritySettings(const config::Node& dds, DdsSettings::Security& sec) {
     file("governance", sec.files.governance);
     file("permissions", sec.files.permissions);
   }
-  if (const char* env = std::getenv("UNDERTOW_DDS_SECURITY"); env != nullptr && *env != '\0') {
+  if (const char* env = undertow::config::envValue("UNDERTOW_DDS_SECURITY"); env != nullptr && *env != '\0') {
     const std::string v = env;
     if (v == "on" || v == "1" || v == "true") {
       sec.enabled = true;
@@ -77,8 +77,8 @@ void readSecuritySettings(const config::Node& dds, DdsSettings::Security& sec) {
       throw config::ConfigError("environment", "UNDERTOW_DDS_SECURITY", "on or off, got '" + v + "'");
     }
   }
-  if (const char* env = std::getenv("UNDERTOW_DDS_SECURITY_DIR"); env != nullptr && *env != '\0') {
-    const char* sw = std::getenv("UNDERTOW_DDS_SECURITY");
+  if (const char* env = undertow::config::envValue("UNDERTOW_DDS_SECURITY_DIR"); env != nullptr && *env != '\0') {
+    const char* sw = undertow::config::envValue("UNDERTOW_DDS_SECURITY");
     if (sw == nullptr || *sw == '\0') sec.enabled = true;  // the dir switches it on unless explicitly off
     sec.dir = env;
     sec.files = SecurityOptions{};
@@ -110,8 +110,8 @@ DdsSettings readDdsSettings(const config::Node& root, const CommandLine& cli) {
   if (!s.participant_file.empty() && s.participant_profile.empty()) {
     dds.fail("participant_profile", "a profile name in participant_file '" + s.participant_file + "'");
   }
-  const char* env_file = std::getenv("UNDERTOW_DDS_PARTICIPANT_FILE");
-  const char* env_profile = std::getenv("UNDERTOW_DDS_PARTICIPANT_PROFILE");
+  const char* env_file = undertow::config::envValue("UNDERTOW_DDS_PARTICIPANT_FILE");
+  const char* env_profile = undertow::config::envValue("UNDERTOW_DDS_PARTICIPANT_PROFILE");
   if (env_file != nullptr && *env_file != '\0' && env_profile != nullptr && *env_profile != '\0') {
     s.participant_file = env_file;
     s.participant_profile = env_profile;

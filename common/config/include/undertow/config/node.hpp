@@ -41,6 +41,12 @@ class ConfigError : public std::runtime_error {
 class Node {
  public:
   /// Parses a YAML file. Throws ConfigError if it cannot be read or parsed.
+  /// A top-level `extends: base.yaml` (a file in the same directory, so that
+  /// relative paths mean the same in both) makes the file a variant: the
+  /// base is loaded (itself possibly extending another, at most 8 levels) and
+  /// this file's keys merged onto it, maps key by key, any other value
+  /// replacing the base's; `extends` itself is removed. Errors name the
+  /// extending file (whose content is the merged document) and the key.
   static Node loadFile(const std::string& path);
   /// Parses YAML text; `origin` stands for the file name in messages.
   static Node loadString(const std::string& text, const std::string& origin = "<string>");

@@ -8,7 +8,9 @@
 //     hold_time_s: 0.5         # safe hold after an abort
 //     realtime_priority: 0     # SCHED_FIFO priority of the loop in realtime mode (0 = normal scheduler)
 //     lock_memory: false       # mlockall(MCL_CURRENT | MCL_FUTURE) before a realtime trial
-//     trial_defaults: {...}    # optional: gains/limits for requests (TrialDefaults)
+//     trial_defaults: {...}    # optional: gains/limits for requests (TrialDefaults); only
+//                              # tests use them (tests/support/trial_defaults.yaml): a campaign
+//                              # sends its own `trial:` section
 //     mujoco: {...}            # the backend's own section (mujoco_backend.hpp)
 
 #include <string>

@@ -120,8 +120,11 @@ class HardwareBackend {
   std::string last_error_;
 };
 
-/// Factory of backends by config name. "mujoco" is built in; a real arm
-/// backend registers itself under its own name.
+/// Factory of backends by config name. None is built in: each backend
+/// registers itself under its own name, by linking its autoregister object
+/// library (undertow::mujoco_autoregister for "mujoco",
+/// undertow::bpl_autoregister for "bpl") or by calling its register function,
+/// so that only a gateway that links the MuJoCo backend links MuJoCo.
 using BackendFactory = std::function<std::unique_ptr<HardwareBackend>()>;
 /// Adds or replaces a factory. Thread-safe.
 void registerBackendFactory(const std::string& kind, BackendFactory factory);

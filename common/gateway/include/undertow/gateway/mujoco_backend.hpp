@@ -107,4 +107,8 @@ class MujocoBackend final : public HardwareBackend {
   Eigen::VectorXd applied_;
 };
 
+/// Registers kind "mujoco" with the gateway's backend factory (idempotent).
+/// Linking undertow::mujoco_autoregister does it at static initialisation.
+void registerMujocoBackend();
+
 }  // namespace undertow::gateway

@@ -49,9 +49,16 @@ struct TrialRequest {
 /// [u_min, u_max], reference outside [q_min, q_max] or |qd_ref| > qd_max.
 std::string validateTrialRequest(const TrialRequest& request, int joints);
 
-/// FNV-1a 64 over every number of the request (period, trajectories, gains,
-/// limits, policy): equal requests have equal keys. Identifies a trial's
-/// content for simulators' per-trial noise (HardwareBackend::setTrialKey).
+/// The content digest of a trial, the only one in the project: it seeds a
+/// simulator's per-trial noise (HardwareBackend::setTrialKey) and keys the
+/// campaign journal's persisted results (persistence::digest). FNV-1a-64
+/// (offset basis 0xcbf29ce484222325, prime 0x100000001b3) over, in this order:
+/// period_s (8 bytes), then q_ref, qd_ref, u_ff, kp, kd, u_min, u_max, q_min,
+/// q_max, qd_max each as int64 rows, int64 cols and the doubles in
+/// column-major order (vectors are n x 1), then the policy as a 4-byte int
+/// (Clamp 0, Abort 1); all in the host's (little-endian) byte order. Equal
+/// requests have equal keys; the layout is fixed: changing it changes every
+/// simulated result and every journal key.
 std::uint64_t trialContentKey(const TrialRequest& request);
 
 struct TrialResult {

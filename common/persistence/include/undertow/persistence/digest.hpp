@@ -40,8 +40,9 @@ class Fnv1a64 {
   std::uint64_t h_ = kOffsetBasis;
 };
 
-/// Digest of every field of a trial request (period, references, feedforward,
-/// gains, limits, saturation policy).
+/// Digest of every field of a trial request: gateway::trialContentKey, the
+/// same key that seeds a simulator's per-trial noise (one digest of a trial's
+/// content in the whole project; its byte layout is in trial.hpp).
 std::uint64_t digest(const gateway::TrialRequest& request);
 /// Digest of one matrix (dimensions and doubles as above).
 std::uint64_t digest(const Eigen::MatrixXd& m);

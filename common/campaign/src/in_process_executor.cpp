@@ -1,4 +1,4 @@
-#include "undertow/campaign/trial_executor.hpp"
+#include "undertow/campaign/in_process_executor.hpp"
 
 #include <stdexcept>
 

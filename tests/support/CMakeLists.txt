@@ -1,0 +1,6 @@
+# undertow_test_support: helpers every test links (test_support.hpp): the
+# source tree's paths compiled in (no environment lookups), temp dirs, bitwise
+# comparisons. Header-only.
+add_library(undertow_test_support INTERFACE)
+target_compile_definitions(undertow_test_support INTERFACE UNDERTOW_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(undertow_test_support INTERFACE Eigen3::Eigen)
