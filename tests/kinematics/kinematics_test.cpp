@@ -28,8 +28,7 @@ namespace undertow::kinematics {
 namespace {
 
 std::string armFile(const std::string& name) {
-  const char* src = std::getenv("UNDERTOW_SOURCE_DIR");
-  return std::string(src ? src : ".") + "/config/arm/" + name;
+  return undertow::test::sourcePath("config/arm/" + name);
 }
 
 Eigen::VectorXd randomQ(const SerialChain& c, std::mt19937& rng) {
