@@ -19,8 +19,7 @@ namespace undertow::plant {
 namespace {
 
 std::string armDir() {
-  const char* src = std::getenv("UNDERTOW_SOURCE_DIR");
-  return std::string(src ? src : ".") + "/config/arm/";
+  return undertow::test::sourcePath("config/arm/");
 }
 
 std::string readFile(const std::string& path) {

@@ -25,6 +25,7 @@ const EnvironmentOverride kEnvironmentOverrides[] = {
     {"UNDERTOW_GATEWAY_WATCHDOG_TIMEOUT_MS", "gateway", "gateway watchdog.timeout_ms (10..600000)"},
     {"UNDERTOW_METRICS_ENABLED", "every service", "metrics.enabled (0 or 1)"},
     {"UNDERTOW_METRICS_PORT_BASE", "every service", "metrics.port = base + the service's index"},
+    {"UNDERTOW_METRICS_BIND_ADDRESS", "every service", "metrics.bind_address (an IPv4 address)"},
 };
 const std::size_t kEnvironmentOverrideCount = sizeof kEnvironmentOverrides / sizeof kEnvironmentOverrides[0];
 

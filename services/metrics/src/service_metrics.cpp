@@ -23,7 +23,7 @@ metrics_prometheus::ExporterConfig exporterConfigFor(const config::Node& root, c
   const long base = config::envInteger("UNDERTOW_METRICS_PORT_BASE", 0, 65535 - static_cast<long>(services.size())).value_or(-1);
   if (base == 0) cfg.port = 0;
   if (base > 0) cfg.port = static_cast<std::uint16_t>(base + index);
-  if (const char* bind = std::getenv("UNDERTOW_METRICS_BIND_ADDRESS"); bind != nullptr && *bind != '\0') {
+  if (const char* bind = config::envValue("UNDERTOW_METRICS_BIND_ADDRESS"); bind != nullptr && *bind != '\0') {
     in_addr parsed{};
     if (inet_pton(AF_INET, bind, &parsed) != 1) {
       throw config::ConfigError("environment", "UNDERTOW_METRICS_BIND_ADDRESS",
