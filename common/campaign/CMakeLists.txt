@@ -3,6 +3,7 @@
 add_library(undertow_campaign
   src/learning.cpp
   src/campaign.cpp
+  src/refinement.cpp
   src/report.cpp
   src/journal.cpp
 )

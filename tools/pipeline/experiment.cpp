@@ -51,17 +51,19 @@ int runExperiment(const ExperimentOptions& options, std::ostream& out) {
   out << std::fixed << std::setprecision(3);
   const campaign::ProgressFn progress = [&](const campaign::Progress& p) {
     if (options.quiet && p.stage == "learn" && p.iteration != settings.learning.iterations) return;
+    if (options.quiet && p.stage == "refine" && p.iteration != settings.refinement.iterations) return;
     out << "  [" << p.stage << "] " << p.motion_id;
-    if (p.stage == "learn") out << " iteration " << p.iteration << "  RMS " << p.rms_mm << " mm";
+    if (p.stage == "learn" || p.stage == "refine") out << " iteration " << p.iteration << "  RMS " << p.rms_mm << " mm";
     if (p.stage == "execute") out << "  RMS " << p.rms_mm << " mm";
     if (!p.message.empty()) out << "  " << p.message;
     out << "\n" << std::flush;
   };
-  campaign::TruthSignatureFn truth;
+  campaign::TruthModel truth;
   if (truth_plant) {
-    truth = [&](const JointPath& base) {
+    truth.signature = [&](const JointPath& base) {
       return plant::groundTruthSignature(*truth_plant, base.grid, base.q, base.qd, base.qdd);
     };
+    truth.current = [&](const MotionReference& ref) { return plant::groundTruthCurrent(*truth_plant, ref); };
   }
   const campaign::CampaignReport report = campaign::runCampaign(*executor, settings, progress, truth);
   campaign::printSummary(report, settings, out);

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "undertow/config/node.hpp"
@@ -34,7 +36,8 @@ double seconds(std::chrono::steady_clock::time_point since) {
 }  // namespace
 
 CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
-  c.rejectUnknownKeys({"gateway_config", "arm", "path", "base_dt_s", "motions", "trial", "learning", "planner"});
+  c.rejectUnknownKeys(
+      {"gateway_config", "arm", "path", "base_dt_s", "motions", "trial", "learning", "planner", "refinement"});
   CampaignSettings s;
   s.source_file = c.file();
   if (c.has("gateway_config")) s.gateway_config = c.resolvePath(c.get<std::string>("gateway_config"));
@@ -153,6 +156,12 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
     s.planner_limits.joint_velocity_max = toVector(planner.getVector("joint_velocity_max", n));
   }
   s.max_condition = planner.get<double>("max_condition", 1e6);
+  if (c.has("refinement")) {
+    s.refinement = RefinementSettings::fromConfig(c.child("refinement"));
+    if (s.refinement.rounds() > 0 && s.learning.dwell_s <= 0.0) {
+      c.child("refinement").fail("slowdowns", "learning.dwell_s > 0 (copies start from a non-zero current at rest)");
+    }
+  }
   return s;
 }
 
@@ -222,8 +231,95 @@ ExecutionOutcome executeMotion(TrialExecutor& executor, const JointPath& base, c
   return out;
 }
 
+namespace {
+
+/// Learns the copies of one round and re-plans; fills `round`. Returns the
+/// re-plan (status != Optimal when the round is rolled back) and appends the
+/// copies' patterns to `patterns` only when the round is accepted.
+void refinementRound(TrialExecutor& executor, const CampaignSettings& settings, const YawPitchPitchArm& arm,
+                     const ProgressFn& progress, std::vector<LearnedPattern>& patterns, CampaignReport& report,
+                     RefinementRound& round) {
+  const RefinementSettings& rs = settings.refinement;
+  round.slowdowns = rs.slowdowns[static_cast<std::size_t>(round.round - 1)];
+  round.T_before_s = report.plan.duration_s;
+  round.T_after_s = std::numeric_limits<double>::quiet_NaN();
+  const LearningSettings copy_learning = copyLearningSettings(settings.learning, rs);
+  std::vector<LearnedPattern> all = patterns;
+  for (std::size_t i = 0; i < round.slowdowns.size(); ++i) {
+    const BasicMotion copy = slowedCopy(report.plan, round.slowdowns[i], refinementMotionId(round.round, static_cast<int>(i)));
+    Eigen::MatrixXd u0;
+    try {
+      u0 = copyInitialFeedforward(report.signature, copy.scale, settings.trial);
+    } catch (const std::invalid_argument& e) {
+      round.reason = e.what();
+      return;
+    }
+    MotionLearner learner(report.base, arm, copy, settings.trial, copy_learning, u0);
+    while (!learner.done()) {
+      const gateway::TrialResult result = executor.execute(learner.nextRequest());
+      const bool ok = learner.absorb(result);
+      if (progress) {
+        progress(Progress{"refine", copy.id, learner.iteration(), ok ? learner.outcome().rms_mm.back() : 0.0,
+                          ok ? "" : std::string(gateway::toString(result.status)) + ": " + result.reason});
+      }
+    }
+    round.trials += learner.outcome().trials;
+    round.learning.push_back(learner.outcome());
+    if (const std::string why = copyRejection(learner.outcome(), rs); !why.empty()) {
+      round.reason = why;
+      return;
+    }
+    all.push_back(learner.outcome().pattern);
+  }
+  DynamicsSignature sig;
+  try {
+    sig = refinedSignature(all, report.base.grid, rs, settings.max_condition);
+  } catch (const std::exception& e) {
+    round.reason = std::string("signature: ") + e.what();
+    return;
+  }
+  Plan plan = planWith(settings, sig, report.base);
+  if (plan.status != PlanStatus::Optimal) {
+    round.reason = "plan: " + plan.message;
+    return;
+  }
+  try {
+    planTimeScale(plan).validateOn(plan.grid.duration());
+  } catch (const std::exception& e) {
+    round.reason = std::string("plan: not a valid time scale: ") + e.what();
+    return;
+  }
+  round.T_after_s = plan.duration_s;
+  round.relative_change = std::abs(plan.duration_s - round.T_before_s) / plan.duration_s;
+  round.accepted = true;
+  patterns = std::move(all);
+  report.signature = std::move(sig);
+  report.plan = std::move(plan);
+}
+
+}  // namespace
+
+void applyTruth(CampaignReport& report, const CampaignSettings& settings, const TruthModel& truth) {
+  if (truth.signature) {
+    report.truth_signature = truth.signature(report.base);
+    report.truth_plan = planWith(settings, *report.truth_signature, report.base);
+  }
+  if (!truth.current) return;
+  if (report.plan.status == PlanStatus::Optimal) {
+    report.u_true_motion =
+        truth.current(referenceInMotionTime(report.base, planTimeScale(report.plan), settings.trial.period_s));
+  }
+  if (report.first_plan.status == PlanStatus::Optimal) {
+    report.u_true_first_motion =
+        truth.current(referenceInMotionTime(report.base, planTimeScale(report.first_plan), settings.trial.period_s));
+  }
+  if (report.truth_plan && report.truth_plan->status == PlanStatus::Optimal) {
+    report.u_star_motion = optimumFeedforward(*report.truth_plan, settings.trial.period_s);
+  }
+}
+
 CampaignReport runCampaign(TrialExecutor& executor, const CampaignSettings& settings, const ProgressFn& progress,
-                           const TruthSignatureFn& truth) {
+                           const TruthModel& truth) {
   const auto start = std::chrono::steady_clock::now();
   CampaignReport report;
   const YawPitchPitchArm arm(settings.arm);
@@ -262,12 +358,27 @@ CampaignReport runCampaign(TrialExecutor& executor, const CampaignSettings& sett
     report.campaign_wall_s = seconds(start);
     return report;
   }
+  report.first_plan = report.plan;
   say("plan", "T_opt " + std::to_string(report.plan.duration_s) + " s, solve " +
                   std::to_string(report.plan.solve_time_ms) + " ms");
-  if (truth) {
-    report.truth_signature = truth(report.base);
-    report.truth_plan = planWith(settings, *report.truth_signature, report.base);
-    say("truth", "T* " + std::to_string(report.truth_plan->duration_s) + " s (model-based, comparison only)");
+
+  for (int k = 1; k <= settings.refinement.rounds(); ++k) {
+    RefinementRound round;
+    round.round = k;
+    refinementRound(executor, settings, arm, progress, patterns, report, round);
+    report.trials += round.trials;
+    say("round", "round " + std::to_string(k) + (round.accepted ? ": T_opt " + std::to_string(round.T_after_s) +
+                                                                      " s, change " + std::to_string(round.relative_change)
+                                                                : ": rolled back: " + round.reason));
+    const bool stop = !round.accepted || round.relative_change < settings.refinement.time_tolerance;
+    report.refinement_converged = round.accepted && round.relative_change < settings.refinement.time_tolerance;
+    report.refinement.push_back(std::move(round));
+    if (stop) break;
+  }
+
+  if (truth.signature || truth.current) {
+    applyTruth(report, settings, truth);
+    if (report.truth_plan) say("truth", "T* " + std::to_string(report.truth_plan->duration_s) + " s (model-based, comparison only)");
   }
 
   const TimeScale opt = planTimeScale(report.plan);

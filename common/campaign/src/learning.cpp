@@ -31,7 +31,7 @@ gateway::TrialRequest makeTrialRequest(const MotionReference& reference, const E
 }
 
 MotionLearner::MotionLearner(const JointPath& base, const YawPitchPitchArm& arm, BasicMotion motion,
-                             TrialSettings trial, LearningSettings learning)
+                             TrialSettings trial, LearningSettings learning, const Eigen::MatrixXd& initial_feedforward)
     : arm_(arm), motion_(std::move(motion)), learning_(std::move(learning)) {
   if (learning_.iterations < 1) throw std::invalid_argument("learning.iterations must be >= 1");
   if (!(learning_.dwell_s >= 0.0)) throw std::invalid_argument("learning.dwell_s must be >= 0");
@@ -48,7 +48,18 @@ MotionLearner::MotionLearner(const JointPath& base, const YawPitchPitchArm& arm,
   trial_reference_.q.rightCols(dwell_) = reference_.q.col(m - 1).replicate(1, dwell_);
   trial_reference_.qd.middleCols(dwell_, m) = reference_.qd;
   trial_reference_.qdd.middleCols(dwell_, m) = reference_.qdd;
-  request_ = makeTrialRequest(trial_reference_, Eigen::MatrixXd(), trial);
+  Eigen::MatrixXd u0;
+  if (initial_feedforward.size() != 0) {
+    if (initial_feedforward.rows() != n || initial_feedforward.cols() != m || !initial_feedforward.allFinite()) {
+      throw std::invalid_argument("MotionLearner(" + motion_.id + "): initial feedforward must be finite and " +
+                                  std::to_string(n) + "x" + std::to_string(m));
+    }
+    u0.resize(n, m + 2 * dwell_);
+    u0.leftCols(dwell_) = initial_feedforward.col(0).replicate(1, dwell_);
+    u0.middleCols(dwell_, m) = initial_feedforward;
+    u0.rightCols(dwell_) = initial_feedforward.col(m - 1).replicate(1, dwell_);
+  }
+  request_ = makeTrialRequest(trial_reference_, u0, trial);
   outcome_.motion_id = motion_.id;
   outcome_.pattern.scale = motion_.scale;
   outcome_.pattern.period = trial.period_s;

@@ -93,6 +93,38 @@ double fastestFeasibleLambda(const DynamicsSignature& s, const PlannerLimits& li
 
 }  // namespace
 
+CurrentFigures currentFigures(const Eigen::MatrixXd& u, const Eigen::VectorXd& u_min, const Eigen::VectorXd& u_max,
+                              double period, double tol) {
+  CurrentFigures f;
+  f.peak_ratio = Eigen::VectorXd::Zero(u.rows());
+  for (Eigen::Index m = 0; m < u.cols(); ++m) {
+    bool over = false;
+    for (Eigen::Index j = 0; j < u.rows(); ++j) {
+      const double v = u(j, m);
+      const double r = v >= 0.0 ? v / u_max(j) : v / u_min(j);
+      f.peak_ratio(j) = std::max(f.peak_ratio(j), r);
+      if (!(v <= (1.0 + tol) * u_max(j) && v >= (1.0 + tol) * u_min(j))) over = true;
+    }
+    if (over) ++f.samples_over;
+  }
+  f.time_over_s = period * f.samples_over;
+  return f;
+}
+
+Eigen::VectorXd roughness(const Eigen::MatrixXd& u, const Eigen::MatrixXd& reference) {
+  const auto tv = [](const Eigen::MatrixXd& x) {
+    if (x.cols() < 2) return Eigen::VectorXd(Eigen::VectorXd::Zero(x.rows()));
+    return Eigen::VectorXd((x.rightCols(x.cols() - 1) - x.leftCols(x.cols() - 1)).cwiseAbs().rowwise().sum());
+  };
+  Eigen::VectorXd out = Eigen::VectorXd::Constant(u.rows(), std::numeric_limits<double>::quiet_NaN());
+  if (u.size() == 0 || reference.rows() != u.rows()) return out;
+  const Eigen::VectorXd a = tv(u), b = tv(reference);
+  for (Eigen::Index j = 0; j < u.rows(); ++j) {
+    if (b(j) > 0.0) out(j) = a(j) / b(j);
+  }
+  return out;
+}
+
 void writeReport(const CampaignReport& r, const CampaignSettings& settings, const ReportContext& context,
                  const std::string& directory) {
   std::filesystem::create_directories(directory);
@@ -145,6 +177,54 @@ void writeReport(const CampaignReport& r, const CampaignSettings& settings, cons
     f << "  \"signature_condition_number\": " << num(r.signature.condition_number) << ",\n";
     f << "  \"current_limit_A\": " << list(settings.planner_limits.u_max) << ",\n";
     f << "  \"campaign_wall_s\": " << num(r.campaign_wall_s) << ",\n";
+    const double period = settings.trial.period_s;
+    const PlannerLimits& pl = settings.planner_limits;
+    if (ff && ff->result.samples_completed > 0) {
+      const Eigen::MatrixXd u = ff->result.u.leftCols(ff->result.samples_completed);
+      const CurrentFigures drive = currentFigures(u, settings.trial.u_min, settings.trial.u_max, period, -1e-9);
+      const CurrentFigures plan_lim = currentFigures(u, pl.u_min, pl.u_max, period, 0.0);
+      f << "  \"applied_peak_current_ratio\": " << list(drive.peak_ratio) << ",\n";
+      f << "  \"applied_time_over_limit_s\": " << num(drive.time_over_s) << ",\n";
+      f << "  \"applied_saturation_samples\": " << ff->result.saturation_count.sum() << ",\n";
+      f << "  \"applied_peak_over_plan_limit\": " << list(plan_lim.peak_ratio) << ",\n";
+      f << "  \"applied_time_over_plan_limit_s\": " << num(plan_lim.time_over_s) << ",\n";
+    } else {
+      for (const char* k : {"applied_peak_current_ratio", "applied_time_over_limit_s", "applied_saturation_samples",
+                            "applied_peak_over_plan_limit", "applied_time_over_plan_limit_s"}) {
+        f << "  \"" << k << "\": null,\n";
+      }
+    }
+    const auto truthFigures = [&](const char* prefix, const Eigen::MatrixXd& u) {
+      if (u.size() == 0) {
+        f << "  \"" << prefix << "peak_current_ratio\": null,\n  \"" << prefix << "time_over_limit_s\": null,\n";
+        return;
+      }
+      const CurrentFigures t = currentFigures(u, pl.u_min, pl.u_max, period, 1e-3);
+      f << "  \"" << prefix << "peak_current_ratio\": " << list(t.peak_ratio) << ",\n";
+      f << "  \"" << prefix << "time_over_limit_s\": " << num(t.time_over_s) << ",\n";
+    };
+    truthFigures("plan_true_", r.u_true_motion);
+    truthFigures("first_plan_true_", r.u_true_first_motion);
+    f << "  \"u_opt_roughness\": "
+      << (r.u_star_motion.size() ? list(roughness(r.u_opt_motion, r.u_star_motion)) : "null") << ",\n";
+    f << "  \"T_first_opt_s\": " << num(r.first_plan.duration_s) << ",\n";
+    f << "  \"T_first_opt_over_T_star\": "
+      << (r.truth_plan ? num(r.first_plan.duration_s / r.truth_plan->duration_s) : "null") << ",\n";
+    f << "  \"refinement\": {\"rounds\": " << r.refinement.size()
+      << ", \"converged\": " << (r.refinement_converged ? "true" : "false") << ", \"round\": [";
+    for (std::size_t i = 0; i < r.refinement.size(); ++i) {
+      const RefinementRound& rr = r.refinement[i];
+      f << (i ? ", " : "") << "{\"round\": " << rr.round << ", \"slowdowns\": " << list(rr.slowdowns)
+        << ", \"T_before_s\": " << num(rr.T_before_s) << ", \"T_after_s\": " << num(rr.T_after_s)
+        << ", \"relative_change\": " << num(rr.relative_change) << ", \"trials\": " << rr.trials
+        << ", \"accepted\": " << (rr.accepted ? "true" : "false") << ", \"reason\": " << str(rr.reason)
+        << ", \"ilc_rms_mm\": {";
+      for (std::size_t c = 0; c < rr.learning.size(); ++c) {
+        f << (c ? ", " : "") << str(rr.learning[c].motion_id) << ": " << list(rr.learning[c].rms_mm);
+      }
+      f << "}}";
+    }
+    f << "]},\n";
     f << "  \"trials\": " << r.trials << "\n";
     f << "}\n";
   }
@@ -221,8 +301,40 @@ void writeReport(const CampaignReport& r, const CampaignSettings& settings, cons
   {
     std::ofstream f = openFile(directory, "learning.csv");
     f << "motion,iteration,rms_mm\n";
-    for (const auto& o : r.learning) {
+    const auto put = [&](const LearningOutcome& o) {
       for (std::size_t i = 0; i < o.rms_mm.size(); ++i) f << o.motion_id << "," << i + 1 << "," << o.rms_mm[i] << "\n";
+    };
+    for (const auto& o : r.learning) put(o);
+    for (const auto& round : r.refinement) {
+      for (const auto& o : round.learning) put(o);
+    }
+  }
+  if (r.u_opt_motion.size()) {
+    std::ofstream f = openFile(directory, "currents.csv");
+    f << "s_s";
+    for (int j = 1; j <= n; ++j) f << ",u_plan" << j << "_A";
+    for (int j = 1; j <= n; ++j) f << ",u_applied" << j << "_A";
+    if (r.u_true_motion.size()) {
+      for (int j = 1; j <= n; ++j) f << ",u_true" << j << "_A";
+    }
+    f << "\n";
+    const Eigen::Index applied = ff ? ff->result.samples_completed : 0;
+    for (Eigen::Index m = 0; m < r.u_opt_motion.cols(); ++m) {
+      f << settings.trial.period_s * static_cast<double>(m);
+      for (int j = 0; j < n; ++j) f << "," << r.u_opt_motion(j, m);
+      for (int j = 0; j < n; ++j) f << "," << (m < applied ? num(ff->result.u(j, m)) : "");
+      if (r.u_true_motion.size()) {
+        for (int j = 0; j < n; ++j) f << "," << (m < r.u_true_motion.cols() ? num(r.u_true_motion(j, m)) : "");
+      }
+      f << "\n";
+    }
+  }
+  {
+    std::ofstream f = openFile(directory, "refinement.csv");
+    f << "round,T_before_s,T_after_s,relative_change,trials,accepted,reason\n";
+    for (const auto& rr : r.refinement) {
+      f << rr.round << "," << num(rr.T_before_s) << "," << num(rr.T_after_s) << "," << num(rr.relative_change) << ","
+        << rr.trials << "," << (rr.accepted ? 1 : 0) << "," << str(rr.reason) << "\n";
     }
   }
 }
@@ -266,6 +378,37 @@ void printSummary(const CampaignReport& r, const CampaignSettings& settings, std
     for (int j = 0; j < peak.size(); ++j) {
       out << (j ? ", " : " ") << peak(j) << "/" << settings.planner_limits.u_max(j) << " A";
     }
+    out << "\n";
+  }
+  for (const auto& rr : r.refinement) {
+    out << "  refinement round " << rr.round << "             " << std::setw(9) << rr.T_after_s << " s   (from "
+        << rr.T_before_s << " s, " << rr.trials << " trials" << (rr.accepted ? "" : ", rolled back: " + rr.reason)
+        << ")\n";
+  }
+  if (!r.refinement.empty()) {
+    out << "  refinement                     " << (r.refinement_converged ? "converged" : "NOT converged") << ", first T_opt "
+        << r.first_plan.duration_s << " s\n";
+  }
+  const auto ratios = [&](const char* label, const Eigen::MatrixXd& u, const Eigen::VectorXd& lo,
+                          const Eigen::VectorXd& hi, double tol) {
+    if (u.size() == 0) return;
+    const CurrentFigures c = currentFigures(u, lo, hi, settings.trial.period_s, tol);
+    out << "  " << label;
+    for (int j = 0; j < c.peak_ratio.size(); ++j) out << (j ? ", " : " ") << c.peak_ratio(j);
+    out << "   (" << 1e3 * c.time_over_s << " ms over)\n";
+  };
+  ratios("true |u| / limit, first plan   ", r.u_true_first_motion, settings.planner_limits.u_min,
+         settings.planner_limits.u_max, 1e-3);
+  ratios("true |u| / limit, executed plan", r.u_true_motion, settings.planner_limits.u_min,
+         settings.planner_limits.u_max, 1e-3);
+  if (ff && ff->result.samples_completed > 0) {
+    ratios("applied FF+FB / drive limit    ", ff->result.u.leftCols(ff->result.samples_completed), settings.trial.u_min,
+           settings.trial.u_max, -1e-9);
+  }
+  if (r.u_star_motion.size()) {
+    const Eigen::VectorXd rough = roughness(r.u_opt_motion, r.u_star_motion);
+    out << "  u_opt roughness (TV / TV*)     ";
+    for (int j = 0; j < rough.size(); ++j) out << (j ? ", " : " ") << rough(j);
     out << "\n";
   }
   out << "  planner solve                  " << std::setw(9) << r.plan.solve_time_ms << " ms   worst margin "

@@ -59,6 +59,14 @@ DynamicsSignature groundTruthSignature(const UnderwaterArmPlant& plant, const Ba
   return sig;
 }
 
+Eigen::MatrixXd groundTruthCurrent(const UnderwaterArmPlant& plant, const MotionReference& reference) {
+  Eigen::MatrixXd u(reference.q.rows(), reference.q.cols());
+  for (Eigen::Index m = 0; m < reference.q.cols(); ++m) {
+    u.col(m) = plant.inverseDynamicsCurrent(reference.q.col(m), reference.qd.col(m), reference.qdd.col(m));
+  }
+  return u;
+}
+
 Eigen::VectorXd currentFromSignature(const DynamicsSignature& s, int k, double a, double b) {
   if (k < 0 || k >= s.f1.cols()) throw std::out_of_range("currentFromSignature: sample index out of range");
   return s.f1.col(k) + a * s.f2.col(k) + a * a * s.f3.col(k) - a * a * a * b * s.f4.col(k);

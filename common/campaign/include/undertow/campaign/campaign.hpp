@@ -6,6 +6,9 @@
 //      (docs/maths.md section 3);
 //   3. plan the minimum-time speed pattern under the current (and velocity)
 //      limits (section 5), and synthesise its pattern u_opt (section 4);
+//   3b. refinement rounds (refinement.hpp, optional): learn slowed copies of
+//      the plan where the optimum runs, recover the signature again with local
+//      weights, re-plan, until T settles;
 //   4. execute the optimal motion with FF + FB and with FB only, and compare
 //      the end-effector error (18).
 //
@@ -22,6 +25,7 @@
 #include <Eigen/Core>
 
 #include "undertow/campaign/learning.hpp"
+#include "undertow/campaign/refinement.hpp"
 #include "undertow/math/dynamics_signature.hpp"
 #include "undertow/planner/planner.hpp"
 
@@ -51,6 +55,7 @@ struct CampaignSettings {
   PlannerOptions planner_options;    ///< reachability solver options (check grid, binding tolerance)
   std::string solver = "reachability";  ///< "reachability" or "grid"
   double max_condition = 1e6;        ///< refuse worse-conditioned signature designs
+  RefinementSettings refinement;     ///< `refinement:` (absent = rounds: 0, the paper's method)
   std::string gateway_config;        ///< gateway YAML for in-process runs (resolved path)
 
   /// Reads the `campaign` node. Throws config::ConfigError (file, key, expectation).
@@ -81,9 +86,20 @@ ExecutionOutcome executeMotion(TrialExecutor& executor, const JointPath& base, c
                                const TrialSettings& trial, const std::string& id);
 
 struct CampaignReport {
-  std::vector<LearningOutcome> learning;
-  DynamicsSignature signature;      ///< learned (model-free)
-  Plan plan;                        ///< on the learned signature
+  std::vector<LearningOutcome> learning;  ///< the basic motions
+  DynamicsSignature signature;      ///< learned (model-free), after the accepted refinement rounds
+  Plan plan;                        ///< on `signature`: the executed optimum
+  Plan first_plan;                  ///< on the basic motions' signature (the paper's result)
+  std::vector<RefinementRound> refinement;  ///< rounds run, accepted or rolled back
+  bool refinement_converged = false;  ///< T changed by less than refinement.time_tolerance
+  /// Ground truth along the executed plan: the plant's exact inverse-dynamics
+  /// current along the optimum's reference in its own time at the control
+  /// period [A], joints x samples (empty without a truth model).
+  Eigen::MatrixXd u_true_motion;
+  Eigen::MatrixXd u_true_first_motion;  ///< the same along first_plan
+  /// The truth optimum's own current in its time at the control period [A]
+  /// (from truth_plan; empty without a truth model), for the roughness figure.
+  Eigen::MatrixXd u_star_motion;
   Eigen::MatrixXd u_opt_motion;     ///< u_opt in the optimum's own time at the control period [A]
   std::optional<Plan> truth_plan;   ///< the same planner on the model-based signature
   std::optional<DynamicsSignature> truth_signature;
@@ -98,10 +114,23 @@ struct CampaignReport {
 
 /// Model-based signature for comparison (e.g. plant::groundTruthSignature).
 using TruthSignatureFn = std::function<DynamicsSignature(const JointPath& base)>;
+/// Model-based current [A] along a reference in its own time (joints x
+/// samples; e.g. the plant's inverse dynamics at (q, qd, qdd) of each sample).
+using TruthCurrentFn = std::function<Eigen::MatrixXd(const MotionReference& reference)>;
+
+/// The truth a simulated campaign is checked against (comparison only).
+struct TruthModel {
+  TruthSignatureFn signature;
+  TruthCurrentFn current;
+};
 
 /// Steps 1-4 in this process on `executor`.
 CampaignReport runCampaign(TrialExecutor& executor, const CampaignSettings& settings,
-                           const ProgressFn& progress = {}, const TruthSignatureFn& truth = {});
+                           const ProgressFn& progress = {}, const TruthModel& truth = {});
+
+/// Fills truth_signature, truth_plan, u_true_motion and u_star_motion of a
+/// report whose plan is set (no-op parts for empty functions).
+void applyTruth(CampaignReport& report, const CampaignSettings& settings, const TruthModel& truth);
 
 /// Plans with the configured solver and limits (velocity limits use base.qd).
 Plan planWith(const CampaignSettings& settings, const DynamicsSignature& signature, const JointPath& base);

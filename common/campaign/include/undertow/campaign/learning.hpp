@@ -85,8 +85,12 @@ struct LearningOutcome {
 /// asynchronously: nextRequest() -> (execute elsewhere) -> absorb(result).
 class MotionLearner {
  public:
+  /// `initial_feedforward` (joints x reference samples, motion time) is u_0,
+  /// e.g. the current a signature synthesises for the motion (refinement
+  /// rounds, refinement.hpp); empty = u_0 = 0 (the paper). Inside the dwell
+  /// u_0 holds the motion's first / last column (the static holding current).
   MotionLearner(const JointPath& base, const YawPitchPitchArm& arm, BasicMotion motion, TrialSettings trial,
-                LearningSettings learning);
+                LearningSettings learning, const Eigen::MatrixXd& initial_feedforward = Eigen::MatrixXd());
 
   /// The request of the current iteration (valid until absorb()).
   const gateway::TrialRequest& nextRequest() const { return request_; }
@@ -105,7 +109,7 @@ class MotionLearner {
 
   /// FNV-1a-64 (persistence/digest.hpp) of what determines this learner's
   /// sequence of requests given the trial results: the motion id, the first
-  /// request (references, limits, gains, period) and the learning settings.
+  /// request (references, limits, gains, period, u_0) and the learning settings.
   /// Two learners with one fingerprint, fed the same results, issue the same
   /// requests.
   std::uint64_t fingerprint() const { return fingerprint_; }

@@ -26,6 +26,7 @@
 #include <Eigen/Core>
 
 #include "undertow/math/dynamics_signature.hpp"
+#include "undertow/math/resampling.hpp"
 #include "undertow/plant/underwater_arm_plant.hpp"
 
 namespace undertow::plant {
@@ -36,6 +37,12 @@ namespace undertow::plant {
 DynamicsSignature groundTruthSignature(const UnderwaterArmPlant& plant, const BaseGrid& grid,
                                        const Eigen::MatrixXd& q1, const Eigen::MatrixXd& q1d,
                                        const Eigen::MatrixXd& q1dd);
+
+/// The plant's exact current [A] along a reference in its own time: the
+/// inverse dynamics (inverseDynamicsCurrent, Coulomb friction included) at
+/// (q, qd, qdd) of every sample; joints x samples. The truth a plan's
+/// current is checked against (not (S): no signature in between).
+Eigen::MatrixXd groundTruthCurrent(const UnderwaterArmPlant& plant, const MotionReference& reference);
 
 /// The current [A] that (S) predicts from a signature at base sample k for
 /// speed ratio a = 1/lambda and b = lambda' (a convenience for tests/reports).
