@@ -50,3 +50,16 @@ campaign:
     solver: reachability               # reachability (default) | grid (the paper's search)
     joint_velocity_max: [5.0, 5.0, 5.0]  # [rad/s] below the trial abort limit qd_max
     max_condition: 1.0e6
+
+  # refinement: learn slowed copies of the plan where the optimum runs, correct
+  # the signature along the plan, re-plan (common/campaign/.../refinement.hpp).
+  # Absent = the paper's method (today's default: see README "Refinement" for
+  # what it measured on this plant and why it is not on by default yet). Keys:
+  # refinement:
+  #   slowdowns: [[2.0, 1.6], [1.3, 1.12], [1.05, 1.0]]  # per round: copies r_c = c r_opt (c >= 1)
+  #   time_tolerance: 1.0e-3   # stop once T changes by less than 0.1 %
+  #   iterations: 6            # ILC trials per copy, u_0 = the current the signature synthesises
+  #   average_last: 3
+  #   q_cutoff_hz: 0           # Q filter of the copies' ILC; 0 = learning.ilc.q_cutoff_hz
+  #   max_rms_mm: 2.0          # a copy tracked worse was not followed: the round is rolled back
+  #   trust_region: 1.05       # a re-plan is at most 5 % faster than the plan at any sample

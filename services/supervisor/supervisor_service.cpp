@@ -326,6 +326,7 @@ class Supervisor {
                                                  campaign::plantConfigOfGateway(settings_.gateway_config), report.base);
         report.truth_signature = std::move(truth.signature);
         report.truth_plan = campaign::planWith(settings_, *report.truth_signature, report.base);
+        report.first_plan = report.plan;
         context.model_file = truth.model_file;
         context.current_to_torque = truth.current_to_torque;
       } catch (const std::exception& e) {

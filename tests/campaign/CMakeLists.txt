@@ -7,3 +7,8 @@ undertow_add_gtest(campaign_test SOURCES campaign_test.cpp
 undertow_add_gtest(resume_test SOURCES resume_test.cpp
   LIBS undertow::campaign undertow::in_process_executor undertow::mujoco_autoregister undertow::config
   LABELS integration resume TIMEOUT 300)
+
+# Refinement rounds and the report's current figures, on synthesised signatures
+# (hermetic, no plant).
+undertow_add_gtest(refinement_test SOURCES refinement_test.cpp
+  LIBS undertow::campaign undertow::config)

@@ -29,9 +29,12 @@ struct Fixture {
 
   campaign::CampaignReport run() {
     auto executor = campaign::InProcessTrialExecutor::fromConfigFile(settings.gateway_config);
-    return campaign::runCampaign(*executor, settings, {}, [&](const JointPath& base) {
+    campaign::TruthModel truth;
+    truth.signature = [&](const JointPath& base) {
       return plant::groundTruthSignature(truth_plant, base.grid, base.q, base.qd, base.qdd);
-    });
+    };
+    truth.current = [&](const MotionReference& ref) { return plant::groundTruthCurrent(truth_plant, ref); };
+    return campaign::runCampaign(*executor, settings, {}, truth);
   }
 };
 

@@ -37,6 +37,36 @@ TEST(TimeScale, PaperBasicScales) {
   EXPECT_DOUBLE_EQ(id.lambda(0.4), 1.0);
 }
 
+// x = 1/lambda^2 linear between samples: r, lambda, lambda' against a dense
+// numerical integral and finite differences, and the closed-form inverse.
+TEST(TimeScale, SquaredSpeedIsExactForLinearX) {
+  BaseGrid g;
+  g.dt = 0.1;
+  g.samples = 11;
+  Eigen::VectorXd x(g.samples);
+  for (int k = 0; k < g.samples; ++k) x[k] = 4.0 + 30.0 * std::sin(0.7 * k) * std::sin(0.7 * k);
+  const TimeScale s = TimeScale::fromSquaredSpeedSamples(g, x);
+  EXPECT_EQ(s.kind(), TimeScale::Kind::SquaredSpeed);
+  // r by the midpoint rule on 2e5 steps of lambda = 1/sqrt(x(t)), x linear.
+  double r = 0.0;
+  const int steps = 200000;
+  const double h = g.duration() / steps;
+  for (int i = 0; i < steps; ++i) {
+    const double t = (i + 0.5) * h;
+    const int k = std::min(g.samples - 2, static_cast<int>(t / g.dt));
+    const double xt = x[k] + (x[k + 1] - x[k]) * (t - g.time(k)) / g.dt;
+    r += h / std::sqrt(xt);
+  }
+  EXPECT_NEAR(s.r(g.duration()), r, 1e-9);
+  EXPECT_NEAR(s.lambda(0.35), 1.0 / std::sqrt(x[3] + (x[4] - x[3]) * 0.5), 1e-14);
+  const double e = 1e-6;
+  EXPECT_NEAR(s.dlambda(0.35), (s.lambda(0.35 + e) - s.lambda(0.35 - e)) / (2 * e), 1e-6);
+  EXPECT_NEAR(s.lambda(0.35), (s.r(0.35 + e) - s.r(0.35 - e)) / (2 * e), 1e-7);
+  for (double t : {0.0, 0.05, 0.3, 0.55, 0.999, 1.0}) EXPECT_NEAR(s.baseTime(s.r(t)), t, 1e-12) << t;
+  expectThrowsWith([&] { TimeScale::fromSquaredSpeedSamples(g, Eigen::VectorXd::Zero(g.samples)); }, "x[0]");
+  expectThrowsWith([&] { TimeScale::fromSquaredSpeedSamples(g, Eigen::VectorXd::Ones(3)); }, "3 samples");
+}
+
 TEST(TimeScale, ValidationErrorsNameTheProblem) {
   // the paper's printed r4 = (5 t^2 + 10)/5 has r(0) = 2
   expectThrowsWith([] { TimeScale::polynomial({2.0, 0.0, 1.0}); }, "r(0)");

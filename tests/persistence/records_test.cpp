@@ -201,6 +201,19 @@ TEST(Records, LearnedPatternRoundTripsEveryTimeScaleKind) {
   }
 }
 
+TEST(Records, SquaredSpeedTimeScaleRoundTripsBitExactly) {
+  BaseGrid g;
+  g.dt = 0.05;
+  g.samples = 15;
+  Eigen::VectorXd x = (randomMatrix(g.samples, 1, 7).array().abs() + 0.5).matrix();
+  const TimeScale scale = TimeScale::fromSquaredSpeedSamples(g, x);
+  LearnedPattern p{scale, 0.001, randomMatrix(3, 20, 43)};
+  const LearnedPattern d = up::decodeLearnedPattern(up::encodeLearnedPattern(p));
+  ASSERT_EQ(d.scale.kind(), TimeScale::Kind::SquaredSpeed);
+  EXPECT_TRUE(sameBits(d.scale.squaredSpeedSamples(), x));
+  EXPECT_TRUE(sameBits(d.scale.r(0.33), scale.r(0.33)));
+}
+
 TEST(Records, SampledTimeScaleRoundTripsToRounding) {
   for (bool with_slopes : {false, true}) {
     const TimeScale scale = sampledScale(with_slopes);

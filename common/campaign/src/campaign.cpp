@@ -130,7 +130,7 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
 
   const config::Node planner = c.child("planner");
   planner.rejectUnknownKeys({"current_limit_A", "current_min_A", "solver", "joint_velocity_max",
-                             "max_condition", "fine_grid_tightening", "x_start", "x_end"});
+                             "max_condition", "fine_grid_tightening", "x_start", "x_end", "lambda_min"});
   // fine_grid_tightening: accepted for old files, unnecessary (planner.hpp).
   if (planner.get<int>("fine_grid_tightening", 0) < 0) planner.fail("fine_grid_tightening", "an integer >= 0");
   s.planner_limits.u_max = toVector(planner.getVector("current_limit_A", n));
@@ -156,6 +156,10 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
     s.planner_limits.joint_velocity_max = toVector(planner.getVector("joint_velocity_max", n));
   }
   s.max_condition = planner.get<double>("max_condition", 1e6);
+  s.planner_limits.lambda_min = planner.get<double>("lambda_min", 0.0);
+  if (!(s.planner_limits.lambda_min >= 0.0 && s.planner_limits.lambda_min < 1.0)) {
+    planner.fail("lambda_min", "a speed cap 0 <= lambda_min < 1 (0 = none)");
+  }
   if (c.has("refinement")) {
     s.refinement = RefinementSettings::fromConfig(c.child("refinement"));
     if (s.refinement.rounds() > 0 && s.learning.dwell_s <= 0.0) {
@@ -187,7 +191,13 @@ Eigen::MatrixXd basePathPoints(const CampaignSettings& s) {
 }
 
 Plan planWith(const CampaignSettings& settings, const DynamicsSignature& signature, const JointPath& base) {
+  return planWith(settings, signature, base, Eigen::VectorXd());
+}
+
+Plan planWith(const CampaignSettings& settings, const DynamicsSignature& signature, const JointPath& base,
+              const Eigen::VectorXd& lambda_min_samples) {
   PlannerLimits limits = settings.planner_limits;
+  limits.lambda_min_samples = lambda_min_samples;
   if (limits.joint_velocity_max) limits.base_joint_velocity = base.qd;
   return settings.solver == "grid" ? planGridReference(signature, limits)
                                    : planTimeOptimal(signature, limits, settings.planner_options);
@@ -208,7 +218,9 @@ Eigen::MatrixXd optimumFeedforward(const Plan& plan, double period) {
   return out;
 }
 
-TimeScale planTimeScale(const Plan& plan) { return TimeScale::fromLambdaSamples(plan.grid, plan.lambda, plan.dlambda); }
+TimeScale planTimeScale(const Plan& plan) {
+  return TimeScale::fromSquaredSpeedSamples(plan.grid, plan.lambda.array().square().inverse().matrix());
+}
 
 ExecutionOutcome executeMotion(TrialExecutor& executor, const JointPath& base, const YawPitchPitchArm& arm,
                                const TimeScale& scale, const Eigen::MatrixXd& u_ff_motion, const TrialSettings& trial,
@@ -244,7 +256,7 @@ void refinementRound(TrialExecutor& executor, const CampaignSettings& settings, 
   round.T_before_s = report.plan.duration_s;
   round.T_after_s = std::numeric_limits<double>::quiet_NaN();
   const LearningSettings copy_learning = copyLearningSettings(settings.learning, rs);
-  std::vector<LearnedPattern> all = patterns;
+  std::vector<LearnedPattern> copies;
   for (std::size_t i = 0; i < round.slowdowns.size(); ++i) {
     const BasicMotion copy = slowedCopy(report.plan, round.slowdowns[i], refinementMotionId(round.round, static_cast<int>(i)));
     Eigen::MatrixXd u0;
@@ -269,16 +281,17 @@ void refinementRound(TrialExecutor& executor, const CampaignSettings& settings, 
       round.reason = why;
       return;
     }
-    all.push_back(learner.outcome().pattern);
+    copies.push_back(learner.outcome().pattern);
   }
   DynamicsSignature sig;
   try {
-    sig = refinedSignature(all, report.base.grid, rs, settings.max_condition);
+    sig = refinedSignature(report.signature, copies, round.slowdowns);
   } catch (const std::exception& e) {
     round.reason = std::string("signature: ") + e.what();
     return;
   }
-  Plan plan = planWith(settings, sig, report.base);
+  Plan plan = rs.trust_region > 1.0 ? planWith(settings, sig, report.base, report.plan.lambda / rs.trust_region)
+                                      : planWith(settings, sig, report.base);
   if (plan.status != PlanStatus::Optimal) {
     round.reason = "plan: " + plan.message;
     return;
@@ -292,7 +305,7 @@ void refinementRound(TrialExecutor& executor, const CampaignSettings& settings, 
   round.T_after_s = plan.duration_s;
   round.relative_change = std::abs(plan.duration_s - round.T_before_s) / plan.duration_s;
   round.accepted = true;
-  patterns = std::move(all);
+  patterns.insert(patterns.end(), copies.begin(), copies.end());
   report.signature = std::move(sig);
   report.plan = std::move(plan);
 }
@@ -314,6 +327,8 @@ void applyTruth(CampaignReport& report, const CampaignSettings& settings, const 
         truth.current(referenceInMotionTime(report.base, planTimeScale(report.first_plan), settings.trial.period_s));
   }
   if (report.truth_plan && report.truth_plan->status == PlanStatus::Optimal) {
+    report.u_true_star_motion = truth.current(
+        referenceInMotionTime(report.base, planTimeScale(*report.truth_plan), settings.trial.period_s));
     report.u_star_motion = optimumFeedforward(*report.truth_plan, settings.trial.period_s);
   }
 }
@@ -367,6 +382,18 @@ CampaignReport runCampaign(TrialExecutor& executor, const CampaignSettings& sett
     round.round = k;
     refinementRound(executor, settings, arm, progress, patterns, report, round);
     report.trials += round.trials;
+    if (truth.current && round.accepted) {
+      const Eigen::MatrixXd u =
+          truth.current(referenceInMotionTime(report.base, planTimeScale(report.plan), settings.trial.period_s));
+      round.true_peak_ratio = Eigen::VectorXd::Zero(u.rows());
+      for (Eigen::Index j = 0; j < u.rows(); ++j) {
+        round.true_peak_ratio(j) = std::max(u.row(j).maxCoeff() / settings.planner_limits.u_max(j),
+                                            u.row(j).minCoeff() / settings.planner_limits.u_min(j));
+      }
+      std::string peaks;
+      for (Eigen::Index j = 0; j < u.rows(); ++j) peaks += (j ? ", " : "") + std::to_string(round.true_peak_ratio(j));
+      say("truth", "round " + std::to_string(k) + " plan: true peak / limit " + peaks + " (comparison only)");
+    }
     say("round", "round " + std::to_string(k) + (round.accepted ? ": T_opt " + std::to_string(round.T_after_s) +
                                                                       " s, change " + std::to_string(round.relative_change)
                                                                 : ": rolled back: " + round.reason));

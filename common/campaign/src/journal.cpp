@@ -25,7 +25,7 @@ std::uint64_t campaignFingerprint(const CampaignSettings& s) {
   h.u64(s.motions.size());
   for (const auto& m : s.motions) {
     h.str(m.id).str(m.scale.describe()).i64(static_cast<int>(m.scale.kind()));
-    if (m.scale.kind() != TimeScale::Kind::Sampled)
+    if (m.scale.kind() == TimeScale::Kind::Uniform || m.scale.kind() == TimeScale::Kind::Polynomial)
       for (double c : m.scale.polynomialCoefficients()) h.f64(c);
   }
   const TrialSettings& t = s.trial;

@@ -4,6 +4,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <Eigen/QR>
+
 #include "undertow/config/node.hpp"
 #include "undertow/math/resampling.hpp"
 #include "undertow/math/signature.hpp"
@@ -11,8 +13,8 @@
 namespace undertow::campaign {
 
 RefinementSettings RefinementSettings::fromConfig(const config::Node& r) {
-  r.rejectUnknownKeys({"slowdowns", "time_tolerance", "iterations", "average_last", "q_cutoff_hz", "weight_width",
-                       "weight_floor", "max_rms_mm"});
+  r.rejectUnknownKeys({"slowdowns", "time_tolerance", "iterations", "average_last", "q_cutoff_hz", "max_rms_mm",
+                       "trust_region"});
   RefinementSettings s;
   if (r.has("slowdowns")) {
     const config::Node rounds = r.child("slowdowns");
@@ -39,12 +41,12 @@ RefinementSettings RefinementSettings::fromConfig(const config::Node& r) {
   if (s.average_last < 1 || s.average_last > s.iterations) r.fail("average_last", "an integer in 1 .. iterations");
   s.q_cutoff_hz = r.get<double>("q_cutoff_hz", s.q_cutoff_hz);
   if (!(s.q_cutoff_hz >= 0.0) || !std::isfinite(s.q_cutoff_hz)) r.fail("q_cutoff_hz", "a frequency >= 0 [Hz]");
-  s.weight_width = r.get<double>("weight_width", s.weight_width);
-  if (!(s.weight_width > 0.0) || !std::isfinite(s.weight_width)) r.fail("weight_width", "a width > 0 in ln(a)");
-  s.weight_floor = r.get<double>("weight_floor", s.weight_floor);
-  if (!(s.weight_floor > 0.0) || !std::isfinite(s.weight_floor)) r.fail("weight_floor", "a weight > 0");
   s.max_rms_mm = r.get<double>("max_rms_mm", s.max_rms_mm);
   if (!(s.max_rms_mm > 0.0) || !std::isfinite(s.max_rms_mm)) r.fail("max_rms_mm", "an error > 0 [mm]");
+  s.trust_region = r.get<double>("trust_region", s.trust_region);
+  if (!(s.trust_region == 0.0 || s.trust_region > 1.0) || !std::isfinite(s.trust_region)) {
+    r.fail("trust_region", "0 (none) or a factor > 1");
+  }
   return s;
 }
 
@@ -55,7 +57,7 @@ std::string refinementMotionId(int round, int index) {
 BasicMotion slowedCopy(const Plan& plan, double c, const std::string& id) {
   if (!(c >= 1.0) || !std::isfinite(c)) throw std::invalid_argument("slowedCopy: factor c must be finite and >= 1");
   if (plan.status != PlanStatus::Optimal) throw std::invalid_argument("slowedCopy: the plan is not optimal");
-  return {id, TimeScale::fromLambdaSamples(plan.grid, c * plan.lambda, c * plan.dlambda)};
+  return {id, TimeScale::fromSquaredSpeedSamples(plan.grid, (c * plan.lambda).array().square().inverse().matrix())};
 }
 
 Eigen::MatrixXd copyInitialFeedforward(const DynamicsSignature& signature, const TimeScale& scale,
@@ -100,16 +102,54 @@ std::string copyRejection(const LearningOutcome& copy, const RefinementSettings&
   return "";
 }
 
-DynamicsSignature refinedSignature(const std::vector<LearnedPattern>& patterns, const BaseGrid& grid,
-                                   const RefinementSettings& refinement, double max_condition) {
-  std::vector<TimeScale> scales;
-  std::vector<Eigen::MatrixXd> ys;
-  for (const LearnedPattern& p : patterns) {
-    scales.push_back(p.scale);
-    ys.push_back(resampleToBaseGrid(p.u, p.period, p.scale, grid));
+DynamicsSignature refinedSignature(const DynamicsSignature& previous, const std::vector<LearnedPattern>& copies,
+                                   const std::vector<double>& slowdowns) {
+  const int P = static_cast<int>(copies.size());
+  if (P < 1 || static_cast<int>(slowdowns.size()) != P) {
+    throw std::invalid_argument("refinedSignature: needs one slow-down factor per copy and at least one copy");
   }
-  const Eigen::MatrixXd w = localSpeedWeights(scales, grid, refinement.weight_width, refinement.weight_floor);
-  return recoverSignatureOnBaseGrid(scales, ys, grid, w, max_condition);
+  const BaseGrid& grid = previous.grid;
+  const int n = previous.joints();
+  std::vector<Eigen::MatrixXd> e;
+  std::vector<Eigen::VectorXd> lambda;
+  for (int i = 0; i < P; ++i) {
+    const LearnedPattern& p = copies[static_cast<std::size_t>(i)];
+    if (p.u.rows() != n) throw std::invalid_argument("refinedSignature: copy " + std::to_string(i) + " has another joint count");
+    Eigen::VectorXd l(grid.samples), dl(grid.samples);
+    for (int k = 0; k < grid.samples; ++k) {
+      l[k] = p.scale.lambda(grid.time(k));
+      dl[k] = p.scale.dlambda(grid.time(k));
+    }
+    e.push_back(resampleToBaseGrid(p.u, p.period, p.scale, grid) - synthesizeOnBaseGrid(previous, l, dl));
+    lambda.push_back(l);
+    for (int j = 0; j < i; ++j) {
+      if (std::abs(slowdowns[static_cast<std::size_t>(i)] - slowdowns[static_cast<std::size_t>(j)]) < 1e-3) {
+        throw std::invalid_argument("refinedSignature: copies " + std::to_string(j) + " and " + std::to_string(i) +
+                                    " have the same slow-down factor: delta_f2 and delta_f3 not separable");
+      }
+    }
+  }
+  DynamicsSignature out = previous;
+  Eigen::MatrixXd A(P, 2);
+  Eigen::VectorXd y(P);
+  for (int k = 0; k < grid.samples; ++k) {
+    for (int i = 0; i < P; ++i) {
+      const double a = 1.0 / lambda[static_cast<std::size_t>(i)][k];
+      A(i, 0) = a;
+      A(i, 1) = a * a;
+    }
+    for (int j = 0; j < n; ++j) {
+      for (int i = 0; i < P; ++i) y[i] = e[static_cast<std::size_t>(i)](j, k);
+      if (P == 1) {
+        out.f3(j, k) += y[0] / A(0, 1);
+      } else {
+        const Eigen::Vector2d d = A.colPivHouseholderQr().solve(y);
+        out.f2(j, k) += d[0];
+        out.f3(j, k) += d[1];
+      }
+    }
+  }
+  return out;
 }
 
 }  // namespace undertow::campaign

@@ -205,6 +205,7 @@ void writeReport(const CampaignReport& r, const CampaignSettings& settings, cons
     };
     truthFigures("plan_true_", r.u_true_motion);
     truthFigures("first_plan_true_", r.u_true_first_motion);
+    truthFigures("star_plan_true_", r.u_true_star_motion);
     f << "  \"u_opt_roughness\": "
       << (r.u_star_motion.size() ? list(roughness(r.u_opt_motion, r.u_star_motion)) : "null") << ",\n";
     f << "  \"T_first_opt_s\": " << num(r.first_plan.duration_s) << ",\n";
@@ -218,6 +219,7 @@ void writeReport(const CampaignReport& r, const CampaignSettings& settings, cons
         << ", \"T_before_s\": " << num(rr.T_before_s) << ", \"T_after_s\": " << num(rr.T_after_s)
         << ", \"relative_change\": " << num(rr.relative_change) << ", \"trials\": " << rr.trials
         << ", \"accepted\": " << (rr.accepted ? "true" : "false") << ", \"reason\": " << str(rr.reason)
+        << ", \"true_peak_current_ratio\": " << (rr.true_peak_ratio.size() ? list(rr.true_peak_ratio) : "null")
         << ", \"ilc_rms_mm\": {";
       for (std::size_t c = 0; c < rr.learning.size(); ++c) {
         f << (c ? ", " : "") << str(rr.learning[c].motion_id) << ": " << list(rr.learning[c].rms_mm);
@@ -400,6 +402,8 @@ void printSummary(const CampaignReport& r, const CampaignSettings& settings, std
   ratios("true |u| / limit, first plan   ", r.u_true_first_motion, settings.planner_limits.u_min,
          settings.planner_limits.u_max, 1e-3);
   ratios("true |u| / limit, executed plan", r.u_true_motion, settings.planner_limits.u_min,
+         settings.planner_limits.u_max, 1e-3);
+  ratios("true |u| / limit, T* plan       ", r.u_true_star_motion, settings.planner_limits.u_min,
          settings.planner_limits.u_max, 1e-3);
   if (ff && ff->result.samples_completed > 0) {
     ratios("applied FF+FB / drive limit    ", ff->result.u.leftCols(ff->result.samples_completed), settings.trial.u_min,

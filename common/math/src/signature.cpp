@@ -61,30 +61,6 @@ Eigen::Vector4d singularValuesWarm(const Eigen::Matrix4d& A, Eigen::Matrix4d& V)
 DynamicsSignature recoverSignatureOnBaseGrid(const std::vector<TimeScale>& scales,
                                              const std::vector<Eigen::MatrixXd>& ys, const BaseGrid& grid,
                                              double max_condition) {
-  return recoverSignatureOnBaseGrid(scales, ys, grid, Eigen::MatrixXd(), max_condition);
-}
-
-Eigen::MatrixXd localSpeedWeights(const std::vector<TimeScale>& scales, const BaseGrid& grid, double width,
-                                  double floor) {
-  if (!(width > 0.0) || !std::isfinite(width)) invalid("localSpeedWeights: width must be finite and > 0");
-  if (!(floor > 0.0) || !std::isfinite(floor)) invalid("localSpeedWeights: floor must be finite and > 0");
-  const int P = static_cast<int>(scales.size());
-  Eigen::MatrixXd w(P, grid.samples);
-  Eigen::VectorXd log_a(P);
-  for (int k = 0; k < grid.samples; ++k) {
-    for (int i = 0; i < P; ++i) log_a[i] = -std::log(scales[static_cast<std::size_t>(i)].lambda(grid.time(k)));
-    const double ref = log_a.maxCoeff();
-    for (int i = 0; i < P; ++i) {
-      const double d = (ref - log_a[i]) / width;
-      w(i, k) = std::exp(-0.5 * d * d) + floor;
-    }
-  }
-  return w;
-}
-
-DynamicsSignature recoverSignatureOnBaseGrid(const std::vector<TimeScale>& scales,
-                                             const std::vector<Eigen::MatrixXd>& ys, const BaseGrid& grid,
-                                             const Eigen::MatrixXd& weights, double max_condition) {
   const int P = static_cast<int>(scales.size());
   if (P < 4) invalid("recoverSignature: needs at least 4 patterns (one per unknown f1..f4), got " + std::to_string(P));
   if (static_cast<int>(ys.size()) != P) invalid("recoverSignature: number of patterns differs from number of scales");
@@ -110,18 +86,6 @@ DynamicsSignature recoverSignatureOnBaseGrid(const std::vector<TimeScale>& scale
     }
     scales[static_cast<std::size_t>(i)].validateOn(grid.duration());
   }
-  const bool weighted = weights.size() != 0;
-  if (weighted) {
-    if (weights.rows() != P || weights.cols() != grid.samples) {
-      std::ostringstream os;
-      os << "recoverSignature: weights are " << weights.rows() << " x " << weights.cols() << ", expected " << P
-         << " x " << grid.samples;
-      invalid(os.str());
-    }
-    if (!weights.allFinite() || (weights.array() < 0.0).any()) {
-      invalid("recoverSignature: weights must be finite and >= 0");
-    }
-  }
   DynamicsSignature sig;
   sig.grid = grid;
   sig.f1.resize(n, grid.samples);
@@ -142,11 +106,6 @@ DynamicsSignature recoverSignatureOnBaseGrid(const std::vector<TimeScale>& scale
       A(i, 2) = a * a;
       A(i, 3) = -a * a * a * b;
       Y.row(i) = ys[static_cast<std::size_t>(i)].col(k).transpose();
-      if (weighted) {
-        const double sw = std::sqrt(weights(i, k));
-        A.row(i) *= sw;
-        Y.row(i) *= sw;
-      }
     }
     double cond;
     if (P == 4) {

@@ -171,6 +171,35 @@ TimeScale TimeScale::fromLambdaSamples(const BaseGrid& grid, const Eigen::Vector
   return fromCubicPieces(grid, std::move(pieces));
 }
 
+TimeScale TimeScale::fromSquaredSpeedSamples(const BaseGrid& grid, const Eigen::VectorXd& x) {
+  if (grid.samples < 2 || !(grid.dt > 0.0) || !std::isfinite(grid.dt)) {
+    fail("TimeScale::fromSquaredSpeedSamples: grid needs samples >= 2 and a finite dt > 0");
+  }
+  if (x.size() != grid.samples) {
+    std::ostringstream os;
+    os << "TimeScale::fromSquaredSpeedSamples: x has " << x.size() << " samples, grid has " << grid.samples;
+    fail(os.str());
+  }
+  for (int k = 0; k < x.size(); ++k) {
+    if (!(x[k] > 0.0) || !std::isfinite(x[k])) {
+      std::ostringstream os;
+      os << "TimeScale::fromSquaredSpeedSamples: x[" << k << "] = " << x[k] << " at t = " << grid.time(k)
+         << " s: needs a finite x > 0 (lambda = 1/sqrt(x))";
+      fail(os.str());
+    }
+  }
+  TimeScale s;
+  s.kind_ = Kind::SquaredSpeed;
+  s.grid_ = grid;
+  s.x_ = x;
+  s.r_nodes_.resize(grid.samples);
+  s.r_nodes_[0] = 0.0;
+  for (int k = 0; k + 1 < grid.samples; ++k) {
+    s.r_nodes_[k + 1] = s.r_nodes_[k] + 2.0 * grid.dt / (std::sqrt(x[k + 1]) + std::sqrt(x[k]));
+  }
+  return s;
+}
+
 std::string TimeScale::describe() const {
   std::ostringstream os;
   switch (kind_) {
@@ -181,6 +210,9 @@ std::string TimeScale::describe() const {
       os << ")";
       break;
     case Kind::Sampled: os << "sampled(" << grid_.samples << " samples, dt=" << grid_.dt << ")"; break;
+    case Kind::SquaredSpeed:
+      os << "squared_speed(" << grid_.samples << " samples, dt=" << grid_.dt << ")";
+      break;
   }
   return os.str();
 }
@@ -210,6 +242,11 @@ double TimeScale::r(double t) const {
       for (std::size_t i = coeffs_.size(); i-- > 0;) v = v * t + coeffs_[i];
       return v;
     }
+    case Kind::SquaredSpeed: {
+      const int k = interval(t, "r");
+      const double u = t - grid_.time(k);
+      return r_nodes_[k] + 2.0 * u / (std::sqrt(squaredSpeedAt(k, u)) + std::sqrt(x_[k]));
+    }
     case Kind::Sampled: {
       const int k = interval(t, "r");
       const double u = t - grid_.time(k);
@@ -227,6 +264,10 @@ double TimeScale::lambda(double t) const {
       double v = 0.0;
       for (std::size_t i = coeffs_.size(); i-- > 1;) v = v * t + static_cast<double>(i) * coeffs_[i];
       return v;
+    }
+    case Kind::SquaredSpeed: {
+      const int k = interval(t, "lambda");
+      return 1.0 / std::sqrt(squaredSpeedAt(k, t - grid_.time(k)));
     }
     case Kind::Sampled: {
       const int k = interval(t, "lambda");
@@ -248,6 +289,11 @@ double TimeScale::dlambda(double t) const {
       }
       return v;
     }
+    case Kind::SquaredSpeed: {
+      const int k = interval(t, "dlambda");
+      const double x = squaredSpeedAt(k, t - grid_.time(k));
+      return -0.5 * ((x_[k + 1] - x_[k]) / grid_.dt) / (x * std::sqrt(x));
+    }
     case Kind::Sampled: {
       const int k = interval(t, "dlambda");
       const double u = t - grid_.time(k);
@@ -264,13 +310,13 @@ void TimeScale::validateOn(double T1) const {
     os << "TimeScale " << describe() << ": T1 = " << T1 << " s must be finite and > 0";
     fail(os.str());
   }
-  if (kind_ == Kind::Sampled && T1 > grid_.duration() + 1e-9) {
+  if ((kind_ == Kind::Sampled || kind_ == Kind::SquaredSpeed) && T1 > grid_.duration() + 1e-9) {
     std::ostringstream os;
     os << "TimeScale " << describe() << ": T1 = " << T1 << " s beyond the sampled domain [0, " << grid_.duration()
        << "] s";
     fail(os.str());
   }
-  if (kind_ != Kind::Polynomial) return;  // uniform: k > 0; sampled: checked at construction
+  if (kind_ != Kind::Polynomial) return;  // uniform: k > 0; sampled, squared speed: checked at construction
   // lambda > 0 on [0, T1]: check both ends and every root of lambda' (found
   // by sign changes of lambda' on a fine scan, refined by bisection).
   auto check = [&](double t) {
@@ -350,6 +396,7 @@ double TimeScale::baseTime(double s) const {
       }
       return solveInInterval(s, lo, hi);
     }
+    case Kind::SquaredSpeed:
     case Kind::Sampled: {
       const double end = r_nodes_[grid_.samples - 1];
       if (s > end * (1.0 + 1e-12) + 1e-12) {
@@ -359,7 +406,13 @@ double TimeScale::baseTime(double s) const {
       }
       if (s >= end) return grid_.duration();
       const auto it = std::upper_bound(r_nodes_.data(), r_nodes_.data() + r_nodes_.size(), s);
-      const int k = std::max(0, static_cast<int>(it - r_nodes_.data()) - 1);
+      const int k = std::min(grid_.samples - 2, std::max(0, static_cast<int>(it - r_nodes_.data()) - 1));
+      if (kind_ == Kind::SquaredSpeed) {
+        // r - r_k = 2u/(sqrt(x) + sqrt(x_k)) with x = x_k + slope u  =>  u = dr sqrt(x_k) + slope dr^2 / 4
+        const double dr = s - r_nodes_[k];
+        const double slope = (x_[k + 1] - x_[k]) / grid_.dt;
+        return std::min(grid_.time(k) + dr * std::sqrt(x_[k]) + 0.25 * slope * dr * dr, grid_.time(k + 1));
+      }
       return solveInInterval(s, grid_.time(k), grid_.time(std::min(k + 1, grid_.samples - 1)));
     }
   }

@@ -131,6 +131,12 @@ void encodeTimeScale(BinaryWriter& out, const TimeScale& scale) {
       out.vector(dlambda);
       return;
     }
+    case TimeScale::Kind::SquaredSpeed:
+      out.u32(3);
+      out.f64(scale.grid().dt);
+      out.u32(static_cast<std::uint32_t>(scale.grid().samples));
+      out.vector(scale.squaredSpeedSamples());
+      return;
   }
   throw std::logic_error("encodeTimeScale: unknown kind");
 }
@@ -154,6 +160,15 @@ TimeScale decodeTimeScale(BinaryReader& in) {
       if (!(std::isfinite(grid.dt) && grid.dt > 0.0) || grid.samples < 2)
         throw DecodeError("decode: sampled scale with a bad grid");
       return TimeScale::fromLambdaSamples(grid, lambda, dlambda);
+    }
+    if (kind == 3) {
+      BaseGrid grid;
+      grid.dt = in.f64("squared speed dt");
+      grid.samples = static_cast<int>(in.u32("squared speed samples"));
+      const Eigen::VectorXd x = in.vector("squared speed x");
+      if (!(std::isfinite(grid.dt) && grid.dt > 0.0) || grid.samples < 2)
+        throw DecodeError("decode: squared-speed scale with a bad grid");
+      return TimeScale::fromSquaredSpeedSamples(grid, x);
     }
   } catch (const std::invalid_argument& e) {
     std::ostringstream os;

@@ -113,6 +113,17 @@ void validatePlannerInput(const DynamicsSignature& signature, const PlannerLimit
   };
   check_x(limits.x_start_min, limits.x_start_max, "x_start");
   check_x(limits.x_end_min, limits.x_end_max, "x_end");
+  if (limits.lambda_min_samples.size() != 0) {
+    if (limits.lambda_min_samples.size() != grid.samples) {
+      fail("limits.lambda_min_samples has " + std::to_string(limits.lambda_min_samples.size()) +
+           " samples, the signature " + std::to_string(grid.samples));
+    }
+    for (int k = 0; k < grid.samples; ++k) {
+      if (!std::isfinite(limits.lambda_min_samples(k)) || !(limits.lambda_min_samples(k) > 0.0)) {
+        fail("limits.lambda_min_samples(" + std::to_string(k) + ") must be finite and > 0");
+      }
+    }
+  }
   if (limits.joint_velocity_max) {
     const Eigen::VectorXd& v = *limits.joint_velocity_max;
     if (v.size() != n) {

@@ -500,6 +500,9 @@ bool ReachabilityPlanner::sampleBoxes(const DynamicsSignature& sig, const Planne
   const double cap_all = lim.lambda_min > 0.0 ? 1.0 / (lim.lambda_min * lim.lambda_min) : kInf;
   for (int k = 0; k < N; ++k) {
     double cap = cap_all, flo = floor_all;
+    if (lim.lambda_min_samples.size() != 0) {
+      cap = std::min(cap, 1.0 / (lim.lambda_min_samples(k) * lim.lambda_min_samples(k)));
+    }
     int cap_joint = -1;
     if (lim.joint_velocity_max) {
       for (int j = 0; j < n; ++j) {

@@ -18,7 +18,8 @@ idl::LearnedPattern toIdl(const campaign::LearningOutcome& o, const campaign::Ba
   p.motion_id(static_cast<uint32_t>(motion_id));
   p.motion_name(motion.id);
   p.campaign_id(campaign_id);
-  p.time_scale(sampledTimeScale(base, lambda, dlambda));
+  p.time_scale(motion.scale.kind() == TimeScale::Kind::SquaredSpeed ? squaredSpeedTimeScale(motion.scale)
+                                                                     : sampledTimeScale(base, lambda, dlambda));
   p.period_s(o.pattern.period);
   p.pattern_A(toIdl(o.pattern.u));
   p.learning_curve_rms_mm(o.rms_mm);

@@ -111,11 +111,27 @@ idl::TimeScale sampledTimeScale(const BaseGrid& grid, const Eigen::VectorXd& lam
   return ts;
 }
 
+idl::TimeScale squaredSpeedTimeScale(const TimeScale& scale) {
+  if (scale.kind() != TimeScale::Kind::SquaredSpeed) {
+    throw std::invalid_argument("squaredSpeedTimeScale: " + scale.describe() + " is not a squared-speed scale");
+  }
+  idl::TimeScale ts;
+  ts.kind(idl::TIME_SCALE_SQUARED_SPEED);
+  ts.grid(toIdl(scale.grid()));
+  ts.squared_speed_samples(toStd(scale.squaredSpeedSamples()));
+  return ts;
+}
+
 namespace {
 std::string checkTimeScale(const idl::TimeScale& ts, const std::string& field) {
   if (ts.kind() == idl::TIME_SCALE_POLYNOMIAL) {
     if (ts.r_coefficients().empty()) return field + ".r_coefficients: empty";
     return checkVector(ts.r_coefficients(), field + ".r_coefficients");
+  }
+  if (ts.kind() == idl::TIME_SCALE_SQUARED_SPEED) {
+    return firstNonEmpty({checkGrid(ts.grid(), field + ".grid"),
+                          checkVector(ts.squared_speed_samples(), field + ".squared_speed_samples",
+                                      ts.grid().samples())});
   }
   if (ts.kind() != idl::TIME_SCALE_SAMPLED) return field + ".kind: unknown";
   return firstNonEmpty({checkGrid(ts.grid(), field + ".grid"),
@@ -131,6 +147,9 @@ TimeScale toCore(const idl::TimeScale& ts, const std::string& field) {
   try {
     if (ts.kind() == idl::TIME_SCALE_POLYNOMIAL) return TimeScale::polynomial(ts.r_coefficients());
     const BaseGrid grid = toCore(ts.grid(), field + ".grid");
+    if (ts.kind() == idl::TIME_SCALE_SQUARED_SPEED) {
+      return TimeScale::fromSquaredSpeedSamples(grid, toEigen(ts.squared_speed_samples(), field + ".squared_speed_samples"));
+    }
     const Eigen::VectorXd lambda = toEigen(ts.lambda_samples(), field + ".lambda_samples");
     if (ts.dlambda_samples().empty()) return TimeScale::fromLambdaSamples(grid, lambda);
     return TimeScale::fromLambdaSamples(grid, lambda, toEigen(ts.dlambda_samples(), field + ".dlambda_samples"));

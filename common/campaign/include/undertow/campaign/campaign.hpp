@@ -97,6 +97,7 @@ struct CampaignReport {
   /// period [A], joints x samples (empty without a truth model).
   Eigen::MatrixXd u_true_motion;
   Eigen::MatrixXd u_true_first_motion;  ///< the same along first_plan
+  Eigen::MatrixXd u_true_star_motion;   ///< the same along truth_plan (checks the planner's discretisation)
   /// The truth optimum's own current in its time at the control period [A]
   /// (from truth_plan; empty without a truth model), for the roughness figure.
   Eigen::MatrixXd u_star_motion;
@@ -134,8 +135,14 @@ void applyTruth(CampaignReport& report, const CampaignSettings& settings, const 
 
 /// Plans with the configured solver and limits (velocity limits use base.qd).
 Plan planWith(const CampaignSettings& settings, const DynamicsSignature& signature, const JointPath& base);
+/// The same with a per-sample speed cap (PlannerLimits::lambda_min_samples).
+Plan planWith(const CampaignSettings& settings, const DynamicsSignature& signature, const JointPath& base,
+              const Eigen::VectorXd& lambda_min_samples);
 
-/// The optimum's time scale from a plan (lambda samples on the base grid).
+/// The optimum's time scale from a plan: x = 1/lambda^2 at the plan's samples,
+/// linear in base time between them (TimeScale::fromSquaredSpeedSamples), the
+/// planner's own model of every interval, so the executed motion is the one
+/// whose current the planner checked.
 TimeScale planTimeScale(const Plan& plan);
 
 /// The feedforward of the optimum in its own time at `period`: the plan's

@@ -17,10 +17,23 @@
 //      be far above the drive limit before the first round);
 //   2. each copy is learned by the same ILC, starting from the current the
 //      present signature synthesises for it (u_0 != 0, fewer trials);
-//   3. the signature is recovered again from ALL patterns by least squares
-//      weighted towards the fastest pattern at each base sample
-//      (localSpeedWeights in undertow/math/signature.hpp);
-//   4. the planner re-plans on it.
+//   3. the signature is corrected along the plan's ray: with e_i(t) the
+//      learned pattern of copy i on the base grid minus what the present
+//      signature synthesises for it, at every base sample and joint
+//          delta_f2 (a/c_i) + delta_f3 (a/c_i)^2 = e_i        (least squares
+//      over the round's copies; one copy: delta_f3 alone), f2 += delta_f2,
+//      f3 += delta_f3. f1 (static, measured well by the slow basic motions)
+//      and f4 stay: uniform slow-downs of one scale cannot separate f3 from
+//      f4 (both go with 1/c^2), so a correction that also moved f4 would be
+//      fixed by noise alone, and the planner would exploit it (measured: true
+//      peaks of 4-36 A on re-plans of a freely weighted least-squares fit).
+//      On the plan's own ray the corrected signature reproduces the copies
+//      exactly, so at a fixed point of the rounds the plan's predicted current
+//      is the plant's (a modifier-adaptation scheme);
+//   4. the planner re-plans on it, at most trust_region times faster than P at
+//      every sample (the copies say nothing about faster motion: without this
+//      the re-plan ran 3-5x faster than P where the correction was noise and
+//      needed 4-20 A on the plant).
 // Rounds stop when T changes by less than time_tolerance (relative), or after
 // the configured rounds. A round whose copies the arm cannot follow (a failed
 // trial, a feedforward the drive limit would clamp, or a last-trial error (18)
@@ -54,9 +67,12 @@ struct RefinementSettings {
   int iterations = 6;            ///< ILC trials per copy
   int average_last = 3;          ///< learned pattern = mean of the last taught feedforwards
   double q_cutoff_hz = 0.0;      ///< Q-filter cutoff of the copies' ILC [Hz]; 0 = learning's
-  double weight_width = 0.35;    ///< width of the local weights in ln(a) [-]
-  double weight_floor = 1e-3;    ///< weight every pattern keeps [-]
   double max_rms_mm = 2.0;       ///< a copy whose last trial's (18) is above was not followed [mm]
+  /// Trust region of a re-plan: at every sample at most this many times
+  /// faster than the plan whose copies were learned (lambda >= lambda_P /
+  /// trust_region; the copies, c >= 1, say nothing about faster motion).
+  /// 0 = none. Slowing down is never limited.
+  double trust_region = 1.05;
 
   int rounds() const { return static_cast<int>(slowdowns.size()); }
   /// Reads `refinement` (absent = no rounds). Throws config::ConfigError.
@@ -74,12 +90,16 @@ struct RefinementRound {
   int trials = 0;
   bool accepted = false;                  ///< false: rolled back (reason says why)
   std::string reason;                     ///< why the round was rolled back, or ""
+  /// Comparison only (a truth model known): the plant's exact peak current
+  /// over the plan limit along the re-plan, per joint (empty otherwise).
+  Eigen::VectorXd true_peak_ratio;
 };
 
 /// Motion id of copy `index` (0-based) of round `round`: "q<round>_<index+1>".
 std::string refinementMotionId(int round, int index);
 
-/// The copy r_c = c r_P of a plan (see the file header). Throws
+/// The copy r_c = c r_P of a plan (see the file header), x = 1/(c lambda_P)^2
+/// linear between samples like planTimeScale (campaign.hpp). Throws
 /// std::invalid_argument unless c >= 1 is finite and the plan is optimal.
 BasicMotion slowedCopy(const Plan& plan, double c, const std::string& id);
 
@@ -98,9 +118,11 @@ LearningSettings copyLearningSettings(const LearningSettings& learning, const Re
 /// trial, clamped feedforward samples, or a last-trial error above max_rms_mm.
 std::string copyRejection(const LearningOutcome& copy, const RefinementSettings& refinement);
 
-/// The signature from all patterns (basic motions and copies) by the local
-/// weighted least squares of the file header.
-DynamicsSignature refinedSignature(const std::vector<LearnedPattern>& patterns, const BaseGrid& grid,
-                                   const RefinementSettings& refinement, double max_condition);
+/// `previous` corrected by one round's learned copies and their factors
+/// (step 3 of the file header). Throws std::invalid_argument for no copies,
+/// sizes that differ, or factors that do not separate delta_f2 from delta_f3
+/// (two copies with the same c).
+DynamicsSignature refinedSignature(const DynamicsSignature& previous, const std::vector<LearnedPattern>& copies,
+                                   const std::vector<double>& slowdowns);
 
 }  // namespace undertow::campaign

@@ -43,27 +43,6 @@ DynamicsSignature recoverSignatureOnBaseGrid(const std::vector<TimeScale>& scale
                                              const std::vector<Eigen::MatrixXd>& ys, const BaseGrid& grid,
                                              double max_condition = 1e6);
 
-/// Weighted least squares over the same rows: at base sample k the row of
-/// pattern i is multiplied by sqrt(weights(i, k)), so the solve minimises
-///     sum_i weights(i, k) (row_i . f - y_i(t_k))^2
-/// (weights: patterns x grid.samples, finite, >= 0, at least 4 rows with a
-/// positive weight at every sample). Equal weights give the unweighted
-/// solve above. condition_number is that of the weighted design.
-DynamicsSignature recoverSignatureOnBaseGrid(const std::vector<TimeScale>& scales,
-                                             const std::vector<Eigen::MatrixXd>& ys, const BaseGrid& grid,
-                                             const Eigen::MatrixXd& weights, double max_condition = 1e6);
-
-/// The local weights of refinement rounds (refinement.hpp): at every base
-/// sample the fastest pattern sets the reference speed ratio
-/// a_ref(t_k) = max_i a_i(t_k), and
-///     w_i(t_k) = exp(-(ln(a_ref / a_i))^2 / (2 width^2)) + floor,
-/// so patterns learned where the optimum runs dominate the fit there, and the
-/// slower ones (weight ~ floor) still fix the directions the fast ones leave
-/// open (uniform slow-downs of one scale cannot separate f3 from f4).
-/// width > 0 [-, in ln a], floor > 0. Returns patterns x grid.samples.
-Eigen::MatrixXd localSpeedWeights(const std::vector<TimeScale>& scales, const BaseGrid& grid, double width,
-                                  double floor);
-
 /// Input on the base grid for a new scale r0 given lambda = r0' and
 /// dlambda = r0'' at the grid's samples (note, section 4):
 ///     u0(r0(t_k)) = f1 + f2/lambda + f3/lambda^2 - (lambda'/lambda^3) f4.

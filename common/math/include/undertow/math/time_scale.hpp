@@ -11,7 +11,10 @@
 //   polynomial({c0..cn})  r = c0 + c1 t + ... + cn t^n with c0 = 0 required
 //                         (the paper's r4 = t + t^2/5 is polynomial({0, 1, 0.2});
 //                         its printed r4 = (5t^2 + 10)/5 has c0 = 2 and is refused)
-//   fromLambdaSamples     lambda given on a base grid (e.g. by the planner), see below.
+//   fromLambdaSamples     lambda given on a base grid, see below.
+//   fromSquaredSpeedSamples  x = 1/lambda^2 given on a base grid and LINEAR in t
+//                         between samples: the planner's own model of a plan
+//                         (planner.hpp), so the executed motion is the planned one.
 
 #include <string>
 #include <vector>
@@ -24,7 +27,7 @@ namespace undertow {
 
 class TimeScale {
  public:
-  enum class Kind { Uniform, Polynomial, Sampled };
+  enum class Kind { Uniform, Polynomial, Sampled, SquaredSpeed };
 
   /// The identity scale r = t (same as uniform(1)).
   TimeScale() = default;
@@ -52,7 +55,22 @@ class TimeScale {
   static TimeScale fromLambdaSamples(const BaseGrid& grid, const Eigen::VectorXd& lambda,
                                      const Eigen::VectorXd& dlambda);
 
+  /// x_k = 1/lambda_k^2 > 0 (squared speed ratio a^2) at the grid's samples,
+  /// x linear in t on every interval (x' constant there). Then exactly
+  ///     lambda = x^(-1/2),  lambda' = -x'/(2 x^(3/2)),
+  ///     r(t) = r(t_k) + 2 (t - t_k) / (sqrt(x(t)) + sqrt(x_k)),
+  /// and the inverse t(s) is closed form. lambda' jumps at the samples where
+  /// x' changes (a bang-bang optimum); at a sample the interval to its right
+  /// is used (the last one's left). Throws std::invalid_argument (naming the
+  /// sample) for a size that differs from grid.samples, or x not finite > 0.
+  static TimeScale fromSquaredSpeedSamples(const BaseGrid& grid, const Eigen::VectorXd& x);
+
   Kind kind() const { return kind_; }
+  /// Sampled and SquaredSpeed kinds: the base grid of the samples (else the
+  /// default grid).
+  const BaseGrid& grid() const { return grid_; }
+  /// SquaredSpeed kind: the x samples (else empty).
+  const Eigen::VectorXd& squaredSpeedSamples() const { return x_; }
   /// Short text for messages, e.g. "uniform(k=3)".
   std::string describe() const;
   /// r as polynomial coefficients {c0 = 0, c1, ...}: {0, k} for a uniform
@@ -78,13 +96,15 @@ class TimeScale {
   static TimeScale fromCubicPieces(const BaseGrid& grid, Eigen::MatrixXd pieces);
   int interval(double t, const char* who) const;
   double solveInInterval(double s, double lo, double hi) const;
+  double squaredSpeedAt(int k, double u) const { return x_[k] + (x_[k + 1] - x_[k]) * (u / grid_.dt); }
 
   Kind kind_ = Kind::Uniform;
   double k_ = 1.0;
   std::vector<double> coeffs_;  // polynomial r
   BaseGrid grid_;               // sampled: domain [0, grid_.duration()]
   Eigen::MatrixXd pieces_;      // sampled: 4 x (samples-1), lambda = c0 + c1 u + c2 u^2 + c3 u^3, u = t - t_k
-  Eigen::VectorXd r_nodes_;     // sampled: r(t_k)
+  Eigen::VectorXd r_nodes_;     // sampled, squared speed: r(t_k)
+  Eigen::VectorXd x_;           // squared speed: x(t_k)
 };
 
 }  // namespace undertow

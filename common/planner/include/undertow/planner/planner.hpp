@@ -158,6 +158,11 @@ struct PlannerLimits {
   /// Explicit lower bound on lambda (a speed cap: the motion is never more
   /// than 1/lambda_min times faster than the base). 0 = none.
   double lambda_min = 0.0;
+  /// Optional per-sample lower bound on lambda (size = samples, finite > 0,
+  /// empty = none): lambda_k >= lambda_min_samples(k), a speed cap that varies
+  /// along the path (refinement rounds use it as a trust region around the
+  /// plan whose copies were learned). Reachability solver only.
+  Eigen::VectorXd lambda_min_samples;
   /// Explicit upper bound on lambda: the slowest allowed instant, lambda_max
   /// times slower than the base. Finite and > lambda_min. A problem that
   /// needs slower motion somewhere is reported Infeasible; Plan::

@@ -40,6 +40,8 @@ idl::BaseGrid toIdl(const BaseGrid& g);
 BaseGrid toCore(const idl::BaseGrid& g, const std::string& field);
 /// r(t) = sum c_i t^i (basic motions: {0, k} uniform, {0, 1, 0.2} for r4).
 idl::TimeScale polynomialTimeScale(const std::vector<double>& r_coefficients);
+/// A SQUARED_SPEED sample of a TimeScale::Kind::SquaredSpeed scale (exact: the x samples).
+idl::TimeScale squaredSpeedTimeScale(const TimeScale& scale);
 idl::TimeScale sampledTimeScale(const BaseGrid& grid, const Eigen::VectorXd& lambda,
                                 const Eigen::VectorXd& dlambda = Eigen::VectorXd());
 /// Throws std::invalid_argument (field named) for bad coefficients/samples.
