@@ -124,6 +124,9 @@ TEST(Refinement, CopiesTheArmDidNotFollowAreNamed) {
   o.clamped_feedforward_samples = 7;
   EXPECT_NE(campaign::copyRejection(o, rs).find("7 feedforward samples"), std::string::npos);
   o.clamped_feedforward_samples = 0;
+  o.last_trial_saturation_samples = 3;
+  EXPECT_NE(campaign::copyRejection(o, rs).find("drive clamped 3"), std::string::npos);
+  o.last_trial_saturation_samples = 0;
   o.rms_mm = {0.4, 3.0};
   EXPECT_NE(campaign::copyRejection(o, rs).find("max_rms_mm"), std::string::npos);
   o.failure = "motion q2_1 trial 2 aborted: e-stop";

@@ -382,6 +382,16 @@ CampaignReport runCampaign(TrialExecutor& executor, const CampaignSettings& sett
     round.round = k;
     refinementRound(executor, settings, arm, progress, patterns, report, round);
     report.trials += round.trials;
+    if (truth.current) {
+      for (const LearningOutcome& o : round.learning) {
+        const Eigen::MatrixXd u_true =
+            truth.current(referenceInMotionTime(report.base, o.pattern.scale, settings.trial.period_s));
+        const Eigen::Index m = std::min(u_true.cols(), o.pattern.u.cols());
+        round.copy_true_error_A.push_back((o.pattern.u.leftCols(m) - u_true.leftCols(m)).cwiseAbs().maxCoeff());
+        say("truth", "copy " + o.motion_id + ": learned pattern vs true current, max error " +
+                         std::to_string(round.copy_true_error_A.back()) + " A (comparison only)");
+      }
+    }
     if (truth.current && round.accepted) {
       const Eigen::MatrixXd u =
           truth.current(referenceInMotionTime(report.base, planTimeScale(report.plan), settings.trial.period_s));

@@ -139,6 +139,7 @@ bool MotionLearner::absorb(const gateway::TrialResult& result) {
   }
   retries_ = 0;
   outcome_.trial_wall_s.push_back(result.wall_time_s);
+  outcome_.last_trial_saturation_samples = result.saturation_count.size() ? result.saturation_count.sum() : 0;
   const int m = reference_.samples();
   outcome_.rms_mm.push_back(
       endEffectorRmsErrorMm(arm_, reference_.q, result.q.middleCols(dwell_, m), reference_.period));

@@ -92,6 +92,10 @@ std::string copyRejection(const LearningOutcome& copy, const RefinementSettings&
     return "copy " + copy.motion_id + ": the ILC pushed " + std::to_string(copy.clamped_feedforward_samples) +
            " feedforward samples beyond the drive limits (the arm cannot follow it)";
   }
+  if (copy.last_trial_saturation_samples > 0) {
+    return "copy " + copy.motion_id + ": the drive clamped " + std::to_string(copy.last_trial_saturation_samples) +
+           " samples of its last trial (the arm needs more current than the drive gives)";
+  }
   if (copy.rms_mm.empty() || !(copy.rms_mm.back() <= refinement.max_rms_mm)) {
     std::ostringstream os;
     os << "copy " << copy.motion_id << ": last trial's error (18) "

@@ -220,6 +220,7 @@ void writeReport(const CampaignReport& r, const CampaignSettings& settings, cons
         << ", \"relative_change\": " << num(rr.relative_change) << ", \"trials\": " << rr.trials
         << ", \"accepted\": " << (rr.accepted ? "true" : "false") << ", \"reason\": " << str(rr.reason)
         << ", \"true_peak_current_ratio\": " << (rr.true_peak_ratio.size() ? list(rr.true_peak_ratio) : "null")
+        << ", \"copy_true_error_A\": " << list(rr.copy_true_error_A)
         << ", \"ilc_rms_mm\": {";
       for (std::size_t c = 0; c < rr.learning.size(); ++c) {
         f << (c ? ", " : "") << str(rr.learning[c].motion_id) << ": " << list(rr.learning[c].rms_mm);

@@ -77,6 +77,10 @@ struct LearningOutcome {
   std::vector<double> trial_wall_s;///< wall time of each trial [s]
   int trials = 0;                  ///< trials executed (including retried ones)
   int clamped_feedforward_samples = 0;
+  /// Samples of the last completed trial whose PD + FF current the drive
+  /// clamped (all joints; not checkpointed: a restored learner counts from
+  /// its next trial).
+  int last_trial_saturation_samples = 0;
   bool converged = false;          ///< tolerance reached (or all iterations done when tolerance = 0)
   std::string failure;             ///< non-empty when learning stopped on a failed trial
 };

@@ -93,6 +93,10 @@ struct RefinementRound {
   /// Comparison only (a truth model known): the plant's exact peak current
   /// over the plan limit along the re-plan, per joint (empty otherwise).
   Eigen::VectorXd true_peak_ratio;
+  /// Comparison only: per copy, the largest |learned pattern - the plant's
+  /// exact current along the copy| over joints and samples [A] (how well the
+  /// ILC learned what the arm needs; empty without a truth model).
+  std::vector<double> copy_true_error_A;
 };
 
 /// Motion id of copy `index` (0-based) of round `round`: "q<round>_<index+1>".
@@ -115,7 +119,8 @@ Eigen::MatrixXd copyInitialFeedforward(const DynamicsSignature& signature, const
 LearningSettings copyLearningSettings(const LearningSettings& learning, const RefinementSettings& refinement);
 
 /// Why a learned copy cannot enter the synthesis ("" = it can): a failed
-/// trial, clamped feedforward samples, or a last-trial error above max_rms_mm.
+/// trial, clamped feedforward samples, a last trial the drive clamped, or a
+/// last-trial error above max_rms_mm.
 std::string copyRejection(const LearningOutcome& copy, const RefinementSettings& refinement);
 
 /// `previous` corrected by one round's learned copies and their factors
