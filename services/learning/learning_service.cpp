@@ -19,6 +19,18 @@
 // ignores): commands are volatile and the first re-sends can be lost while
 // the new participant is being discovered.
 //
+// Refinement rounds (refinement.hpp): a RefinementRequest of the campaign
+// this process has learned (ut/refinement_request, latched: a restarted
+// service gets the latest round's at once) lists the round's copies with
+// their time scale and u_0. They are learned in order by MotionLearner(...,
+// u_0) with the request's iterations, average_last and Q cutoff; each copy's
+// pattern is published under its motion id (beyond the basic motions) with
+// the requested time scale; learning stops after a copy that
+// campaign::copyRejection refuses (the round is rolled back, as in process).
+// A copy already learned (a re-sent request, a restart) is republished; each
+// copy's learner is checkpointed like a basic motion's (journal index =
+// motion id - 1), so a kill -9 mid-refinement resumes it.
+//
 // Durable state (campaign::CampaignJournal, journal.hpp) in
 // <root>/learning, root = env UNDERTOW_STATE_DIR (undertow_launch
 // --state-dir) or learning_service.state_dir ("" = none, the default): the
@@ -30,7 +42,7 @@
 // learned patterns are republished at start-up. Heartbeat detail: "idle"
 // (waiting for a START; also after a campaign), "learning <motion>".
 //
-//   in : ut/campaign_command, ut/trial_result
+//   in : ut/campaign_command, ut/refinement_request, ut/trial_result
 //   out: ut/trial_request, ut/learned_pattern
 // Config: learning_service.{campaign_config, trial_timeout_ms, state_dir};
 // metrics: (service_metrics.hpp). Metrics: learning iteration and latest RMS
@@ -39,10 +51,13 @@
 // sent -> result received).
 
 #include <cmath>
+#include <map>
 #include <memory>
+#include <optional>
 
 #include "undertow/config/environment.hpp"
 #include "undertow/campaign/journal.hpp"
+#include "undertow/campaign/refinement.hpp"
 #include "undertow/dds_runtime/campaign_conversions.hpp"
 #include "undertow/dds_runtime/conversions.hpp"
 #include "undertow/dds_runtime/dds_trial_executor.hpp"
@@ -104,6 +119,11 @@ int serve(ud::ServiceContext& ctx) {
   }
   const undertow::metrics::Histogram m_trial_time = reg.histogram(cat::learningTrialDuration());
   auto& commands = rt.makeReader<idl::CampaignCommand>(ud::topics::kCampaignCommand, ud::topics::kProfileCommand);
+  auto& refinements = rt.makeReader<idl::RefinementRequest>(ud::topics::kRefinementRequest, ud::topics::kProfileLatched,
+                                                            [](const idl::RefinementRequest& r) { return ud::check(r); });
+  refinements.onRejected([&ctx](const std::string& why) {
+    ctx.log.warn("sample rejected", {{"topic", ud::topics::kRefinementRequest}, {"reason", why}});
+  });
   auto& patterns = rt.makeWriter<idl::LearnedPattern>(ud::topics::kLearnedPattern, ud::topics::kProfileLatched,
                                                       [](const idl::LearnedPattern& p) { return ud::check(p); });
   ud::DdsTrialExecutor executor(rt, exec_options);
@@ -112,8 +132,10 @@ int serve(ud::ServiceContext& ctx) {
   // The campaign this process knows (persisted or run here) and its learners.
   unsigned long long campaign_id = 0;
   std::vector<std::unique_ptr<campaign::MotionLearner>> learners;
+  std::map<unsigned long, std::unique_ptr<campaign::MotionLearner>> copies;  // refinement copies by motion id
   auto freshLearners = [&]() {
     learners.clear();
+    copies.clear();
     for (const auto& motion : settings.motions)
       learners.push_back(std::make_unique<campaign::MotionLearner>(base, arm, motion, settings.trial, settings.learning));
   };
@@ -176,6 +198,16 @@ int serve(ud::ServiceContext& ctx) {
   }
   heartbeat.setState(idl::HEALTH_OK, pending ? "learning (resuming)" : "idle");
 
+  std::optional<idl::RefinementRequest> refinement;  // the newest request not yet served
+  std::optional<idl::RefinementRequest> held;        // stopped mid-refinement, waiting for a START
+  auto basicsLearned = [&]() {
+    if (learners.size() != motions) return false;
+    for (const auto& l : learners) {
+      if (!l->done() || !l->outcome().failure.empty()) return false;
+    }
+    return true;
+  };
+
   // Commands during a campaign: a re-sent START of this campaign is ignored;
   // a STOP/E-STOP or another campaign's START ends it (the START runs next).
   auto stopRequested = [&]() {
@@ -193,7 +225,73 @@ int serve(ud::ServiceContext& ctx) {
     return false;
   };
 
+  // Learns (or republishes) the copies of one refinement request; false when
+  // stopped by a command.
+  auto serveRefinement = [&](const idl::RefinementRequest& request) {
+    if (request.campaign_id() != campaign_id || !basicsLearned()) {
+      ctx.log.warn("refinement request ignored", {{"campaign", request.campaign_id()}, {"round", request.round()},
+                                                 {"reason", request.campaign_id() != campaign_id
+                                                                ? "not the campaign learned here"
+                                                                : "basic motions not learned"}});
+      return true;
+    }
+    const campaign::RefinementSettings rs = ud::toCore(request, settings.refinement);
+    const campaign::LearningSettings copy_learning = campaign::copyLearningSettings(settings.learning, rs);
+    const std::vector<campaign::RefinementCopy> wanted = ud::toCore(request);
+    ctx.log.info("refinement started", {{"campaign", campaign_id}, {"round", request.round()}, {"copies", wanted.size()}});
+    for (std::size_t c = 0; c < wanted.size(); ++c) {
+      const unsigned long id = request.motions()[c].motion_id();
+      const std::size_t index = id - 1;
+      auto learner = std::make_unique<campaign::MotionLearner>(base, arm, wanted[c].motion, settings.trial, copy_learning,
+                                                               wanted[c].u0);
+      auto known = copies.find(id);
+      if (known != copies.end() && known->second->fingerprint() == learner->fingerprint()) {
+        learner = std::move(known->second);
+      } else if (journal) {
+        journal->restoreLearner(index, *learner);
+      }
+      campaign::MotionLearner& l = *learner;
+      copies[id] = std::move(learner);
+      executor.setLabel(id, "refine");
+      campaign::JournalingExecutor jexec(executor, journal ? &journal->store() : nullptr,
+                                         campaign::CampaignJournal::learningTrialPrefix(index), on_damage);
+      heartbeat.setState(idl::HEALTH_OK, "refining " + l.motion().id);
+      while (!l.done()) {
+        if (stopRequested()) return false;
+        const auto t0 = std::chrono::steady_clock::now();
+        const undertow::gateway::TrialResult result = jexec.execute(l.nextRequest());
+        m_trial_time.observe(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        const bool ok = l.absorb(result);
+        if (journal) journal->saveLearner(index, l);
+        const auto& o = l.outcome();
+        ctx.log.info("ilc trial", {{"motion", l.motion().id}, {"iteration", l.iteration()},
+                                   {"rms_mm", o.rms_mm.empty() ? 0.0 : o.rms_mm.back()}, {"ok", ok},
+                                   {"replayed", jexec.lastReplayed()}, {"reason", result.reason}});
+      }
+      idl::LearnedPattern sample = ud::toIdl(l.outcome(), l.motion(), id, campaign_id, base.grid);
+      sample.time_scale(request.motions()[c].time_scale());  // exactly the requested samples
+      std::string why;
+      if (!patterns.write(sample, &why)) ctx.log.error("cannot publish pattern", {{"motion", l.motion().id}, {"error", why}});
+      const std::string rejected = campaign::copyRejection(l.outcome(), rs);
+      ctx.log.info("pattern published", {{"motion", l.motion().id}, {"campaign", campaign_id}, {"round", request.round()},
+                                         {"trials", l.outcome().trials}, {"rejected", rejected}});
+      if (!rejected.empty()) break;  // the round is rolled back: no further copy
+    }
+    return true;
+  };
+
   while (!ctx.shutdown.requested()) {
+    while (auto r = refinements.take(0ms)) refinement = std::move(*r);
+    if (refinement && !pending) {
+      const idl::RefinementRequest request = std::move(*refinement);
+      refinement.reset();
+      if (!serveRefinement(request) && !pending && !ctx.shutdown.requested()) {
+        held = request;  // a STOP/E-STOP: a START of this campaign resumes it
+        setStage("stopped");
+      }
+      heartbeat.setState(idl::HEALTH_OK, "idle");
+      continue;
+    }
     std::optional<idl::CampaignCommand> cmd;
     if (pending) {
       cmd.swap(pending);
@@ -257,6 +355,10 @@ int serve(ud::ServiceContext& ctx) {
       if (stopped) break;
       publish(i);
       if (!learner.outcome().failure.empty()) break;
+    }
+    if (!stopped && held) {
+      if (held->campaign_id() == campaign_id && !refinement) refinement = std::move(held);
+      held.reset();
     }
     if (!stopped) {
       setStage("learned");

@@ -5,7 +5,11 @@
 //
 // Plans with campaign::planWith (the configured solver, limits from the
 // campaign config unless a PlanRequest gives others) whenever a new signature
-// or plan request arrives. A replacement planner started mid-campaign
+// or plan request arrives; the plan carries the signature's campaign and
+// refinement round (0 = the basic motions), and is planned no faster than the
+// signature's lambda_min_samples (a round's trust region, refinement.hpp;
+// empty = none). A signature whose recovery failed (failure set) is not
+// planned on: the supervisor rolls that round back. A replacement planner started mid-campaign
 // receives the latched signature and publishes the same plan.
 // Config: planner_service.campaign_config; metrics: (service_metrics.hpp).
 // Metrics: solve time of every plan, T_opt and per-joint limit margin
@@ -64,8 +68,13 @@ int serve(ud::ServiceContext& ctx) {
   while (!ctx.shutdown.requested()) {
     bool replan = false;
     if (auto s = signatures.take(20ms)) {
-      signature = std::move(*s);
-      replan = true;
+      if (s->failure().empty()) {
+        signature = std::move(*s);
+        replan = true;
+      } else {
+        ctx.log.info("failed signature not planned", {{"campaign", s->campaign_id()}, {"round", s->round()},
+                                                       {"failure", s->failure()}});
+      }
     }
     if (auto r = requests.take(0ms)) {
       const undertow::PlannerLimits limits = ud::toCore(*r);
@@ -88,7 +97,9 @@ int serve(ud::ServiceContext& ctx) {
     idl::Plan out;
     const auto t0 = std::chrono::steady_clock::now();
     try {
-      const undertow::Plan plan = undertow::campaign::planWith(settings, ud::toCore(*signature), base);
+      const undertow::Plan plan = undertow::campaign::planWith(
+          settings, ud::toCore(*signature), base,
+          ud::toEigen(signature->lambda_min_samples(), "DynamicsSignature.lambda_min_samples"));
       m_solve.observe(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       if (plan.status == undertow::PlanStatus::Optimal) {
         m_t_opt.set(plan.duration_s);
@@ -114,10 +125,11 @@ int serve(ud::ServiceContext& ctx) {
       out.infeasible_time_s(-1.0);
     }
     out.campaign_id(signature->campaign_id());
+    out.round(signature->round());
     std::string why;
     if (!plans.write(out, &why)) ctx.log.error("cannot publish plan", {{"error", why}});
     heartbeat.setState(out.status() == idl::PLAN_OPTIMAL ? idl::HEALTH_OK : idl::HEALTH_DEGRADED, out.reason());
-    ctx.log.info("plan published", {{"campaign", out.campaign_id()}, {"status", static_cast<int>(out.status())},
+    ctx.log.info("plan published", {{"campaign", out.campaign_id()}, {"round", out.round()}, {"status", static_cast<int>(out.status())},
                                     {"t_opt_s", out.t_opt_s()}, {"solve_ms", out.solve_time_ms()},
                                     {"reason", out.reason()}});
   }

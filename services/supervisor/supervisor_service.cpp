@@ -3,9 +3,26 @@
 //
 //   wait_services -> learning (CAMPAIGN_START; the learning service publishes
 //   one pattern per motion) -> signature (synthesis service) -> plan (planner
-//   service) -> execute the optimum FF+FB and FB-only on the gateway (over
-//   DDS) -> report (campaign::writeReport into out_dir) -> done
+//   service) -> refine (refinement rounds, campaign.refinement) -> execute the
+//   optimum FF+FB and FB-only on the gateway (over DDS) -> report
+//   (campaign::writeReport into out_dir) -> done
 //
+// Refinement round k (refinement.hpp, the same decision functions as the
+// in-process campaign, so both give identical results): the copies of the
+// kept plan and their u_0 (beginRefinementRound; refused before any trial if
+// a u_0 leaves the drive limits) go to learning as one RefinementRequest;
+// each copy's LearnedPattern is judged (absorbRefinementCopy: a refused copy
+// rolls the round back); then a SignatureRequest (the kept signature, the
+// copies with their factors, the trust region refinementLambdaMin) goes to
+// synthesis, and the round's DynamicsSignature (a failed recovery rolls
+// back) and Plan (finishRefinementRound) are awaited by their round number.
+// With a truth model (the simulated plant) each accepted round's true peak
+// current is computed as in process (campaign::applyRoundTruth). Log line "refinement round k: ..." per round. The journal
+// stage is "refine:<k>" during round k: a restarted supervisor replays the
+// rounds before k from the latched copies' patterns (no request re-sent),
+// asks synthesis again for every round's signature (round 0 included: the
+// latched one is the last round's), and re-sends the request of round k
+// (learning ignores nothing: a copy already learned is only republished).
 // Watches every service's heartbeat (logs a service that goes silent; a
 // replacement that joins late gets the latched patterns/signature and the
 // campaign continues); a service whose heartbeat says DEGRADED with
@@ -40,7 +57,8 @@
 // or until SIGINT/SIGTERM, so a dashboard or a test can scrape the final
 // figures of every service; the exit code stays the campaign's.
 // Metrics: campaign state (init, wait_services, learning, signature, plan,
-// execute, report, done, failed), peer healthy per watched service (updated
+// refine, execute, report, done, failed), refinement round and T_opt per
+// round, peer healthy per watched service (updated
 // every 100 ms while the campaign waits, and while lingering), e-stops per
 // reason (operator, timeout, service_error: created at 0; this supervisor
 // stops a campaign with CAMPAIGN_STOP and issues no e-stop yet).
@@ -54,6 +72,7 @@
 
 #include "undertow/config/environment.hpp"
 #include "undertow/campaign/journal.hpp"
+#include "undertow/campaign/refinement.hpp"
 #include "undertow/campaign/report.hpp"
 #include "undertow/persistence/state_dir.hpp"
 #include "undertow/dds_runtime/campaign_conversions.hpp"
@@ -114,6 +133,10 @@ class Supervisor {
         health_(rt_, std::chrono::milliseconds(std::max(1000, 5 * ctx.dds.heartbeat_period_ms))),
         commands_(rt_.makeWriter<idl::CampaignCommand>(ud::topics::kCampaignCommand, ud::topics::kProfileCommand)),
         reports_(rt_.makeWriter<idl::CampaignReport>(ud::topics::kCampaignReport, ud::topics::kProfileLatched)),
+        refinement_requests_(
+            rt_.makeWriter<idl::RefinementRequest>(ud::topics::kRefinementRequest, ud::topics::kProfileLatched)),
+        signature_requests_(
+            rt_.makeWriter<idl::SignatureRequest>(ud::topics::kSignatureRequest, ud::topics::kProfileLatched)),
         patterns_(rt_.makeReader<idl::LearnedPattern>(ud::topics::kLearnedPattern, ud::topics::kProfileLatched,
                                                       [](const idl::LearnedPattern& p) { return ud::check(p); })),
         signatures_(rt_.makeReader<idl::DynamicsSignature>(ud::topics::kSignature, ud::topics::kProfileLatched,
@@ -124,7 +147,13 @@ class Supervisor {
         heartbeat_(rt_, ctx.info.name, std::chrono::milliseconds(ctx.dds.heartbeat_period_ms)),
         metrics_(ctx, rt_),
         m_state_(metrics_.registry(), cat::supervisorCampaignState(),
-                 {"init", "wait_services", "learning", "signature", "plan", "execute", "report", "done", "failed"}, "init") {
+                 {"init", "wait_services", "learning", "signature", "plan", "refine", "execute", "report", "done", "failed"},
+                 "init"),
+        m_round_(metrics_.registry().gauge(cat::supervisorRefinementRound())) {
+    for (int k = 0; k <= settings_.refinement.rounds(); ++k) {
+      m_round_t_opt_.push_back(
+          metrics_.registry().gauge(cat::supervisorRefinementOptimalDuration(), {{cat::kLabelRound, std::to_string(k)}}));
+    }
     for (const auto& peer : options_.watch) {
       m_peer_healthy_.emplace_back(peer, metrics_.registry().gauge(cat::supervisorPeerHealthy(), {{cat::kLabelPeer, peer}}));
     }
@@ -191,6 +220,12 @@ class Supervisor {
       if (record) {
         record_ = *record;
         campaign_id_ = record_.campaign_id;
+        if (record_.stage.rfind("refine:", 0) == 0) {
+          resume_round_ = std::atoi(record_.stage.c_str() + 7);
+        } else if (record_.stage == "execute" || record_.stage == "report") {
+          resume_round_ = settings_.refinement.rounds() + 1;
+        }
+        replaying_ = resume_round_ > 0;
         ctx_.log.info("campaign resumed", {{"campaign", campaign_id_}, {"stage", record_.stage},
                                            {"elapsed_s", static_cast<double>(unixNs() - record_.start_unix_ns) * 1e-9}});
         return true;
@@ -244,8 +279,8 @@ class Supervisor {
           }
         }
       }
-      auto p = patterns_.take(100ms);
-      if (!p || p->campaign_id() != campaign_id_) continue;
+      auto p = takePattern(100ms);
+      if (!p || p->motion_id() > settings_.motions.size()) continue;
       ctx_.log.info("motion learned", {{"motion", p->motion_name()}, {"trials", p->iterations()},
                                        {"final_rms_mm", p->learning_curve_rms_mm().empty() ? -1.0 : p->learning_curve_rms_mm().back()},
                                        {"failure", p->failure()}});
@@ -255,19 +290,18 @@ class Supervisor {
     }
     // 2-3. signature and plan from the other services.
     state("signature", "");
-    std::optional<idl::DynamicsSignature> signature;
-    while (!signature) {
-      if (auto why = interrupted()) return fail(*why);
-      auto s = signatures_.take(100ms);
-      if (s && s->campaign_id() == campaign_id_) signature = std::move(*s);
+    // After a restart past round 0 the latched signature is a later round's: ask again.
+    if (resume_round_ > 0 && settings_.refinement.rounds() > 0) {
+      std::vector<std::string> basics;
+      for (const auto& m : settings_.motions) basics.push_back(m.id);
+      signature_requests_.write(ud::basicSignatureRequest(basics, campaign_id_));
     }
+    std::optional<idl::DynamicsSignature> signature;
+    if (auto why = awaitSignature(0, signature)) return fail(*why);
+    if (!signature->failure().empty()) return fail("signature: " + signature->failure());
     state("plan", "condition number " + std::to_string(signature->condition_number()));
     std::optional<idl::Plan> plan;
-    while (!plan) {
-      if (auto why = interrupted()) return fail(*why);
-      auto p = plans_.take(100ms);
-      if (p && p->campaign_id() == campaign_id_) plan = std::move(*p);
-    }
+    if (auto why = awaitPlan(0, plan)) return fail(*why);
     if (plan->status() != idl::PLAN_OPTIMAL) return fail("plan: " + plan->reason());
     ctx_.log.info("plan received", {{"t_opt_s", plan->t_opt_s()}, {"solve_ms", plan->solve_time_ms()}});
 
@@ -281,6 +315,31 @@ class Supervisor {
     }
     report.signature = ud::toCore(*signature);
     report.plan = ud::toCore(*plan);
+    report.first_plan = report.plan;
+    if (!m_round_t_opt_.empty()) m_round_t_opt_[0].set(report.plan.duration_s);
+    // Model-based truth for comparison only, from the simulated plant, in the
+    // helper process (model_truth.hpp): this process does not link MuJoCo. It
+    // gives the plant's signature (T*); the plant's current along a plan is
+    // not available here (report keys plan_true_* and the rounds' true peaks
+    // are null over DDS; undertow-pipeline experiment has them).
+    campaign::TruthModel truth;
+    std::optional<campaign::ModelTruth> model_truth;
+    std::string plant_yaml;
+    if (options_.truth && !settings_.gateway_config.empty()) {
+      try {
+        plant_yaml = campaign::plantConfigOfGateway(settings_.gateway_config);
+      } catch (const std::exception& e) {
+        ctx_.log.warn("no model-based truth", {{"error", e.what()}});
+      }
+    }
+    if (!plant_yaml.empty()) {
+      truth.signature = [&plant_yaml, &model_truth](const undertow::JointPath& base) {
+        model_truth = campaign::computeModelTruth(campaign::modelTruthHelperPath(), plant_yaml, base);
+        return model_truth->signature;
+      };
+    }
+    if (auto why = refine(report, truth)) return fail(*why);
+    replaying_ = false;
     const undertow::YawPitchPitchArm arm(settings_.arm);
     const undertow::TimeScale opt = campaign::planTimeScale(report.plan);
     report.u_opt_motion = campaign::optimumFeedforward(report.plan, settings_.trial.period_s);
@@ -318,17 +377,13 @@ class Supervisor {
     }
     report.ok = report.failure.empty();
 
-    // 5. report (model-based truth for comparison only, from the simulated plant).
+    // 5. report (model-based truth for comparison only).
     campaign::ReportContext context;
-    if (options_.truth && !settings_.gateway_config.empty()) {
+    if (truth.signature) {
       try {
-        auto truth = campaign::computeModelTruth(campaign::modelTruthHelperPath(),
-                                                 campaign::plantConfigOfGateway(settings_.gateway_config), report.base);
-        report.truth_signature = std::move(truth.signature);
-        report.truth_plan = campaign::planWith(settings_, *report.truth_signature, report.base);
-        report.first_plan = report.plan;
-        context.model_file = truth.model_file;
-        context.current_to_torque = truth.current_to_torque;
+        campaign::applyTruth(report, settings_, truth);
+        context.model_file = model_truth->model_file;
+        context.current_to_torque = model_truth->current_to_torque;
       } catch (const std::exception& e) {
         ctx_.log.warn("no model-based truth", {{"error", e.what()}});
       }
@@ -374,6 +429,101 @@ class Supervisor {
  private:
   static std::chrono::milliseconds ms(double s) { return std::chrono::milliseconds(static_cast<long long>(s * 1000)); }
 
+  /// The next LearnedPattern of this campaign (also kept by name).
+  std::optional<idl::LearnedPattern> takePattern(std::chrono::milliseconds timeout) {
+    auto p = patterns_.take(timeout);
+    if (!p || p->campaign_id() != campaign_id_) return std::nullopt;
+    by_name_[p->motion_name()] = *p;
+    return p;
+  }
+
+  /// Waits for this campaign's signature of `round`; the reason if interrupted.
+  std::optional<std::string> awaitSignature(int round, std::optional<idl::DynamicsSignature>& out) {
+    while (!out) {
+      if (auto why = interrupted()) return why;
+      auto s = signatures_.take(100ms);
+      if (s && s->campaign_id() == campaign_id_ && static_cast<int>(s->round()) == round) out = std::move(*s);
+    }
+    return std::nullopt;
+  }
+
+  /// Waits for this campaign's plan of `round`; the reason if interrupted.
+  std::optional<std::string> awaitPlan(int round, std::optional<idl::Plan>& out) {
+    while (!out) {
+      if (auto why = interrupted()) return why;
+      auto p = plans_.take(100ms);
+      if (p && p->campaign_id() == campaign_id_ && static_cast<int>(p->round()) == round) out = std::move(*p);
+    }
+    return std::nullopt;
+  }
+
+  /// Waits for the pattern named `name` of this campaign; the reason if interrupted.
+  std::optional<std::string> awaitPattern(const std::string& name, idl::LearnedPattern& out) {
+    while (by_name_.count(name) == 0) {
+      if (auto why = interrupted()) return why;
+      takePattern(100ms);
+    }
+    out = by_name_.at(name);
+    return std::nullopt;
+  }
+
+  /// The refinement rounds over the services (see the file header): the same
+  /// decisions as campaign.cpp's, from refinement.hpp. Fills report.refinement,
+  /// and report.signature / plan / trials of the accepted rounds.
+  std::optional<std::string> refine(campaign::CampaignReport& report, const campaign::TruthModel& truth) {
+    const campaign::RefinementSettings& rs = settings_.refinement;
+    auto next_id = static_cast<unsigned long>(settings_.motions.size() + 1);
+    for (int k = 1; k <= rs.rounds(); ++k) {
+      // Rounds finished before a restart are replayed; the journal keeps its stage.
+      if (k >= resume_round_) replaying_ = false;
+      state("refine", "round " + std::to_string(k), replaying_ ? record_.stage : "refine:" + std::to_string(k));
+      m_round_.set(k);
+      campaign::RefinementRound round;
+      round.round = k;
+      const std::vector<campaign::RefinementCopy> copies =
+          campaign::beginRefinementRound(round, report.plan, report.signature, rs, settings_.trial);
+      bool learned = !copies.empty();
+      if (learned && k >= resume_round_) {
+        refinement_requests_.write(ud::toIdl(copies, k, next_id, campaign_id_, report.base.grid, rs));
+      }
+      for (std::size_t i = 0; learned && i < copies.size(); ++i) {
+        idl::LearnedPattern p;
+        if (auto why = awaitPattern(copies[i].motion.id, p)) return why;
+        ctx_.log.info("copy learned", {{"motion", p.motion_name()}, {"round", k}, {"trials", p.iterations()},
+                                       {"final_rms_mm", p.learning_curve_rms_mm().empty() ? -1.0 : p.learning_curve_rms_mm().back()}});
+        learned = campaign::absorbRefinementCopy(round, ud::toCore(p, copies[i].motion.id), rs);
+      }
+      next_id += static_cast<unsigned long>(round.slowdowns.size());
+      if (learned) {
+        signature_requests_.write(ud::toIdl(copies, k, campaign_id_, report.signature,
+                                            campaign::refinementLambdaMin(report.plan, rs)));
+        std::optional<idl::DynamicsSignature> sig;
+        if (auto why = awaitSignature(k, sig)) return why;
+        if (!sig->failure().empty()) {
+          campaign::failRefinementRound(round, sig->failure());
+        } else {
+          std::optional<idl::Plan> plan;
+          if (auto why = awaitPlan(k, plan)) return why;
+          undertow::Plan core = ud::toCore(*plan);
+          if (campaign::finishRefinementRound(round, core)) {
+            report.signature = ud::toCore(*sig);
+            report.plan = std::move(core);
+          }
+        }
+      }
+      campaign::applyRoundTruth(round, report, settings_, truth);
+      report.trials += round.trials;
+      if (static_cast<std::size_t>(k) < m_round_t_opt_.size()) m_round_t_opt_[static_cast<std::size_t>(k)].set(report.plan.duration_s);
+      ctx_.log.info("refinement " + campaign::refinementSummary(round),
+                    {{"round", k}, {"accepted", round.accepted}, {"t_opt_s", report.plan.duration_s},
+                     {"trials", round.trials}, {"reason", round.reason}});
+      const bool stop = campaign::refinementStops(round, rs, &report.refinement_converged);
+      report.refinement.push_back(std::move(round));
+      if (stop) break;
+    }
+    return std::nullopt;
+  }
+
   std::string missing() const {
     std::string m;
     for (const auto& s : options_.watch) {
@@ -416,13 +566,16 @@ class Supervisor {
     return std::nullopt;
   }
 
-  void state(const std::string& s, const std::string& detail) {
+  /// Enters state `s`; the journal's stage becomes `stage` ("" = s).
+  void state(const std::string& s, const std::string& detail, const std::string& stage = "") {
     state_ = s;
     m_state_.set(s);
     heartbeat_.setState(idl::HEALTH_OK, s);
     ctx_.log.info("campaign state", {{"state", s}, {"detail", detail}, {"campaign", campaign_id_}});
-    if (journal_ && record_.stage != s) {
-      record_.stage = s;
+    // Replaying what a restart found finished, the journal keeps its stage.
+    const std::string journal_stage = !stage.empty() ? stage : replaying_ ? record_.stage : s;
+    if (journal_ && record_.stage != journal_stage) {
+      record_.stage = journal_stage;
       journal_->update(record_);
     }
     idl::CampaignReport r;
@@ -454,6 +607,8 @@ class Supervisor {
   ud::HealthMonitor health_;
   ud::Writer<idl::CampaignCommand>& commands_;
   ud::Writer<idl::CampaignReport>& reports_;
+  ud::Writer<idl::RefinementRequest>& refinement_requests_;
+  ud::Writer<idl::SignatureRequest>& signature_requests_;
   ud::Reader<idl::LearnedPattern>& patterns_;
   ud::Reader<idl::DynamicsSignature>& signatures_;
   ud::Reader<idl::Plan>& plans_;
@@ -461,6 +616,11 @@ class Supervisor {
   ud::HeartbeatPublisher heartbeat_;
   undertow::service_metrics::ServiceMetrics metrics_;  // after rt_: destroyed before it
   undertow::service_metrics::StateGauge m_state_;
+  undertow::metrics::Gauge m_round_;
+  std::vector<undertow::metrics::Gauge> m_round_t_opt_;  // round 0 .. rounds
+  std::map<std::string, idl::LearnedPattern> by_name_;   // this campaign's patterns, by motion name
+  int resume_round_ = 0;  // rounds before it were finished before a restart
+  bool replaying_ = false;  // a restart is replaying the stages before resume_round_
   std::vector<std::pair<std::string, undertow::metrics::Gauge>> m_peer_healthy_;
   unsigned long long campaign_id_ = 0;
   std::unique_ptr<campaign::CampaignJournal> journal_;

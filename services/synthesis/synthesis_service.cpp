@@ -1,13 +1,24 @@
 // undertow_synthesis: learned patterns -> dynamics signature (published,
 // transient local); synthesis requests -> torque pattern for any time scale.
 //
-//   in : ut/learned_pattern (latched, one per motion), ut/synthesis_request
+//   in : ut/learned_pattern (latched, one per motion), ut/signature_request
+//        (latched), ut/synthesis_request
 //   out: ut/signature (latched), ut/torque_pattern
 //
-// The signature is recovered (math recoverSignature, docs/maths.md
-// section 3) once a pattern of every configured motion is present and all of
-// them carry the same campaign_id; it is recomputed when a new complete set
-// arrives.
+// Round 0: the signature is recovered (math recoverSignature, docs/maths.md
+// section 3) once a pattern of every configured basic motion is present and
+// all of them carry the same campaign_id; it is recomputed when a new
+// complete set arrives.
+// Refinement round k (a SignatureRequest): once every listed copy's pattern
+// of that campaign is present, the request's previous signature is corrected
+// by exactly those copies (campaign::refinedSignature, in the listed order
+// with their factors) and published with the round and the request's
+// lambda_min_samples (the planner's trust region); round 0 in a request is
+// the basic motions' recovery again, for a restarted supervisor. A recovery
+// that fails is published as a DynamicsSignature with `failure` set (the
+// supervisor rolls the round back). Refined signatures are not persisted:
+// the request and the patterns are latched, so a restarted service
+// recomputes them.
 //
 // Durable state (campaign::CampaignJournal) in <root>/synthesis, root = env
 // UNDERTOW_STATE_DIR (undertow_launch --state-dir) or synthesis_service.state_dir
@@ -28,6 +39,7 @@
 
 #include "undertow/config/environment.hpp"
 #include "undertow/campaign/journal.hpp"
+#include "undertow/campaign/refinement.hpp"
 #include "undertow/persistence/state_dir.hpp"
 #include "undertow/dds_runtime/campaign_conversions.hpp"
 #include "undertow/dds_runtime/conversions.hpp"
@@ -71,6 +83,11 @@ int serve(ud::ServiceContext& ctx) {
                                                       [](const idl::LearnedPattern& p) { return ud::check(p); });
   auto& requests = rt.makeReader<idl::SynthesisRequest>(ud::topics::kSynthesisRequest, ud::topics::kProfileTrial,
                                                         [](const idl::SynthesisRequest& r) { return ud::check(r); });
+  auto& signature_requests = rt.makeReader<idl::SignatureRequest>(
+      ud::topics::kSignatureRequest, ud::topics::kProfileLatched, [](const idl::SignatureRequest& r) { return ud::check(r); });
+  signature_requests.onRejected([&ctx](const std::string& why) {
+    ctx.log.warn("sample rejected", {{"topic", ud::topics::kSignatureRequest}, {"reason", why}});
+  });
   auto& signature_out = rt.makeWriter<idl::DynamicsSignature>(ud::topics::kSignature, ud::topics::kProfileLatched);
   auto& answers = rt.makeWriter<idl::TorquePattern>(ud::topics::kTorquePattern, ud::topics::kProfileTrial);
   patterns.onRejected([&ctx](const std::string& why) {
@@ -99,6 +116,44 @@ int serve(ud::ServiceContext& ctx) {
       ctx.log.error("signature state not resumed", {{"reason", why}});
     }
   }
+  std::optional<idl::SignatureRequest> wanted;  // a request waiting for its patterns
+  // Serves `wanted` once all its patterns are here; false while some are missing.
+  auto serveRequest = [&]() {
+    std::vector<undertow::LearnedPattern> core;
+    for (const std::string& name : wanted->motion_names()) {
+      const idl::LearnedPattern* found = nullptr;
+      for (const auto& [id, p] : latest) {
+        if (p.motion_name() == name && p.campaign_id() == wanted->campaign_id()) found = &p;
+      }
+      if (found == nullptr) return false;
+      core.push_back(ud::toCore(*found));
+    }
+    idl::DynamicsSignature out;
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      undertow::DynamicsSignature s =
+          wanted->round() == 0
+              ? undertow::recoverSignature(core, grid, settings.max_condition)
+              : undertow::campaign::refinedSignature(ud::toCore(wanted->previous()), core, wanted->slowdowns());
+      m_duration.observe(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      if (std::isfinite(s.condition_number)) m_condition.set(s.condition_number);
+      out = ud::toIdl(s, path_id);
+      out.lambda_min_samples(wanted->lambda_min_samples());
+      signature = std::move(s);
+    } catch (const std::exception& e) {
+      out.path_id(path_id);
+      out.failure(e.what());
+    }
+    out.campaign_id(wanted->campaign_id());
+    out.round(wanted->round());
+    std::string why;
+    if (!signature_out.write(out, &why)) ctx.log.error("cannot publish signature", {{"error", why}});
+    ctx.log.info("signature published", {{"campaign", wanted->campaign_id()}, {"round", wanted->round()},
+                                         {"patterns", core.size()}, {"condition_number", out.condition_number()},
+                                         {"failure", out.failure()}});
+    heartbeat.setState(idl::HEALTH_OK, "signature published");
+    return true;
+  };
   while (!ctx.shutdown.requested()) {
     bool changed = false;
     while (auto p = patterns.take(0ms)) {
@@ -123,14 +178,18 @@ int serve(ud::ServiceContext& ctx) {
       latest[p->motion_id()] = std::move(*p);
       changed = true;
     }
-    if (changed && latest.size() >= motions) {
+    // Round 0: the basic motions 1..motions (copies have larger ids).
+    const auto basics_end = latest.upper_bound(static_cast<unsigned long>(motions));
+    if (changed && latest.count(1) == 1 && static_cast<std::size_t>(std::distance(latest.begin(), basics_end)) == motions) {
       const unsigned long long campaign = latest.begin()->second.campaign_id();
       bool same = true;
-      for (const auto& [id, p] : latest) same = same && p.campaign_id() == campaign && p.failure().empty();
+      for (auto it = latest.begin(); it != basics_end; ++it) {
+        same = same && it->second.campaign_id() == campaign && it->second.failure().empty();
+      }
       if (same && campaign != published_for) {
         try {
           std::vector<undertow::LearnedPattern> core;
-          for (const auto& [id, p] : latest) core.push_back(ud::toCore(p));
+          for (auto it = latest.begin(); it != basics_end; ++it) core.push_back(ud::toCore(it->second));
           const auto t0 = std::chrono::steady_clock::now();
           signature = undertow::recoverSignature(core, grid, settings.max_condition);
           const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -160,6 +219,13 @@ int serve(ud::ServiceContext& ctx) {
         }
       }
     }
+    while (auto r = signature_requests.take(0ms)) {
+      ctx.log.info("signature request", {{"campaign", r->campaign_id()}, {"round", r->round()},
+                                         {"patterns", r->motion_names().size()}});
+      wanted = std::move(*r);
+      changed = true;
+    }
+    if (wanted && changed && serveRequest()) wanted.reset();
     if (auto r = requests.take(20ms)) {
       idl::TorquePattern answer;
       answer.request_id(r->request_id());

@@ -245,72 +245,66 @@ ExecutionOutcome executeMotion(TrialExecutor& executor, const JointPath& base, c
 
 namespace {
 
-/// Learns the copies of one round and re-plans; fills `round`. Returns the
-/// re-plan (status != Optimal when the round is rolled back) and appends the
-/// copies' patterns to `patterns` only when the round is accepted.
+/// Learns the copies of one round and re-plans (the decisions are
+/// refinement.hpp's); fills `round`. Appends the copies' patterns to
+/// `patterns` and replaces the report's signature and plan only when the
+/// round is accepted.
 void refinementRound(TrialExecutor& executor, const CampaignSettings& settings, const YawPitchPitchArm& arm,
                      const ProgressFn& progress, std::vector<LearnedPattern>& patterns, CampaignReport& report,
                      RefinementRound& round) {
   const RefinementSettings& rs = settings.refinement;
-  round.slowdowns = rs.slowdowns[static_cast<std::size_t>(round.round - 1)];
-  round.T_before_s = report.plan.duration_s;
-  round.T_after_s = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<RefinementCopy> copies =
+      beginRefinementRound(round, report.plan, report.signature, rs, settings.trial);
+  if (copies.empty()) return;
   const LearningSettings copy_learning = copyLearningSettings(settings.learning, rs);
-  std::vector<LearnedPattern> copies;
-  for (std::size_t i = 0; i < round.slowdowns.size(); ++i) {
-    const BasicMotion copy = slowedCopy(report.plan, round.slowdowns[i], refinementMotionId(round.round, static_cast<int>(i)));
-    Eigen::MatrixXd u0;
-    try {
-      u0 = copyInitialFeedforward(report.signature, copy.scale, settings.trial);
-    } catch (const std::invalid_argument& e) {
-      round.reason = e.what();
-      return;
-    }
-    MotionLearner learner(report.base, arm, copy, settings.trial, copy_learning, u0);
+  std::vector<LearnedPattern> learned;
+  for (const RefinementCopy& copy : copies) {
+    MotionLearner learner(report.base, arm, copy.motion, settings.trial, copy_learning, copy.u0);
     while (!learner.done()) {
       const gateway::TrialResult result = executor.execute(learner.nextRequest());
       const bool ok = learner.absorb(result);
       if (progress) {
-        progress(Progress{"refine", copy.id, learner.iteration(), ok ? learner.outcome().rms_mm.back() : 0.0,
+        progress(Progress{"refine", copy.motion.id, learner.iteration(), ok ? learner.outcome().rms_mm.back() : 0.0,
                           ok ? "" : std::string(gateway::toString(result.status)) + ": " + result.reason});
       }
     }
-    round.trials += learner.outcome().trials;
-    round.learning.push_back(learner.outcome());
-    if (const std::string why = copyRejection(learner.outcome(), rs); !why.empty()) {
-      round.reason = why;
-      return;
-    }
-    copies.push_back(learner.outcome().pattern);
+    if (!absorbRefinementCopy(round, learner.outcome(), rs)) return;
+    learned.push_back(learner.outcome().pattern);
   }
   DynamicsSignature sig;
   try {
-    sig = refinedSignature(report.signature, copies, round.slowdowns);
+    sig = refinedSignature(report.signature, learned, round.slowdowns);
   } catch (const std::exception& e) {
-    round.reason = std::string("signature: ") + e.what();
+    failRefinementRound(round, e.what());
     return;
   }
-  Plan plan = rs.trust_region > 1.0 ? planWith(settings, sig, report.base, report.plan.lambda / rs.trust_region)
-                                      : planWith(settings, sig, report.base);
-  if (plan.status != PlanStatus::Optimal) {
-    round.reason = "plan: " + plan.message;
-    return;
-  }
-  try {
-    planTimeScale(plan).validateOn(plan.grid.duration());
-  } catch (const std::exception& e) {
-    round.reason = std::string("plan: not a valid time scale: ") + e.what();
-    return;
-  }
-  round.T_after_s = plan.duration_s;
-  round.relative_change = std::abs(plan.duration_s - round.T_before_s) / plan.duration_s;
-  round.accepted = true;
-  patterns.insert(patterns.end(), copies.begin(), copies.end());
+  Plan plan = planWith(settings, sig, report.base, refinementLambdaMin(report.plan, rs));
+  if (!finishRefinementRound(round, plan)) return;
+  patterns.insert(patterns.end(), learned.begin(), learned.end());
   report.signature = std::move(sig);
   report.plan = std::move(plan);
 }
 
 }  // namespace
+
+bool applyRoundTruth(RefinementRound& round, const CampaignReport& report, const CampaignSettings& settings,
+                     const TruthModel& truth) {
+  if (!truth.current) return false;
+  for (const LearningOutcome& o : round.learning) {
+    const Eigen::MatrixXd u_true = truth.current(referenceInMotionTime(report.base, o.pattern.scale, settings.trial.period_s));
+    const Eigen::Index m = std::min(u_true.cols(), o.pattern.u.cols());
+    round.copy_true_error_A.push_back((o.pattern.u.leftCols(m) - u_true.leftCols(m)).cwiseAbs().maxCoeff());
+  }
+  if (!round.accepted) return false;
+  const Eigen::MatrixXd u =
+      truth.current(referenceInMotionTime(report.base, planTimeScale(report.plan), settings.trial.period_s));
+  round.true_peak_ratio = Eigen::VectorXd::Zero(u.rows());
+  for (Eigen::Index j = 0; j < u.rows(); ++j) {
+    round.true_peak_ratio(j) = std::max(u.row(j).maxCoeff() / settings.planner_limits.u_max(j),
+                                        u.row(j).minCoeff() / settings.planner_limits.u_min(j));
+  }
+  return true;
+}
 
 void applyTruth(CampaignReport& report, const CampaignSettings& settings, const TruthModel& truth) {
   if (truth.signature) {
@@ -382,33 +376,20 @@ CampaignReport runCampaign(TrialExecutor& executor, const CampaignSettings& sett
     round.round = k;
     refinementRound(executor, settings, arm, progress, patterns, report, round);
     report.trials += round.trials;
-    if (truth.current) {
-      for (const LearningOutcome& o : round.learning) {
-        const Eigen::MatrixXd u_true =
-            truth.current(referenceInMotionTime(report.base, o.pattern.scale, settings.trial.period_s));
-        const Eigen::Index m = std::min(u_true.cols(), o.pattern.u.cols());
-        round.copy_true_error_A.push_back((o.pattern.u.leftCols(m) - u_true.leftCols(m)).cwiseAbs().maxCoeff());
-        say("truth", "copy " + o.motion_id + ": learned pattern vs true current, max error " +
-                         std::to_string(round.copy_true_error_A.back()) + " A (comparison only)");
-      }
+    const bool peaks_known = applyRoundTruth(round, report, settings, truth);
+    for (std::size_t i = 0; i < round.copy_true_error_A.size(); ++i) {
+      say("truth", "copy " + round.learning[i].motion_id + ": learned pattern vs true current, max error " +
+                       std::to_string(round.copy_true_error_A[i]) + " A (comparison only)");
     }
-    if (truth.current && round.accepted) {
-      const Eigen::MatrixXd u =
-          truth.current(referenceInMotionTime(report.base, planTimeScale(report.plan), settings.trial.period_s));
-      round.true_peak_ratio = Eigen::VectorXd::Zero(u.rows());
-      for (Eigen::Index j = 0; j < u.rows(); ++j) {
-        round.true_peak_ratio(j) = std::max(u.row(j).maxCoeff() / settings.planner_limits.u_max(j),
-                                            u.row(j).minCoeff() / settings.planner_limits.u_min(j));
-      }
+    if (peaks_known) {
       std::string peaks;
-      for (Eigen::Index j = 0; j < u.rows(); ++j) peaks += (j ? ", " : "") + std::to_string(round.true_peak_ratio(j));
+      for (Eigen::Index j = 0; j < round.true_peak_ratio.size(); ++j) {
+        peaks += (j ? ", " : "") + std::to_string(round.true_peak_ratio(j));
+      }
       say("truth", "round " + std::to_string(k) + " plan: true peak / limit " + peaks + " (comparison only)");
     }
-    say("round", "round " + std::to_string(k) + (round.accepted ? ": T_opt " + std::to_string(round.T_after_s) +
-                                                                      " s, change " + std::to_string(round.relative_change)
-                                                                : ": rolled back: " + round.reason));
-    const bool stop = !round.accepted || round.relative_change < settings.refinement.time_tolerance;
-    report.refinement_converged = round.accepted && round.relative_change < settings.refinement.time_tolerance;
+    say("round", refinementSummary(round));
+    const bool stop = refinementStops(round, settings.refinement, &report.refinement_converged);
     report.refinement.push_back(std::move(round));
     if (stop) break;
   }

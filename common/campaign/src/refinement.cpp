@@ -1,6 +1,9 @@
 #include "undertow/campaign/refinement.hpp"
 
+#include "undertow/campaign/campaign.hpp"
+
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -154,6 +157,73 @@ DynamicsSignature refinedSignature(const DynamicsSignature& previous, const std:
     }
   }
   return out;
+}
+
+std::vector<RefinementCopy> beginRefinementRound(RefinementRound& round, const Plan& plan,
+                                                 const DynamicsSignature& signature,
+                                                 const RefinementSettings& refinement, const TrialSettings& trial) {
+  round.slowdowns = refinement.slowdowns.at(static_cast<std::size_t>(round.round - 1));
+  round.T_before_s = plan.duration_s;
+  round.T_after_s = std::numeric_limits<double>::quiet_NaN();
+  std::vector<RefinementCopy> copies;
+  for (std::size_t i = 0; i < round.slowdowns.size(); ++i) {
+    RefinementCopy copy;
+    copy.slowdown = round.slowdowns[i];
+    copy.motion = slowedCopy(plan, copy.slowdown, refinementMotionId(round.round, static_cast<int>(i)));
+    try {
+      copy.u0 = copyInitialFeedforward(signature, copy.motion.scale, trial);
+    } catch (const std::invalid_argument& e) {
+      round.reason = e.what();
+      return {};
+    }
+    copies.push_back(std::move(copy));
+  }
+  return copies;
+}
+
+bool absorbRefinementCopy(RefinementRound& round, LearningOutcome copy, const RefinementSettings& refinement) {
+  round.trials += copy.trials;
+  const std::string why = copyRejection(copy, refinement);
+  round.learning.push_back(std::move(copy));
+  if (why.empty()) return true;
+  round.reason = why;
+  return false;
+}
+
+void failRefinementRound(RefinementRound& round, const std::string& what) { round.reason = "signature: " + what; }
+
+Eigen::VectorXd refinementLambdaMin(const Plan& kept, const RefinementSettings& refinement) {
+  if (!(refinement.trust_region > 1.0)) return Eigen::VectorXd();
+  return kept.lambda / refinement.trust_region;
+}
+
+bool finishRefinementRound(RefinementRound& round, const Plan& plan) {
+  if (plan.status != PlanStatus::Optimal) {
+    round.reason = "plan: " + plan.message;
+    return false;
+  }
+  try {
+    planTimeScale(plan).validateOn(plan.grid.duration());
+  } catch (const std::exception& e) {
+    round.reason = std::string("plan: not a valid time scale: ") + e.what();
+    return false;
+  }
+  round.T_after_s = plan.duration_s;
+  round.relative_change = std::abs(plan.duration_s - round.T_before_s) / plan.duration_s;
+  round.accepted = true;
+  return true;
+}
+
+bool refinementStops(const RefinementRound& round, const RefinementSettings& refinement, bool* converged) {
+  const bool settled = round.accepted && round.relative_change < refinement.time_tolerance;
+  if (converged != nullptr) *converged = settled;
+  return !round.accepted || settled || round.round >= refinement.rounds();
+}
+
+std::string refinementSummary(const RefinementRound& round) {
+  return "round " + std::to_string(round.round) +
+         (round.accepted ? ": T_opt " + std::to_string(round.T_after_s) + " s, change " + std::to_string(round.relative_change)
+                         : ": rolled back: " + round.reason);
 }
 
 }  // namespace undertow::campaign

@@ -124,6 +124,11 @@ UNDERTOW_METRIC(supervisorPeerHealthy, "undertow_supervisor_peer_healthy",
                 "1 while the watched service's heartbeat is live, 0 when lost", G, "", {kLabelService, kLabelPeer})
 UNDERTOW_METRIC(supervisorEstops, "undertow_supervisor_estops_total", "Emergency stops, per reason", C, "",
                 {kLabelService, kLabelReason})
+UNDERTOW_METRIC(supervisorRefinementRound, "undertow_supervisor_refinement_round",
+                "Refinement round running or last finished, 0 before the first", G, "", {kLabelService})
+UNDERTOW_METRIC(supervisorRefinementOptimalDuration, "undertow_supervisor_refinement_t_opt_seconds",
+                "T_opt of the plan kept after each refinement round (round 0 = the first plan)", G, "seconds",
+                {kLabelService, kLabelRound})
 
 UNDERTOW_METRIC(supervisorCampaignMotionDuration, "undertow_supervisor_campaign_motion_duration_seconds",
                 "Motion durations of the last campaign: t_base, t_opt (learned), t_star (model-based)", G, "seconds",
@@ -165,7 +170,8 @@ const std::vector<const MetricSpec*>& all() {
         &plannerLimitMargin(), &plannerInfeasible(),       &supervisorCampaignState(), &supervisorPeerHealthy(),
         &supervisorEstops(),   &supervisorCampaignMotionDuration(), &supervisorCampaignStageDuration(),
         &supervisorCampaignIlcRmsError(), &supervisorCampaignTrackingRmsError(), &supervisorCampaignCurrentRatio(),
-        &supervisorCampaignRatio(), &supervisorCampaignFigure(), &supervisorCampaignFinishedTime()};
+        &supervisorCampaignRatio(), &supervisorCampaignFigure(), &supervisorCampaignFinishedTime(),
+        &supervisorRefinementRound(), &supervisorRefinementOptimalDuration()};
     std::sort(v.begin(), v.end(), [](const MetricSpec* a, const MetricSpec* b) { return a->name < b->name; });
     return v;
   }();

@@ -1,7 +1,9 @@
 #include "undertow/config/environment.hpp"
 #include "undertow/dds_runtime/campaign_conversions.hpp"
 
+#include <cmath>
 #include <cstdlib>
+#include <stdexcept>
 
 #include "undertow/dds_runtime/conversions.hpp"
 
@@ -9,17 +11,11 @@ namespace undertow::dds {
 
 idl::LearnedPattern toIdl(const campaign::LearningOutcome& o, const campaign::BasicMotion& motion,
                           unsigned long motion_id, unsigned long long campaign_id, const BaseGrid& base) {
-  Eigen::VectorXd lambda(base.samples), dlambda(base.samples);
-  for (int k = 0; k < base.samples; ++k) {
-    lambda[k] = motion.scale.lambda(base.time(k));
-    dlambda[k] = motion.scale.dlambda(base.time(k));
-  }
   idl::LearnedPattern p;
   p.motion_id(static_cast<uint32_t>(motion_id));
   p.motion_name(motion.id);
   p.campaign_id(campaign_id);
-  p.time_scale(motion.scale.kind() == TimeScale::Kind::SquaredSpeed ? squaredSpeedTimeScale(motion.scale)
-                                                                     : sampledTimeScale(base, lambda, dlambda));
+  p.time_scale(toIdl(motion.scale, base));
   p.period_s(o.pattern.period);
   p.pattern_A(toIdl(o.pattern.u));
   p.learning_curve_rms_mm(o.rms_mm);
@@ -42,6 +38,126 @@ campaign::LearningOutcome toCore(const idl::LearnedPattern& p, const std::string
   o.converged = p.converged();
   o.failure = p.failure();
   return o;
+}
+
+idl::RefinementRequest toIdl(const std::vector<campaign::RefinementCopy>& copies, int round,
+                             unsigned long first_motion_id, unsigned long long campaign_id, const BaseGrid& grid,
+                             const campaign::RefinementSettings& refinement) {
+  idl::RefinementRequest r;
+  r.campaign_id(campaign_id);
+  r.round(static_cast<uint32_t>(round));
+  for (std::size_t i = 0; i < copies.size(); ++i) {
+    idl::RefinementMotion m;
+    m.motion_id(static_cast<uint32_t>(first_motion_id + i));
+    m.motion_name(copies[i].motion.id);
+    m.slowdown(copies[i].slowdown);
+    m.time_scale(toIdl(copies[i].motion.scale, grid));
+    m.initial_feedforward_A(toIdl(copies[i].u0));
+    r.motions().push_back(std::move(m));
+  }
+  r.iterations(static_cast<uint32_t>(refinement.iterations));
+  r.average_last(static_cast<uint32_t>(refinement.average_last));
+  r.q_cutoff_hz(refinement.q_cutoff_hz);
+  return r;
+}
+
+std::string check(const idl::RefinementRequest& r) {
+  if (r.round() < 1) return "RefinementRequest.round: expected >= 1";
+  if (r.motions().empty()) return "RefinementRequest.motions: empty";
+  if (r.iterations() < 1) return "RefinementRequest.iterations: expected >= 1";
+  if (r.average_last() < 1 || r.average_last() > r.iterations()) {
+    return "RefinementRequest.average_last: expected 1 .. iterations";
+  }
+  if (!(std::isfinite(r.q_cutoff_hz()) && r.q_cutoff_hz() >= 0.0)) return "RefinementRequest.q_cutoff_hz: expected >= 0";
+  for (std::size_t i = 0; i < r.motions().size(); ++i) {
+    const idl::RefinementMotion& m = r.motions()[i];
+    const std::string field = "RefinementRequest.motions[" + std::to_string(i) + "]";
+    if (m.motion_id() < 1) return field + ".motion_id: expected > 0";
+    if (m.motion_name().empty()) return field + ".motion_name: empty";
+    if (!(std::isfinite(m.slowdown()) && m.slowdown() >= 1.0)) return field + ".slowdown: expected finite and >= 1";
+    if (m.time_scale().kind() != idl::TIME_SCALE_SQUARED_SPEED) return field + ".time_scale: expected SQUARED_SPEED";
+    const idl::Matrix& u0 = m.initial_feedforward_A();
+    if (u0.rows() < 1 || u0.cols() < 2) return field + ".initial_feedforward_A: expected joints x (>= 2) samples";
+    std::string why = checkMatrix(u0, field + ".initial_feedforward_A");
+    if (why.empty()) {
+      try {
+        toCore(m.time_scale(), field + ".time_scale");
+      } catch (const std::invalid_argument& e) {
+        why = e.what();
+      }
+    }
+    if (!why.empty()) return why;
+  }
+  return {};
+}
+
+std::vector<campaign::RefinementCopy> toCore(const idl::RefinementRequest& r) {
+  if (const std::string why = check(r); !why.empty()) throw std::invalid_argument(why);
+  std::vector<campaign::RefinementCopy> copies;
+  for (std::size_t i = 0; i < r.motions().size(); ++i) {
+    const idl::RefinementMotion& m = r.motions()[i];
+    const std::string field = "RefinementRequest.motions[" + std::to_string(i) + "]";
+    campaign::RefinementCopy c;
+    c.motion = {m.motion_name(), toCore(m.time_scale(), field + ".time_scale")};
+    c.slowdown = m.slowdown();
+    c.u0 = toEigen(m.initial_feedforward_A(), field + ".initial_feedforward_A");
+    copies.push_back(std::move(c));
+  }
+  return copies;
+}
+
+campaign::RefinementSettings toCore(const idl::RefinementRequest& r, campaign::RefinementSettings refinement) {
+  refinement.iterations = static_cast<int>(r.iterations());
+  refinement.average_last = static_cast<int>(r.average_last());
+  refinement.q_cutoff_hz = r.q_cutoff_hz();
+  return refinement;
+}
+
+idl::SignatureRequest basicSignatureRequest(const std::vector<std::string>& motion_names, unsigned long long campaign_id) {
+  idl::SignatureRequest r;
+  r.campaign_id(campaign_id);
+  r.round(0);
+  r.motion_names(motion_names);
+  return r;
+}
+
+idl::SignatureRequest toIdl(const std::vector<campaign::RefinementCopy>& copies, int round,
+                            unsigned long long campaign_id, const DynamicsSignature& previous,
+                            const Eigen::VectorXd& lambda_min_samples) {
+  idl::SignatureRequest r;
+  r.campaign_id(campaign_id);
+  r.round(static_cast<uint32_t>(round));
+  for (const campaign::RefinementCopy& c : copies) {
+    r.motion_names().push_back(c.motion.id);
+    r.slowdowns().push_back(c.slowdown);
+  }
+  r.previous(toIdl(previous, "previous"));
+  r.lambda_min_samples(toStd(lambda_min_samples));
+  return r;
+}
+
+std::string check(const idl::SignatureRequest& r) {
+  if (r.motion_names().empty()) return "SignatureRequest.motion_names: empty";
+  for (const std::string& n : r.motion_names()) {
+    if (n.empty()) return "SignatureRequest.motion_names: an empty name";
+  }
+  if (r.round() == 0) return {};
+  if (r.slowdowns().size() != r.motion_names().size()) {
+    return "SignatureRequest.slowdowns: expected one per motion name (" + std::to_string(r.motion_names().size()) + ")";
+  }
+  for (double c : r.slowdowns()) {
+    if (!(std::isfinite(c) && c >= 1.0)) return "SignatureRequest.slowdowns: expected finite factors >= 1";
+  }
+  if (!r.previous().failure().empty()) return "SignatureRequest.previous: a failed signature";
+  if (const std::string why = check(r.previous()); !why.empty()) return "SignatureRequest.previous: " + why;
+  if (r.lambda_min_samples().empty()) return {};
+  const std::string why = checkVector(r.lambda_min_samples(), "SignatureRequest.lambda_min_samples",
+                                      static_cast<long>(r.previous().grid().samples()));
+  if (!why.empty()) return why;
+  for (double l : r.lambda_min_samples()) {
+    if (!(l > 0.0)) return "SignatureRequest.lambda_min_samples: expected > 0";
+  }
+  return {};
 }
 
 campaign::CampaignSettings loadCampaignSettings(const config::Node& service_node) {

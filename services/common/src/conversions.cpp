@@ -122,8 +122,34 @@ idl::TimeScale squaredSpeedTimeScale(const TimeScale& scale) {
   return ts;
 }
 
+idl::TimeScale toIdl(const TimeScale& scale, const BaseGrid& grid) {
+  switch (scale.kind()) {
+    case TimeScale::Kind::Uniform: {
+      idl::TimeScale ts = polynomialTimeScale(scale.polynomialCoefficients());
+      ts.kind(idl::TIME_SCALE_UNIFORM);
+      return ts;
+    }
+    case TimeScale::Kind::Polynomial: return polynomialTimeScale(scale.polynomialCoefficients());
+    case TimeScale::Kind::SquaredSpeed: return squaredSpeedTimeScale(scale);
+    case TimeScale::Kind::Sampled: break;
+  }
+  Eigen::VectorXd lambda(grid.samples), dlambda(grid.samples);
+  for (int k = 0; k < grid.samples; ++k) {
+    lambda[k] = scale.lambda(grid.time(k));
+    dlambda[k] = scale.dlambda(grid.time(k));
+  }
+  return sampledTimeScale(grid, lambda, dlambda);
+}
+
 namespace {
 std::string checkTimeScale(const idl::TimeScale& ts, const std::string& field) {
+  if (ts.kind() == idl::TIME_SCALE_UNIFORM) {
+    const auto& c = ts.r_coefficients();
+    if (c.size() != 2 || c[0] != 0.0 || !(std::isfinite(c[1]) && c[1] > 0.0)) {
+      return field + ".r_coefficients: UNIFORM expects [0, k] with k finite and > 0";
+    }
+    return {};
+  }
   if (ts.kind() == idl::TIME_SCALE_POLYNOMIAL) {
     if (ts.r_coefficients().empty()) return field + ".r_coefficients: empty";
     return checkVector(ts.r_coefficients(), field + ".r_coefficients");
@@ -145,6 +171,7 @@ std::string checkTimeScale(const idl::TimeScale& ts, const std::string& field) {
 TimeScale toCore(const idl::TimeScale& ts, const std::string& field) {
   throwIf(checkTimeScale(ts, field));
   try {
+    if (ts.kind() == idl::TIME_SCALE_UNIFORM) return TimeScale::uniform(ts.r_coefficients()[1]);
     if (ts.kind() == idl::TIME_SCALE_POLYNOMIAL) return TimeScale::polynomial(ts.r_coefficients());
     const BaseGrid grid = toCore(ts.grid(), field + ".grid");
     if (ts.kind() == idl::TIME_SCALE_SQUARED_SPEED) {
@@ -171,6 +198,10 @@ idl::DynamicsSignature toIdl(const DynamicsSignature& s, const std::string& path
 }
 
 std::string check(const idl::DynamicsSignature& s) {
+  if (!s.failure().empty()) {  // a failed recovery carries no matrices
+    return firstNonEmpty({checkMatrix(s.f1_A(), "DynamicsSignature.f1_A"), checkMatrix(s.f2_A(), "DynamicsSignature.f2_A"),
+                          checkMatrix(s.f3_A(), "DynamicsSignature.f3_A"), checkMatrix(s.f4_A(), "DynamicsSignature.f4_A")});
+  }
   const long rows = s.f1_A().rows();
   const long cols = s.grid().samples();
   if (rows < 1) return "DynamicsSignature.f1_A: no joints";
@@ -179,12 +210,16 @@ std::string check(const idl::DynamicsSignature& s) {
                         checkMatrix(s.f2_A(), "DynamicsSignature.f2_A", rows, cols),
                         checkMatrix(s.f3_A(), "DynamicsSignature.f3_A", rows, cols),
                         checkMatrix(s.f4_A(), "DynamicsSignature.f4_A", rows, cols),
+                        s.lambda_min_samples().empty()
+                            ? std::string()
+                            : checkVector(s.lambda_min_samples(), "DynamicsSignature.lambda_min_samples", cols),
                         std::isfinite(s.condition_number()) ? std::string()
                                                             : std::string("DynamicsSignature.condition_number: non-finite")});
 }
 
 DynamicsSignature toCore(const idl::DynamicsSignature& s) {
   throwIf(check(s));
+  if (!s.failure().empty()) throw std::invalid_argument("DynamicsSignature: recovery failed: " + s.failure());
   DynamicsSignature out;
   out.grid = toCore(s.grid(), "DynamicsSignature.grid");
   out.f1 = toEigen(s.f1_A(), "DynamicsSignature.f1_A");

@@ -40,7 +40,9 @@ void registerAllTypes(fdds::DomainParticipant* p) {
   reg(new TypeTraits<idl::TrialRequest>::PubSubType());
   reg(new TypeTraits<idl::TrialResult>::PubSubType());
   reg(new TypeTraits<idl::LearnedPattern>::PubSubType());
+  reg(new TypeTraits<idl::RefinementRequest>::PubSubType());
   reg(new TypeTraits<idl::DynamicsSignature>::PubSubType());
+  reg(new TypeTraits<idl::SignatureRequest>::PubSubType());
   reg(new TypeTraits<idl::SynthesisRequest>::PubSubType());
   reg(new TypeTraits<idl::TorquePattern>::PubSubType());
   reg(new TypeTraits<idl::PlanRequest>::PubSubType());

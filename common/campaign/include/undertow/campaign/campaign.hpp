@@ -129,6 +129,14 @@ struct TruthModel {
 CampaignReport runCampaign(TrialExecutor& executor, const CampaignSettings& settings,
                            const ProgressFn& progress = {}, const TruthModel& truth = {});
 
+/// Comparison only, with truth.current: round.copy_true_error_A (each learned
+/// copy's pattern against the truth model's current along it, max |error|)
+/// and, for an accepted round, round.true_peak_ratio (the truth model's
+/// current along report.plan, the round's re-plan, over the plan limit per
+/// joint). Returns whether true_peak_ratio was set.
+bool applyRoundTruth(RefinementRound& round, const CampaignReport& report, const CampaignSettings& settings,
+                     const TruthModel& truth);
+
 /// Fills truth_signature, truth_plan, u_true_motion and u_star_motion of a
 /// report whose plan is set (no-op parts for empty functions).
 void applyTruth(CampaignReport& report, const CampaignSettings& settings, const TruthModel& truth);

@@ -41,7 +41,12 @@
 // stays, and the reason is reported. rounds: 0 is the paper's method.
 //
 // Plain C++ on the core types: the in-process campaign (campaign.hpp) and the
-// supervisor service call the same functions.
+// supervisor service take every decision of a round with the same functions,
+// in this order: beginRefinementRound (the copies and their u_0, or the
+// round refused before any trial), absorbRefinementCopy per learned copy (a
+// refused copy ends the round, no further copy is learned), refinedSignature
+// (failRefinementRound when it throws), the re-plan with
+// refinementLambdaMin, finishRefinementRound, refinementStops.
 
 #include <string>
 #include <vector>
@@ -129,5 +134,46 @@ std::string copyRejection(const LearningOutcome& copy, const RefinementSettings&
 /// (two copies with the same c).
 DynamicsSignature refinedSignature(const DynamicsSignature& previous, const std::vector<LearnedPattern>& copies,
                                    const std::vector<double>& slowdowns);
+
+/// A copy of a round, ready to learn.
+struct RefinementCopy {
+  BasicMotion motion;  ///< refinementMotionId, the scale of slowedCopy
+  double slowdown = 1.0;  ///< its factor c
+  Eigen::MatrixXd u0;  ///< copyInitialFeedforward [A], joints x samples of the copy's own time
+};
+
+/// Starts round `round.round` (1-based) of `plan` (the kept plan, on
+/// `signature`): fills slowdowns and T_before_s (T_after_s = NaN) and returns
+/// every copy with its u_0. If a copy's u_0 leaves the drive limits the round
+/// is refused before any trial: reason set, no copy returned.
+std::vector<RefinementCopy> beginRefinementRound(RefinementRound& round, const Plan& plan,
+                                                 const DynamicsSignature& signature,
+                                                 const RefinementSettings& refinement, const TrialSettings& trial);
+
+/// Records a learned copy (its outcome and trials) in the round. Returns
+/// false, with round.reason = copyRejection, when it cannot enter the
+/// synthesis: the round is rolled back and no further copy is learned.
+bool absorbRefinementCopy(RefinementRound& round, LearningOutcome copy, const RefinementSettings& refinement);
+
+/// refinedSignature threw `what`: the round is rolled back with "signature: <what>".
+void failRefinementRound(RefinementRound& round, const std::string& what);
+
+/// The re-plan's lower speed bound per base sample (the trust region):
+/// kept.lambda / trust_region, empty when trust_region <= 1 (none).
+Eigen::VectorXd refinementLambdaMin(const Plan& kept, const RefinementSettings& refinement);
+
+/// Judges the re-plan on the round's signature: accepted (T_after_s,
+/// relative_change set) when it is optimal and a valid time scale, else
+/// rolled back with "plan: ...". Returns round.accepted.
+bool finishRefinementRound(RefinementRound& round, const Plan& plan);
+
+/// True when no further round runs after `round`: rolled back, converged
+/// (relative change below time_tolerance) or the last configured round.
+/// *converged (if given) = accepted and below time_tolerance.
+bool refinementStops(const RefinementRound& round, const RefinementSettings& refinement, bool* converged = nullptr);
+
+/// The progress line of a finished round ("round k: T_opt ... s, change ..."
+/// or "round k: rolled back: <reason>").
+std::string refinementSummary(const RefinementRound& round);
 
 }  // namespace undertow::campaign

@@ -23,6 +23,8 @@
 //   figure    which figure of a campaign family (short snake_case, fixed in
 //             services/metrics/include/undertow/service_metrics/campaign_metrics.hpp)
 //   stage     a campaign stage (the supervisor's states, "total" = wall time)
+//   round     refinement round "0".."R" (0 = the first plan; bounded by the
+//             configured rounds)
 //
 // Which service registers what:
 //   every service:  process* (by undertow::metrics_prometheus::PrometheusExporter),
@@ -67,6 +69,7 @@ const std::vector<double>& latencyBuckets();
 /// steps around the 1 ms period (0.9, 0.99, 0.999, 1.001, 1.01, 1.1 ms), so
 /// p99 of a real-time loop resolves its jitter and a stall up to 10 s shows.
 const std::vector<double>& controlPeriodBuckets();
+inline constexpr const char* kLabelRound = "round";
 
 /// The five services, as used in the `service` label and in deploy/*.yaml.
 extern const std::vector<std::string> kServices;
@@ -164,6 +167,13 @@ const MetricSpec& supervisorCampaignState();
 const MetricSpec& supervisorPeerHealthy();
 /// undertow_supervisor_estops_total{service,reason}
 const MetricSpec& supervisorEstops();
+/// undertow_supervisor_refinement_round{service}: the refinement round
+/// running or last finished (0 = none yet).
+const MetricSpec& supervisorRefinementRound();
+/// undertow_supervisor_refinement_t_opt_seconds{service,round}: T_opt of the
+/// plan kept after each round (round "0" = the first plan; a rolled-back
+/// round keeps the previous plan's T).
+const MetricSpec& supervisorRefinementOptimalDuration();
 
 // --- supervisor: the figures of the last finished campaign -------------------
 // Gauges set once, when the campaign's report is written (a fast campaign can

@@ -44,12 +44,18 @@ idl::TimeScale polynomialTimeScale(const std::vector<double>& r_coefficients);
 idl::TimeScale squaredSpeedTimeScale(const TimeScale& scale);
 idl::TimeScale sampledTimeScale(const BaseGrid& grid, const Eigen::VectorXd& lambda,
                                 const Eigen::VectorXd& dlambda = Eigen::VectorXd());
+/// A core scale as sent: uniform -> UNIFORM, polynomial -> POLYNOMIAL (both
+/// read back bit for bit), sampled -> SAMPLED with lambda and lambda' at the
+/// nodes of `grid`.
+idl::TimeScale toIdl(const TimeScale& scale, const BaseGrid& grid);
 /// Throws std::invalid_argument (field named) for bad coefficients/samples.
 TimeScale toCore(const idl::TimeScale& ts, const std::string& field);
 
 // ---- signature
 idl::DynamicsSignature toIdl(const DynamicsSignature& s, const std::string& path_id);
+/// Throws std::invalid_argument for a failed recovery (failure non-empty).
 DynamicsSignature toCore(const idl::DynamicsSignature& s);
+/// A failed recovery (failure non-empty) needs only consistent matrices.
 std::string check(const idl::DynamicsSignature& s);
 
 // ---- learned pattern
