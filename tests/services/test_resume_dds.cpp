@@ -35,6 +35,7 @@
 #include <vector>
 
 #include "child_process.hpp"
+#include "launch_run.hpp"
 #include "dds_test_support.hpp"
 #include "undertow/dds_runtime/heartbeat.hpp"
 #include "undertow/dds_runtime/runtime.hpp"
@@ -48,75 +49,14 @@ namespace {
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
+using test::count;
+using test::jsonLine;
+using test::LaunchRun;
+using test::profile;
+using test::readFile;
+using test::tail;
 
 const std::string kBin = UNDERTOW_SERVICES_BIN_DIR;
-
-std::string readFile(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::size_t count(const std::string& text, const std::string& what) {
-  std::size_t n = 0;
-  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + what.size())) ++n;
-  return n;
-}
-
-std::string tail(const std::string& s, std::size_t n = 8000) { return s.substr(s.size() > n ? s.size() - n : 0); }
-
-/// The text of "key": <value> in report.json up to the end of its line.
-std::string jsonLine(const std::string& json, const std::string& key) {
-  const auto at = json.find("\"" + key + "\":");
-  if (at == std::string::npos) return "";
-  return json.substr(at, json.find('\n', at) - at);
-}
-
-/// A reduced campaign: paper.yaml with `iterations` ILC trials per motion
-/// (mean of the last 3), written next to the work directory.
-std::string reducedCampaign(const std::string& dir, int iterations) {
-  std::string text = readFile(test::sourceDir() + "/config/campaign/paper.yaml");
-  text = std::regex_replace(text, std::regex("iterations: 15"), "iterations: " + std::to_string(iterations));
-  text = std::regex_replace(text, std::regex("average_last: 5"), "average_last: 3");
-  text = std::regex_replace(text, std::regex("gateway_config: \\.\\./gateway/gateway.yaml"),
-                            "gateway_config: " + test::sourceDir() + "/config/gateway/gateway.yaml");
-  text = std::regex_replace(text, std::regex("model: \\.\\./arm/"), "model: " + test::sourceDir() + "/config/arm/");
-  const std::string path = dir + "/campaign.yaml";
-  std::ofstream(path) << text;
-  return path;
-}
-
-/// The gateway service config with the MuJoCo backend's sensor noise off
-/// (encoder noise 0, no current noise): trials then depend only on their
-/// request, whatever ran before, so a trial re-executed after a kill gives
-/// the identical result with any gateway.
-std::string noiseFreeGateway(const std::string& dir) {
-  std::string core = readFile(test::sourceDir() + "/config/gateway/gateway.yaml");
-  core = std::regex_replace(core, std::regex("noise_counts: [0-9.]+"), "noise_counts: 0.0");
-  core = std::regex_replace(core, std::regex("current_noise:\\n      enabled: true"), "current_noise:\n      enabled: false");
-  core = std::regex_replace(core, std::regex("plant_config: \\.\\./arm/"), "plant_config: " + test::sourceDir() + "/config/arm/");
-  std::ofstream(dir + "/gateway_core.yaml") << core;
-  std::string svc = readFile(test::sourceDir() + "/config/services/gateway.yaml");
-  svc = std::regex_replace(svc, std::regex("qos_file: \\.\\./dds/"), "qos_file: " + test::sourceDir() + "/config/dds/");
-  svc = std::regex_replace(svc, std::regex("core_config: \\.\\./gateway/gateway.yaml"), "core_config: " + dir + "/gateway_core.yaml");
-  std::ofstream(dir + "/gateway.yaml") << svc;
-  return dir + "/gateway.yaml";
-}
-
-std::string profile(const std::string& dir, const std::string& restart = "{policy: on-crash, max_restarts: 3, backoff_ms: 100}",
-                    const std::string& gateway_config = "") {
-  const std::string cfg = test::sourceDir() + "/config/services/";
-  std::ostringstream p;
-  p << "deployment: test\ndomain_id: 0\nwait_for: supervisor\nstop_timeout_s: 5\nrestart: " << restart << "\n"
-    << "env: {UNDERTOW_TEST_MARKER: resume}\nservices:\n";
-  for (const std::string s : {"gateway", "synthesis", "planner", "learning", "supervisor"})
-    p << "  - {name: " << s << ", config: " << (s == "gateway" && !gateway_config.empty() ? gateway_config : cfg + s + ".yaml")
-      << "}\n";
-  const std::string path = dir + "/profile.yaml";
-  std::ofstream(path) << p.str();
-  return path;
-}
 
 /// Watches every service's heartbeat: when a process started after a given
 /// instant is first heard (arrival - uptime > that instant).
@@ -152,118 +92,6 @@ class HeartbeatWatch {
   std::unique_ptr<Runtime> rt_;
   std::mutex mutex_;
   std::map<std::string, std::vector<Beat>> seen_;
-};
-
-/// A localhost participant without shared memory (UDPv4 on 127.0.0.1 only,
-/// unicast discovery), like the tether profiles of the vehicle/topside
-/// deployment. Fast DDS 2.9's shared-memory transport can lose a restarted
-/// process's traffic for good after a kill -9 (the dead process's port is a
-/// "zombie" that the newcomer reuses; fixed upstream after 2.9), which the
-/// default localhost participant would expose here.
-std::string udpOnlyParticipant(const std::string& dir) {
-  const std::string path = dir + "/participant_udp.xml";
-  std::ofstream(path) << R"(<?xml version="1.0" encoding="UTF-8" ?>
-<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <profiles>
-    <transport_descriptors>
-      <transport_descriptor>
-        <transport_id>localhost_udp</transport_id>
-        <type>UDPv4</type>
-        <sendBufferSize>4194304</sendBufferSize>
-        <receiveBufferSize>4194304</receiveBufferSize>
-        <maxInitialPeersRange>32</maxInitialPeersRange>
-        <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
-      </transport_descriptor>
-    </transport_descriptors>
-    <participant profile_name="localhost_udp_only">
-      <rtps>
-        <useBuiltinTransports>false</useBuiltinTransports>
-        <userTransports><transport_id>localhost_udp</transport_id></userTransports>
-        <defaultUnicastLocatorList>
-          <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
-        </defaultUnicastLocatorList>
-        <builtin>
-          <discovery_config>
-            <leaseDuration><sec>3</sec></leaseDuration>
-            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
-            <initialAnnouncements><count>10</count><period><sec>0</sec><nanosec>100000000</nanosec></period></initialAnnouncements>
-          </discovery_config>
-          <metatrafficUnicastLocatorList>
-            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
-          </metatrafficUnicastLocatorList>
-          <initialPeersList>
-            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
-          </initialPeersList>
-        </builtin>
-      </rtps>
-    </participant>
-  </profiles>
-</dds>
-)";
-  return path;
-}
-
-/// One launcher run in its own work directory.
-struct LaunchRun {
-  std::string work;
-  std::unique_ptr<test::ChildProcess> launcher;
-
-  LaunchRun(const std::string& name, int domain_id, int iterations, bool noise = true) : domain(domain_id) {
-    work = ::testing::TempDir() + "/resume_" + name;
-    fs::remove_all(work);
-    fs::create_directories(work);
-    const std::string p = profile(work, "{policy: on-crash, max_restarts: 3, backoff_ms: 100}", noise ? "" : noiseFreeGateway(work));
-    std::vector<std::string> args{"--profile", p, "--domain", std::to_string(domain), "--campaign",
-                                  reducedCampaign(work, iterations), "--out", work + "/out", "--state-dir",
-                                  work + "/state", "--participant-file", udpOnlyParticipant(work),
-                                  "--participant-profile", "localhost_udp_only"};
-    launcher = std::make_unique<test::ChildProcess>(kBin + "/launcher/undertow_launch", args, work + "/launch.log");
-  }
-  /// Never leaves a service behind: SIGTERM to the launcher (it stops its
-  /// services), then SIGKILL to every service pid it logged and to itself.
-  ~LaunchRun() {
-    if (exit_code >= 0) return;
-    launcher->signal(SIGTERM);
-    if (wait(15s) >= 0) return;
-    // Still there: SIGKILL each service of this run that is still alive
-    // (its command line names this run's domain; a pid is never reused
-    // for another process while that check holds).
-    const std::string text = log();
-    const std::regex re("msg=\"service (started|restarted)\" service=[a-z]+ pid=([0-9]+)");
-    for (auto it = std::sregex_iterator(text.begin(), text.end(), re); it != std::sregex_iterator(); ++it) {
-      const std::string pid = (*it)[2];
-      std::string cmdline = readFile("/proc/" + pid + "/cmdline");
-      std::replace(cmdline.begin(), cmdline.end(), '\0', ' ');
-      if (cmdline.find("undertow_") != std::string::npos && cmdline.find("--domain " + std::to_string(domain) + " ") != std::string::npos)
-        ::kill(static_cast<pid_t>(std::stol(pid)), SIGKILL);
-    }
-  }
-  /// The launcher's exit code, -1 while it runs (waits up to `timeout`).
-  int wait(std::chrono::milliseconds timeout) {
-    if (exit_code < 0) exit_code = launcher->wait(timeout);
-    return exit_code;
-  }
-  int exit_code = -1;
-  int domain = 0;
-  std::string log() const { return launcher->output(); }
-  /// The newest pid the launcher started for `service` (-1 if none yet).
-  pid_t pid(const std::string& service) const {
-    const std::string text = log();
-    const std::regex re("msg=\"service (started|restarted)\" service=" + service + " pid=([0-9]+)");
-    pid_t pid = -1;
-    for (auto it = std::sregex_iterator(text.begin(), text.end(), re); it != std::sregex_iterator(); ++it)
-      pid = static_cast<pid_t>(std::stol((*it)[2]));
-    return pid;
-  }
-  bool waitFor(const std::function<bool(const std::string&)>& pred, std::chrono::milliseconds timeout) const {
-    const auto end = Clock::now() + timeout;
-    while (Clock::now() < end) {
-      if (pred(log())) return true;
-      std::this_thread::sleep_for(5ms);
-    }
-    return false;
-  }
-  std::string report() const { return readFile(work + "/out/report.json"); }
 };
 
 double median(std::vector<double> v) {
