@@ -8,6 +8,9 @@
 #ifdef UNDERTOW_HAVE_GATEWAY_CORE
 #include "undertow/dds_runtime/conversions_gateway.hpp"
 #endif
+#ifdef UNDERTOW_HAVE_DDS_CAMPAIGN
+#include "undertow/dds_runtime/campaign_conversions.hpp"
+#endif
 
 namespace undertow::dds {
 namespace {
@@ -153,6 +156,36 @@ TEST(DdsConversions, TimeScalesBecomeTheCoreScales) {
   EXPECT_THROW(toCore(bad, "ts"), std::invalid_argument);
 }
 
+TEST(DdsConversions, UniformAndPolynomialScalesAreReadBackBitForBit) {
+  // A basic motion's scale goes as it is configured: the signature a service
+  // recovers is then the in-process one to the last bit (a SAMPLED copy of
+  // uniform(3) differs in r and r^-1 at most points).
+  const BaseGrid g = paperGrid(0.0025, 1.8);
+  for (const TimeScale& ts : {TimeScale::uniform(3.0), TimeScale::polynomial({0.0, 1.0, 0.2})}) {
+    const TimeScale back = toCore(toIdl(ts, g), "ts");
+    EXPECT_EQ(back.kind(), ts.kind()) << ts.describe();
+    const double T = ts.motionDuration(g.duration());
+    for (int m = 0; m <= 100; ++m) {
+      const double t = g.duration() * m / 100.0, s = T * m / 100.0;
+      EXPECT_EQ(back.r(t), ts.r(t));
+      EXPECT_EQ(back.lambda(t), ts.lambda(t));
+      EXPECT_EQ(back.baseTime(s), ts.baseTime(s));
+    }
+  }
+  idl::TimeScale bad = toIdl(TimeScale::uniform(2.0), g);
+  bad.r_coefficients({0.0, -1.0});
+  EXPECT_THROW(toCore(bad, "ts"), std::invalid_argument);
+}
+
+TEST(DdsConversions, FailedSignatureIsAcceptedEmptyAndRefusedAsACoreSignature) {
+  idl::DynamicsSignature s;
+  s.failure("two copies with the same factor");
+  EXPECT_EQ(check(s), "");
+  EXPECT_THROW(toCore(s), std::invalid_argument);
+  s.failure("");
+  EXPECT_NE(check(s), "");  // no joints
+}
+
 TEST(DdsConversions, LearnedPatternToCore) {
   idl::LearnedPattern p;
   p.motion_id(2);
@@ -220,6 +253,84 @@ TEST(DdsConversions, TrialRequestAndResultRoundTrip) {
   EXPECT_EQ(rb.q, res.q.leftCols(20));
   EXPECT_EQ(rb.saturation_count, res.saturation_count);
   EXPECT_EQ(rb.rms_joint_error_rad, 0.01);
+}
+#endif
+
+#ifdef UNDERTOW_HAVE_DDS_CAMPAIGN
+/// An optimal plan at constant lambda on a small grid (slowedCopy needs one).
+Plan constantPlan(double lambda) {
+  Plan p;
+  p.status = PlanStatus::Optimal;
+  p.grid.dt = 0.1;
+  p.grid.samples = 11;
+  p.lambda = Eigen::VectorXd::Constant(11, lambda);
+  p.dlambda = Eigen::VectorXd::Zero(11);
+  p.duration_s = lambda * 1.0;
+  return p;
+}
+
+TEST(DdsConversions, RefinementRequestRoundTripsAndBadFieldsAreNamed) {
+  const Plan plan = constantPlan(0.5);
+  campaign::RefinementCopy copy;
+  copy.slowdown = 1.25;
+  copy.motion = campaign::slowedCopy(plan, copy.slowdown, campaign::refinementMotionId(1, 0));
+  copy.u0 = sampleMatrix(3, 626, 0.3);
+  campaign::RefinementSettings rs;
+  rs.iterations = 5;
+  rs.average_last = 2;
+  rs.q_cutoff_hz = 8.0;
+  const idl::RefinementRequest r = toIdl({copy}, 1, 5, 77, plan.grid, rs);
+  ASSERT_EQ(check(r), "");
+  EXPECT_EQ(r.motions()[0].motion_id(), 5u);
+  const std::vector<campaign::RefinementCopy> back = toCore(r);
+  ASSERT_EQ(back.size(), 1u);
+  EXPECT_EQ(back[0].motion.id, "q1_1");
+  EXPECT_EQ(back[0].slowdown, 1.25);
+  EXPECT_EQ(back[0].u0, copy.u0);
+  for (int m = 0; m <= 20; ++m) EXPECT_EQ(back[0].motion.scale.r(0.05 * m), copy.motion.scale.r(0.05 * m));
+  const campaign::RefinementSettings rs_back = toCore(r, campaign::RefinementSettings{});
+  EXPECT_EQ(rs_back.iterations, 5);
+  EXPECT_EQ(rs_back.average_last, 2);
+  EXPECT_EQ(rs_back.q_cutoff_hz, 8.0);
+
+  idl::RefinementRequest bad = r;
+  bad.motions()[0].slowdown(0.9);
+  EXPECT_NE(check(bad).find("motions[0].slowdown"), std::string::npos) << check(bad);
+  bad = r;
+  bad.motions()[0].initial_feedforward_A().data()[7] = std::nan("");
+  EXPECT_NE(check(bad).find("motions[0].initial_feedforward_A"), std::string::npos) << check(bad);
+  bad = r;
+  bad.average_last(6);
+  EXPECT_NE(check(bad).find("average_last"), std::string::npos) << check(bad);
+  bad = r;
+  bad.motions().clear();
+  EXPECT_NE(check(bad), "");
+  EXPECT_THROW(toCore(bad), std::invalid_argument);
+}
+
+TEST(DdsConversions, SignatureRequestNeedsOneFactorPerCopyAndAValidPrevious) {
+  EXPECT_EQ(check(basicSignatureRequest({"r1", "r2", "r3", "r4"}, 77)), "");
+  DynamicsSignature previous;
+  previous.grid = constantPlan(0.5).grid;
+  previous.f1 = previous.f2 = previous.f3 = previous.f4 = sampleMatrix(3, 11, 0.1);
+  campaign::RefinementCopy a, b;
+  a.motion.id = "q1_1";
+  a.slowdown = 1.1;
+  b.motion.id = "q1_2";
+  b.slowdown = 1.3;
+  const idl::SignatureRequest r = toIdl({a, b}, 1, 77, previous, Eigen::VectorXd::Constant(11, 0.4));
+  ASSERT_EQ(check(r), "");
+  EXPECT_EQ(r.motion_names(), (std::vector<std::string>{"q1_1", "q1_2"}));
+  EXPECT_EQ(r.slowdowns(), (std::vector<double>{1.1, 1.3}));
+  idl::SignatureRequest bad = r;
+  bad.slowdowns({1.1});
+  EXPECT_NE(check(bad).find("slowdowns"), std::string::npos);
+  bad = r;
+  bad.lambda_min_samples({0.4, 0.4});
+  EXPECT_NE(check(bad).find("lambda_min_samples"), std::string::npos);
+  bad = r;
+  bad.previous().failure("x");
+  EXPECT_NE(check(bad).find("previous"), std::string::npos);
 }
 #endif
 

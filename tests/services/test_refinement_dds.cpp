@@ -56,7 +56,7 @@ void expectIdentical(const std::string& in_process, const std::string& dds) {
     EXPECT_FALSE(jsonLine(in_process, key).empty()) << key;
   }
   EXPECT_EQ(jsonLine(in_process, "ok"), "\"ok\": true,");
-  // The configuration exercises an accepted round and a rolled-back one.
+  // The configuration runs at least one accepted round.
   const std::string rounds = jsonLine(in_process, "refinement");
   EXPECT_NE(rounds.find("\"accepted\": true"), std::string::npos) << rounds;
 }

@@ -318,6 +318,9 @@ idl::Plan toIdl(const Plan& p, unsigned long long request_id) {
   out.infeasible_joint(p.infeasible_joint);
   out.infeasible_time_s(p.status == PlanStatus::Optimal ? -1.0 : p.infeasible_time_s);
   out.worst_margin_A(p.worst_margin_fine);
+  out.worst_margin_grid_A(p.worst_margin);
+  out.binding_joint(p.binding_joint);
+  out.binding_fraction(p.binding_fraction);
   out.solve_time_ms(p.solve_time_ms);
   return out;
 }
@@ -351,6 +354,9 @@ Plan toCore(const idl::Plan& p) {
   out.infeasible_joint = p.infeasible_joint();
   out.infeasible_time_s = p.infeasible_time_s();
   out.worst_margin_fine = p.worst_margin_A();
+  out.worst_margin = p.worst_margin_grid_A();
+  out.binding_joint = static_cast<int>(p.binding_joint());
+  out.binding_fraction = p.binding_fraction();
   out.solve_time_ms = p.solve_time_ms();
   return out;
 }
