@@ -225,6 +225,19 @@ int serve(ud::ServiceContext& ctx) {
     return false;
   };
 
+  // One trial of `learner` (journal index `index`): run (or replayed), absorbed, checkpointed, logged.
+  auto runTrial = [&](campaign::MotionLearner& learner, std::size_t index, campaign::JournalingExecutor& jexec) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const undertow::gateway::TrialResult result = jexec.execute(learner.nextRequest());
+    m_trial_time.observe(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    const bool ok = learner.absorb(result);
+    if (journal) journal->saveLearner(index, learner);
+    const auto& o = learner.outcome();
+    ctx.log.info("ilc trial", {{"motion", learner.motion().id}, {"iteration", learner.iteration()},
+                               {"rms_mm", o.rms_mm.empty() ? 0.0 : o.rms_mm.back()}, {"ok", ok},
+                               {"replayed", jexec.lastReplayed()}, {"reason", result.reason}});
+  };
+
   // Learns (or republishes) the copies of one refinement request; false when
   // stopped by a command.
   auto serveRefinement = [&](const idl::RefinementRequest& request) {
@@ -258,15 +271,7 @@ int serve(ud::ServiceContext& ctx) {
       heartbeat.setState(idl::HEALTH_OK, "refining " + l.motion().id);
       while (!l.done()) {
         if (stopRequested()) return false;
-        const auto t0 = std::chrono::steady_clock::now();
-        const undertow::gateway::TrialResult result = jexec.execute(l.nextRequest());
-        m_trial_time.observe(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-        const bool ok = l.absorb(result);
-        if (journal) journal->saveLearner(index, l);
-        const auto& o = l.outcome();
-        ctx.log.info("ilc trial", {{"motion", l.motion().id}, {"iteration", l.iteration()},
-                                   {"rms_mm", o.rms_mm.empty() ? 0.0 : o.rms_mm.back()}, {"ok", ok},
-                                   {"replayed", jexec.lastReplayed()}, {"reason", result.reason}});
+        runTrial(l, index, jexec);
       }
       idl::LearnedPattern sample = ud::toIdl(l.outcome(), l.motion(), id, campaign_id, base.grid);
       sample.time_scale(request.motions()[c].time_scale());  // exactly the requested samples
@@ -336,11 +341,7 @@ int serve(ud::ServiceContext& ctx) {
           stopped = true;
           break;
         }
-        const auto t0 = std::chrono::steady_clock::now();
-        const undertow::gateway::TrialResult result = jexec.execute(learner.nextRequest());
-        m_trial_time.observe(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-        const bool ok = learner.absorb(result);
-        if (journal) journal->saveLearner(i, learner);
+        runTrial(learner, i, jexec);
         const auto& o = learner.outcome();
         m_iteration[i].set(learner.iteration());
         if (!o.rms_mm.empty() && std::isfinite(o.rms_mm.back())) {
@@ -348,9 +349,6 @@ int serve(ud::ServiceContext& ctx) {
           const auto k = static_cast<std::size_t>(learner.iteration() - 1);
           if (k < m_iteration_rms[i].size()) m_iteration_rms[i][k].set(o.rms_mm.back() * 1e-3);
         }
-        ctx.log.info("ilc trial", {{"motion", motion.id}, {"iteration", learner.iteration()},
-                                   {"rms_mm", o.rms_mm.empty() ? 0.0 : o.rms_mm.back()}, {"ok", ok},
-                                   {"replayed", jexec.lastReplayed()}, {"reason", result.reason}});
       }
       if (stopped) break;
       publish(i);

@@ -297,11 +297,11 @@ class Supervisor {
       signature_requests_.write(ud::basicSignatureRequest(basics, campaign_id_));
     }
     std::optional<idl::DynamicsSignature> signature;
-    if (auto why = awaitSignature(0, signature)) return fail(*why);
+    if (auto why = awaitRound(signatures_, 0, signature)) return fail(*why);
     if (!signature->failure().empty()) return fail("signature: " + signature->failure());
     state("plan", "condition number " + std::to_string(signature->condition_number()));
     std::optional<idl::Plan> plan;
-    if (auto why = awaitPlan(0, plan)) return fail(*why);
+    if (auto why = awaitRound(plans_, 0, plan)) return fail(*why);
     if (plan->status() != idl::PLAN_OPTIMAL) return fail("plan: " + plan->reason());
     ctx_.log.info("plan received", {{"t_opt_s", plan->t_opt_s()}, {"solve_ms", plan->solve_time_ms()}});
 
@@ -437,22 +437,14 @@ class Supervisor {
     return p;
   }
 
-  /// Waits for this campaign's signature of `round`; the reason if interrupted.
-  std::optional<std::string> awaitSignature(int round, std::optional<idl::DynamicsSignature>& out) {
+  /// Waits for this campaign's sample of `round` on `reader` (signature or
+  /// plan); the reason if interrupted.
+  template <class T>
+  std::optional<std::string> awaitRound(ud::Reader<T>& reader, int round, std::optional<T>& out) {
     while (!out) {
       if (auto why = interrupted()) return why;
-      auto s = signatures_.take(100ms);
+      auto s = reader.take(100ms);
       if (s && s->campaign_id() == campaign_id_ && static_cast<int>(s->round()) == round) out = std::move(*s);
-    }
-    return std::nullopt;
-  }
-
-  /// Waits for this campaign's plan of `round`; the reason if interrupted.
-  std::optional<std::string> awaitPlan(int round, std::optional<idl::Plan>& out) {
-    while (!out) {
-      if (auto why = interrupted()) return why;
-      auto p = plans_.take(100ms);
-      if (p && p->campaign_id() == campaign_id_ && static_cast<int>(p->round()) == round) out = std::move(*p);
     }
     return std::nullopt;
   }
@@ -498,12 +490,12 @@ class Supervisor {
         signature_requests_.write(ud::toIdl(copies, k, campaign_id_, report.signature,
                                             campaign::refinementLambdaMin(report.plan, rs)));
         std::optional<idl::DynamicsSignature> sig;
-        if (auto why = awaitSignature(k, sig)) return why;
+        if (auto why = awaitRound(signatures_, k, sig)) return why;
         if (!sig->failure().empty()) {
           campaign::failRefinementRound(round, sig->failure());
         } else {
           std::optional<idl::Plan> plan;
-          if (auto why = awaitPlan(k, plan)) return why;
+          if (auto why = awaitRound(plans_, k, plan)) return why;
           undertow::Plan core = ud::toCore(*plan);
           if (campaign::finishRefinementRound(round, core)) {
             report.signature = ud::toCore(*sig);
