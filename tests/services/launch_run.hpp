@@ -83,6 +83,7 @@ inline std::string noiseFreeGateway(const std::string& dir) {
   std::string svc = readFile(sourceDir() + "/config/services/gateway.yaml");
   svc = std::regex_replace(svc, std::regex("qos_file: \\.\\./dds/"), "qos_file: " + sourceDir() + "/config/dds/");
   svc = std::regex_replace(svc, std::regex("core_config: \\.\\./gateway/gateway.yaml"), "core_config: " + dir + "/gateway_core.yaml");
+  svc = std::regex_replace(svc, std::regex("arm_model: \\.\\./arm/"), "arm_model: " + sourceDir() + "/config/arm/");
   std::ofstream(dir + "/gateway.yaml") << svc;
   return dir + "/gateway.yaml";
 }
