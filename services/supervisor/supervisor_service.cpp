@@ -319,9 +319,7 @@ class Supervisor {
     if (!m_round_t_opt_.empty()) m_round_t_opt_[0].set(report.plan.duration_s);
     // Model-based truth for comparison only, from the simulated plant, in the
     // helper process (model_truth.hpp): this process does not link MuJoCo. It
-    // gives the plant's signature (T*); the plant's current along a plan is
-    // not available here (report keys plan_true_* and the rounds' true peaks
-    // are null over DDS; undertow-pipeline experiment has them).
+    // gives the plant's signature (T*) and its exact current along a plan.
     campaign::TruthModel truth;
     std::optional<campaign::ModelTruth> model_truth;
     std::string plant_yaml;
@@ -336,6 +334,10 @@ class Supervisor {
       truth.signature = [&plant_yaml, &model_truth](const undertow::JointPath& base) {
         model_truth = campaign::computeModelTruth(campaign::modelTruthHelperPath(), plant_yaml, base);
         return model_truth->signature;
+      };
+      truth.current = [&plant_yaml, &report](const undertow::MotionReference& ref) {
+        return campaign::computeModelTruth(campaign::modelTruthHelperPath(), plant_yaml, report.base, {ref})
+            .currents.at(0);
       };
     }
     if (auto why = refine(report, truth)) return fail(*why);

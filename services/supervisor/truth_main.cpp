@@ -1,12 +1,14 @@
 // undertow_supervisor_truth --plant PLANT_YAML --dir SCRATCH: the model-based
 // truth of a campaign report, run by the supervisor as a separate process
 // (campaign/model_truth.hpp), the only topside program that links MuJoCo.
-// Reads record "base" from SCRATCH, writes record "truth". Exit 0 on success,
+// Reads record "base" (and "references", if present) from SCRATCH, writes
+// record "truth" (and "currents"). Exit 0 on success,
 // 1 with a message on stderr otherwise, 2 for a bad command line.
 #include <cstdio>
 #include <cstring>
 #include <exception>
 #include <string>
+#include <vector>
 
 #include "undertow/campaign/model_truth.hpp"
 #include "undertow/plant/ground_truth.hpp"
@@ -32,6 +34,13 @@ int main(int argc, char** argv) {
     truth.model_file = plant.parameters().mjcf_path;
     truth.current_to_torque = plant.currentToTorque();
     store.write("truth", uc::encodeModelTruth(truth));
+    if (store.read("references").status != undertow::persistence::ReadStatus::Missing) {
+      std::vector<Eigen::MatrixXd> currents;
+      for (const undertow::MotionReference& ref : uc::decodeReferences(store.readOrThrow("references"))) {
+        currents.push_back(undertow::plant::groundTruthCurrent(plant, ref));
+      }
+      store.write("currents", uc::encodeCurrents(currents));
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "undertow_supervisor_truth: %s\n", e.what());
     return 1;

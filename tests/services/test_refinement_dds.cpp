@@ -11,7 +11,6 @@
 
 #include <gtest/gtest.h>
 
-#include <regex>
 #include <signal.h>
 
 #include <string>
@@ -49,19 +48,13 @@ const std::string& inProcessReport(const std::string& campaign) {
   return report;
 }
 
-/// The rounds without their truth-current figures: the supervisor has the
-/// plant's signature (T*) but not its current along a plan (model_truth.hpp),
-/// so those are null over DDS and known in process.
-std::string withoutTrueCurrents(std::string line) {
-  return std::regex_replace(line, std::regex(R"re(, "(true_peak_current_ratio|copy_true_error_A)": (null|\[[^\]]*\]))re"), "");
-}
-
 void expectIdentical(const std::string& in_process, const std::string& dds) {
   ASSERT_FALSE(in_process.empty());
   ASSERT_FALSE(dds.empty());
   for (const char* key : {"ok", "T_opt_s", "T_star_s", "pattern_digest", "ilc_rms_mm", "trials",
-                          "signature_condition_number", "refinement", "tracking_rms_mm"}) {
-    EXPECT_EQ(withoutTrueCurrents(jsonLine(dds, key)), withoutTrueCurrents(jsonLine(in_process, key))) << key;
+                          "signature_condition_number", "refinement", "tracking_rms_mm", "plan_true_peak_current_ratio",
+                          "first_plan_true_peak_current_ratio", "star_plan_true_peak_current_ratio"}) {
+    EXPECT_EQ(jsonLine(dds, key), jsonLine(in_process, key)) << key;
     EXPECT_FALSE(jsonLine(in_process, key).empty()) << key;
   }
   EXPECT_EQ(jsonLine(in_process, "ok"), "\"ok\": true,");

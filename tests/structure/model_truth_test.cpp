@@ -37,6 +37,22 @@ TEST(ModelTruth, TheHelperGivesTheInProcessSignatureBitForBit) {
   EXPECT_TRUE(sameBits(truth.current_to_torque, plant.currentToTorque()));
 }
 
+TEST(ModelTruth, TheHelperGivesTheInProcessCurrentAlongAReferenceBitForBit) {
+  const auto settings = uc::CampaignSettings::loadFile(undertow::test::sourcePath("config/campaign/paper.yaml"));
+  const undertow::JointPath base = uc::makeBasePath(settings);
+  const std::string plant_yaml = uc::plantConfigOfGateway(settings.gateway_config);
+  const auto plant = undertow::plant::UnderwaterArmPlant::fromConfig(plant_yaml);
+  const std::vector<undertow::MotionReference> refs = {
+      undertow::referenceInMotionTime(base, undertow::TimeScale::uniform(1.5), 0.001),
+      undertow::referenceInMotionTime(base, undertow::TimeScale::polynomial({0.0, 1.0, 0.2}), 0.002)};
+  const uc::ModelTruth truth = uc::computeModelTruth(UNDERTOW_TRUTH_HELPER, plant_yaml, base, refs);
+  ASSERT_EQ(truth.currents.size(), refs.size());
+  for (std::size_t i = 0; i < refs.size(); ++i) {
+    EXPECT_TRUE(sameBits(truth.currents[i], undertow::plant::groundTruthCurrent(plant, refs[i]))) << i;
+  }
+  EXPECT_TRUE(uc::computeModelTruth(UNDERTOW_TRUTH_HELPER, plant_yaml, base).currents.empty());
+}
+
 TEST(ModelTruth, FailuresAreNamed) {
   const auto settings = uc::CampaignSettings::loadFile(undertow::test::sourcePath("config/campaign/paper_bpl.yaml"));
   EXPECT_EQ(uc::plantConfigOfGateway(settings.gateway_config), "");  // a real arm: no model

@@ -70,6 +70,46 @@ ModelTruth decodeModelTruth(const up::Bytes& payload) {
   return truth;
 }
 
+up::Bytes encodeReferences(const std::vector<MotionReference>& references) {
+  up::BinaryWriter w;
+  w.u32(static_cast<std::uint32_t>(references.size()));
+  for (const MotionReference& r : references) {
+    w.f64(r.period);
+    w.matrix(r.q);
+    w.matrix(r.qd);
+    w.matrix(r.qdd);
+  }
+  return w.take();
+}
+
+std::vector<MotionReference> decodeReferences(const up::Bytes& payload) {
+  up::BinaryReader r(payload);
+  std::vector<MotionReference> out(r.u32("references"));
+  for (MotionReference& m : out) {
+    m.period = r.f64("period");
+    m.q = r.matrix("q");
+    m.qd = r.matrix("qd");
+    m.qdd = r.matrix("qdd");
+  }
+  r.expectEnd("references");
+  return out;
+}
+
+up::Bytes encodeCurrents(const std::vector<Eigen::MatrixXd>& currents) {
+  up::BinaryWriter w;
+  w.u32(static_cast<std::uint32_t>(currents.size()));
+  for (const Eigen::MatrixXd& u : currents) w.matrix(u);
+  return w.take();
+}
+
+std::vector<Eigen::MatrixXd> decodeCurrents(const up::Bytes& payload) {
+  up::BinaryReader r(payload);
+  std::vector<Eigen::MatrixXd> out(r.u32("currents"));
+  for (Eigen::MatrixXd& u : out) u = r.matrix("current");
+  r.expectEnd("currents");
+  return out;
+}
+
 std::string modelTruthHelperPath() {
   std::error_code ec;
   const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
@@ -77,7 +117,8 @@ std::string modelTruthHelperPath() {
   return (self.parent_path() / "undertow_supervisor_truth").string();
 }
 
-ModelTruth computeModelTruth(const std::string& helper, const std::string& plant_yaml, const JointPath& base) {
+ModelTruth computeModelTruth(const std::string& helper, const std::string& plant_yaml, const JointPath& base,
+                             const std::vector<MotionReference>& references) {
   if (plant_yaml.empty()) throw std::runtime_error("model truth: the gateway simulates no plant (no mujoco section)");
   const char* tmp = std::getenv("TMPDIR");
   std::string pattern = std::string(tmp != nullptr && *tmp != '\0' ? tmp : "/tmp") + "/undertow-truth-XXXXXX";
@@ -97,6 +138,7 @@ ModelTruth computeModelTruth(const std::string& helper, const std::string& plant
 
   const up::StateStore store(scratch);
   store.write("base", encodeBasePath(base));
+  if (!references.empty()) store.write("references", encodeReferences(references));
   std::vector<std::string> args = {helper, "--plant", plant_yaml, "--dir", scratch};
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
@@ -115,7 +157,15 @@ ModelTruth computeModelTruth(const std::string& helper, const std::string& plant
                                                 : "signal " + std::to_string(WTERMSIG(status))) +
                              ")");
   }
-  return decodeModelTruth(store.readOrThrow("truth"));
+  ModelTruth truth = decodeModelTruth(store.readOrThrow("truth"));
+  if (!references.empty()) {
+    truth.currents = decodeCurrents(store.readOrThrow("currents"));
+    if (truth.currents.size() != references.size()) {
+      throw std::runtime_error("model truth: " + helper + " returned " + std::to_string(truth.currents.size()) +
+                               " currents for " + std::to_string(references.size()) + " references");
+    }
+  }
+  return truth;
 }
 
 }  // namespace undertow::campaign

@@ -9,17 +9,23 @@
 // `undertow_supervisor_truth` (services/supervisor/truth_main.cpp, the only
 // topside program linked with undertow::plant) with a scratch directory:
 //   in : record "base"  = the base path (grid dt, samples; q, q', q'' joints x samples)
+//        record "references" (optional) = motion references (period; q, qd, qdd
+//        joints x samples in the motion's own time)
 //   out: record "truth" = the ground-truth signature (plant/ground_truth.hpp),
-//        the model file and current_to_torque per joint [N m/A]
+//        the model file and current_to_torque per joint [N m/A];
+//        record "currents" (when references were given) = the plant's exact
+//        current along each reference (plant::groundTruthCurrent) [A]
 // both undertow::persistence StateStore records (checksummed; doubles bit for
 // bit), so the result is identical to computing it in process.
 
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
 #include "undertow/math/cartesian_path.hpp"
 #include "undertow/math/dynamics_signature.hpp"
+#include "undertow/math/resampling.hpp"
 #include "undertow/persistence/state_store.hpp"
 
 namespace undertow::campaign {
@@ -28,6 +34,9 @@ struct ModelTruth {
   DynamicsSignature signature;        ///< f1..f4 [A] of the base path on the plant
   std::string model_file;             ///< the plant's MJCF
   Eigen::VectorXd current_to_torque;  ///< per joint [N m/A]
+  /// The plant's exact current along each requested reference [A], joints x
+  /// samples (empty when none was requested).
+  std::vector<Eigen::MatrixXd> currents;
 };
 
 /// gateway.mujoco.plant_config of a gateway YAML, resolved against the file;
@@ -39,7 +48,10 @@ std::string plantConfigOfGateway(const std::string& gateway_yaml);
 /// fresh scratch directory under $TMPDIR (default /tmp), removed afterwards.
 /// Throws std::runtime_error naming the helper and its exit status, or the
 /// damaged record.
-ModelTruth computeModelTruth(const std::string& helper, const std::string& plant_yaml, const JointPath& base);
+/// `references`: motion references whose true current the helper also
+/// computes (ModelTruth::currents, same order).
+ModelTruth computeModelTruth(const std::string& helper, const std::string& plant_yaml, const JointPath& base,
+                             const std::vector<MotionReference>& references = {});
 
 /// The helper next to the running executable (/proc/self/exe's directory).
 std::string modelTruthHelperPath();
@@ -48,6 +60,10 @@ std::string modelTruthHelperPath();
 persistence::Bytes encodeBasePath(const JointPath& base);
 JointPath decodeBasePath(const persistence::Bytes& payload);
 persistence::Bytes encodeModelTruth(const ModelTruth& truth);
+persistence::Bytes encodeReferences(const std::vector<MotionReference>& references);
+std::vector<MotionReference> decodeReferences(const persistence::Bytes& payload);
+persistence::Bytes encodeCurrents(const std::vector<Eigen::MatrixXd>& currents);
+std::vector<Eigen::MatrixXd> decodeCurrents(const persistence::Bytes& payload);
 ModelTruth decodeModelTruth(const persistence::Bytes& payload);
 
 }  // namespace undertow::campaign
