@@ -3,7 +3,7 @@
 #   undertow_launch --profile deploy/topside.yaml [--state-dir DIR] [--out DIR]
 #                   [--participant-file F --participant-profile P]
 # The campaign ends when the supervisor exits; a service killed by a signal (or
-# exiting with a code other than 0/1/2) is restarted and resumes from its
+# exiting with a code outside exit_codes.hpp's 0-4) is restarted and resumes from its
 # durable state in <state_dir>/<service> (the supervisor resumes the same
 # campaign, see deploy/README.md "Crash and resume").
 deployment: topside

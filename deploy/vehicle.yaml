@@ -1,7 +1,7 @@
 # The vehicle side of a tether deployment: the gateway only, next to the arm.
 #   undertow_launch --profile deploy/vehicle.yaml [--participant-file F --participant-profile P]
 # No wait_for service: the launcher runs until SIGTERM (systemd stop) and
-# restarts the gateway if it crashes (signal, or an exit code other than 0/1/2).
+# restarts the gateway if it crashes (signal, or an exit code outside exit_codes.hpp's 0-4).
 deployment: vehicle
 domain_id: 42
 wait_for: ""

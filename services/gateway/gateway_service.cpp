@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <csignal>
 #include <cstdlib>
 
 #include "undertow/config/environment.hpp"
 #include "undertow/dds_runtime/conversions_gateway.hpp"
+#include "undertow/dds_runtime/exit_codes.hpp"
 #include "undertow/dds_runtime/topics.hpp"
 #include "undertow/gateway/gateway_config.hpp"
 #include "undertow/kinematics/model_file.hpp"
@@ -22,8 +24,9 @@ struct CoreParts {
 namespace cat = metrics::catalog;
 
 const std::vector<std::string> kAbortReasons = {"position_limit", "velocity_limit", "current_limit", "backend_fault",
-                                                "watchdog", "estop", "other"};
-const std::vector<std::string> kRejectReasons = {"estop", "malformed", "invalid", "backend_not_ready"};
+                                                "watchdog", "estop", "stop", "shutdown", "other"};
+const std::vector<std::string> kRejectReasons = {"estop", "stopped", "shutdown", "malformed", "invalid",
+                                                 "backend_not_ready"};
 const std::vector<std::string> kBackendStates = {"unconfigured", "inactive", "idle", "running", "error"};
 
 /// Bounded reason label of a runner abort (TrialRunner's reason texts).
@@ -31,6 +34,8 @@ std::string abortReason(const std::string& reason) {
   auto has = [&](const char* s) { return reason.find(s) != std::string::npos; };
   if (has("abort requested: watchdog")) return "watchdog";
   if (has("abort requested: e-stop")) return "estop";
+  if (has("abort requested: campaign stop")) return "stop";
+  if (has("abort requested: shutdown")) return "shutdown";
   if (has("position")) return "position_limit";
   if (has("velocity")) return "velocity_limit";
   if (has("saturation") || has("current")) return "current_limit";
@@ -163,6 +168,11 @@ GatewayService::GatewayService(dds::ServiceContext& ctx)
   last_u_ = Eigen::VectorXd::Zero(n);
   heartbeat_.setState(idl::HEALTH_OK, "idle");
   if (watchdog_) watchdog_thread_ = std::thread([this] { watchdogLoop(); });
+  // SIGINT/SIGTERM: a running trial stops at once into the safe hold (in the
+  // signal thread: run() returns only after the trial's hold).
+  ctx_.shutdown.onRequest([this](int sig) {
+    if (trial_running_.load()) abort_.trigger(sig == 0 ? "shutdown requested" : sig == SIGINT ? "shutdown (SIGINT)" : "shutdown (SIGTERM)");
+  });
   std::string peers;
   for (const auto& p : wd.peers) peers += (peers.empty() ? "" : ",") + p;
   ctx_.log.info("gateway ready", {{"backend", backend_->kind()}, {"joints", n},
@@ -179,9 +189,16 @@ void GatewayService::onCommand(const idl::CampaignCommand& c) {
       heartbeat_.setState(idl::HEALTH_DEGRADED, "e-stop active");
       ctx_.log.warn("e-stop", {{"issuer", c.issuer()}, {"note", c.note()}});
     }
-  } else if (c.kind() == idl::CAMPAIGN_START && estopped_.exchange(false)) {
-    heartbeat_.setState(idl::HEALTH_OK, "idle");
-    ctx_.log.info("e-stop cleared", {{"issuer", c.issuer()}});
+  } else if (c.kind() == idl::CAMPAIGN_STOP) {
+    const bool was = stopped_.exchange(true);
+    if (trial_running_.load()) abort_.trigger(("campaign stop (CAMPAIGN_STOP from " + c.issuer() + ")").c_str());
+    if (!was) ctx_.log.warn("campaign stop", {{"issuer", c.issuer()}, {"note", c.note()}, {"trial_running", trial_running_.load()}});
+  } else if (c.kind() == idl::CAMPAIGN_START) {
+    stopped_ = false;
+    if (estopped_.exchange(false)) {
+      heartbeat_.setState(idl::HEALTH_OK, "idle");
+      ctx_.log.info("e-stop cleared", {{"issuer", c.issuer()}});
+    }
   }
 }
 
@@ -206,6 +223,7 @@ void GatewayService::watchdogLoop() {
 }
 
 GatewayService::~GatewayService() {
+  ctx_.shutdown.onRequest({});
   stop_watchdog_ = true;
   if (watchdog_thread_.joinable()) watchdog_thread_.join();
   heartbeat_.stop();
@@ -282,9 +300,20 @@ idl::TrialResult GatewayService::handle(const idl::TrialRequest& request) {
       return done;
     }
   }
-  std::string reason = estopped_ ? std::string("e-stop active: no trial runs until the next CAMPAIGN_START")
-                                 : dds::check(request);
-  std::string reason_label = estopped_ ? "estop" : "malformed";
+  std::string reason, reason_label;
+  if (estopped_) {
+    reason = "e-stop active: no trial runs until the next CAMPAIGN_START";
+    reason_label = "estop";
+  } else if (stopped_) {
+    reason = "campaign stopped: no trial runs until the next CAMPAIGN_START";
+    reason_label = "stopped";
+  } else if (ctx_.shutdown.requested()) {
+    reason = "gateway shutting down";
+    reason_label = "shutdown";
+  } else {
+    reason = dds::check(request);
+    reason_label = "malformed";
+  }
   gateway::TrialRequest core;
   if (reason.empty()) {
     core = dds::toCore(request);
@@ -309,8 +338,11 @@ idl::TrialResult GatewayService::handle(const idl::TrialRequest& request) {
   if (watchdog_) watchdog_->arm(gateway::monotonicNowNs());
   trial_running_ = true;
   if (estopped_.load()) abort_.trigger("e-stop (CAMPAIGN_ESTOP)");
+  if (stopped_.load()) abort_.trigger("campaign stop (CAMPAIGN_STOP)");
+  if (ctx_.shutdown.requested()) abort_.trigger("shutdown requested");
   runner_->run(core, result_);
   trial_running_ = false;
+  if (ctx_.shutdown.requested() && result_.status == gateway::TrialStatus::Aborted) interrupted_by_shutdown_ = true;
   setBackendState(false);
   if (result_.abort_signal_ns != 0) {
     const double hold_ms = result_.hold_start_ns != 0 ? static_cast<double>(result_.hold_start_ns - result_.abort_signal_ns) * 1e-6 : -1.0;
@@ -354,8 +386,8 @@ int GatewayService::run() {
       last_state = std::chrono::steady_clock::now();
     }
   }
-  ctx_.log.info("gateway stopping", {{"trials", trials_}});
-  return 0;
+  ctx_.log.info("gateway stopping", {{"trials", trials_}, {"trial_interrupted", interrupted_by_shutdown_}});
+  return interrupted_by_shutdown_ ? dds::exit_code::kStopped : dds::exit_code::kDone;
 }
 
 }  // namespace undertow::services

@@ -11,7 +11,9 @@
 //   ut/campaign_command (in) CAMPAIGN_ESTOP: a running trial stops at once
 //                            into the safe hold (AbortSignal), and every later
 //                            request is rejected ("e-stop active") until a
-//                            CAMPAIGN_START
+//                            CAMPAIGN_START; CAMPAIGN_STOP: the same, reason
+//                            "campaign stop", rejected "campaign stopped"
+//                            until a CAMPAIGN_START (which clears both)
 //   ut/heartbeat        (in) the topside's heartbeats feed the link watchdog
 //
 // Link watchdog (the tether): while a trial runs, a thread checks every
@@ -25,6 +27,14 @@
 // published as usual: reliable DDS delivers it when the tether returns.
 // Worst-case detection = timeout_ms + check_period_ms + one control period
 // after the last heartbeat that arrived.
+//
+// SIGINT/SIGTERM: a running trial stops at once into the safe hold (reason
+// "abort requested: shutdown (SIGTERM)", from the signal thread through the
+// same AbortSignal), its result is published, and the service exits 3
+// (stopped, exit_codes.hpp; 0 when no trial was interrupted) after the hold (GatewayConfig::hold_time_s); a request arriving meanwhile is
+// rejected ("gateway shutting down"). The log line "trial aborted on request:
+// safe hold" carries signal_unix_ns and hold_start_unix_ns (first hold
+// command) for every abort by signal, stop, e-stop or watchdog.
 //
 // Duplicate requests: the results of the last 8 trials are kept by trial_id; a
 // request whose trial_id is among them (a requester re-sending after a tether
@@ -98,6 +108,8 @@ class GatewayService {
   dds::ServiceContext& ctx_;
   // Touched by DDS listener threads and the watchdog thread: before runtime_.
   std::atomic<bool> estopped_{false};
+  std::atomic<bool> stopped_{false};
+  bool interrupted_by_shutdown_ = false;  ///< a trial was aborted by SIGINT/SIGTERM: exit 3  ///< CAMPAIGN_STOP received, cleared by CAMPAIGN_START
   gateway::AbortSignal abort_;
   std::unique_ptr<gateway::LinkWatchdog> watchdog_;  ///< set before any reader exists; null = disabled
   std::int64_t watchdog_check_ms_ = 2;

@@ -4,6 +4,19 @@
 // stop_timeout_s) and exits with the waited service's exit code. Restarts a
 // service that crashed, if the profile says so.
 //
+// Stopping (a signal, or wait_for exited) runs in two steps: first every
+// service except the gateways (name starting with "gateway"), all at once
+// (the supervisor sends CAMPAIGN_STOP at once on SIGTERM: the gateway aborts a
+// running trial into the safe hold), then, once they are gone (or after
+// stop_timeout_s), the gateways (SIGTERM aborts a trial still running into
+// the hold; the gateway exits after it). SIGKILL only after stop_timeout_s
+// of a step. Exit code (services/common/.../exit_codes.hpp): the waited
+// service's (0 done, 1 failed, 3 stopped, ...), also when a signal stopped
+// it (the supervisor then exits 3; 3 if it was killed); with no waited
+// service (the vehicle) the first non-zero code of a service during the
+// stop (the gateway exits 3 when the signal interrupted a trial), else 0;
+// 1 when a service could not be started.
+//
 //   undertow_launch --profile deploy/local.yaml [--domain N] [--bin-dir DIR] [--only a,b]
 //                   [--campaign FILE] [--out DIR] [--linger S] [--metrics-port-base B]
 //                   [--state-dir DIR] [--participant-file F] [--participant-profile P]
@@ -47,8 +60,8 @@
 //     - {name: gateway, config: ../config/services/gateway.yaml}   # relative to the profile
 //     - {name: learning, config: ..., restart: {policy: never}}   # per-service override (keys as above)
 // on-crash restarts a service that died of a signal (kill -9, segfault, abort)
-// or exited with a code other than 0 (done), 1 (failure it reported) or 2 (bad
-// configuration): those three are final. Nothing is restarted once the
+// or exited with a code outside exit_codes.hpp's table (0 done, 1 failure it
+// reported, 2 bad configuration, 3 stopped, 4 refused): those are final. Nothing is restarted once the
 // launcher is stopping (signal received, or wait_for exited). Each restart is
 // logged (msg="service restarted" service=... pid=... restart=k exit_code=...);
 // a service beyond max_restarts ends the launch like a failed service.
@@ -81,6 +94,7 @@
 
 #include "undertow/config/environment.hpp"
 #include "undertow/config/node.hpp"
+#include "undertow/dds_runtime/exit_codes.hpp"
 #include "undertow/dds_runtime/log.hpp"
 
 extern char** environ;
@@ -104,7 +118,7 @@ struct Service {
   pid_t pid = -1;
   bool running = false;
   int exit_code = -1;
-  bool crashed = false;        ///< died of a signal or exited with a code other than 0/1/2
+  bool crashed = false;        ///< died of a signal or exited with a code outside exit_codes.hpp
   int restarts = 0;
   bool restart_pending = false;
   Clock::time_point restart_at;
@@ -299,7 +313,7 @@ int main(int argc, char** argv) {
       if (::waitpid(s.pid, &st, block ? 0 : WNOHANG) == s.pid) {
         s.running = false;
         s.exit_code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-        s.crashed = WIFSIGNALED(st) || (s.exit_code != 0 && s.exit_code != 1 && s.exit_code != 2);
+        s.crashed = WIFSIGNALED(st) || !undertow::dds::exit_code::isFinal(s.exit_code);
         if (WIFSIGNALED(st)) {
           log.warn("service exited", {{"service", s.name}, {"pid", static_cast<long>(s.pid)},
                                       {"exit_code", s.exit_code}, {"signal", WTERMSIG(st)}});
@@ -347,23 +361,44 @@ int main(int argc, char** argv) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   stopping = true;
-  for (auto& s : services) {
-    s.restart_pending = false;
-    if (s.running) ::kill(s.pid, SIGTERM);
+  const bool signalled = g_signal != 0;
+  const bool waited_exited = std::any_of(services.begin(), services.end(), [&](const Service& s) {
+    return s.name == wait_for && !s.running && !s.restart_pending;
+  });
+  if (signalled) log.info("stopping on signal", {{"signal", static_cast<int>(g_signal)}});
+  auto isGateway = [](const Service& s) { return s.name.rfind("gateway", 0) == 0; };
+  // Two steps: the topside (the requesters) first, the gateways last.
+  for (const bool gateways : {false, true}) {
+    for (auto& s : services) {
+      s.restart_pending = false;
+      if (s.running && isGateway(s) == gateways) ::kill(s.pid, SIGTERM);
+    }
+    auto step_running = [&]() {
+      return std::any_of(services.begin(), services.end(),
+                         [&](const Service& s) { return s.running && isGateway(s) == gateways; });
+    };
+    const auto deadline = Clock::now() + std::chrono::milliseconds(static_cast<long>(stop_timeout_s * 1000));
+    while (step_running() && Clock::now() < deadline) {
+      reap(false);
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    for (auto& s : services) {
+      if (s.running && isGateway(s) == gateways) {
+        log.warn("service did not stop, killing", {{"service", s.name}});
+        ::kill(s.pid, SIGKILL);
+      }
+    }
+    if (gateways) reap(true);
   }
-  const auto deadline = Clock::now() + std::chrono::milliseconds(static_cast<long>(stop_timeout_s * 1000));
-  while (std::any_of(services.begin(), services.end(), [](const Service& s) { return s.running; }) &&
-         Clock::now() < deadline) {
-    reap(false);
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  for (auto& s : services) {
-    if (s.running) {
-      log.warn("service did not stop, killing", {{"service", s.name}});
-      ::kill(s.pid, SIGKILL);
+  // Codes of the services that ended during the stop (e.g. 3: stopped).
+  for (const auto& s : services) {
+    if (!signalled || waited_exited) break;
+    if (!wait_for.empty() && s.name == wait_for) {
+      rc = s.exit_code > 128 ? undertow::dds::exit_code::kStopped : s.exit_code;
+    } else if (wait_for.empty() && rc == 0 && s.exit_code > 0) {
+      rc = s.exit_code;
     }
   }
-  reap(true);
   log.info("launcher done", {{"exit_code", rc}});
   return rc;
 }

@@ -26,7 +26,11 @@
 // Watches every service's heartbeat (logs a service that goes silent; a
 // replacement that joins late gets the latched patterns/signature and the
 // campaign continues); a service whose heartbeat says DEGRADED with
-// "error: ..." ends the campaign with that reason. SIGINT/SIGTERM: CAMPAIGN_STOP to the learner, then exit.
+// "error: ..." ends the campaign with that reason. SIGINT/SIGTERM: CAMPAIGN_STOP
+// at once (from the signal thread: the gateway aborts a running trial into the
+// safe hold, learning stops), then exit 3 (stopped; the durable state is kept).
+// A failed campaign also sends CAMPAIGN_STOP and exits 1. Exit codes:
+// services/common/include/undertow/dds_runtime/exit_codes.hpp.
 // Publishes progress on ut/campaign_report (latched).
 // While waiting for the patterns it re-sends the campaign's START (same id,
 // at most once per start_resend_s, default 0.25 s) whenever the learning service's heartbeat
@@ -78,6 +82,7 @@
 #include "undertow/dds_runtime/campaign_conversions.hpp"
 #include "undertow/dds_runtime/conversions.hpp"
 #include "undertow/dds_runtime/dds_trial_executor.hpp"
+#include "undertow/dds_runtime/exit_codes.hpp"
 #include "undertow/dds_runtime/heartbeat.hpp"
 #include "undertow/dds_runtime/service.hpp"
 #include "undertow/dds_runtime/topics.hpp"
@@ -160,6 +165,7 @@ class Supervisor {
     for (const char* reason : {"operator", "timeout", "service_error"}) {
       metrics_.registry().counter(cat::supervisorEstops(), {{cat::kLabelReason, reason}});
     }
+    ctx_.shutdown.onRequest([this](int sig) { sendStop(sig == 0 ? "shutdown requested" : "signal " + std::to_string(sig)); });
   }
 
   int run() {
@@ -182,6 +188,7 @@ class Supervisor {
   }
 
   ~Supervisor() {
+    ctx_.shutdown.onRequest({});
     heartbeat_.stop();
     rt_.shutdown();
   }
@@ -533,14 +540,7 @@ class Supervisor {
 
   std::optional<std::string> interrupted() {
     updatePeerHealth();
-    if (ctx_.shutdown.requested()) {
-      idl::CampaignCommand stop;
-      stop.command_id(campaign_id_ + 1);
-      stop.kind(idl::CAMPAIGN_STOP);
-      stop.issuer(ctx_.info.name);
-      commands_.write(stop);
-      return std::string("stopped by signal");
-    }
+    if (ctx_.shutdown.requested()) return std::string("stopped by signal");  // CAMPAIGN_STOP already sent
     if (Clock::now() > deadline_) return std::string("campaign_timeout_s exceeded in state ") + state_;
     // A service that reports an error it cannot recover from by itself
     // (heartbeat DEGRADED with detail "error: ...") ends the campaign now.
@@ -579,7 +579,20 @@ class Supervisor {
     reports_.write(r);
   }
 
+  /// CAMPAIGN_STOP of this campaign (once): the gateway aborts a running
+  /// trial into the safe hold, learning stops. Thread-safe (the signal thread).
+  void sendStop(const std::string& note) {
+    if (stop_sent_.exchange(true)) return;
+    idl::CampaignCommand stop;
+    stop.command_id(campaign_id_ + 1);
+    stop.kind(idl::CAMPAIGN_STOP);
+    stop.issuer(ctx_.info.name);
+    stop.note(note);
+    commands_.write(stop);
+  }
+
   int fail(const std::string& why) {
+    sendStop(why);
     m_state_.set("failed");
     ctx_.log.error("campaign failed", {{"state", state_}, {"reason", why}});
     idl::CampaignReport r;
@@ -590,7 +603,7 @@ class Supervisor {
     reports_.write(r);
     // A failed campaign is not resumed; one stopped by a signal is.
     if (journal_ && !ctx_.shutdown.requested()) journal_->clear();
-    return ctx_.shutdown.requested() ? 0 : 1;
+    return ctx_.shutdown.requested() ? ud::exit_code::kStopped : ud::exit_code::kFailed;
   }
 
   ud::ServiceContext& ctx_;
@@ -616,7 +629,8 @@ class Supervisor {
   int resume_round_ = 0;  // rounds before it were finished before a restart
   bool replaying_ = false;  // a restart is replaying the stages before resume_round_
   std::vector<std::pair<std::string, undertow::metrics::Gauge>> m_peer_healthy_;
-  unsigned long long campaign_id_ = 0;
+  std::atomic<unsigned long long> campaign_id_{0};
+  std::atomic<bool> stop_sent_{false};
   std::unique_ptr<campaign::CampaignJournal> journal_;
   undertow::persistence::CampaignRecord record_;
   Clock::time_point deadline_ = Clock::now() + 24h;

@@ -1,6 +1,6 @@
 # DDS layer tests (label dds). Each test uses its own DDS domain ids:
 #   test_dds_runtime 110-129, test_dds_conversions (none), test_gateway_service 130-139,
-#   test_campaign_dds 140-149, test_resume_dds 170-179, bench_dds 200, test_refinement_dds 210-214. Shared-memory checks look only at the
+#   test_campaign_dds 140-149, test_resume_dds 170-179, bench_dds 200, test_refinement_dds 210-214, test_safe_stop 220-229. Shared-memory checks look only at the
 #   /dev/shm files the process under test had mapped (tests run in parallel).
 undertow_add_gtest(test_dds_runtime
   SOURCES test_dds_runtime.cpp
@@ -85,4 +85,18 @@ if(TARGET undertow_supervisor_service AND TARGET undertow_gateway_service)
     UNDERTOW_PIPELINE_EXE="$<TARGET_FILE:undertow-pipeline>")
   add_dependencies(test_refinement_dds undertow_launch undertow_gateway_service undertow_learning_service
     undertow_synthesis_service undertow_planner_service undertow_supervisor_service undertow-pipeline)
+endif()
+
+# A safe stop on every exit path: SIGTERM to the launcher, the supervisor or
+# the gateway mid-trial (real-time clock) -> safe hold, exit codes. Domains 220-229.
+if(TARGET undertow_supervisor_service AND TARGET undertow_gateway_service)
+  undertow_add_gtest(test_safe_stop
+    SOURCES test_safe_stop.cpp
+    LIBS undertow::dds_runtime
+    LABELS dds integration TIMEOUT 240)
+  target_compile_definitions(test_safe_stop PRIVATE
+    UNDERTOW_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    UNDERTOW_SERVICES_BIN_DIR="${PROJECT_BINARY_DIR}/services")
+  add_dependencies(test_safe_stop undertow_launch undertow_gateway_service undertow_learning_service
+    undertow_synthesis_service undertow_planner_service undertow_supervisor_service)
 endif()

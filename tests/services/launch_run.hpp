@@ -70,22 +70,36 @@ inline std::string reducedCampaign(const std::string& dir, int iterations, const
   return path;
 }
 
+/// A copy of the gateway service config (absolute paths) in `dir` as
+/// `<stem>.yaml`, its core config `<stem>_core.yaml` = config/gateway/gateway.yaml
+/// with each (regex, replacement) of `core_edits` applied.
+inline std::string gatewayVariant(const std::string& dir, const std::string& stem,
+                                  const std::vector<std::pair<std::string, std::string>>& core_edits) {
+  std::string core = readFile(sourceDir() + "/config/gateway/gateway.yaml");
+  for (const auto& [re, with] : core_edits) core = std::regex_replace(core, std::regex(re), with);
+  core = std::regex_replace(core, std::regex("plant_config: \\.\\./arm/"), "plant_config: " + sourceDir() + "/config/arm/");
+  std::ofstream(dir + "/" + stem + "_core.yaml") << core;
+  std::string svc = readFile(sourceDir() + "/config/services/gateway.yaml");
+  svc = std::regex_replace(svc, std::regex("qos_file: \\.\\./dds/"), "qos_file: " + sourceDir() + "/config/dds/");
+  svc = std::regex_replace(svc, std::regex("core_config: \\.\\./gateway/gateway.yaml"), "core_config: " + dir + "/" + stem + "_core.yaml");
+  svc = std::regex_replace(svc, std::regex("arm_model: \\.\\./arm/"), "arm_model: " + sourceDir() + "/config/arm/");
+  std::ofstream(dir + "/" + stem + ".yaml") << svc;
+  return dir + "/" + stem + ".yaml";
+}
+
 /// The gateway service config with the MuJoCo backend's sensor noise off
 /// (encoder noise 0, no current noise): trials then depend only on their
 /// request, whatever ran before, so a trial re-executed after a kill gives
 /// the identical result with any gateway.
 inline std::string noiseFreeGateway(const std::string& dir) {
-  std::string core = readFile(sourceDir() + "/config/gateway/gateway.yaml");
-  core = std::regex_replace(core, std::regex("noise_counts: [0-9.]+"), "noise_counts: 0.0");
-  core = std::regex_replace(core, std::regex("current_noise:\\n      enabled: true"), "current_noise:\n      enabled: false");
-  core = std::regex_replace(core, std::regex("plant_config: \\.\\./arm/"), "plant_config: " + sourceDir() + "/config/arm/");
-  std::ofstream(dir + "/gateway_core.yaml") << core;
-  std::string svc = readFile(sourceDir() + "/config/services/gateway.yaml");
-  svc = std::regex_replace(svc, std::regex("qos_file: \\.\\./dds/"), "qos_file: " + sourceDir() + "/config/dds/");
-  svc = std::regex_replace(svc, std::regex("core_config: \\.\\./gateway/gateway.yaml"), "core_config: " + dir + "/gateway_core.yaml");
-  svc = std::regex_replace(svc, std::regex("arm_model: \\.\\./arm/"), "arm_model: " + sourceDir() + "/config/arm/");
-  std::ofstream(dir + "/gateway.yaml") << svc;
-  return dir + "/gateway.yaml";
+  return gatewayVariant(dir, "gateway", {{"noise_counts: [0-9.]+", "noise_counts: 0.0"},
+                                         {"current_noise:\\n      enabled: true", "current_noise:\n      enabled: false"}});
+}
+
+/// The gateway service config on the real-time clock (a trial takes its
+/// duration, so it can be interrupted mid-trial), noise as configured.
+inline std::string realtimeGateway(const std::string& dir) {
+  return gatewayVariant(dir, "gateway_rt", {{"clock: fast", "clock: realtime"}});
 }
 
 inline std::string profile(const std::string& dir, const std::string& restart = "{policy: on-crash, max_restarts: 3, backoff_ms: 100}",
@@ -156,12 +170,15 @@ struct LaunchRun {
   std::string work;
   std::unique_ptr<ChildProcess> launcher;
 
-  LaunchRun(const std::string& name, int domain_id, int iterations, bool noise = true, const std::string& campaign_extra = "")
+  /// gateway: "" = the configured one (noise on), "noise-free" (noiseFreeGateway), "realtime" (realtimeGateway).
+  LaunchRun(const std::string& name, int domain_id, int iterations, bool noise = true, const std::string& campaign_extra = "",
+            const std::string& gateway = "")
       : domain(domain_id) {
     work = ::testing::TempDir() + "/resume_" + name;
     launch_detail::fs::remove_all(work);
     launch_detail::fs::create_directories(work);
-    const std::string p = profile(work, "{policy: on-crash, max_restarts: 3, backoff_ms: 100}", noise ? "" : noiseFreeGateway(work));
+    const std::string gw = gateway == "realtime" ? realtimeGateway(work) : noise ? "" : noiseFreeGateway(work);
+    const std::string p = profile(work, "{policy: on-crash, max_restarts: 3, backoff_ms: 100}", gw);
     std::vector<std::string> args{"--profile", p, "--domain", std::to_string(domain), "--campaign",
                                   reducedCampaign(work, iterations, campaign_extra), "--out", work + "/out", "--state-dir",
                                   work + "/state", "--participant-file", udpOnlyParticipant(work),

@@ -37,6 +37,7 @@
 #include "child_process.hpp"
 #include "launch_run.hpp"
 #include "dds_test_support.hpp"
+#include "undertow/dds_runtime/exit_codes.hpp"
 #include "undertow/dds_runtime/heartbeat.hpp"
 #include "undertow/dds_runtime/runtime.hpp"
 #include "undertow/dds_runtime/topics.hpp"
@@ -283,7 +284,7 @@ TEST(ResumeOverDds, PersistedSignatureAndExecutionAreReusedAfterAKill) {
   EXPECT_NE(out.find("state=wait_services"), std::string::npos) << out;
   EXPECT_EQ(out.find("campaign=" + std::to_string(done.campaign_id)), std::string::npos) << "not a new campaign: " << out;
   fresh->signal(SIGTERM);
-  EXPECT_EQ(fresh->wait(20s), 0) << fresh->output();
+  EXPECT_EQ(fresh->wait(20s), exit_code::kStopped) << fresh->output();  // its campaign stopped before it finished
 }
 
 TEST(ResumeOverDds, DamagedStateIsReportedNamingTheFileAndNotLoaded) {

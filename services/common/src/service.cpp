@@ -168,7 +168,7 @@ ShutdownSignals::ShutdownSignals() {
       const int sig = sigtimedwait(&set, nullptr, &ts);
       if (sig > 0) {
         signal_ = sig;
-        request();
+        request(sig);
       }
     }
   });
@@ -179,12 +179,26 @@ ShutdownSignals::~ShutdownSignals() {
   if (thread_.joinable()) thread_.join();
 }
 
-void ShutdownSignals::request() {
+void ShutdownSignals::request(int signal) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     requested_ = true;
   }
   cv_.notify_all();
+  std::lock_guard<std::mutex> lock(hook_mutex_);
+  if (hook_ && !hook_ran_) {
+    hook_ran_ = true;
+    hook_(signal);
+  }
+}
+
+void ShutdownSignals::onRequest(std::function<void(int)> hook) {
+  std::lock_guard<std::mutex> lock(hook_mutex_);
+  hook_ = std::move(hook);
+  if (hook_ && requested_.load() && !hook_ran_) {
+    hook_ran_ = true;
+    hook_(signal_.load());
+  }
 }
 
 bool ShutdownSignals::waitFor(std::chrono::milliseconds timeout) const {

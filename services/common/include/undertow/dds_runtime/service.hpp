@@ -34,14 +34,19 @@
 //   security on with every file from DIR (the six keys above are then ignored).
 //
 // and hands the rest (ctx.config, e.g. ctx.config.child("planner")) to the body.
-// Exit codes: 0 clean, 2 bad command line or config (ConfigError, QosError,
-// SecurityError: message names file, key/profile and expectation), 1 any other failure.
-// SIGINT/SIGTERM: ctx.shutdown.requested() becomes true; the body returns,
-// and its Runtime (declared inside the body) deletes every DDS entity.
+// Exit codes (exit_codes.hpp): 0 clean, 2 bad command line or config (ConfigError,
+// QosError, SecurityError: message names file, key/profile and expectation),
+// 1 any other failure; a body may return the others of exit_codes.hpp.
+// SIGINT/SIGTERM: ctx.shutdown.requested() becomes true and the hook set with
+// ctx.shutdown.onRequest() runs at once in the signal thread (the gateway
+// aborts a running trial into the safe hold there, the supervisor sends
+// CAMPAIGN_STOP); the body returns, and its Runtime (declared inside the
+// body) deletes every DDS entity.
 
 #include <atomic>
 #include <chrono>
 #include <functional>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
@@ -104,7 +109,13 @@ class ShutdownSignals {
   int signal() const { return signal_.load(); }
   /// Sleeps up to `timeout`; returns true if shutdown was requested.
   bool waitFor(std::chrono::milliseconds timeout) const;
-  void request();
+  /// Requests shutdown (signal 0 = by the program) and runs the hook once.
+  void request(int signal = 0);
+  /// Sets the hook run once, in the requesting thread (for a signal: the
+  /// signal thread, not a signal handler), when shutdown is first requested;
+  /// a hook set after that runs at once. Pass {} to clear it: an object that
+  /// sets a hook touching itself clears it in its destructor.
+  void onRequest(std::function<void(int signal)> hook);
 
  private:
   std::atomic<bool> requested_{false};
@@ -112,6 +123,9 @@ class ShutdownSignals {
   std::atomic<bool> stop_thread_{false};
   mutable std::mutex mutex_;
   mutable std::condition_variable cv_;
+  std::mutex hook_mutex_;  ///< held while the hook runs: clearing it waits for a running hook
+  std::function<void(int)> hook_;
+  bool hook_ran_ = false;
   std::thread thread_;
 };
 
