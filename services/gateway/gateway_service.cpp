@@ -23,8 +23,8 @@ struct CoreParts {
 };
 namespace cat = metrics::catalog;
 
-const std::vector<std::string> kAbortReasons = {"position_limit", "velocity_limit", "current_limit", "backend_fault",
-                                                "watchdog", "estop", "stop", "shutdown", "other"};
+const std::vector<std::string> kAbortReasons = {"position_limit", "velocity_limit", "current_limit", "non_finite",
+                                                "backend_fault", "watchdog", "estop", "stop", "shutdown", "other"};
 const std::vector<std::string> kRejectReasons = {"estop", "stopped", "shutdown", "malformed", "invalid",
                                                  "backend_not_ready"};
 const std::vector<std::string> kBackendStates = {"unconfigured", "inactive", "idle", "running", "error"};
@@ -36,10 +36,11 @@ std::string abortReason(const std::string& reason) {
   if (has("abort requested: e-stop")) return "estop";
   if (has("abort requested: campaign stop")) return "stop";
   if (has("abort requested: shutdown")) return "shutdown";
+  if (has("non-finite")) return "non_finite";
+  if (has("backend")) return "backend_fault";  // also a demand the backend refused ("... beyond max_current_mA")
   if (has("position")) return "position_limit";
   if (has("velocity")) return "velocity_limit";
   if (has("saturation") || has("current")) return "current_limit";
-  if (has("backend")) return "backend_fault";
   return "other";
 }
 
@@ -162,6 +163,17 @@ GatewayService::GatewayService(dds::ServiceContext& ctx)
   }
   m_.tracking_error = reg.gauge(cat::gatewayTrackingError());
   m_.backend_state = std::make_unique<service_metrics::StateGauge>(reg, cat::gatewayBackendState(), kBackendStates, "idle");
+  // The backend's wire rejections (atomics of its own) copied on each scrape;
+  // every reason it counts is a series from the start.
+  for (const auto& r : backend_->inputRejections()) {
+    m_.backend_rejected.push_back(reg.counter(cat::gatewayBackendRejected(), {{cat::kLabelReason, r.reason}}));
+  }
+  reg.addCollectHook([this] {
+    const auto now = backend_->inputRejections();
+    for (std::size_t i = 0; i < now.size() && i < m_.backend_rejected.size(); ++i) {
+      m_.backend_rejected[i].raiseTo(static_cast<double>(now[i].count));
+    }
+  });
   setBackendState(false);
   last_q_ = Eigen::VectorXd::Zero(n);
   last_qd_ = Eigen::VectorXd::Zero(n);

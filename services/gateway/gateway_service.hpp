@@ -65,7 +65,10 @@
 // executed sample per joint, tracking error (end-effector distance at the last
 // executed sample, |tip(q_ref) - tip(q)| of the chain read from
 // `gateway_service.arm_model`, any joint count; not published without that
-// key), backend state.
+// key), backend state, and what the backend refused on its wire
+// (backend_rejected{reason}, HardwareBackend::inputRejections(), read on each
+// scrape; trials aborted{reason="non_finite"} for a non-finite measurement or
+// command).
 
 #include <atomic>
 #include <deque>
@@ -130,6 +133,7 @@ class GatewayService {
     std::vector<metrics::Gauge> joint_position, joint_current;  ///< last executed sample, per joint
     metrics::Gauge tracking_error;
     std::unique_ptr<service_metrics::StateGauge> backend_state;
+    std::vector<metrics::Counter> backend_rejected;  ///< one per HardwareBackend::inputRejections() reason, same order
   } m_;
   std::optional<kinematics::SerialChain> arm_;  ///< from gateway_service.arm_model, for the tracking metric
   dds::Reader<idl::TrialRequest>& requests_;

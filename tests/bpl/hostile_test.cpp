@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "emulator_process.hpp"
+#include "scripted_arm.hpp"
 #include "undertow/bpl/bpl_backend.hpp"
 #include "undertow/gateway/trial_runner.hpp"
 
@@ -25,86 +26,15 @@ namespace {
 using namespace undertow;
 using namespace undertow::bpl;
 using undertow::bpl::test::EmulatorProcess;
+using undertow::bpl::test::ScriptedArm;
+using undertow::bpl::test::decodeAll;
+using undertow::bpl::test::encodeAll;
 using undertow::bpl::test::sourceDir;
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 const std::vector<std::uint8_t> kDevices = {5, 4, 3};
 
 std::string emulatorConfig() { return sourceDir() + "/config/bpl/emulator.yaml"; }
-
-std::vector<std::uint8_t> encodeAll(const std::vector<Packet>& packets) {
-  std::vector<std::uint8_t> out(packets.size() * kMaxEncodedBytes);
-  std::size_t n = 0;
-  for (const Packet& p : packets) n += encodePacket(p, out.data() + n, out.size() - n);
-  out.resize(n);
-  return out;
-}
-
-std::vector<Packet> decodeAll(const std::uint8_t* bytes, long n) {
-  StreamDecoder d;
-  std::vector<Packet> out;
-  Packet p;
-  for (long i = 0; i < n; ++i) {
-    if (d.push(bytes[i], p)) out.push_back(p);
-  }
-  return out;
-}
-
-// A scripted arm on loopback: answers every datagram holding a REQUEST with
-// POSITION and VELOCITY of every device (values set by the test) and records
-// every packet the backend sends.
-class ScriptedArm {
- public:
-  ScriptedArm() : server_(UdpTransport::bind("127.0.0.1", 0)) {
-    q_ = {0.0f, 0.6f, -1.5f};
-    thread_ = std::thread([this] { loop(); });
-  }
-  ~ScriptedArm() {
-    stop_ = true;
-    thread_.join();
-  }
-  int port() const { return server_.localPort(); }
-  void setJoint(std::size_t j, float q) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    q_[j] = q;
-  }
-  std::vector<Packet> received() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return received_;
-  }
-
- private:
-  void loop() {
-    std::vector<std::uint8_t> buffer(4096);
-    while (!stop_) {
-      const long got = server_.receive(buffer.data(), buffer.size(), 2000);
-      if (got <= 0) continue;
-      const std::vector<Packet> in = decodeAll(buffer.data(), got);
-      bool request = false;
-      std::vector<Packet> reply;
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        received_.insert(received_.end(), in.begin(), in.end());
-        for (const Packet& p : in) request |= p.packet_id == packet_id::kRequest;
-        for (std::size_t j = 0; j < kDevices.size() && request; ++j) {
-          reply.push_back(makeFloatPacket(packet_id::kPosition, kDevices[j], q_[j]));
-          reply.push_back(makeFloatPacket(packet_id::kVelocity, kDevices[j], 0.0f));
-        }
-      }
-      if (request) {
-        const std::vector<std::uint8_t> bytes = encodeAll(reply);
-        server_.send(bytes.data(), bytes.size());
-      }
-    }
-  }
-
-  UdpTransport server_;
-  std::thread thread_;
-  std::atomic<bool> stop_{false};
-  std::mutex mutex_;
-  std::array<float, 3> q_{};
-  std::vector<Packet> received_;
-};
 
 BplBackendOptions scriptedOptions(int port) {
   BplBackendOptions o;

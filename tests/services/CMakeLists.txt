@@ -1,6 +1,7 @@
 # DDS layer tests (label dds). Each test uses its own DDS domain ids:
 #   test_dds_runtime 110-129, test_dds_conversions (none), test_gateway_service 130-139,
-#   test_campaign_dds 140-149, test_resume_dds 170-179, bench_dds 200, test_refinement_dds 210-214, test_safe_stop 220-229. Shared-memory checks look only at the
+#   test_campaign_dds 140-149, test_resume_dds 170-179, bench_dds 200, test_refinement_dds 210-214, test_safe_stop 220-229,
+#   test_rejection_metrics 231. Shared-memory checks look only at the
 #   /dev/shm files the process under test had mapped (tests run in parallel).
 undertow_add_gtest(test_dds_runtime
   SOURCES test_dds_runtime.cpp
@@ -31,6 +32,19 @@ if(TARGET undertow_gateway_service)
     UNDERTOW_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     UNDERTOW_GATEWAY_EXE="$<TARGET_FILE:undertow_gateway_service>")
   add_dependencies(test_gateway_service undertow_gateway_service)
+endif()
+
+# Every counted rejection on the gateway's path read from its /metrics page
+# (gateway process on BPL against a scripted arm; domain 231).
+if(TARGET undertow_gateway_service)
+  undertow_add_gtest(test_rejection_metrics
+    SOURCES test_rejection_metrics.cpp
+    LIBS undertow::dds_runtime undertow::bpl
+    LABELS dds integration TIMEOUT 120)
+  target_compile_definitions(test_rejection_metrics PRIVATE
+    UNDERTOW_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    UNDERTOW_GATEWAY_EXE="$<TARGET_FILE:undertow_gateway_service>")
+  add_dependencies(test_rejection_metrics undertow_gateway_service)
 endif()
 
 if(TARGET undertow_supervisor_service AND TARGET undertow_gateway_service)

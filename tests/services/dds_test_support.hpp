@@ -9,11 +9,21 @@
 #include <string>
 #include <vector>
 #include "../support/test_support.hpp"
+#include "undertow/dds_runtime/runtime.hpp"
 
 namespace undertow::dds::test {
 
 using undertow::test::sourceDir;
 inline std::string qosFile() { return sourceDir() + "/config/dds/undertow_qos.xml"; }
+
+/// A test's own participant on `domain` with the project's QoS file.
+inline RuntimeOptions clientOptions(int domain, const std::string& service = "test_client") {
+  RuntimeOptions o;
+  o.service = service;
+  o.domain_id = domain;
+  o.qos_file = qosFile();
+  return o;
+}
 
 /// fastrtps_* entries in /dev/shm.
 inline std::set<std::string> shmEntries() {

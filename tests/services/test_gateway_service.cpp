@@ -29,14 +29,6 @@ using namespace std::chrono_literals;
 const std::string kGateway = UNDERTOW_GATEWAY_EXE;
 std::string gatewayConfig() { return test::sourceDir() + "/config/services/gateway.yaml"; }
 
-RuntimeOptions opts(int domain) {
-  RuntimeOptions o;
-  o.service = "test_client";
-  o.domain_id = domain;
-  o.qos_file = test::qosFile();
-  return o;
-}
-
 using test::constant;
 using test::holdRequest;
 
@@ -45,7 +37,7 @@ TEST(GatewayService, MalformedRequestsAreRejectedWithReasonAndNeverExecuted) {
   test::ChildProcess gw(kGateway, {"--config", gatewayConfig(), "--domain", std::to_string(domain)},
                         ::testing::TempDir() + "/gateway_130.log");
   ASSERT_GT(gw.pid(), 0);
-  Runtime client(opts(domain));
+  Runtime client(test::clientOptions(domain));
   auto& requests = client.makeWriter<idl::TrialRequest>(topics::kTrialRequest, topics::kProfileTrial);
   auto& results = client.makeReader<idl::TrialResult>(topics::kTrialResult, topics::kProfileTrial);
   std::vector<idl::JointState> states;
@@ -232,7 +224,7 @@ TEST(GatewayService, WatchdogAndEstopStopARunningTrialIntoTheHoldAndDuplicatesAr
                         ::testing::TempDir() + "/gateway_135.log");
   ::unsetenv("UNDERTOW_GATEWAY_WATCHDOG_TIMEOUT_MS");
   ASSERT_GT(gw.pid(), 0);
-  Runtime client(opts(domain));
+  Runtime client(test::clientOptions(domain));
   auto& requests = client.makeWriter<idl::TrialRequest>(topics::kTrialRequest, topics::kProfileTrial);
   auto& results = client.makeReader<idl::TrialResult>(topics::kTrialResult, topics::kProfileTrial);
   auto& commands = client.makeWriter<idl::CampaignCommand>(topics::kCampaignCommand, topics::kProfileCommand);
@@ -307,7 +299,7 @@ TEST(GatewayService, SigintShutsDownCleanlyWithoutSharedMemoryLeft) {
                         ::testing::TempDir() + "/gateway_134.log");
   std::set<std::string> theirs;
   {
-    Runtime client(opts(134));
+    Runtime client(test::clientOptions(134));
     auto& results = client.makeReader<idl::TrialResult>(topics::kTrialResult, topics::kProfileTrial);
     ASSERT_TRUE(results.waitForWriters(1, 20s)) << gw.output();
     theirs = test::mappedShm(std::to_string(gw.pid()));  // the gateway's segments and ports

@@ -141,19 +141,34 @@ void BplBackend::receiveLoop() {
   const unsigned all = (1u << (2 * n)) - 1u;
   unsigned have = 0, finite_known = 0;
   const bool datagrams = transport_->datagrams();
+  // The decoder and the transport count from their own start: add their
+  // increments, so the backend's counts survive a new activate().
+  constexpr DecodeError kFrameErrors[] = {DecodeError::Cobs, DecodeError::Length, DecodeError::Crc,
+                                          DecodeError::Overflow, DecodeError::Unterminated};
+  constexpr Rejection kFrameReasons[] = {Rejection::FrameCobs, Rejection::FrameLength, Rejection::FrameCrc,
+                                         Rejection::FrameOverflow, Rejection::FrameUnterminated};
+  std::array<std::uint64_t, 5> frame_errors{};
+  std::uint64_t truncated = transport_->truncatedDatagrams();
   while (running_.load(std::memory_order_relaxed)) {
     const long got = transport_->receive(buffer.data(), buffer.size(), 5000);
     watchdog(hold, finite_q, finite_known);
+    const std::uint64_t truncated_now = transport_->truncatedDatagrams();
+    countRejected(Rejection::DatagramTruncated, truncated_now - truncated);
+    truncated = truncated_now;
     if (got <= 0) continue;  // timeouts; errors show up as a silent arm
     for (long i = 0; i < got; ++i) {
       if (!decoder.push(buffer[static_cast<std::size_t>(i)], packet)) continue;
       packets_.fetch_add(1, std::memory_order_relaxed);
       const int j = joint_of_device_[packet.device_id];
-      if (j < 0 || packet.floatCount() < 1) continue;
+      if (j < 0) {
+        countRejected(Rejection::UnknownDevice);
+        continue;
+      }
+      if (packet.floatCount() < 1) continue;
       const auto jj = static_cast<std::size_t>(j);
       const double value = static_cast<double>(packet.floatAt(0));
       const bool state_packet = packet.packet_id == packet_id::kPosition || packet.packet_id == packet_id::kVelocity;
-      if (state_packet && !std::isfinite(value)) nonfinite_.fetch_add(1, std::memory_order_relaxed);
+      if (state_packet && !std::isfinite(value)) countRejected(Rejection::NonFiniteState);
       if (packet.packet_id == packet_id::kPosition) {
         q[jj] = value;
         have |= 1u << (2 * j);
@@ -177,7 +192,11 @@ void BplBackend::receiveLoop() {
       }
     }
     if (datagrams) decoder.endDatagram();
-    malformed_.store(decoder.errors(), std::memory_order_relaxed);
+    for (std::size_t e = 0; e < frame_errors.size(); ++e) {
+      const std::uint64_t now_errors = decoder.errors(kFrameErrors[e]);
+      countRejected(kFrameReasons[e], now_errors - frame_errors[e]);
+      frame_errors[e] = now_errors;
+    }
   }
 }
 
@@ -414,17 +433,19 @@ bool BplBackend::onRead(gateway::JointMeasurement& out) {
   Snapshot s;
   if (options_.sync == SyncMode::Lockstep && awaiting_state_) {
     if (!waitForState(consumed_count_, now() + options_.state_timeout_s, 0.0, s)) {
+      countRejected(Rejection::MissingState);
       return failIo("arm silent: no state within state_timeout_s after a current demand");
     }
   } else {
     s = snapshot();
     if (s.count == 0 || now() - s.time_s > options_.state_timeout_s) {
+      countRejected(Rejection::StaleState);
       return failIo("arm silent: newest state older than state_timeout_s");
     }
   }
   if (firstNonFinite(s.q, s.qd, n) >= 0) return failIo("read: the arm reported a non-finite position or velocity");
   if (options_.sync == SyncMode::Lockstep && s.count > consumed_count_ + 1) {
-    unrequested_.fetch_add(s.count - consumed_count_ - 1, std::memory_order_relaxed);
+    countRejected(Rejection::UnrequestedState, s.count - consumed_count_ - 1);
   }
   for (int j = 0; j < n; ++j) {
     out.q(j) = s.q[static_cast<std::size_t>(j)];
@@ -446,8 +467,14 @@ bool BplBackend::onWrite(const Eigen::VectorXd& current_A) {
   tx_fill_ = 0;
   for (int j = 0; j < n; ++j) {
     const double mA = current_A(j) * 1000.0;
-    if (!std::isfinite(mA)) return failIo("write: non-finite current demand (not sent)");
-    if (std::abs(mA) > options_.max_current_mA) return failIo("write: current demand beyond max_current_mA (not sent)");
+    if (!std::isfinite(mA)) {
+      countRejected(Rejection::NonFiniteDemand);
+      return failIo("write: non-finite current demand (not sent)");
+    }
+    if (std::abs(mA) > options_.max_current_mA) {
+      countRejected(Rejection::DemandOverLimit);
+      return failIo("write: current demand beyond max_current_mA (not sent)");
+    }
     const std::uint8_t d = options_.device_ids[static_cast<std::size_t>(j)];
     queue(makeFloatPacket(packet_id::kCurrent, d, static_cast<float>(mA)));
   }
@@ -458,6 +485,22 @@ bool BplBackend::onWrite(const Eigen::VectorXd& current_A) {
   if (!flush()) return failIo("write: send failed");
   awaiting_state_ = true;
   return true;
+}
+
+std::vector<gateway::HardwareBackend::InputRejection> BplBackend::inputRejections() const {
+  static const char* const kNames[] = {"non_finite_state", "frame_cobs", "frame_length", "frame_crc",
+                                       "frame_overflow", "frame_unterminated", "datagram_truncated",
+                                       "unknown_device", "unrequested_state", "stale_state", "missing_state",
+                                       "non_finite_demand", "demand_over_limit"};
+  static_assert(sizeof kNames / sizeof kNames[0] == static_cast<std::size_t>(Rejection::Count), "one name per reason");
+  std::vector<InputRejection> out;
+  for (std::size_t r = 0; r < rejected_.size(); ++r) out.push_back({kNames[r], rejected_[r].load(std::memory_order_relaxed)});
+  return out;
+}
+
+std::uint64_t BplBackend::malformedReceived() const {
+  return rejected(Rejection::FrameCobs) + rejected(Rejection::FrameLength) + rejected(Rejection::FrameCrc) +
+         rejected(Rejection::FrameOverflow) + rejected(Rejection::FrameUnterminated);
 }
 
 void registerBplBackend() {

@@ -86,6 +86,10 @@ UNDERTOW_METRIC(gatewayJointCurrent, "undertow_gateway_joint_current_amperes",
                 {kLabelService, kLabelJoint})
 UNDERTOW_METRIC(gatewayTrackingError, "undertow_gateway_tracking_error_meters",
                 "End-effector tracking error at the last executed sample of the last trial", G, "meters", {kLabelService})
+UNDERTOW_METRIC(gatewayBackendRejected, "undertow_gateway_backend_rejected_total",
+                "Input the hardware backend refused on its wire (non-finite values, broken or stray frames, "
+                "refused demands), per reason",
+                C, "", {kLabelService, kLabelReason})
 UNDERTOW_METRIC(gatewayBackendState, "undertow_gateway_backend_state",
                 "1 for the hardware backend's current state, 0 for the others", G, "",
                 {kLabelService, kLabelState})
@@ -163,7 +167,7 @@ const std::vector<const MetricSpec*>& all() {
         &processUp(),          &processStartTime(),        &processCpuSeconds(),       &ddsSamplesSent(),
         &ddsSamplesReceived(), &ddsSamplesRejected(),      &ddsMatchedPeers(),         &gatewayTrialsStarted(),
         &gatewayTrialsCompleted(), &gatewayTrialsAborted(), &gatewayRequestsRejected(), &gatewayControlPeriod(),
-        &gatewaySaturatedSamples(), &gatewayPeakCurrentRatio(), &gatewayTrackingError(), &gatewayBackendState(),
+        &gatewaySaturatedSamples(), &gatewayPeakCurrentRatio(), &gatewayTrackingError(), &gatewayBackendState(), &gatewayBackendRejected(),
         &gatewayJointPosition(), &gatewayJointCurrent(),
         &learningIteration(),  &learningRmsError(),        &learningIterationRmsError(), &learningTrialDuration(),
         &synthesisConditionNumber(), &synthesisDuration(), &plannerSolveDuration(),    &plannerOptimalDuration(),

@@ -12,11 +12,6 @@ struct TopicTotals {
   double sent = 0, send_failed = 0, received = 0, rejected = 0, matched = 0;
 };
 
-void raiseTo(const metrics::Counter& counter, double total) {
-  const double delta = total - counter.value();
-  if (delta > 0.0) counter.inc(delta);
-}
-
 }  // namespace
 
 void exportDdsCounters(metrics::AtomicRegistry& registry, const dds::CounterSource& source) {
@@ -37,12 +32,10 @@ void exportDdsCounters(metrics::AtomicRegistry& registry, const dds::CounterSour
     // and returns the existing cell after the first scrape.
     for (const auto& [topic, t] : totals) {
       const metrics::Labels topic_label{{cat::kLabelTopic, topic}};
-      raiseTo(reg->counter(cat::ddsSamplesSent(), topic_label), t.sent);
-      raiseTo(reg->counter(cat::ddsSamplesReceived(), topic_label), t.received);
-      raiseTo(reg->counter(cat::ddsSamplesRejected(), {{cat::kLabelTopic, topic}, {cat::kLabelReason, "invalid"}}),
-              t.rejected);
-      raiseTo(reg->counter(cat::ddsSamplesRejected(), {{cat::kLabelTopic, topic}, {cat::kLabelReason, "send_failed"}}),
-              t.send_failed);
+      reg->counter(cat::ddsSamplesSent(), topic_label).raiseTo(t.sent);
+      reg->counter(cat::ddsSamplesReceived(), topic_label).raiseTo(t.received);
+      reg->counter(cat::ddsSamplesRejected(), {{cat::kLabelTopic, topic}, {cat::kLabelReason, "invalid"}}).raiseTo(t.rejected);
+      reg->counter(cat::ddsSamplesRejected(), {{cat::kLabelTopic, topic}, {cat::kLabelReason, "send_failed"}}).raiseTo(t.send_failed);
       reg->gauge(cat::ddsMatchedPeers(), topic_label).set(t.matched);
     }
   });

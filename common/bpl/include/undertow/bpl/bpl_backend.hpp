@@ -32,11 +32,21 @@
 //                  joint) assembled by the receive thread. A state with a
 //                  non-finite value is never passed up: Error ("non-finite
 //                  state"), safe stop; it never counts as settled either.
-// Hostile input (counted, see the accessors): datagrams are decoded one at a
+// Hostile input (counted by reason, inputRejections(); the gateway exports it
+// as undertow_gateway_backend_rejected_total): datagrams are decoded one at a
 // time (a fragment without delimiter is dropped at its datagram's end),
 // datagrams longer than the 4096-byte receive buffer are dropped whole,
 // non-finite POSITION/VELOCITY values are counted, and in lock-step a state
 // that no demand asked for (a duplicated or injected demand set) is counted.
+// Reasons: non_finite_state (POSITION/VELOCITY NaN or Inf), frame_cobs,
+// frame_length, frame_crc, frame_overflow, frame_unterminated (decoder error
+// classes; unterminated = a fragment dropped at its datagram's end),
+// datagram_truncated (longer than the receive buffer, dropped whole),
+// unknown_device (a packet from a device id not in device_ids),
+// unrequested_state (lock-step: a state no demand asked for), stale_state
+// (read(): the newest state older than state_timeout_s), missing_state
+// (lock-step read(): no answer within state_timeout_s), non_finite_demand and
+// demand_over_limit (write() refused the demand, nothing sent).
 //   deactivate(), any read/write error, destruction while active:
 //                  CURRENT 0 and MODE disable to every device, then
 //                  HEARTBEAT_FREQUENCY 0.
@@ -139,18 +149,21 @@ class BplBackend final : public gateway::HardwareBackend {
   int joints() const override { return static_cast<int>(options_.device_ids.size()); }
   const BplBackendOptions& options() const { return options_; }
 
+  /// Every reason listed at the top of this file with its count (never reset).
+  std::vector<InputRejection> inputRejections() const override;
+
   /// Complete states (every joint's position and velocity) received so far.
   std::uint64_t statesReceived() const { return shared_.count.load(std::memory_order_acquire); }
-  /// Packets the receive thread decoded / dropped as malformed.
+  /// Packets the receive thread decoded / dropped as malformed (every frame_* reason).
   std::uint64_t packetsReceived() const { return packets_.load(std::memory_order_relaxed); }
-  std::uint64_t malformedReceived() const { return malformed_.load(std::memory_order_relaxed); }
+  std::uint64_t malformedReceived() const;
   /// Datagrams dropped whole because longer than the receive buffer.
-  std::uint64_t truncatedReceived() const { return transport_ ? transport_->truncatedDatagrams() : 0; }
+  std::uint64_t truncatedReceived() const { return rejected(Rejection::DatagramTruncated); }
   /// POSITION/VELOCITY packets carrying NaN or Inf.
-  std::uint64_t nonFiniteReceived() const { return nonfinite_.load(std::memory_order_relaxed); }
+  std::uint64_t nonFiniteReceived() const { return rejected(Rejection::NonFiniteState); }
   /// Lock-step: complete states that arrived although no demand was waiting
   /// for one (a duplicated or injected demand set stepped the emulator).
-  std::uint64_t unrequestedStates() const { return unrequested_.load(std::memory_order_relaxed); }
+  std::uint64_t unrequestedStates() const { return rejected(Rejection::UnrequestedState); }
 
  protected:
   void onConfigure(const config::Node& node) override;
@@ -172,6 +185,16 @@ class BplBackend final : public gateway::HardwareBackend {
     std::atomic<double> time_s{0.0};
     std::atomic<std::uint64_t> count{0};
   };
+
+  /// Index into rejected_; names in inputRejections() (same order).
+  enum class Rejection : std::size_t {
+    NonFiniteState, FrameCobs, FrameLength, FrameCrc, FrameOverflow, FrameUnterminated, DatagramTruncated,
+    UnknownDevice, UnrequestedState, StaleState, MissingState, NonFiniteDemand, DemandOverLimit, Count
+  };
+  std::uint64_t rejected(Rejection r) const { return rejected_[static_cast<std::size_t>(r)].load(std::memory_order_relaxed); }
+  void countRejected(Rejection r, std::uint64_t n = 1) {
+    if (n > 0) rejected_[static_cast<std::size_t>(r)].fetch_add(n, std::memory_order_relaxed);
+  }
 
   void setUp(const BplBackendOptions& options);
   void startReceiver();
@@ -201,7 +224,8 @@ class BplBackend final : public gateway::HardwareBackend {
   std::thread receiver_;
   std::atomic<bool> running_{false};
   SharedState shared_;
-  std::atomic<std::uint64_t> packets_{0}, malformed_{0}, nonfinite_{0}, unrequested_{0};
+  std::atomic<std::uint64_t> packets_{0};
+  std::array<std::atomic<std::uint64_t>, static_cast<std::size_t>(Rejection::Count)> rejected_{};
   std::chrono::steady_clock::time_point epoch_;
   std::vector<std::uint8_t> tx_;
   std::size_t tx_fill_ = 0;

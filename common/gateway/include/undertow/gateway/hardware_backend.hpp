@@ -92,6 +92,19 @@ class HardwareBackend {
   /// real hardware ignores it (the default).
   void setTrialKey(std::uint64_t key) { onTrialKey(key); }
 
+  /// What the backend refused on its wire, by reason (short snake_case, the
+  /// `reason` label of undertow_gateway_backend_rejected_total): every reason
+  /// it counts, zeros included, the same list from configure() on. Counts run
+  /// from the backend's construction and never go back (a recover() or a new
+  /// activate() keeps counting). Safe from any thread while the backend lives
+  /// (the gateway's metrics read it on each scrape); may allocate. Default:
+  /// none (the simulator has no wire).
+  struct InputRejection {
+    std::string reason;
+    std::uint64_t count = 0;
+  };
+  virtual std::vector<InputRejection> inputRejections() const { return {}; }
+
   BackendState state() const { return state_; }
   const std::string& lastError() const { return last_error_; }
   /// The config::ConfigError (file, key, expectation) if the last configure()

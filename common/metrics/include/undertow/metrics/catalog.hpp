@@ -122,6 +122,11 @@ const MetricSpec& gatewayJointCurrent();
 /// tracking error at the last executed sample of the last trial (the whole
 /// trial's RMS of the optimum: supervisorCampaignTrackingRmsError()).
 const MetricSpec& gatewayTrackingError();
+/// undertow_gateway_backend_rejected_total{service,reason}: input the
+/// hardware backend refused on its wire (HardwareBackend::inputRejections():
+/// for BPL non-finite states, malformed / fragment / truncated datagrams,
+/// unknown devices, unrequested or stale states, refused demands).
+const MetricSpec& gatewayBackendRejected();
 /// undertow_gateway_backend_state{service,state}: 1 for the backend's state
 /// (idle, running, fault, ...), 0 otherwise.
 const MetricSpec& gatewayBackendState();

@@ -77,6 +77,13 @@ class Counter {
   }
   /// Current value (0 for a null handle).
   double value() const { return cell_ ? cell_->value.load(std::memory_order_relaxed) : 0.0; }
+  /// Raises the value to `total` when below it, never lowers it: a counter
+  /// that mirrors a count kept elsewhere (copied in a collect hook). Not for
+  /// concurrent use with inc() on the same counter.
+  void raiseTo(double total) const {
+    const double delta = total - value();
+    if (delta > 0.0) inc(delta);
+  }
   bool isNull() const { return cell_ == nullptr; }
 
  private:
