@@ -213,8 +213,8 @@ TEST(ReachabilityPlanner, EndBoundComesFromTheStaticTerms) {
 // Exhaustive search over x on a fine level set (DP over all level sequences,
 // which visits every sequence's cost implicitly), the planner's
 // first-order-hold discretisation written out independently: x linear per
-// interval, the limits at both ends and the midpoint with the interval's
-// slope, cost
+// interval, the limits at both ends and at the middle control point with the
+// interval's slope, cost
 // 2 dt / (sqrt(x_k) + sqrt(x_{k+1})).
 double bruteForceDuration(const DynamicsSignature& s, const PlannerLimits& l, double x_max,
                           int levels) {
@@ -232,7 +232,9 @@ double bruteForceDuration(const DynamicsSignature& s, const PlannerLimits& l, do
       const double u1 = s.f4(j, k + 1) * half + s.f3(j, k + 1) * xb + s.f2(j, k + 1) * wb + s.f1(j, k + 1);
       const double xm = 0.5 * (xa + xb);
       auto mid = [&](const Eigen::MatrixXd& f) { return 0.5 * (f(j, k) + f(j, k + 1)); };
-      const double um = mid(s.f4) * half + mid(s.f3) * xm + mid(s.f2) * std::sqrt(xm) + mid(s.f1);
+      // Middle Bernstein control point of f3(tau) x(tau) (planner.hpp).
+      const double um = mid(s.f4) * half + 0.5 * (s.f3(j, k) * xb + s.f3(j, k + 1) * xa) +
+                        mid(s.f2) * std::sqrt(xm) + mid(s.f1);
       for (double u : {u0, u1, um}) {
         if (u < l.u_min(j) || u > l.u_max(j)) return false;
       }
@@ -487,12 +489,11 @@ TEST(ReachabilityPlanner, NoisySignatureGivesSmoothNearOptimalPlan) {
 // ------------------------------------------------- feasible between samples
 
 TEST(ReachabilityPlanner, FirstOrderHoldIsFeasibleBetweenSamples) {
-  // Cosine timing (the base path accelerates from rest): feasible on the 8x
-  // check grid to 1e-4 everywhere. Quintic timing (zero acceleration at the
-  // rest ends, where x grows without bound and f3 -> 0): the same away from
-  // the ends; within the first/last 4 intervals a residual of the bend of
-  // f3 x between the three checked points remains (known limitation,
-  // planner.hpp), bounded here and not growing with N.
+  // Cosine timing (the base path accelerates from rest) and quintic timing
+  // (zero acceleration at the rest ends, where x grows without bound and
+  // f3 -> 0, so the bend of f3 x inside an interval is O(1)): feasible on the
+  // 8x check grid to 1e-4 everywhere, ends included (the middle condition is
+  // the Bernstein control point of the bend, planner.hpp).
   const PlannerLimits lim = symmetric(1.0, 0.5);
   for (int N : {241, 721}) {
     for (Profile prof : {Profile::Cosine, Profile::Quintic}) {
@@ -519,7 +520,7 @@ TEST(ReachabilityPlanner, FirstOrderHoldIsFeasibleBetweenSamples) {
         EXPECT_NEAR(excess(j), p.worst_excess_fine(j), 1e-9) << info << " joint " << j;
       }
       EXPECT_LE(interior, 1e-4) << info;
-      EXPECT_LE(excess.maxCoeff(), prof == Profile::Cosine ? 1e-4 : 0.02) << info;
+      EXPECT_LE(excess.maxCoeff(), 1e-4) << info;
       EXPECT_NEAR(-p.worst_margin_fine, std::max(0.0, excess.maxCoeff()), 1e-9) << info;
       // The old tightening option is accepted and changes nothing.
       PlannerOptions o;
@@ -607,9 +608,9 @@ TEST(ReachabilityPlanner, PolylineStopsHaveFiniteDurationsAndConverge) {
     ASSERT_EQ(p.status, PlanStatus::Optimal) << p.message;
     EXPECT_FALSE(p.slow_bound_active) << "N " << N;
     EXPECT_LT(p.lambda.maxCoeff(), 0.5 * lim.lambda_max) << "N " << N;
-    // The stops have zero acceleration: the residual of the first-order hold
-    // next to them (see FirstOrderHoldIsFeasibleBetweenSamples) is bounded.
-    EXPECT_LE(p.worst_excess_fine.maxCoeff(), 0.06) << "N " << N << ": " << p.message;
+    // The stops have zero acceleration (x unbounded next to them): feasible
+    // between samples there too (see FirstOrderHoldIsFeasibleBetweenSamples).
+    EXPECT_LE(p.worst_excess_fine.maxCoeff(), 1e-4) << "N " << N << ": " << p.message;
     T.push_back(p.duration_s);
   }
   EXPECT_LT(std::abs(T[2] - T[1]), 2e-3 * T[2]) << T[0] << " " << T[1] << " " << T[2];

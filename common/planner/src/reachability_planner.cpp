@@ -235,8 +235,8 @@ double intervalMargin(const DynamicsSignature& sig, const PlannerLimits& lim, in
     const double u1 = sig.f4(j, k + 1) * half_dx + sig.f3(j, k + 1) * y + sig.f2(j, k + 1) * wy +
                       sig.f1(j, k + 1);
     const double xm = 0.5 * (s + y);
-    const double um = 0.5 * ((sig.f4(j, k) + sig.f4(j, k + 1)) * half_dx +
-                             (sig.f3(j, k) + sig.f3(j, k + 1)) * xm +
+    const double um = 0.5 * ((sig.f4(j, k) + sig.f4(j, k + 1)) * half_dx + sig.f3(j, k) * y +
+                             sig.f3(j, k + 1) * s +
                              (sig.f2(j, k) + sig.f2(j, k + 1)) * std::sqrt(xm) + sig.f1(j, k) +
                              sig.f1(j, k + 1));
     const double am = 0.5 * (uMinAt(lim, j, k) + uMinAt(lim, j, k + 1));
@@ -300,13 +300,14 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
         ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(-c2, 0.0, beta - A2, wlo, whi);
         ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(c2, 0.0, B2 - beta, wlo, whi);
       }
-      // Midpoint: u = cm (y - s) + f3m (s + y)/2 + f2m sqrt((s + y)/2) + f1m.
-      const double cm = 0.5 * (c1 + c2), f3m = 0.5 * (f3a + sig.f3(j, k + 1));
+      // Middle control point: u = cm (y - s) + (f3_k y + f3_{k+1} s)/2 +
+      // f2m sqrt((s + y)/2) + f1m.
+      const double cm = 0.5 * (c1 + c2), f3b = sig.f3(j, k + 1);
       const double f2m = 0.5 * (f2a + f2b), f1m = 0.5 * (f1a + f1b);
       const double Am = 0.5 * (A1 + A2), Bm = 0.5 * (B1 + B2);
       const double sigma3 = 1.0 / (root_m + nu), iota3 = root_m * nu * sigma3;
-      const double alpha3 = cm + 0.5 * f3m + 0.5 * f2m * sigma3;
-      const double gamma3 = -cm + 0.5 * f3m + 0.5 * f2m * sigma3;
+      const double alpha3 = cm + 0.5 * f3a + 0.5 * f2m * sigma3;
+      const double gamma3 = -cm + 0.5 * f3b + 0.5 * f2m * sigma3;
       const double beta3 = f1m + f2m * iota3;
       if (alpha3 != 0.0) {
         add(alpha3, -gamma3 / alpha3, (Am - beta3) / alpha3, (Bm - beta3) / alpha3, 3 * j + 2);
@@ -381,9 +382,10 @@ bool reachHighest(const DynamicsSignature& sig, const PlannerLimits& lim, int k,
       ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(-al, -be, uMaxAt(lim, j, k + 1) - ga, olo, ohi);
       // Midpoint in nu = sqrt((s + y)/2), mapped to omega = sqrt(2 nu^2 - s).
       const double cm = 0.5 * (sig.f4(j, k) + sig.f4(j, k + 1)) * inv2dt;
-      const double am = 2.0 * cm + 0.5 * (sig.f3(j, k) + sig.f3(j, k + 1));
+      const double am = 2.0 * cm + sig.f3(j, k);
       const double bm = 0.5 * (sig.f2(j, k) + sig.f2(j, k + 1));
-      const double gm = 0.5 * (sig.f1(j, k) + sig.f1(j, k + 1)) - 2.0 * cm * s;
+      const double gm = 0.5 * (sig.f1(j, k) + sig.f1(j, k + 1)) - 2.0 * cm * s +
+                        0.5 * (sig.f3(j, k + 1) - sig.f3(j, k)) * s;
       const double Am = 0.5 * (uMinAt(lim, j, k) + uMinAt(lim, j, k + 1));
       const double Bm = 0.5 * (uMaxAt(lim, j, k) + uMaxAt(lim, j, k + 1));
       const double nlo = std::sqrt(0.5 * (s + std::max(ylo, 0.0))), nhi = std::sqrt(0.5 * (s + std::max(yhi, 0.0)));

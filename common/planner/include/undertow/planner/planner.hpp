@@ -40,14 +40,36 @@
 //         u_k^+     = f4_k     a_k/2 + f3_k     x_k     + f2_k     sqrt(x_k)     + f1_k
 //         u_{k+1}^- = f4_{k+1} a_k/2 + f3_{k+1} x_{k+1} + f2_{k+1} sqrt(x_{k+1}) + f1_{k+1}
 //
-//     and, third, at the interval's midpoint (f1..f4 and the limits averaged,
-//     x = (x_k + x_{k+1})/2, same slope). Between the ends u is not linear in
-//     t: f3(t) x(t) bends by -tau (1 - tau) (f3_{k+1} - f3_k)(x_{k+1} - x_k),
-//     which is O(1) next to rest ends of a quintic timing (x grows without
-//     bound there while f3 -> 0); the midpoint condition holds that bend. So
-//     the plan is feasible between grid points up to O(dt^2) terms (no
-//     tightening loop; Plan::worst_excess_fine reports what is left on the
-//     check grid). The viscous sqrt(x) term is kept exactly. The passes:
+//     and, third, at the interval's middle control point (detail::
+//     intervalMargin): with f1..f4 and the limits linear in t on the interval
+//     (the check grid's model), f3(t) x(t) is a quadratic in tau = (t - t_k)/dt
+//     with Bernstein coefficients f3_k x_k, (f3_k x_{k+1} + f3_{k+1} x_k)/2,
+//     f3_{k+1} x_{k+1}; the other terms are linear (f2 sqrt(x) up to its
+//     small curvature). The condition
+//
+//         u_m = f4_m a_k/2 + (f3_k x_{k+1} + f3_{k+1} x_k)/2 + f2_m sqrt(x_m) + f1_m
+//
+//     (f4_m, f2_m, f1_m and the limits averaged, x_m = (x_k + x_{k+1})/2)
+//     inside the averaged limits bounds u on the whole interval by the convex
+//     hull of Bernstein coefficients. It matters next to rest ends with zero
+//     acceleration (a quintic timing, the paper's path, polyline stops): x
+//     grows without bound there while f3 -> 0, so the bend -tau (1 - tau)
+//     (f3_{k+1} - f3_k)(x_{k+1} - x_k) is O(1) (a midpoint condition instead
+//     left 0.03 A of excess there on the paper path). Elsewhere the bend is
+//     O(dt^2) and so is what the control point costs. The plan is therefore
+//     feasible between grid points (no tightening loop; Plan::
+//     worst_excess_fine reports the check grid, ~1e-7 A at N >= 200 on the
+//     paper path). The viscous sqrt(x) term is kept exactly at the three
+//     points.
+//
+//     Accuracy: x linear per interval and feasible everywhere on it means,
+//     along an arc that rides a limit, a_k <= the smaller of the slopes the
+//     limit allows at t_k and t_{k+1}: explicit Euler, first order in dt. T is
+//     therefore O(dt) above the converged optimum, whatever the solver (the
+//     passes below find the optimum of the discretised problem exactly, test
+//     MatchesExhaustiveSearchOnTinyProblems): on the paper path +0.90 % at
+//     N = 201, +0.27 % at N = 721, +0.10 % at N = 2001 (docs/maths.md,
+//     section 5). The passes:
 //       sampleBoxes       per-sample bounds [x_floor_k, x_cap_k] from
 //                         lambda_max, lambda_min, velocity limits and the
 //                         start / end bounds (x_start_*, x_end_*);
@@ -57,7 +79,7 @@
 //                         sqrt(x_k) every y-bound of an interval is quadratic,
 //                         1-D Helly turns "a common x_{k+1} exists" into
 //                         quadratic inequalities solved in closed form; the
-//                         sqrt terms of the far end and the midpoint are
+//                         sqrt terms of the far end and the middle point are
 //                         replaced by their chords from the bottom of K_{k+1}
 //                         to the optimum's x_{k+1} (refined in three rounds),
 //                         so the bound is exact at both ends; an active-set
@@ -72,7 +94,7 @@
 //       greedyForward     x_0 = max K_0, then the largest x_{k+1} in K_{k+1}
 //                         reachable from x_k, exactly (detail::reachHighest:
 //                         the far end is a quadratic in sqrt(x_{k+1}), the
-//                         midpoint one in sqrt((x_k + x_{k+1})/2)). At a
+//                         middle one in sqrt((x_k + x_{k+1})/2)). At a
 //                         singular stage (detail::singularStage: near rest
 //                         points with zero acceleration, where |f4|/(2 dt) <
 //                         |f3|, a larger x_k can lower the reachable x_{k+1})
