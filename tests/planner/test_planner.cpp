@@ -127,6 +127,25 @@ TEST(PlannerInput, BadSizesAndValuesGiveClearErrors) {
   l = lim;
   l.lambda_min = -1.0;
   expectMessage(good, l, "lambda_min");
+  l = lim;
+  l.u_max_path = Eigen::MatrixXd::Constant(2, 100, 1.0);  // 101 samples
+  expectMessage(good, l, "u_max_path");
+  l = lim;
+  l.u_min_path = Eigen::MatrixXd::Constant(2, 101, -0.2);
+  l.u_max_path = Eigen::MatrixXd::Constant(2, 101, 1.0);
+  l.u_max_path(1, 40) = -0.3;  // below u_min_path there
+  expectMessage(good, l, "sample 40");
+  l = lim;
+  l.x_start_min = 2.0;
+  l.x_start_max = 1.0;
+  expectMessage(good, l, "x_start");
+  l = lim;
+  l.x_end_max = 0.0;
+  expectMessage(good, l, "x_end");
+  l = lim;
+  l.lambda_min_samples = Eigen::VectorXd::Constant(101, 0.5);
+  l.lambda_min_samples(7) = 0.0;
+  expectMessage(good, l, "lambda_min_samples(7)");
 }
 
 // ------------------------------------------- plan consistency and feasibility
@@ -283,6 +302,223 @@ TEST(ReachabilityPlanner, MatchesExhaustiveSearchOnTinyProblems) {
     EXPECT_GE(fine, p.duration_s * (1 - 1e-9)) << info;
     EXPECT_LT(fine - p.duration_s, 0.5 * (coarse - p.duration_s) + 1e-9 * p.duration_s) << info;
   }
+}
+
+// The same exhaustive search with every kind of limit, written out
+// independently of the planner: per-sample current limits (the tighter of
+// u_min/u_max and u_*_path, averaged at the middle point), a per-sample box
+// on x from lambda_max, lambda_min, lambda_min_samples and x_start/x_end.
+// Levels: uniform in sqrt(x) plus the box ends. Returns the optimum, or
+// infinity if no level sequence is feasible; `reach` (optional) gets, per
+// sample, the lowest and highest level from which the end can be reached.
+// With `check` (states x_k) it returns instead the duration of that sequence
+// if it meets all these conditions, infinity if not.
+double bruteForceGeneral(const DynamicsSignature& s, const PlannerLimits& l, double x_max,
+                         int levels, Eigen::MatrixXd* reach = nullptr,
+                         const Eigen::VectorXd* check = nullptr) {
+  const int N = s.grid.samples, n = s.joints();
+  const double dt = s.grid.dt, inf = std::numeric_limits<double>::infinity();
+  Eigen::VectorXd lo(N), hi(N);
+  Eigen::MatrixXd a(n, N), b(n, N);
+  for (int k = 0; k < N; ++k) {
+    double cap = l.lambda_min > 0 ? 1.0 / (l.lambda_min * l.lambda_min) : inf;
+    if (l.lambda_min_samples.size() > 0) cap = std::min(cap, std::pow(l.lambda_min_samples(k), -2));
+    double flo = 1.0 / (l.lambda_max * l.lambda_max);
+    if (k == 0) flo = std::max(flo, l.x_start_min), cap = std::min(cap, l.x_start_max);
+    if (k == N - 1) flo = std::max(flo, l.x_end_min), cap = std::min(cap, l.x_end_max);
+    lo(k) = flo;
+    hi(k) = cap;
+    for (int j = 0; j < n; ++j) {
+      a(j, k) = l.u_min_path.size() > 0 ? std::max(l.u_min(j), l.u_min_path(j, k)) : l.u_min(j);
+      b(j, k) = l.u_max_path.size() > 0 ? std::min(l.u_max(j), l.u_max_path(j, k)) : l.u_max(j);
+    }
+  }
+  std::vector<double> ws;
+  for (int i = 0; i < levels; ++i) ws.push_back(std::sqrt(lo.minCoeff()) + (std::sqrt(x_max) - std::sqrt(lo.minCoeff())) * i / (levels - 1));
+  for (int k = 0; k < N; ++k) {
+    for (double v : {lo(k), hi(k)}) {
+      if (v > 0 && v <= x_max) ws.push_back(std::sqrt(v));
+    }
+  }
+  std::sort(ws.begin(), ws.end());
+  const std::size_t L = ws.size();
+  auto inBox = [&](int k, double w) { return w * w >= lo(k) * (1 - 1e-12) && w * w <= hi(k) * (1 + 1e-12); };
+  auto ok = [&](int k, double wa, double wb) {
+    const double xa = wa * wa, xb = wb * wb, half = (xb - xa) / (2 * dt), xm = 0.5 * (xa + xb);
+    for (int j = 0; j < n; ++j) {
+      auto mid = [&](const Eigen::MatrixXd& f) { return 0.5 * (f(j, k) + f(j, k + 1)); };
+      const double u0 = s.f4(j, k) * half + s.f3(j, k) * xa + s.f2(j, k) * wa + s.f1(j, k);
+      const double u1 = s.f4(j, k + 1) * half + s.f3(j, k + 1) * xb + s.f2(j, k + 1) * wb + s.f1(j, k + 1);
+      const double um = mid(s.f4) * half + 0.5 * (s.f3(j, k) * xb + s.f3(j, k + 1) * xa) +
+                        mid(s.f2) * std::sqrt(xm) + mid(s.f1);
+      const double tol = 1e-12;
+      if (u0 < a(j, k) - tol || u0 > b(j, k) + tol || u1 < a(j, k + 1) - tol || u1 > b(j, k + 1) + tol ||
+          um < mid(a) - tol || um > mid(b) + tol) {
+        return false;
+      }
+    }
+    return true;
+  };
+  if (check != nullptr) {
+    double T = 0.0;
+    for (int k = 0; k < N; ++k) {
+      const double wa = std::sqrt((*check)(k));
+      if (!inBox(k, wa)) return inf;
+      if (k + 1 == N) break;
+      const double wb = std::sqrt((*check)(k + 1));
+      if (!ok(k, wa, wb)) return inf;
+      T += 2 * dt / (wa + wb);
+    }
+    return T;
+  }
+  std::vector<double> cost(L), next(L);
+  for (std::size_t i = 0; i < L; ++i) cost[i] = inBox(N - 1, ws[i]) ? 0.0 : inf;
+  if (reach != nullptr) reach->resize(2, N);
+  auto record = [&](int k) {
+    if (reach == nullptr) return;
+    (*reach)(0, k) = inf;
+    (*reach)(1, k) = -inf;
+    for (std::size_t i = 0; i < L; ++i) {
+      if (cost[i] < inf) {
+        (*reach)(0, k) = std::min((*reach)(0, k), ws[i] * ws[i]);
+        (*reach)(1, k) = std::max((*reach)(1, k), ws[i] * ws[i]);
+      }
+    }
+  };
+  record(N - 1);
+  for (int k = N - 2; k >= 0; --k) {
+    for (std::size_t i = 0; i < L; ++i) {
+      double best = inf;
+      if (inBox(k, ws[i])) {
+        for (std::size_t i2 = 0; i2 < L; ++i2) {
+          const double c = cost[i2] + 2 * dt / (ws[i] + ws[i2]);
+          if (c < best && ok(k, ws[i], ws[i2])) best = c;
+        }
+      }
+      next[i] = best;
+    }
+    cost.swap(next);
+    record(k);
+  }
+  return *std::min_element(cost.begin(), cost.end());
+}
+
+// Every limit of PlannerLimits on a tiny problem: the planner's optimum is
+// the exhaustive search's as its levels refine, and its plan meets that limit.
+TEST(ReachabilityPlanner, EveryLimitMatchesExhaustiveSearch) {
+  const BaseGrid g = gridOf(6, 0.5);
+  const DynamicsSignature sig = signatureOf(fullModel(), g, movingThrough(g, kQ0, kDelta * 0.3));
+  PlannerLimits base = symmetric(1.0, 0.5);
+  base.lambda_max = 40.0;
+  const Plan free = planTimeOptimal(sig, base);
+  ASSERT_EQ(free.status, PlanStatus::Optimal) << free.message;
+  const double x_free_max = 1.0 / std::pow(free.lambda.minCoeff(), 2);
+  std::vector<std::pair<std::string, PlannerLimits>> cases;
+  {
+    PlannerLimits l = base;  // asymmetric: braking current scarcer than driving
+    l.u_min = Eigen::Vector2d(-0.45, -0.2);
+    l.u_max = Eigen::Vector2d(1.2, 0.6);
+    cases.emplace_back("asymmetric", l);
+  }
+  {
+    PlannerLimits l = base;  // per-sample limits, tighter in the middle of the path
+    l.u_max_path.resize(2, g.samples);
+    l.u_min_path.resize(2, g.samples);
+    for (int k = 0; k < g.samples; ++k) {
+      const double d = 1.0 - 0.4 * std::sin(M_PI * k / (g.samples - 1));
+      l.u_max_path.col(k) = Eigen::Vector2d(0.9 * d, 0.6 * d);
+      l.u_min_path.col(k) = Eigen::Vector2d(-0.8 * d, -0.45);
+    }
+    cases.emplace_back("per-sample", l);
+  }
+  {
+    PlannerLimits l = base;  // a motion that continues another and is continued
+    l.x_start_min = l.x_start_max = 0.3 * x_free_max;
+    l.x_end_min = 0.1 * x_free_max;
+    l.x_end_max = 0.2 * x_free_max;
+    cases.emplace_back("x_start/x_end", l);
+  }
+  {
+    PlannerLimits l = base;  // a speed cap, constant and per sample
+    l.lambda_min = 1.0 / std::sqrt(0.6 * x_free_max);
+    l.lambda_min_samples = Eigen::VectorXd::Constant(g.samples, 0.5 * l.lambda_min);
+    l.lambda_min_samples(3) = 1.0 / std::sqrt(0.25 * x_free_max);
+    cases.emplace_back("lambda_min", l);
+  }
+  for (const auto& [name, lim] : cases) {
+    const Plan p = planTimeOptimal(sig, lim);
+    ASSERT_EQ(p.status, PlanStatus::Optimal) << name << ": " << p.message;
+    EXPECT_GT(p.duration_s, free.duration_s * (1 + 1e-3)) << name << ": the limit must bind";
+    const double x_max = 1.5 * x_free_max;
+    const double coarse = bruteForceGeneral(sig, lim, x_max, 300);
+    const double fine = bruteForceGeneral(sig, lim, x_max, 1200);
+    const std::string info = name + " T=" + std::to_string(p.duration_s) + " coarse " +
+                             std::to_string(coarse) + " fine " + std::to_string(fine);
+    // The plan meets the conditions written out here (so its T is a feasible
+    // duration), no level sequence beats it, and the search approaches it.
+    const Eigen::VectorXd x = p.lambda.array().square().inverse().matrix();
+    EXPECT_NEAR(bruteForceGeneral(sig, lim, x_max, 2, nullptr, &x), p.duration_s, 1e-12) << info;
+    EXPECT_GE(fine, p.duration_s * (1 - 1e-9)) << info;
+    EXPECT_LT(fine - p.duration_s, 0.75 * (coarse - p.duration_s) + 1e-9 * p.duration_s) << info;
+    EXPECT_LT(fine - p.duration_s, 5e-3 * p.duration_s) << info;
+    // dt = 0.1 s here: the sqrt(x) term's O(dt^2) curvature is what is left.
+    EXPECT_LE(p.worst_excess_fine.maxCoeff(), 1e-4) << info;
+    for (int k = 0; k < g.samples; ++k) {
+      const double xk = 1.0 / (p.lambda(k) * p.lambda(k));
+      if (lim.lambda_min > 0) { EXPECT_GE(p.lambda(k), lim.lambda_min * (1 - 1e-9)) << info; }
+      if (lim.lambda_min_samples.size() > 0) { EXPECT_GE(p.lambda(k), lim.lambda_min_samples(k) * (1 - 1e-9)) << info; }
+      if (k == 0) { EXPECT_TRUE(xk >= lim.x_start_min * (1 - 1e-9) && xk <= lim.x_start_max * (1 + 1e-9)) << info; }
+      if (k == g.samples - 1) { EXPECT_TRUE(xk >= lim.x_end_min * (1 - 1e-9) && xk <= lim.x_end_max * (1 + 1e-9)) << info; }
+      for (int j = 0; j < 2; ++j) {
+        EXPECT_LE(p.u(j, k), detail::uMaxAt(lim, j, k) + 1e-9) << info << " sample " << k;
+        EXPECT_GE(p.u(j, k), detail::uMinAt(lim, j, k) - 1e-9) << info << " sample " << k;
+      }
+    }
+  }
+}
+
+// The passes one by one (planner.hpp) on a tiny problem with limits of every
+// kind: sampleBoxes gives the per-sample box written out by hand,
+// controllableSets gives K_k whose ends are the lowest / highest x_k from which
+// the exhaustive search reaches the end, greedyForward's states stay in K_k and
+// give the exhaustive optimum.
+TEST(ReachabilityPlanner, EachPassMatchesItsReference) {
+  const BaseGrid g = gridOf(6, 0.5);
+  const DynamicsSignature sig = signatureOf(fullModel(), g, movingThrough(g, kQ0, kDelta * 0.3));
+  PlannerLimits lim = symmetric(1.0, 0.5);
+  lim.u_min = Eigen::Vector2d(-0.7, -0.4);
+  lim.lambda_max = 40.0;
+  lim.lambda_min = 0.25;
+  lim.x_end_max = 4.0;
+  ReachabilityPlanner planner;
+  planner.prepare(sig);
+  Plan plan;
+  ASSERT_TRUE(planner.sampleBoxes(sig, lim, plan));
+  ASSERT_TRUE(planner.controllableSets(sig, lim, plan)) << plan.message;
+  const Eigen::VectorXd lo = planner.setLower(), hi = planner.setUpper();
+  planner.greedyForward(sig, lim, plan);
+  const Eigen::VectorXd x = planner.states();
+  // The last set is the box: x in [1/lambda_max^2, min(1/lambda_min^2, x_end_max)].
+  EXPECT_DOUBLE_EQ(lo(g.samples - 1), 1.0 / (40.0 * 40.0));
+  EXPECT_DOUBLE_EQ(hi(g.samples - 1), 4.0);
+  Eigen::MatrixXd reach;
+  const int levels = 1500;
+  const double x_max = 1.0 / (0.25 * 0.25);
+  const double T_brute = bruteForceGeneral(sig, lim, x_max, levels, &reach);
+  const double step = 2.0 * std::sqrt(x_max) * (std::sqrt(x_max) / (levels - 1));  // in x, at the top
+  for (int k = 0; k < g.samples; ++k) {
+    EXPECT_LE(hi(k), 1.0 / (0.25 * 0.25) * (1 + 1e-12)) << "sample " << k;
+    EXPECT_NEAR(lo(k), reach(0, k), step) << "sample " << k;
+    EXPECT_NEAR(hi(k), reach(1, k), step) << "sample " << k;
+    EXPECT_GE(x(k), lo(k) * (1 - 1e-12)) << "sample " << k;
+    EXPECT_LE(x(k), hi(k) * (1 + 1e-12)) << "sample " << k;
+  }
+  const double T = detail::exactDuration(x, g.dt);
+  EXPECT_NEAR(bruteForceGeneral(sig, lim, x_max, 2, nullptr, &x), T, 1e-12);
+  const double T_coarse = bruteForceGeneral(sig, lim, x_max, levels / 4);
+  EXPECT_GE(T_brute, T * (1 - 1e-9));
+  EXPECT_LT(T_brute - T, 0.75 * (T_coarse - T)) << T << " " << T_brute << " " << T_coarse;
+  EXPECT_LT(T_brute, T * (1 + 1e-2));
 }
 
 // ----------------------------------------------------------- grid reference

@@ -13,7 +13,8 @@ namespace detail {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr int kRounds = 3;         // chord rounds of controllableStage with viscous terms
+constexpr int kRounds = 12;        // most chord rounds of controllableStage with viscous terms
+constexpr double kChordTol = 1e-10; // relative: the chord point has converged
 constexpr double kShrink = 1e-12;  // relative lowering of the top of K_k in w (rounding)
 
 void pushInterval(IntervalPair& s, double a, double b, double lo, double hi) {
@@ -258,13 +259,18 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
   // Chords of sqrt(y) (far end) from y = L to omega^2 and of sqrt((x_k + y)/2)
   // (midpoint) from the bottom to nu^2: exact at the bottom and, after the
   // later rounds, at the optimum's y (planner.hpp).
-  double omega = std::sqrt(std::max(std::isinf(H) ? std::max(L, 1.0) : H, 1e-300));
-  double nu = omega;
+  // First chord points: the top of K_{k+1}, scaled as the previous stage's
+  // converged ones were (ws.chord_hint_*, neighbouring stages are alike).
+  const double root_H = std::sqrt(std::max(std::isinf(H) ? std::max(L, 1.0) : H, 1e-300));
+  const bool hinted = !std::isinf(H) && ws.chord_hint_omega > 0.0;
+  double omega = hinted ? std::max(root_H * ws.chord_hint_omega, std::sqrt(L)) : root_H;
+  double nu = hinted ? root_H * ws.chord_hint_nu : root_H;
   const double root_L = std::sqrt(L), root_m = std::sqrt(0.5 * (s_lo + L));
   double a = 0.0, b = 0.0;
   int count = 0;
   bool used_full = false;
-  for (int round = 0; round < (viscous ? kRounds : 1); ++round) {
+  double omega_prev = omega, omega_prev_img = omega;
+  for (int round = 0; round < kRounds; ++round) {
     int nl = 0, nu_count = 0;
     count = 0;
     auto add = [&](double alpha, double p, double rA, double rB, int source) {
@@ -334,16 +340,36 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     }
     if (!lowestComponent(ws.sets.data(), count, wlo, whi, a, b)) return false;
     }
-    if (round + 1 < kRounds && viscous && !std::isinf(b)) {
-      double ystar = L;
-      for (int m = 0; m < nl; ++m) {
-        const YBound& lb = ws.lower[static_cast<std::size_t>(m)];
-        ystar = std::max(ystar, (lb.p * b + lb.q) * b + lb.r);
-      }
-      if (!std::isinf(H)) ystar = std::min(ystar, H);
-      omega = std::sqrt(std::max(ystar, 1e-300));
-      nu = std::sqrt(std::max(0.5 * (b * b + ystar), 1e-300));
+    if (!viscous || std::isinf(b)) break;
+    double ystar = L;
+    for (int m = 0; m < nl; ++m) {
+      const YBound& lb = ws.lower[static_cast<std::size_t>(m)];
+      ystar = std::max(ystar, (lb.p * b + lb.q) * b + lb.r);
     }
+    if (!std::isinf(H)) ystar = std::min(ystar, H);
+    const double omega_new = std::sqrt(std::max(ystar, 1e-300));
+    const double nu_new = std::sqrt(std::max(0.5 * (b * b + ystar), 1e-300));
+    // Converged: the chords are exact at this top's x_{k+1}.
+    if (std::abs(omega_new - omega) <= kChordTol * omega && std::abs(nu_new - nu) <= kChordTol * nu) {
+      if (!std::isinf(H)) {
+        ws.chord_hint_omega = omega / root_H;
+        ws.chord_hint_nu = nu / root_H;
+      }
+      break;
+    }
+    // Next chord points: secant steps on the fixed point (plain iteration
+    // converges only linearly), the plain step where the secant is unusable.
+    auto secant = [&](double cur, double img, double prev, double prev_img) {
+      const double g = img - cur, gp = prev_img - prev;
+      if (round == 0 || !(std::abs(g - gp) > 0.0)) return img;
+      const double next = cur - g * (cur - prev) / (g - gp);
+      return next > 0.0 && std::isfinite(next) ? next : img;
+    };
+    const double omega_next = secant(omega, omega_new, omega_prev, omega_prev_img);
+    omega_prev = omega;
+    omega_prev_img = omega_new;
+    omega = omega_next;
+    nu = std::sqrt(std::max(0.5 * (b * b + omega * omega), 1e-300));
   }
   if (island != nullptr) {
     *island = false;
@@ -553,6 +579,7 @@ bool ReachabilityPlanner::controllableSets(const DynamicsSignature& sig, const P
   const int N = sig.grid.samples;
   x_lo_(N - 1) = x_floor_(N - 1);
   x_hi_(N - 1) = x_cap_(N - 1);
+  ws_.chord_hint_omega = ws_.chord_hint_nu = 0.0;
   for (int k = N - 2; k >= 0; --k) {
     bool island = false;
     double lo = 0.0, hi = 0.0;
@@ -592,20 +619,23 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
                                         int i, double lo, double hi, double prev, int& lookahead) {
   const int N = sig.grid.samples;
   const double dt = sig.grid.dt;
-  // Cost of intervals i-1 .. i+1 with x_i = v and the greedy continuation.
+  // Cost of intervals i-1 .. i+1 with x_i = v and the greedy continuation;
+  // infinite where the step from v fails (K_i is exact at its top only, the
+  // chords of the sqrt terms, so an interior v may have no exact successor).
   auto cost = [&](double v) {
     double y1 = 0.0, y2 = 0.0;
-    detail::reachHighest(sig, lim, i, v, x_lo_(i + 1), x_hi_(i + 1), ws_, y1);
+    if (!detail::reachHighest(sig, lim, i, v, x_lo_(i + 1), x_hi_(i + 1), ws_, y1)) return kInf;
     double c = (std::isnan(prev) ? 0.0 : 2.0 * dt / (std::sqrt(prev) + std::sqrt(v))) +
                2.0 * dt / (std::sqrt(v) + std::sqrt(y1));
     if (i + 2 < N) {
-      detail::reachHighest(sig, lim, i + 1, y1, x_lo_(i + 2), x_hi_(i + 2), ws_, y2);
+      if (!detail::reachHighest(sig, lim, i + 1, y1, x_lo_(i + 2), x_hi_(i + 2), ws_, y2)) return kInf;
       c += 2.0 * dt / (std::sqrt(y1) + std::sqrt(y2));
     }
     return c;
   };
   if (!(lo < hi) || std::isinf(hi)) return hi;
   const double c_hi = cost(hi);
+  if (std::isinf(c_hi)) return hi;
   // Monotone here (a slightly smaller x_i is not better): keep the greedy choice.
   if (!(cost(hi * (1.0 - 1e-4)) < c_hi)) return hi;
   constexpr int kScan = 12;

@@ -81,8 +81,12 @@
 //                         quadratic inequalities solved in closed form; the
 //                         sqrt terms of the far end and the middle point are
 //                         replaced by their chords from the bottom of K_{k+1}
-//                         to the optimum's x_{k+1} (refined in three rounds),
-//                         so the bound is exact at both ends; an active-set
+//                         to the optimum's x_{k+1} (secant rounds until that
+//                         point has converged to a relative 1e-10, first
+//                         guess from the previous stage; three fixed rounds
+//                         left the top of K_k up to 1e-5 A infeasible on a
+//                         coarse grid), so the bound is exact at both ends;
+//                         an active-set
 //                         walk from the bottom finds the first crossing pair,
 //                         all pairs are built only when it cannot decide.
 //                         The top of K_k is then lowered by a relative
@@ -307,6 +311,9 @@ struct YBound {
 struct StageWorkspace {
   std::vector<YBound> lower, upper;
   std::vector<IntervalPair> sets;
+  /// controllableStage's last converged chord points / sqrt(top of K_{k+1})
+  /// (0 = none): the next stage's first guess.
+  double chord_hint_omega = 0.0, chord_hint_nu = 0.0;
   void reserve(int joints);
 };
 /// Effective limits of joint j at sample k (PlannerLimits::u_*_path).
