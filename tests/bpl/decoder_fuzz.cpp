@@ -1,5 +1,5 @@
-// libFuzzer target for the BPL stream decoder (built with clang++ only; see
-// tests/bpl/CMakeLists.txt, option UNDERTOW_BPL_FUZZ). Invariants checked on
+// libFuzzer target for the BPL stream decoder (built with clang++ by
+// tests/fuzz/CMakeLists.txt, fuzzed there for a bounded time). Invariants checked on
 // arbitrary input fed in arbitrary chunks:
 //   - the decoder never reads or writes out of bounds (ASan/UBSan);
 //   - every packet it returns re-encodes to a frame that decodes to the same
@@ -9,8 +9,8 @@
 //     bytes, endDatagram() after each): the packets equal those of a fresh
 //     decoder per datagram (nothing crosses a boundary), nothing is left
 //     behind at a boundary, and at most one Unterminated per datagram.
-// Run by hand for a bounded time (e.g. -max_total_time=60); ctest only
-// replays the committed corpus.
+// ctest (label fuzz) fuzzes it for 10 s from tests/bpl/corpus; longer by hand:
+//   build/tests/fuzz/bpl_decoder_fuzz -max_total_time=60 work tests/bpl/corpus
 #include <cstddef>
 #include <cstdint>
 #include <cstring>

@@ -200,6 +200,15 @@ TEST(DdsConversions, LearnedPatternToCore) {
   EXPECT_EQ(core.u, sampleMatrix(3, 5401, 0.5));
   p.learning_curve_rms_mm({10.0, std::nan("")});
   EXPECT_NE(check(p), "");
+  // A time scale the core refuses is refused by check() too (found by
+  // tests/fuzz/idl_fuzz: check() accepted r(t) = 2.5 + t, toCore threw).
+  p.learning_curve_rms_mm({10.0});
+  p.time_scale(polynomialTimeScale({2.5, 1.0}));
+  EXPECT_NE(check(p).find("r(0)"), std::string::npos) << check(p);
+  idl::SynthesisRequest r;
+  r.period_s(0.001);
+  r.time_scale(polynomialTimeScale({2.5, 1.0}));
+  EXPECT_NE(check(r).find("SynthesisRequest.time_scale"), std::string::npos) << check(r);
 }
 
 #ifdef UNDERTOW_HAVE_GATEWAY_CORE

@@ -142,7 +142,7 @@ idl::TimeScale toIdl(const TimeScale& scale, const BaseGrid& grid) {
 }
 
 namespace {
-std::string checkTimeScale(const idl::TimeScale& ts, const std::string& field) {
+std::string checkTimeScaleShape(const idl::TimeScale& ts, const std::string& field) {
   if (ts.kind() == idl::TIME_SCALE_UNIFORM) {
     const auto& c = ts.r_coefficients();
     if (c.size() != 2 || c[0] != 0.0 || !(std::isfinite(c[1]) && c[1] > 0.0)) {
@@ -166,20 +166,38 @@ std::string checkTimeScale(const idl::TimeScale& ts, const std::string& field) {
                             ? std::string()
                             : checkVector(ts.dlambda_samples(), field + ".dlambda_samples", ts.grid().samples())});
 }
+
+// The core time scale of a well-shaped sample; throws std::invalid_argument
+// for one the core refuses (e.g. a polynomial with r(0) != 0).
+TimeScale buildTimeScale(const idl::TimeScale& ts, const std::string& field) {
+  if (ts.kind() == idl::TIME_SCALE_UNIFORM) return TimeScale::uniform(ts.r_coefficients()[1]);
+  if (ts.kind() == idl::TIME_SCALE_POLYNOMIAL) return TimeScale::polynomial(ts.r_coefficients());
+  const BaseGrid grid = toCore(ts.grid(), field + ".grid");
+  if (ts.kind() == idl::TIME_SCALE_SQUARED_SPEED) {
+    return TimeScale::fromSquaredSpeedSamples(grid, toEigen(ts.squared_speed_samples(), field + ".squared_speed_samples"));
+  }
+  const Eigen::VectorXd lambda = toEigen(ts.lambda_samples(), field + ".lambda_samples");
+  if (ts.dlambda_samples().empty()) return TimeScale::fromLambdaSamples(grid, lambda);
+  return TimeScale::fromLambdaSamples(grid, lambda, toEigen(ts.dlambda_samples(), field + ".dlambda_samples"));
+}
+
+// Everything toCore refuses: a sample check() accepts always converts.
+std::string checkTimeScale(const idl::TimeScale& ts, const std::string& field) {
+  std::string why = checkTimeScaleShape(ts, field);
+  if (!why.empty()) return why;
+  try {
+    (void)buildTimeScale(ts, field);
+  } catch (const std::invalid_argument& e) {
+    return field + ": " + e.what();
+  }
+  return {};
+}
 }  // namespace
 
 TimeScale toCore(const idl::TimeScale& ts, const std::string& field) {
-  throwIf(checkTimeScale(ts, field));
+  throwIf(checkTimeScaleShape(ts, field));
   try {
-    if (ts.kind() == idl::TIME_SCALE_UNIFORM) return TimeScale::uniform(ts.r_coefficients()[1]);
-    if (ts.kind() == idl::TIME_SCALE_POLYNOMIAL) return TimeScale::polynomial(ts.r_coefficients());
-    const BaseGrid grid = toCore(ts.grid(), field + ".grid");
-    if (ts.kind() == idl::TIME_SCALE_SQUARED_SPEED) {
-      return TimeScale::fromSquaredSpeedSamples(grid, toEigen(ts.squared_speed_samples(), field + ".squared_speed_samples"));
-    }
-    const Eigen::VectorXd lambda = toEigen(ts.lambda_samples(), field + ".lambda_samples");
-    if (ts.dlambda_samples().empty()) return TimeScale::fromLambdaSamples(grid, lambda);
-    return TimeScale::fromLambdaSamples(grid, lambda, toEigen(ts.dlambda_samples(), field + ".dlambda_samples"));
+    return buildTimeScale(ts, field);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(field + ": " + e.what());
   }
