@@ -165,6 +165,18 @@ TEST(TimeScale, InverseMapIsExact) {
   EXPECT_THROW(scales[3].lambda(1.9), std::out_of_range);
 }
 
+TEST(TimeScale, InverseOfAScaleIncreasingOnlyOnItsInterval) {
+  // lambda = 0.15 + 2.3328 t - 1.296 t^2: fast at both rest ends of [0, 1.8],
+  // lambda < 0 after t = 1.862 s; the first guess s / 0.15 lies beyond it
+  const TimeScale fast_ends = TimeScale::polynomial({0.0, 0.15, 1.1664, -0.432});
+  fast_ends.validateOn(1.8);
+  for (int i = 0; i <= 500; ++i) {
+    const double t = 1.8 * i / 500.0;
+    EXPECT_NEAR(fast_ends.baseTime(fast_ends.r(t)), t, 1e-12) << t;
+  }
+  EXPECT_THROW(fast_ends.baseTime(fast_ends.r(1.862) + 0.01), std::out_of_range);
+}
+
 // ---------------------------------------------------------------- resampling
 
 TEST(Resampling, SampleCountRule) {

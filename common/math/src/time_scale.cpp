@@ -381,18 +381,22 @@ double TimeScale::baseTime(double s) const {
     case Kind::Polynomial: {
       double hi = s / coeffs_[1];
       if (!(hi > 0.0)) hi = 1.0;
-      int grow = 0;
-      double lo = 0.0, r_lo = 0.0;
-      for (double r_hi = r(hi); r_hi < s; r_hi = r(hi)) {
-        if (r_hi <= r_lo || ++grow > 200) {  // r stopped increasing: lambda <= 0 before s is reached
+      if (r(hi) >= s) return solveInInterval(s, 0.0, hi);
+      // Walk from 0 in steps of 1/64 of that guess while r is increasing (a
+      // scale may be increasing only on [0, T1]: growing the guess could jump
+      // over the part where r reaches s).
+      const double step = hi / 64.0;
+      double lo = 0.0;
+      hi = step;
+      for (int grow = 0; r(hi) < s; ++grow) {
+        if (!(lambda(hi) > 0.0) || grow > 1000000) {  // r stopped increasing before s is reached
           std::ostringstream os;
           os << "TimeScale::baseTime: " << describe() << " does not reach s = " << s
              << " s while increasing (lambda <= 0 before t = " << hi << " s)";
           throw std::out_of_range(os.str());
         }
         lo = hi;
-        r_lo = r_hi;
-        hi *= 2.0;
+        hi += step;
       }
       return solveInInterval(s, lo, hi);
     }
