@@ -42,6 +42,8 @@ campaign:
       shift_samples: 3          # forward shift: covers the 1-period command delay and the loop lag
       q_cutoff_hz: 10
       q_order: 2
+      # q_segments: rest  # cut the Q filter at the motion's start and end (ilc.hpp): the current's
+      #                   # kinks there are learned, not smeared (README "Refinement": measured)
 
   planner:
     current_limit_A: [1.0, 1.0, 1.0]   # the paper's (19): upper limit, > 0 [A]

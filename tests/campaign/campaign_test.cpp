@@ -128,6 +128,33 @@ TEST(PaperCampaign, PlannerLimitsAreCheckedAtLoad) {
   EXPECT_EQ(message("    current_limit_A: [1.0, 1.0, 1.0]\n    current_min_A: [-0.5, -1.0, -1.0]"), "accepted");
 }
 
+TEST(PaperCampaign, QFilterSegmentsAtRestAreReadAndNeedDwells) {
+  std::ifstream in(sourceDir() + "/config/campaign/paper.yaml");
+  const std::string paper((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto load = [&](const std::string& from, const std::string& to) {
+    std::string text = paper;
+    const std::size_t at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+    return campaign::CampaignSettings::fromConfig(
+        config::Node::loadString(text, sourceDir() + "/config/campaign/p.yaml").child("campaign"));
+  };
+  const std::string q = "      q_order: 2\n";
+  EXPECT_FALSE(load(q, q).learning.q_segments_at_rest);
+  EXPECT_TRUE(load(q, q + "      q_segments: rest\n").learning.q_segments_at_rest);
+  EXPECT_FALSE(load(q, q + "      q_segments: none\n").learning.q_segments_at_rest);
+  try {
+    std::string text = paper;
+    text.replace(text.find(q), q.size(), q + "      q_segments: rest\n");
+    text.replace(text.find("dwell_s: 0.3"), 12, "dwell_s: 0.0");
+    campaign::CampaignSettings::fromConfig(
+        config::Node::loadString(text, sourceDir() + "/config/campaign/p.yaml").child("campaign"));
+    FAIL() << "q_segments: rest without dwells accepted";
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("'campaign.learning.ilc.q_segments'"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 
 namespace {

@@ -1,5 +1,6 @@
 // The PD-type ILC law on a linear test system, the zero-phase Q filter, and
 // the paper's (18).
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -60,6 +61,43 @@ TEST(IlcLaw, ConvergesOnAFeedbackControlledDoubleIntegrator) {
     EXPECT_LT(rms.back(), 1e-3 * rms.front()) << "cutoff " << cutoff;
     for (std::size_t i = 5; i < rms.size(); i += 5) EXPECT_LT(rms[i], rms[i - 5]) << "iteration " << i;
   }
+}
+
+TEST(IlcLaw, SegmentsAtTheRestsLearnTheKinkOfAFastStart) {
+  // A trial with dwells: rest, a fast motion whose acceleration (the current
+  // of a double integrator) leaves 0 with a slope, rest. With the Q filter
+  // across the kinks the learned input stays smeared there; cut at them, it
+  // comes 4x closer to the true input (the rest of the error is the Q
+  // filter's bias on the input's curvature, as inside any segment).
+  const double h = 0.001;
+  const int dwell = 300, motion = 600, M = 2 * dwell + motion;
+  const double T = motion * h;
+  Eigen::MatrixXd q_ref(1, M), qd_ref(1, M), u_true = Eigen::MatrixXd::Zero(1, M);
+  for (int m = 0; m < M; ++m) {
+    const double s = std::clamp((m - dwell) * h, 0.0, T) / T;  // quintic rest-to-rest
+    q_ref(0, m) = 10 * std::pow(s, 3) - 15 * std::pow(s, 4) + 6 * std::pow(s, 5);
+    qd_ref(0, m) = (30 * s * s - 60 * s * s * s + 30 * s * s * s * s) / T;
+    u_true(0, m) = (m > dwell && m < dwell + motion) ? (60 * s - 180 * s * s + 120 * s * s * s) / (T * T) : 0.0;
+  }
+  double error[2];
+  for (int cut = 0; cut < 2; ++cut) {
+    IlcGains gains;
+    gains.phi = Eigen::VectorXd::Constant(1, 100.0);
+    gains.gamma = Eigen::VectorXd::Constant(1, 20.0);
+    gains.shift = 1;
+    gains.q_cutoff_hz = 10.0;
+    if (cut) gains.q_segments = {dwell, dwell + motion};
+    Eigen::MatrixXd u = Eigen::MatrixXd::Zero(1, M), e, de;
+    for (int it = 0; it < 60; ++it) {
+      runTrial(u, h, q_ref, qd_ref, e, de);
+      u = ilcUpdate(u, e, de, h, gains);
+    }
+    error[cut] = (u - u_true).middleCols(dwell, motion).cwiseAbs().maxCoeff();
+  }
+  const double peak = u_true.cwiseAbs().maxCoeff();
+  EXPECT_GT(error[0], 0.05 * peak);
+  // measured: 1.81 across the kinks, 0.44 cut (at the motion's last sample)
+  EXPECT_LT(error[1], 0.3 * error[0]) << error[0] << " " << error[1];
 }
 
 TEST(IlcLaw, UpdateIsTheDocumentedFormula) {
@@ -156,6 +194,33 @@ TEST(QFilter, IsZeroPhaseWithSquaredButterworthMagnitude) {
     EXPECT_LT((zeroPhaseLowPass(level, h, fc, order) - level).cwiseAbs().maxCoeff(), 1e-12);
     EXPECT_LT((zeroPhaseLowPass(ramp, h, fc, order) - ramp).cwiseAbs().maxCoeff(), 1e-6 * 8.0);
   }
+}
+
+TEST(QFilter, SegmentsKeepTheKinksAtTheirBoundaries) {
+  // a rest (constant), a motion leaving it with a finite slope, a rest again:
+  // the current of a trial with dwells. Cut at the two kinks, every segment is
+  // a constant or a ramp and passes the filter unchanged; filtered across,
+  // the kinks are smeared by ~1/fc.
+  const double h = 0.001;
+  const int dwell = 300, motion = 400, M = 2 * dwell + motion;
+  Eigen::MatrixXd u(1, M);
+  for (int m = 0; m < M; ++m) {
+    const int k = std::clamp(m - dwell, 0, motion);
+    u(0, m) = 0.2 + 1.5 * h * k;
+  }
+  const Eigen::MatrixXd zero = Eigen::MatrixXd::Zero(1, M);
+  IlcGains g;
+  g.phi = g.gamma = Eigen::VectorXd::Zero(1);
+  g.q_cutoff_hz = 10.0;
+  const double smeared = (ilcUpdate(u, zero, zero, h, g) - u).cwiseAbs().maxCoeff();
+  g.q_segments = {dwell, dwell + motion};
+  const double kept = (ilcUpdate(u, zero, zero, h, g) - u).cwiseAbs().maxCoeff();
+  EXPECT_GT(smeared, 0.005);  // ~ slope / (2 pi fc)
+  EXPECT_LT(kept, 1e-5);
+  g.q_segments = {dwell + motion, dwell};
+  EXPECT_THROW(ilcUpdate(u, zero, zero, h, g), std::invalid_argument);
+  g.q_segments = {0};
+  EXPECT_THROW(ilcUpdate(u, zero, zero, h, g), std::invalid_argument);
 }
 
 TEST(EndEffectorRmsError, MatchesAConstantKnownOffset) {

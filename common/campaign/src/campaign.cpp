@@ -119,7 +119,7 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
   s.learning.tolerance_mm = learning.get<double>("tolerance_mm", 0.0);
   s.learning.max_retries = learning.get<int>("max_retries", 2);
   const config::Node ilc = learning.child("ilc");
-  ilc.rejectUnknownKeys({"phi", "gamma", "shift_samples", "q_cutoff_hz", "q_order"});
+  ilc.rejectUnknownKeys({"phi", "gamma", "shift_samples", "q_cutoff_hz", "q_order", "q_segments"});
   s.learning.gains.phi = toVector(ilc.getVector("phi", n));
   s.learning.gains.gamma = toVector(ilc.getVector("gamma", n));
   s.learning.gains.shift = ilc.get<int>("shift_samples", 0);
@@ -127,6 +127,10 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
   s.learning.gains.q_cutoff_hz = ilc.get<double>("q_cutoff_hz", 0.0);
   s.learning.gains.q_order = ilc.get<int>("q_order", 2);
   if (s.learning.gains.q_order != 1 && s.learning.gains.q_order != 2) ilc.fail("q_order", "1 or 2");
+  s.learning.q_segments_at_rest = ilc.has("q_segments") && ilc.getEnum("q_segments", {"none", "rest"}) == "rest";
+  if (s.learning.q_segments_at_rest && !(s.learning.dwell_s > 0.0)) {
+    ilc.fail("q_segments", "rest needs learning.dwell_s > 0 (the segments are the rests and the motion)");
+  }
 
   const config::Node planner = c.child("planner");
   planner.rejectUnknownKeys({"current_limit_A", "current_min_A", "solver", "joint_velocity_max",

@@ -34,6 +34,7 @@ std::uint64_t campaignFingerprint(const CampaignSettings& s) {
   const LearningSettings& l = s.learning;
   h.i64(l.iterations).f64(l.tolerance_mm).i64(l.max_retries).f64(l.dwell_s).i64(l.average_last);
   h.vector(l.gains.phi).vector(l.gains.gamma).i64(l.gains.shift).f64(l.gains.q_cutoff_hz).i64(l.gains.q_order);
+  if (l.q_segments_at_rest) h.str("q_segments_at_rest");  // absent: digests as before
   const PlannerLimits& p = s.planner_limits;
   h.vector(p.u_min).vector(p.u_max).f64(p.lambda_min).f64(p.lambda_max);
   h.u64(p.joint_velocity_max ? 1 : 0);

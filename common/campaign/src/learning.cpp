@@ -59,6 +59,7 @@ MotionLearner::MotionLearner(const JointPath& base, const YawPitchPitchArm& arm,
     u0.middleCols(dwell_, m) = initial_feedforward;
     u0.rightCols(dwell_) = initial_feedforward.col(m - 1).replicate(1, dwell_);
   }
+  if (learning_.q_segments_at_rest && dwell_ > 0) learning_.gains.q_segments = {dwell_, dwell_ + m};
   request_ = makeTrialRequest(trial_reference_, u0, trial);
   outcome_.motion_id = motion_.id;
   outcome_.pattern.scale = motion_.scale;
@@ -70,6 +71,7 @@ MotionLearner::MotionLearner(const JointPath& base, const YawPitchPitchArm& arm,
   h.i64(learning_.iterations).f64(learning_.tolerance_mm).i64(learning_.max_retries).f64(learning_.dwell_s);
   h.i64(learning_.average_last).vector(learning_.gains.phi).vector(learning_.gains.gamma);
   h.i64(learning_.gains.shift).f64(learning_.gains.q_cutoff_hz).i64(learning_.gains.q_order);
+  if (learning_.q_segments_at_rest) h.str("q_segments_at_rest");  // absent: fingerprints as before
   h.vector(arm_.geometry().base).f64(arm_.geometry().l1).f64(arm_.geometry().l2).f64(arm_.geometry().l3);
   fingerprint_ = h.value();
 }

@@ -10,6 +10,7 @@ namespace undertow {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
+constexpr int kEdgeFit = 8;  // samples of the line a segment end is reflected about
 [[noreturn]] void invalid(const std::string& what) { throw std::invalid_argument(what); }
 
 struct Biquad {  // y = b0 x + z1; z1 = b1 x - a1 y + z2; z2 = b2 x - a2 y  (a0 = 1)
@@ -45,7 +46,20 @@ void checkFinite(const Eigen::MatrixXd& m, const char* name) {
 }
 }  // namespace
 
+namespace {
+/// The filter with odd reflection about each end: about the end sample
+/// itself (fit = 0), or about the least-squares line through the `fit`
+/// samples at that end (a ramp still passes unchanged; the end sample is no
+/// longer pinned to its raw value).
+Eigen::MatrixXd lowPassReflected(const Eigen::MatrixXd& signal, double period, double cutoff_hz, int order, int fit);
+}  // namespace
+
 Eigen::MatrixXd zeroPhaseLowPass(const Eigen::MatrixXd& signal, double period, double cutoff_hz, int order) {
+  return lowPassReflected(signal, period, cutoff_hz, order, 0);
+}
+
+namespace {
+Eigen::MatrixXd lowPassReflected(const Eigen::MatrixXd& signal, double period, double cutoff_hz, int order, int fit) {
   if (!(std::isfinite(period) && period > 0.0)) invalid("zeroPhaseLowPass: period must be finite and > 0");
   if (order != 1 && order != 2) invalid("zeroPhaseLowPass: order must be 1 or 2, got " + std::to_string(order));
   if (!(cutoff_hz > 0.0 && cutoff_hz < 0.5 / period)) {
@@ -59,8 +73,23 @@ Eigen::MatrixXd zeroPhaseLowPass(const Eigen::MatrixXd& signal, double period, d
   const int pad = std::max(1, std::min(n - 1, static_cast<int>(std::ceil(3.0 / (cutoff_hz * period)))));
   Eigen::MatrixXd out(signal.rows(), n);
   std::vector<double> x(static_cast<std::size_t>(n + 2 * pad));
+  const int w = std::min(fit, n);
+  // the end values of the least-squares lines through the first / last w samples
+  auto lineEnd = [&](int j, bool at_start) {
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (int i = 0; i < w; ++i) {
+      const double xi = i, yi = at_start ? signal(j, i) : signal(j, n - 1 - i);
+      sx += xi;
+      sy += yi;
+      sxx += xi * xi;
+      sxy += xi * yi;
+    }
+    const double det = w * sxx - sx * sx;
+    return det > 0.0 ? (sy * sxx - sx * sxy) / det : sy / w;
+  };
   for (int j = 0; j < signal.rows(); ++j) {
-    const double first = signal(j, 0), last = signal(j, n - 1);
+    const double first = w >= 2 ? lineEnd(j, true) : signal(j, 0);
+    const double last = w >= 2 ? lineEnd(j, false) : signal(j, n - 1);
     for (int i = 0; i < pad; ++i) {
       x[static_cast<std::size_t>(i)] = 2.0 * first - signal(j, pad - i);
       x[static_cast<std::size_t>(pad + n + i)] = 2.0 * last - signal(j, n - 2 - i);
@@ -74,6 +103,7 @@ Eigen::MatrixXd zeroPhaseLowPass(const Eigen::MatrixXd& signal, double period, d
   }
   return out;
 }
+}  // namespace
 
 Eigen::MatrixXd ilcUpdate(const Eigen::MatrixXd& u, const Eigen::MatrixXd& e, const Eigen::MatrixXd& de,
                           double period, const IlcGains& gains) {
@@ -105,8 +135,18 @@ Eigen::MatrixXd ilcUpdate(const Eigen::MatrixXd& u, const Eigen::MatrixXd& e, co
     const Eigen::Index src = std::min<Eigen::Index>(M - 1, m + gains.shift);
     v.col(m) = u.col(m) + gains.phi.cwiseProduct(e.col(src)) + gains.gamma.cwiseProduct(de.col(src));
   }
-  if (gains.q_cutoff_hz > 0.0) return zeroPhaseLowPass(v, period, gains.q_cutoff_hz, gains.q_order);
-  return v;
+  if (gains.q_cutoff_hz <= 0.0) return v;
+  if (gains.q_segments.empty()) return zeroPhaseLowPass(v, period, gains.q_cutoff_hz, gains.q_order);
+  Eigen::MatrixXd out(n, M);
+  Eigen::Index begin = 0;
+  for (std::size_t i = 0; i <= gains.q_segments.size(); ++i) {
+    const Eigen::Index end = i < gains.q_segments.size() ? gains.q_segments[i] : M;
+    if (end <= begin || end > M) invalid("ilcUpdate: q_segments must increase strictly inside (0, samples)");
+    out.middleCols(begin, end - begin) =
+        lowPassReflected(v.middleCols(begin, end - begin), period, gains.q_cutoff_hz, gains.q_order, kEdgeFit);
+    begin = end;
+  }
+  return out;
 }
 
 double endEffectorRmsErrorMm(const YawPitchPitchArm& arm, const Eigen::MatrixXd& q_ref, const Eigen::MatrixXd& q,

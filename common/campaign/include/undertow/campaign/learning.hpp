@@ -67,6 +67,11 @@ struct LearningSettings {
   /// these differ only by what the noise taught, so the mean lowers the noise
   /// that the signature recovery amplifies (its condition number).
   int average_last = 1;
+  /// `ilc.q_segments: rest`: the Q filter is cut at the motion's start and
+  /// end inside the trial (IlcGains::q_segments = {dwell, dwell + motion}),
+  /// so the kinks of the current where the arm leaves and reaches rest are
+  /// learned, not smeared (needs dwell_s > 0).
+  bool q_segments_at_rest = false;
 };
 
 /// The result of learning one basic motion.

@@ -19,6 +19,8 @@
 // samples) and the filter state initialised to steady state on the first
 // padded value, so constants and ramps pass unchanged.
 
+#include <vector>
+
 #include <Eigen/Core>
 
 #include "undertow/math/arm_kinematics.hpp"
@@ -31,6 +33,15 @@ struct IlcGains {
   int shift = 0;          ///< forward time shift [samples], >= 0
   double q_cutoff_hz = 0.0;  ///< Q-filter cutoff [Hz]; 0 = no Q filter
   int q_order = 2;        ///< Butterworth order of the Q filter: 1 or 2
+  /// Optional sample indices 0 < b_1 < ... < M where the Q filter is cut:
+  /// each segment [b_i, b_{i+1}) is filtered on its own, reflected at both of
+  /// its ends about the least-squares line through its 8 end samples (ramps
+  /// pass unchanged, the end sample is not pinned to its raw value). A trial's rest boundaries
+  /// (dwell -> motion -> dwell) are kinks of the current (it leaves the
+  /// static current with a finite slope, the faster the motion the steeper);
+  /// filtered across, the kink is smeared over ~1/q_cutoff_hz and the learned
+  /// pattern is biased there. Empty: one segment (the classic law).
+  std::vector<int> q_segments;
 };
 
 /// u_{k+1} from u_k, e_k, de_k (all joints x samples) per the file header.
