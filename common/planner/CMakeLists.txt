@@ -4,6 +4,7 @@ add_library(undertow_planner
   src/plan_common.cpp
   src/reachability_planner.cpp
   src/grid_reference_planner.cpp
+  src/current_limit_table.cpp
 )
 add_library(undertow::planner ALIAS undertow_planner)
 target_include_directories(undertow_planner PUBLIC

@@ -49,6 +49,8 @@ campaign:
     current_limit_A: [1.0, 1.0, 1.0]   # the paper's (19): upper limit, > 0 [A]
     # current_min_A: [-1.0, -1.0, -1.0]  # lower limit [A], default -current_limit_A (asymmetric allowed)
     # x_start: [0.0, 1.0e9]             # bounds on x = 1/lambda^2 at the first / last sample (planner.hpp)
+    # current_limit_path_csv: limits.csv # per-sample limits along the path, t_s,u_max_0..[,u_min_0..] rows,
+    #                                    # linear in t, tighter of these and the above (planner/current_limit_table.hpp)
     solver: reachability               # reachability (default) | grid (the paper's search)
     joint_velocity_max: [5.0, 5.0, 5.0]  # [rad/s] below the trial abort limit qd_max
     max_condition: 1.0e6

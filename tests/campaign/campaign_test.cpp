@@ -126,6 +126,20 @@ TEST(PaperCampaign, PlannerLimitsAreCheckedAtLoad) {
                 .find("'campaign.planner.current_min_A'"),
             std::string::npos);
   EXPECT_EQ(message("    current_limit_A: [1.0, 1.0, 1.0]\n    current_min_A: [-0.5, -1.0, -1.0]"), "accepted");
+  // Per-sample limits from a table file (planner/current_limit_table.hpp),
+  // checked at load: file and line of a bad row, coverage of the path.
+  const std::string table = ::testing::TempDir() + "/undertow_current_limits.csv";
+  auto write = [&](const std::string& text) { std::ofstream(table) << text; };
+  const std::string with_table = "    current_limit_A: [1.0, 1.0, 1.0]\n    current_limit_path_csv: " + table;
+  write("t_s,u_max_0,u_max_1,u_max_2\n0,1,1,1\n0.9,0.8,1,1\n1.8,1,1,1\n");
+  EXPECT_EQ(message(with_table), "accepted");
+  write("t_s,u_max_0,u_max_1,u_max_2\n0,1,1,1\n0.9,0.8,x,1\n1.8,1,1,1\n");
+  EXPECT_NE(message(with_table).find("'campaign.planner.current_limit_path_csv'"), std::string::npos) << message(with_table);
+  EXPECT_NE(message(with_table).find(table + ", line 3: column 3 is 'x'"), std::string::npos) << message(with_table);
+  write("t_s,u_max_0,u_max_1,u_max_2\n0,1,1,1\n1.0,1,1,1\n");
+  EXPECT_NE(message(with_table).find("the base motion [0, 1.8] s"), std::string::npos) << message(with_table);
+  write("t_s,u_max_0,u_max_1,u_max_2\n0,1,1,1\n0.9,-1.5,1,1\n1.8,1,1,1\n");  // below current_min_A = -1
+  EXPECT_NE(message(with_table).find("joint 0 at t ="), std::string::npos) << message(with_table);
 }
 
 TEST(PaperCampaign, QFilterSegmentsAtRestAreReadAndNeedDwells) {

@@ -14,6 +14,7 @@
 #include "analytic_two_link.hpp"
 #include "undertow/math/cartesian_path.hpp"
 #include "undertow/math/reference_arm_dynamics.hpp"
+#include "undertow/planner/current_limit_table.hpp"
 #include "undertow/planner/planner.hpp"
 
 namespace undertow {
@@ -519,6 +520,65 @@ TEST(ReachabilityPlanner, EachPassMatchesItsReference) {
   EXPECT_GE(T_brute, T * (1 - 1e-9));
   EXPECT_LT(T_brute - T, 0.75 * (T_coarse - T)) << T << " " << T_brute << " " << T_coarse;
   EXPECT_LT(T_brute, T * (1 + 1e-2));
+}
+
+// ------------------------------------------------ per-sample limits from a table
+
+TEST(CurrentLimitTable, ParsesSamplesAndRefusesBadTables) {
+  const CurrentLimitTable t = parseCurrentLimitTable(
+      "# from a thermal model\nt_s,u_max_0,u_max_1,u_min_0,u_min_1\n0, 1.0, 0.5, -1.0, -0.5\n\n1.0,0.6,0.5,-0.8,-0.1\n",
+      2, "limits.csv");
+  ASSERT_EQ(t.t_s.size(), 2);
+  ASSERT_EQ(t.u_min.cols(), 2);
+  BaseGrid g;
+  g.samples = 5;
+  g.dt = 0.25;
+  Eigen::MatrixXd lo, hi;
+  sampleCurrentLimits(t, g, lo, hi);
+  ASSERT_EQ(hi.cols(), 5);
+  EXPECT_DOUBLE_EQ(hi(0, 2), 0.8);  // linear in t between rows
+  EXPECT_DOUBLE_EQ(lo(1, 3), -0.5 + 0.75 * 0.4);
+  EXPECT_DOUBLE_EQ(hi(0, 4), 0.6);
+  // Upper limits only: no lower per-sample limits.
+  const CurrentLimitTable up = parseCurrentLimitTable("t_s,u_max_0\n-0.1,1\n2,0.5\n", 1, "up.csv");
+  sampleCurrentLimits(up, g, lo, hi);
+  EXPECT_EQ(lo.size(), 0);
+  EXPECT_NEAR(hi(0, 4), 1.0 - 0.5 * 1.1 / 2.1, 1e-12);
+  auto message = [](const std::string& text) {
+    try {
+      const CurrentLimitTable bad = parseCurrentLimitTable(text, 2, "bad.csv");
+      BaseGrid h;
+      h.samples = 3;
+      h.dt = 0.5;
+      Eigen::MatrixXd a, b;
+      sampleCurrentLimits(bad, h, a, b);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(message("t,u_max_0,u_max_1\n0,1,1\n1,1,1\n").find("bad.csv, line 1: header 't,u_max_0,u_max_1'"),
+            std::string::npos);
+  EXPECT_NE(message("t_s,u_max_0,u_max_1\n0,1,1\n1,1\n").find("line 3: 2 values, expected 3"), std::string::npos);
+  EXPECT_NE(message("t_s,u_max_0,u_max_1\n0,1,1\n1,nan,1\n").find("line 3: column 2 is 'nan'"), std::string::npos);
+  EXPECT_NE(message("t_s,u_max_0,u_max_1\n0,1,1\n0,1,1\n").find("line 3: t_s must increase"), std::string::npos);
+  EXPECT_NE(message("t_s,u_max_0,u_max_1,u_min_0,u_min_1\n0,1,1,-1,1\n").find("line 2: joint 1 needs u_min_1 < u_max_1"),
+            std::string::npos);
+  EXPECT_NE(message("t_s,u_max_0,u_max_1\n0,1,1\n0.9,1,1\n").find("covers t_s in [0, 0.9] s, the base motion [0, 1] s"),
+            std::string::npos);
+  EXPECT_NE(message("t_s,u_max_0,u_max_1\n0,1,1\n").find("at least two rows"), std::string::npos);
+  EXPECT_THROW(readCurrentLimitTable("/nonexistent/limits.csv", 2), std::runtime_error);
+  // The sampled table is what the planner imposes (tighter of both).
+  const BaseGrid pg = gridOf(241);
+  const DynamicsSignature sig = signatureOf(fullModel(), pg, motionOf(pg, Profile::Cosine));
+  PlannerLimits lim = symmetric(1.0, 0.5);
+  sampleCurrentLimits(parseCurrentLimitTable("t_s,u_max_0,u_max_1\n0,1.0,0.5\n0.9,0.7,0.5\n1.8,1.0,0.5\n", 2, "dip.csv"),
+                      pg, lim.u_min_path, lim.u_max_path);
+  const Plan p = planTimeOptimal(sig, lim);
+  ASSERT_EQ(p.status, PlanStatus::Optimal) << p.message;
+  EXPECT_GT(p.duration_s, planTimeOptimal(sig, symmetric(1.0, 0.5)).duration_s);
+  for (int k = 0; k < pg.samples; ++k) EXPECT_LE(p.u(0, k), lim.u_max_path(0, k) + 1e-9) << k;
+  EXPECT_LE(p.worst_excess_fine.maxCoeff(), 1e-4);
 }
 
 // ----------------------------------------------------------- grid reference

@@ -11,6 +11,7 @@
 #include "undertow/kinematics/yaw_pitch_pitch.hpp"
 #include "undertow/math/resampling.hpp"
 #include "undertow/math/signature.hpp"
+#include "undertow/planner/current_limit_table.hpp"
 
 namespace undertow::campaign {
 namespace {
@@ -134,7 +135,8 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
 
   const config::Node planner = c.child("planner");
   planner.rejectUnknownKeys({"current_limit_A", "current_min_A", "solver", "joint_velocity_max",
-                             "max_condition", "fine_grid_tightening", "x_start", "x_end", "lambda_min"});
+                             "max_condition", "fine_grid_tightening", "x_start", "x_end", "lambda_min",
+                             "current_limit_path_csv"});
   // fine_grid_tightening: accepted for old files, unnecessary (planner.hpp).
   if (planner.get<int>("fine_grid_tightening", 0) < 0) planner.fail("fine_grid_tightening", "an integer >= 0");
   s.planner_limits.u_max = toVector(planner.getVector("current_limit_A", n));
@@ -163,6 +165,25 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
   s.planner_limits.lambda_min = planner.get<double>("lambda_min", 0.0);
   if (!(s.planner_limits.lambda_min >= 0.0 && s.planner_limits.lambda_min < 1.0)) {
     planner.fail("lambda_min", "a speed cap 0 <= lambda_min < 1 (0 = none)");
+  }
+  if (planner.has("current_limit_path_csv")) {  // per-sample limits (planner/current_limit_table.hpp)
+    const std::string file = planner.resolvePath(planner.get<std::string>("current_limit_path_csv"));
+    PlannerLimits& l = s.planner_limits;
+    try {
+      sampleCurrentLimits(readCurrentLimitTable(file, static_cast<int>(n)), paperGrid(s.base_dt_s, s.path_duration_s),
+                          l.u_min_path, l.u_max_path);
+    } catch (const std::exception& e) {
+      planner.fail("current_limit_path_csv", std::string("a current limit table covering the path (") + e.what() + ")");
+    }
+    for (int k = 0; k < l.u_max_path.cols(); ++k) {
+      for (int j = 0; j < l.u_max_path.rows(); ++j) {
+        if (!(detail::uMinAt(l, j, k) < detail::uMaxAt(l, j, k))) {
+          planner.fail("current_limit_path_csv", "limits with u_min < u_max together with current_limit_A / "
+                                                 "current_min_A; joint " + std::to_string(j) + " at t = " +
+                                                 std::to_string(k * s.base_dt_s) + " s has none");
+        }
+      }
+    }
   }
   if (c.has("refinement")) {
     s.refinement = RefinementSettings::fromConfig(c.child("refinement"));

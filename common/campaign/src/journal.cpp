@@ -39,6 +39,8 @@ std::uint64_t campaignFingerprint(const CampaignSettings& s) {
   h.vector(p.u_min).vector(p.u_max).f64(p.lambda_min).f64(p.lambda_max);
   h.u64(p.joint_velocity_max ? 1 : 0);
   if (p.joint_velocity_max) h.vector(*p.joint_velocity_max);
+  if (p.u_min_path.size() > 0) h.matrix(p.u_min_path);
+  if (p.u_max_path.size() > 0) h.matrix(p.u_max_path);
   h.str(s.solver).f64(s.max_condition);
   return h.value();
 }

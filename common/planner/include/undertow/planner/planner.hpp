@@ -173,6 +173,8 @@ struct PlannerLimits {
   /// model), joints x samples of the signature's grid, or empty (none). The
   /// limit of joint j at sample k is the tighter of u_min_j / u_max_j and
   /// these; between samples it is interpolated linearly (check grid).
+  /// current_limit_table.hpp samples them from a table (configuration key
+  /// planner.current_limit_path_csv).
   Eigen::MatrixXd u_min_path, u_max_path;
   /// Optional joint velocity limits [rad/s], size = joints, > 0. Imposes
   /// |q1_j'(t_k)| / lambda_k <= v_max_j, i.e. x_k <= (v_max_j / |q1_j'(t_k)|)^2.
