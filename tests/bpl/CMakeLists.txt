@@ -35,4 +35,12 @@ undertow_add_gtest(bpl_campaign_test SOURCES campaign_bpl_test.cpp
 add_dependencies(bpl_campaign_test bpl-emulator)
 target_compile_definitions(bpl_campaign_test PRIVATE BPL_EMULATOR_PATH="$<TARGET_FILE:bpl-emulator>")
 
+# --- property: a campaign through a lossy link (drops, duplicates, cuts, bit flips) gives the clean
+# result or a reason, never hangs, never commands a non-finite value
+undertow_add_gtest(bpl_lossy_link_test SOURCES lossy_link_test.cpp
+  LIBS undertow::bpl_backend undertow::in_process_executor undertow::mujoco_autoregister undertow::config
+  LABELS integration TIMEOUT 600)
+add_dependencies(bpl_lossy_link_test bpl-emulator)
+target_compile_definitions(bpl_lossy_link_test PRIVATE BPL_EMULATOR_PATH="$<TARGET_FILE:bpl-emulator>")
+
 # The decoder's libFuzzer target (decoder_fuzz.cpp, corpus/) is built and run by tests/fuzz.

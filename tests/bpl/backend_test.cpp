@@ -88,6 +88,8 @@ TEST(BplBackend, LockstepRunMatchesTheDirectMujocoBackendAndPutsTheProtocolOnThe
   ASSERT_TRUE(direct.activate());
 
   const Eigen::VectorXd q0 = pose(0.2, 0.55, -1.6);
+  bpl.setTrialKey(42);  // the key crosses the wire: the emulator draws this trial's noise like `direct`
+  direct.setTrialKey(42);
   ASSERT_TRUE(bpl.startTrial(q0, 0.001)) << bpl.lastError();
   ASSERT_TRUE(direct.startTrial(q0, 0.001));
   gateway::JointMeasurement mb, md;
@@ -140,6 +142,33 @@ TEST(BplBackend, LockstepRunMatchesTheDirectMujocoBackendAndPutsTheProtocolOnThe
   const Recorded& last = r.back();
   EXPECT_EQ(last.packet_id, packet_id::kHeartbeatFrequency);
   EXPECT_EQ(last.value, 0.0);
+}
+
+TEST(BplBackend, LockstepTrialNoiseIsDrawnPerTrialFromTheKey) {
+  // Like MujocoBackend's noise_stream: per_trial: the same key gives the same
+  // bits whatever ran before (a retried trial), another key other noise.
+  EmulatorProcess emulator({"--config", emulatorConfig(), "--port", "0", "--timing", "lockstep"});
+  BplBackend bpl;
+  ASSERT_TRUE(bpl.configure(optionsFor(emulator, SyncMode::Lockstep, StateSource::Heartbeat, 0.5))) << bpl.lastError();
+  ASSERT_TRUE(bpl.activate()) << bpl.lastError();
+  auto trial = [&](std::uint64_t key) {
+    bpl.setTrialKey(key);
+    EXPECT_TRUE(bpl.startTrial(pose(0.2, 0.55, -1.6), 0.001)) << bpl.lastError();
+    gateway::JointMeasurement m;
+    m.resize(3);
+    std::vector<double> qd;
+    for (int k = 0; k < 100; ++k) {
+      EXPECT_TRUE(bpl.read(m)) << bpl.lastError();
+      for (int j = 0; j < 3; ++j) qd.push_back(m.qd(j));
+      EXPECT_TRUE(bpl.write(demandAt(k))) << bpl.lastError();
+    }
+    return qd;
+  };
+  const std::vector<double> first = trial(7);
+  const std::vector<double> other = trial(8);
+  const std::vector<double> again = trial(7);
+  EXPECT_EQ(first, again);
+  EXPECT_NE(first, other);
 }
 
 TEST(BplBackend, StateArrivesAtTheHeartbeatRateInRealTime) {

@@ -37,6 +37,12 @@
 //              then the heartbeat set goes out once (if the heartbeat is on).
 //              No wall clock is involved: a run is bit-identical to the
 //              gateway's direct MuJoCo backend (up to float32 on the wire).
+// Noise: the plant's own noise settings (gateway.mujoco: seed, noise_stream).
+// With noise_stream per_trial (the default) each trial start that follows a
+// trial key (packet 0xEE, the backend sends it in lock-step) draws its noise
+// from the seed and that key, like the direct MuJoCo backend: a trial executed
+// again (a retry after a lost datagram) gives the same bits. Without a key (a
+// realtime backend) the stream continues from the seed.
 // Both: MODE position followed by a POSITION demand for every joint places
 // the arm there at rest (an ideal position controller; MujocoBackend's exact
 // trial reset), except when the demands equal the positions last reported
@@ -424,7 +430,13 @@ class Emulator {
         placed_ |= 1u << j;
         if (placed_ == all_) {
           placed_ = 0;
-          if (!isHoldHere()) placeFromWire(target_);
+          // A trial's start: its noise from the seed and the key sent before it
+          // (noise_stream: per_trial), as MujocoBackend gets it from TrialRunner.
+          // A keyed set is a trial start even where the arm holds: always placed.
+          const bool trial_start = has_pending_key_;
+          if (trial_start) arm_.setTrialKey(pending_key_);
+          has_pending_key_ = false;
+          if (trial_start || !isHoldHere()) placeFromWire(target_);
           if (o_.lockstep && beat_hz_ > 0) sendHeartbeat();
         }
         break;
@@ -450,6 +462,17 @@ class Emulator {
       case packet_id::kHeartbeatFrequency:
         if (p.size >= 1) beat_hz_ = p.data[0];
         break;
+      case packet_id::kEmulatorTrialKey: {
+        if (p.size != 8) {
+          reject("trial key packet without 8 bytes");
+          break;
+        }
+        std::uint64_t key = 0;
+        for (int b = 0; b < 8; ++b) key |= static_cast<std::uint64_t>(p.data[static_cast<std::size_t>(b)]) << (8 * b);
+        pending_key_ = key;
+        has_pending_key_ = true;
+        break;
+      }
       default:
         break;
     }
@@ -507,6 +530,8 @@ class Emulator {
   Eigen::VectorXd current_A_, target_;
   unsigned all_ = 0, demanded_ = 0, placed_ = 0;
   long demand_sets_ = 0;
+  std::uint64_t pending_key_ = 0;  ///< kEmulatorTrialKey of the next trial start
+  bool has_pending_key_ = false;
   std::vector<std::uint8_t> beat_ids_;
   int beat_hz_ = 0;
   std::vector<unsigned> requested_;  ///< per joint: reportBit()s asked for in this datagram

@@ -358,6 +358,11 @@ void BplBackend::onStartTrial(const Eigen::VectorXd& q_start, double period_s) {
   watchdog_armed_.store(false);
   watchdog_fired_.store(false);
   tx_fill_ = 0;
+  if (options_.sync == SyncMode::Lockstep) {
+    std::uint8_t key[8];
+    for (int b = 0; b < 8; ++b) key[b] = static_cast<std::uint8_t>(trial_key_ >> (8 * b));
+    queue(makeBytePacket(packet_id::kEmulatorTrialKey, options_.device_ids.front(), key, sizeof key));
+  }
   for (int j = 0; j < n; ++j) {
     const std::uint8_t d = options_.device_ids[static_cast<std::size_t>(j)];
     queue(makeModePacket(d, Mode::Position));
@@ -445,7 +450,10 @@ bool BplBackend::onRead(gateway::JointMeasurement& out) {
   }
   if (firstNonFinite(s.q, s.qd, n) >= 0) return failIo("read: the arm reported a non-finite position or velocity");
   if (options_.sync == SyncMode::Lockstep && s.count > consumed_count_ + 1) {
+    // One state per demand: another one means a demand set or a reply was
+    // duplicated or injected, and the lock-step plant may have moved on.
     countRejected(Rejection::UnrequestedState, s.count - consumed_count_ - 1);
+    return failIo("read: lock-step state no demand asked for (a duplicated or injected demand or reply)");
   }
   for (int j = 0; j < n; ++j) {
     out.q(j) = s.q[static_cast<std::size_t>(j)];

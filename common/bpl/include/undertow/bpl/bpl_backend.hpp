@@ -18,7 +18,9 @@
 //                  HEARTBEAT_FREQUENCY 0 (state: request); REQUEST
 //                  [POSITION, VELOCITY] until the first full state arrives
 //                  (else Error after activate_timeout_s). No motion.
-//   startTrial() : MODE position and POSITION q_start to every device, then
+//   startTrial() : (lock-step only: the trial's content key to the emulator,
+//                  packet_id::kEmulatorTrialKey, for its per-trial noise)
+//                  MODE position and POSITION q_start to every device, then
 //                  waits (polling with REQUEST) until every joint is within
 //                  position_tolerance_rad of q_start with |qd| below
 //                  velocity_tolerance_rad_s for settle_time_s (else Error
@@ -37,7 +39,8 @@
 // time (a fragment without delimiter is dropped at its datagram's end),
 // datagrams longer than the 4096-byte receive buffer are dropped whole,
 // non-finite POSITION/VELOCITY values are counted, and in lock-step a state
-// that no demand asked for (a duplicated or injected demand set) is counted.
+// that no demand asked for (a duplicated or injected demand set or reply) is
+// counted and fails read() (Error, safe stop: the trial is repeated).
 // Reasons: non_finite_state (POSITION/VELOCITY NaN or Inf), frame_cobs,
 // frame_length, frame_crc, frame_overflow, frame_unterminated (decoder error
 // classes; unterminated = a fragment dropped at its datagram's end),
@@ -170,6 +173,7 @@ class BplBackend final : public gateway::HardwareBackend {
   void onActivate() override;
   void onDeactivate() override;
   void onStartTrial(const Eigen::VectorXd& q_start, double period_s) override;
+  void onTrialKey(std::uint64_t key) override { trial_key_ = key; }
   bool onRead(gateway::JointMeasurement& out) override;
   bool onWrite(const Eigen::VectorXd& current_A) override;
 
@@ -230,6 +234,7 @@ class BplBackend final : public gateway::HardwareBackend {
   std::vector<std::uint8_t> tx_;
   std::size_t tx_fill_ = 0;
   std::uint64_t consumed_count_ = 0;
+  std::uint64_t trial_key_ = 0;  ///< the next trial's content key (lock-step: sent to the emulator)
   bool awaiting_state_ = false;
   std::array<char, 256> error_text_{};
   std::string endpoint_;

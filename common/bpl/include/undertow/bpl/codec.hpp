@@ -36,6 +36,11 @@ constexpr std::uint8_t kCurrentLimits = 0x12;       ///< 2 floats: max, min [mA]
 constexpr std::uint8_t kRequest = 0x60;             ///< list of packet ids to report once
 constexpr std::uint8_t kHeartbeatSet = 0x91;        ///< list of packet ids to report periodically
 constexpr std::uint8_t kHeartbeatFrequency = 0x92;  ///< 1 byte [Hz], 0 = off
+/// Not BPL: this project's emulator extension, sent only in `sync: lockstep`
+/// (the emulator's mode, never used on an arm): 8 bytes, the trial's content
+/// key (HardwareBackend::setTrialKey, little-endian), so the emulator draws
+/// the trial's noise from its seed and that key like the direct MuJoCo backend.
+constexpr std::uint8_t kEmulatorTrialKey = 0xEE;
 }  // namespace packet_id
 
 /// MODE values.
