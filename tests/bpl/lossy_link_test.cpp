@@ -8,7 +8,8 @@
 // state no demand asked for), a flipped bit fails the CRC: each fails the
 // trial, which the campaign repeats; the emulator's per-trial noise makes the
 // repeat bit-identical, so the report equals the clean one. A short campaign
-// (2 ILC iterations per motion), three seeds.
+// (2 ILC iterations per motion), three seeds; then stray fragments alone
+// (datagrams without delimiter, dropped where they end): the clean report.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -34,10 +35,12 @@ using namespace undertow;
 using namespace undertow::bpl;
 using undertow::bpl::test::EmulatorProcess;
 using undertow::bpl::test::decodeAll;
+using undertow::bpl::test::encodeAll;
 using undertow::bpl::test::sourceDir;
 
 struct Faults {
   double drop = 0.0, duplicate = 0.0, truncate = 0.0, corrupt = 0.0;  ///< probability per datagram
+  double fragment = 0.0;  ///< probability of a stray 9-byte fragment (no 0x00) sent before a datagram
 };
 
 // Between the backend (client, sends to the proxy's port) and the emulator.
@@ -86,6 +89,10 @@ class LossyProxy {
           d.resize(std::uniform_int_distribution<std::size_t>(0, d.size() - 1)(rng_));
         } else if (x < (edge += faults_.corrupt)) {
           flipDataBit(d);
+        } else if (x < (edge += faults_.fragment)) {
+          std::vector<std::uint8_t> stray = encodeAll({makeFloatPacket(packet_id::kCurrent, 5, 300.0f)});
+          stray.pop_back();  // 9 bytes, no delimiter
+          to.send(stray.data(), stray.size());
         } else {
           fault = false;
         }
@@ -186,6 +193,20 @@ campaign::CampaignReport runOnce(const Faults* faults, std::uint64_t seed, long*
   return r;
 }
 
+// The clean report, bit for bit.
+void expectSameReport(const campaign::CampaignReport& r, const campaign::CampaignReport& clean, std::uint64_t seed) {
+  ASSERT_EQ(r.learning.size(), clean.learning.size());
+  for (std::size_t i = 0; i < clean.learning.size(); ++i) {
+    EXPECT_EQ(r.learning[i].rms_mm, clean.learning[i].rms_mm) << "seed " << seed << " motion " << i;
+  }
+  EXPECT_EQ(r.plan.duration_s, clean.plan.duration_s) << seed;
+  ASSERT_EQ(r.executions.size(), clean.executions.size());
+  for (std::size_t i = 0; i < clean.executions.size(); ++i) {
+    EXPECT_TRUE(r.executions[i].result.q == clean.executions[i].result.q) << "seed " << seed << " execution " << i;
+  }
+  EXPECT_GE(r.trials, clean.trials);
+}
+
 TEST(BplLossyLink, CampaignGivesTheCleanResultOrAReasonAndNeverANonFiniteDemand) {
   registerBplBackend();
   long unused = 0;
@@ -209,20 +230,23 @@ TEST(BplLossyLink, CampaignGivesTheCleanResultOrAReasonAndNeverANonFiniteDemand)
       EXPECT_FALSE(r.failure.empty()) << "failed without a reason, seed " << seed;
       continue;
     }
-    // The clean result, bit for bit.
-    ASSERT_EQ(r.learning.size(), clean.learning.size());
-    for (std::size_t i = 0; i < clean.learning.size(); ++i) {
-      EXPECT_EQ(r.learning[i].rms_mm, clean.learning[i].rms_mm) << "seed " << seed << " motion " << i;
-    }
-    EXPECT_EQ(r.plan.duration_s, clean.plan.duration_s) << seed;
-    ASSERT_EQ(r.executions.size(), clean.executions.size());
-    for (std::size_t i = 0; i < clean.executions.size(); ++i) {
-      EXPECT_TRUE(r.executions[i].result.q == clean.executions[i].result.q) << "seed " << seed << " execution " << i;
-    }
-    EXPECT_GE(r.trials, clean.trials);
+    expectSameReport(r, clean, seed);
     identical += 1;
   }
   EXPECT_GE(identical, 1) << "no seed gave the clean result: the fault rate is too high for the retries";
+
+  // Stray fragments alone (the 9-byte datagram without delimiter, here
+  // about 50 in the campaign, both ways) cost nothing: dropped at their
+  // datagram's end, the campaign completes with the clean report.
+  Faults fragments;
+  fragments.fragment = 1e-3;
+  long bad = 0, demands = 0, applied = 0;
+  const campaign::CampaignReport r = runOnce(&fragments, 4, &bad, &demands, &applied);
+  std::printf("fragments: %ld, %d trials (clean %d), ok %d\n", applied, r.trials, clean.trials, r.ok ? 1 : 0);
+  EXPECT_GT(applied, 10);
+  EXPECT_EQ(bad, 0);
+  ASSERT_TRUE(r.ok) << r.failure;
+  expectSameReport(r, clean, 4);
 }
 
 }  // namespace

@@ -3,7 +3,8 @@
 // Cases: an unknown top-level key (`metricz:`) in each service's file,
 // learning_service.trial_timeout_ms <= 0, gateway.mujoco.seed not a number
 // (the core file behind the gateway service), launcher stop_timeout_s < 0 and
-// `--only` naming no service of the profile. No case gets as far as DDS.
+// `--only` naming no service of the profile, a planner current limit of 0 in
+// the campaign every topside service reads. No case gets as far as DDS.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -100,6 +101,28 @@ TEST(BadConfig, TheLauncherRefusesANegativeStopTimeoutAndAnUnknownOnlyName) {
   const std::string ok = writeTemp("profile_ok.yaml", profile);
   expectRefused(kBin + "/launcher/undertow_launch", {"--profile", ok, "--bin-dir", kBin, "--only", "gateway,nosuch"},
                 "only", {ok, "nosuch"});
+}
+
+TEST(BadConfig, APlannerCurrentLimitOfZeroIsRefusedAtStartByEveryServiceReadingTheCampaign) {
+  // The campaign would only fail at planning, after every learning trial on the arm.
+  const std::string cdir = kSrc + "/config/campaign";
+  std::string campaign = absolutise(readText(cdir + "/paper.yaml"), cdir);
+  const std::string key = "current_limit_A: [1.0, 1.0, 1.0]";
+  const std::size_t at = campaign.find(key);
+  ASSERT_NE(at, std::string::npos);
+  campaign.replace(at, key.size(), "current_limit_A: [1.0, 0.0, 1.0]");
+  const std::string campaign_path = writeTemp("campaign_zero_limit.yaml", campaign);
+  const std::string dir = kSrc + "/config/services";
+  for (const char* s : {"learning", "planner", "synthesis", "supervisor"}) {
+    std::string svc = absolutise(readText(dir + "/" + s + ".yaml"), dir);
+    const std::string from = "campaign_config: " + dir + "/../campaign/paper.yaml";
+    const std::size_t c = svc.find(from);
+    ASSERT_NE(c, std::string::npos) << s;
+    svc.replace(c, from.size(), "campaign_config: " + campaign_path);
+    const std::string path = writeTemp(std::string(s) + "_zero_limit.yaml", svc);
+    expectRefused(kBin + "/" + s + "/undertow_" + s, {"--config", path}, std::string(s) + "_zero_limit",
+                  {campaign_path, "campaign.planner.current_limit_A"});
+  }
 }
 
 }  // namespace
