@@ -103,19 +103,21 @@ namespace {
 // top itself satisfies all pairs. False: undecided (the caller builds all
 // pair sets instead).
 bool activeSetComponent(const StageWorkspace& ws, int nl, int nu, int single_sets, double wlo,
-                        double whi, double w_hint, double& a, double& b) {
+                        double whi, double w_hint, double w_warm, double& a, double& b) {
   double sa = wlo, sb = whi;
   if (single_sets > 0 && !lowestComponent(ws.sets.data(), single_sets, wlo, whi, sa, sb)) return false;
   int im = -1, ip = -1;
   if (nu == 0 || !(gapAt(ws, nl, nu, sa, im, ip) >= 0.0)) return false;
-  // A violated point above sa (from the hint, growing), or all of [sa, sb].
+  // A violated point above sa (just above the previous round's top w_warm,
+  // else from the hint, growing), or all of [sa, sb].
   double top = sb;
-  if (!std::isinf(top) && gapAt(ws, nl, nu, top, im, ip) >= 0.0) {
+  if (w_warm > sa && w_warm < sb && gapAt(ws, nl, nu, w_warm, im, ip) < 0.0) {
+    top = w_warm;
+  } else if (!std::isinf(top) && gapAt(ws, nl, nu, top, im, ip) >= 0.0) {
     a = sa;
     b = top;
     return true;
-  }
-  if (std::isinf(top)) {
+  } else if (std::isinf(top)) {
     top = std::max(w_hint, 1.01 * sa + 1e-9);
     int grow = 0;
     while (gapAt(ws, nl, nu, top, im, ip) >= 0.0) {
@@ -325,7 +327,9 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     const int nu_bounds = nu_count;
     // Fast path: from the lowest feasible w, follow the active (lower, upper)
     // pair to the first crossing; the full construction below if in doubt.
-    used_full = !activeSetComponent(ws, nl, nu_bounds, count, wlo, whi, 1.1 * omega, a, b);
+    // A point just above the previous round's top starts the walk.
+    const double w_warm = round > 0 && !used_full && !std::isinf(b) ? b * (1.0 + 1e-7) : 0.0;
+    used_full = !activeSetComponent(ws, nl, nu_bounds, count, wlo, whi, 1.1 * omega, w_warm, a, b);
     if (used_full) {
     // 1-D Helly: the y intervals have a common point in [L, H] iff every
     // lower bound is below every upper bound.

@@ -87,8 +87,10 @@
 //                         left the top of K_k up to 1e-5 A infeasible on a
 //                         coarse grid), so the bound is exact at both ends;
 //                         an active-set
-//                         walk from the bottom finds the first crossing pair,
-//                         all pairs are built only when it cannot decide.
+//                         walk from the bottom finds the first crossing pair
+//                         (in later chord rounds it starts just above the
+//                         previous round's top), all pairs are built only
+//                         when it cannot decide.
 //                         The top of K_k is then lowered by a relative
 //                         1e-12 (in sqrt x) so that the forward step never meets an empty
 //                         set by rounding).
