@@ -12,8 +12,10 @@
 #                                               topics ut/* encrypted, read/write access control
 #   <id>_permissions.xml -> <id>_permissions.p7s  what <id> may publish and subscribe
 # Keys are ECDSA P-256 (unencrypted: services start unattended; keep OUTDIR 0700).
-# Identities: the five services plus the test participant "monitor" (reads
-# joint state, heartbeats, results and reports; may publish heartbeats only).
+# Identities: the five services, the operator CLI "operator" (may publish
+# campaign commands: e-stop, stop, resume; reads the status topics) and the
+# test participant "monitor" (reads joint state, heartbeats, results and
+# reports; may publish heartbeats only).
 # Running it twice gives two unrelated CAs (the tests use that for "another CA").
 set -euo pipefail
 
@@ -53,10 +55,14 @@ SUB[synthesis]="ut/learned_pattern ut/synthesis_request ut/signature_request ut/
 PUB[planner]="ut/plan ut/heartbeat"
 SUB[planner]="ut/signature ut/plan_request ut/heartbeat"
 PUB[supervisor]="ut/campaign_command ut/campaign_report ut/trial_request ut/refinement_request ut/signature_request ut/heartbeat"
-SUB[supervisor]="ut/learned_pattern ut/signature ut/plan ut/trial_result ut/heartbeat"
+SUB[supervisor]="ut/learned_pattern ut/signature ut/plan ut/trial_result ut/campaign_command ut/heartbeat"
 PUB[monitor]="ut/heartbeat"
 SUB[monitor]="ut/joint_state ut/heartbeat ut/trial_result ut/campaign_report"
-identities="gateway learning synthesis planner supervisor monitor"
+# The operator CLI (`undertow`): e-stop, stop and resume (ut/campaign_command),
+# and everything `undertow status` / `echo` shows.
+PUB[operator]="ut/campaign_command ut/heartbeat"
+SUB[operator]="ut/joint_state ut/heartbeat ut/trial_result ut/campaign_report ut/plan ut/campaign_command"
+identities="gateway learning synthesis planner supervisor monitor operator"
 
 now_xml="$(date -u -d "-1 day" +%Y-%m-%dT%H:%M:%S)"  # a day back: clock skew between hosts
 end_xml="$(date -u -d "+${days} days" +%Y-%m-%dT%H:%M:%S)"

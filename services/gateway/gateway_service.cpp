@@ -92,11 +92,14 @@ double peakRatio(const Eigen::MatrixXd& u, int cols, const Eigen::VectorXd& u_mi
   return worst;
 }
 
-CoreParts loadCore(const dds::ServiceContext& ctx, int& joint_state_period_ms) {
+CoreParts loadCore(const dds::ServiceContext& ctx, int& joint_state_period_ms, double& joint_state_rate_hz) {
   const config::Node svc = ctx.config.child("gateway_service");
-  svc.rejectUnknownKeys({"core_config", "joint_state_period_ms", "watchdog", "arm_model"});
+  svc.rejectUnknownKeys({"core_config", "joint_state_period_ms", "joint_state_rate_hz", "watchdog", "arm_model"});
   joint_state_period_ms = svc.get<int>("joint_state_period_ms", 100);
   if (joint_state_period_ms < 1) svc.fail("joint_state_period_ms", "an integer >= 1 [ms]");
+  joint_state_rate_hz = svc.get<double>("joint_state_rate_hz", 50.0);
+  if (!(joint_state_rate_hz >= 0.0) || joint_state_rate_hz > 500.0)
+    svc.fail("joint_state_rate_hz", "a rate in [0, 500] [Hz] (0 = only at each trial's start and end)");
   const std::string core_file = svc.resolvePath(svc.get<std::string>("core_config"));
   const config::Node core_root = config::Node::loadFile(core_file);
   const config::Node gw = core_root.child("gateway");
@@ -131,7 +134,7 @@ GatewayService::GatewayService(dds::ServiceContext& ctx)
                                                           [](const idl::CampaignCommand& c) { return dds::check(c); },
                                                           [this](const idl::CampaignCommand& c) { onCommand(c); })),
       heartbeat_(runtime_, ctx.info.name, std::chrono::milliseconds(ctx.dds.heartbeat_period_ms)) {
-  CoreParts core = loadCore(ctx, joint_state_period_ms_);
+  CoreParts core = loadCore(ctx, joint_state_period_ms_, joint_state_rate_hz_);
   const WatchdogSettings wd = loadWatchdog(ctx);
   if (wd.enabled) {
     watchdog_ = std::make_unique<gateway::LinkWatchdog>(wd.peers, wd.timeout_ms);
@@ -147,6 +150,7 @@ GatewayService::GatewayService(dds::ServiceContext& ctx)
   arm_ = std::move(core.arm);
   runner_ = std::make_unique<gateway::TrialRunner>(*backend_, core.config);
   runner_->setAbortSignal(&abort_);
+  runner_->setProgress(&progress_);
   const int n = backend_->joints();
   metrics::AtomicRegistry& reg = metrics_.registry();
   m_.started = reg.counter(cat::gatewayTrialsStarted());
@@ -180,6 +184,7 @@ GatewayService::GatewayService(dds::ServiceContext& ctx)
   last_u_ = Eigen::VectorXd::Zero(n);
   heartbeat_.setState(idl::HEALTH_OK, "idle");
   if (watchdog_) watchdog_thread_ = std::thread([this] { watchdogLoop(); });
+  if (joint_state_rate_hz_ > 0) state_thread_ = std::thread([this] { stateLoop(); });
   // SIGINT/SIGTERM: a running trial stops at once into the safe hold (in the
   // signal thread: run() returns only after the trial's hold).
   ctx_.shutdown.onRequest([this](int sig) {
@@ -234,10 +239,37 @@ void GatewayService::watchdogLoop() {
   }
 }
 
+void GatewayService::stateLoop() {
+  const auto period = std::chrono::nanoseconds(static_cast<long long>(1e9 / joint_state_rate_hz_));
+  auto next = std::chrono::steady_clock::now();
+  Eigen::VectorXd q, qd, u;
+  while (!stop_watchdog_.load()) {
+    next += period;
+    std::this_thread::sleep_until(next);
+    if (!trial_running_.load()) continue;
+    int done = 0;
+    double period_s = 0;
+    unsigned long long id = 0;
+    {
+      std::lock_guard<std::mutex> lock(tap_mutex_);
+      done = progress_.load(std::memory_order_acquire);
+      if (done > 0) {
+        q = result_.q.col(done - 1);
+        qd = result_.qd.col(done - 1);
+        u = result_.u.col(done - 1);
+        period_s = tap_period_s_;
+        id = tap_trial_id_;
+      }
+    }
+    if (done > 0) publishState(q, qd, u, id, true, done * period_s);
+  }
+}
+
 GatewayService::~GatewayService() {
   ctx_.shutdown.onRequest({});
   stop_watchdog_ = true;
   if (watchdog_thread_.joinable()) watchdog_thread_.join();
+  if (state_thread_.joinable()) state_thread_.join();
   heartbeat_.stop();
   runtime_.shutdown();  // no callback may run into members being destroyed
   if (backend_) backend_->deactivate();
@@ -347,6 +379,12 @@ idl::TrialResult GatewayService::handle(const idl::TrialRequest& request) {
   ctx_.log.info("trial started", {{"trial_id", request.trial_id()}, {"motion", request.motion_id()},
                                   {"purpose", request.purpose()}, {"samples", core.samples()}});
   abort_.reset();
+  {
+    std::lock_guard<std::mutex> lock(tap_mutex_);  // the state thread reads no column while run() sizes them
+    progress_.store(0);
+    tap_period_s_ = core.period_s;
+    tap_trial_id_ = request.trial_id();
+  }
   if (watchdog_) watchdog_->arm(gateway::monotonicNowNs());
   trial_running_ = true;
   if (estopped_.load()) abort_.trigger("e-stop (CAMPAIGN_ESTOP)");
@@ -354,6 +392,10 @@ idl::TrialResult GatewayService::handle(const idl::TrialRequest& request) {
   if (ctx_.shutdown.requested()) abort_.trigger("shutdown requested");
   runner_->run(core, result_);
   trial_running_ = false;
+  {
+    std::lock_guard<std::mutex> lock(tap_mutex_);
+    progress_.store(0);
+  }
   if (ctx_.shutdown.requested() && result_.status == gateway::TrialStatus::Aborted) interrupted_by_shutdown_ = true;
   setBackendState(false);
   if (result_.abort_signal_ns != 0) {
@@ -367,6 +409,7 @@ idl::TrialResult GatewayService::handle(const idl::TrialRequest& request) {
   }
   recordTrial(core);
   ++trials_;
+  last_trial_id_ = request.trial_id();
   idl::TrialResult out = dds::toIdl(result_, request.trial_id(), request.motion_id());
   recent_.push_back(out);
   while (recent_.size() > 8) recent_.pop_front();
@@ -394,7 +437,7 @@ int GatewayService::run() {
     auto req = requests_.take(std::chrono::milliseconds(std::min(joint_state_period_ms_, 100)));
     if (req) handle(*req);
     if (std::chrono::steady_clock::now() - last_state >= std::chrono::milliseconds(joint_state_period_ms_)) {
-      publishState(last_q_, last_qd_, last_u_, 0, false, 0.0);
+      publishState(last_q_, last_qd_, last_u_, last_trial_id_, false, 0.0);
       last_state = std::chrono::steady_clock::now();
     }
   }

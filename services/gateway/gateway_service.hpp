@@ -6,7 +6,13 @@
 //   ut/trial_result   (out)  one per request, same trial_id
 //   ut/joint_state    (out)  at each trial's start and end and every
 //                            joint_state_period_ms while idle (the runner's
-//                            loop is not interrupted to publish)
+//                            loop is not interrupted to publish); idle
+//                            samples carry the last trial's id, running false;
+//                            during a trial every 1/joint_state_rate_hz from
+//                            a thread of its own (running true): the newest
+//                            executed sample, read through the runner's
+//                            progress counter (TrialRunner::setProgress: one
+//                            atomic store per period, no lock in the loop)
 //   ut/heartbeat      (out)
 //   ut/campaign_command (in) CAMPAIGN_ESTOP: a running trial stops at once
 //                            into the safe hold (AbortSignal), and every later
@@ -51,6 +57,7 @@
 //   gateway_service:
 //     core_config: ../gateway/gateway.yaml   # GatewayConfig + backend section
 //     joint_state_period_ms: 100
+//     joint_state_rate_hz: 50                # during trials, 0 = only at start and end
 //     arm_model: ../arm/paper_arm.xml        # MJCF/URDF for the tracking metric (optional)
 //     watchdog: {enabled: true, peers: [learning, supervisor], timeout_ms: 1000, check_period_ms: 2}
 //   (env UNDERTOW_GATEWAY_WATCHDOG_TIMEOUT_MS overrides timeout_ms: the
@@ -77,6 +84,7 @@
 #include <string>
 #include <vector>
 #include <memory>
+#include <mutex>
 #include <optional>
 
 #include "undertow/dds_runtime/heartbeat.hpp"
@@ -107,6 +115,7 @@ class GatewayService {
   void setBackendState(bool running);
   void onCommand(const idl::CampaignCommand& c);
   void watchdogLoop();
+  void stateLoop();  ///< joint state during trials (joint_state_rate_hz)
 
   dds::ServiceContext& ctx_;
   // Touched by DDS listener threads and the watchdog thread: before runtime_.
@@ -122,6 +131,11 @@ class GatewayService {
   std::unique_ptr<gateway::TrialRunner> runner_;
   gateway::TrialResult result_;
   int joint_state_period_ms_ = 100;
+  double joint_state_rate_hz_ = 50.0;
+  std::atomic<int> progress_{0};      ///< TrialRunner::setProgress: samples recorded in result_
+  std::mutex tap_mutex_;              ///< held by the state thread while it reads result_, and around run()'s start and end
+  double tap_period_s_ = 0.001;       ///< of the running trial (under tap_mutex_)
+  unsigned long long tap_trial_id_ = 0;
   dds::Runtime runtime_;
   service_metrics::ServiceMetrics metrics_;  // after runtime_: destroyed before it
   struct Metrics {
@@ -142,10 +156,12 @@ class GatewayService {
   dds::Reader<idl::CampaignCommand>& commands_;
   std::deque<idl::TrialResult> recent_;  ///< duplicate cache, newest last
   dds::HeartbeatPublisher heartbeat_;
-  unsigned long long state_seq_ = 0;
+  std::atomic<unsigned long long> state_seq_{0};
   unsigned long long trials_ = 0;
+  unsigned long long last_trial_id_ = 0;  ///< idle joint state carries it (running = false)
   Eigen::VectorXd last_q_, last_qd_, last_u_;
   std::thread watchdog_thread_;  // last: started when everything else exists
+  std::thread state_thread_;
 };
 
 }  // namespace undertow::services

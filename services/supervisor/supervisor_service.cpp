@@ -31,6 +31,13 @@
 // safe hold, learning stops), then exit 3 (stopped; the durable state is kept).
 // A failed campaign also sends CAMPAIGN_STOP and exits 1. Exit codes:
 // services/common/include/undertow/dds_runtime/exit_codes.hpp.
+// Operator commands (ut/campaign_command from another issuer, the `undertow`
+// CLI): CAMPAIGN_STOP or CAMPAIGN_ESTOP pause the campaign (the gateway holds
+// the arm and refuses trials, learning stops between trials; report state
+// "stopped", the campaign timeout does not run meanwhile) until a
+// CAMPAIGN_START with this campaign's id (`undertow resume`), which continues
+// it where it was (an aborted trial is repeated as after a tether cut), or
+// SIGINT/SIGTERM (exit 3).
 // Publishes progress on ut/campaign_report (latched).
 // While waiting for the patterns it re-sends the campaign's START (same id,
 // at most once per start_resend_s, default 0.25 s) whenever the learning service's heartbeat
@@ -64,8 +71,9 @@
 // refine, execute, report, done, failed), refinement round and T_opt per
 // round, peer healthy per watched service (updated
 // every 100 ms while the campaign waits, and while lingering), e-stops per
-// reason (operator, timeout, service_error: created at 0; this supervisor
-// stops a campaign with CAMPAIGN_STOP and issues no e-stop yet).
+// reason (operator, timeout, service_error: created at 0; "operator" counts
+// the operators' e-stops it saw; this supervisor stops a campaign with
+// CAMPAIGN_STOP and issues no e-stop itself).
 
 #include <algorithm>
 #include <filesystem>
@@ -142,6 +150,8 @@ class Supervisor {
             rt_.makeWriter<idl::RefinementRequest>(ud::topics::kRefinementRequest, ud::topics::kProfileLatched)),
         signature_requests_(
             rt_.makeWriter<idl::SignatureRequest>(ud::topics::kSignatureRequest, ud::topics::kProfileLatched)),
+        operator_commands_(rt_.makeReader<idl::CampaignCommand>(ud::topics::kCampaignCommand, ud::topics::kProfileCommand,
+                                                                [](const idl::CampaignCommand& c) { return ud::check(c); })),
         patterns_(rt_.makeReader<idl::LearnedPattern>(ud::topics::kLearnedPattern, ud::topics::kProfileLatched,
                                                       [](const idl::LearnedPattern& p) { return ud::check(p); })),
         signatures_(rt_.makeReader<idl::DynamicsSignature>(ud::topics::kSignature, ud::topics::kProfileLatched,
@@ -163,7 +173,7 @@ class Supervisor {
       m_peer_healthy_.emplace_back(peer, metrics_.registry().gauge(cat::supervisorPeerHealthy(), {{cat::kLabelPeer, peer}}));
     }
     for (const char* reason : {"operator", "timeout", "service_error"}) {
-      metrics_.registry().counter(cat::supervisorEstops(), {{cat::kLabelReason, reason}});
+      m_estops_.emplace(reason, metrics_.registry().counter(cat::supervisorEstops(), {{cat::kLabelReason, reason}}));
     }
     ctx_.shutdown.onRequest([this](int sig) { sendStop(sig == 0 ? "shutdown requested" : "signal " + std::to_string(sig)); });
   }
@@ -541,6 +551,7 @@ class Supervisor {
   std::optional<std::string> interrupted() {
     updatePeerHealth();
     if (ctx_.shutdown.requested()) return std::string("stopped by signal");  // CAMPAIGN_STOP already sent
+    if (auto why = pausedByOperator()) return why;
     if (Clock::now() > deadline_) return std::string("campaign_timeout_s exceeded in state ") + state_;
     // A service that reports an error it cannot recover from by itself
     // (heartbeat DEGRADED with detail "error: ...") ends the campaign now.
@@ -577,6 +588,44 @@ class Supervisor {
     r.state(s);
     r.detail(detail);
     reports_.write(r);
+  }
+
+  /// An operator's STOP/E-STOP pauses the campaign here until its START
+  /// (resume) or a signal (the reason then). See the file header.
+  std::optional<std::string> pausedByOperator() {
+    std::optional<idl::CampaignCommand> pause;
+    while (auto c = operator_commands_.take(0ms)) {
+      if (c->issuer() != ctx_.info.name && c->kind() != idl::CAMPAIGN_START) pause = *c;
+    }
+    if (!pause) return std::nullopt;
+    const bool estop = pause->kind() == idl::CAMPAIGN_ESTOP;
+    if (estop) m_estops_.at("operator").inc();
+    const auto paused_at = Clock::now();
+    const std::string what = std::string(estop ? "e-stop" : "stop") + " by " + pause->issuer();
+    ctx_.log.warn("campaign paused by an operator", {{"campaign", campaign_id_}, {"kind", estop ? "estop" : "stop"},
+                                                     {"issuer", pause->issuer()}, {"note", pause->note()}, {"state", state_}});
+    heartbeat_.setState(idl::HEALTH_OK, "stopped");
+    idl::CampaignReport r;
+    r.campaign_id(std::to_string(campaign_id_));
+    r.state("stopped");
+    r.detail(what + " in " + state_ + "; `undertow resume` continues");
+    reports_.write(r);
+    for (;;) {
+      updatePeerHealth();
+      if (ctx_.shutdown.requested()) return std::string("stopped by signal (paused: ") + what + ")";
+      auto c = operator_commands_.take(100ms);
+      if (c && c->kind() == idl::CAMPAIGN_START && c->command_id() == campaign_id_ && c->issuer() != ctx_.info.name) {
+        deadline_ += Clock::now() - paused_at;
+        ctx_.log.info("campaign resumed by an operator", {{"campaign", campaign_id_}, {"issuer", c->issuer()}, {"state", state_}});
+        heartbeat_.setState(idl::HEALTH_OK, state_);
+        idl::CampaignReport back;
+        back.campaign_id(std::to_string(campaign_id_));
+        back.state(state_);
+        back.detail("resumed by " + c->issuer());
+        reports_.write(back);
+        return std::nullopt;
+      }
+    }
   }
 
   /// CAMPAIGN_STOP of this campaign (once): the gateway aborts a running
@@ -616,6 +665,7 @@ class Supervisor {
   ud::Writer<idl::CampaignReport>& reports_;
   ud::Writer<idl::RefinementRequest>& refinement_requests_;
   ud::Writer<idl::SignatureRequest>& signature_requests_;
+  ud::Reader<idl::CampaignCommand>& operator_commands_;  ///< ut/campaign_command: an operator's stop/e-stop/resume
   ud::Reader<idl::LearnedPattern>& patterns_;
   ud::Reader<idl::DynamicsSignature>& signatures_;
   ud::Reader<idl::Plan>& plans_;
@@ -629,6 +679,7 @@ class Supervisor {
   int resume_round_ = 0;  // rounds before it were finished before a restart
   bool replaying_ = false;  // a restart is replaying the stages before resume_round_
   std::vector<std::pair<std::string, undertow::metrics::Gauge>> m_peer_healthy_;
+  std::map<std::string, undertow::metrics::Counter> m_estops_;  ///< by reason
   std::atomic<unsigned long long> campaign_id_{0};
   std::atomic<bool> stop_sent_{false};
   std::unique_ptr<campaign::CampaignJournal> journal_;

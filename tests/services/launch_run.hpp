@@ -22,6 +22,10 @@
 
 #include "child_process.hpp"
 #include "dds_test_support.hpp"
+#include "trial_samples.hpp"
+#include "undertow/dds_runtime/heartbeat.hpp"
+#include "undertow/dds_runtime/runtime.hpp"
+#include "undertow/dds_runtime/topics.hpp"
 
 namespace undertow::dds::test {
 
@@ -232,5 +236,46 @@ struct LaunchRun {
   std::string report() const { return readFile(work + "/out/report.json"); }
 };
 
+/// A real-time gateway process alone on `domain`, and a test client that
+/// sends it trials and beats as "learning" (its watchdog sees a live topside).
+struct RealtimeGatewayBench {
+  undertow::test::TempDir dir{"undertow-rt-gateway"};
+  ChildProcess gw;
+  Runtime client;
+  Writer<idl::TrialRequest>& requests;
+  Reader<idl::TrialResult>& results;
+  HeartbeatPublisher beats;
+
+  static RuntimeOptions clientOptions(int domain) {
+    RuntimeOptions o;
+    o.service = "test_client";
+    o.domain_id = domain;
+    o.qos_file = qosFile();
+    return o;
+  }
+  explicit RealtimeGatewayBench(int domain)
+      : gw(launch_detail::kServicesBin + "/gateway/undertow_gateway",
+           {"--config", realtimeGateway(dir.path()), "--domain", std::to_string(domain)}, dir.path() + "/gateway.log"),
+        client(clientOptions(domain)),
+        requests(client.makeWriter<idl::TrialRequest>(topics::kTrialRequest, topics::kProfileTrial)),
+        results(client.makeReader<idl::TrialResult>(topics::kTrialResult, topics::kProfileTrial)),
+        beats(client, "learning", std::chrono::milliseconds(50)) {
+    beats.setState(idl::HEALTH_OK, "test");
+  }
+  /// The gateway matched (and has seen a few beats).
+  bool ready() {
+    if (!requests.waitForReaders(1, std::chrono::seconds(20))) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    return true;
+  }
+  /// Sends a hold of `samples` periods (1 ms each) as trial `id`.
+  bool sendHold(unsigned long long id, uint32_t samples) {
+    idl::TrialRequest r = holdRequest(id);
+    r.reference_q_rad(constant(3, samples, {0.0, 0.3, -0.5}));
+    r.reference_qd_rad_s(constant(3, samples, {0, 0, 0}));
+    r.feedforward_A(constant(3, samples, {0, 0, 0}));
+    return requests.write(r);
+  }
+};
 
 }  // namespace undertow::dds::test

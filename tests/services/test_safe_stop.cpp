@@ -101,27 +101,10 @@ TEST(SafeStop, SigtermToTheSupervisorMidTrialHoldsTheArmAndTheLaunchEndsStopped)
 
 TEST(SafeStop, SigtermToTheGatewayMidTrialHoldsTheArmAndExitsStopped) {
   const int domain = 222;
-  undertow::test::TempDir dir("undertow-safe-stop");
-  test::ChildProcess gw(test::launch_detail::kServicesBin + "/gateway/undertow_gateway",
-                        {"--config", test::realtimeGateway(dir.path()), "--domain", std::to_string(domain)},
-                        dir.path() + "/gateway.log");
-  ASSERT_GT(gw.pid(), 0);
-  RuntimeOptions o;
-  o.service = "test_client";
-  o.domain_id = domain;
-  o.qos_file = test::qosFile();
-  Runtime client(o);
-  auto& requests = client.makeWriter<idl::TrialRequest>(topics::kTrialRequest, topics::kProfileTrial);
-  auto& results = client.makeReader<idl::TrialResult>(topics::kTrialResult, topics::kProfileTrial);
-  ASSERT_TRUE(requests.waitForReaders(1, 20s)) << gw.output();
-  HeartbeatPublisher beats(client, "learning", 50ms);  // the watchdog sees a live topside
-  beats.setState(idl::HEALTH_OK, "test");
-  std::this_thread::sleep_for(200ms);
-  idl::TrialRequest r = test::holdRequest(301);
-  r.reference_q_rad(test::constant(3, 3000, {0.0, 0.3, -0.5}));
-  r.reference_qd_rad_s(test::constant(3, 3000, {0, 0, 0}));
-  r.feedforward_A(test::constant(3, 3000, {0, 0, 0}));
-  ASSERT_TRUE(requests.write(r));
+  test::RealtimeGatewayBench bench(domain);
+  test::ChildProcess& gw = bench.gw;
+  ASSERT_TRUE(bench.ready()) << gw.output();
+  ASSERT_TRUE(bench.sendHold(301, 3000));
   const auto until = std::chrono::steady_clock::now() + 20s;
   while (gw.output().find("msg=\"trial started\" trial_id=301") == std::string::npos && std::chrono::steady_clock::now() < until)
     std::this_thread::sleep_for(5ms);
@@ -129,7 +112,7 @@ TEST(SafeStop, SigtermToTheGatewayMidTrialHoldsTheArmAndExitsStopped) {
   std::this_thread::sleep_for(500ms);
   const long long sent = unixNowNs();
   gw.signal(SIGTERM);
-  auto stopped = results.takeIf([](const idl::TrialResult& x) { return x.trial_id() == 301; }, 20s);
+  auto stopped = bench.results.takeIf([](const idl::TrialResult& x) { return x.trial_id() == 301; }, 20s);
   ASSERT_TRUE(stopped.has_value()) << gw.output();
   EXPECT_EQ(stopped->status(), idl::TRIAL_ABORTED);
   EXPECT_NE(stopped->reason().find("abort requested: shutdown (SIGTERM)"), std::string::npos) << stopped->reason();

@@ -242,6 +242,7 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
       aborted = backend_failed = true;
       break;
     }
+    if (progress_ != nullptr) progress_->store(k + 1, std::memory_order_release);
   }
   r.samples_completed = k;
   if (aborted) r.abort_ns = nowNs();

@@ -44,6 +44,7 @@
 //
 // Not thread-safe; one runner per backend.
 
+#include <atomic>
 #include <vector>
 
 #include "undertow/gateway/abort_signal.hpp"
@@ -66,6 +67,15 @@ class TrialRunner {
   /// outlive the runs. The caller resets it between trials.
   void setAbortSignal(const AbortSignal* signal) { abort_ = signal; }
 
+  /// Live progress for a monitor on another thread (nullptr = none; not
+  /// owned): after period k's measurement and command are recorded in the
+  /// result (q, qd, u column k) the runner stores k + 1 (release; one atomic
+  /// store per period, no lock). A reader that loads p > 0 (acquire) may read
+  /// column p - 1 of the result being filled while that run lasts. The caller
+  /// sets it to 0 before each run() and must not read while run() sizes the
+  /// result (before the first store).
+  void setProgress(std::atomic<int>* samples_done) { progress_ = samples_done; }
+
   /// Consecutive backend recoveries allowed without a completed trial (default 3; 0 = never recover).
   void setMaxRecoveries(int count) { max_recoveries_ = count; }
   int maxRecoveries() const { return max_recoveries_; }
@@ -79,6 +89,7 @@ class TrialRunner {
   HardwareBackend& backend_;
   GatewayConfig config_;
   const AbortSignal* abort_ = nullptr;
+  std::atomic<int>* progress_ = nullptr;
   int max_recoveries_ = 3, recoveries_ = 0, recoveries_in_a_row_ = 0;
   JointMeasurement measurement_;
   Eigen::VectorXd command_, error_, derror_, hold_target_, start_;

@@ -1,0 +1,145 @@
+// undertow: the operator's command line (in the style of the ros2 CLI), thin
+// over operator_core.hpp.
+//
+//   undertow [--config FILE] [--domain N] [--timeout S] COMMAND
+//     status                     services, campaign, stage, progress, last trial
+//     list                       services seen and the topics
+//     estop [NOTE]               e-stop: the arm to the safe hold, trials refused
+//     stop [NOTE]                stop the newest campaign (the arm holds; resumable)
+//     resume                     resume the newest campaign (clears stop and e-stop)
+//     echo TOPIC [--count N]     joint_state | trial_result | plan | report, live
+//
+// DDS settings: the `dds:` section of FILE (default config/services/operator.yaml,
+// installed: <prefix>/share/undertow/config/services/operator.yaml), with the
+// services' overrides: --domain, env UNDERTOW_DDS_DOMAIN, the participant and
+// security variables (UNDERTOW_DDS_SECURITY_DIR: identity "operator").
+// Exit codes: 0 done (estop: confirmed by the gateway), 1 not done (no reader,
+// no campaign, e-stop not confirmed), 2 bad command line or configuration.
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "operator_core.hpp"
+#include "undertow/dds_runtime/exit_codes.hpp"
+#include "undertow/dds_runtime/service.hpp"
+
+namespace {
+
+int usage(int rc) {
+  (rc == 0 ? std::cout : std::cerr)
+      << "usage: undertow [--config FILE] [--domain N] [--timeout S] COMMAND\n"
+         "  status | list | estop [NOTE] | stop [NOTE] | resume | echo TOPIC [--count N]\n"
+         "  TOPIC: joint_state | trial_result | plan | report\n"
+         "Exit codes: 0 done, 1 not done (nothing matched, not confirmed), 2 bad command line or config.\n";
+  return rc;
+}
+
+std::string defaultConfig() {
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const auto installed = exe.parent_path().parent_path() / "share/undertow/config/services/operator.yaml";
+    if (std::filesystem::exists(installed, ec)) return installed.string();
+  }
+  return UNDERTOW_OPERATOR_CONFIG;
+}
+
+std::string issuer() {
+  char host[256] = {};
+  ::gethostname(host, sizeof host - 1);
+  const char* user = ::getenv("USER");
+  return std::string("operator:") + (user ? user : "?") + "@" + host;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  namespace ud = undertow::dds;
+  std::string config_path = defaultConfig();
+  ud::CommandLine cli;
+  double timeout_s = 0;
+  int count = 0;
+  std::vector<std::string> words;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> const char* { return i + 1 < argc ? argv[++i] : nullptr; };
+    if (a == "--help" || a == "-h") return usage(0);
+    if (a == "--config" || a == "--domain" || a == "--timeout" || a == "--count") {
+      const char* v = value();
+      if (v == nullptr) return usage(2);
+      char* end = nullptr;
+      if (a == "--config") {
+        config_path = v;
+      } else if (a == "--domain") {
+        const long d = std::strtol(v, &end, 10);
+        if (*end != '\0' || d < 0 || d > 232) return usage(2);
+        cli.domain_id = static_cast<int>(d);
+      } else if (a == "--timeout") {
+        timeout_s = std::strtod(v, &end);
+        if (*end != '\0' || !(timeout_s > 0)) return usage(2);
+      } else {
+        count = static_cast<int>(std::strtol(v, &end, 10));
+        if (*end != '\0' || count < 0) return usage(2);
+      }
+    } else {
+      words.push_back(a);
+    }
+  }
+  if (words.empty()) return usage(2);
+  const std::string cmd = words[0];
+  try {
+    const auto root = undertow::config::Node::loadFile(config_path);
+    root.rejectUnknownKeys({"log_level", "dds"});
+    const ud::DdsSettings dds = ud::readDdsSettings(root, cli);
+    ud::ShutdownSignals signals;
+    ud::Runtime rt(ud::runtimeOptions("operator", dds));
+    using std::chrono::milliseconds;
+    const auto ms = [&](double dflt) { return milliseconds(static_cast<long long>((timeout_s > 0 ? timeout_s : dflt) * 1000)); };
+    if (cmd == "status" || cmd == "list") {
+      const auto status = undertow::ops::collectStatus(rt, ms(std::max(1.0, 3.0 * dds.heartbeat_period_ms / 1000.0)));
+      if (cmd == "status") {
+        undertow::ops::printStatus(status, dds.domain_id, std::cout);
+      } else {
+        std::cout << "services:";
+        for (const auto& s : status.services) std::cout << " " << s.service;
+        std::cout << "\n";
+        undertow::ops::printTopics(std::cout);
+      }
+      return 0;
+    }
+    if (cmd == "estop" || cmd == "stop" || cmd == "resume") {
+      const auto kind = cmd == "estop" ? undertow::ops::CommandKind::Estop
+                        : cmd == "stop" ? undertow::ops::CommandKind::Stop
+                                        : undertow::ops::CommandKind::Resume;
+      const auto o = undertow::ops::sendCommand(rt, kind, issuer(), words.size() > 1 ? words[1] : "", ms(5.0));
+      std::cout << cmd << ": " << o.message;
+      if (o.sent) std::cout << " (first_write_unix_ns=" << o.first_write_unix_ns << ")";
+      std::cout << "\n";
+      return (kind == undertow::ops::CommandKind::Estop ? o.confirmed : o.sent) ? 0 : 1;
+    }
+    if (cmd == "echo") {
+      if (words.size() != 2) return usage(2);
+      const int n = undertow::ops::echo(rt, words[1], std::cout, count, timeout_s > 0 ? ms(0) : milliseconds(0),
+                                        [&]() { return !signals.requested(); });
+      if (n < 0) return usage(2);
+      return 0;
+    }
+    return usage(2);
+  } catch (const undertow::config::ConfigError& e) {
+    std::cerr << "undertow: invalid configuration: " << e.what() << "\n";
+    return ud::exit_code::kBadConfig;
+  } catch (const ud::QosError& e) {
+    std::cerr << "undertow: invalid DDS QoS profile: " << e.what() << "\n";
+    return ud::exit_code::kBadConfig;
+  } catch (const ud::SecurityError& e) {
+    std::cerr << "undertow: invalid DDS security configuration: " << e.what() << "\n";
+    return ud::exit_code::kBadConfig;
+  } catch (const std::exception& e) {
+    std::cerr << "undertow: " << e.what() << "\n";
+    return ud::exit_code::kFailed;
+  }
+}

@@ -1,0 +1,273 @@
+#include "operator_core.hpp"
+
+#include <algorithm>
+#include <iomanip>
+#include <map>
+#include <ostream>
+#include <sstream>
+#include <thread>
+
+#include "undertow/dds_runtime/conversions.hpp"
+#include "undertow/dds_runtime/topics.hpp"
+
+namespace undertow::ops {
+
+namespace topics = dds::topics;
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+namespace {
+
+const char* healthName(idl::HealthState s) {
+  switch (s) {
+    case idl::HEALTH_STARTING: return "starting";
+    case idl::HEALTH_OK: return "ok";
+    case idl::HEALTH_DEGRADED: return "degraded";
+    case idl::HEALTH_STOPPING: return "stopping";
+  }
+  return "?";
+}
+
+long long unixNowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+std::string vec(const std::vector<double>& v) {
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(3) << "[";
+  for (std::size_t i = 0; i < v.size(); ++i) o << (i ? " " : "") << v[i];
+  o << "]";
+  return o.str();
+}
+
+const char* trialStatus(idl::TrialStatus s) {
+  switch (s) {
+    case idl::TRIAL_COMPLETED: return "completed";
+    case idl::TRIAL_REJECTED: return "rejected";
+    case idl::TRIAL_ABORTED: return "aborted";
+    case idl::TRIAL_FAILED: return "failed";
+  }
+  return "?";
+}
+
+const char* planStatus(idl::PlanStatus s) {
+  switch (s) {
+    case idl::PLAN_OPTIMAL: return "optimal";
+    case idl::PLAN_INFEASIBLE: return "infeasible";
+    case idl::PLAN_UNBOUNDED: return "unbounded";
+    case idl::PLAN_ERROR: return "error";
+  }
+  return "?";
+}
+
+/// The newest campaign (largest id: ids are start times) among the latched reports.
+std::optional<CampaignSeen> newestCampaign(dds::Reader<idl::CampaignReport>& reports, std::chrono::milliseconds window) {
+  std::map<unsigned long long, CampaignSeen> seen;
+  const auto end = Clock::now() + window;
+  while (Clock::now() < end) {
+    auto r = reports.take(20ms);
+    if (!r) continue;
+    CampaignSeen c{r->campaign_id(), r->state(), r->detail(), r->finished(), r->trials(), r->t_opt_s()};
+    seen[std::strtoull(r->campaign_id().c_str(), nullptr, 10)] = c;
+  }
+  if (seen.empty()) return std::nullopt;
+  return seen.rbegin()->second;
+}
+
+}  // namespace
+
+Status collectStatus(dds::Runtime& rt, std::chrono::milliseconds window) {
+  auto& beats = rt.makeReader<idl::Heartbeat>(topics::kHeartbeat, topics::kProfileHeartbeat,
+                                              [](const idl::Heartbeat& h) { return dds::check(h); });
+  auto& states = rt.makeReader<idl::JointState>(topics::kJointState, topics::kProfileState,
+                                                [](const idl::JointState& j) { return dds::check(j); });
+  auto& reports = rt.makeReader<idl::CampaignReport>(topics::kCampaignReport, topics::kProfileLatched,
+                                                     [](const idl::CampaignReport& r) { return dds::check(r); });
+  std::map<std::string, std::pair<idl::Heartbeat, Clock::time_point>> last;
+  std::map<std::string, TrialSeen> trials;
+  std::map<unsigned long long, CampaignSeen> campaigns;
+  const auto end = Clock::now() + window;
+  while (Clock::now() < end) {
+    bool any = false;
+    while (auto h = beats.take(0ms)) {
+      last[h->service()] = {*h, Clock::now()};
+      any = true;
+    }
+    while (auto j = states.take(0ms)) {
+      trials[j->source()] = TrialSeen{j->source(), j->trial_id(), j->running()};
+      any = true;
+    }
+    while (auto r = reports.take(0ms)) {
+      campaigns[std::strtoull(r->campaign_id().c_str(), nullptr, 10)] =
+          CampaignSeen{r->campaign_id(), r->state(), r->detail(), r->finished(), r->trials(), r->t_opt_s()};
+      any = true;
+    }
+    if (!any) std::this_thread::sleep_for(10ms);
+  }
+  Status s;
+  const auto now = Clock::now();
+  for (const auto& [name, entry] : last) {
+    s.services.push_back(ServiceSeen{name, healthName(entry.first.state()), entry.first.detail(),
+                                     std::chrono::duration<double>(now - entry.second).count()});
+  }
+  if (!campaigns.empty()) s.campaign = campaigns.rbegin()->second;
+  for (const auto& [src, t] : trials) s.trials.push_back(t);
+  return s;
+}
+
+void printStatus(const Status& s, int domain, std::ostream& out) {
+  out << "domain " << domain << ": " << s.services.size() << " service(s) seen\n";
+  out << std::left << std::setw(14) << "SERVICE" << std::setw(10) << "STATE" << std::setw(8) << "AGE_S" << "DETAIL\n";
+  for (const auto& v : s.services) {
+    std::ostringstream age;
+    age << std::fixed << std::setprecision(1) << v.age_s;
+    out << std::left << std::setw(14) << v.service << std::setw(10) << v.state << std::setw(8) << age.str() << v.detail << "\n";
+  }
+  if (s.campaign) {
+    const CampaignSeen& c = *s.campaign;
+    out << "campaign " << c.campaign_id << ": stage " << c.state << (c.detail.empty() ? "" : " (" + c.detail + ")")
+        << (c.finished ? ", finished" : "") << (c.trials ? ", " + std::to_string(c.trials) + " trials" : "") << "\n";
+  } else {
+    out << "campaign: none seen\n";
+  }
+  for (const auto& t : s.trials) {
+    out << "trial (" << t.source << "): " << (t.trial_id == 0 ? std::string("none yet") : std::to_string(t.trial_id))
+        << (t.trial_id == 0 ? "" : t.running ? " running" : " done") << "\n";
+  }
+}
+
+void printTopics(std::ostream& out) {
+  struct Row {
+    const char *topic, *profile, *type;
+  };
+  const Row rows[] = {
+      {topics::kJointState, topics::kProfileState, "JointState"},
+      {topics::kTrialRequest, topics::kProfileTrial, "TrialRequest"},
+      {topics::kTrialResult, topics::kProfileTrial, "TrialResult"},
+      {topics::kLearnedPattern, topics::kProfileLatched, "LearnedPattern"},
+      {topics::kRefinementRequest, topics::kProfileLatched, "RefinementRequest"},
+      {topics::kSignature, topics::kProfileLatched, "DynamicsSignature"},
+      {topics::kSignatureRequest, topics::kProfileLatched, "SignatureRequest"},
+      {topics::kSynthesisRequest, topics::kProfileTrial, "SynthesisRequest"},
+      {topics::kTorquePattern, topics::kProfileTrial, "TorquePattern"},
+      {topics::kPlanRequest, topics::kProfileLatched, "PlanRequest"},
+      {topics::kPlan, topics::kProfileLatched, "Plan"},
+      {topics::kCampaignCommand, topics::kProfileCommand, "CampaignCommand"},
+      {topics::kCampaignReport, topics::kProfileLatched, "CampaignReport"},
+      {topics::kHeartbeat, topics::kProfileHeartbeat, "Heartbeat"},
+  };
+  out << std::left << std::setw(24) << "TOPIC" << std::setw(11) << "QOS" << "TYPE\n";
+  for (const Row& r : rows) out << std::left << std::setw(24) << r.topic << std::setw(11) << r.profile << "undertow::idl::" << r.type << "\n";
+}
+
+CommandOutcome sendCommand(dds::Runtime& rt, CommandKind kind, const std::string& issuer, const std::string& note,
+                           std::chrono::milliseconds timeout) {
+  CommandOutcome o;
+  const auto end = Clock::now() + timeout;
+  auto& commands = rt.makeWriter<idl::CampaignCommand>(topics::kCampaignCommand, topics::kProfileCommand,
+                                                      [](const idl::CampaignCommand& c) { return dds::check(c); });
+  auto& beats = rt.makeReader<idl::Heartbeat>(topics::kHeartbeat, topics::kProfileHeartbeat,
+                                              [](const idl::Heartbeat& h) { return dds::check(h); });
+  idl::CampaignCommand c;
+  c.issuer(issuer);
+  c.note(note);
+  if (kind == CommandKind::Estop) {
+    c.kind(idl::CAMPAIGN_ESTOP);
+  } else {
+    auto& reports = rt.makeReader<idl::CampaignReport>(topics::kCampaignReport, topics::kProfileLatched,
+                                                       [](const idl::CampaignReport& r) { return dds::check(r); });
+    const auto campaign = newestCampaign(reports, std::min<std::chrono::milliseconds>(timeout, 1000ms));
+    if (!campaign) {
+      o.message = "no campaign seen on ut/campaign_report";
+      return o;
+    }
+    o.campaign_id = campaign->campaign_id;
+    const unsigned long long id = std::strtoull(campaign->campaign_id.c_str(), nullptr, 10);
+    c.kind(kind == CommandKind::Stop ? idl::CAMPAIGN_STOP : idl::CAMPAIGN_START);
+    c.command_id(kind == CommandKind::Stop ? id + 1 : id);  // a START carries the campaign id
+  }
+  // Volatile: written whenever a reader is matched, every 20 ms, until confirmed
+  // (estop) or for 300 ms after the first write (others: every reader had time to match).
+  Clock::time_point first{};
+  while (Clock::now() < end) {
+    if (commands.matchedReaders() > 0 && commands.write(c)) {
+      if (!o.sent) {
+        o.sent = true;
+        first = Clock::now();
+        o.first_write_unix_ns = unixNowNs();
+      }
+    }
+    for (auto h = beats.take(0ms); h; h = beats.take(0ms)) {
+      if (kind == CommandKind::Estop && h->service().rfind("gateway", 0) == 0 && h->detail() == "e-stop active") o.confirmed = true;
+    }
+    if (o.confirmed) break;
+    if (kind != CommandKind::Estop && o.sent && Clock::now() - first > 300ms) break;
+    std::this_thread::sleep_for(20ms);
+  }
+  if (!o.sent) o.message = "no reader of ut/campaign_command matched within the timeout (no service on this domain?)";
+  else if (kind == CommandKind::Estop) o.message = o.confirmed ? "e-stop active on the gateway" : "e-stop sent, not confirmed by a gateway";
+  else o.message = std::string(kind == CommandKind::Stop ? "stop" : "resume") + " sent for campaign " + o.campaign_id;
+  return o;
+}
+
+int echo(dds::Runtime& rt, const std::string& topic, std::ostream& out, int count, std::chrono::milliseconds timeout,
+         const std::function<bool()>& keep_going) {
+  std::function<std::optional<std::string>()> next;
+  if (topic == "joint_state") {
+    auto& r = rt.makeReader<idl::JointState>(topics::kJointState, topics::kProfileState);
+    next = [&r]() -> std::optional<std::string> {
+      auto s = r.take(100ms);
+      if (!s) return std::nullopt;
+      std::ostringstream o;
+      o << std::fixed << std::setprecision(3) << s->source() << " seq=" << s->sequence_number() << " trial=" << s->trial_id()
+        << (s->running() ? " running" : " idle") << " t=" << s->time_s() << " q=" << vec(s->q_rad()) << " qd=" << vec(s->qd_rad_s())
+        << " u=" << vec(s->u_A());
+      return o.str();
+    };
+  } else if (topic == "trial_result") {
+    auto& r = rt.makeReader<idl::TrialResult>(topics::kTrialResult, topics::kProfileTrial);
+    next = [&r]() -> std::optional<std::string> {
+      auto s = r.take(100ms);
+      if (!s) return std::nullopt;
+      std::ostringstream o;
+      o << "trial=" << s->trial_id() << " motion=" << s->motion_id() << " status=" << trialStatus(s->status())
+        << " samples=" << s->samples_completed() << " rms_rad=" << s->rms_joint_error_rad() << " wall_s=" << s->wall_time_s()
+        << (s->reason().empty() ? "" : " reason=\"" + s->reason() + "\"");
+      return o.str();
+    };
+  } else if (topic == "plan") {
+    auto& r = rt.makeReader<idl::Plan>(topics::kPlan, topics::kProfileLatched);
+    next = [&r]() -> std::optional<std::string> {
+      auto s = r.take(100ms);
+      if (!s) return std::nullopt;
+      std::ostringstream o;
+      o << "campaign=" << s->campaign_id() << " round=" << s->round() << " status=" << planStatus(s->status())
+        << " t_opt_s=" << s->t_opt_s() << " samples=" << s->lambda_opt().size() << " solve_ms=" << s->solve_time_ms()
+        << (s->reason().empty() ? "" : " reason=\"" + s->reason() + "\"");
+      return o.str();
+    };
+  } else if (topic == "report") {
+    auto& r = rt.makeReader<idl::CampaignReport>(topics::kCampaignReport, topics::kProfileLatched);
+    next = [&r]() -> std::optional<std::string> {
+      auto s = r.take(100ms);
+      if (!s) return std::nullopt;
+      std::ostringstream o;
+      o << "campaign=" << s->campaign_id() << " state=" << s->state() << (s->detail().empty() ? "" : " detail=\"" + s->detail() + "\"")
+        << (s->finished() ? " finished t_opt_s=" + std::to_string(s->t_opt_s()) + " trials=" + std::to_string(s->trials()) : "");
+      return o.str();
+    };
+  } else {
+    return -1;
+  }
+  int printed = 0;
+  const auto end = Clock::now() + timeout;
+  while (keep_going() && (count == 0 || printed < count) && (timeout.count() == 0 || Clock::now() < end)) {
+    if (auto line = next()) {
+      out << *line << std::endl;
+      ++printed;
+    }
+  }
+  return printed;
+}
+
+}  // namespace undertow::ops

@@ -1,0 +1,91 @@
+#pragma once
+// The operator CLI's core (`undertow`, services/operator/main.cpp): what each
+// command does over one DDS participant, DDS-free to call and to format.
+// The participant is set up exactly as a service's (service.hpp
+// readDdsSettings / runtimeOptions: domain, QoS file, participant profile,
+// DDS-Security from the same YAML keys and environment), with identity
+// "operator" (deploy/security/make_pki.sh grants it ut/campaign_command and
+// reading the status topics).
+//
+//   status   services seen (heartbeats: state, detail, age), the newest
+//            campaign (ut/campaign_report, latched: id, stage, progress) and
+//            the gateway's last trial (ut/joint_state: trial id, running)
+//   list     services seen and every topic with its QoS profile and type
+//   estop    CAMPAIGN_ESTOP: the gateway aborts a running trial into the safe
+//            hold and refuses trials until a START; learning stops; the
+//            supervisor pauses. Re-sent every 20 ms until the gateway's
+//            heartbeat says "e-stop active" (confirmed) or the timeout.
+//   stop     CAMPAIGN_STOP of the newest campaign: the same hold, not latched
+//            on the gateway beyond the campaign; the supervisor pauses
+//            ("stopped") until a resume
+//   resume   CAMPAIGN_START with the newest campaign's id: clears the
+//            gateway's e-stop/stop, learning and the supervisor continue the
+//            same campaign
+//   echo T   prints every sample of T (joint_state, trial_result, plan,
+//            report) as one line, live, until SIGINT/SIGTERM or --count/--timeout
+// Commands are volatile (topics.hpp "command" profile): a command is written
+// only after a reader matched, and re-sent until confirmed where a
+// confirmation exists (estop), else for `settle` after the first match.
+
+#include <chrono>
+#include <functional>
+#include <iosfwd>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "undertow/dds_runtime/runtime.hpp"
+
+namespace undertow::ops {
+
+struct ServiceSeen {
+  std::string service, state, detail;
+  double age_s = 0;
+};
+
+struct CampaignSeen {
+  std::string campaign_id, state, detail;
+  bool finished = false;
+  unsigned trials = 0;
+  double t_opt_s = 0;
+};
+
+struct TrialSeen {
+  std::string source;
+  unsigned long long trial_id = 0;  ///< the running trial, or the last one when idle (0 = none yet)
+  bool running = false;
+};
+
+struct Status {
+  std::vector<ServiceSeen> services;
+  std::optional<CampaignSeen> campaign;  ///< the newest (largest id) seen
+  std::vector<TrialSeen> trials;          ///< one per gateway
+};
+
+/// Listens for `window` (heartbeats come every heartbeat_period_ms).
+Status collectStatus(dds::Runtime& rt, std::chrono::milliseconds window);
+void printStatus(const Status& s, int domain, std::ostream& out);
+
+/// Every topic of topics.hpp with its profile and sample type.
+void printTopics(std::ostream& out);
+
+struct CommandOutcome {
+  bool sent = false;       ///< written to at least one matched reader
+  bool confirmed = false;  ///< estop: the gateway's heartbeat says e-stop active
+  std::string campaign_id; ///< stop/resume: the campaign addressed
+  std::string message;     ///< what happened, for the operator
+  long long first_write_unix_ns = 0;
+};
+
+enum class CommandKind { Estop, Stop, Resume };
+/// Sends the command (see the header); `timeout` bounds discovery + confirmation.
+CommandOutcome sendCommand(dds::Runtime& rt, CommandKind kind, const std::string& issuer, const std::string& note,
+                           std::chrono::milliseconds timeout);
+
+/// Prints samples of `topic` (joint_state | trial_result | plan | report)
+/// until `keep_going()` is false, `count` samples (0 = no limit) or `timeout`
+/// (0 = none). Returns the number printed, -1 for an unknown topic.
+int echo(dds::Runtime& rt, const std::string& topic, std::ostream& out, int count, std::chrono::milliseconds timeout,
+         const std::function<bool()>& keep_going);
+
+}  // namespace undertow::ops

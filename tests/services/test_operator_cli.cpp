@@ -1,0 +1,140 @@
+// The operator CLI `undertow` against real services: `estop` stops a
+// real-time trial into the safe hold (the gateway's own timestamps against the
+// CLI's start and its first write; target 250 ms from the write); `status`, `list`, `echo`
+// show a running campaign; `stop` pauses it with the arm in hold and
+// `resume` continues it. Domains 234..239.
+
+#include <gtest/gtest.h>
+
+#include <signal.h>
+
+#include <chrono>
+#include <cstdio>
+#include <regex>
+#include <string>
+
+#include "child_process.hpp"
+#include "dds_test_support.hpp"
+#include "launch_run.hpp"
+#include "trial_samples.hpp"
+#include "undertow/dds_runtime/heartbeat.hpp"
+#include "undertow/dds_runtime/runtime.hpp"
+#include "undertow/dds_runtime/topics.hpp"
+
+namespace undertow::dds {
+namespace {
+
+using namespace std::chrono_literals;
+const std::string kCli = UNDERTOW_OPERATOR_EXE;
+
+long long unixNowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+long long field(const std::string& text, const std::string& key) {
+  std::smatch m;
+  if (!std::regex_search(text, m, std::regex(key + "=([0-9]+)"))) return -1;
+  return std::stoll(m[1]);
+}
+
+/// Runs `undertow --domain D args...`; its output and exit code.
+struct CliRun {
+  int rc = -1;
+  std::string out;
+};
+CliRun cli(int domain, const std::vector<std::string>& args, const std::string& dir, std::chrono::seconds timeout = 20s) {
+  static int n = 0;
+  std::vector<std::string> all{"--domain", std::to_string(domain)};
+  all.insert(all.end(), args.begin(), args.end());
+  test::ChildProcess p(kCli, all, dir + "/cli_" + std::to_string(++n) + ".log");
+  CliRun r;
+  r.rc = p.wait(timeout);
+  r.out = p.output();
+  return r;
+}
+
+TEST(OperatorCli, EstopStopsARealTimeTrialIntoTheSafeHold) {
+  const int domain = 234;
+  test::RealtimeGatewayBench bench(domain);
+  test::ChildProcess& gw = bench.gw;
+  auto& requests = bench.requests;
+  auto& results = bench.results;
+  const std::string dir = bench.dir.path();
+  ASSERT_TRUE(bench.ready()) << gw.output();
+  ASSERT_TRUE(bench.sendHold(401, 10000));  // 10 s: long enough for the CLI's discovery
+  std::this_thread::sleep_for(700ms);
+  const long long started = unixNowNs();
+  const CliRun estop = cli(domain, {"estop", "test e-stop"}, dir);
+  EXPECT_EQ(estop.rc, 0) << estop.out;
+  EXPECT_NE(estop.out.find("e-stop active on the gateway"), std::string::npos) << estop.out;
+  auto stopped = results.takeIf([](const idl::TrialResult& x) { return x.trial_id() == 401; }, 20s);
+  ASSERT_TRUE(stopped.has_value()) << gw.output();
+  EXPECT_EQ(stopped->status(), idl::TRIAL_ABORTED);
+  EXPECT_NE(stopped->reason().find("abort requested: e-stop"), std::string::npos) << stopped->reason();
+  EXPECT_LT(stopped->samples_completed(), 9000u);
+  const std::string log = gw.output();
+  const long long hold = field(log, "hold_start_unix_ns");
+  const long long written = field(estop.out, "first_write_unix_ns");
+  ASSERT_GT(hold, 0) << log;
+  ASSERT_GT(written, 0) << estop.out;
+  const double from_start_ms = static_cast<double>(hold - started) * 1e-6;
+  const double from_write_ms = static_cast<double>(hold - written) * 1e-6;
+  std::printf("[ figure ] undertow estop: CLI start -> first hold command %.1f ms, first write -> hold %.1f ms\n",
+              from_start_ms, from_write_ms);
+  // The command's write -> hold is the gateway's part (target 250 ms); the CLI's
+  // start -> write is Fast DDS discovery of a new participant (printed, not
+  // asserted: 0.2-3 s measured, the gateway announces itself every 3 s).
+  EXPECT_LE(from_write_ms, 250.0);
+  // Latched: the next trial is refused until a START (`undertow resume` sends it).
+  ASSERT_TRUE(requests.write(test::holdRequest(402)));
+  auto refused = results.takeIf([](const idl::TrialResult& x) { return x.trial_id() == 402; }, 20s);
+  ASSERT_TRUE(refused.has_value());
+  EXPECT_EQ(refused->status(), idl::TRIAL_REJECTED);
+  EXPECT_NE(refused->reason().find("e-stop active"), std::string::npos) << refused->reason();
+}
+
+TEST(OperatorCli, StatusEchoStopAndResumeOfARunningCampaign) {
+  test::LaunchRun run("operator_cli", 235, 2, true, "", "realtime");
+  const std::string dir = run.work;
+  ASSERT_TRUE(run.waitFor([](const std::string& l) { return l.find("msg=\"trial started\"") != std::string::npos; }, 60s))
+      << test::tail(run.log());
+  const CliRun status = cli(run.domain, {"status"}, dir);
+  EXPECT_EQ(status.rc, 0) << status.out;
+  for (const char* s : {"gateway", "learning", "synthesis", "planner", "supervisor"}) {
+    EXPECT_NE(status.out.find(std::string("\n") + s + " "), std::string::npos) << s << "\n" << status.out;
+  }
+  EXPECT_NE(status.out.find(": stage learning"), std::string::npos) << status.out;
+  EXPECT_NE(status.out.find("trial (gateway): "), std::string::npos) << status.out;
+  const CliRun list = cli(run.domain, {"list"}, dir);
+  EXPECT_NE(list.out.find("ut/campaign_command"), std::string::npos) << list.out;
+  const CliRun states = cli(run.domain, {"echo", "joint_state", "--count", "2"}, dir);
+  EXPECT_EQ(states.rc, 0) << states.out;
+  EXPECT_EQ(test::count(states.out, "gateway seq="), 2u) << states.out;
+  const CliRun report = cli(run.domain, {"echo", "report", "--count", "1"}, dir);
+  EXPECT_NE(report.out.find("state=learning"), std::string::npos) << report.out;
+
+  // stop: the arm holds, the campaign pauses; resume: it continues.
+  const std::size_t started_before = test::count(run.log(), "msg=\"trial started\"");
+  const CliRun stop = cli(run.domain, {"stop", "test stop"}, dir);
+  EXPECT_EQ(stop.rc, 0) << stop.out;
+  ASSERT_TRUE(run.waitFor([](const std::string& l) { return l.find("campaign paused by an operator") != std::string::npos; }, 10s))
+      << test::tail(run.log());
+  ASSERT_TRUE(run.waitFor([](const std::string& l) { return l.find("abort requested: campaign stop") != std::string::npos; }, 10s))
+      << test::tail(run.log());
+  std::this_thread::sleep_for(1500ms);
+  const std::size_t started_paused = test::count(run.log(), "msg=\"trial started\"");
+  EXPECT_LE(started_paused, started_before + 1) << "no trial starts while stopped";
+  const CliRun paused = cli(run.domain, {"status"}, dir);
+  EXPECT_NE(paused.out.find(": stage stopped"), std::string::npos) << paused.out;
+  const CliRun resume = cli(run.domain, {"resume"}, dir);
+  EXPECT_EQ(resume.rc, 0) << resume.out;
+  ASSERT_TRUE(run.waitFor([](const std::string& l) { return l.find("campaign resumed by an operator") != std::string::npos; }, 10s))
+      << test::tail(run.log());
+  ASSERT_TRUE(run.waitFor([&](const std::string& l) { return test::count(l, "msg=\"trial started\"") > started_paused; }, 20s))
+      << test::tail(run.log());
+  run.launcher->signal(SIGTERM);
+  EXPECT_EQ(run.wait(30s), 3) << test::tail(run.log());
+}
+
+}  // namespace
+}  // namespace undertow::dds
