@@ -1,7 +1,7 @@
 # DDS layer tests (label dds). Each test uses its own DDS domain ids:
 #   test_dds_runtime 110-129, test_dds_conversions (none), test_gateway_service 130-139,
-#   test_campaign_dds 140-149, test_resume_dds 170-179, bench_dds 200, test_refinement_dds 210-214, test_safe_stop 220-229,
-#   test_rejection_metrics 231, test_operator_cli 234-239. Shared-memory checks look only at the
+#   test_campaign_dds 140-149, test_resume_dds 170-179, bench_dds 200, test_refinement_dds 210-214, test_safe_stop 220-223,
+#   test_operator_cli 224-225, test_ownership 226-227, test_rejection_metrics 231. Shared-memory checks look only at the
 #   /dev/shm files the process under test had mapped (tests run in parallel).
 undertow_add_gtest(test_dds_runtime
   SOURCES test_dds_runtime.cpp
@@ -102,7 +102,7 @@ if(TARGET undertow_supervisor_service AND TARGET undertow_gateway_service)
 endif()
 
 # A safe stop on every exit path: SIGTERM to the launcher, the supervisor or
-# the gateway mid-trial (real-time clock) -> safe hold, exit codes. Domains 220-229.
+# the gateway mid-trial (real-time clock) -> safe hold, exit codes. Domains 220-223.
 if(TARGET undertow_supervisor_service AND TARGET undertow_gateway_service)
   undertow_add_gtest(test_safe_stop
     SOURCES test_safe_stop.cpp
@@ -115,7 +115,7 @@ if(TARGET undertow_supervisor_service AND TARGET undertow_gateway_service)
     undertow_synthesis_service undertow_planner_service undertow_supervisor_service)
 endif()
 
-# The operator CLI (`undertow`) against real services. Domains 234-239.
+# The operator CLI (`undertow`) against real services. Domains 224-225.
 if(TARGET undertow_supervisor_service AND TARGET undertow_gateway_service AND TARGET undertow_operator)
   undertow_add_gtest(test_operator_cli
     SOURCES test_operator_cli.cpp

@@ -2,7 +2,7 @@
 // real-time trial into the safe hold (the gateway's own timestamps against the
 // CLI's start and its first write; target 250 ms from the write); `status`, `list`, `echo`
 // show a running campaign; `stop` pauses it with the arm in hold and
-// `resume` continues it. Domains 234..239.
+// `resume` continues it. Domains 224..225 (DDS domain ids end at 232).
 
 #include <gtest/gtest.h>
 
@@ -54,7 +54,7 @@ CliRun cli(int domain, const std::vector<std::string>& args, const std::string& 
 }
 
 TEST(OperatorCli, EstopStopsARealTimeTrialIntoTheSafeHold) {
-  const int domain = 234;
+  const int domain = 224;
   test::RealtimeGatewayBench bench(domain);
   test::ChildProcess& gw = bench.gw;
   auto& requests = bench.requests;
@@ -94,7 +94,7 @@ TEST(OperatorCli, EstopStopsARealTimeTrialIntoTheSafeHold) {
 }
 
 TEST(OperatorCli, StatusEchoStopAndResumeOfARunningCampaign) {
-  test::LaunchRun run("operator_cli", 235, 2, true, "", "realtime");
+  test::LaunchRun run("operator_cli", 225, 2, true, "", "realtime");
   const std::string dir = run.work;
   ASSERT_TRUE(run.waitFor([](const std::string& l) { return l.find("msg=\"trial started\"") != std::string::npos; }, 60s))
       << test::tail(run.log());

@@ -3,7 +3,7 @@
 // runs puts the arm in the safe hold (the gateway's own timestamps: the first
 // hold command against the time the signal was sent; target 250 ms), no
 // service needs SIGKILL, and the exit codes say what happened
-// (exit_codes.hpp: 3 stopped, 1 failed). Domains 220..229.
+// (exit_codes.hpp: 3 stopped, 1 failed). Domains 220..223.
 
 #include <gtest/gtest.h>
 
