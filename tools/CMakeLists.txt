@@ -2,6 +2,7 @@ add_executable(undertow-pipeline
   pipeline/main.cpp
   pipeline/analytic_demo.cpp
   pipeline/experiment.cpp
+  pipeline/check_arm.cpp
 )
 target_link_libraries(undertow-pipeline PRIVATE
   undertow::campaign undertow::in_process_executor undertow::plant undertow::planner undertow::math undertow::config

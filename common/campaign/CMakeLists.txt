@@ -10,8 +10,8 @@ add_library(undertow_campaign
 add_library(undertow::campaign ALIAS undertow_campaign)
 target_include_directories(undertow_campaign PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(undertow_campaign
-  PUBLIC undertow::math undertow::planner undertow::gateway_core undertow::persistence
-  PRIVATE undertow::config undertow::kinematics)
+  PUBLIC undertow::math undertow::planner undertow::gateway_core undertow::persistence undertow::kinematics
+  PRIVATE undertow::config)
 undertow_project_options(undertow_campaign)
 
 # undertow::in_process_executor: the gateway core in this process as a

@@ -9,6 +9,7 @@ add_library(undertow_kinematics
   src/inverse_kinematics.cpp
   src/chain_paths.cpp
   src/yaw_pitch_pitch.cpp
+  src/arm.cpp
 )
 add_library(undertow::kinematics ALIAS undertow_kinematics)
 target_include_directories(undertow_kinematics PUBLIC

@@ -87,7 +87,7 @@ int serve(ud::ServiceContext& ctx) {
   const std::string state_dir =
       up::serviceStateDirectory(svc.get<std::string>("state_dir", ""), undertow::config::envValue("UNDERTOW_STATE_DIR"), ctx.info.name);
   const undertow::JointPath base = campaign::makeBasePath(settings);
-  const undertow::YawPitchPitchArm arm(settings.arm);
+  const undertow::kinematics::Arm& arm = settings.arm;
   const std::uint64_t fingerprint = campaign::campaignFingerprint(settings);
   const std::size_t motions = settings.motions.size();
 

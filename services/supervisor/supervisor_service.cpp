@@ -359,7 +359,7 @@ class Supervisor {
     }
     if (auto why = refine(report, truth)) return fail(*why);
     replaying_ = false;
-    const undertow::YawPitchPitchArm arm(settings_.arm);
+    const undertow::kinematics::Arm& arm = settings_.arm;
     const undertow::TimeScale opt = campaign::planTimeScale(report.plan);
     report.u_opt_motion = campaign::optimumFeedforward(report.plan, settings_.trial.period_s);
     for (const char* id : {"ff_fb", "fb_only"}) {

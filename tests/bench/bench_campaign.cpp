@@ -24,7 +24,7 @@ void BM_LearnMotion1_15Iterations(benchmark::State& state) {
   const campaign::CampaignSettings s = campaign::CampaignSettings::loadFile(configPath());
   auto executor = campaign::InProcessTrialExecutor::fromConfigFile(s.gateway_config);
   const JointPath base = campaign::makeBasePath(s);
-  const YawPitchPitchArm arm(s.arm);
+  const kinematics::Arm& arm = s.arm;
   double rms = 0;
   for (auto _ : state) {
     const campaign::LearningOutcome o =

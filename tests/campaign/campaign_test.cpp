@@ -177,19 +177,27 @@ TEST(PaperCampaign, ArmGeometryIsReadFromTheModelFileItNames) {
   const auto s = undertow::campaign::CampaignSettings::loadFile(sourceDir() + "/config/campaign/paper.yaml");
   EXPECT_NE(s.arm_model.find("paper_arm.xml"), std::string::npos) << s.arm_model;
   const undertow::ArmGeometry table1;  // Table I, as typed before
-  EXPECT_EQ(s.arm.l1, table1.l1);
-  EXPECT_EQ(s.arm.l2, table1.l2);
-  EXPECT_EQ(s.arm.l3, table1.l3);
-  EXPECT_TRUE(s.arm.base == table1.base);
-  EXPECT_TRUE(s.arm.elbow_up);
-  // An arm the campaign's closed form cannot serve is refused at the key.
+  ASSERT_TRUE(s.arm.closedForm());     // the paper arm keeps its closed form
+  EXPECT_EQ(s.arm.closedForm()->l1, table1.l1);
+  EXPECT_EQ(s.arm.closedForm()->l2, table1.l2);
+  EXPECT_EQ(s.arm.closedForm()->l3, table1.l3);
+  EXPECT_TRUE(s.arm.closedForm()->base == table1.base);
+  EXPECT_TRUE(s.arm.closedForm()->elbow_up);
+  // Another arm is the generic chain; the trial's vectors must have its joint count.
   const std::string text = "campaign:\n  arm: {model: " + sourceDir() + "/config/arm/compact4.xml}\n";
+  const auto four = undertow::config::Node::loadString(text, "four.yaml").child("campaign");
   try {
-    undertow::campaign::CampaignSettings::fromConfig(undertow::config::Node::loadString(text, "four.yaml").child("campaign"));
-    FAIL() << "accepted a 4-joint arm";
+    undertow::campaign::CampaignSettings::fromConfig(four);
+    FAIL() << "accepted a campaign without a path";
   } catch (const undertow::config::ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("four.yaml: key 'campaign.arm.model'"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("4 joints, not 3"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("four.yaml: key 'campaign.path'"), std::string::npos) << e.what();
+  }
+  const std::string bad = "campaign:\n  arm: {model: " + sourceDir() + "/config/arm/nonexistent.xml}\n";
+  try {
+    undertow::campaign::CampaignSettings::fromConfig(undertow::config::Node::loadString(bad, "bad.yaml").child("campaign"));
+    FAIL() << "accepted a missing model file";
+  } catch (const undertow::config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.yaml: key 'campaign.arm.model'"), std::string::npos) << e.what();
   }
 }
 

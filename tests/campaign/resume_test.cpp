@@ -78,7 +78,7 @@ struct TempDir : undertow::test::TempDir {
 struct Fixture {
   campaign::CampaignSettings settings;
   JointPath base;
-  YawPitchPitchArm arm;
+  kinematics::Arm arm;
   campaign::BasicMotion motion;
   std::map<std::uint64_t, gateway::TrialResult> recording;
   campaign::LearningOutcome uninterrupted;
@@ -87,7 +87,7 @@ struct Fixture {
     settings.learning.iterations = 6;
     settings.learning.average_last = 3;
     base = campaign::makeBasePath(settings);
-    arm = YawPitchPitchArm(settings.arm);
+    arm = settings.arm;
     motion = settings.motions.at(0);
     auto gateway = campaign::InProcessTrialExecutor::fromConfigFile(settings.gateway_config);
     campaign::MotionLearner learner = make();

@@ -9,6 +9,7 @@
 #include <iterator>
 #include <random>
 #include <string>
+#include <type_traits>
 
 #include <gtest/gtest.h>
 #include <kdl/chain.hpp>
@@ -355,10 +356,109 @@ TEST(ChainPaths, SixJointArmOnAPoseLineRoundTripsAndRatesAreConsistent) {
     const Eigen::VectorXd acc = c.jacobian(jp.q.col(k)) * jp.qdd.col(k) + c.jacobianDotTimesVelocity(jp.q.col(k), jp.qd.col(k));
     EXPECT_LE((acc - path.acceleration(t)).norm(), 1e-9);
   }
-  // The pose path refuses chains without 6 joints, the position path chains without 3.
-  EXPECT_THROW(sampleJointPath(path, loadArmChain(armFile("seven_joint.xml")), grid, Eigen::VectorXd::Zero(7)),
+  // The pose path refuses chains of fewer than 6 joints.
+  EXPECT_THROW(sampleJointPath(path, loadArmChain(armFile("compact4.xml")), grid, Eigen::VectorXd::Zero(4)),
                std::invalid_argument);
-  EXPECT_THROW(sampleJointPath(PaperPath(2.0), c, grid, q0), std::invalid_argument);
+}
+
+// Redundant chains: q from the posture IK, qd and qdd from the Lagrange system
+// (chain_paths.hpp), checked against FK, central differences of the sampled
+// q and qd, and the posture stationarity.
+template <typename Path>
+void expectConsistentRedundantSampling(const SerialChain& c, const Path& path, const JointPath& jp, int task_rows,
+                                       const Eigen::VectorXd& posture) {
+  const BaseGrid& grid = jp.grid;
+  const double dt = grid.dt;
+  double worst_qd = 0.0, worst_qdd = 0.0, scale_qd = 0.0, scale_qdd = 0.0;
+  for (int k = 0; k < grid.samples; ++k) {
+    const double t = std::min(grid.time(k), path.duration());
+    const Eigen::VectorXd q = jp.q.col(k), qd = jp.qd.col(k), qdd = jp.qdd.col(k);
+    const Eigen::MatrixXd j = c.jacobian(q).topRows(task_rows);
+    Eigen::VectorXd v, a, x_err(task_rows);
+    if constexpr (std::is_same_v<Path, LinePosePath>) {
+      v = path.velocity(t);
+      a = path.acceleration(t);
+      x_err << path.pose(t).translation() - c.tipPosition(q),
+          orientationError(path.pose(t).linear(), c.tipPose(q).linear());
+    } else {
+      v = path.velocity(t);
+      a = path.acceleration(t);
+      x_err = path.position(t) - c.tipPosition(q);
+    }
+    EXPECT_LE(x_err.norm(), 1e-9) << "FK round trip at t = " << t;
+    EXPECT_LE((j * qd - v).norm(), 1e-9) << "J qd = x' at t = " << t;
+    EXPECT_LE((j * qdd + c.jacobianDotTimesVelocity(q, qd).topRows(task_rows) - a).norm(), 1e-9)
+        << "J qdd + Jdot qd = x'' at t = " << t;
+    // Stationary posture: (q - q_posture) in the row space of J.
+    const Eigen::VectorXd dev = q - posture;
+    const Eigen::VectorXd mu = (j * j.transpose()).ldlt().solve(j * dev);
+    EXPECT_LE((dev - j.transpose() * mu).norm(), 1e-8);
+    if (k == 0 || k == grid.samples - 1) continue;
+    const Eigen::VectorXd qd_fd = (jp.q.col(k + 1) - jp.q.col(k - 1)) / (2 * dt);
+    const Eigen::VectorXd qdd_fd = (jp.qd.col(k + 1) - jp.qd.col(k - 1)) / (2 * dt);
+    worst_qd = std::max(worst_qd, (qd_fd - qd).cwiseAbs().maxCoeff());
+    worst_qdd = std::max(worst_qdd, (qdd_fd - qdd).cwiseAbs().maxCoeff());
+    scale_qd = std::max(scale_qd, qd.cwiseAbs().maxCoeff());
+    scale_qdd = std::max(scale_qdd, qdd.cwiseAbs().maxCoeff());
+  }
+  // Central differences at dt = 1 ms: O(dt^2) truncation, far above the
+  // IK's 1e-12 and far below an inconsistency (a wrong term is O(1)).
+  EXPECT_GT(scale_qd, 0.05);
+  EXPECT_LE(worst_qd, 1e-4 * scale_qd) << "qd vs central differences of q (max |qd| " << scale_qd << ")";
+  EXPECT_LE(worst_qdd, 1e-3 * scale_qdd) << "qdd vs central differences of qd (max |qdd| " << scale_qdd << ")";
+}
+
+TEST(ChainPaths, RedundantChainsOnPositionPathsHaveConsistentRates) {
+  struct Case { const char* model; Eigen::VectorXd q0; Eigen::Vector3d d1; };
+  const std::vector<Case> cases = {
+      {"seven_joint.xml", (Eigen::VectorXd(7) << 0.1, 0.5, 0.1, -1.2, 0.1, 0.6, 0.2).finished(),
+       {0.1, 0.15, -0.1}},
+      {"six_joint.urdf", (Eigen::VectorXd(6) << 0.1, 0.4, -1.2, 0.2, 0.7, 0.1).finished(), {0.05, 0.2, -0.05}},
+      {"compact4.xml", (Eigen::VectorXd(4) << 0.0, 0.6, -1.4, 0.0).finished(), {0.04, 0.12, -0.05}},
+  };
+  for (const Case& cs : cases) {
+    SCOPED_TRACE(cs.model);
+    const SerialChain c = loadArmChain(armFile(cs.model));
+    const ChainIk ik(c);
+    // Start on the posture solution through the first point (the sampler warm-starts from it).
+    const Eigen::Vector3d p0 = c.tipPosition(cs.q0);
+    const Eigen::VectorXd q_start = ik.solve(p0, cs.q0).q;
+    // One segment: smooth in time (a corner's jerk jump would dominate the differences there).
+    const PolylinePath path({p0, p0 + cs.d1}, 1.0);
+    const JointPath jp = sampleJointPath(path, c, paperGrid(0.001, 1.0), q_start);
+    expectConsistentRedundantSampling(c, path, jp, 3, ik.posture());
+  }
+}
+
+TEST(ChainPaths, SevenJointArmOnAPoseLineHasConsistentRates) {
+  const SerialChain c = loadArmChain(armFile("seven_joint.xml"));
+  IkOptions o;
+  o.task = IkTask::Pose;
+  const ChainIk ik(c, o);
+  const Eigen::VectorXd q0 = (Eigen::VectorXd(7) << 0.1, 0.5, 0.1, -1.2, 0.1, 0.6, 0.2).finished();
+  const Eigen::Isometry3d a = c.tipPose(ik.solve(c.tipPose(q0), q0).q);
+  Eigen::Isometry3d b = a;
+  b.translation() += Eigen::Vector3d(0.05, 0.1, -0.05);
+  b.linear() = Eigen::AngleAxisd(0.3, Eigen::Vector3d(0.2, 1.0, 0.3).normalized()).toRotationMatrix() * a.linear();
+  const LinePosePath path(a, b, 1.0);
+  const JointPath jp = sampleJointPath(path, c, paperGrid(0.001, 1.0), ik.solve(a, q0).q, o);
+  expectConsistentRedundantSampling(c, path, jp, 6, ik.posture());
+}
+
+TEST(ChainPaths, JacobianTransposeDerivativeMatchesDifferencesOfTheJacobian) {
+  std::mt19937 rng(7);
+  for (const char* model : {"seven_joint.xml", "six_joint.urdf"}) {
+    const SerialChain c = loadArmChain(armFile(model));
+    const Eigen::VectorXd q = randomQ(c, rng), qd = randomQ(c, rng);
+    const Eigen::VectorXd mu = (Eigen::VectorXd(6) << 0.3, -0.7, 0.2, 0.5, 0.1, -0.4).finished();
+    const double h = 1e-6;
+    // (dJ/dt)^T mu along qd by central differences of the Jacobian.
+    const Eigen::MatrixXd jdot = (c.jacobian(q + h * qd) - c.jacobian(q - h * qd)) / (2 * h);
+    EXPECT_LE((jacobianTransposeDerivative(c, q, mu, 6) * qd - jdot.transpose() * mu).norm(), 1e-8) << model;
+    EXPECT_LE((jacobianTransposeDerivative(c, q, mu.head<3>(), 3) * qd - jdot.topRows(3).transpose() * mu.head<3>()).norm(),
+              1e-8)
+        << model;
+  }
 }
 
 TEST(ChainPaths, JointWaypointPathPassesItsWaypointsAtRest) {

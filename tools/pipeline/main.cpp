@@ -1,12 +1,14 @@
 // undertow-pipeline: the method in one process (no DDS).
 //   undertow-pipeline analytic                       core maths on the analytic arm
 //   undertow-pipeline experiment --config FILE [--out DIR] [--quiet] [--truth-plant FILE]
+//   undertow-pipeline check-arm --config FILE [--plant FILE] [--target-peak-A A]   (check_arm.hpp)
 #include <cstring>
 #include <exception>
 #include <iostream>
 #include <string>
 
 #include "analytic_demo.hpp"
+#include "check_arm.hpp"
 #include "experiment.hpp"
 
 namespace {
@@ -14,7 +16,8 @@ namespace {
 void usage(std::ostream& out) {
   out << "usage: undertow-pipeline analytic\n"
          "       undertow-pipeline experiment --config config/campaign/paper.yaml [--out out] [--quiet]\n"
-         "                  [--truth-plant config/arm/paper_arm.yaml]   (model-based T*, comparison only)\n";
+         "                  [--truth-plant config/arm/paper_arm.yaml]   (model-based T*, comparison only)\n"
+         "       undertow-pipeline check-arm --config config/campaign/paper.yaml [--plant FILE] [--target-peak-A 0.7]\n";
 }
 
 }  // namespace
@@ -27,6 +30,28 @@ int main(int argc, char** argv) {
   const std::string mode = argv[1];
   try {
     if (mode == "analytic") return undertow::tools::runAnalyticDemo({}, std::cout);
+    if (mode == "check-arm") {
+      undertow::tools::CheckArmOptions o;
+      for (int i = 2; i < argc; ++i) {
+        const std::string a = argv[i];
+        if (a == "--config" && i + 1 < argc) {
+          o.campaign_config = argv[++i];
+        } else if (a == "--plant" && i + 1 < argc) {
+          o.plant_config = argv[++i];
+        } else if (a == "--target-peak-A" && i + 1 < argc) {
+          o.target_peak_A = std::stod(argv[++i]);
+        } else {
+          std::cerr << "undertow-pipeline: unknown argument '" << a << "'\n";
+          usage(std::cerr);
+          return 2;
+        }
+      }
+      if (o.campaign_config.empty() || !(o.target_peak_A > 0.0)) {
+        std::cerr << "undertow-pipeline: check-arm needs --config FILE (and --target-peak-A > 0)\n";
+        return 2;
+      }
+      return undertow::tools::runCheckArm(o, std::cout);
+    }
     if (mode == "experiment") {
       undertow::tools::ExperimentOptions o;
       for (int i = 2; i < argc; ++i) {

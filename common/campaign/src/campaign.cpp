@@ -8,7 +8,6 @@
 
 #include "undertow/config/node.hpp"
 #include "undertow/kinematics/model_file.hpp"
-#include "undertow/kinematics/yaw_pitch_pitch.hpp"
 #include "undertow/math/resampling.hpp"
 #include "undertow/math/signature.hpp"
 #include "undertow/planner/current_limit_table.hpp"
@@ -45,27 +44,36 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
 
   const config::Node arm = c.child("arm");
   if (arm.has("model")) {
-    arm.rejectUnknownKeys({"model", "tip", "elbow_up"});
+    arm.rejectUnknownKeys({"model", "tip", "elbow_up", "q_start", "posture"});
     s.arm_model = arm.resolvePath(arm.get<std::string>("model"));
-    try {
-      s.arm = kinematics::yawPitchPitchGeometry(kinematics::loadArmChain(s.arm_model, arm.get<std::string>("tip", "tip")),
-                                                arm.get<bool>("elbow_up", true));
-    } catch (const std::exception& e) {  // ModelFileError or not the yaw-pitch-pitch structure
-      arm.fail("model", std::string("the yaw-pitch-pitch arm's model file (") + e.what() + ")");
-    }
+    kinematics::SerialChain chain = [&] {
+      try {
+        return kinematics::loadArmChain(s.arm_model, arm.get<std::string>("tip", "tip"));
+      } catch (const std::exception& e) {  // ModelFileError
+        arm.fail("model", std::string("the arm's MJCF or URDF with 3 to 7 revolute joints (") + e.what() + ")");
+      }
+    }();
+    const auto n_arm = static_cast<std::size_t>(chain.joints());
+    kinematics::IkOptions ik;
+    if (arm.has("posture")) ik.posture = toVector(arm.getVector("posture", n_arm));
+    const Eigen::VectorXd q_start = arm.has("q_start") ? toVector(arm.getVector("q_start", n_arm)) : Eigen::VectorXd();
+    if (!q_start.allFinite() || !ik.posture.allFinite()) arm.fail("q_start", "finite joint angles [rad]");
+    s.arm = kinematics::Arm(std::move(chain), arm.get<bool>("elbow_up", true), ik, q_start);
   } else {
     arm.rejectUnknownKeys({"l1", "l2", "l3", "base", "elbow_up"});
-    s.arm.l1 = arm.getPositive("l1");
-    s.arm.l2 = arm.getPositive("l2");
-    s.arm.l3 = arm.getPositive("l3");
+    ArmGeometry g;
+    g.l1 = arm.getPositive("l1");
+    g.l2 = arm.getPositive("l2");
+    g.l3 = arm.getPositive("l3");
     const auto base = arm.getVector("base", 3);
-    s.arm.base = Eigen::Vector3d(base[0], base[1], base[2]);
-    s.arm.elbow_up = arm.get<bool>("elbow_up", true);
+    g.base = Eigen::Vector3d(base[0], base[1], base[2]);
+    g.elbow_up = arm.get<bool>("elbow_up", true);
+    s.arm = kinematics::Arm(g);
   }
 
   const config::Node path = c.child("path");
-  path.rejectUnknownKeys({"kind", "duration_s", "waypoints"});
-  s.path_kind = path.getEnum("kind", {"paper", "polyline"});
+  path.rejectUnknownKeys({"kind", "duration_s", "waypoints", "from", "to"});
+  s.path_kind = path.getEnum("kind", {"paper", "polyline", "pose_line"});
   s.path_duration_s = path.getPositive("duration_s");
   if (s.path_kind == "polyline") {
     const config::Node wp = path.child("waypoints");
@@ -74,6 +82,21 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
       const config::Node p = wp.at(i);
       if (!p.isSequence() || p.size() != 3) path.fail("waypoints", "[x, y, z] points of 3 numbers each");
       s.waypoints.emplace_back(p.at(0).as<double>(), p.at(1).as<double>(), p.at(2).as<double>());
+    }
+  }
+  if (s.path_kind == "pose_line") {
+    if (s.arm.joints() < 6) path.fail("kind", "a position path (paper, polyline) for an arm of fewer than 6 joints");
+    for (const char* key : {"from", "to"}) {
+      const config::Node end = path.child(key);
+      end.rejectUnknownKeys({"position_m", "rpy_rad"});
+      const auto p = end.getVector("position_m", 3);
+      const auto rpy = end.getVector("rpy_rad", 3);
+      Eigen::Isometry3d& pose = key[0] == 'f' ? s.pose_from : s.pose_to;
+      pose = Eigen::Isometry3d::Identity();
+      pose.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
+      pose.linear() = (Eigen::AngleAxisd(rpy[2], Eigen::Vector3d::UnitZ()) *
+                       Eigen::AngleAxisd(rpy[1], Eigen::Vector3d::UnitY()) *
+                       Eigen::AngleAxisd(rpy[0], Eigen::Vector3d::UnitX())).toRotationMatrix();
     }
   }
   s.base_dt_s = c.getPositive("base_dt_s");
@@ -92,8 +115,8 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
   const config::Node trial = c.child("trial");
   trial.rejectUnknownKeys({"period_s", "kp", "kd", "current_limit_A", "q_min", "q_max", "qd_max", "saturation"});
   s.trial.period_s = trial.getPositive("period_s");
-  const auto kp = trial.getVector("kp");
-  const std::size_t n = kp.size();
+  const std::size_t n = static_cast<std::size_t>(s.arm.joints());
+  const auto kp = trial.getVector("kp", n);  // one per joint of the arm model
   s.trial.kp = toVector(kp);
   s.trial.kd = toVector(trial.getVector("kd", n));
   s.trial.u_max = toVector(trial.getVector("current_limit_A", n));
@@ -199,19 +222,31 @@ CampaignSettings CampaignSettings::loadFile(const std::string& path) {
 }
 
 std::unique_ptr<CartesianPath> makeCartesianPath(const CampaignSettings& s) {
+  if (s.path_kind == "pose_line") return nullptr;
   if (s.path_kind == "polyline") return std::make_unique<PolylinePath>(s.waypoints, s.path_duration_s);
   return std::make_unique<PaperPath>(s.path_duration_s);
 }
 
+std::unique_ptr<kinematics::PosePath> makePosePath(const CampaignSettings& s) {
+  if (s.path_kind != "pose_line") return nullptr;
+  return std::make_unique<kinematics::LinePosePath>(s.pose_from, s.pose_to, s.path_duration_s);
+}
+
 JointPath makeBasePath(const CampaignSettings& s) {
-  return sampleJointPath(*makeCartesianPath(s), YawPitchPitchArm(s.arm), paperGrid(s.base_dt_s, s.path_duration_s));
+  const BaseGrid grid = paperGrid(s.base_dt_s, s.path_duration_s);
+  if (const auto pose = makePosePath(s)) return s.arm.sample(*pose, grid);
+  return s.arm.sample(*makeCartesianPath(s), grid);
 }
 
 Eigen::MatrixXd basePathPoints(const CampaignSettings& s) {
-  const auto path = makeCartesianPath(s);
   const BaseGrid grid = paperGrid(s.base_dt_s, s.path_duration_s);
+  const auto path = makeCartesianPath(s);
+  const auto pose = makePosePath(s);
   Eigen::MatrixXd p(3, grid.samples);
-  for (int k = 0; k < grid.samples; ++k) p.col(k) = path->position(std::min(grid.time(k), path->duration()));
+  for (int k = 0; k < grid.samples; ++k) {
+    const double t = std::min(grid.time(k), s.path_duration_s);
+    p.col(k) = path ? path->position(t) : pose->pose(t).translation();
+  }
   return p;
 }
 
@@ -247,7 +282,7 @@ TimeScale planTimeScale(const Plan& plan) {
   return TimeScale::fromSquaredSpeedSamples(plan.grid, plan.lambda.array().square().inverse().matrix());
 }
 
-ExecutionOutcome executeMotion(TrialExecutor& executor, const JointPath& base, const YawPitchPitchArm& arm,
+ExecutionOutcome executeMotion(TrialExecutor& executor, const JointPath& base, const kinematics::Arm& arm,
                                const TimeScale& scale, const Eigen::MatrixXd& u_ff_motion, const TrialSettings& trial,
                                const std::string& id) {
   const MotionReference ref = referenceInMotionTime(base, scale, trial.period_s);
@@ -257,12 +292,10 @@ ExecutionOutcome executeMotion(TrialExecutor& executor, const JointPath& base, c
   const int done = out.result.samples_completed;
   out.ee_error_mm = Eigen::VectorXd::Zero(ref.samples());
   for (int k = 0; k < done; ++k) {
-    const Eigen::Vector3d qr = ref.q.col(k).head<3>();
-    const Eigen::Vector3d qm = out.result.q.col(k).head<3>();
-    out.ee_error_mm(k) = 1e3 * (arm.forward(qr) - arm.forward(qm)).norm();
+    out.ee_error_mm(k) = 1e3 * (arm.tipPosition(ref.q.col(k)) - arm.tipPosition(out.result.q.col(k))).norm();
   }
   if (done >= 2) {
-    out.rms_mm = endEffectorRmsErrorMm(arm, ref.q.leftCols(done), out.result.q.leftCols(done), ref.period);
+    out.rms_mm = kinematics::endEffectorRmsErrorMm(arm, ref.q.leftCols(done), out.result.q.leftCols(done), ref.period);
     out.peak_applied_A = out.result.u.leftCols(done).cwiseAbs().rowwise().maxCoeff();
   }
   return out;
@@ -274,7 +307,7 @@ namespace {
 /// refinement.hpp's); fills `round`. Appends the copies' patterns to
 /// `patterns` and replaces the report's signature and plan only when the
 /// round is accepted.
-void refinementRound(TrialExecutor& executor, const CampaignSettings& settings, const YawPitchPitchArm& arm,
+void refinementRound(TrialExecutor& executor, const CampaignSettings& settings, const kinematics::Arm& arm,
                      const ProgressFn& progress, std::vector<LearnedPattern>& patterns, CampaignReport& report,
                      RefinementRound& round) {
   const RefinementSettings& rs = settings.refinement;
@@ -356,7 +389,7 @@ CampaignReport runCampaign(TrialExecutor& executor, const CampaignSettings& sett
                            const TruthModel& truth) {
   const auto start = std::chrono::steady_clock::now();
   CampaignReport report;
-  const YawPitchPitchArm arm(settings.arm);
+  const kinematics::Arm& arm = settings.arm;
   report.base = makeBasePath(settings);
   report.T_base_s = report.base.grid.duration();
   const auto say = [&](const std::string& stage, const std::string& message) {

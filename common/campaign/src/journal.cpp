@@ -19,7 +19,11 @@ std::string motionKey(std::size_t motion_index, const char* what) {
 
 std::uint64_t campaignFingerprint(const CampaignSettings& s) {
   up::Fnv1a64 h;
-  h.f64(s.arm.l1).f64(s.arm.l2).f64(s.arm.l3).vector(s.arm.base).u64(s.arm.elbow_up ? 1 : 0);
+  if (const auto& g = s.arm.closedForm()) {  // the paper arm: the fingerprint it always had
+    h.f64(g->l1).f64(g->l2).f64(g->l3).vector(g->base).u64(g->elbow_up ? 1 : 0);
+  } else {
+    hashArm(h, s.arm);
+  }
   const JointPath base = makeBasePath(s);
   h.f64(base.grid.dt).i64(base.grid.samples).matrix(base.q).matrix(base.qd).matrix(base.qdd);
   h.u64(s.motions.size());

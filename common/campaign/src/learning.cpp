@@ -9,6 +9,19 @@
 
 namespace undertow::campaign {
 
+void hashArm(persistence::Fnv1a64& h, const kinematics::Arm& arm) {
+  if (const auto& g = arm.closedForm()) {  // the paper arm: the digest it always had
+    h.vector(g->base).f64(g->l1).f64(g->l2).f64(g->l3);
+    return;
+  }
+  const kinematics::SerialChain& c = arm.chain();
+  h.str(c.name()).i64(c.joints()).matrix(c.base().matrix()).matrix(c.tip().matrix());
+  for (const kinematics::RevoluteJoint& j : c.jointList()) {
+    h.matrix(j.placement.matrix()).vector(j.axis).f64(j.lower).f64(j.upper);
+  }
+  h.vector(arm.qStart());
+}
+
 std::vector<BasicMotion> paperBasicMotions() {
   return {{"r1", TimeScale::uniform(1.0)},
           {"r2", TimeScale::uniform(3.0)},
@@ -30,7 +43,7 @@ gateway::TrialRequest makeTrialRequest(const MotionReference& reference, const E
   return r;
 }
 
-MotionLearner::MotionLearner(const JointPath& base, const YawPitchPitchArm& arm, BasicMotion motion,
+MotionLearner::MotionLearner(const JointPath& base, const kinematics::Arm& arm, BasicMotion motion,
                              TrialSettings trial, LearningSettings learning, const Eigen::MatrixXd& initial_feedforward)
     : arm_(arm), motion_(std::move(motion)), learning_(std::move(learning)) {
   if (learning_.iterations < 1) throw std::invalid_argument("learning.iterations must be >= 1");
@@ -72,7 +85,7 @@ MotionLearner::MotionLearner(const JointPath& base, const YawPitchPitchArm& arm,
   h.i64(learning_.average_last).vector(learning_.gains.phi).vector(learning_.gains.gamma);
   h.i64(learning_.gains.shift).f64(learning_.gains.q_cutoff_hz).i64(learning_.gains.q_order);
   if (learning_.q_segments_at_rest) h.str("q_segments_at_rest");  // absent: fingerprints as before
-  h.vector(arm_.geometry().base).f64(arm_.geometry().l1).f64(arm_.geometry().l2).f64(arm_.geometry().l3);
+  hashArm(h, arm_);
   fingerprint_ = h.value();
 }
 
@@ -144,7 +157,7 @@ bool MotionLearner::absorb(const gateway::TrialResult& result) {
   outcome_.last_trial_saturation_samples = result.saturation_count.size() ? result.saturation_count.sum() : 0;
   const int m = reference_.samples();
   outcome_.rms_mm.push_back(
-      endEffectorRmsErrorMm(arm_, reference_.q, result.q.middleCols(dwell_, m), reference_.period));
+      kinematics::endEffectorRmsErrorMm(arm_, reference_.q, result.q.middleCols(dwell_, m), reference_.period));
 
   const Eigen::MatrixXd e = trial_reference_.q - result.q;
   const Eigen::MatrixXd de = trial_reference_.qd - result.qd;
@@ -176,7 +189,7 @@ bool MotionLearner::absorb(const gateway::TrialResult& result) {
   return true;
 }
 
-LearningOutcome learnBasicMotion(TrialExecutor& executor, const JointPath& base, const YawPitchPitchArm& arm,
+LearningOutcome learnBasicMotion(TrialExecutor& executor, const JointPath& base, const kinematics::Arm& arm,
                                  const BasicMotion& motion, const TrialSettings& trial,
                                  const LearningSettings& learning, const ProgressFn& progress) {
   MotionLearner learner(base, arm, motion, trial, learning);

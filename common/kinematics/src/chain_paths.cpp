@@ -66,7 +66,130 @@ JointPath sampleSquare(const SerialChain& chain, BaseGrid grid, const Eigen::Vec
   return jp;
 }
 
+
+struct PositionTarget {
+  const CartesianPath& path;
+  Eigen::Isometry3d operator()(double t) const {
+    Eigen::Isometry3d x = Eigen::Isometry3d::Identity();
+    x.translation() = path.position(t);
+    return x;
+  }
+};
+struct PositionRates {
+  const CartesianPath& path;
+  void operator()(double t, Eigen::VectorXd& v, Eigen::VectorXd& a) const {
+    v = path.velocity(t);
+    a = path.acceleration(t);
+  }
+};
+struct PoseTarget {
+  const PosePath& path;
+  Eigen::Isometry3d operator()(double t) const { return path.pose(t); }
+};
+struct PoseRates {
+  const PosePath& path;
+  void operator()(double t, Eigen::VectorXd& v, Eigen::VectorXd& a) const {
+    v = path.velocity(t);
+    a = path.acceleration(t);
+  }
+};
+
+// Redundant chains: IK with the posture criterion, rates from the Lagrange
+// system of the header.
+template <typename TargetFn, typename RateFn>
+JointPath sampleRedundant(const SerialChain& chain, BaseGrid grid, const Eigen::VectorXd& q_start,
+                          const IkOptions& options, double duration, TargetFn target_at, RateFn rates_at) {
+  const ChainIk ik(chain, options);
+  const int n = chain.joints();
+  const int m = ik.taskDimensions();
+  const Eigen::VectorXd lower = chain.lowerLimits(), upper = chain.upperLimits();
+  JointPath jp;
+  jp.grid = grid;
+  jp.q.resize(n, grid.samples);
+  jp.qd.resize(n, grid.samples);
+  jp.qdd.resize(n, grid.samples);
+  Eigen::VectorXd q = q_start;
+  Eigen::MatrixXd k_mat = Eigen::MatrixXd::Zero(n + m, n + m);
+  for (int k = 0; k < grid.samples; ++k) {
+    const double t = std::min(grid.time(k), duration);
+    auto fail = [&](const std::string& why) {
+      std::ostringstream os;
+      os << "sampleJointPath: chain '" << chain.name() << "' at t = " << t << " s: " << why;
+      throw std::domain_error(os.str());
+    };
+    const IkResult r = ik.solve(target_at(t), q);
+    if (!r.converged) {
+      fail("IK did not converge (position error " + std::to_string(r.position_error) + " m, orientation error " +
+           std::to_string(r.orientation_error) + " rad)");
+    }
+    if (k > 0 && (r.q - q).cwiseAbs().maxCoeff() > 0.2) fail("a joint jumps by more than 0.2 rad between samples");
+    q = r.q;
+    for (int i = 0; i < n; ++i) {
+      if (!(q[i] > lower[i] && q[i] < upper[i])) {
+        fail("joint " + std::to_string(i + 1) + " '" + chain.jointList()[static_cast<std::size_t>(i)].name +
+             "' is at its limit (the posture solution needs the joints strictly inside their ranges)");
+      }
+    }
+    const Eigen::MatrixXd j = chain.jacobian(q).topRows(m);
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(j);
+    const auto& sv = svd.singularValues();
+    if (sv[sv.size() - 1] < 1e-6 * sv[0]) fail("the Jacobian is near-singular");
+    const Eigen::VectorXd dev = q - ik.posture();
+    const Eigen::VectorXd mu = (j * j.transpose()).ldlt().solve(j * dev);
+    if ((dev - j.transpose() * mu).norm() > 1e-8 * std::max(1.0, dev.norm())) {
+      fail("the posture criterion is not stationary on the self-motion manifold");
+    }
+    const Eigen::MatrixXd a_mu = jacobianTransposeDerivative(chain, q, mu, m);
+    k_mat.topLeftCorner(n + m, n + m).setZero();
+    k_mat.topLeftCorner(m, n) = j;
+    k_mat.bottomLeftCorner(n, n) = Eigen::MatrixXd::Identity(n, n) - a_mu;
+    k_mat.bottomRightCorner(n, m) = -j.transpose();
+    const Eigen::FullPivLU<Eigen::MatrixXd> lu(k_mat);
+    if (!lu.isInvertible() || lu.rcond() < 1e-12) fail("the posture is not a strict minimum on the self-motion manifold");
+    Eigen::VectorXd v, a;
+    rates_at(t, v, a);
+    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n + m);
+    rhs.head(m) = v;
+    const Eigen::VectorXd s1 = lu.solve(rhs);
+    const Eigen::VectorXd qd = s1.head(n), mud = s1.tail(m);
+    const double h = 1e-5;
+    const Eigen::VectorXd dadq = (jacobianTransposeDerivative(chain, q + h * qd, mu, m) * qd -
+                                  jacobianTransposeDerivative(chain, q - h * qd, mu, m) * qd) / (2.0 * h);
+    rhs.head(m) = a - chain.jacobianDotTimesVelocity(q, qd).topRows(m);
+    rhs.tail(n) = dadq + 2.0 * jacobianTransposeDerivative(chain, q, mud, m) * qd;
+    const Eigen::VectorXd s2 = lu.solve(rhs);
+    jp.q.col(k) = q;
+    jp.qd.col(k) = qd;
+    jp.qdd.col(k) = s2.head(n);
+  }
+  return jp;
+}
+
 }  // namespace
+
+Eigen::MatrixXd jacobianTransposeDerivative(const SerialChain& chain, const Eigen::VectorXd& q, const Eigen::VectorXd& mu,
+                                            int task_rows) {
+  if ((task_rows != 3 && task_rows != 6) || mu.size() != task_rows) {
+    throw std::invalid_argument("jacobianTransposeDerivative: task_rows must be 3 or 6 and mu that long");
+  }
+  const ChainFrames f = chain.frames(q);
+  const int n = chain.joints();
+  const Eigen::Vector3d p = f.tip.translation();
+  const Eigen::Vector3d mv = mu.head<3>();
+  Eigen::MatrixXd out(n, n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      const auto lo = static_cast<std::size_t>(std::min(i, j)), hi = static_cast<std::size_t>(std::max(i, j));
+      double value = mv.dot(f.axis[lo].cross(f.axis[hi].cross(p - f.origin[hi])));
+      if (task_rows == 6 && j < i) {
+        value += mu.tail<3>().dot(f.axis[static_cast<std::size_t>(j)].cross(f.axis[static_cast<std::size_t>(i)]));
+      }
+      out(i, j) = value;
+    }
+  }
+  return out;
+}
+
 
 // ---------------------------------------------------------------- LinePosePath
 
@@ -188,36 +311,27 @@ JointPath JointWaypointPath::sample(BaseGrid grid) const {
 
 JointPath sampleJointPath(const CartesianPath& path, const SerialChain& chain, BaseGrid grid,
                           const Eigen::VectorXd& q_start, const IkOptions& options) {
-  if (chain.joints() != 3) {
-    throw std::invalid_argument("sampleJointPath: a position path needs a 3-joint chain for exact rates; chain '" +
-                                chain.name() + "' has " + std::to_string(chain.joints()) +
-                                " (redundant chains: trackPath)");
+  if (chain.joints() < 3) {
+    throw std::invalid_argument("sampleJointPath: a position path needs a chain of at least 3 joints; chain '" +
+                                chain.name() + "' has " + std::to_string(chain.joints()));
   }
   checkGrid(grid, path.duration(), "sampleJointPath");
   IkOptions o = options;
   o.task = IkTask::Position;
-  return sampleSquare(
-      chain, grid, q_start, o, path.duration(), [&](double t) { return Eigen::Vector3d(path.position(t)); },
-      [&](double t, Eigen::VectorXd& v, Eigen::VectorXd& a) {
-        v = path.velocity(t);
-        a = path.acceleration(t);
-      });
+  return (chain.joints() == 3 ? sampleSquare<PositionTarget, PositionRates> : sampleRedundant<PositionTarget, PositionRates>)(
+      chain, grid, q_start, o, path.duration(), PositionTarget{path}, PositionRates{path});
 }
 
 JointPath sampleJointPath(const PosePath& path, const SerialChain& chain, BaseGrid grid, const Eigen::VectorXd& q_start,
                           IkOptions options) {
-  if (chain.joints() != 6) {
-    throw std::invalid_argument("sampleJointPath: a pose path needs a 6-joint chain for exact rates; chain '" +
+  if (chain.joints() < 6) {
+    throw std::invalid_argument("sampleJointPath: a pose path needs a chain of at least 6 joints; chain '" +
                                 chain.name() + "' has " + std::to_string(chain.joints()));
   }
   checkGrid(grid, path.duration(), "sampleJointPath");
   options.task = IkTask::Pose;
-  return sampleSquare(
-      chain, grid, q_start, options, path.duration(), [&](double t) { return path.pose(t); },
-      [&](double t, Eigen::VectorXd& v, Eigen::VectorXd& a) {
-        v = path.velocity(t);
-        a = path.acceleration(t);
-      });
+  return (chain.joints() == 6 ? sampleSquare<PoseTarget, PoseRates> : sampleRedundant<PoseTarget, PoseRates>)(
+      chain, grid, q_start, options, path.duration(), PoseTarget{path}, PoseRates{path});
 }
 
 }  // namespace undertow::kinematics

@@ -149,23 +149,42 @@ Eigen::MatrixXd ilcUpdate(const Eigen::MatrixXd& u, const Eigen::MatrixXd& e, co
   return out;
 }
 
-double endEffectorRmsErrorMm(const YawPitchPitchArm& arm, const Eigen::MatrixXd& q_ref, const Eigen::MatrixXd& q,
-                             double period) {
-  if (q_ref.rows() != 3 || q.rows() != 3 || q_ref.cols() != q.cols() || q.cols() < 2) {
-    std::ostringstream os;
-    os << "endEffectorRmsErrorMm: q_ref (" << q_ref.rows() << " x " << q_ref.cols() << ") and q (" << q.rows()
-       << " x " << q.cols() << ") must both be 3 x M with M >= 2";
-    invalid(os.str());
-  }
+namespace {
+
+template <typename Tip>
+double rmsErrorMm(const Tip& tip, const Eigen::MatrixXd& q_ref, const Eigen::MatrixXd& q, double period) {
   if (!(std::isfinite(period) && period > 0.0)) invalid("endEffectorRmsErrorMm: period must be finite and > 0");
   const Eigen::Index M = q.cols();
   double integral = 0.0;
   for (Eigen::Index m = 0; m < M; ++m) {
-    const double e2 = (arm.forward(q_ref.col(m)) - arm.forward(q.col(m))).squaredNorm();
+    const double e2 = (tip(q_ref.col(m)) - tip(q.col(m))).squaredNorm();
     integral += (m == 0 || m == M - 1) ? 0.5 * e2 : e2;
   }
   const double T = static_cast<double>(M - 1) * period;
   return 1000.0 * std::sqrt(integral * period / T);
+}
+
+void checkSizes(const Eigen::MatrixXd& q_ref, const Eigen::MatrixXd& q, Eigen::Index rows, const char* expected) {
+  if ((rows > 0 && q_ref.rows() != rows) || q.rows() != q_ref.rows() || q_ref.cols() != q.cols() || q.cols() < 2) {
+    std::ostringstream os;
+    os << "endEffectorRmsErrorMm: q_ref (" << q_ref.rows() << " x " << q_ref.cols() << ") and q (" << q.rows()
+       << " x " << q.cols() << ") must both be " << expected << " x M with M >= 2";
+    invalid(os.str());
+  }
+}
+
+}  // namespace
+
+double endEffectorRmsErrorMm(const YawPitchPitchArm& arm, const Eigen::MatrixXd& q_ref, const Eigen::MatrixXd& q,
+                             double period) {
+  checkSizes(q_ref, q, 3, "3");
+  return rmsErrorMm([&arm](const auto& qk) { return arm.forward(qk); }, q_ref, q, period);
+}
+
+double endEffectorRmsErrorMm(const TipPositionFn& tip, const Eigen::MatrixXd& q_ref, const Eigen::MatrixXd& q,
+                             double period) {
+  checkSizes(q_ref, q, 0, "n");
+  return rmsErrorMm([&tip](const auto& qk) { return tip(qk); }, q_ref, q, period);
 }
 
 }  // namespace undertow

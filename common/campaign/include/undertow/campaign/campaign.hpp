@@ -26,6 +26,7 @@
 
 #include "undertow/campaign/learning.hpp"
 #include "undertow/campaign/refinement.hpp"
+#include "undertow/kinematics/arm.hpp"
 #include "undertow/math/dynamics_signature.hpp"
 #include "undertow/planner/planner.hpp"
 
@@ -39,14 +40,21 @@ namespace undertow::campaign {
 /// `campaign`; see config/campaign/paper.yaml for every key with its unit).
 struct CampaignSettings {
   std::string source_file;           ///< the YAML it came from ("" if built in code)
-  /// Kinematics used for IK and (18). From `arm.model` (the arm's MJCF or URDF,
-  /// read by undertow::kinematics and required to be the yaw-pitch-pitch arm,
-  /// kinematics/yaw_pitch_pitch.hpp), or, older files, typed as l1, l2, l3, base.
-  ArmGeometry arm;
+  /// Kinematics used for IK along the path and (18), any joint count 3..7
+  /// (kinematics/arm.hpp). From `arm.model` (the arm's MJCF or URDF, with
+  /// optional `tip`, `elbow_up`, `q_start` and `posture` [rad]); the paper arm's
+  /// closed form when the model has its structure. Older files: typed as
+  /// l1, l2, l3, base (the yaw-pitch-pitch arm).
+  kinematics::Arm arm;
   std::string arm_model;             ///< resolved path of `arm.model` ("" if typed)
-  std::string path_kind = "paper";   ///< "paper" (16) or "polyline"
+  std::string path_kind = "paper";   ///< "paper" (16), "polyline" or "pose_line"
   double path_duration_s = 1.8;      ///< T1 [s]
   std::vector<Eigen::Vector3d> waypoints;  ///< polyline only [m]
+  /// pose_line only: tip pose at the start and the end (kinematics::LinePosePath),
+  /// from `from` / `to` = {position_m: [x, y, z], rpy_rad: [roll, pitch, yaw]}
+  /// (R = Rz(yaw) Ry(pitch) Rx(roll), world frame). Needs an arm of >= 6 joints.
+  Eigen::Isometry3d pose_from = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d pose_to = Eigen::Isometry3d::Identity();
   double base_dt_s = 0.0025;         ///< base grid step [s] (the paper's dt)
   std::vector<BasicMotion> motions = paperBasicMotions();
   TrialSettings trial;               ///< gains and limits of every trial
@@ -63,8 +71,11 @@ struct CampaignSettings {
   static CampaignSettings loadFile(const std::string& path);
 };
 
-/// The campaign's Cartesian path (16) or polyline, from `path`.
+/// The campaign's Cartesian path (16) or polyline, from `path` (nullptr for a
+/// pose_line path).
 std::unique_ptr<CartesianPath> makeCartesianPath(const CampaignSettings& settings);
+/// The campaign's pose path (pose_line; nullptr for the position paths).
+std::unique_ptr<kinematics::PosePath> makePosePath(const CampaignSettings& settings);
 /// The base path: the Cartesian path sampled through IK on the base grid.
 JointPath makeBasePath(const CampaignSettings& settings);
 /// The Cartesian path's points p(t_k) on the base grid, 3 x samples [m, world]
@@ -81,7 +92,7 @@ struct ExecutionOutcome {
 };
 
 /// Runs FF + FB (u_ff = the synthesised pattern, empty = FB only) along `scale`.
-ExecutionOutcome executeMotion(TrialExecutor& executor, const JointPath& base, const YawPitchPitchArm& arm,
+ExecutionOutcome executeMotion(TrialExecutor& executor, const JointPath& base, const kinematics::Arm& arm,
                                const TimeScale& scale, const Eigen::MatrixXd& u_ff_motion,
                                const TrialSettings& trial, const std::string& id);
 

@@ -29,12 +29,13 @@
 
 #include "undertow/campaign/trial_executor.hpp"
 #include "undertow/gateway/gateway_config.hpp"
-#include "undertow/math/arm_kinematics.hpp"
+#include "undertow/kinematics/arm.hpp"
 #include "undertow/math/cartesian_path.hpp"
 #include "undertow/math/ilc.hpp"
 #include "undertow/math/resampling.hpp"
 #include "undertow/math/signature.hpp"
 #include "undertow/math/time_scale.hpp"
+#include "undertow/persistence/digest.hpp"
 #include "undertow/persistence/records.hpp"
 
 namespace undertow::campaign {
@@ -98,7 +99,7 @@ class MotionLearner {
   /// e.g. the current a signature synthesises for the motion (refinement
   /// rounds, refinement.hpp); empty = u_0 = 0 (the paper). Inside the dwell
   /// u_0 holds the motion's first / last column (the static holding current).
-  MotionLearner(const JointPath& base, const YawPitchPitchArm& arm, BasicMotion motion, TrialSettings trial,
+  MotionLearner(const JointPath& base, const kinematics::Arm& arm, BasicMotion motion, TrialSettings trial,
                 LearningSettings learning, const Eigen::MatrixXd& initial_feedforward = Eigen::MatrixXd());
 
   /// The request of the current iteration (valid until absorb()).
@@ -135,7 +136,7 @@ class MotionLearner {
   void restore(const persistence::LearnerCheckpoint& checkpoint);
 
  private:
-  YawPitchPitchArm arm_;  // a copy: cheap, and no lifetime tie to the caller
+  kinematics::Arm arm_;  // a copy: no lifetime tie to the caller
   BasicMotion motion_;
   LearningSettings learning_;
   MotionReference reference_;  // the motion
@@ -159,8 +160,13 @@ struct Progress {
 };
 using ProgressFn = std::function<void(const Progress&)>;
 
+/// Feeds the arm's kinematics into a digest: the paper arm (closed form) its
+/// base and l1..l3 (what the digests held before model files), any other chain
+/// its name, placements, axes, limits, tip and IK start.
+void hashArm(persistence::Fnv1a64& h, const kinematics::Arm& arm);
+
 /// Runs MotionLearner to the end on `executor`.
-LearningOutcome learnBasicMotion(TrialExecutor& executor, const JointPath& base, const YawPitchPitchArm& arm,
+LearningOutcome learnBasicMotion(TrialExecutor& executor, const JointPath& base, const kinematics::Arm& arm,
                                  const BasicMotion& motion, const TrialSettings& trial,
                                  const LearningSettings& learning, const ProgressFn& progress = {});
 

@@ -7,10 +7,26 @@
 //   - Position + orientation paths (PosePath) for 6-joint chains: the same with
 //     the 6 x 6 Jacobian and [p'; w], [p''; w'].
 //   - Joint-space waypoint paths (JointWaypointPath) for any chain.
-//   - Redundant chains (more joints than task dimensions) on a Cartesian path:
-//     trackPath (inverse_kinematics.hpp) gives q along the path with the posture
-//     criterion; sampleJointPath refuses them (no exact qd, qdd: the posture
-//     resolution has no closed-form time derivative here).
+//   - Redundant chains (more joints than task dimensions m: a position path
+//     on 4..7 joints, a pose path on 7): q by the posture-criterion IK
+//     (inverse_kinematics.hpp), warm-started along the path, i.e. the point of
+//     the self-motion manifold where h(q) = 1/2 |q - q_posture|^2 is
+//     stationary. Its Lagrange conditions
+//         x(q) = x_d(t),     q - q_posture = J(q)^T mu     (mu in R^m)
+//     define q(t) smoothly; differentiating them gives qd, qdd from linear
+//     systems (no numerical differentiation of IK):
+//         [ J      0   ] [qd ]   [ x_d'               ]
+//         [ I - A  -J^T] [mu'] = [ 0                  ]
+//         [ J      0   ] [qdd]   [ x_d'' - Jdot qd                       ]
+//         [ I - A  -J^T] [mu''] = [ (dA/dq qd) qd + 2 A(q, mu') qd        ]
+//     with A(q, mu)_ij = mu . dJ_i/dq_j (so (dJ/dt)^T mu = A qd), analytic:
+//         dJ_v,i/dq_j = z_lo x (z_hi x (p - o_hi)),  lo = min(i, j), hi = max(i, j)
+//         dJ_w,i/dq_j = z_j x z_i for j < i, else 0.
+//     The one derivative of A along qd, (dA/dq qd), is a central difference
+//     of the analytic A at q +- h qd (h = 1e-5 s: error ~1e-10, a smooth
+//     function, no IK in between). The solution must stay strictly inside the
+//     joint limits (an active limit makes qd jump): std::domain_error naming
+//     the joint and the time otherwise.
 // Units: metres, radians, seconds; world frame of the chain.
 
 #include <vector>
@@ -83,16 +99,23 @@ class JointWaypointPath {
   double duration_;
 };
 
-/// Position path for a chain with exactly 3 joints. q by IK (ChainIk, Position
+/// Position path for a chain with 3 or more joints. q by IK (ChainIk, Position
 /// task) warm-started from q_start and then from the previous sample; exact
-/// qd, qdd as in the file header. Throws std::invalid_argument for a chain of
-/// other than 3 joints or a grid not spanning the path, std::domain_error naming
-/// the time where IK fails, a joint jumps (> 0.2 rad between samples) or the
-/// Jacobian is near-singular (sigma_min / sigma_max < 1e-6).
+/// qd, qdd as in the file header (3 joints: J^-1; more: the Lagrange system).
+/// Throws std::invalid_argument for a chain of fewer than 3 joints or a grid
+/// not spanning the path, std::domain_error naming the time where IK fails, a
+/// joint jumps (> 0.2 rad between samples), the Jacobian is near-singular
+/// (sigma_min / sigma_max < 1e-6), a joint reaches its limit (redundant chains)
+/// or the posture is not a strict minimum on the self-motion manifold.
 JointPath sampleJointPath(const CartesianPath& path, const SerialChain& chain, BaseGrid grid,
                           const Eigen::VectorXd& q_start, const IkOptions& options = {});
-/// Pose path for a chain with exactly 6 joints (Pose task), as above.
+/// Pose path for a chain with 6 or more joints (Pose task), as above.
 JointPath sampleJointPath(const PosePath& path, const SerialChain& chain, BaseGrid grid,
                           const Eigen::VectorXd& q_start, IkOptions options = {});
+
+/// A(q, mu) of the file header: n x n with (dJ/dt)^T mu = A(q, mu) qd, J the
+/// first `task_rows` (3 or 6) rows of the geometric Jacobian.
+Eigen::MatrixXd jacobianTransposeDerivative(const SerialChain& chain, const Eigen::VectorXd& q, const Eigen::VectorXd& mu,
+                                            int task_rows);
 
 }  // namespace undertow::kinematics

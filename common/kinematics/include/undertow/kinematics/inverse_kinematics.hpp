@@ -62,6 +62,8 @@ class ChainIk {
   const SerialChain& chain() const { return chain_; }
   const IkOptions& options() const { return options_; }
   int taskDimensions() const { return options_.task == IkTask::Pose ? 6 : 3; }
+  /// q_posture in use (the option, or mid-range / 0) [rad].
+  const Eigen::VectorXd& posture() const { return posture_; }
 
   /// Solves from q_initial (clamped into the limits first). Only the target's
   /// translation is used for the Position task. Never throws for

@@ -19,6 +19,7 @@
 // samples) and the filter state initialised to steady state on the first
 // padded value, so constants and ramps pass unchanged.
 
+#include <functional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -60,6 +61,11 @@ Eigen::MatrixXd zeroPhaseLowPass(const Eigen::MatrixXd& signal, double period, d
 /// kinematics; trapezoidal rule over T = (M - 1) * period.
 /// q_ref, q: 3 x M with M >= 2.
 double endEffectorRmsErrorMm(const YawPitchPitchArm& arm, const Eigen::MatrixXd& q_ref, const Eigen::MatrixXd& q,
+                             double period);
+/// The same for any arm: `tip` maps a joint vector (q_ref.rows() entries) to
+/// the tip position [m]; q_ref, q: n x M with M >= 2.
+using TipPositionFn = std::function<Eigen::Vector3d(const Eigen::VectorXd& q)>;
+double endEffectorRmsErrorMm(const TipPositionFn& tip, const Eigen::MatrixXd& q_ref, const Eigen::MatrixXd& q,
                              double period);
 
 }  // namespace undertow

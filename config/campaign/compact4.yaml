@@ -1,0 +1,52 @@
+# The whole campaign on the compact 4-joint arm (config/arm/compact4.xml, a Reach Alpha 5
+# like arm: yaw, two pitches with link offsets, wrist roll). Same method and keys as
+# paper.yaml; the arm, its path and its gains differ. The tip is on the roll axis, so on a
+# position path the roll is redundant: the posture criterion holds it at its posture (0).
+campaign:
+  gateway_config: ../gateway/compact4.yaml
+
+  arm:
+    model: ../arm/compact4.xml   # MJCF; kinematics (FK, IK with posture) from its bodies
+    q_start: [0.0, -0.7, -0.5, 0.0]   # [rad] IK start for the path's first point
+
+  path:
+    kind: polyline             # a straight 0.16 m line across the front, rest to rest
+    duration_s: 1.8
+    waypoints: [[0.27, -0.08, 0.48], [0.27, 0.08, 0.48]]
+
+  base_dt_s: 0.0025
+
+  motions:
+    - {id: r1, scale: uniform, k: 1.0}
+    - {id: r2, scale: uniform, k: 3.0}
+    - {id: r3, scale: uniform, k: 1.5}
+    - {id: r4, scale: polynomial, coeffs: [0.0, 1.0, 0.2]}
+
+  trial:
+    period_s: 0.001
+    kp: [15.0, 15.0, 15.0, 15.0]
+    kd: [0.75, 0.75, 0.75, 0.75]
+    current_limit_A: [1.2, 1.2, 1.2, 1.2]
+    q_min: [-3.0, -1.55, -2.6, -3.0]
+    q_max: [3.0, 1.55, 0.15, 3.0]
+    qd_max: [6.0, 6.0, 6.0, 6.0]
+    saturation: clamp
+
+  learning:
+    iterations: 15
+    tolerance_mm: 0
+    max_retries: 2
+    average_last: 5
+    dwell_s: 0.3
+    ilc:
+      phi: [7.5, 7.5, 7.5, 7.5]
+      gamma: [0.375, 0.375, 0.375, 0.375]
+      shift_samples: 3
+      q_cutoff_hz: 10
+      q_order: 2
+
+  planner:
+    current_limit_A: [1.0, 1.0, 1.0, 1.0]
+    solver: reachability
+    joint_velocity_max: [5.0, 5.0, 5.0, 5.0]
+    max_condition: 1.0e6
