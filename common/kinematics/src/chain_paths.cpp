@@ -23,50 +23,6 @@ void checkGrid(const BaseGrid& grid, double duration, const char* who) {
   }
 }
 
-// Shared by the position and pose variants: IK per sample, then exact rates.
-template <typename TargetFn, typename RateFn>
-JointPath sampleSquare(const SerialChain& chain, BaseGrid grid, const Eigen::VectorXd& q_start, const IkOptions& options,
-                       double duration, TargetFn target_at, RateFn rates_at) {
-  const ChainIk ik(chain, options);
-  const int n = chain.joints();
-  const int m = ik.taskDimensions();
-  JointPath jp;
-  jp.grid = grid;
-  jp.q.resize(n, grid.samples);
-  jp.qd.resize(n, grid.samples);
-  jp.qdd.resize(n, grid.samples);
-  Eigen::VectorXd q = q_start;
-  for (int k = 0; k < grid.samples; ++k) {
-    const double t = std::min(grid.time(k), duration);
-    auto fail = [&](const std::string& why) {
-      std::ostringstream os;
-      os << "sampleJointPath: chain '" << chain.name() << "' at t = " << t << " s: " << why;
-      throw std::domain_error(os.str());
-    };
-    const IkResult r = ik.solve(target_at(t), q);
-    if (!r.converged) {
-      fail("IK did not converge (position error " + std::to_string(r.position_error) + " m, orientation error " +
-           std::to_string(r.orientation_error) + " rad)");
-    }
-    if (k > 0 && (r.q - q).cwiseAbs().maxCoeff() > 0.2) fail("a joint jumps by more than 0.2 rad between samples");
-    q = r.q;
-    const Eigen::MatrixXd j = chain.jacobian(q).topRows(m);
-    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(j);
-    const auto& sv = svd.singularValues();
-    if (sv[sv.size() - 1] < 1e-6 * sv[0]) fail("the Jacobian is near-singular");
-    Eigen::VectorXd v, a;
-    rates_at(t, v, a);
-    const Eigen::PartialPivLU<Eigen::MatrixXd> lu(j);
-    const Eigen::VectorXd qd = lu.solve(v);
-    const Eigen::VectorXd qdd = lu.solve(a - chain.jacobianDotTimesVelocity(q, qd).topRows(m));
-    jp.q.col(k) = q;
-    jp.qd.col(k) = qd;
-    jp.qdd.col(k) = qdd;
-  }
-  return jp;
-}
-
-
 struct PositionTarget {
   const CartesianPath& path;
   Eigen::Isometry3d operator()(double t) const {
@@ -94,22 +50,58 @@ struct PoseRates {
   }
 };
 
-// Redundant chains: IK with the posture criterion, rates from the Lagrange
-// system of the header.
+// Redundant chains (n > m): qd, qdd from the Lagrange system of the header.
+template <typename Fail>
+void redundantRates(const SerialChain& chain, const ChainIk& ik, const Eigen::VectorXd& q, const Eigen::MatrixXd& j,
+                    const Eigen::VectorXd& v, const Eigen::VectorXd& a, const Fail& fail, Eigen::VectorXd& qd,
+                    Eigen::VectorXd& qdd) {
+  const int n = chain.joints();
+  const auto m = static_cast<int>(j.rows());
+  const Eigen::VectorXd lower = chain.lowerLimits(), upper = chain.upperLimits();
+  for (int i = 0; i < n; ++i) {
+    if (!(q[i] > lower[i] && q[i] < upper[i])) {
+      fail("joint " + std::to_string(i + 1) + " '" + chain.jointList()[static_cast<std::size_t>(i)].name +
+           "' is at its limit (the posture solution needs the joints strictly inside their ranges)");
+    }
+  }
+  const Eigen::VectorXd dev = q - ik.posture();
+  const Eigen::VectorXd mu = (j * j.transpose()).ldlt().solve(j * dev);
+  if ((dev - j.transpose() * mu).norm() > 1e-8 * std::max(1.0, dev.norm())) {
+    fail("the posture criterion is not stationary on the self-motion manifold");
+  }
+  Eigen::MatrixXd k_mat = Eigen::MatrixXd::Zero(n + m, n + m);
+  k_mat.topLeftCorner(m, n) = j;
+  k_mat.bottomLeftCorner(n, n) = Eigen::MatrixXd::Identity(n, n) - jacobianTransposeDerivative(chain, q, mu, m);
+  k_mat.bottomRightCorner(n, m) = -j.transpose();
+  const Eigen::FullPivLU<Eigen::MatrixXd> lu(k_mat);
+  if (!lu.isInvertible() || lu.rcond() < 1e-12) fail("the posture is not a strict minimum on the self-motion manifold");
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n + m);
+  rhs.head(m) = v;
+  const Eigen::VectorXd s1 = lu.solve(rhs);
+  qd = s1.head(n);
+  const Eigen::VectorXd mud = s1.tail(m);
+  const double h = 1e-5;
+  const Eigen::VectorXd dadq = (jacobianTransposeDerivative(chain, q + h * qd, mu, m) * qd -
+                                jacobianTransposeDerivative(chain, q - h * qd, mu, m) * qd) / (2.0 * h);
+  rhs.head(m) = a - chain.jacobianDotTimesVelocity(q, qd).topRows(m);
+  rhs.tail(n) = dadq + 2.0 * jacobianTransposeDerivative(chain, q, mud, m) * qd;
+  qdd = lu.solve(rhs).head(n);
+}
+
+// Shared by the position and pose variants: IK per sample (warm-started),
+// then exact rates (J^-1 for a square task, the Lagrange system otherwise).
 template <typename TargetFn, typename RateFn>
-JointPath sampleRedundant(const SerialChain& chain, BaseGrid grid, const Eigen::VectorXd& q_start,
+JointPath sampleAlongPath(const SerialChain& chain, BaseGrid grid, const Eigen::VectorXd& q_start,
                           const IkOptions& options, double duration, TargetFn target_at, RateFn rates_at) {
   const ChainIk ik(chain, options);
   const int n = chain.joints();
   const int m = ik.taskDimensions();
-  const Eigen::VectorXd lower = chain.lowerLimits(), upper = chain.upperLimits();
   JointPath jp;
   jp.grid = grid;
   jp.q.resize(n, grid.samples);
   jp.qd.resize(n, grid.samples);
   jp.qdd.resize(n, grid.samples);
   Eigen::VectorXd q = q_start;
-  Eigen::MatrixXd k_mat = Eigen::MatrixXd::Zero(n + m, n + m);
   for (int k = 0; k < grid.samples; ++k) {
     const double t = std::min(grid.time(k), duration);
     auto fail = [&](const std::string& why) {
@@ -124,43 +116,22 @@ JointPath sampleRedundant(const SerialChain& chain, BaseGrid grid, const Eigen::
     }
     if (k > 0 && (r.q - q).cwiseAbs().maxCoeff() > 0.2) fail("a joint jumps by more than 0.2 rad between samples");
     q = r.q;
-    for (int i = 0; i < n; ++i) {
-      if (!(q[i] > lower[i] && q[i] < upper[i])) {
-        fail("joint " + std::to_string(i + 1) + " '" + chain.jointList()[static_cast<std::size_t>(i)].name +
-             "' is at its limit (the posture solution needs the joints strictly inside their ranges)");
-      }
-    }
     const Eigen::MatrixXd j = chain.jacobian(q).topRows(m);
     const Eigen::JacobiSVD<Eigen::MatrixXd> svd(j);
     const auto& sv = svd.singularValues();
     if (sv[sv.size() - 1] < 1e-6 * sv[0]) fail("the Jacobian is near-singular");
-    const Eigen::VectorXd dev = q - ik.posture();
-    const Eigen::VectorXd mu = (j * j.transpose()).ldlt().solve(j * dev);
-    if ((dev - j.transpose() * mu).norm() > 1e-8 * std::max(1.0, dev.norm())) {
-      fail("the posture criterion is not stationary on the self-motion manifold");
-    }
-    const Eigen::MatrixXd a_mu = jacobianTransposeDerivative(chain, q, mu, m);
-    k_mat.topLeftCorner(n + m, n + m).setZero();
-    k_mat.topLeftCorner(m, n) = j;
-    k_mat.bottomLeftCorner(n, n) = Eigen::MatrixXd::Identity(n, n) - a_mu;
-    k_mat.bottomRightCorner(n, m) = -j.transpose();
-    const Eigen::FullPivLU<Eigen::MatrixXd> lu(k_mat);
-    if (!lu.isInvertible() || lu.rcond() < 1e-12) fail("the posture is not a strict minimum on the self-motion manifold");
-    Eigen::VectorXd v, a;
+    Eigen::VectorXd v, a, qd, qdd;
     rates_at(t, v, a);
-    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n + m);
-    rhs.head(m) = v;
-    const Eigen::VectorXd s1 = lu.solve(rhs);
-    const Eigen::VectorXd qd = s1.head(n), mud = s1.tail(m);
-    const double h = 1e-5;
-    const Eigen::VectorXd dadq = (jacobianTransposeDerivative(chain, q + h * qd, mu, m) * qd -
-                                  jacobianTransposeDerivative(chain, q - h * qd, mu, m) * qd) / (2.0 * h);
-    rhs.head(m) = a - chain.jacobianDotTimesVelocity(q, qd).topRows(m);
-    rhs.tail(n) = dadq + 2.0 * jacobianTransposeDerivative(chain, q, mud, m) * qd;
-    const Eigen::VectorXd s2 = lu.solve(rhs);
+    if (n == m) {
+      const Eigen::PartialPivLU<Eigen::MatrixXd> lu(j);
+      qd = lu.solve(v);
+      qdd = lu.solve(a - chain.jacobianDotTimesVelocity(q, qd).topRows(m));
+    } else {
+      redundantRates(chain, ik, q, j, v, a, fail, qd, qdd);
+    }
     jp.q.col(k) = q;
     jp.qd.col(k) = qd;
-    jp.qdd.col(k) = s2.head(n);
+    jp.qdd.col(k) = qdd;
   }
   return jp;
 }
@@ -318,7 +289,7 @@ JointPath sampleJointPath(const CartesianPath& path, const SerialChain& chain, B
   checkGrid(grid, path.duration(), "sampleJointPath");
   IkOptions o = options;
   o.task = IkTask::Position;
-  return (chain.joints() == 3 ? sampleSquare<PositionTarget, PositionRates> : sampleRedundant<PositionTarget, PositionRates>)(
+  return sampleAlongPath(
       chain, grid, q_start, o, path.duration(), PositionTarget{path}, PositionRates{path});
 }
 
@@ -330,7 +301,7 @@ JointPath sampleJointPath(const PosePath& path, const SerialChain& chain, BaseGr
   }
   checkGrid(grid, path.duration(), "sampleJointPath");
   options.task = IkTask::Pose;
-  return (chain.joints() == 6 ? sampleSquare<PoseTarget, PoseRates> : sampleRedundant<PoseTarget, PoseRates>)(
+  return sampleAlongPath(
       chain, grid, q_start, options, path.duration(), PoseTarget{path}, PoseRates{path});
 }
 
