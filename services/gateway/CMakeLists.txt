@@ -1,7 +1,7 @@
 if(TARGET undertow::gateway_core)
   add_library(undertow_gateway_adapter gateway_service.cpp)
   target_include_directories(undertow_gateway_adapter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(undertow_gateway_adapter PUBLIC undertow::dds_runtime undertow::dds_convert undertow::gateway_core undertow::service_metrics undertow::math undertow::kinematics)
+  target_link_libraries(undertow_gateway_adapter PUBLIC undertow::dds_runtime undertow::dds_convert undertow::gateway_core undertow::service_metrics undertow::math undertow::kinematics undertow::dds_campaign)
   undertow_project_options(undertow_gateway_adapter)
   add_executable(undertow_gateway_service main.cpp)
   set_target_properties(undertow_gateway_service PROPERTIES OUTPUT_NAME undertow_gateway)

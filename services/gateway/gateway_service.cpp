@@ -7,6 +7,7 @@
 #include <cstdlib>
 
 #include "undertow/config/environment.hpp"
+#include "undertow/dds_runtime/campaign_conversions.hpp"
 #include "undertow/dds_runtime/conversions_gateway.hpp"
 #include "undertow/dds_runtime/exit_codes.hpp"
 #include "undertow/dds_runtime/topics.hpp"
@@ -20,6 +21,8 @@ struct CoreParts {
   gateway::GatewayConfig config;
   std::unique_ptr<gateway::HardwareBackend> backend;
   std::optional<kinematics::SerialChain> arm;
+  double arm_check_deviation_m = -1.0;  ///< backend tip vs campaign path [m]; -1 = not checked
+  std::string campaign_file;
 };
 namespace cat = metrics::catalog;
 
@@ -94,13 +97,15 @@ double peakRatio(const Eigen::MatrixXd& u, int cols, const Eigen::VectorXd& u_mi
 
 CoreParts loadCore(const dds::ServiceContext& ctx, int& joint_state_period_ms, double& joint_state_rate_hz) {
   const config::Node svc = ctx.config.child("gateway_service");
-  svc.rejectUnknownKeys({"core_config", "joint_state_period_ms", "joint_state_rate_hz", "watchdog", "arm_model"});
+  svc.rejectUnknownKeys({"core_config", "joint_state_period_ms", "joint_state_rate_hz", "watchdog", "arm_model",
+                         "campaign_config"});
   joint_state_period_ms = svc.get<int>("joint_state_period_ms", 100);
   if (joint_state_period_ms < 1) svc.fail("joint_state_period_ms", "an integer >= 1 [ms]");
   joint_state_rate_hz = svc.get<double>("joint_state_rate_hz", 50.0);
   if (!(joint_state_rate_hz >= 0.0) || joint_state_rate_hz > 500.0)
     svc.fail("joint_state_rate_hz", "a rate in [0, 500] [Hz] (0 = only at each trial's start and end)");
-  const std::string core_file = svc.resolvePath(svc.get<std::string>("core_config"));
+  std::string core_file = svc.resolvePath(svc.get<std::string>("core_config"));
+  if (const char* env = config::envValue("UNDERTOW_GATEWAY_CORE_CONFIG")) core_file = env;
   const config::Node core_root = config::Node::loadFile(core_file);
   const config::Node gw = core_root.child("gateway");
   CoreParts parts;
@@ -118,6 +123,29 @@ CoreParts loadCore(const dds::ServiceContext& ctx, int& joint_state_period_ms, d
                                 std::to_string(parts.arm->joints()));
     }
   }
+  // The campaign's arm and path (as every service reads them): the simulated
+  // arm must put its tip on the path, and its arm is the tracking metric's
+  // when arm_model is absent.
+  const char* campaign_env = config::envValue("UNDERTOW_CAMPAIGN_CONFIG");
+  const bool campaign_from_env = campaign_env != nullptr && *campaign_env != '\0';
+  if (!svc.has("campaign_config") && !campaign_from_env) return parts;
+  const campaign::CampaignSettings settings =
+      svc.has("campaign_config") ? dds::loadCampaignSettings(svc)
+                                 : campaign::CampaignSettings::loadFile(campaign_env);
+  const std::string key = svc.has("core_config") ? "core_config" : "campaign_config";
+  if (settings.arm.joints() != parts.backend->joints()) {
+    svc.fail(key, "a backend with the " + std::to_string(settings.arm.joints()) + " joints of the campaign's arm '" +
+                      settings.arm.chain().name() + "' (" + settings.source_file + "), it has " +
+                      std::to_string(parts.backend->joints()));
+  }
+  const JointPath base = campaign::makeBasePath(settings);
+  try {
+    parts.arm_check_deviation_m = parts.backend->checkArmModel(base.q, campaign::basePathPoints(settings), base.grid.dt);
+  } catch (const std::exception& e) {
+    svc.fail(key, "a backend whose arm is the campaign's (" + settings.source_file + "): " + e.what());
+  }
+  if (!parts.arm) parts.arm.emplace(settings.arm.chain());
+  parts.campaign_file = settings.source_file;
   return parts;
 }
 }  // namespace
@@ -145,6 +173,10 @@ GatewayService::GatewayService(dds::ServiceContext& ctx)
                                         [w](const idl::Heartbeat& h) {
                                           if (h.state() != idl::HEALTH_STOPPING) w->beat(h.service(), gateway::monotonicNowNs());
                                         });
+  }
+  if (core.arm_check_deviation_m >= 0.0) {
+    ctx.log.info("arm model checked: the simulated tip follows the campaign path",
+                 {{"campaign", core.campaign_file}, {"max_deviation_m", std::to_string(core.arm_check_deviation_m)}});
   }
   backend_ = std::move(core.backend);
   arm_ = std::move(core.arm);

@@ -55,11 +55,23 @@
 //
 // Config (config/services/gateway.yaml):
 //   gateway_service:
-//     core_config: ../gateway/gateway.yaml   # GatewayConfig + backend section
+//     core_config: ../gateway/gateway.yaml   # GatewayConfig + backend section (env
+//                                            # UNDERTOW_GATEWAY_CORE_CONFIG overrides: another arm)
 //     joint_state_period_ms: 100
 //     joint_state_rate_hz: 50                # during trials, 0 = only at start and end
-//     arm_model: ../arm/paper_arm.xml        # MJCF/URDF for the tracking metric (optional)
+//     arm_model: ../arm/paper_arm.xml        # MJCF/URDF for the tracking metric (optional;
+//                                            # default: the campaign's arm model)
+//     campaign_config: ../campaign/paper.yaml  # optional; env UNDERTOW_CAMPAIGN_CONFIG (the
+//                                            # launcher's --campaign) overrides, as for every service
 //     watchdog: {enabled: true, peers: [learning, supervisor], timeout_ms: 1000, check_period_ms: 2}
+// Start-up arm check: with a campaign (campaign_config or the environment),
+// the backend's arm must be the campaign's: the same joint count, and a
+// backend that simulates a model (MuJoCo) must put its tip on the campaign's
+// path at the path's joint configurations to 1e-6 m
+// (HardwareBackend::checkArmModel, plant/tip_path_check.hpp). Otherwise the
+// service does not start: a config::ConfigError naming core_config and
+// "arm model mismatch" with the worst sample (exit code 2). The check's
+// deviation is logged ("arm model checked").
 //   (env UNDERTOW_GATEWAY_WATCHDOG_TIMEOUT_MS overrides timeout_ms: the
 //   vehicle profile's tether setting)
 //   metrics: {enabled: true, bind_address: 127.0.0.1, port: 9464}   # service_metrics.hpp

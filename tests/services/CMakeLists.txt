@@ -1,7 +1,7 @@
 # DDS layer tests (label dds). Each test uses its own DDS domain ids:
 #   test_dds_runtime 110-129, test_dds_conversions (none), test_gateway_service 130-139,
-#   test_campaign_dds 140-149, test_resume_dds 170-179, bench_dds 200, test_refinement_dds 210-214, test_safe_stop 220-223,
-#   test_operator_cli 224-225, test_ownership 226-227, test_rejection_metrics 231. Shared-memory checks look only at the
+#   test_campaign_dds 140-149, test_resume_dds 170-179, test_any_arm_dds 190-192, bench_dds 200, test_refinement_dds 210-214,
+#   test_safe_stop 220-223, test_operator_cli 224-225, test_ownership 226-227, test_rejection_metrics 231. Shared-memory checks look only at the
 #   /dev/shm files the process under test had mapped (tests run in parallel).
 undertow_add_gtest(test_dds_runtime
   SOURCES test_dds_runtime.cpp
@@ -127,4 +127,19 @@ if(TARGET undertow_supervisor_service AND TARGET undertow_gateway_service AND TA
     UNDERTOW_OPERATOR_EXE="$<TARGET_FILE:undertow_operator>")
   add_dependencies(test_operator_cli undertow_launch undertow_gateway_service undertow_learning_service
     undertow_synthesis_service undertow_planner_service undertow_supervisor_service undertow_operator)
+endif()
+
+# Any arm over DDS: the 4- and 6-joint campaigns identical to in process; the
+# gateway refuses a plant that is not the campaign's arm. Domains 190-192.
+if(TARGET undertow_supervisor_service AND TARGET undertow_gateway_service)
+  undertow_add_gtest(test_any_arm_dds
+    SOURCES test_any_arm_dds.cpp
+    LIBS undertow::dds_runtime
+    LABELS dds integration TIMEOUT 400)
+  target_compile_definitions(test_any_arm_dds PRIVATE
+    UNDERTOW_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    UNDERTOW_SERVICES_BIN_DIR="${PROJECT_BINARY_DIR}/services"
+    UNDERTOW_PIPELINE_EXE="$<TARGET_FILE:undertow-pipeline>")
+  add_dependencies(test_any_arm_dds undertow_launch undertow_gateway_service undertow_learning_service
+    undertow_synthesis_service undertow_planner_service undertow_supervisor_service undertow-pipeline)
 endif()

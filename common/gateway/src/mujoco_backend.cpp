@@ -6,6 +6,7 @@
 #include <string>
 
 #include "undertow/config/node.hpp"
+#include "undertow/plant/tip_path_check.hpp"
 #include "undertow/plant/underwater_arm_plant.hpp"
 
 namespace undertow::gateway {
@@ -64,6 +65,10 @@ void MujocoBackend::onTrialKey(std::uint64_t key) {
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
   reseed(z ^ (z >> 31));
+}
+
+double MujocoBackend::checkArmModel(const Eigen::MatrixXd& q, const Eigen::MatrixXd& p, double dt) const {
+  return plant::checkTipFollowsPath(plant(), q, p, dt).max_deviation_m;
 }
 
 void MujocoBackend::setUp(const MujocoBackendOptions& options) {

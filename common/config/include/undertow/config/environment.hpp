@@ -7,7 +7,7 @@
 // is the same table for operators. An empty value counts as unset.
 //
 // | variable                              | read by                 | overrides                                   |
-// | UNDERTOW_CAMPAIGN_CONFIG              | learning, synthesis, planner, supervisor | <service>_service.campaign_config |
+// | UNDERTOW_CAMPAIGN_CONFIG              | gateway, learning, synthesis, planner, supervisor | <service>_service.campaign_config |
 // | UNDERTOW_STATE_DIR                    | learning, synthesis, supervisor | <service>_service.state_dir (durable state root) |
 // | UNDERTOW_OUT_DIR                      | supervisor              | supervisor_service.out_dir                  |
 // | UNDERTOW_LINGER_S                     | supervisor              | seconds to stay up after the campaign (0)   |
@@ -19,6 +19,7 @@
 // | UNDERTOW_DDS_PARTICIPANT_PROFILE      | every service           | dds.participant_profile                     |
 // | UNDERTOW_DDS_SECURITY                 | every service           | dds.security.enabled (on / off)             |
 // | UNDERTOW_DDS_SECURITY_DIR             | every service, launcher | dds.security.dir (certificates, keys)       |
+// | UNDERTOW_GATEWAY_CORE_CONFIG          | gateway                 | gateway_service.core_config (another arm)   |
 // | UNDERTOW_GATEWAY_WATCHDOG_TIMEOUT_MS  | gateway                 | gateway watchdog.timeout_ms (10..600000)    |
 // | UNDERTOW_METRICS_ENABLED              | every service           | metrics.enabled (0 or 1)                    |
 // | UNDERTOW_METRICS_PORT_BASE            | every service           | metrics.port = base + the service's index   |

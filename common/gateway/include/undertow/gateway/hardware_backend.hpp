@@ -56,6 +56,16 @@ class HardwareBackend {
   virtual std::string kind() const = 0;
   /// Number of joints (valid after configure()).
   virtual int joints() const = 0;
+  /// A backend that simulates a model of the arm (MuJoCo) checks at start-up
+  /// that its tip at the configurations q (joints x samples [rad]) lies on the
+  /// path points p (3 x samples [m, world]; base-grid step dt [s]) to 1e-6 m,
+  /// and returns the largest deviation [m]; it throws (an error whose message
+  /// starts "arm model mismatch", naming its model file and the worst sample)
+  /// when it does not, or std::invalid_argument for a joint-count mismatch.
+  /// A real arm has no model to check: the default returns -1.
+  virtual double checkArmModel(const Eigen::MatrixXd& /*q*/, const Eigen::MatrixXd& /*p*/, double /*dt*/) const {
+    return -1.0;
+  }
 
   /// Reads the backend's own config section (e.g. `gateway.mujoco`).
   /// Unconfigured/Inactive/Error -> Inactive. Returns false (state Error) with

@@ -1,0 +1,52 @@
+# The whole campaign on the 6-joint arm (config/arm/six_joint.xml, proportions of a Reach
+# Bravo 7) along a position + orientation path (the tool's pose: 6 task dimensions, square,
+# IK per sample with exact rates). Same method and keys as paper.yaml.
+campaign:
+  gateway_config: ../gateway/six_joint.yaml
+
+  arm:
+    model: ../arm/six_joint.xml  # MJCF; kinematics from its bodies (the same chain as six_joint.urdf)
+    q_start: [-0.33, 0.45, -1.15, 0.0, 0.6, 0.0]   # [rad] IK start for the path's first pose
+
+  path:
+    kind: pose_line            # the tool across the front (0.4 m) turning 0.7 rad in yaw, 0.2 in roll
+    duration_s: 1.8
+    from: {position_m: [0.58, -0.20, 0.42], rpy_rad: [0.0, 0.4, -0.35]}
+    to: {position_m: [0.58, 0.20, 0.42], rpy_rad: [0.2, 0.4, 0.35]}
+
+  base_dt_s: 0.0025
+
+  motions:
+    - {id: r1, scale: uniform, k: 1.0}
+    - {id: r2, scale: uniform, k: 3.0}
+    - {id: r3, scale: uniform, k: 1.5}
+    - {id: r4, scale: polynomial, coeffs: [0.0, 1.0, 0.2]}
+
+  trial:
+    period_s: 0.001
+    kp: [30.0, 30.0, 30.0, 15.0, 15.0, 15.0]   # [A/rad] the heavy joints 1-3 stiffer (~1.5-2.5 Hz)
+    kd: [3.0, 2.5, 2.5, 1.0, 1.0, 1.0]          # [A/(rad/s)] damping ~0.5-0.7 with the rotors' armature
+    current_limit_A: [1.2, 1.2, 1.2, 1.2, 1.2, 1.2]
+    q_min: [-3.0, -1.55, -2.75, -3.0, -1.95, -3.0]
+    q_max: [3.0, 1.55, 0.25, 3.0, 1.95, 3.0]
+    qd_max: [6.0, 6.0, 6.0, 6.0, 6.0, 6.0]
+    saturation: clamp
+
+  learning:
+    iterations: 15
+    tolerance_mm: 0
+    max_retries: 2
+    average_last: 5
+    dwell_s: 0.3
+    ilc:
+      phi: [15.0, 15.0, 15.0, 7.5, 7.5, 7.5]       # half the feedback gains, as paper.yaml
+      gamma: [1.5, 1.25, 1.25, 0.5, 0.5, 0.5]
+      shift_samples: 3
+      q_cutoff_hz: 10
+      q_order: 2
+
+  planner:
+    current_limit_A: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+    solver: reachability
+    joint_velocity_max: [5.0, 5.0, 5.0, 5.0, 5.0, 5.0]
+    max_condition: 1.0e6

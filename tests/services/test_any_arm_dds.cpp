@@ -1,0 +1,115 @@
+// Any arm over DDS: the five services under the launcher (fast mode) run the
+// shipped 4-joint (compact4) and 6-joint (six_joint, a pose path) campaigns,
+// reduced to 4 ILC trials per motion, and report.json must be identical to the
+// in-process `undertow-pipeline experiment` of the same configuration (every
+// service is joint-count agnostic; the IDL carries n joints). And the gateway
+// refuses to start when its simulated arm is not the campaign's (a 2 mm base
+// error of the 6-joint plant): a named error, exit code 2. Domains 190..192.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <string>
+
+#include "child_process.hpp"
+#include "dds_test_support.hpp"
+#include "launch_run.hpp"
+
+namespace undertow::dds {
+namespace {
+
+using namespace std::chrono_literals;
+using test::jsonLine;
+using test::sourceDir;
+using test::readFile;
+using test::tail;
+namespace fs = std::filesystem;
+
+const std::string kBin = UNDERTOW_SERVICES_BIN_DIR;
+
+std::string absolutePaths(std::string text, const std::string& dir_of_file) {
+  return std::regex_replace(text, std::regex("\\.\\./"), dir_of_file + "/../");
+}
+
+std::string workDir(const std::string& name) {
+  const std::string dir = ::testing::TempDir() + "/any_arm_" + name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+/// config/campaign/<arm>.yaml with 4 ILC trials per motion (mean of the last 2).
+std::string reducedArmCampaign(const std::string& dir, const std::string& arm) {
+  std::string text = absolutePaths(readFile(sourceDir() + "/config/campaign/" + arm + ".yaml"), sourceDir() + "/config/campaign");
+  text = std::regex_replace(text, std::regex("iterations: 15"), "iterations: 4");
+  text = std::regex_replace(text, std::regex("average_last: 5"), "average_last: 2");
+  const std::string path = dir + "/campaign.yaml";
+  std::ofstream(path) << text;
+  return path;
+}
+
+/// The gateway service config on `core` (absolute), without arm_model (the
+/// tracking metric then takes the campaign's arm).
+std::string gatewayService(const std::string& dir, const std::string& core, const std::string& extra = "") {
+  std::string svc = absolutePaths(readFile(sourceDir() + "/config/services/gateway.yaml"), sourceDir() + "/config/services");
+  svc = std::regex_replace(svc, std::regex("core_config: [^ ]+"), "core_config: " + core);
+  svc = std::regex_replace(svc, std::regex("\\n  arm_model: [^\\n]+"), "");
+  svc = std::regex_replace(svc, std::regex("gateway_service:\\n"), "gateway_service:\n" + extra);
+  const std::string path = dir + "/gateway.yaml";
+  std::ofstream(path) << svc;
+  return path;
+}
+
+void runArmOverDds(const std::string& arm, int domain) {
+  const std::string dir = workDir(arm);
+  const std::string campaign = reducedArmCampaign(dir, arm);
+  const std::string gateway = gatewayService(dir, sourceDir() + "/config/gateway/" + arm + ".yaml");
+  test::ChildProcess in_process(UNDERTOW_PIPELINE_EXE, {"experiment", "--config", campaign, "--out", dir + "/in_process", "--quiet"},
+                                dir + "/in_process.log");
+  ASSERT_EQ(in_process.wait(120s), 0) << tail(in_process.output());
+  const std::string profile = test::profile(dir, "{policy: never}", gateway);
+  test::ChildProcess launcher(kBin + "/launcher/undertow_launch",
+                              {"--profile", profile, "--domain", std::to_string(domain), "--campaign", campaign, "--out",
+                               dir + "/out", "--participant-file", test::udpOnlyParticipant(dir), "--participant-profile",
+                               "localhost_udp_only"},
+                              dir + "/launch.log");
+  const int rc = launcher.wait(180s);
+  ASSERT_EQ(rc, 0) << tail(launcher.output());
+  EXPECT_NE(launcher.output().find("arm model checked"), std::string::npos) << tail(launcher.output());
+  const std::string want = readFile(dir + "/in_process/report.json"), got = readFile(dir + "/out/report.json");
+  for (const char* key : {"ok", "T_opt_s", "T_star_s", "pattern_digest", "ilc_rms_mm", "trials", "tracking_rms_mm",
+                          "signature_condition_number"}) {
+    EXPECT_EQ(jsonLine(got, key), jsonLine(want, key)) << key;
+    EXPECT_FALSE(jsonLine(want, key).empty()) << key;
+  }
+  EXPECT_EQ(jsonLine(want, "ok"), "\"ok\": true,");
+}
+
+TEST(AnyArmOverDds, FourJointArmGivesTheInProcessResults) { runArmOverDds("compact4", 190); }
+
+TEST(AnyArmOverDds, SixJointArmOnAPosePathGivesTheInProcessResults) { runArmOverDds("six_joint", 191); }
+
+TEST(AnyArmOverDds, TheGatewayRefusesAPlantThatIsNotTheCampaignsArm) {
+  const std::string dir = workDir("mismatch");
+  const std::string arm_dir = sourceDir() + "/config/arm";
+  std::string plant = readFile(arm_dir + "/six_joint.yaml");
+  plant = std::regex_replace(plant, std::regex("mjcf: six_joint.xml"), "mjcf: " + arm_dir + "/six_joint.xml");
+  plant = std::regex_replace(plant, std::regex("base_position_m: \\[0.0, 0.0, 0.4\\]"), "base_position_m: [0.002, 0.0, 0.4]");
+  std::ofstream(dir + "/plant.yaml") << plant;
+  std::string core = readFile(sourceDir() + "/config/gateway/six_joint.yaml");
+  core = std::regex_replace(core, std::regex("plant_config: [^ ]+"), "plant_config: " + dir + "/plant.yaml");
+  std::ofstream(dir + "/core.yaml") << core;
+  const std::string svc = gatewayService(dir, dir + "/core.yaml",
+                                         "  campaign_config: " + sourceDir() + "/config/campaign/six_joint.yaml\n");
+  test::ChildProcess gw(kBin + "/gateway/undertow_gateway", {"--config", svc, "--domain", "192"}, dir + "/gateway.log");
+  EXPECT_EQ(gw.wait(60s), 2);
+  const std::string out = gw.output();
+  for (const char* needle : {"gateway_service.core_config", "arm model mismatch", "by 0.002", "six_joint.xml"}) {
+    EXPECT_NE(out.find(needle), std::string::npos) << "'" << needle << "' not in: " << tail(out);
+  }
+}
+
+}  // namespace
+}  // namespace undertow::dds
