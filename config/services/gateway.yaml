@@ -9,7 +9,8 @@ gateway_service:
   core_config: ../gateway/gateway.yaml   # gateway core + backend (MuJoCo) section
   joint_state_period_ms: 100             # idle joint-state publishing period
   joint_state_rate_hz: 50                # joint state during trials, from a thread of its own (0 = only at start and end)
-  arm_model: ../arm/paper_arm.xml        # the arm's MJCF/URDF: tracking-error metric (none without it)
+  arm_model: ../arm/paper_arm.xml        # the arm's MJCF/URDF for the tracking-error metric when no campaign
+                                         # is known (with UNDERTOW_CAMPAIGN_CONFIG / --campaign: its arm)
 # Prometheus exporter (services/metrics/include/undertow/service_metrics/service_metrics.hpp;
 # port plan in deploy/prometheus/README.md). Env UNDERTOW_METRICS_PORT_BASE=B
 # (undertow_launch --metrics-port-base B) overrides the port (B + 0; 0 = ephemeral).

@@ -112,6 +112,30 @@ CoreParts loadCore(const dds::ServiceContext& ctx, int& joint_state_period_ms, d
   parts.config = gateway::GatewayConfig::fromConfig(gw);
   parts.backend = gateway::createConfiguredBackend(gw);
   if (!parts.backend->activate()) throw std::runtime_error("gateway backend: " + parts.backend->lastError());
+  // With a campaign (as every service reads it) its arm is the gateway's:
+  // the backend must be that arm (checkArmModel: a simulated tip on the path)
+  // and the tracking metric uses its chain; arm_model serves runs without one.
+  const char* campaign_env = config::envValue("UNDERTOW_CAMPAIGN_CONFIG");
+  const bool campaign_from_env = campaign_env != nullptr && *campaign_env != '\0';
+  if (svc.has("campaign_config") || campaign_from_env) {
+    const campaign::CampaignSettings settings =
+        svc.has("campaign_config") ? dds::loadCampaignSettings(svc) : campaign::CampaignSettings::loadFile(campaign_env);
+    const std::string key = svc.has("core_config") ? "core_config" : "campaign_config";
+    if (settings.arm.joints() != parts.backend->joints()) {
+      svc.fail(key, "a backend with the " + std::to_string(settings.arm.joints()) + " joints of the campaign's arm '" +
+                        settings.arm.chain().name() + "' (" + settings.source_file + "), it has " +
+                        std::to_string(parts.backend->joints()));
+    }
+    const JointPath base = campaign::makeBasePath(settings);
+    try {
+      parts.arm_check_deviation_m = parts.backend->checkArmModel(base.q, campaign::basePathPoints(settings), base.grid.dt);
+    } catch (const std::exception& e) {
+      svc.fail(key, "a backend whose arm is the campaign's (" + settings.source_file + "): " + e.what());
+    }
+    parts.arm.emplace(settings.arm.chain());
+    parts.campaign_file = settings.source_file;
+    return parts;
+  }
   if (svc.has("arm_model")) {
     try {
       parts.arm.emplace(kinematics::loadArmChain(svc.resolvePath(svc.get<std::string>("arm_model"))));
@@ -123,29 +147,6 @@ CoreParts loadCore(const dds::ServiceContext& ctx, int& joint_state_period_ms, d
                                 std::to_string(parts.arm->joints()));
     }
   }
-  // The campaign's arm and path (as every service reads them): the simulated
-  // arm must put its tip on the path, and its arm is the tracking metric's
-  // when arm_model is absent.
-  const char* campaign_env = config::envValue("UNDERTOW_CAMPAIGN_CONFIG");
-  const bool campaign_from_env = campaign_env != nullptr && *campaign_env != '\0';
-  if (!svc.has("campaign_config") && !campaign_from_env) return parts;
-  const campaign::CampaignSettings settings =
-      svc.has("campaign_config") ? dds::loadCampaignSettings(svc)
-                                 : campaign::CampaignSettings::loadFile(campaign_env);
-  const std::string key = svc.has("core_config") ? "core_config" : "campaign_config";
-  if (settings.arm.joints() != parts.backend->joints()) {
-    svc.fail(key, "a backend with the " + std::to_string(settings.arm.joints()) + " joints of the campaign's arm '" +
-                      settings.arm.chain().name() + "' (" + settings.source_file + "), it has " +
-                      std::to_string(parts.backend->joints()));
-  }
-  const JointPath base = campaign::makeBasePath(settings);
-  try {
-    parts.arm_check_deviation_m = parts.backend->checkArmModel(base.q, campaign::basePathPoints(settings), base.grid.dt);
-  } catch (const std::exception& e) {
-    svc.fail(key, "a backend whose arm is the campaign's (" + settings.source_file + "): " + e.what());
-  }
-  if (!parts.arm) parts.arm.emplace(settings.arm.chain());
-  parts.campaign_file = settings.source_file;
   return parts;
 }
 }  // namespace

@@ -59,8 +59,8 @@
 //                                            # UNDERTOW_GATEWAY_CORE_CONFIG overrides: another arm)
 //     joint_state_period_ms: 100
 //     joint_state_rate_hz: 50                # during trials, 0 = only at start and end
-//     arm_model: ../arm/paper_arm.xml        # MJCF/URDF for the tracking metric (optional;
-//                                            # default: the campaign's arm model)
+//     arm_model: ../arm/paper_arm.xml        # MJCF/URDF for the tracking metric without a
+//                                            # campaign (optional; with one: the campaign's arm)
 //     campaign_config: ../campaign/paper.yaml  # optional; env UNDERTOW_CAMPAIGN_CONFIG (the
 //                                            # launcher's --campaign) overrides, as for every service
 //     watchdog: {enabled: true, peers: [learning, supervisor], timeout_ms: 1000, check_period_ms: 2}
