@@ -24,8 +24,8 @@ campaign:
 
   trial:
     period_s: 0.001
-    kp: [15.0, 15.0, 15.0, 15.0]
-    kd: [0.75, 0.75, 0.75, 0.75]
+    kp: [60.0, 60.0, 60.0, 15.0]   # [A/rad] stiff for these small drives (yaw ~7 Hz, damping ~1); the roll as paper.yaml
+    kd: [3.0, 3.0, 3.0, 0.75]      # [A/(rad/s)] (15 / 0.75 gave ILC 0.25 mm, T_opt / T* 1.23, true peak 9.4 x)
     current_limit_A: [1.2, 1.2, 1.2, 1.2]
     q_min: [-3.0, -1.55, -2.6, -3.0]
     q_max: [3.0, 1.55, 0.15, 3.0]
@@ -39,8 +39,8 @@ campaign:
     average_last: 5
     dwell_s: 0.3
     ilc:
-      phi: [7.5, 7.5, 7.5, 7.5]
-      gamma: [0.375, 0.375, 0.375, 0.375]
+      phi: [30.0, 30.0, 30.0, 7.5]   # half the feedback gains, as paper.yaml
+      gamma: [1.5, 1.5, 1.5, 0.375]
       shift_samples: 3
       q_cutoff_hz: 10
       q_order: 2

@@ -24,8 +24,8 @@ campaign:
 
   trial:
     period_s: 0.001
-    kp: [30.0, 30.0, 30.0, 15.0, 15.0, 15.0]   # [A/rad] the heavy joints 1-3 stiffer (~1.5-2.5 Hz)
-    kd: [3.0, 2.5, 2.5, 1.0, 1.0, 1.0]          # [A/(rad/s)] damping ~0.5-0.7 with the rotors' armature
+    kp: [60.0, 60.0, 60.0, 30.0, 30.0, 30.0]   # [A/rad] joints 1-3 ~2-3.5 Hz (30 / 15: T_opt / T* 1.059)
+    kd: [6.0, 5.0, 5.0, 2.0, 2.0, 2.0]          # [A/(rad/s)] damping ~0.7-0.9 with the rotors' armature
     current_limit_A: [1.2, 1.2, 1.2, 1.2, 1.2, 1.2]
     q_min: [-3.0, -1.55, -2.75, -3.0, -1.95, -3.0]
     q_max: [3.0, 1.55, 0.25, 3.0, 1.95, 3.0]
@@ -39,8 +39,8 @@ campaign:
     average_last: 5
     dwell_s: 0.3
     ilc:
-      phi: [15.0, 15.0, 15.0, 7.5, 7.5, 7.5]       # half the feedback gains, as paper.yaml
-      gamma: [1.5, 1.25, 1.25, 0.5, 0.5, 0.5]
+      phi: [30.0, 30.0, 30.0, 15.0, 15.0, 15.0]    # half the feedback gains, as paper.yaml
+      gamma: [3.0, 2.5, 2.5, 1.0, 1.0, 1.0]
       shift_samples: 3
       q_cutoff_hz: 10
       q_order: 2

@@ -2,6 +2,7 @@
 // (noise model on), against the model-based truth of the same plant.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <iterator>
 
@@ -198,6 +199,45 @@ TEST(PaperCampaign, ArmGeometryIsReadFromTheModelFileItNames) {
     FAIL() << "accepted a missing model file";
   } catch (const undertow::config::ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("bad.yaml: key 'campaign.arm.model'"), std::string::npos) << e.what();
+  }
+}
+
+// Every shipped campaign: the base path's IK round-trips through the arm
+// model's FK (<= 1e-9 m, and 1e-9 rad for the pose path), its rates satisfy
+// J qd = x' (exact derivatives), and the plant's own MuJoCo tip lies on it.
+TEST(ShippedCampaigns, BasePathsRoundTripThroughTheArmModelAndThePlant) {
+  for (const char* name : {"paper", "compact4", "six_joint"}) {
+    SCOPED_TRACE(name);
+    const auto s = undertow::campaign::CampaignSettings::loadFile(sourceDir() + "/config/campaign/" + name + ".yaml");
+    const undertow::JointPath base = undertow::campaign::makeBasePath(s);
+    ASSERT_EQ(base.joints(), s.arm.joints());
+    const Eigen::MatrixXd p = undertow::campaign::basePathPoints(s);
+    const auto pose = undertow::campaign::makePosePath(s);
+    const auto path = undertow::campaign::makeCartesianPath(s);
+    const undertow::kinematics::SerialChain& chain = s.arm.chain();
+    double worst_p = 0.0, worst_r = 0.0, worst_v = 0.0;
+    for (int k = 0; k < base.grid.samples; ++k) {
+      const double t = std::min(base.grid.time(k), s.path_duration_s);
+      worst_p = std::max(worst_p, (s.arm.tipPosition(base.q.col(k)) - p.col(k)).norm());
+      const Eigen::MatrixXd j = chain.jacobian(base.q.col(k));
+      if (pose) {
+        worst_r = std::max(worst_r, undertow::kinematics::orientationError(pose->pose(t).linear(),
+                                                                           chain.tipPose(base.q.col(k)).linear()).norm());
+        worst_v = std::max(worst_v, (j * base.qd.col(k) - pose->velocity(t)).norm());
+      } else {
+        worst_v = std::max(worst_v, (j.topRows(3) * base.qd.col(k) - path->velocity(t)).norm());
+      }
+    }
+    EXPECT_LE(worst_p, 1e-9);
+    EXPECT_LE(worst_r, 1e-9);
+    EXPECT_LE(worst_v, 1e-9);
+    const auto gw = undertow::config::Node::loadFile(s.gateway_config).child("gateway").child("mujoco");
+    const auto plant = plant::UnderwaterArmPlant::fromConfig(gw.resolvePath(gw.get<std::string>("plant_config")));
+    double worst_plant = 0.0;
+    for (int k = 0; k < base.grid.samples; ++k) {
+      worst_plant = std::max(worst_plant, (plant.tipPositionAt(base.q.col(k)) - p.col(k)).norm());
+    }
+    EXPECT_LE(worst_plant, 1e-9);
   }
 }
 

@@ -18,6 +18,7 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include "../support/test_support.hpp"
+#include "undertow/kinematics/arm.hpp"
 #include "undertow/kinematics/chain_paths.hpp"
 #include "undertow/kinematics/inverse_kinematics.hpp"
 #include "undertow/kinematics/model_file.hpp"
@@ -459,6 +460,25 @@ TEST(ChainPaths, JacobianTransposeDerivativeMatchesDifferencesOfTheJacobian) {
               1e-8)
         << model;
   }
+}
+
+TEST(Arm, ThePaperModelKeepsItsClosedFormAndOtherChainsTheirOwnKinematics) {
+  const Arm paper(loadArmChain(armFile("paper_arm.xml")), true);
+  ASSERT_TRUE(paper.closedForm());
+  const YawPitchPitchArm closed(*paper.closedForm());
+  const Eigen::Vector3d q(0.3, 0.5, -1.4);
+  EXPECT_TRUE(paper.tipPosition(q) == closed.forward(q));  // bit for bit: the closed form itself
+  // The typed geometry and its chain describe the same arm.
+  const Arm typed{ArmGeometry{}};
+  EXPECT_LE((typed.chain().tipPosition(q) - closed.forward(q)).norm(), 1e-15);
+  EXPECT_EQ(yawPitchPitchGeometry(yawPitchPitchChain(ArmGeometry{})).l2, ArmGeometry{}.l2);
+  const Arm four(loadArmChain(armFile("compact4.xml")), true);
+  EXPECT_FALSE(four.closedForm());
+  const Eigen::VectorXd q4 = (Eigen::VectorXd(4) << 0.1, -0.7, -0.5, 0.2).finished();
+  EXPECT_TRUE(four.tipPosition(q4) == four.chain().tipPosition(q4));
+  EXPECT_EQ(four.qStart().size(), 4);
+  EXPECT_THROW(four.tipPosition(q), std::invalid_argument);
+  EXPECT_THROW(Arm(loadArmChain(armFile("compact4.xml")), true, {}, Eigen::VectorXd::Zero(3)), std::invalid_argument);
 }
 
 TEST(ChainPaths, JointWaypointPathPassesItsWaypointsAtRest) {
