@@ -7,6 +7,7 @@ add_library(undertow_math
   src/resampling.cpp
   src/ilc.cpp
   src/signature.cpp
+  src/rest_model.cpp
   src/reference_arm_dynamics.cpp
 )
 add_library(undertow::math ALIAS undertow_math)

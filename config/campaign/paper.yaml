@@ -45,6 +45,14 @@ campaign:
       # q_segments: rest  # cut the Q filter at the motion's start and end (ilc.hpp): the current's
       #                   # kinks there are learned, not smeared (README "Refinement": measured)
 
+  synthesis:
+    # f2..f4 next to the path's rests from its kinematics (f4 = M q1', f3 = M q1'',
+    # f2 = B q1' with M, B fitted beyond: math/rest_model.hpp, docs/maths.md 5d):
+    # the optimum runs at a -> infinity there, where the learned values are least
+    # reliable. Fractions of the way to the middle between two rests (0.9 s here).
+    # Remove the block for the paper's recovery from the patterns alone.
+    rest_model: {model_fraction: 0.28, fit_fraction: 0.28}
+
   planner:
     current_limit_A: [1.0, 1.0, 1.0]   # the paper's (19): upper limit, > 0 [A]
     # current_min_A: [-1.0, -1.0, -1.0]  # lower limit [A], default -current_limit_A (asymmetric allowed)

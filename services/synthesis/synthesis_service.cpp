@@ -5,8 +5,9 @@
 //        (latched), ut/synthesis_request
 //   out: ut/signature (latched), ut/torque_pattern
 //
-// Round 0: the signature is recovered (math recoverSignature, docs/maths.md
-// section 3) once a pattern of every configured basic motion is present and
+// Round 0: the signature is recovered (campaign::recoverCampaignSignature:
+// math recoverSignature, docs/maths.md section 3, and the rest model of 5d
+// when configured) once a pattern of every configured basic motion is present and
 // all of them carry the same campaign_id; it is recomputed when a new
 // complete set arrives.
 // Refinement round k (a SignatureRequest): once every listed copy's pattern
@@ -72,7 +73,7 @@ int serve(ud::ServiceContext& ctx) {
                                      {"damaged_files", journal->damagedAtStartup().size()}});
   }
   const std::string path_id = svc.get<std::string>("path_id", "path");
-  const undertow::BaseGrid grid = undertow::campaign::makeBasePath(settings).grid;
+  const undertow::JointPath base = undertow::campaign::makeBasePath(settings);
   const std::size_t motions = settings.motions.size();
 
   ud::Runtime rt(ctx.runtimeOptions());
@@ -133,7 +134,7 @@ int serve(ud::ServiceContext& ctx) {
     try {
       undertow::DynamicsSignature s =
           wanted->round() == 0
-              ? undertow::recoverSignature(core, grid, settings.max_condition)
+              ? undertow::campaign::recoverCampaignSignature(core, base, settings)
               : undertow::campaign::refinedSignature(ud::toCore(wanted->previous()), core, wanted->slowdowns());
       m_duration.observe(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       if (std::isfinite(s.condition_number)) m_condition.set(s.condition_number);
@@ -191,7 +192,7 @@ int serve(ud::ServiceContext& ctx) {
           std::vector<undertow::LearnedPattern> core;
           for (auto it = latest.begin(); it != basics_end; ++it) core.push_back(ud::toCore(it->second));
           const auto t0 = std::chrono::steady_clock::now();
-          signature = undertow::recoverSignature(core, grid, settings.max_condition);
+          signature = undertow::campaign::recoverCampaignSignature(core, base, settings);
           const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
           m_duration.observe(ms * 1e-3);
           if (std::isfinite(signature->condition_number)) m_condition.set(signature->condition_number);

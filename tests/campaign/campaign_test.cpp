@@ -143,6 +143,31 @@ TEST(PaperCampaign, PlannerLimitsAreCheckedAtLoad) {
   EXPECT_NE(message(with_table).find("joint 0 at t ="), std::string::npos) << message(with_table);
 }
 
+TEST(PaperCampaign, RestModelIsReadAndItsFractionsChecked) {
+  std::ifstream in(sourceDir() + "/config/campaign/paper.yaml");
+  const std::string paper((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string key = "rest_model: {model_fraction: 0.28, fit_fraction: 0.28}";
+  ASSERT_NE(paper.find(key), std::string::npos);
+  auto load = [&](const std::string& replacement) {
+    std::string text = paper;
+    text.replace(text.find(key), key.size(), replacement);
+    return campaign::CampaignSettings::fromConfig(
+        config::Node::loadString(text, sourceDir() + "/config/campaign/p.yaml").child("campaign"));
+  };
+  const auto paper_settings = load(key);
+  ASSERT_TRUE(paper_settings.rest_model.has_value());
+  EXPECT_DOUBLE_EQ(paper_settings.rest_model->model_fraction, 0.28);
+  for (const char* bad : {"rest_model: {model_fraction: 0.8, fit_fraction: 0.3}",
+                          "rest_model: {model_fraction: 0, fit_fraction: 0.3}", "rest_model: {model_fractio: 0.2}"}) {
+    try {
+      load(bad);
+      ADD_FAILURE() << "accepted " << bad;
+    } catch (const config::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("'campaign.synthesis.rest_model"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(PaperCampaign, QFilterSegmentsAtRestAreReadAndNeedDwells) {
   std::ifstream in(sourceDir() + "/config/campaign/paper.yaml");
   const std::string paper((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

@@ -37,7 +37,7 @@ double seconds(std::chrono::steady_clock::time_point since) {
 
 CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
   c.rejectUnknownKeys(
-      {"gateway_config", "arm", "path", "base_dt_s", "motions", "trial", "learning", "planner", "refinement"});
+      {"gateway_config", "arm", "path", "base_dt_s", "motions", "trial", "learning", "synthesis", "planner", "refinement"});
   CampaignSettings s;
   s.source_file = c.file();
   if (c.has("gateway_config")) s.gateway_config = c.resolvePath(c.get<std::string>("gateway_config"));
@@ -208,6 +208,22 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
       }
     }
   }
+  if (c.has("synthesis")) {
+    const config::Node synthesis = c.child("synthesis");
+    synthesis.rejectUnknownKeys({"rest_model"});
+    if (synthesis.has("rest_model")) {
+      const config::Node rm = synthesis.child("rest_model");
+      rm.rejectUnknownKeys({"model_fraction", "fit_fraction"});
+      RestModelSettings r;
+      r.model_fraction = rm.get<double>("model_fraction", r.model_fraction);
+      r.fit_fraction = rm.get<double>("fit_fraction", r.fit_fraction);
+      if (!(r.model_fraction > 0.0 && r.model_fraction < 1.0)) rm.fail("model_fraction", "a fraction in (0, 1)");
+      if (!(r.fit_fraction > 0.0 && r.model_fraction + r.fit_fraction <= 1.0)) {
+        rm.fail("fit_fraction", "a fraction > 0 with model_fraction + fit_fraction <= 1");
+      }
+      s.rest_model = r;
+    }
+  }
   if (c.has("refinement")) {
     s.refinement = RefinementSettings::fromConfig(c.child("refinement"));
     if (s.refinement.rounds() > 0 && s.learning.dwell_s <= 0.0) {
@@ -261,6 +277,13 @@ Plan planWith(const CampaignSettings& settings, const DynamicsSignature& signatu
   if (limits.joint_velocity_max) limits.base_joint_velocity = base.qd;
   return settings.solver == "grid" ? planGridReference(signature, limits)
                                    : planTimeOptimal(signature, limits, settings.planner_options);
+}
+
+DynamicsSignature recoverCampaignSignature(const std::vector<LearnedPattern>& patterns, const JointPath& base,
+                                           const CampaignSettings& settings) {
+  DynamicsSignature s = recoverSignature(patterns, base.grid, settings.max_condition);
+  if (settings.rest_model) s = withRestModel(s, base, *settings.rest_model);
+  return s;
 }
 
 Eigen::MatrixXd optimumFeedforward(const Plan& plan, double period) {
@@ -411,7 +434,7 @@ CampaignReport runCampaign(TrialExecutor& executor, const CampaignSettings& sett
   }
 
   try {
-    report.signature = recoverSignature(patterns, report.base.grid, settings.max_condition);
+    report.signature = recoverCampaignSignature(patterns, report.base, settings);
   } catch (const std::exception& e) {
     report.failure = std::string("signature: ") + e.what();
     report.campaign_wall_s = seconds(start);

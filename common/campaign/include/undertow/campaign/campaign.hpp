@@ -28,6 +28,7 @@
 #include "undertow/campaign/refinement.hpp"
 #include "undertow/kinematics/arm.hpp"
 #include "undertow/math/dynamics_signature.hpp"
+#include "undertow/math/rest_model.hpp"
 #include "undertow/planner/planner.hpp"
 
 namespace undertow::config {
@@ -63,6 +64,9 @@ struct CampaignSettings {
   PlannerOptions planner_options;    ///< reachability solver options (check grid, binding tolerance)
   std::string solver = "reachability";  ///< "reachability" or "grid"
   double max_condition = 1e6;        ///< refuse worse-conditioned signature designs
+  /// `synthesis.rest_model` (math/rest_model.hpp): f2..f4 next to the base
+  /// motion's rests from the path's kinematics; absent = the paper's recovery.
+  std::optional<RestModelSettings> rest_model;
   RefinementSettings refinement;     ///< `refinement:` (absent = rounds: 0, the paper's method)
   std::string gateway_config;        ///< gateway YAML for in-process runs (resolved path)
 
@@ -81,6 +85,12 @@ JointPath makeBasePath(const CampaignSettings& settings);
 /// The Cartesian path's points p(t_k) on the base grid, 3 x samples [m, world]
 /// (what the plant's tip must follow: plant/tip_path_check.hpp).
 Eigen::MatrixXd basePathPoints(const CampaignSettings& settings);
+
+/// The signature of the basic motions' patterns: recoverSignature (the
+/// settings' max_condition), then withRestModel when `rest_model` is set.
+/// The in-process campaign and the synthesis service both use it.
+DynamicsSignature recoverCampaignSignature(const std::vector<LearnedPattern>& patterns, const JointPath& base,
+                                           const CampaignSettings& settings);
 
 /// The executed optimum (one of FF + FB, FB only).
 struct ExecutionOutcome {

@@ -1,0 +1,53 @@
+#pragma once
+// The signature next to the base motion's rest points (docs/maths.md, 5d).
+//
+// Where the base motion rests (q1' = 0: the ends of the path, the stops of a
+// polyline) the minimum-time motion runs at a -> infinity (a quintic timing
+// leaves rest with q1' ~ t^2, and the optimum with x = a^2 ~ c / t), so any
+// absolute error of the learned f2, f3, f4 there is multiplied without bound,
+// and the learned patterns are least reliable there (every trial's current
+// has a kink where the arm leaves rest). Their structure there is known from
+// the base path alone (note section 2: f2 = B q1', f4 = M q1' + M_A v1,
+// f3 = M q1'' + terms of order |q1'|^2):
+//
+//     f2 = B0 q1',   f3 = M0 q1'',   f4 = M0 q1'        (next to the rest)
+//
+// with constant matrices B0, M0 (joints x joints: damping and inertia with
+// added mass at the rest pose). withRestModel fits B0 and M0 per joint row
+// by least squares on the learned f2, f3, f4 over a fit window next to each
+// rest (where the basic motions measure them well), replaces f2, f3, f4 by
+// the model between the rest and the window, and blends linearly from the
+// model to the learned values across the window. Next to a rest q1' and q1''
+// are nearly parallel, so only M0 along their direction is determined; the
+// minimum-norm solution gives exactly that, which is all the model uses there.
+// f1 (static: gravity, buoyancy, Coulomb friction) is kept.
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "undertow/math/cartesian_path.hpp"
+#include "undertow/math/dynamics_signature.hpp"
+
+namespace undertow {
+
+/// Windows as fractions of the way from a rest to the middle between it and
+/// the neighbouring rest (the other end of the path, or a stop): the paper's
+/// path (T1 = 1.8 s, rests at both ends) has 0.9 s of base time on each side.
+struct RestModelSettings {
+  double model_fraction = 0.28;  ///< next to the rest, the model replaces f2..f4
+  double fit_fraction = 0.28;    ///< beyond it, the fit (and blend) window; sum <= 1
+};
+
+/// Sample indices where the base motion rests: the first and last sample,
+/// and interior samples where |q1'| has a local minimum below 1e-6 of its
+/// largest value (a stop).
+std::vector<int> restSamples(const JointPath& base);
+
+/// The file header's signature. Throws std::invalid_argument if the base
+/// path and the signature differ in grid or joints, or the windows are not
+/// > 0 or do not fit the path.
+DynamicsSignature withRestModel(const DynamicsSignature& learned, const JointPath& base,
+                                const RestModelSettings& settings);
+
+}  // namespace undertow

@@ -1,0 +1,119 @@
+// The signature next to the base motion's rests (math/rest_model.hpp).
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "undertow/math/rest_model.hpp"
+
+namespace undertow {
+namespace {
+
+// Two joints moving rest-to-rest with quintic timing over each of `segments`
+// equal segments (the arm stops between them), T1 = 1.8 s, dt = 2.5 ms.
+JointPath quinticPath(int segments) {
+  JointPath p;
+  p.grid.dt = 0.0025;
+  p.grid.samples = 721;
+  p.q.resize(2, p.grid.samples);
+  p.qd.resize(2, p.grid.samples);
+  p.qdd.resize(2, p.grid.samples);
+  const double Ts = 1.8 / segments;
+  const Eigen::Vector2d d(0.8, -0.5);
+  for (int k = 0; k < p.grid.samples; ++k) {
+    const double t = p.grid.time(k);
+    const int seg = std::min(segments - 1, static_cast<int>(t / Ts));
+    const double s = (t - seg * Ts) / Ts;
+    const double th = 10 * std::pow(s, 3) - 15 * std::pow(s, 4) + 6 * std::pow(s, 5);
+    const double th1 = (30 * s * s - 60 * std::pow(s, 3) + 30 * std::pow(s, 4)) / Ts;
+    const double th2 = (60 * s - 180 * s * s + 120 * std::pow(s, 3)) / (Ts * Ts);
+    p.q.col(k) = d * (seg + th);
+    p.qd.col(k) = d * th1;
+    p.qdd.col(k) = d * th2;
+  }
+  return p;
+}
+
+// f2 = B q1', f3 = M q1'' + c |q1'|^2, f4 = M q1' (the structure of the note,
+// section 2, with constant B, M); f1 = gravity-like constant.
+DynamicsSignature structuredSignature(const JointPath& p) {
+  Eigen::Matrix2d M, B;
+  M << 0.30, 0.05, 0.05, 0.12;
+  B << 0.20, 0.0, 0.0, 0.10;
+  DynamicsSignature s;
+  s.grid = p.grid;
+  for (Eigen::MatrixXd* m : {&s.f1, &s.f2, &s.f3, &s.f4}) m->resize(2, p.grid.samples);
+  for (int k = 0; k < p.grid.samples; ++k) {
+    const Eigen::Vector2d v = p.qd.col(k);
+    s.f1.col(k) = Eigen::Vector2d(0.4, 0.7);
+    s.f2.col(k) = B * v;
+    s.f3.col(k) = M * Eigen::Vector2d(p.qdd.col(k)) + 0.02 * v.squaredNorm() * Eigen::Vector2d(1.0, -1.0);
+    s.f4.col(k) = M * v;
+  }
+  return s;
+}
+
+TEST(RestModel, RestSamplesAreTheEndsAndTheStops) {
+  EXPECT_EQ(restSamples(quinticPath(1)), (std::vector<int>{0, 720}));
+  EXPECT_EQ(restSamples(quinticPath(2)), (std::vector<int>{0, 360, 720}));
+}
+
+TEST(RestModel, ReplacesWhatTheLearningGotWrongNextToTheRests) {
+  for (int segments : {1, 2}) {
+    const JointPath path = quinticPath(segments);
+    const DynamicsSignature truth = structuredSignature(path);
+    // "learned": errors that grow towards every rest (the kink there), as
+    // measured on the plant, on top of the truth
+    DynamicsSignature learned = truth;
+    const std::vector<int> rests = restSamples(path);
+    for (int k = 0; k < path.grid.samples; ++k) {
+      double near = 0.0;
+      for (int r : rests) near = std::max(near, std::exp(-std::abs(k - r) * path.grid.dt / 0.03));
+      learned.f2.col(k) += Eigen::Vector2d(0.004, -0.003) * near;
+      learned.f3.col(k) += Eigen::Vector2d(0.010, 0.008) * near;
+      learned.f4.col(k) += Eigen::Vector2d(-0.002, 0.001) * near;
+    }
+    const DynamicsSignature out = withRestModel(learned, path, RestModelSettings{});
+    // the current error an optimum with x = a^2 ~ c / t next to a rest would
+    // see: f3 x + f4 x'/2 + f2 sqrt(x) with x = 1/tau, tau the time to the rest
+    double before = 0.0, after = 0.0;
+    for (int r : rests) {
+      for (int side : {+1, -1}) {
+        for (int i = 1; i <= 20; ++i) {
+          const int k = r + side * i;
+          if (k < 0 || k >= path.grid.samples) continue;
+          const double tau = i * path.grid.dt, x = 1.0 / tau, dx = -side / (tau * tau);
+          auto err = [&](const DynamicsSignature& s) {
+            return ((s.f3.col(k) - truth.f3.col(k)) * x + (s.f4.col(k) - truth.f4.col(k)) * 0.5 * dx +
+                    (s.f2.col(k) - truth.f2.col(k)) * std::sqrt(x)).cwiseAbs().maxCoeff();
+          };
+          before = std::max(before, err(learned));
+          after = std::max(after, err(out));
+        }
+      }
+    }
+    EXPECT_GT(before, 1.0) << segments;           // the learned errors, amplified
+    EXPECT_LT(after, 0.01 * before) << segments;  // the model is the truth up to c |q1'|^2
+    EXPECT_TRUE(out.f1.isApprox(learned.f1));
+    // beyond the model and fit windows nothing changes
+    const int mid = segments == 1 ? 360 : 180;
+    EXPECT_EQ(out.f3.col(mid), learned.f3.col(mid));
+  }
+}
+
+TEST(RestModel, RefusesWindowsThatDoNotFit) {
+  const JointPath path = quinticPath(1);
+  const DynamicsSignature s = structuredSignature(path);
+  RestModelSettings bad;
+  bad.model_fraction = 0.7;
+  bad.fit_fraction = 0.5;
+  EXPECT_THROW(withRestModel(s, path, bad), std::invalid_argument);
+  bad.model_fraction = 0.0;
+  bad.fit_fraction = 0.2;
+  EXPECT_THROW(withRestModel(s, path, bad), std::invalid_argument);
+  JointPath other = path;
+  other.grid.samples = 100;
+  EXPECT_THROW(withRestModel(s, other, RestModelSettings{}), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace undertow
