@@ -16,6 +16,7 @@ supervisor_service:
                                             # env UNDERTOW_STATE_DIR (undertow_launch --state-dir) overrides;
                                             # relative = to the working directory
   start_resend_s: 0.25                      # re-send START (same id) at most this often while learning is idle [s]
+  ownership_listen_s: 1.0                   # one campaign per arm: listen this long for another one before START [s]
 # Prometheus exporter (services/metrics/include/undertow/service_metrics/service_metrics.hpp;
 # port plan in deploy/prometheus/README.md). Env UNDERTOW_METRICS_PORT_BASE=B
 # (undertow_launch --metrics-port-base B) overrides the port (B + 4; 0 = ephemeral).

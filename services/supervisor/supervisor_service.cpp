@@ -31,6 +31,15 @@
 // safe hold, learning stops), then exit 3 (stopped; the durable state is kept).
 // A failed campaign also sends CAMPAIGN_STOP and exits 1. Exit codes:
 // services/common/include/undertow/dds_runtime/exit_codes.hpp.
+// One campaign per arm: before it sends its START the supervisor listens to
+// ut/campaign_report for at least ownership_listen_s (default 1 s, while it
+// waits for the services): another supervisor's unfinished campaign that is
+// past wait_services, or that started earlier (smaller id) and waits too,
+// owns the arm; this one then exits 4 (refused, exit_codes.hpp) with a log
+// line naming that campaign, its state and detail, sends no command and
+// publishes a report with state "refused" (a new campaign's journal record is
+// cleared; a resumed one's is kept). Two supervisors started at once: the
+// later one yields.
 // Operator commands (ut/campaign_command from another issuer, the `undertow`
 // CLI): CAMPAIGN_STOP or CAMPAIGN_ESTOP pause the campaign (the gateway holds
 // the arm and refuses trials, learning stops between trials; report state
@@ -116,11 +125,12 @@ struct Options {
   bool truth = true;
   std::string state_dir;       ///< this service's state directory ("" = none)
   double start_resend_s = 0.25; ///< minimum interval between re-sent STARTs [s]
+  double ownership_listen_s = 1.0; ///< listen for another campaign on the arm before START [s]
 };
 
 Options readOptions(const undertow::config::Node& svc) {
   svc.rejectUnknownKeys({"campaign_config", "watch", "startup_timeout_s", "campaign_timeout_s", "out_dir", "truth",
-                         "state_dir", "start_resend_s"});
+                         "state_dir", "start_resend_s", "ownership_listen_s"});
   Options o;
   const auto w = svc.child("watch");
   for (std::size_t i = 0; i < w.size(); ++i) o.watch.push_back(w.at(i).as<std::string>());
@@ -132,6 +142,7 @@ Options readOptions(const undertow::config::Node& svc) {
   o.state_dir = undertow::persistence::serviceStateDirectory(svc.get<std::string>("state_dir", ""),
                                                              undertow::config::envValue("UNDERTOW_STATE_DIR"), "supervisor");
   if (svc.has("start_resend_s")) o.start_resend_s = svc.getPositive("start_resend_s");
+  if (svc.has("ownership_listen_s")) o.ownership_listen_s = svc.getPositive("ownership_listen_s");
   return o;
 }
 
@@ -164,7 +175,9 @@ class Supervisor {
         m_state_(metrics_.registry(), cat::supervisorCampaignState(),
                  {"init", "wait_services", "learning", "signature", "plan", "refine", "execute", "report", "done", "failed"},
                  "init"),
-        m_round_(metrics_.registry().gauge(cat::supervisorRefinementRound())) {
+        m_round_(metrics_.registry().gauge(cat::supervisorRefinementRound())),
+        campaigns_(rt_.makeReader<idl::CampaignReport>(ud::topics::kCampaignReport, ud::topics::kProfileLatched,
+                                                       [](const idl::CampaignReport& r) { return ud::check(r); })) {
     for (int k = 0; k <= settings_.refinement.rounds(); ++k) {
       m_round_t_opt_.push_back(
           metrics_.registry().gauge(cat::supervisorRefinementOptimalDuration(), {{cat::kLabelRound, std::to_string(k)}}));
@@ -243,6 +256,7 @@ class Supervisor {
           resume_round_ = settings_.refinement.rounds() + 1;
         }
         replaying_ = resume_round_ > 0;
+        resumed_ = true;
         ctx_.log.info("campaign resumed", {{"campaign", campaign_id_}, {"stage", record_.stage},
                                            {"elapsed_s", static_cast<double>(unixNs() - record_.start_unix_ns) * 1e-9}});
         return true;
@@ -268,11 +282,17 @@ class Supervisor {
     if (!beginOrResume()) return 0;
     state("wait_services", "");
     const auto startup_deadline = Clock::now() + ms(options_.startup_timeout_s);
-    while (!health_.waitAlive(options_.watch, 100ms)) {
+    const auto listen_until = Clock::now() + ms(options_.ownership_listen_s);
+    for (;;) {
+      if (auto owner = owningCampaign()) return refuse(*owner);
+      const bool alive = health_.waitAlive(options_.watch, 100ms);
+      if (alive && Clock::now() >= listen_until) break;
+      if (alive) ctx_.shutdown.waitFor(20ms);
       updatePeerHealth();
       if (ctx_.shutdown.requested()) return fail("stopped by signal");
       if (Clock::now() > startup_deadline) return fail("services not alive within startup_timeout_s: " + missing());
     }
+    if (auto owner = owningCampaign()) return refuse(*owner);
     if (!commands_.waitForReaders(1, 10s)) return fail("no learning service reads campaign commands");
     idl::CampaignCommand start_cmd;
     start_cmd.command_id(campaign_id_);
@@ -590,6 +610,34 @@ class Supervisor {
     reports_.write(r);
   }
 
+  /// Another supervisor's unfinished campaign that owns the arm (see the
+  /// file header), from the latched reports seen so far.
+  std::optional<idl::CampaignReport> owningCampaign() {
+    while (auto r = campaigns_.take(0ms)) others_[r->campaign_id()] = *r;
+    for (const auto& [id, r] : others_) {
+      const unsigned long long other = std::strtoull(id.c_str(), nullptr, 10);
+      if (other == campaign_id_ || r.finished()) continue;
+      if (r.state() != "wait_services" || other < campaign_id_) return r;
+    }
+    return std::nullopt;
+  }
+
+  /// Ends this supervisor without touching the arm: exit 4.
+  int refuse(const idl::CampaignReport& owner) {
+    m_state_.set("failed");
+    ctx_.log.error("campaign refused: the arm is owned by another campaign",
+                   {{"campaign", campaign_id_}, {"owner", owner.campaign_id()}, {"owner_state", owner.state()},
+                    {"owner_detail", owner.detail()}});
+    idl::CampaignReport r;
+    r.campaign_id(std::to_string(campaign_id_));
+    r.state("refused");
+    r.detail("the arm is owned by campaign " + owner.campaign_id() + " (state " + owner.state() + ")");
+    r.finished(true);
+    reports_.write(r);
+    if (journal_ && !resumed_) journal_->clear();
+    return ud::exit_code::kRefused;
+  }
+
   /// An operator's STOP/E-STOP pauses the campaign here until its START
   /// (resume) or a signal (the reason then). See the file header.
   std::optional<std::string> pausedByOperator() {
@@ -680,6 +728,9 @@ class Supervisor {
   bool replaying_ = false;  // a restart is replaying the stages before resume_round_
   std::vector<std::pair<std::string, undertow::metrics::Gauge>> m_peer_healthy_;
   std::map<std::string, undertow::metrics::Counter> m_estops_;  ///< by reason
+  ud::Reader<idl::CampaignReport>& campaigns_;  ///< every supervisor's reports (this one's too): ownership
+  std::map<std::string, idl::CampaignReport> others_;  ///< newest report per campaign id
+  bool resumed_ = false;  ///< this campaign was resumed from the journal
   std::atomic<unsigned long long> campaign_id_{0};
   std::atomic<bool> stop_sent_{false};
   std::unique_ptr<campaign::CampaignJournal> journal_;

@@ -143,3 +143,17 @@ if(TARGET undertow_supervisor_service AND TARGET undertow_gateway_service)
   add_dependencies(test_any_arm_dds undertow_launch undertow_gateway_service undertow_learning_service
     undertow_synthesis_service undertow_planner_service undertow_supervisor_service undertow-pipeline)
 endif()
+
+# One campaign per arm: a second supervisor on the domain of a running
+# campaign is refused (exit 4) naming it; the first's report is a lone run's. Domains 226-227.
+if(TARGET undertow_supervisor_service AND TARGET undertow_gateway_service)
+  undertow_add_gtest(test_ownership
+    SOURCES test_ownership.cpp
+    LIBS undertow::dds_runtime
+    LABELS dds integration TIMEOUT 240)
+  target_compile_definitions(test_ownership PRIVATE
+    UNDERTOW_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    UNDERTOW_SERVICES_BIN_DIR="${PROJECT_BINARY_DIR}/services")
+  add_dependencies(test_ownership undertow_launch undertow_gateway_service undertow_learning_service
+    undertow_synthesis_service undertow_planner_service undertow_supervisor_service)
+endif()
