@@ -58,7 +58,7 @@
 //     core_config: ../gateway/gateway.yaml   # GatewayConfig + backend section (env
 //                                            # UNDERTOW_GATEWAY_CORE_CONFIG overrides: another arm)
 //     joint_state_period_ms: 100
-//     joint_state_rate_hz: 50                # during trials, 0 = only at start and end
+//     joint_state_rate_hz: 0                 # during trials [Hz], 0 = only at start and end (default 50 without the key)
 //     arm_model: ../arm/paper_arm.xml        # MJCF/URDF for the tracking metric without a
 //                                            # campaign (optional; with one: the campaign's arm)
 //     campaign_config: ../campaign/paper.yaml  # optional; env UNDERTOW_CAMPAIGN_CONFIG (the

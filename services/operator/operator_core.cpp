@@ -60,11 +60,17 @@ const char* planStatus(idl::PlanStatus s) {
   return "?";
 }
 
-/// The newest campaign (largest id: ids are start times) among the latched reports.
-std::optional<CampaignSeen> newestCampaign(dds::Reader<idl::CampaignReport>& reports, std::chrono::milliseconds window) {
+/// The newest campaign (largest id: ids are start times) among the latched
+/// reports: waits up to `timeout` for the first (discovery), then 300 ms more.
+std::optional<CampaignSeen> newestCampaign(dds::Reader<idl::CampaignReport>& reports, std::chrono::milliseconds timeout) {
   std::map<unsigned long long, CampaignSeen> seen;
-  const auto end = Clock::now() + window;
+  auto end = Clock::now() + timeout;
+  bool first = true;
   while (Clock::now() < end) {
+    if (!seen.empty() && first) {
+      first = false;
+      end = std::min(end, Clock::now() + 300ms);
+    }
     auto r = reports.take(20ms);
     if (!r) continue;
     CampaignSeen c{r->campaign_id(), r->state(), r->detail(), r->finished(), r->trials(), r->t_opt_s()};
@@ -176,7 +182,7 @@ CommandOutcome sendCommand(dds::Runtime& rt, CommandKind kind, const std::string
   } else {
     auto& reports = rt.makeReader<idl::CampaignReport>(topics::kCampaignReport, topics::kProfileLatched,
                                                        [](const idl::CampaignReport& r) { return dds::check(r); });
-    const auto campaign = newestCampaign(reports, std::min<std::chrono::milliseconds>(timeout, 1000ms));
+    const auto campaign = newestCampaign(reports, timeout / 2);
     if (!campaign) {
       o.message = "no campaign seen on ut/campaign_report";
       return o;

@@ -78,7 +78,8 @@ inline std::string reducedCampaign(const std::string& dir, int iterations, const
 /// `<stem>.yaml`, its core config `<stem>_core.yaml` = config/gateway/gateway.yaml
 /// with each (regex, replacement) of `core_edits` applied.
 inline std::string gatewayVariant(const std::string& dir, const std::string& stem,
-                                  const std::vector<std::pair<std::string, std::string>>& core_edits) {
+                                  const std::vector<std::pair<std::string, std::string>>& core_edits,
+                                  const std::string& joint_state_rate_hz = "0") {
   std::string core = readFile(sourceDir() + "/config/gateway/gateway.yaml");
   for (const auto& [re, with] : core_edits) core = std::regex_replace(core, std::regex(re), with);
   core = std::regex_replace(core, std::regex("plant_config: \\.\\./arm/"), "plant_config: " + sourceDir() + "/config/arm/");
@@ -87,6 +88,7 @@ inline std::string gatewayVariant(const std::string& dir, const std::string& ste
   svc = std::regex_replace(svc, std::regex("qos_file: \\.\\./dds/"), "qos_file: " + sourceDir() + "/config/dds/");
   svc = std::regex_replace(svc, std::regex("core_config: \\.\\./gateway/gateway.yaml"), "core_config: " + dir + "/" + stem + "_core.yaml");
   svc = std::regex_replace(svc, std::regex("arm_model: \\.\\./arm/"), "arm_model: " + sourceDir() + "/config/arm/");
+  svc = std::regex_replace(svc, std::regex("joint_state_rate_hz: [0-9.]+"), "joint_state_rate_hz: " + joint_state_rate_hz);
   std::ofstream(dir + "/" + stem + ".yaml") << svc;
   return dir + "/" + stem + ".yaml";
 }
@@ -101,9 +103,10 @@ inline std::string noiseFreeGateway(const std::string& dir) {
 }
 
 /// The gateway service config on the real-time clock (a trial takes its
-/// duration, so it can be interrupted mid-trial), noise as configured.
+/// duration, so it can be interrupted mid-trial), noise as configured, joint
+/// state at 50 Hz during trials.
 inline std::string realtimeGateway(const std::string& dir) {
-  return gatewayVariant(dir, "gateway_rt", {{"clock: fast", "clock: realtime"}});
+  return gatewayVariant(dir, "gateway_rt", {{"clock: fast", "clock: realtime"}}, "50");
 }
 
 inline std::string profile(const std::string& dir, const std::string& restart = "{policy: on-crash, max_restarts: 3, backoff_ms: 100}",
