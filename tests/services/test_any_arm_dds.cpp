@@ -4,7 +4,7 @@
 // in-process `undertow-pipeline experiment` of the same configuration (every
 // service is joint-count agnostic; the IDL carries n joints). And the gateway
 // refuses to start when its simulated arm is not the campaign's (a 2 mm base
-// error of the 6-joint plant): a named error, exit code 2. Domains 190..192.
+// error of the 6-joint plant): a named error, exit code 2. Domains 228..230.
 
 #include <gtest/gtest.h>
 
@@ -87,9 +87,9 @@ void runArmOverDds(const std::string& arm, int domain) {
   EXPECT_EQ(jsonLine(want, "ok"), "\"ok\": true,");
 }
 
-TEST(AnyArmOverDds, FourJointArmGivesTheInProcessResults) { runArmOverDds("compact4", 190); }
+TEST(AnyArmOverDds, FourJointArmGivesTheInProcessResults) { runArmOverDds("compact4", 228); }
 
-TEST(AnyArmOverDds, SixJointArmOnAPosePathGivesTheInProcessResults) { runArmOverDds("six_joint", 191); }
+TEST(AnyArmOverDds, SixJointArmOnAPosePathGivesTheInProcessResults) { runArmOverDds("six_joint", 229); }
 
 TEST(AnyArmOverDds, TheGatewayRefusesAPlantThatIsNotTheCampaignsArm) {
   const std::string dir = workDir("mismatch");
@@ -103,7 +103,7 @@ TEST(AnyArmOverDds, TheGatewayRefusesAPlantThatIsNotTheCampaignsArm) {
   std::ofstream(dir + "/core.yaml") << core;
   const std::string svc = gatewayService(dir, dir + "/core.yaml",
                                          "  campaign_config: " + sourceDir() + "/config/campaign/six_joint.yaml\n");
-  test::ChildProcess gw(kBin + "/gateway/undertow_gateway", {"--config", svc, "--domain", "192"}, dir + "/gateway.log");
+  test::ChildProcess gw(kBin + "/gateway/undertow_gateway", {"--config", svc, "--domain", "230"}, dir + "/gateway.log");
   EXPECT_EQ(gw.wait(60s), 2);
   const std::string out = gw.output();
   for (const char* needle : {"gateway_service.core_config", "arm model mismatch", "by 0.002", "six_joint.xml"}) {
