@@ -58,6 +58,10 @@ TEST(Config, ErrorsNameFileKeyAndExpectation) {
   EXPECT_EQ(errorOf([&] { p.get<int>("joints"); }), "cfg/a.yaml: key 'plant.joints': expected an integer, got '2.5'");
   EXPECT_EQ(errorOf([&] { p.rejectUnknownKeys({"timestep", "kp", "mode"}); }),
             "cfg/a.yaml: key 'plant.joints': expected no such key; known keys here: timestep, kp, mode");
+  // a complex (non-scalar) key, found by config_fuzz: a ConfigError, not a yaml-cpp exception
+  const Node c = Node::loadString("plant:\n  ? [k]\n  : 1\n", "cfg/b.yaml");
+  EXPECT_NE(errorOf([&] { c.child("plant").rejectUnknownKeys({"timestep"}); }).find("plain names as keys"),
+            std::string::npos);
 }
 
 TEST(Config, BadFilesAreReported) {

@@ -68,6 +68,7 @@ YAML::Node merged(const YAML::Node& base, const YAML::Node& overlay) {
   if (!base.IsMap() || !overlay.IsMap()) return YAML::Clone(overlay);
   YAML::Node out = YAML::Clone(base);
   for (const auto& entry : overlay) {
+    if (!entry.first.IsScalar()) throw YAML::Exception(entry.first.Mark(), "a key that is not a plain name");
     const std::string key = entry.first.as<std::string>();
     out[key] = out[key] ? merged(out[key], entry.second) : YAML::Clone(entry.second);
   }
@@ -221,6 +222,7 @@ std::string Node::getEnum(const std::string& key, std::initializer_list<const ch
 void Node::rejectUnknownKeys(std::initializer_list<const char*> known) const {
   if (!node_->IsMap()) throw ConfigError(file_, path_, "a map, got " + describe(*node_));
   for (const auto& kv : *node_) {
+    if (!kv.first.IsScalar()) throw ConfigError(file_, path_, "plain names as keys, got a " + describe(kv.first) + " key");
     const std::string k = kv.first.as<std::string>();
     bool ok = false;
     std::string list;
