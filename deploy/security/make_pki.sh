@@ -55,7 +55,7 @@ SUB[synthesis]="ut/learned_pattern ut/synthesis_request ut/signature_request ut/
 PUB[planner]="ut/plan ut/heartbeat"
 SUB[planner]="ut/signature ut/plan_request ut/heartbeat"
 PUB[supervisor]="ut/campaign_command ut/campaign_report ut/trial_request ut/refinement_request ut/signature_request ut/heartbeat"
-SUB[supervisor]="ut/learned_pattern ut/signature ut/plan ut/trial_result ut/campaign_command ut/heartbeat"
+SUB[supervisor]="ut/learned_pattern ut/signature ut/plan ut/trial_result ut/campaign_command ut/campaign_report ut/heartbeat"
 PUB[monitor]="ut/heartbeat"
 SUB[monitor]="ut/joint_state ut/heartbeat ut/trial_result ut/campaign_report"
 # The operator CLI (`undertow`): e-stop, stop and resume (ut/campaign_command),
