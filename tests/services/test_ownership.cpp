@@ -21,10 +21,13 @@ using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
 TEST(Ownership, ASecondSupervisorForTheSameArmIsRefusedNamingTheRunningCampaign) {
-  test::LaunchRun lone("ownership_lone", 226, 2);
+  // 15 ILC trials per motion (62 trials, several seconds in fast mode): with
+  // 2 (10 trials, ~1 s) the first campaign could end, and its services stop,
+  // before the second supervisor had discovered them on a loaded machine.
+  test::LaunchRun lone("ownership_lone", 226, 15);
   ASSERT_EQ(lone.wait(180s), 0) << test::tail(lone.log());
 
-  test::LaunchRun run("ownership_first", 227, 2);
+  test::LaunchRun run("ownership_first", 227, 15);
   ASSERT_TRUE(run.waitFor([](const std::string& l) { return l.find("msg=\"trial started\"") != std::string::npos; }, 60s))
       << test::tail(run.log());
   std::smatch m;
