@@ -12,7 +12,9 @@
 //     republished;
 //   - START with another id: a new campaign (the old state is cleared);
 //   - STOP / E-STOP: stop between trials (the state is kept, marked stopped:
-//     a later START with the same id resumes).
+//     a later START with the same id resumes). A trial the gateway aborted or
+//     refused for a STOP/E-STOP (which may reach the gateway first) is not
+//     learned from: it is repeated after the resume.
 // A service restarted after a crash in the middle of a persisted campaign
 // (record stage "learning": neither stopped nor finished) continues it at
 // once, without waiting for the supervisor's re-sent START (which it then
@@ -225,17 +227,36 @@ int serve(ud::ServiceContext& ctx) {
     return false;
   };
 
+  // A trial the gateway refused or aborted because of an operator's STOP or
+  // E-STOP (gateway_service.hpp's reasons). The command can reach the gateway
+  // before it reaches this service: such a trial is not learned from (not
+  // absorbed, not journaled) but repeated after the START that resumes.
+  auto stoppedOnGateway = [](const undertow::gateway::TrialResult& r) {
+    if (r.status == undertow::gateway::TrialStatus::Completed) return false;
+    for (const char* p : {"campaign stopped", "e-stop active", "abort requested: campaign stop", "abort requested: e-stop"}) {
+      if (r.reason.rfind(p, 0) == 0) return true;
+    }
+    return false;
+  };
+
   // One trial of `learner` (journal index `index`): run (or replayed), absorbed, checkpointed, logged.
+  // False when the gateway stopped it for an operator (see stoppedOnGateway).
   auto runTrial = [&](campaign::MotionLearner& learner, std::size_t index, campaign::JournalingExecutor& jexec) {
     const auto t0 = std::chrono::steady_clock::now();
     const undertow::gateway::TrialResult result = jexec.execute(learner.nextRequest());
     m_trial_time.observe(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    if (stoppedOnGateway(result)) {
+      ctx.log.warn("trial stopped on the gateway, repeated after a resume",
+                   {{"motion", learner.motion().id}, {"iteration", learner.iteration()}, {"reason", result.reason}});
+      return false;
+    }
     const bool ok = learner.absorb(result);
     if (journal) journal->saveLearner(index, learner);
     const auto& o = learner.outcome();
     ctx.log.info("ilc trial", {{"motion", learner.motion().id}, {"iteration", learner.iteration()},
                                {"rms_mm", o.rms_mm.empty() ? 0.0 : o.rms_mm.back()}, {"ok", ok},
                                {"replayed", jexec.lastReplayed()}, {"reason", result.reason}});
+    return true;
   };
 
   // Learns (or republishes) the copies of one refinement request; false when
@@ -270,8 +291,7 @@ int serve(ud::ServiceContext& ctx) {
                                          campaign::CampaignJournal::learningTrialPrefix(index), on_damage);
       heartbeat.setState(idl::HEALTH_OK, "refining " + l.motion().id);
       while (!l.done()) {
-        if (stopRequested()) return false;
-        runTrial(l, index, jexec);
+        if (stopRequested() || !runTrial(l, index, jexec)) return false;
       }
       idl::LearnedPattern sample = ud::toIdl(l.outcome(), l.motion(), id, campaign_id, base.grid);
       sample.time_scale(request.motions()[c].time_scale());  // exactly the requested samples
@@ -337,11 +357,10 @@ int serve(ud::ServiceContext& ctx) {
                                          campaign::CampaignJournal::learningTrialPrefix(i), on_damage);
       heartbeat.setState(idl::HEALTH_OK, "learning " + motion.id);
       while (!learner.done()) {
-        if (stopRequested()) {
+        if (stopRequested() || !runTrial(learner, i, jexec)) {
           stopped = true;
           break;
         }
-        runTrial(learner, i, jexec);
         const auto& o = learner.outcome();
         m_iteration[i].set(learner.iteration());
         if (!o.rms_mm.empty() && std::isfinite(o.rms_mm.back())) {

@@ -13,7 +13,8 @@
 // installed: <prefix>/share/undertow/config/services/operator.yaml), with the
 // services' overrides: --domain, env UNDERTOW_DDS_DOMAIN, the participant and
 // security variables (UNDERTOW_DDS_SECURITY_DIR: identity "operator").
-// Exit codes: 0 done (estop: confirmed by the gateway), 1 not done (no reader,
+// Exit codes: 0 done (estop: confirmed by the gateway; stop/resume: matched by
+// the command reader of every gateway, learning and supervisor seen), 1 not done (no reader,
 // no campaign, e-stop not confirmed), 2 bad command line or configuration.
 
 #include <unistd.h>
@@ -119,7 +120,7 @@ int main(int argc, char** argv) {
       std::cout << cmd << ": " << o.message;
       if (o.sent) std::cout << " (first_write_unix_ns=" << o.first_write_unix_ns << ")";
       std::cout << "\n";
-      return (kind == undertow::ops::CommandKind::Estop ? o.confirmed : o.sent) ? 0 : 1;
+      return (kind == undertow::ops::CommandKind::Estop ? o.confirmed : o.reached) ? 0 : 1;
     }
     if (cmd == "echo") {
       if (words.size() != 2) return usage(2);

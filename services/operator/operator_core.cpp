@@ -4,6 +4,7 @@
 #include <iomanip>
 #include <map>
 #include <ostream>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -92,12 +93,22 @@ Status collectStatus(dds::Runtime& rt, std::chrono::milliseconds window) {
   std::map<std::string, std::pair<idl::Heartbeat, Clock::time_point>> last;
   std::map<std::string, TrialSeen> trials;
   std::map<unsigned long long, CampaignSeen> campaigns;
-  const auto end = Clock::now() + window;
-  while (Clock::now() < end) {
+  // Discovery of the services' participants takes 0.1-3 s on a busy host:
+  // listen until no new service (or matched heartbeat writer) has appeared for
+  // `window`, at most 4 windows.
+  const auto start = Clock::now();
+  auto settled = start + window;
+  int writers = 0;
+  while (Clock::now() < std::min(settled, start + 4 * window)) {
     bool any = false;
     while (auto h = beats.take(0ms)) {
+      if (last.find(h->service()) == last.end()) settled = Clock::now() + window;
       last[h->service()] = {*h, Clock::now()};
       any = true;
+    }
+    if (beats.matchedWriters() > writers) {
+      writers = beats.matchedWriters();
+      settled = std::max(settled, Clock::now() + window);
     }
     while (auto j = states.take(0ms)) {
       trials[j->source()] = TrialSeen{j->source(), j->trial_id(), j->running()};
@@ -193,10 +204,18 @@ CommandOutcome sendCommand(dds::Runtime& rt, CommandKind kind, const std::string
     c.command_id(kind == CommandKind::Stop ? id + 1 : id);  // a START carries the campaign id
   }
   // Volatile: written whenever a reader is matched, every 20 ms, until confirmed
-  // (estop) or for 300 ms after the first write (others: every reader had time to match).
-  Clock::time_point first{};
+  // (estop) or, for stop/resume, until every command reader of the services
+  // seen is matched (a gateway among them) and 300 ms more have passed. The
+  // first match alone is not enough: the supervisor's reader often matches
+  // before the gateway's, and a stop that only the supervisor saw paused the
+  // campaign while the gateway ran its trial to the end.
+  std::set<std::string> readers_seen;
+  bool gateway_seen = false;
+  Clock::time_point first{}, all_matched{};
+  std::size_t matched = 0;
   while (Clock::now() < end) {
-    if (commands.matchedReaders() > 0 && commands.write(c)) {
+    matched = commands.matchedReaders();
+    if (matched > 0 && commands.write(c)) {
       if (!o.sent) {
         o.sent = true;
         first = Clock::now();
@@ -204,14 +223,31 @@ CommandOutcome sendCommand(dds::Runtime& rt, CommandKind kind, const std::string
       }
     }
     for (auto h = beats.take(0ms); h; h = beats.take(0ms)) {
-      if (kind == CommandKind::Estop && h->service().rfind("gateway", 0) == 0 && h->detail() == "e-stop active") o.confirmed = true;
+      const std::string& svc = h->service();
+      if (kind == CommandKind::Estop && svc.rfind("gateway", 0) == 0 && h->detail() == "e-stop active") o.confirmed = true;
+      if (svc.rfind("gateway", 0) == 0 || svc.rfind("learning", 0) == 0 || svc.rfind("supervisor", 0) == 0) {
+        readers_seen.insert(svc);
+        gateway_seen = gateway_seen || svc.rfind("gateway", 0) == 0;
+      }
     }
     if (o.confirmed) break;
-    if (kind != CommandKind::Estop && o.sent && Clock::now() - first > 300ms) break;
+    if (kind != CommandKind::Estop && o.sent) {
+      const bool complete = gateway_seen && matched >= readers_seen.size();
+      if (!complete) all_matched = Clock::time_point{};
+      else if (all_matched == Clock::time_point{}) all_matched = Clock::now();
+      if (complete && Clock::now() - all_matched > 300ms && Clock::now() - first > 300ms) break;
+    }
     std::this_thread::sleep_for(20ms);
   }
+  o.readers_matched = matched;
+  o.readers_expected = readers_seen.size();
+  o.reached = o.sent && gateway_seen && matched >= readers_seen.size();
   if (!o.sent) o.message = "no reader of ut/campaign_command matched within the timeout (no service on this domain?)";
   else if (kind == CommandKind::Estop) o.message = o.confirmed ? "e-stop active on the gateway" : "e-stop sent, not confirmed by a gateway";
+  else if (!gateway_seen) o.message = std::string(kind == CommandKind::Stop ? "stop" : "resume") + " sent for campaign " + o.campaign_id + ", but no gateway was seen";
+  else if (matched < readers_seen.size())
+    o.message = std::string(kind == CommandKind::Stop ? "stop" : "resume") + " sent for campaign " + o.campaign_id + " to " +
+                std::to_string(matched) + " of " + std::to_string(readers_seen.size()) + " command readers";
   else o.message = std::string(kind == CommandKind::Stop ? "stop" : "resume") + " sent for campaign " + o.campaign_id;
   return o;
 }

@@ -25,7 +25,8 @@
 //            report) as one line, live, until SIGINT/SIGTERM or --count/--timeout
 // Commands are volatile (topics.hpp "command" profile): a command is written
 // only after a reader matched, and re-sent until confirmed where a
-// confirmation exists (estop), else for `settle` after the first match.
+// confirmation exists (estop), else until the command readers of every
+// gateway, learning and supervisor seen in heartbeats are matched, plus 300 ms.
 
 #include <chrono>
 #include <functional>
@@ -62,7 +63,8 @@ struct Status {
   std::vector<TrialSeen> trials;          ///< one per gateway
 };
 
-/// Listens for `window` (heartbeats come every heartbeat_period_ms).
+/// Listens until no new service has appeared for `window` (heartbeats come
+/// every heartbeat_period_ms), at most 4 x `window`.
 Status collectStatus(dds::Runtime& rt, std::chrono::milliseconds window);
 void printStatus(const Status& s, int domain, std::ostream& out);
 
@@ -72,9 +74,12 @@ void printTopics(std::ostream& out);
 struct CommandOutcome {
   bool sent = false;       ///< written to at least one matched reader
   bool confirmed = false;  ///< estop: the gateway's heartbeat says e-stop active
+  bool reached = false;    ///< stop/resume: a gateway seen, every command reader seen matched
   std::string campaign_id; ///< stop/resume: the campaign addressed
   std::string message;     ///< what happened, for the operator
   long long first_write_unix_ns = 0;
+  std::size_t readers_matched = 0;   ///< ut/campaign_command readers matched at the end
+  std::size_t readers_expected = 0;  ///< gateway/learning/supervisor services seen in heartbeats
 };
 
 enum class CommandKind { Estop, Stop, Resume };
