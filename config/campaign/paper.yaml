@@ -51,7 +51,8 @@ campaign:
     # the optimum runs at a -> infinity there, where the learned values are least
     # reliable. Fractions of the way to the middle between two rests (0.9 s here).
     # Remove the block for the paper's recovery from the patterns alone.
-    rest_model: {model_fraction: 0.28, fit_fraction: 0.28}
+    # rank_tolerance: the fit ignores directions the windows hardly excite (math/rest_model.hpp).
+    rest_model: {model_fraction: 0.28, fit_fraction: 0.28, rank_tolerance: 0.01}
 
   planner:
     current_limit_A: [1.0, 1.0, 1.0]   # the paper's (19): upper limit, > 0 [A]

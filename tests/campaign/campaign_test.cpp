@@ -146,7 +146,7 @@ TEST(PaperCampaign, PlannerLimitsAreCheckedAtLoad) {
 TEST(PaperCampaign, RestModelIsReadAndItsFractionsChecked) {
   std::ifstream in(sourceDir() + "/config/campaign/paper.yaml");
   const std::string paper((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const std::string key = "rest_model: {model_fraction: 0.28, fit_fraction: 0.28}";
+  const std::string key = "rest_model: {model_fraction: 0.28, fit_fraction: 0.28, rank_tolerance: 0.01}";
   ASSERT_NE(paper.find(key), std::string::npos);
   auto load = [&](const std::string& replacement) {
     std::string text = paper;
@@ -157,7 +157,9 @@ TEST(PaperCampaign, RestModelIsReadAndItsFractionsChecked) {
   const auto paper_settings = load(key);
   ASSERT_TRUE(paper_settings.rest_model.has_value());
   EXPECT_DOUBLE_EQ(paper_settings.rest_model->model_fraction, 0.28);
-  for (const char* bad : {"rest_model: {model_fraction: 0.8, fit_fraction: 0.3}",
+  EXPECT_DOUBLE_EQ(paper_settings.rest_model->rank_tolerance, 0.01);
+  for (const char* bad : {"rest_model: {model_fraction: 0.8, fit_fraction: 0.3}", "rest_model: {rank_tolerance: -0.1}",
+                          "rest_model: {rank_tolerance: 0.7}",
                           "rest_model: {model_fraction: 0, fit_fraction: 0.3}", "rest_model: {model_fractio: 0.2}"}) {
     try {
       load(bad);

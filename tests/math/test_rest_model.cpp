@@ -1,5 +1,6 @@
 // The signature next to the base motion's rests (math/rest_model.hpp).
 #include <cmath>
+#include <cstdio>
 
 #include <gtest/gtest.h>
 
@@ -98,6 +99,71 @@ TEST(RestModel, ReplacesWhatTheLearningGotWrongNextToTheRests) {
     const int mid = segments == 1 ? 360 : 180;
     EXPECT_EQ(out.f3.col(mid), learned.f3.col(mid));
   }
+}
+
+// Errors of the learned f3, f4 in the fit window excite the direction of M0
+// that q1', q1'' hardly span (next to a rest they are nearly parallel); the
+// untruncated fit follows them, and they count where the direction of q1''
+// differs from the window's. rank_tolerance trades: with errors of 10 % of
+// f3 (as the learned values next to the end of the paper's path) the
+// truncated fit is better; with 0.7 % it discards information the window did
+// hold and is worse. Both are asserted: the trade is the setting's.
+TEST(RestModel, RankToleranceTradesResolutionForRobustness) {
+  JointPath path = quinticPath(1);
+  // a path that turns slowly: joint 2 runs th + 0.3 th^2 (th the quintic)
+  const double Ts = 1.8;
+  for (int k = 0; k < path.grid.samples; ++k) {
+    const double s = path.grid.time(k) / Ts;
+    const double th = 10 * std::pow(s, 3) - 15 * std::pow(s, 4) + 6 * std::pow(s, 5);
+    const double th1 = (30 * s * s - 60 * std::pow(s, 3) + 30 * std::pow(s, 4)) / Ts;
+    const double th2 = (60 * s - 180 * s * s + 120 * std::pow(s, 3)) / (Ts * Ts);
+    path.q(1, k) = -0.5 * (th + 0.005 * th * th);
+    path.qd(1, k) = -0.5 * (th1 + 0.01 * th * th1);
+    path.qdd(1, k) = -0.5 * (th2 + 0.01 * (th1 * th1 + th * th2));
+  }
+  const DynamicsSignature truth = structuredSignature(path);
+  unsigned state = 12345u;
+  auto noise = [&state]() {  // uniform in [-1, 1], deterministic
+    state = state * 1664525u + 1013904223u;
+    return static_cast<double>(state >> 8) / static_cast<double>(1u << 23) - 1.0;
+  };
+  auto withNoise = [&](double amplitude) {
+    DynamicsSignature learned = truth;
+    for (int k = 0; k < path.grid.samples; ++k) {
+      for (int j = 0; j < 2; ++j) {
+        learned.f3(j, k) += amplitude * noise();
+        learned.f4(j, k) += amplitude * noise();
+      }
+    }
+    return learned;
+  };
+  // the current error an optimum with x = a^2 ~ c / t next to a rest would see (as above)
+  auto currentError = [&](const DynamicsSignature& learned, double tolerance) {
+    RestModelSettings settings;
+    settings.rank_tolerance = tolerance;
+    const DynamicsSignature out = withRestModel(learned, path, settings);
+    double worst = 0.0;
+    for (int r : {0, path.grid.samples - 1}) {
+      for (int i = 1; i <= 20; ++i) {
+        const int k = r == 0 ? i : r - i;
+        const double tau = i * path.grid.dt, x = 1.0 / tau, dx = (r == 0 ? -1.0 : 1.0) / (tau * tau);
+        worst = std::max(worst, ((out.f3.col(k) - truth.f3.col(k)) * x +
+                                 (out.f4.col(k) - truth.f4.col(k)) * 0.5 * dx).cwiseAbs().maxCoeff());
+      }
+    }
+    return worst;
+  };
+  for (double amplitude : {0.03, 0.002}) {
+    const DynamicsSignature learned = withNoise(amplitude);
+    const double untruncated = currentError(learned, 0.0), truncated = currentError(learned, 0.01);
+    std::printf("[ figure ] rest model, noise %.3f A: current error next to the rests %.4f A untruncated, %.4f A "
+                "with rank_tolerance 0.01\n", amplitude, untruncated, truncated);
+    if (amplitude > 0.01) EXPECT_LT(truncated, 0.8 * untruncated);
+    else EXPECT_GT(truncated, 2.0 * untruncated);
+  }
+  RestModelSettings bad;
+  bad.rank_tolerance = 1.0;
+  EXPECT_THROW(withRestModel(truth, path, bad), std::invalid_argument);
 }
 
 TEST(RestModel, RefusesWindowsThatDoNotFit) {

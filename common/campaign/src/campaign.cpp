@@ -213,10 +213,12 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
     synthesis.rejectUnknownKeys({"rest_model"});
     if (synthesis.has("rest_model")) {
       const config::Node rm = synthesis.child("rest_model");
-      rm.rejectUnknownKeys({"model_fraction", "fit_fraction"});
+      rm.rejectUnknownKeys({"model_fraction", "fit_fraction", "rank_tolerance"});
       RestModelSettings r;
       r.model_fraction = rm.get<double>("model_fraction", r.model_fraction);
       r.fit_fraction = rm.get<double>("fit_fraction", r.fit_fraction);
+      r.rank_tolerance = rm.get<double>("rank_tolerance", r.rank_tolerance);
+      if (!(r.rank_tolerance >= 0.0 && r.rank_tolerance < 0.5)) rm.fail("rank_tolerance", "a fraction in [0, 0.5)");
       if (!(r.model_fraction > 0.0 && r.model_fraction < 1.0)) rm.fail("model_fraction", "a fraction in (0, 1)");
       if (!(r.fit_fraction > 0.0 && r.model_fraction + r.fit_fraction <= 1.0)) {
         rm.fail("fit_fraction", "a fraction > 0 with model_fraction + fit_fraction <= 1");

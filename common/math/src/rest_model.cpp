@@ -31,6 +31,9 @@ DynamicsSignature withRestModel(const DynamicsSignature& learned, const JointPat
       !(settings.model_fraction + settings.fit_fraction <= 1.0)) {
     throw std::invalid_argument("withRestModel: model and fit fractions must be > 0 with a sum <= 1");
   }
+  if (!(settings.rank_tolerance >= 0.0 && settings.rank_tolerance < 1.0)) {
+    throw std::invalid_argument("withRestModel: rank_tolerance must be in [0, 1)");
+  }
   DynamicsSignature out = learned;
   const std::vector<int> rests = restSamples(base);
   for (std::size_t r = 0; r < rests.size(); ++r) {
@@ -53,7 +56,13 @@ DynamicsSignature withRestModel(const DynamicsSignature& learned, const JointPat
         A.row(2 * i + 1) = base.qdd.col(k).transpose();
         A2.row(i) = base.qd.col(k).transpose();
       }
-      const Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> fit34(A), fit2(A2);
+      Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> fit34, fit2;
+      if (settings.rank_tolerance > 0.0) {
+        fit34.setThreshold(settings.rank_tolerance);
+        fit2.setThreshold(settings.rank_tolerance);
+      }
+      fit34.compute(A);
+      fit2.compute(A2);
       for (int j = 0; j < n; ++j) {
         Eigen::VectorXd y(2 * n_fit), y2(n_fit);
         for (int i = 0; i < n_fit; ++i) {

@@ -37,6 +37,16 @@ namespace undertow {
 struct RestModelSettings {
   double model_fraction = 0.28;  ///< next to the rest, the model replaces f2..f4
   double fit_fraction = 0.28;    ///< beyond it, the fit (and blend) window; sum <= 1
+  /// Pivots of the fit's rank-revealing decomposition (design matrix rows
+  /// q1', q1'') below this fraction of the largest are treated as zero: the
+  /// minimum-norm solution then leaves M0 undetermined along directions the
+  /// window hardly excites instead of fitting the learned values' errors
+  /// there. 0 = Eigen's default (machine precision x size: no truncation).
+  /// A trade (tests/math/test_rest_model.cpp): better when the learned f3, f4
+  /// in the window are ~10 % off, worse when they are ~1 % off. On the paper
+  /// arm the untruncated fit next to the end of the path gave 1.6-1.9 x the
+  /// plant's f3 there, 0.01 gives 1.2-1.4 x (README, seeds 1-5).
+  double rank_tolerance = 0.0;
 };
 
 /// Sample indices where the base motion rests: the first and last sample,
@@ -46,7 +56,7 @@ std::vector<int> restSamples(const JointPath& base);
 
 /// The file header's signature. Throws std::invalid_argument if the base
 /// path and the signature differ in grid or joints, or the windows are not
-/// > 0 or do not fit the path.
+/// > 0 or do not fit the path, or rank_tolerance is not in [0, 1).
 DynamicsSignature withRestModel(const DynamicsSignature& learned, const JointPath& base,
                                 const RestModelSettings& settings);
 
