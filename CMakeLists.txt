@@ -18,6 +18,7 @@ option(UNDERTOW_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(UNDERTOW_BUILD_SERVICES "Build the DDS services (needs Fast DDS)" ON)
 
 include(cmake/UndertowTargets.cmake)
+include(cmake/UndertowInstall.cmake)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
@@ -45,3 +46,4 @@ endif()
 if(UNDERTOW_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
+undertow_install()   # cmake --install, cpack -G DEB (cmake/UndertowInstall.cmake)

@@ -7,10 +7,13 @@ add_library(undertow_dds_runtime
   src/heartbeat.cpp
   src/service.cpp
   src/security.cpp
+  src/install_layout.cpp
 )
 add_library(undertow::dds_runtime ALIAS undertow_dds_runtime)
 target_include_directories(undertow_dds_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(undertow_dds_runtime PUBLIC undertow::idl undertow::config fastrtps fastcdr PRIVATE tinyxml2::tinyxml2 OpenSSL::Crypto)
+target_compile_definitions(undertow_dds_runtime PRIVATE
+  UNDERTOW_INSTALL_SERVICES_REL="${UNDERTOW_INSTALL_SERVICES_REL}" UNDERTOW_INSTALL_DATA_REL="${UNDERTOW_INSTALL_DATA_REL}")
 undertow_project_options(undertow_dds_runtime)
 
 # IDL <-> core conversions (needs the cores; parts skipped until they exist).

@@ -65,7 +65,8 @@
 // launcher is stopping (signal received, or wait_for exited). Each restart is
 // logged (msg="service restarted" service=... pid=... restart=k exit_code=...);
 // a service beyond max_restarts ends the launch like a failed service.
-// Executables: <bin-dir>/<name>/undertow_<name> (default: this build's services/);
+// Executables: <bin-dir>/<name>/undertow_<name> (default: an installed launcher's
+// <prefix>/libexec/undertow, install_layout.hpp; else this build's services/);
 // one that cannot be started ends the launch with exit code 1 (127 for a
 // restart that cannot be started).
 // Each service gets env UNDERTOW_RESTART_COUNT (0 at the first start, k at
@@ -95,6 +96,7 @@
 #include "undertow/config/environment.hpp"
 #include "undertow/config/node.hpp"
 #include "undertow/dds_runtime/exit_codes.hpp"
+#include "undertow/dds_runtime/install_layout.hpp"
 #include "undertow/dds_runtime/log.hpp"
 
 extern char** environ;
@@ -158,7 +160,8 @@ std::string absolute(const std::string& path) {
 
 int main(int argc, char** argv) {
   undertow::dds::Logger log("launcher");
-  std::string profile, bin_dir = UNDERTOW_SERVICES_BIN_DIR, only;
+  std::string profile, bin_dir = undertow::dds::installedServicesDir(), only;
+  if (bin_dir.empty()) bin_dir = UNDERTOW_SERVICES_BIN_DIR;
   int domain = -1;
   std::map<std::string, std::string> flag_env;  // applied after the profile's
   for (int i = 1; i < argc; ++i) {
@@ -302,7 +305,8 @@ int main(int argc, char** argv) {
       break;
     }
     log.info("service started", {{"service", s.name}, {"pid", static_cast<long>(s.pid)}, {"domain", domain},
-                                 {"config", s.config}, {"restart", s.restart.on_crash ? "on-crash" : "never"}});
+                                 {"exe", bin_dir + "/" + s.name + "/undertow_" + s.name}, {"config", s.config},
+                                 {"restart", s.restart.on_crash ? "on-crash" : "never"}});
   }
 
   bool stopping = false;

@@ -19,13 +19,13 @@
 
 #include <unistd.h>
 
-#include <filesystem>
 #include <iostream>
 #include <string>
 #include <vector>
 
 #include "operator_core.hpp"
 #include "undertow/dds_runtime/exit_codes.hpp"
+#include "undertow/dds_runtime/install_layout.hpp"
 #include "undertow/dds_runtime/service.hpp"
 
 namespace {
@@ -40,12 +40,8 @@ int usage(int rc) {
 }
 
 std::string defaultConfig() {
-  std::error_code ec;
-  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    const auto installed = exe.parent_path().parent_path() / "share/undertow/config/services/operator.yaml";
-    if (std::filesystem::exists(installed, ec)) return installed.string();
-  }
+  if (const std::string data = undertow::dds::installedDataDir(); !data.empty())
+    return data + "/config/services/operator.yaml";
   return UNDERTOW_OPERATOR_CONFIG;
 }
 
