@@ -11,7 +11,7 @@ domain_id: 42
 wait_for: supervisor
 stop_timeout_s: 5
 state_dir: /var/lib/undertow   # --state-dir overrides (systemd: StateDirectory=undertow)
-participant_file: netns/tether_profiles.xml   # subnet 0 addresses; --participant-file overrides
+participant_file: /etc/undertow/tether.xml   # this tether's (deploy/tether/fill_addresses.sh, see vehicle.yaml); --participant-file overrides
 participant_profile: tether_secure_topside   # 8192-byte messages: room for the security handshake
 env:                     # 40 ms heartbeats: what the vehicle's 150 ms watchdog expects
   UNDERTOW_DDS_HEARTBEAT_PERIOD_MS: "40"

@@ -7,17 +7,22 @@ domain_id: 42
 wait_for: ""
 stop_timeout_s: 5
 # The tether participant (UDPv4 on the tether address only, no shared memory,
-# 4 MiB buffers, no multicast): written for netns subnet 0 (10.213.0.1 vehicle,
-# 10.213.0.2 topside); a real tether uses its own copy with its addresses
-# (--participant-file overrides this one).
-participant_file: netns/tether_profiles.xml
+# 4 MiB buffers, no multicast) with this tether's addresses: made once per
+# vehicle from the template deploy/tether/tether.xml,
+#   deploy/tether/fill_addresses.sh VEHICLE_IP TOPSIDE_IP > /etc/undertow/tether.xml
+# (--participant-file overrides; the tests use the netns test bench's addresses).
+participant_file: /etc/undertow/tether.xml
 participant_profile: tether_secure_vehicle   # 8192-byte messages: room for the security handshake
+# The gateway's metrics where the topside Prometheus reaches them over the
+# tether (deploy/prometheus/split.yml scrapes the vehicle's tether address,
+# port 9464): every address of the vehicle. To listen on the tether address
+# alone, give it per host: --metrics-bind-address A, or env
+# UNDERTOW_METRICS_BIND_ADDRESS=A for the launcher (systemctl edit
+# undertow@vehicle: Environment=...), which win over this key.
+metrics_bind_address: 0.0.0.0
 env:                     # the tether's timing: 40 ms heartbeats, the gateway's watchdog holds after 150 ms of topside silence
   UNDERTOW_DDS_HEARTBEAT_PERIOD_MS: "40"
   UNDERTOW_GATEWAY_WATCHDOG_TIMEOUT_MS: "150"
-  # the gateway's metrics on the tether address, for the topside Prometheus
-  # (deploy/prometheus/split.yml scrapes 10.213.0.1:9464); a real tether sets its own
-  UNDERTOW_METRICS_BIND_ADDRESS: "10.213.0.1"
 # DDS-Security on by default (deploy/security/README.md): this side's
 # certificate, key, CA and signed governance/permissions from this directory
 # (deploy/security/make_pki.sh makes a test PKI; a real vehicle uses its own

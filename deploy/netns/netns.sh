@@ -21,7 +21,7 @@
 #                            dir. Idempotent; exits 0 when nothing is left.
 #   netns.sh addr <id> vehicle|topside     print that side's address
 #   netns.sh exec <id> vehicle|topside CMD...   run CMD in that namespace
-#   netns.sh profile <id>    print tether_profiles.xml (Fast DDS) with the
+#   netns.sh profile <id>    print deploy/tether/tether.xml (Fast DDS) with the
 #                            addresses of this id's subnet
 #
 # id: 1..10 characters of [a-z0-9] (veth names are limited to 15 characters).
@@ -207,8 +207,7 @@ case "$CMD" in
   down) teardown ;;
   profile)
     here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
-    sed -e "s/>10\.213\.0\.1</>$(addr_of vehicle)</g" -e "s/>10\.213\.0\.2</>$(addr_of topside)</g" \
-      "$here/tether_profiles.xml" ;;
+    "$here/../tether/fill_addresses.sh" "$(addr_of vehicle)" "$(addr_of topside)" ;;
   addr) [ $# -eq 1 ] || die "addr <id> vehicle|topside"; addr_of "$1" ;;
   exec)
     [ $# -ge 2 ] || die "exec <id> vehicle|topside CMD..."

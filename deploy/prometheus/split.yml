@@ -3,13 +3,14 @@
 # planner and supervisor (loopback), and scrapes the vehicle's gateway across
 # the tether:
 #
-#   deploy/prometheus/start.sh --config deploy/prometheus/split.yml
+#   deploy/prometheus/start.sh --config deploy/prometheus/split.yml --vehicle VEHICLE_IP
 #
-# The vehicle address is the tether's (deploy/netns/tether_profiles.xml,
-# subnet 0: 10.213.0.1 vehicle, 10.213.0.2 topside); deploy/vehicle.yaml
-# binds the gateway's exporter to it (env UNDERTOW_METRICS_BIND_ADDRESS). A
-# real tether uses a copy of this file with its own vehicle address, as it
-# does for the DDS participant file.
+# A template: VEHICLE_TETHER_IP stands for the vehicle's tether address (the
+# placeholder of deploy/tether/tether.xml); start.sh --vehicle writes a copy
+# with the address into its data directory and runs that (or:
+# deploy/tether/fill_addresses.sh VEHICLE_IP TOPSIDE_IP split.yml, with
+# rule_files pointing at alerts.yml). deploy/vehicle.yaml has the gateway's
+# exporter listen on every vehicle address (metrics_bind_address 0.0.0.0).
 # Each target once (no series scraped twice); jobs undertow-vehicle and
 # undertow-topside, both deployment=split. The gateway is scraped every 2 s
 # (~30 KB per scrape on the tether), the topside every 1 s.
@@ -27,7 +28,7 @@ scrape_configs:
     scrape_timeout: 1500ms
     static_configs:
       - targets:
-          - 10.213.0.1:9464   # gateway, over the tether
+          - VEHICLE_TETHER_IP:9464   # gateway, over the tether (start.sh --vehicle IP fills it in)
         labels:
           deployment: split
           host: vehicle

@@ -17,7 +17,7 @@
 // stop (the gateway exits 3 when the signal interrupted a trial), else 0;
 // 1 when a service could not be started.
 //
-//   undertow_launch --profile deploy/local.yaml [--domain N] [--bin-dir DIR] [--only a,b]
+//   undertow_launch --profile deploy/local.yaml [--domain N] [--bin-dir DIR] [--only a,b] [--log-dir DIR]
 //                   [--campaign FILE] [--out DIR] [--linger S] [--metrics-port-base B]
 //                   [--state-dir DIR] [--participant-file F] [--participant-profile P]
 // --campaign sets UNDERTOW_CAMPAIGN_CONFIG (every service runs that experiment
@@ -31,7 +31,7 @@
 // its state in DIR/<service>, see persistence/state_dir.hpp);
 // --participant-file / --participant-profile set UNDERTOW_DDS_PARTICIPANT_FILE /
 // UNDERTOW_DDS_PARTICIPANT_PROFILE (the DDS participant of every service,
-// e.g. deploy/netns/tether_profiles.xml + tether_topside; both are needed).
+// e.g. /etc/undertow/tether.xml (deploy/tether/README.md) + tether_topside; both are needed).
 // A command-line flag overrides the profile's key or env entry of the same
 // variable. Relative paths of flags are made absolute against the launcher's
 // working directory, relative paths in the profile against the profile file.
@@ -41,6 +41,15 @@
 // (relative to the profile) does the same unless the launcher's environment or
 // --security-dir already chose a directory; --no-security sets
 // UNDERTOW_DDS_SECURITY=off (wins over both).
+// --metrics-bind-address A sets UNDERTOW_METRICS_BIND_ADDRESS (every service's
+// metrics listen on IPv4 address A instead of their YAML's bind_address); the
+// profile key metrics_bind_address does the same unless the launcher's
+// environment already sets it (a host's own address, e.g. from the systemd
+// unit, wins over the deployment's); an address that is not dotted IPv4 is
+// refused (exit 2) naming the profile or the flag.
+// --log-dir DIR: each service's stdout and stderr go to DIR/<name>.log
+// (created; appended to across restarts) instead of the launcher's; the
+// launcher's own lines stay on its stderr.
 //
 // Profile:
 //   deployment: local
@@ -52,6 +61,7 @@
 //   participant_profile: ""       # optional: UNDERTOW_DDS_PARTICIPANT_PROFILE
 //   env: {NAME: value, ...}       # optional: set for every service (before the flags)
 //   security_dir: /etc/undertow/pki   # optional: DDS-Security on (deploy/security/README.md)
+//   metrics_bind_address: 0.0.0.0 # optional: UNDERTOW_METRICS_BIND_ADDRESS (vehicle.yaml: the topside scrapes it)
 //   restart:                      # optional, default policy never
 //     policy: on-crash            # never | on-crash
 //     max_restarts: 5             # per service, over the launcher's lifetime (>= 0)
@@ -73,7 +83,9 @@
 // the k-th restart) and is started with PR_SET_PDEATHSIG = SIGTERM: if the launcher
 // itself is killed (kill -9), its services are stopped, not orphaned.
 
+#include <arpa/inet.h>
 #include <signal.h>
+#include <fcntl.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -127,10 +139,10 @@ struct Service {
 };
 
 int usage(int rc) {
-  std::cout << "usage: undertow_launch --profile FILE [--domain N] [--bin-dir DIR] [--only a,b,...]\n"
+  std::cout << "usage: undertow_launch --profile FILE [--domain N] [--bin-dir DIR] [--only a,b,...] [--log-dir DIR]\n"
                "                       [--campaign FILE] [--out DIR] [--linger S] [--metrics-port-base B]\n"
                "                       [--state-dir DIR] [--participant-file F] [--participant-profile P]\n"
-               "                       [--security-dir PKI_DIR | --no-security]\n"
+               "                       [--security-dir PKI_DIR | --no-security] [--metrics-bind-address A]\n"
                "Starts the services of a deployment profile as separate processes (see deploy/README.md).\n";
   return rc;
 }
@@ -149,6 +161,11 @@ RestartPolicy readRestart(const undertow::config::Node& node, RestartPolicy base
   return base;
 }
 
+bool isIPv4(const std::string& address) {
+  in_addr parsed{};
+  return ::inet_pton(AF_INET, address.c_str(), &parsed) == 1;
+}
+
 std::string absolute(const std::string& path) {
   if (path.empty()) return path;
   std::error_code ec;
@@ -162,6 +179,7 @@ int main(int argc, char** argv) {
   undertow::dds::Logger log("launcher");
   std::string profile, bin_dir = undertow::dds::installedServicesDir(), only;
   if (bin_dir.empty()) bin_dir = UNDERTOW_SERVICES_BIN_DIR;
+  std::string log_dir;
   int domain = -1;
   std::map<std::string, std::string> flag_env;  // applied after the profile's
   for (int i = 1; i < argc; ++i) {
@@ -176,6 +194,7 @@ int main(int argc, char** argv) {
     else if (a == "--domain") domain = std::atoi(argv[++i]);
     else if (a == "--bin-dir") bin_dir = argv[++i];
     else if (a == "--only") only = argv[++i];
+    else if (a == "--log-dir") log_dir = absolute(argv[++i]);
     else if (a == "--campaign") flag_env["UNDERTOW_CAMPAIGN_CONFIG"] = argv[++i];
     else if (a == "--out") flag_env["UNDERTOW_OUT_DIR"] = argv[++i];
     else if (a == "--linger") flag_env["UNDERTOW_LINGER_S"] = argv[++i];
@@ -184,9 +203,23 @@ int main(int argc, char** argv) {
     else if (a == "--participant-file") flag_env["UNDERTOW_DDS_PARTICIPANT_FILE"] = absolute(argv[++i]);
     else if (a == "--participant-profile") flag_env["UNDERTOW_DDS_PARTICIPANT_PROFILE"] = argv[++i];
     else if (a == "--security-dir") flag_env["UNDERTOW_DDS_SECURITY_DIR"] = absolute(argv[++i]);
+    else if (a == "--metrics-bind-address") flag_env["UNDERTOW_METRICS_BIND_ADDRESS"] = argv[++i];
     else return usage(2);
   }
   if (profile.empty()) return usage(2);
+  if (!log_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(log_dir, ec);
+    if (ec) {
+      log.error("cannot create the log directory", {{"dir", log_dir}, {"error", ec.message()}});
+      return 2;
+    }
+  }
+  if (const auto it = flag_env.find("UNDERTOW_METRICS_BIND_ADDRESS"); it != flag_env.end() && !isIPv4(it->second)) {
+    log.error("invalid command line", {{"error", "--metrics-bind-address: an IPv4 address such as 0.0.0.0, got '" +
+                                                     it->second + "'"}});
+    return 2;
+  }
 
   std::vector<Service> services;
   std::string wait_for;
@@ -195,7 +228,13 @@ int main(int argc, char** argv) {
   try {
     const auto root = undertow::config::Node::loadFile(profile);
     root.rejectUnknownKeys({"deployment", "domain_id", "wait_for", "stop_timeout_s", "services", "restart", "env",
-                            "state_dir", "participant_file", "participant_profile", "security_dir"});
+                            "state_dir", "participant_file", "participant_profile", "security_dir",
+                            "metrics_bind_address"});
+    if (const std::string a = root.get<std::string>("metrics_bind_address", ""); !a.empty()) {
+      if (!isIPv4(a)) root.fail("metrics_bind_address", "an IPv4 address such as 0.0.0.0 or this host's tether address");
+      const char* env = undertow::config::envValue("UNDERTOW_METRICS_BIND_ADDRESS");
+      if (env == nullptr || *env == '\0') profile_env["UNDERTOW_METRICS_BIND_ADDRESS"] = a;
+    }
     if (const std::string d = root.get<std::string>("security_dir", ""); !d.empty()) {
       const char* env = undertow::config::envValue("UNDERTOW_DDS_SECURITY_DIR");
       if (env == nullptr || *env == '\0') profile_env["UNDERTOW_DDS_SECURITY_DIR"] = root.resolvePath(d);
@@ -275,6 +314,7 @@ int main(int argc, char** argv) {
     std::vector<char*> ev;
     for (auto& e : env_strings) ev.push_back(e.data());
     ev.push_back(nullptr);
+    const std::string log_file = log_dir.empty() ? "" : log_dir + "/" + s.name + ".log";
     const pid_t pid = ::fork();
     if (pid < 0) {
       log.error("cannot start service", {{"service", s.name}, {"exe", exe}, {"error", std::strerror(errno)}});
@@ -291,6 +331,10 @@ int main(int argc, char** argv) {
       sigaction(SIGTERM, &dfl, nullptr);
       ::prctl(PR_SET_PDEATHSIG, SIGTERM);
       if (::getppid() != launcher_pid) ::_exit(127);  // the launcher died before prctl
+      if (!log_file.empty()) {
+        const int fd = ::open(log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+        if (fd < 0 || ::dup2(fd, STDOUT_FILENO) < 0 || ::dup2(fd, STDERR_FILENO) < 0) ::_exit(127);
+      }
       ::execve(exe.c_str(), av.data(), ev.data());
       ::_exit(127);
     }

@@ -9,8 +9,9 @@ add_test(NAME netns_tether
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns_test.sh ${PROJECT_SOURCE_DIR}/deploy/netns "${_tether}")
 set_tests_properties(netns_tether PROPERTIES LABELS netns TIMEOUT 120 SKIP_RETURN_CODE 77 RUN_SERIAL ON)
 
-# The tether's Fast DDS profile (deploy/netns/tether_profiles.xml): loads, and
-# says what the tether needs. Links fastrtps here only.
+# The tether's Fast DDS profile (deploy/tether/tether.xml with the test
+# bench's addresses, UNDERTOW_TEST_TETHER_FILE): loads, and says what the
+# tether needs. Links fastrtps here only.
 if(TARGET fastrtps)
   undertow_add_gtest(tether_profile_test
     SOURCES tether_profile_test.cpp
@@ -18,6 +19,7 @@ if(TARGET fastrtps)
     LABELS unit
     TIMEOUT 60)
   set_property(TEST tether_profile_test APPEND PROPERTY ENVIRONMENT "SKIP_DEFAULT_XML_FILE=1")
+  target_compile_definitions(tether_profile_test PRIVATE UNDERTOW_TEST_TETHER_FILE="${UNDERTOW_TEST_TETHER_FILE}")
   # Helper run by netns_test.sh: discovery over the veth with multicast blocked.
   add_executable(tether_discovery_probe tether_discovery_probe.cpp)
   target_link_libraries(tether_discovery_probe PRIVATE fastrtps fastcdr)

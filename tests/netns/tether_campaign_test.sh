@@ -102,15 +102,15 @@ fi
 # The shipped deployment profiles (deploy/vehicle.yaml, deploy/topside.yaml:
 # restart on crash, tether timing in env, participant profiles), pointed at the
 # test's configs, rendered tether profile and state directory, with security
-# off, the gateway's metrics on the namespace's loopback (not subnet 0's
-# tether address) and the 1400-byte tether participants (security across the namespaces:
+# off, the gateway's metrics on the namespace's loopback (not every
+# address) and the 1400-byte tether participants (security across the namespaces:
 # tests/security/campaign_netns_test.sh); the single-host reference is
 # deploy/local.yaml's service list on the same configs.
 sed -e "s|\.\./config/services/gateway.yaml|$VEHICLE_GATEWAY_CONFIG|" \
     -e "s|participant_file: .*|participant_file: $WORK/tether_profiles.xml|" \
     -e "s|participant_profile: tether_secure_vehicle.*|participant_profile: tether_vehicle|" \
     -e "/^security_dir:/d" \
-    -e "/UNDERTOW_METRICS_BIND_ADDRESS/d" \
+    -e "/^metrics_bind_address:/d" \
     "$SRC/deploy/vehicle.yaml" > "$WORK/vehicle.yaml"
 sed -e "s|\.\./config/services/|$CFG/services/|" \
     -e "s|participant_file: .*|participant_file: $WORK/tether_profiles.xml|" \

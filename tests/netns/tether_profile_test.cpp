@@ -1,4 +1,4 @@
-// deploy/netns/tether_profiles.xml loads in Fast DDS and says what the tether
+// deploy/tether/tether.xml (filled with the test bench's addresses) loads in Fast DDS and says what the tether
 // needs (docs/architecture.md section 4): UDPv4 only, 4 MiB buffers, 1400-byte messages,
 // unicast-only discovery with initial peers, 50 ms heartbeat on reliable writers.
 #include <gtest/gtest.h>
@@ -29,9 +29,7 @@ using eprosima::fastrtps::xmlparser::XMLProfileManager;
 
 namespace {
 
-std::string profilesPath() {
-  return undertow::test::sourcePath("deploy/netns/tether_profiles.xml");
-}
+std::string profilesPath() { return UNDERTOW_TEST_TETHER_FILE; }
 
 std::set<std::string> addresses(const LocatorList_t& list) {
   std::set<std::string> out;

@@ -13,6 +13,7 @@ if(TARGET undertow_supervisor_service AND TARGET undertow_gateway_service)
     LABELS "security;dds;integration" TIMEOUT 300)
   target_include_directories(test_security PRIVATE ${PROJECT_SOURCE_DIR}/tests/services)
   target_compile_definitions(test_security PRIVATE
+    UNDERTOW_TEST_TETHER_FILE="${UNDERTOW_TEST_TETHER_FILE}"
     UNDERTOW_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     UNDERTOW_SERVICES_BIN_DIR="${PROJECT_BINARY_DIR}/services"
     UNDERTOW_TEST_PKI="${UNDERTOW_TEST_PKI}")

@@ -186,7 +186,7 @@ TEST(SecurityStartup, BadFilesMakeTheServiceExitWithCode2NamingTheFile) {
   }
   ScopedEnv env("UNDERTOW_DDS_SECURITY_DIR", pki());
   {  // the tether profile as it is (maxMessageSize 1400): the handshake cannot fit
-    const std::string tether = test::sourceDir() + "/deploy/netns/tether_profiles.xml";
+    const std::string tether = UNDERTOW_TEST_TETHER_FILE;
     ScopedEnv file("UNDERTOW_DDS_PARTICIPANT_FILE", tether);
     ScopedEnv profile("UNDERTOW_DDS_PARTICIPANT_PROFILE", "tether_vehicle");
     test::ChildProcess p(exe("planner"), {"--config", config("planner"), "--domain", "150"}, root + "/tether.log");

@@ -4,10 +4,14 @@
 // learning_service.trial_timeout_ms <= 0, gateway.mujoco.seed not a number
 // (the core file behind the gateway service), launcher stop_timeout_s < 0 and
 // `--only` naming no service of the profile, a planner current limit of 0 in
-// the campaign every topside service reads. No case gets as far as DDS.
+// the campaign every topside service reads, a profile's metrics_bind_address
+// that is not IPv4, the shipped tether template (deploy/tether/tether.xml)
+// given as the participant file before its addresses are filled in. No case
+// gets as far as DDS.
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -101,6 +105,31 @@ TEST(BadConfig, TheLauncherRefusesANegativeStopTimeoutAndAnUnknownOnlyName) {
   const std::string ok = writeTemp("profile_ok.yaml", profile);
   expectRefused(kBin + "/launcher/undertow_launch", {"--profile", ok, "--bin-dir", kBin, "--only", "gateway,nosuch"},
                 "only", {ok, "nosuch"});
+}
+
+TEST(BadConfig, TheLauncherRefusesAMetricsBindAddressThatIsNotIPv4) {
+  const std::string ddir = kSrc + "/deploy";
+  std::string text = absolutise(readText(ddir + "/vehicle.yaml"), ddir);
+  const std::string key = "metrics_bind_address: 0.0.0.0";
+  const std::size_t at = text.find(key);
+  ASSERT_NE(at, std::string::npos) << "vehicle.yaml has no metrics_bind_address";
+  text.replace(at, key.size(), "metrics_bind_address: vehicle.local");
+  const std::string path = writeTemp("profile_bind.yaml", text);
+  expectRefused(kBin + "/launcher/undertow_launch", {"--profile", path, "--bin-dir", kBin}, "bind",
+                {path, "metrics_bind_address", "IPv4"});
+  const std::string ok = writeTemp("profile_bind_ok.yaml", absolutise(readText(ddir + "/local.yaml"), ddir));
+  expectRefused(kBin + "/launcher/undertow_launch", {"--profile", ok, "--bin-dir", kBin, "--metrics-bind-address", "10.1.2"},
+                "bind_flag", {"--metrics-bind-address", "10.1.2"});
+}
+
+TEST(BadConfig, TheTetherTemplateIsRefusedUntilItsAddressesAreFilledIn) {
+  const std::string tether = kSrc + "/deploy/tether/tether.xml";
+  ::setenv("UNDERTOW_DDS_PARTICIPANT_FILE", tether.c_str(), 1);
+  ::setenv("UNDERTOW_DDS_PARTICIPANT_PROFILE", "tether_vehicle", 1);
+  expectRefused(kBin + "/planner/undertow_planner", {"--config", kSrc + "/config/services/planner.yaml", "--domain", "150"},
+                "tether_template", {tether, "VEHICLE_TETHER_IP", "fill_addresses.sh"});
+  ::unsetenv("UNDERTOW_DDS_PARTICIPANT_FILE");
+  ::unsetenv("UNDERTOW_DDS_PARTICIPANT_PROFILE");
 }
 
 TEST(BadConfig, APlannerCurrentLimitOfZeroIsRefusedAtStartByEveryServiceReadingTheCampaign) {

@@ -2,7 +2,9 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <set>
+#include <sstream>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -88,6 +90,18 @@ fdds::DomainParticipantQos localhostParticipantQos(const RuntimeOptions& o) {
   return qos;
 }
 
+void refuseTemplatePlaceholders(const std::string& file) {
+  std::ifstream in(file);
+  std::stringstream text;
+  text << in.rdbuf();
+  for (const char* placeholder : {"VEHICLE_TETHER_IP", "TOPSIDE_TETHER_IP"}) {
+    if (text.str().find(std::string(">") + placeholder + "<") == std::string::npos) continue;
+    throw QosError("DDS participant file '" + file + "': still holds the template's placeholder " + placeholder +
+                   " where an address belongs; write this tether's addresses: deploy/tether/fill_addresses.sh "
+                   "VEHICLE_IP TOPSIDE_IP > FILE");
+  }
+}
+
 }  // namespace
 
 void Runtime::loadQosFile(const std::string& file) {
@@ -119,7 +133,10 @@ Runtime::Runtime(RuntimeOptions options) : options_(std::move(options)) {
   // No implicit profile file from the working directory: only ours counts.
   ::setenv("SKIP_DEFAULT_XML_FILE", "1", 1);
   loadQosFile(options_.qos_file);
-  if (!options_.participant_file.empty()) loadQosFile(options_.participant_file);
+  if (!options_.participant_file.empty()) {
+    refuseTemplatePlaceholders(options_.participant_file);
+    loadQosFile(options_.participant_file);
+  }
 
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   fdds::DomainParticipantQos pqos;

@@ -74,7 +74,10 @@ struct RuntimeOptions {
   std::string participant_profile;
   /// Optional second Fast DDS XML holding the participant profile (and its
   /// transports), loaded as strictly as qos_file: deployments keep addresses
-  /// there and share qos_file's endpoint profiles (deploy/netns/tether_profiles.xml).
+  /// there and share qos_file's endpoint profiles (made from the template
+  /// deploy/tether/tether.xml by deploy/tether/fill_addresses.sh). A file that
+  /// still has the template's VEHICLE_TETHER_IP or TOPSIDE_TETHER_IP where an
+  /// address belongs is a QosError naming the file and the placeholder.
   std::string participant_file;
   int max_initial_peers = 32;   ///< participant ids probed on 127.0.0.1 during discovery
   std::uint32_t udp_buffer_bytes = 4u << 20;   ///< UDP socket send/receive buffer [B]

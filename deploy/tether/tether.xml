@@ -5,9 +5,12 @@
   20 ms delay a 320 KB sample never arrived with the defaults, and arrived in
   ~0.3 s median with 1400-byte messages, 4 MiB buffers and a 50 ms heartbeat).
 
-  Addresses are those of `deploy/netns/netns.sh up <id>` with subnet 0:
-  vehicle 10.213.0.1, topside 10.213.0.2. `netns.sh profile <id>` prints this
-  file with the addresses of that id's subnet.
+  A TEMPLATE: VEHICLE_TETHER_IP and TOPSIDE_TETHER_IP stand for the two ends
+  of the tether (IPv4). Make this tether's file with
+    deploy/tether/fill_addresses.sh VEHICLE_IP TOPSIDE_IP > /etc/undertow/tether.xml
+  (or replace them by hand); a service given a file that still holds a
+  placeholder refuses to start (exit 2, naming the file). The tests use
+  the netns test bench's addresses (`deploy/netns/netns.sh profile <id>`).
 
   - One UDPv4 transport, no shared memory, no builtin transports: shared memory
     does not cross namespaces and the builtin UDP binds every interface.
@@ -37,7 +40,7 @@
         <maxMessageSize>1400</maxMessageSize>
         <maxInitialPeersRange>16</maxInitialPeersRange>
         <interfaceWhiteList>
-          <address>10.213.0.1</address>
+          <address>VEHICLE_TETHER_IP</address>
         </interfaceWhiteList>
       </transport_descriptor>
       <transport_descriptor>
@@ -48,7 +51,7 @@
         <maxMessageSize>1400</maxMessageSize>
         <maxInitialPeersRange>16</maxInitialPeersRange>
         <interfaceWhiteList>
-          <address>10.213.0.2</address>
+          <address>TOPSIDE_TETHER_IP</address>
         </interfaceWhiteList>
       </transport_descriptor>
       <transport_descriptor>
@@ -59,7 +62,7 @@
         <maxMessageSize>8192</maxMessageSize>
         <maxInitialPeersRange>16</maxInitialPeersRange>
         <interfaceWhiteList>
-          <address>10.213.0.1</address>
+          <address>VEHICLE_TETHER_IP</address>
         </interfaceWhiteList>
       </transport_descriptor>
       <transport_descriptor>
@@ -70,7 +73,7 @@
         <maxMessageSize>8192</maxMessageSize>
         <maxInitialPeersRange>16</maxInitialPeersRange>
         <interfaceWhiteList>
-          <address>10.213.0.2</address>
+          <address>TOPSIDE_TETHER_IP</address>
         </interfaceWhiteList>
       </transport_descriptor>
     </transport_descriptors>
@@ -83,7 +86,7 @@
           <transport_id>tether_udp_vehicle</transport_id>
         </userTransports>
         <defaultUnicastLocatorList>
-          <locator><udpv4><address>10.213.0.1</address></udpv4></locator>
+          <locator><udpv4><address>VEHICLE_TETHER_IP</address></udpv4></locator>
         </defaultUnicastLocatorList>
         <builtin>
           <discovery_config>
@@ -95,11 +98,11 @@
             </initialAnnouncements>
           </discovery_config>
           <metatrafficUnicastLocatorList>
-            <locator><udpv4><address>10.213.0.1</address></udpv4></locator>
+            <locator><udpv4><address>VEHICLE_TETHER_IP</address></udpv4></locator>
           </metatrafficUnicastLocatorList>
           <initialPeersList>
-            <locator><udpv4><address>10.213.0.2</address></udpv4></locator>
-            <locator><udpv4><address>10.213.0.1</address></udpv4></locator>
+            <locator><udpv4><address>TOPSIDE_TETHER_IP</address></udpv4></locator>
+            <locator><udpv4><address>VEHICLE_TETHER_IP</address></udpv4></locator>
           </initialPeersList>
         </builtin>
       </rtps>
@@ -113,7 +116,7 @@
           <transport_id>tether_udp_topside</transport_id>
         </userTransports>
         <defaultUnicastLocatorList>
-          <locator><udpv4><address>10.213.0.2</address></udpv4></locator>
+          <locator><udpv4><address>TOPSIDE_TETHER_IP</address></udpv4></locator>
         </defaultUnicastLocatorList>
         <builtin>
           <discovery_config>
@@ -125,11 +128,11 @@
             </initialAnnouncements>
           </discovery_config>
           <metatrafficUnicastLocatorList>
-            <locator><udpv4><address>10.213.0.2</address></udpv4></locator>
+            <locator><udpv4><address>TOPSIDE_TETHER_IP</address></udpv4></locator>
           </metatrafficUnicastLocatorList>
           <initialPeersList>
-            <locator><udpv4><address>10.213.0.1</address></udpv4></locator>
-            <locator><udpv4><address>10.213.0.2</address></udpv4></locator>
+            <locator><udpv4><address>VEHICLE_TETHER_IP</address></udpv4></locator>
+            <locator><udpv4><address>TOPSIDE_TETHER_IP</address></udpv4></locator>
           </initialPeersList>
         </builtin>
       </rtps>
@@ -143,7 +146,7 @@
           <transport_id>tether_udp_secure_vehicle</transport_id>
         </userTransports>
         <defaultUnicastLocatorList>
-          <locator><udpv4><address>10.213.0.1</address></udpv4></locator>
+          <locator><udpv4><address>VEHICLE_TETHER_IP</address></udpv4></locator>
         </defaultUnicastLocatorList>
         <builtin>
           <discovery_config>
@@ -155,11 +158,11 @@
             </initialAnnouncements>
           </discovery_config>
           <metatrafficUnicastLocatorList>
-            <locator><udpv4><address>10.213.0.1</address></udpv4></locator>
+            <locator><udpv4><address>VEHICLE_TETHER_IP</address></udpv4></locator>
           </metatrafficUnicastLocatorList>
           <initialPeersList>
-            <locator><udpv4><address>10.213.0.2</address></udpv4></locator>
-            <locator><udpv4><address>10.213.0.1</address></udpv4></locator>
+            <locator><udpv4><address>TOPSIDE_TETHER_IP</address></udpv4></locator>
+            <locator><udpv4><address>VEHICLE_TETHER_IP</address></udpv4></locator>
           </initialPeersList>
         </builtin>
       </rtps>
@@ -173,7 +176,7 @@
           <transport_id>tether_udp_secure_topside</transport_id>
         </userTransports>
         <defaultUnicastLocatorList>
-          <locator><udpv4><address>10.213.0.2</address></udpv4></locator>
+          <locator><udpv4><address>TOPSIDE_TETHER_IP</address></udpv4></locator>
         </defaultUnicastLocatorList>
         <builtin>
           <discovery_config>
@@ -185,11 +188,11 @@
             </initialAnnouncements>
           </discovery_config>
           <metatrafficUnicastLocatorList>
-            <locator><udpv4><address>10.213.0.2</address></udpv4></locator>
+            <locator><udpv4><address>TOPSIDE_TETHER_IP</address></udpv4></locator>
           </metatrafficUnicastLocatorList>
           <initialPeersList>
-            <locator><udpv4><address>10.213.0.1</address></udpv4></locator>
-            <locator><udpv4><address>10.213.0.2</address></udpv4></locator>
+            <locator><udpv4><address>VEHICLE_TETHER_IP</address></udpv4></locator>
+            <locator><udpv4><address>TOPSIDE_TETHER_IP</address></udpv4></locator>
           </initialPeersList>
         </builtin>
       </rtps>
