@@ -9,7 +9,8 @@ until process PID (the launcher) has exited, and prints one line per stage:
 learning (ILC trials done / total, motions learned, elapsed, ETA), signature,
 plan (T_opt), execute (FF+FB and FB-only, done / 2), then the outcome. On a
 terminal the line of the running stage is rewritten in place; otherwise a
-line is printed at each stage and at each quarter of the learning trials.
+line is printed at each stage and at each quarter of the learning trials. A
+stage that passed between two polls gets its line too.
 
 ETA: the remaining trials of the stage times the mean time of the trials
 done so far in it (learning), or of a learning trial (execute).
@@ -58,7 +59,8 @@ def alive(pid):
 def state(log_dir):
     """The campaign's stage and progress as far as the logs tell."""
     s = {"stage": "starting", "total": 0, "done": 0, "motions": 0, "learned": 0, "t0": None, "last": None,
-         "executed": 0, "t_opt": None, "finished": None, "failure": "", "detail": "", "trials": None, "wall_s": None}
+         "executed": 0, "t_opt": None, "finished": None, "failure": "", "detail": "", "trials": None, "wall_s": None,
+         "stages": []}
     for ts, e in events(os.path.join(log_dir, "learning.log")):
         msg = e.get("msg")
         if msg == "learning started":
@@ -72,6 +74,10 @@ def state(log_dir):
         msg = e.get("msg")
         if msg == "campaign state":
             s["stage"] = e.get("state", s["stage"])
+            if s["stage"] in ("init", "wait_services"):
+                s["stage"] = "starting"
+            if s["stage"] not in s["stages"]:
+                s["stages"].append(s["stage"])
             s["detail"] = e.get("detail", "")
         elif msg == "motion learned":
             s["learned"] += 1
@@ -120,7 +126,7 @@ def line(s, now_s):
         if per is not None:
             text += f", ETA {per * (2 - s['executed']):.1f} s"
         return text
-    return "starting   the services discover each other" if stage in ("starting", "wait_services", "init") else stage
+    return "starting   the services discover each other" if stage == "starting" else stage
 
 
 def main():
@@ -128,7 +134,7 @@ def main():
         sys.exit("usage: progress.py LOG_DIR PID")
     log_dir, pid = sys.argv[1], int(sys.argv[2])
     tty = sys.stdout.isatty()
-    shown_stage, shown_quarter, width = None, -1, 0
+    shown_stage, shown_quarter, width, shown = None, -1, 0, set()
     start = time.monotonic()
     while True:
         running = alive(pid)
@@ -140,6 +146,12 @@ def main():
         if s["stage"] != shown_stage:
             if tty and shown_stage is not None:
                 sys.stdout.write("\n")
+            # Stages passed between two polls (signature and plan take milliseconds), in order.
+            for past in s["stages"]:
+                if past in shown or past in (shown_stage, s["stage"]):
+                    continue
+                print(f"  [{time.monotonic() - start:5.1f} s] {line(dict(s, stage=past), s['last'] or now_s)}", flush=True)
+            shown.update(s["stages"])
             shown_stage, shown_quarter = s["stage"], quarter
             if not tty:
                 print(f"  [{time.monotonic() - start:5.1f} s] {text}", flush=True)
