@@ -10,7 +10,9 @@
 #    build trees; every service is started from $tmp/libexec and reads its
 #    config from $tmp/share; exit 0 and a report.
 # 3. `cpack -G DEB`: the package's file list (dpkg-deb -c) has the binaries,
-#    the services, the unit and the configs under /usr, and the unit says /usr.
+#    the services, the unit and the configs under /usr, and the unit says /usr;
+#    unpacked (dpkg-deb -x into $tmp/root), its files run a campaign of 2 ILC
+#    trials per motion the same way.
 set -euo pipefail
 BUILD="$(realpath "$1")"
 DOMAIN="$2"
@@ -36,26 +38,33 @@ grep -qx "Environment=UNDERTOW_PREFIX=$P" "$P/lib/systemd/system/undertow@.servi
   fail "the installed unit does not name the prefix $P"
 echo "ok: installed into $P"
 
-# The campaign: a variant of the installed paper.yaml next to it (extends: needs the same directory).
-printf 'extends: paper.yaml\ncampaign:\n  learning:\n    iterations: 4\n    average_last: 3\n' \
-  > "$P/share/undertow/config/campaign/install_test.yaml"
-mkdir "$tmp/work"
-cd "$tmp/work"
-rc=0
-timeout 120 "$P/bin/undertow_launch" --profile "$P/share/undertow/deploy/local.yaml" --domain "$DOMAIN" \
-  --campaign "$P/share/undertow/config/campaign/install_test.yaml" --out "$tmp/work/out" --metrics-port-base 0 \
-  >"$tmp/launch.log" 2>&1 || rc=$?
-[ "$rc" = 0 ] || { tail -40 "$tmp/launch.log"; fail "the installed launcher exited $rc"; }
-[ -s out/report.json ] || fail "no report.json"
-grep -q '"T_opt_s"' out/report.json || fail "report.json has no T_opt_s"
-trials=$(grep -oE '"trials": [0-9]+' out/report.json | head -1 | grep -oE '[0-9]+' || true)
-started=$(grep -c 'msg="service started"' "$tmp/launch.log" || true)
-[ "$started" = 5 ] || fail "$started services started, expected 5"
-outside=$(grep 'msg="service started"' "$tmp/launch.log" | grep -v "exe=$P/libexec/undertow/" || true)
-[ -z "$outside" ] || fail "a service not started from the install: $outside"
-outside=$(grep 'msg="service started"' "$tmp/launch.log" | grep -v "config=$P/share/undertow/config/services/" || true)
-[ -z "$outside" ] || fail "a service config not from the install: $outside"
-echo "ok: campaign from the install: exit 0, report.json, trials=${trials:-?}, 5 services from $P/libexec/undertow"
+# campaign <prefix> <ILC trials per motion> <name>: a short campaign from the
+# tree under <prefix> alone (a variant of its paper.yaml next to it: extends:
+# needs the same directory), run from a directory outside the source and build trees.
+campaign() {
+  local prefix="$1" iterations="$2" name="$3" rc=0 trials started outside
+  printf 'extends: paper.yaml\ncampaign:\n  learning:\n    iterations: %s\n    average_last: 2\n' "$iterations" \
+    > "$prefix/share/undertow/config/campaign/install_test.yaml"
+  mkdir "$tmp/work_$name"
+  (cd "$tmp/work_$name" &&
+    timeout 120 "$prefix/bin/undertow_launch" --profile "$prefix/share/undertow/deploy/local.yaml" --domain "$DOMAIN" \
+      --campaign "$prefix/share/undertow/config/campaign/install_test.yaml" --out out --metrics-port-base 0 \
+      >"$tmp/launch_$name.log" 2>&1) || rc=$?
+  [ "$rc" = 0 ] || { tail -40 "$tmp/launch_$name.log"; fail "$name: the installed launcher exited $rc"; }
+  local report="$tmp/work_$name/out/report.json"
+  [ -s "$report" ] || fail "$name: no report.json"
+  grep -q '"T_opt_s"' "$report" || fail "$name: report.json has no T_opt_s"
+  trials=$(grep -oE '"trials": [0-9]+' "$report" | head -1 | grep -oE '[0-9]+' || true)
+  [ "$trials" = $((4 * iterations + 2)) ] || fail "$name: $trials trials, expected $((4 * iterations + 2))"
+  started=$(grep -c 'msg="service started"' "$tmp/launch_$name.log" || true)
+  [ "$started" = 5 ] || fail "$name: $started services started, expected 5"
+  outside=$(grep 'msg="service started"' "$tmp/launch_$name.log" | grep -v "exe=$prefix/libexec/undertow/" || true)
+  [ -z "$outside" ] || fail "$name: a service not started from the install: $outside"
+  outside=$(grep 'msg="service started"' "$tmp/launch_$name.log" | grep -v "config=$prefix/share/undertow/config/services/" || true)
+  [ -z "$outside" ] || fail "$name: a service config not from the install: $outside"
+  echo "ok: campaign from $name: exit 0, report.json, $trials trials, 5 services from $prefix/libexec/undertow"
+}
+campaign "$P" 4 "cmake --install"
 
 # The Debian package.
 cd "$BUILD"
@@ -77,3 +86,5 @@ dpkg-deb -x "$deb" "$tmp/root"
 grep -qx "Environment=UNDERTOW_PREFIX=/usr" "$tmp/root/usr/lib/systemd/system/undertow@.service" ||
   fail "the packaged unit does not say UNDERTOW_PREFIX=/usr"
 echo "ok: $(basename "$deb"): $(wc -l < "$tmp/files") entries, binaries, services, unit and configs under /usr"
+# The package's own files run the campaign too (unpacked, not installed: /usr stays untouched).
+campaign "$tmp/root/usr" 2 "the package"
