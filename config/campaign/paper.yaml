@@ -49,10 +49,13 @@ campaign:
     # f2..f4 next to the path's rests from its kinematics (f4 = M q1', f3 = M q1'',
     # f2 = B q1' with M, B fitted beyond: math/rest_model.hpp, docs/maths.md 5d):
     # the optimum runs at a -> infinity there, where the learned values are least
-    # reliable. Fractions of the way to the middle between two rests (0.9 s here).
+    # reliable. Fractions of the way to the middle between two rests (0.9 s here):
+    # leaving a rest (model_, fit_fraction) and coming to rest (approach_...), where
+    # the learned patterns are wrong over a different reach (math/rest_model.hpp).
+    # rank_tolerance: the fit ignores directions the windows hardly excite.
     # Remove the block for the paper's recovery from the patterns alone.
-    # rank_tolerance: the fit ignores directions the windows hardly excite (math/rest_model.hpp).
-    rest_model: {model_fraction: 0.28, fit_fraction: 0.28, rank_tolerance: 0.01}
+    rest_model: {model_fraction: 0.15, fit_fraction: 0.15, approach_model_fraction: 0.4, approach_fit_fraction: 0.4,
+                 rank_tolerance: 0.01}
 
   planner:
     current_limit_A: [1.0, 1.0, 1.0]   # the paper's (19): upper limit, > 0 [A]

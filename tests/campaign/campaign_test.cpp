@@ -146,7 +146,8 @@ TEST(PaperCampaign, PlannerLimitsAreCheckedAtLoad) {
 TEST(PaperCampaign, RestModelIsReadAndItsFractionsChecked) {
   std::ifstream in(sourceDir() + "/config/campaign/paper.yaml");
   const std::string paper((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const std::string key = "rest_model: {model_fraction: 0.28, fit_fraction: 0.28, rank_tolerance: 0.01}";
+  const std::string key = "rest_model: {model_fraction: 0.15, fit_fraction: 0.15, approach_model_fraction: 0.4, "
+                          "approach_fit_fraction: 0.4,\n                 rank_tolerance: 0.01}";
   ASSERT_NE(paper.find(key), std::string::npos);
   auto load = [&](const std::string& replacement) {
     std::string text = paper;
@@ -156,9 +157,12 @@ TEST(PaperCampaign, RestModelIsReadAndItsFractionsChecked) {
   };
   const auto paper_settings = load(key);
   ASSERT_TRUE(paper_settings.rest_model.has_value());
-  EXPECT_DOUBLE_EQ(paper_settings.rest_model->model_fraction, 0.28);
+  EXPECT_DOUBLE_EQ(paper_settings.rest_model->model_fraction, 0.15);
+  EXPECT_DOUBLE_EQ(paper_settings.rest_model->approach_fit_fraction, 0.4);
+  EXPECT_DOUBLE_EQ(load("rest_model: {model_fraction: 0.2, fit_fraction: 0.1}").rest_model->approach_fit_fraction, 0.1);
   EXPECT_DOUBLE_EQ(paper_settings.rest_model->rank_tolerance, 0.01);
   for (const char* bad : {"rest_model: {model_fraction: 0.8, fit_fraction: 0.3}", "rest_model: {rank_tolerance: -0.1}",
+                          "rest_model: {approach_model_fraction: 0.6, approach_fit_fraction: 0.5}",
                           "rest_model: {rank_tolerance: 0.7}",
                           "rest_model: {model_fraction: 0, fit_fraction: 0.3}", "rest_model: {model_fractio: 0.2}"}) {
     try {

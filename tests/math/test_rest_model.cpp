@@ -101,6 +101,41 @@ TEST(RestModel, ReplacesWhatTheLearningGotWrongNextToTheRests) {
   }
 }
 
+// Coming to rest, the learned values are wrong over a longer reach than
+// leaving it (the time-scaled motions end at different base times with their
+// delays): the approach windows of their own keep the fit beyond that reach.
+TEST(RestModel, ApproachWindowsReachBeyondTheEndArtefacts) {
+  const JointPath path = quinticPath(1);
+  const DynamicsSignature truth = structuredSignature(path);
+  DynamicsSignature learned = truth;
+  const int end = path.grid.samples - 1;
+  for (int k = 0; k < path.grid.samples; ++k) {  // errors over the last ~0.4 s only
+    const double near_end = std::exp(-(end - k) * path.grid.dt / 0.15);
+    learned.f3.col(k) += Eigen::Vector2d(0.05, -0.04) * near_end;
+    learned.f4.col(k) += Eigen::Vector2d(-0.004, 0.003) * near_end;
+  }
+  auto endError = [&](const RestModelSettings& settings) {
+    const DynamicsSignature out = withRestModel(learned, path, settings);
+    double worst = 0.0;
+    for (int i = 1; i <= 40; ++i) {
+      const int k = end - i;
+      const double x = 1.0 / (i * path.grid.dt);
+      worst = std::max(worst, ((out.f3.col(k) - truth.f3.col(k)) * x).cwiseAbs().maxCoeff());
+    }
+    return worst;
+  };
+  RestModelSettings symmetric;
+  symmetric.model_fraction = symmetric.approach_model_fraction = 0.15;
+  symmetric.fit_fraction = symmetric.approach_fit_fraction = 0.15;
+  RestModelSettings own = symmetric;
+  own.approach_model_fraction = own.approach_fit_fraction = 0.4;
+  const double short_windows = endError(symmetric), approach_windows = endError(own);
+  EXPECT_LT(approach_windows, 0.7 * short_windows) << approach_windows << " vs " << short_windows;
+  // the departure side is the same either way
+  const DynamicsSignature a = withRestModel(learned, path, symmetric), c = withRestModel(learned, path, own);
+  EXPECT_EQ(a.f3.leftCols(200), c.f3.leftCols(200));
+}
+
 // Errors of the learned f3, f4 in the fit window excite the direction of M0
 // that q1', q1'' hardly span (next to a rest they are nearly parallel); the
 // untruncated fit follows them, and they count where the direction of q1''

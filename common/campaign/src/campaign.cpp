@@ -213,10 +213,19 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
     synthesis.rejectUnknownKeys({"rest_model"});
     if (synthesis.has("rest_model")) {
       const config::Node rm = synthesis.child("rest_model");
-      rm.rejectUnknownKeys({"model_fraction", "fit_fraction", "rank_tolerance"});
+      rm.rejectUnknownKeys(
+          {"model_fraction", "fit_fraction", "approach_model_fraction", "approach_fit_fraction", "rank_tolerance"});
       RestModelSettings r;
       r.model_fraction = rm.get<double>("model_fraction", r.model_fraction);
       r.fit_fraction = rm.get<double>("fit_fraction", r.fit_fraction);
+      r.approach_model_fraction = rm.get<double>("approach_model_fraction", r.model_fraction);
+      r.approach_fit_fraction = rm.get<double>("approach_fit_fraction", r.fit_fraction);
+      if (!(r.approach_model_fraction > 0.0 && r.approach_model_fraction < 1.0)) {
+        rm.fail("approach_model_fraction", "a fraction in (0, 1)");
+      }
+      if (!(r.approach_fit_fraction > 0.0 && r.approach_model_fraction + r.approach_fit_fraction <= 1.0)) {
+        rm.fail("approach_fit_fraction", "a fraction > 0 with approach_model_fraction + approach_fit_fraction <= 1");
+      }
       r.rank_tolerance = rm.get<double>("rank_tolerance", r.rank_tolerance);
       if (!(r.rank_tolerance >= 0.0 && r.rank_tolerance < 0.5)) rm.fail("rank_tolerance", "a fraction in [0, 0.5)");
       if (!(r.model_fraction > 0.0 && r.model_fraction < 1.0)) rm.fail("model_fraction", "a fraction in (0, 1)");

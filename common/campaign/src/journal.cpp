@@ -48,6 +48,10 @@ std::uint64_t campaignFingerprint(const CampaignSettings& s) {
   h.str(s.solver).f64(s.max_condition);
   if (s.rest_model) h.str("rest_model").f64(s.rest_model->model_fraction).f64(s.rest_model->fit_fraction);
   if (s.rest_model && s.rest_model->rank_tolerance > 0.0) h.str("rank_tolerance").f64(s.rest_model->rank_tolerance);
+  if (s.rest_model && (s.rest_model->approach_model_fraction != s.rest_model->model_fraction ||
+                       s.rest_model->approach_fit_fraction != s.rest_model->fit_fraction)) {
+    h.str("approach").f64(s.rest_model->approach_model_fraction).f64(s.rest_model->approach_fit_fraction);
+  }
   return h.value();
 }
 

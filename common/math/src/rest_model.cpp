@@ -28,7 +28,9 @@ DynamicsSignature withRestModel(const DynamicsSignature& learned, const JointPat
     throw std::invalid_argument("withRestModel: the base path and the signature differ in grid or joints");
   }
   if (!(settings.model_fraction > 0.0) || !(settings.fit_fraction > 0.0) ||
-      !(settings.model_fraction + settings.fit_fraction <= 1.0)) {
+      !(settings.model_fraction + settings.fit_fraction <= 1.0) || !(settings.approach_model_fraction > 0.0) ||
+      !(settings.approach_fit_fraction > 0.0) ||
+      !(settings.approach_model_fraction + settings.approach_fit_fraction <= 1.0)) {
     throw std::invalid_argument("withRestModel: model and fit fractions must be > 0 with a sum <= 1");
   }
   if (!(settings.rank_tolerance >= 0.0 && settings.rank_tolerance < 1.0)) {
@@ -43,8 +45,11 @@ DynamicsSignature withRestModel(const DynamicsSignature& learned, const JointPat
       const int other = side > 0 ? (r + 1 < rests.size() ? rests[r + 1] : N - 1) : (r > 0 ? rests[r - 1] : 0);
       if ((side > 0 && rest == N - 1) || (side < 0 && rest == 0)) continue;
       const double reach = 0.5 * std::abs(other - rest);
-      const int n_model = static_cast<int>(std::lround(settings.model_fraction * reach));
-      const int n_fit = static_cast<int>(std::lround(settings.fit_fraction * reach));
+      const bool approach = side < 0;
+      const int n_model = static_cast<int>(
+          std::lround((approach ? settings.approach_model_fraction : settings.model_fraction) * reach));
+      const int n_fit =
+          static_cast<int>(std::lround((approach ? settings.approach_fit_fraction : settings.fit_fraction) * reach));
       if (n_model < 1 || n_fit < 2 || n_model + n_fit + 1 > static_cast<int>(reach) + 1) {
         throw std::invalid_argument("withRestModel: the windows next to the rest at sample " + std::to_string(rest) +
                                     " are shorter than the grid step or longer than half the way to the next rest");

@@ -34,9 +34,22 @@ namespace undertow {
 /// Windows as fractions of the way from a rest to the middle between it and
 /// the neighbouring rest (the other end of the path, or a stop): the paper's
 /// path (T1 = 1.8 s, rests at both ends) has 0.9 s of base time on each side.
+/// The side where the motion leaves a rest (departure: the start, after a
+/// stop) and the side where it comes to rest (approach: the end, before a
+/// stop) have windows of their own: the learned patterns are wrong over a
+/// different reach there. Leaving rest, the Q filter rings after the
+/// current's kink (+/-0.006 A in f3 at ~10 Hz on the paper arm, up to 20 % of
+/// joint 2's f3 next to the start): a short window close to the rest, where
+/// the constant-M0 structure holds best (0.15 / 0.15: 0.5 % off the plant's
+/// f3 when fitted on the plant's own signature, 5 % at 0.28 / 0.28). Coming
+/// to rest, the patterns of the time-scaled motions end at different base
+/// times with their command delay and forward shift (f2, f3 up to 2 x the
+/// plant's over the last ~0.35 s): a window beyond that reach.
 struct RestModelSettings {
-  double model_fraction = 0.28;  ///< next to the rest, the model replaces f2..f4
-  double fit_fraction = 0.28;    ///< beyond it, the fit (and blend) window; sum <= 1
+  double model_fraction = 0.28;  ///< departure: next to the rest, the model replaces f2..f4
+  double fit_fraction = 0.28;    ///< departure: beyond it, the fit (and blend) window; sum <= 1
+  double approach_model_fraction = 0.28;  ///< approach: as model_fraction
+  double approach_fit_fraction = 0.28;    ///< approach: as fit_fraction
   /// Pivots of the fit's rank-revealing decomposition (design matrix rows
   /// q1', q1'') below this fraction of the largest are treated as zero: the
   /// minimum-norm solution then leaves M0 undetermined along directions the
