@@ -44,21 +44,11 @@ void runFilter(const Biquad& f, std::vector<double>& x) {
 void checkFinite(const Eigen::MatrixXd& m, const char* name) {
   if (!m.allFinite()) invalid(std::string("ilcUpdate: ") + name + " contains non-finite values");
 }
-}  // namespace
 
-namespace {
 /// The filter with odd reflection about each end: about the end sample
 /// itself (fit = 0), or about the least-squares line through the `fit`
 /// samples at that end (a ramp still passes unchanged; the end sample is no
 /// longer pinned to its raw value).
-Eigen::MatrixXd lowPassReflected(const Eigen::MatrixXd& signal, double period, double cutoff_hz, int order, int fit);
-}  // namespace
-
-Eigen::MatrixXd zeroPhaseLowPass(const Eigen::MatrixXd& signal, double period, double cutoff_hz, int order) {
-  return lowPassReflected(signal, period, cutoff_hz, order, 0);
-}
-
-namespace {
 Eigen::MatrixXd lowPassReflected(const Eigen::MatrixXd& signal, double period, double cutoff_hz, int order, int fit) {
   if (!(std::isfinite(period) && period > 0.0)) invalid("zeroPhaseLowPass: period must be finite and > 0");
   if (order != 1 && order != 2) invalid("zeroPhaseLowPass: order must be 1 or 2, got " + std::to_string(order));
@@ -104,6 +94,11 @@ Eigen::MatrixXd lowPassReflected(const Eigen::MatrixXd& signal, double period, d
   return out;
 }
 }  // namespace
+
+Eigen::MatrixXd zeroPhaseLowPass(const Eigen::MatrixXd& signal, double period, double cutoff_hz, int order) {
+  return lowPassReflected(signal, period, cutoff_hz, order, 0);
+}
+
 
 Eigen::MatrixXd ilcUpdate(const Eigen::MatrixXd& u, const Eigen::MatrixXd& e, const Eigen::MatrixXd& de,
                           double period, const IlcGains& gains) {
