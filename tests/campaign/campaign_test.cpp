@@ -7,7 +7,10 @@
 #include <iterator>
 
 #include <cstdlib>
+#include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "undertow/campaign/in_process_executor.hpp"
 #include "undertow/campaign/campaign.hpp"
@@ -21,6 +24,20 @@ namespace {
 using namespace undertow;
 
 using undertow::test::sourceDir;
+
+/// paper.yaml with `from` replaced by `to` (each `from` must occur), read as
+/// the campaign settings of a file config/campaign/p.yaml.
+campaign::CampaignSettings paperWith(const std::vector<std::pair<std::string, std::string>>& edits) {
+  std::ifstream in(sourceDir() + "/config/campaign/paper.yaml");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const auto& [from, to] : edits) {
+    const std::size_t at = text.find(from);
+    if (at == std::string::npos) throw std::logic_error("paper.yaml has no '" + from + "'");
+    text.replace(at, from.size(), to);
+  }
+  return campaign::CampaignSettings::fromConfig(
+      config::Node::loadString(text, sourceDir() + "/config/campaign/p.yaml").child("campaign"));
+}
 
 struct Fixture {
   campaign::CampaignSettings settings =
@@ -105,17 +122,10 @@ TEST(PaperCampaign, BadConfigNamesFileAndKey) {
 TEST(PaperCampaign, PlannerLimitsAreCheckedAtLoad) {
   // A planner current limit <= 0, or a lower limit not below it, is refused
   // when the file is read (before any trial), naming file and key.
-  std::ifstream in(sourceDir() + "/config/campaign/paper.yaml");
-  const std::string paper((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const std::string key = "    current_limit_A: [1.0, 1.0, 1.0]   # the paper's (19)";
-  ASSERT_NE(paper.find(key), std::string::npos);
+  const std::string key = "    current_limit_A: [1.0, 1.0, 1.0]   # the paper's (19): upper limit, > 0 [A]";
   auto message = [&](const std::string& replacement) {
-    std::string text = paper;
-    const std::size_t at = text.find(key);
-    text.replace(at, text.find('\n', at) - at, replacement);  // the whole line
     try {
-      campaign::CampaignSettings::fromConfig(
-          config::Node::loadString(text, sourceDir() + "/config/campaign/p.yaml").child("campaign"));
+      paperWith({{key, replacement}});
     } catch (const config::ConfigError& e) {
       return std::string(e.what());
     }
@@ -144,17 +154,9 @@ TEST(PaperCampaign, PlannerLimitsAreCheckedAtLoad) {
 }
 
 TEST(PaperCampaign, RestModelIsReadAndItsFractionsChecked) {
-  std::ifstream in(sourceDir() + "/config/campaign/paper.yaml");
-  const std::string paper((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const std::string key = "rest_model: {model_fraction: 0.15, fit_fraction: 0.15, approach_model_fraction: 0.4, "
                           "approach_fit_fraction: 0.4,\n                 rank_tolerance: 0.01}";
-  ASSERT_NE(paper.find(key), std::string::npos);
-  auto load = [&](const std::string& replacement) {
-    std::string text = paper;
-    text.replace(text.find(key), key.size(), replacement);
-    return campaign::CampaignSettings::fromConfig(
-        config::Node::loadString(text, sourceDir() + "/config/campaign/p.yaml").child("campaign"));
-  };
+  auto load = [&](const std::string& replacement) { return paperWith({{key, replacement}}); };
   const auto paper_settings = load(key);
   ASSERT_TRUE(paper_settings.rest_model.has_value());
   EXPECT_DOUBLE_EQ(paper_settings.rest_model->model_fraction, 0.15);
@@ -175,26 +177,13 @@ TEST(PaperCampaign, RestModelIsReadAndItsFractionsChecked) {
 }
 
 TEST(PaperCampaign, QFilterSegmentsAtRestAreReadAndNeedDwells) {
-  std::ifstream in(sourceDir() + "/config/campaign/paper.yaml");
-  const std::string paper((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  auto load = [&](const std::string& from, const std::string& to) {
-    std::string text = paper;
-    const std::size_t at = text.find(from);
-    EXPECT_NE(at, std::string::npos) << from;
-    text.replace(at, from.size(), to);
-    return campaign::CampaignSettings::fromConfig(
-        config::Node::loadString(text, sourceDir() + "/config/campaign/p.yaml").child("campaign"));
-  };
+  auto load = [&](const std::string& from, const std::string& to) { return paperWith({{from, to}}); };
   const std::string q = "      q_order: 2\n";
   EXPECT_FALSE(load(q, q).learning.q_segments_at_rest);
   EXPECT_TRUE(load(q, q + "      q_segments: rest\n").learning.q_segments_at_rest);
   EXPECT_FALSE(load(q, q + "      q_segments: none\n").learning.q_segments_at_rest);
   try {
-    std::string text = paper;
-    text.replace(text.find(q), q.size(), q + "      q_segments: rest\n");
-    text.replace(text.find("dwell_s: 0.3"), 12, "dwell_s: 0.0");
-    campaign::CampaignSettings::fromConfig(
-        config::Node::loadString(text, sourceDir() + "/config/campaign/p.yaml").child("campaign"));
+    paperWith({{q, q + "      q_segments: rest\n"}, {"dwell_s: 0.3", "dwell_s: 0.0"}});
     FAIL() << "q_segments: rest without dwells accepted";
   } catch (const config::ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("'campaign.learning.ilc.q_segments'"), std::string::npos) << e.what();
