@@ -54,7 +54,7 @@ campaign:
     # the learned patterns are wrong over a different reach (math/rest_model.hpp).
     # rank_tolerance: the fit ignores directions the windows hardly excite.
     # Remove the block for the paper's recovery from the patterns alone.
-    rest_model: {model_fraction: 0.15, fit_fraction: 0.15, approach_model_fraction: 0.4, approach_fit_fraction: 0.4,
+    rest_model: {model_fraction: 0.15, fit_fraction: 0.15, approach_model_fraction: 0.45, approach_fit_fraction: 0.45,
                  rank_tolerance: 0.01}
 
   planner:
