@@ -150,14 +150,22 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
   if (plan.worst_excess_fine.size() != n) plan.worst_excess_fine.resize(n);
   plan.worst_excess_fine.setZero();
   double worst = std::numeric_limits<double>::infinity();
-  std::vector<int> near(static_cast<std::size_t>(n), 0);
+  int near_small[16] = {};
+  std::vector<int> near_big;
+  if (n > 16) near_big.assign(static_cast<std::size_t>(n), 0);
+  int* near = n > 16 ? near_big.data() : near_small;
+  auto xAt = [&](int k) { return 1.0 / (plan.lambda(k) * plan.lambda(k)); };
   for (int k = 0; k < N; ++k) {
     const double l = plan.lambda(k);
     const double inv = 1.0 / l;
     const double x = inv * inv;
     const double acc = -plan.dlambda(k) * x * inv;  // -lambda'/lambda^3 = x'/2
+    // The one-sided x'/2 of the intervals meeting at t_k.
+    const double half_left = k > 0 ? 0.5 * (x - xAt(k - 1)) / dt : 0.0;
+    const double half_right = k + 1 < N ? 0.5 * (xAt(k + 1) - x) / dt : 0.0;
     for (int j = 0; j < n; ++j) {
-      const double u = sig.f1(j, k) + sig.f2(j, k) * inv + sig.f3(j, k) * x + sig.f4(j, k) * acc;
+      const double base = sig.f1(j, k) + sig.f2(j, k) * inv + sig.f3(j, k) * x;
+      const double u = base + sig.f4(j, k) * acc;
       plan.u(j, k) = u;
       const double lo = detail::uMinAt(limits, j, k), hi = detail::uMaxAt(limits, j, k);
       const double m = std::min(u - lo, hi - u);
@@ -165,29 +173,36 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
       if (-m > plan.worst_excess_fine(j)) plan.worst_excess_fine(j) = -m;
       // Riding: either one-sided current (the intervals' ends) near a limit.
       double ride = m;
-      for (int side = 0; side < 2; ++side) {
-        const int k0 = side == 0 ? k - 1 : k;
-        if (k0 < 0 || k0 + 1 >= N) continue;
-        const double xa = 1.0 / (plan.lambda(k0) * plan.lambda(k0));
-        const double xb = 1.0 / (plan.lambda(k0 + 1) * plan.lambda(k0 + 1));
-        const double us = sig.f1(j, k) + sig.f2(j, k) * inv + sig.f3(j, k) * x +
-                          sig.f4(j, k) * 0.5 * (xb - xa) / dt;
+      if (k > 0) {
+        const double us = base + sig.f4(j, k) * half_left;
         ride = std::min({ride, us - lo, hi - us});
       }
-      if (ride < binding_tolerance) ++near[static_cast<std::size_t>(j)];
+      if (k + 1 < N) {
+        const double us = base + sig.f4(j, k) * half_right;
+        ride = std::min({ride, us - lo, hi - us});
+      }
+      if (ride < binding_tolerance) ++near[j];
     }
   }
   double worst_fine = worst;
   const int R = validation_refinement < 1 ? 1 : validation_refinement;
-  std::vector<double> ws(static_cast<std::size_t>(R + 1)), xs(static_cast<std::size_t>(R + 1));
+  const double inv_R = 1.0 / R;
+  constexpr int kStack = 64;
+  double xs_small[kStack + 1], ws_small[kStack + 1];
+  std::vector<double> xs_big, ws_big;
+  if (R > kStack) {
+    xs_big.resize(static_cast<std::size_t>(R + 1));
+    ws_big.resize(static_cast<std::size_t>(R + 1));
+  }
+  double* xs = R > kStack ? xs_big.data() : xs_small;
+  double* ws = R > kStack ? ws_big.data() : ws_small;
   for (int k = 0; k + 1 < N && R > 1; ++k) {
-    const double x0 = 1.0 / (plan.lambda(k) * plan.lambda(k));
-    const double x1 = 1.0 / (plan.lambda(k + 1) * plan.lambda(k + 1));
+    const double x0 = xAt(k), x1 = xAt(k + 1);
     const double half_dx = 0.5 * (x1 - x0) / dt;
     for (int m = 0; m <= R; ++m) {
-      const double tau = static_cast<double>(m) / R;
-      xs[static_cast<std::size_t>(m)] = (1.0 - tau) * x0 + tau * x1;
-      ws[static_cast<std::size_t>(m)] = std::sqrt(xs[static_cast<std::size_t>(m)]);
+      const double tau = m * inv_R;
+      xs[m] = (1.0 - tau) * x0 + tau * x1;
+      ws[m] = std::sqrt(xs[m]);
     }
     for (int j = 0; j < n; ++j) {
       const double a1 = sig.f1(j, k), b1 = sig.f1(j, k + 1), a2 = sig.f2(j, k), b2 = sig.f2(j, k + 1);
@@ -195,26 +210,25 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
       const double a4 = sig.f4(j, k) * half_dx, b4 = sig.f4(j, k + 1) * half_dx;
       const double lo0 = detail::uMinAt(limits, j, k), lo1 = detail::uMinAt(limits, j, k + 1);
       const double hi0 = detail::uMaxAt(limits, j, k), hi1 = detail::uMaxAt(limits, j, k + 1);
-      double excess = plan.worst_excess_fine(j);
+      double low = std::numeric_limits<double>::infinity();
       for (int m = 0; m <= R; ++m) {
-        const double tau = static_cast<double>(m) / R, rest = 1.0 - tau;
-        const double x = xs[static_cast<std::size_t>(m)], w = ws[static_cast<std::size_t>(m)];
+        const double tau = m * inv_R, rest = 1.0 - tau;
+        const double x = xs[m], w = ws[m];
         const double u = rest * (a1 + a2 * w + a3 * x + a4) + tau * (b1 + b2 * w + b3 * x + b4);
-        const double mg = std::min(u - (rest * lo0 + tau * lo1), (rest * hi0 + tau * hi1) - u);
-        if (mg < worst_fine) worst_fine = mg;
-        if (-mg > excess) excess = -mg;
+        low = std::min({low, u - (rest * lo0 + tau * lo1), (rest * hi0 + tau * hi1) - u});
       }
-      plan.worst_excess_fine(j) = excess;
+      if (low < worst_fine) worst_fine = low;
+      if (-low > plan.worst_excess_fine(j)) plan.worst_excess_fine(j) = -low;
     }
   }
   plan.worst_margin = worst;
   plan.worst_margin_fine = worst_fine;
   int best = 0;
   for (int j = 1; j < n; ++j) {
-    if (near[static_cast<std::size_t>(j)] > near[static_cast<std::size_t>(best)]) best = j;
+    if (near[j] > near[best]) best = j;
   }
   plan.binding_joint = best;
-  plan.binding_fraction = static_cast<double>(near[static_cast<std::size_t>(best)]) / N;
+  plan.binding_fraction = static_cast<double>(near[best]) / N;
 }
 
 }  // namespace undertow

@@ -159,6 +159,15 @@ IntervalPair quadraticSet(double al, double be, double ga, double lo, double hi)
     }
     return s;
   }
+  // Whole [lo, hi] without roots (most calls): both ends satisfy it and the
+  // quadratic has no interior minimum there.
+  if (!std::isinf(hi)) {
+    const double vlo = (al * lo + be) * lo + ga, vhi = (al * hi + be) * hi + ga;
+    if (vlo >= 0.0 && vhi >= 0.0 && (al < 0.0 || 2.0 * al * lo + be >= 0.0 || 2.0 * al * hi + be <= 0.0)) {
+      pushInterval(s, lo, hi, lo, hi);
+      return s;
+    }
+  }
   const double disc = be * be - 4.0 * al * ga;
   if (!(disc > 0.0)) {
     if (al > 0.0) pushInterval(s, lo, hi, lo, hi);
@@ -213,15 +222,10 @@ bool lowestComponent(const IntervalPair* sets, int count, double lo, double hi, 
   return a <= b;
 }
 
-double uMinAt(const PlannerLimits& l, int j, int k) {
-  return l.u_min_path.size() == 0 ? l.u_min(j) : std::max(l.u_min(j), l.u_min_path(j, k));
-}
-double uMaxAt(const PlannerLimits& l, int j, int k) {
-  return l.u_max_path.size() == 0 ? l.u_max(j) : std::min(l.u_max(j), l.u_max_path(j, k));
-}
 
 void StageWorkspace::reserve(int joints) {
   const std::size_t bounds = static_cast<std::size_t>(3 * joints + 1);
+  joint.resize(static_cast<std::size_t>(joints));
   lower.resize(bounds);
   upper.resize(bounds);
   sets.resize(bounds * bounds + static_cast<std::size_t>(6 * joints));
@@ -265,63 +269,86 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
   // converged ones were (ws.chord_hint_*, neighbouring stages are alike).
   const double root_H = std::sqrt(std::max(std::isinf(H) ? std::max(L, 1.0) : H, 1e-300));
   const bool hinted = !std::isinf(H) && ws.chord_hint_omega > 0.0;
-  double omega = hinted ? std::max(root_H * ws.chord_hint_omega, std::sqrt(L)) : root_H;
-  double nu = hinted ? root_H * ws.chord_hint_nu : root_H;
+  // Linear extrapolation from the two previous stages where both exist.
+  const bool two = hinted && ws.chord_hint_omega_prev > 0.0;
+  const double ratio_omega = two ? 2.0 * ws.chord_hint_omega - ws.chord_hint_omega_prev : ws.chord_hint_omega;
+  const double ratio_nu = two ? 2.0 * ws.chord_hint_nu - ws.chord_hint_nu_prev : ws.chord_hint_nu;
+  double omega = hinted ? std::max(root_H * ratio_omega, std::sqrt(L)) : root_H;
+  double nu = hinted && ratio_nu > 0.0 ? root_H * ratio_nu : root_H;
   const double root_L = std::sqrt(L), root_m = std::sqrt(0.5 * (s_lo + L));
   double a = 0.0, b = 0.0;
   int count = 0;
   bool used_full = false;
-  double omega_prev = omega, omega_prev_img = omega;
+  double omega_prev = omega, omega_prev_img = omega, b_prev = kInf;
+  // Round-invariant parts: the bounds on x_{k+1} from K_{k+1} and from the
+  // start ends (no sqrt of x_{k+1}), the sets where a coefficient vanishes,
+  // and the per-joint coefficients of the far end and the middle point.
+  int nl0 = 0, nu0 = 0, count0 = 0;
+  ws.lower[static_cast<std::size_t>(nl0++)] = {0.0, 0.0, L, -1};
+  if (!std::isinf(H)) ws.upper[static_cast<std::size_t>(nu0++)] = {0.0, 0.0, H, -1};
+  int active = 0;
+  for (int j = 0; j < n; ++j) {
+    if (only_joint >= 0 && j != only_joint) continue;
+    const double c1 = sig.f4(j, k) * inv2dt;
+    const double f3a = sig.f3(j, k), f2a = sig.f2(j, k), f1a = sig.f1(j, k);
+    const double A1 = uMinAt(lim, j, k), B1 = uMaxAt(lim, j, k);
+    if (c1 != 0.0) {
+      const double ic = 1.0 / c1;
+      const double p = 1.0 - f3a * ic, q = -f2a * ic;
+      const YBound ba{p, q, (A1 - f1a) * ic, 3 * j}, bb{p, q, (B1 - f1a) * ic, 3 * j};
+      ws.lower[static_cast<std::size_t>(nl0++)] = c1 > 0.0 ? ba : bb;
+      ws.upper[static_cast<std::size_t>(nu0++)] = c1 > 0.0 ? bb : ba;
+    } else {
+      ws.sets[static_cast<std::size_t>(count0++)] = quadraticSet(f3a, f2a, f1a - A1, wlo, whi);
+      ws.sets[static_cast<std::size_t>(count0++)] = quadraticSet(-f3a, -f2a, B1 - f1a, wlo, whi);
+    }
+    StageJoint& c = ws.joint[static_cast<std::size_t>(active++)];
+    c.j = j;
+    c.c2 = sig.f4(j, k + 1) * inv2dt;
+    c.f3b = sig.f3(j, k + 1);
+    c.f2b = sig.f2(j, k + 1);
+    c.f1b = sig.f1(j, k + 1);
+    c.A2 = uMinAt(lim, j, k + 1);
+    c.B2 = uMaxAt(lim, j, k + 1);
+    c.cm = 0.5 * (c1 + c.c2);
+    c.f3a = f3a;
+    c.f2m = 0.5 * (f2a + c.f2b);
+    c.f1m = 0.5 * (f1a + c.f1b);
+    c.Am = 0.5 * (A1 + c.A2);
+    c.Bm = 0.5 * (B1 + c.B2);
+  }
   for (int round = 0; round < kRounds; ++round) {
-    int nl = 0, nu_count = 0;
-    count = 0;
+    int nl = nl0, nu_count = nu0;
+    count = count0;
     auto add = [&](double alpha, double p, double rA, double rB, int source) {
       const YBound ba{p, 0.0, rA, source}, bb{p, 0.0, rB, source};
       ws.lower[static_cast<std::size_t>(nl++)] = alpha > 0.0 ? ba : bb;
       ws.upper[static_cast<std::size_t>(nu_count++)] = alpha > 0.0 ? bb : ba;
     };
-    ws.lower[static_cast<std::size_t>(nl++)] = {0.0, 0.0, L, -1};
-    if (!std::isinf(H)) ws.upper[static_cast<std::size_t>(nu_count++)] = {0.0, 0.0, H, -1};
-    for (int j = 0; j < n; ++j) {
-      if (only_joint >= 0 && j != only_joint) continue;
-      const double c1 = sig.f4(j, k) * inv2dt;
-      const double f3a = sig.f3(j, k), f2a = sig.f2(j, k), f1a = sig.f1(j, k);
-      const double A1 = uMinAt(lim, j, k), B1 = uMaxAt(lim, j, k);
-      if (c1 != 0.0) {
-        const double p = 1.0 - f3a / c1, q = -f2a / c1;
-        const YBound ba{p, q, (A1 - f1a) / c1, 3 * j}, bb{p, q, (B1 - f1a) / c1, 3 * j};
-        ws.lower[static_cast<std::size_t>(nl++)] = c1 > 0.0 ? ba : bb;
-        ws.upper[static_cast<std::size_t>(nu_count++)] = c1 > 0.0 ? bb : ba;
-      } else {
-        ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(f3a, f2a, f1a - A1, wlo, whi);
-        ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(-f3a, -f2a, B1 - f1a, wlo, whi);
-      }
-      const double c2 = sig.f4(j, k + 1) * inv2dt;
-      const double f2b = sig.f2(j, k + 1), f1b = sig.f1(j, k + 1);
-      const double A2 = uMinAt(lim, j, k + 1), B2 = uMaxAt(lim, j, k + 1);
-      const double sigma2 = 1.0 / (root_L + omega), iota2 = root_L * omega * sigma2;
-      const double alpha = c2 + sig.f3(j, k + 1) + f2b * sigma2;
-      const double beta = f1b + f2b * iota2;
+    const double sigma2 = 1.0 / (root_L + omega), iota2 = root_L * omega * sigma2;
+    const double sigma3 = 1.0 / (root_m + nu), iota3 = root_m * nu * sigma3;
+    for (int i = 0; i < active; ++i) {
+      const StageJoint& c = ws.joint[static_cast<std::size_t>(i)];
+      const double alpha = c.c2 + c.f3b + c.f2b * sigma2;
+      const double beta = c.f1b + c.f2b * iota2;
       if (alpha != 0.0) {
-        add(alpha, c2 / alpha, (A2 - beta) / alpha, (B2 - beta) / alpha, 3 * j + 1);
+        const double ia = 1.0 / alpha;
+        add(alpha, c.c2 * ia, (c.A2 - beta) * ia, (c.B2 - beta) * ia, 3 * c.j + 1);
       } else {
-        ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(-c2, 0.0, beta - A2, wlo, whi);
-        ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(c2, 0.0, B2 - beta, wlo, whi);
+        ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(-c.c2, 0.0, beta - c.A2, wlo, whi);
+        ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(c.c2, 0.0, c.B2 - beta, wlo, whi);
       }
       // Middle control point: u = cm (y - s) + (f3_k y + f3_{k+1} s)/2 +
       // f2m sqrt((s + y)/2) + f1m.
-      const double cm = 0.5 * (c1 + c2), f3b = sig.f3(j, k + 1);
-      const double f2m = 0.5 * (f2a + f2b), f1m = 0.5 * (f1a + f1b);
-      const double Am = 0.5 * (A1 + A2), Bm = 0.5 * (B1 + B2);
-      const double sigma3 = 1.0 / (root_m + nu), iota3 = root_m * nu * sigma3;
-      const double alpha3 = cm + 0.5 * f3a + 0.5 * f2m * sigma3;
-      const double gamma3 = -cm + 0.5 * f3b + 0.5 * f2m * sigma3;
-      const double beta3 = f1m + f2m * iota3;
+      const double alpha3 = c.cm + 0.5 * c.f3a + 0.5 * c.f2m * sigma3;
+      const double gamma3 = -c.cm + 0.5 * c.f3b + 0.5 * c.f2m * sigma3;
+      const double beta3 = c.f1m + c.f2m * iota3;
       if (alpha3 != 0.0) {
-        add(alpha3, -gamma3 / alpha3, (Am - beta3) / alpha3, (Bm - beta3) / alpha3, 3 * j + 2);
+        const double ia = 1.0 / alpha3;
+        add(alpha3, -gamma3 * ia, (c.Am - beta3) * ia, (c.Bm - beta3) * ia, 3 * c.j + 2);
       } else {
-        ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(gamma3, 0.0, beta3 - Am, wlo, whi);
-        ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(-gamma3, 0.0, Bm - beta3, wlo, whi);
+        ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(gamma3, 0.0, beta3 - c.Am, wlo, whi);
+        ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(-gamma3, 0.0, c.Bm - beta3, wlo, whi);
       }
     }
     const int nu_bounds = nu_count;
@@ -356,6 +383,8 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     // Converged: the chords are exact at this top's x_{k+1}.
     if (std::abs(omega_new - omega) <= kChordTol * omega && std::abs(nu_new - nu) <= kChordTol * nu) {
       if (!std::isinf(H)) {
+        ws.chord_hint_omega_prev = ws.chord_hint_omega;
+        ws.chord_hint_nu_prev = ws.chord_hint_nu;
         ws.chord_hint_omega = omega / root_H;
         ws.chord_hint_nu = nu / root_H;
       }
@@ -363,17 +392,32 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     }
     // Next chord points: secant steps on the fixed point (plain iteration
     // converges only linearly), the plain step where the secant is unusable.
-    auto secant = [&](double cur, double img, double prev, double prev_img) {
+    // The first round steps with the slope of the map the previous stage's
+    // secant measured (neighbouring stages are alike).
+    auto secant = [&](double cur, double img, double prev, double prev_img, double& slope) {
       const double g = img - cur, gp = prev_img - prev;
-      if (round == 0 || !(std::abs(g - gp) > 0.0)) return img;
+      if (round == 0) {
+        const double next = cur + g / (1.0 - slope);
+        return next > 0.0 && std::isfinite(next) ? next : img;
+      }
+      if (!(std::abs(g - gp) > 0.0)) return img;
+      slope = std::clamp((img - prev_img) / (cur - prev), -0.9, 0.9);
       const double next = cur - g * (cur - prev) / (g - gp);
       return next > 0.0 && std::isfinite(next) ? next : img;
     };
-    const double omega_next = secant(omega, omega_new, omega_prev, omega_prev_img);
+    const double omega_next = secant(omega, omega_new, omega_prev, omega_prev_img, ws.chord_slope_omega);
+    // The next round's top moves with omega: predicted linearly from the
+    // last two rounds for the midpoint's chord point.
+    double b_next = b;
+    if (round > 0 && std::abs(omega - omega_prev) > 0.0 && !std::isinf(b_prev)) {
+      b_next = b + (b - b_prev) * (omega_next - omega) / (omega - omega_prev);
+      if (!(b_next > 0.0) || !std::isfinite(b_next)) b_next = b;
+    }
+    b_prev = b;
     omega_prev = omega;
     omega_prev_img = omega_new;
     omega = omega_next;
-    nu = std::sqrt(std::max(0.5 * (b * b + omega * omega), 1e-300));
+    nu = std::sqrt(std::max(0.5 * (b_next * b_next + omega * omega), 1e-300));
   }
   if (island != nullptr) {
     *island = false;
@@ -583,7 +627,8 @@ bool ReachabilityPlanner::controllableSets(const DynamicsSignature& sig, const P
   const int N = sig.grid.samples;
   x_lo_(N - 1) = x_floor_(N - 1);
   x_hi_(N - 1) = x_cap_(N - 1);
-  ws_.chord_hint_omega = ws_.chord_hint_nu = 0.0;
+  ws_.chord_hint_omega = ws_.chord_hint_nu = ws_.chord_hint_omega_prev = ws_.chord_hint_nu_prev = 0.0;
+  ws_.chord_slope_omega = 0.0;
   for (int k = N - 2; k >= 0; --k) {
     bool island = false;
     double lo = 0.0, hi = 0.0;

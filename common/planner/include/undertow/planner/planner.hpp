@@ -156,6 +156,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <limits>
 #include <optional>
 #include <string>
@@ -312,17 +313,34 @@ struct YBound {
   double p = 0, q = 0, r = 0;
   int source = -1;  ///< 3 j (start end), 3 j + 1 (far end), 3 j + 2 (midpoint), -1 (K_{k+1})
 };
+/// controllableStage's per-joint coefficients of the far end and the middle
+/// point of interval k (the same in every chord round).
+struct StageJoint {
+  int j = 0;
+  double c2 = 0, f3b = 0, f2b = 0, f1b = 0, A2 = 0, B2 = 0;
+  double cm = 0, f3a = 0, f2m = 0, f1m = 0, Am = 0, Bm = 0;
+};
 struct StageWorkspace {
+  std::vector<StageJoint> joint;
   std::vector<YBound> lower, upper;
   std::vector<IntervalPair> sets;
   /// controllableStage's last converged chord points / sqrt(top of K_{k+1})
   /// (0 = none): the next stage's first guess.
   double chord_hint_omega = 0.0, chord_hint_nu = 0.0;
+  /// The same one stage before (the first guess extrapolates linearly).
+  double chord_hint_omega_prev = 0.0, chord_hint_nu_prev = 0.0;
+  /// Slope of the far-end chord point's map the last secant step measured
+  /// (the next stage's first step).
+  double chord_slope_omega = 0.0;
   void reserve(int joints);
 };
 /// Effective limits of joint j at sample k (PlannerLimits::u_*_path).
-double uMinAt(const PlannerLimits& limits, int j, int k);
-double uMaxAt(const PlannerLimits& limits, int j, int k);
+inline double uMinAt(const PlannerLimits& limits, int j, int k) {
+  return limits.u_min_path.size() == 0 ? limits.u_min(j) : std::max(limits.u_min(j), limits.u_min_path(j, k));
+}
+inline double uMaxAt(const PlannerLimits& limits, int j, int k) {
+  return limits.u_max_path.size() == 0 ? limits.u_max(j) : std::min(limits.u_max(j), limits.u_max_path(j, k));
+}
 /// Worst margin of interval k's conditions (both ends) for x_k = s,
 /// x_{k+1} = y; one joint or all (joint < 0).
 double intervalMargin(const DynamicsSignature& signature, const PlannerLimits& limits, int k,
