@@ -125,9 +125,8 @@ Problem paperProblem(int N) {
   return p;
 }
 
-void BM_PaperPath(benchmark::State& state) {
-  const int N = static_cast<int>(state.range(0));
-  const Problem p = paperProblem(N);
+// T on the 32x grid (N = 23041) with the limits of N = 721.
+double paperConverged() {
   static const double converged = [] {
     const Problem q = paperProblem(32 * 720 + 1);
     PlannerLimits lim = q.lim;
@@ -135,6 +134,13 @@ void BM_PaperPath(benchmark::State& state) {
     lim.u_min = -lim.u_max;
     return planTimeOptimal(q.sig, lim).duration_s;
   }();
+  return converged;
+}
+
+void BM_PaperPath(benchmark::State& state) {
+  const int N = static_cast<int>(state.range(0));
+  const Problem p = paperProblem(N);
+  const double converged = paperConverged();
   PlannerLimits lim = p.lim;
   lim.u_max = paperProblem(721).lim.u_max;
   lim.u_min = -lim.u_max;
@@ -154,6 +160,32 @@ void BM_PaperPath(benchmark::State& state) {
   perPoint(state, N);
 }
 BENCHMARK(BM_PaperPath)->Arg(201)->Arg(721)->Arg(2001)->Unit(benchmark::kMicrosecond);
+
+// The same at N = 721 with PlannerOptions::subdivision = m knots of x per
+// interval (the signature linearly interpolated): T against the 32x grid,
+// time per signature point.
+void BM_PaperPathSubdivided(benchmark::State& state) {
+  const int m = static_cast<int>(state.range(0));
+  const Problem p = paperProblem(721);
+  const double converged = paperConverged();
+  PlannerOptions o;
+  o.subdivision = m;
+  ReachabilityPlanner planner(o);
+  Plan plan;
+  for (auto _ : state) {
+    planner.solve(p.sig, p.lim, plan);
+    benchmark::DoNotOptimize(std::as_const(plan).duration_s);
+  }
+  if (plan.status != PlanStatus::Optimal) {
+    state.SkipWithError(plan.message.c_str());
+    return;
+  }
+  state.SetLabel("T_opt=" + std::to_string(plan.duration_s) + " s, vs 32x grid " +
+                 std::to_string(100.0 * (plan.duration_s / converged - 1.0)) + " %, excess=" +
+                 std::to_string(plan.worst_excess_fine.maxCoeff()));
+  perPoint(state, 721);
+}
+BENCHMARK(BM_PaperPathSubdivided)->Arg(1)->Arg(2)->Arg(4)->Arg(6)->Unit(benchmark::kMicrosecond);
 
 void BM_GridReference(benchmark::State& state) {
   const int N = static_cast<int>(state.range(0));

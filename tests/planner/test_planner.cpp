@@ -828,6 +828,67 @@ TEST(ReachabilityPlanner, FirstOrderHoldIsFeasibleBetweenSamples) {
   }
 }
 
+TEST(ReachabilityPlanner, SubdivisionSolvesTheInterpolatedProblemAndConvergesFaster) {
+  // m knots of x per interval = the planner on the signature (and per-sample
+  // limits, speed caps) linearly interpolated to m sub-intervals: the same
+  // plan as planning that interpolated problem directly, on its finer grid,
+  // feasible on its check grid, and T is O(dt / m) from the converged value.
+  const BaseGrid g = gridOf(181);
+  const DynamicsSignature sig = signatureOf(fullModel(), g, motionOf(g, Profile::Cosine));
+  PlannerLimits lim = symmetric(1.0, 0.5);
+  lim.u_max_path = Eigen::MatrixXd::Constant(2, g.samples, 0.9);
+  for (int k = 0; k < g.samples; ++k) lim.u_max_path(1, k) = 0.45 + 0.1 * k / (g.samples - 1.0);
+  lim.lambda_min_samples = Eigen::VectorXd::Constant(g.samples, 0.2);
+  for (int k = 0; k < g.samples; ++k) lim.lambda_min_samples(k) += 0.1 * std::sin(0.05 * k);
+  const int m = 4;
+  PlannerOptions o;
+  o.subdivision = m;
+  const Plan p = planTimeOptimal(sig, lim, o);
+  ASSERT_EQ(p.status, PlanStatus::Optimal) << p.message;
+  ASSERT_EQ(p.grid.samples, (g.samples - 1) * m + 1);
+  EXPECT_DOUBLE_EQ(p.grid.dt, g.dt / m);
+  // The interpolated problem, built here independently.
+  DynamicsSignature fine;
+  fine.grid = p.grid;
+  PlannerLimits fl = lim;
+  auto lerp = [&](const Eigen::MatrixXd& a) {
+    Eigen::MatrixXd out(a.rows(), fine.grid.samples);
+    for (int i = 0; i < fine.grid.samples; ++i) {
+      const int k = std::min(i / m, g.samples - 2);
+      const double tau = (i - k * m) / static_cast<double>(m);
+      out.col(i) = (1.0 - tau) * a.col(k) + tau * a.col(k + 1);
+    }
+    return out;
+  };
+  fine.f1 = lerp(sig.f1);
+  fine.f2 = lerp(sig.f2);
+  fine.f3 = lerp(sig.f3);
+  fine.f4 = lerp(sig.f4);
+  fl.u_max_path = lerp(lim.u_max_path);
+  fl.lambda_min_samples = lerp(lim.lambda_min_samples.transpose()).row(0).transpose();
+  const Plan q = planTimeOptimal(fine, fl);
+  ASSERT_EQ(q.status, PlanStatus::Optimal) << q.message;
+  EXPECT_LE((p.lambda - q.lambda).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_NEAR(p.duration_s, q.duration_s, 1e-12);
+  EXPECT_LE(p.worst_excess_fine.maxCoeff(), 1e-6);
+  for (int i = 0; i < fine.grid.samples; ++i) ASSERT_GE(p.lambda(i), fl.lambda_min_samples(i) * (1.0 - 1e-9));
+  // Convergence without the speed caps (which bind): m = 1, 2, 4 against a
+  // converged reference (m = 64), first order in dt / m.
+  lim.lambda_min_samples.resize(0);
+  std::vector<double> T;
+  for (int mm : {1, 2, 4, 64}) {
+    o.subdivision = mm;
+    const Plan r = planTimeOptimal(sig, lim, o);
+    ASSERT_EQ(r.status, PlanStatus::Optimal) << r.message;
+    T.push_back(r.duration_s);
+  }
+  EXPECT_GT(T[0], T[1]);
+  EXPECT_GT(T[1], T[2]);
+  EXPECT_LT(T[2] - T[3], 0.6 * (T[1] - T[3]));
+  o.subdivision = 0;
+  EXPECT_THROW(planTimeOptimal(sig, lim, o), std::invalid_argument);
+}
+
 // ------------------------------------------------------------------ reuse, arm
 
 TEST(ReachabilityPlanner, ReusedWorkspaceGivesIdenticalResults) {

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
+#include <string>
 
 #include "undertow/planner/planner.hpp"
 
@@ -766,14 +768,74 @@ void ReachabilityPlanner::fail(Plan& plan, const DynamicsSignature& sig, PlanSta
   plan.message = os.str();
 }
 
+namespace {
+
+// Row-wise linear interpolation of a joints x samples matrix to m
+// sub-intervals per interval (empty stays empty).
+void subdivide(const Eigen::MatrixXd& in, int m, Eigen::MatrixXd& out) {
+  if (in.size() == 0) {
+    out.resize(0, 0);
+    return;
+  }
+  const Eigen::Index N = in.cols();
+  out.resize(in.rows(), (N - 1) * m + 1);
+  for (Eigen::Index k = 0; k + 1 < N; ++k) {
+    for (int i = 0; i < m; ++i) {
+      const double tau = static_cast<double>(i) / m;
+      out.col(k * m + i) = (1.0 - tau) * in.col(k) + tau * in.col(k + 1);
+    }
+  }
+  out.col(out.cols() - 1) = in.col(N - 1);
+}
+
+}  // namespace
+
 void ReachabilityPlanner::solve(const DynamicsSignature& sig, const PlannerLimits& lim,
                                 Plan& plan) {
   const auto t_start = std::chrono::steady_clock::now();
-  auto finish_time = [&]() {
-    plan.solve_time_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start)
-            .count();
-  };
+  const int m = options_.subdivision;
+  if (m < 1) {
+    throw std::invalid_argument("undertow::planner: options.subdivision must be >= 1, got " +
+                                std::to_string(m));
+  }
+  if (m == 1) {
+    solveOnGrid(sig, lim, plan);
+  } else {
+    validatePlannerInput(sig, lim);
+    fine_sig_.grid.dt = sig.grid.dt / m;
+    fine_sig_.grid.samples = (sig.grid.samples - 1) * m + 1;
+    fine_sig_.condition_number = sig.condition_number;
+    subdivide(sig.f1, m, fine_sig_.f1);
+    subdivide(sig.f2, m, fine_sig_.f2);
+    subdivide(sig.f3, m, fine_sig_.f3);
+    subdivide(sig.f4, m, fine_sig_.f4);
+    fine_lim_.u_min = lim.u_min;
+    fine_lim_.u_max = lim.u_max;
+    subdivide(lim.u_min_path, m, fine_lim_.u_min_path);
+    subdivide(lim.u_max_path, m, fine_lim_.u_max_path);
+    fine_lim_.joint_velocity_max = lim.joint_velocity_max;
+    subdivide(lim.base_joint_velocity, m, fine_lim_.base_joint_velocity);
+    fine_lim_.lambda_min = lim.lambda_min;
+    if (lim.lambda_min_samples.size() == 0) {
+      fine_lim_.lambda_min_samples.resize(0);
+    } else {
+      Eigen::MatrixXd row = lim.lambda_min_samples.transpose(), fine_row;
+      subdivide(row, m, fine_row);
+      fine_lim_.lambda_min_samples = fine_row.row(0).transpose();
+    }
+    fine_lim_.lambda_max = lim.lambda_max;
+    fine_lim_.x_start_min = lim.x_start_min;
+    fine_lim_.x_start_max = lim.x_start_max;
+    fine_lim_.x_end_min = lim.x_end_min;
+    fine_lim_.x_end_max = lim.x_end_max;
+    solveOnGrid(fine_sig_, fine_lim_, plan);
+  }
+  plan.solve_time_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count();
+}
+
+void ReachabilityPlanner::solveOnGrid(const DynamicsSignature& sig, const PlannerLimits& lim,
+                                      Plan& plan) {
   validatePlannerInput(sig, lim);
   const int N = sig.grid.samples;
   prepare(sig);
@@ -791,10 +853,7 @@ void ReachabilityPlanner::solve(const DynamicsSignature& sig, const PlannerLimit
   plan.lookahead_stages = 0;
   plan.tightening_iterations = 0;
 
-  if (!sampleBoxes(sig, lim, plan) || !controllableSets(sig, lim, plan)) {
-    finish_time();
-    return;
-  }
+  if (!sampleBoxes(sig, lim, plan) || !controllableSets(sig, lim, plan)) return;
   greedyForward(sig, lim, plan);
   planFromStates(sig, x_, plan);
   const double x_floor = 1.0 / (lim.lambda_max * lim.lambda_max);
@@ -817,7 +876,6 @@ void ReachabilityPlanner::solve(const DynamicsSignature& sig, const PlannerLimit
     os << "; " << plan.skipped_island_stages << " stages had faster disconnected islands (not explored)";
   }
   plan.message = os.str();
-  finish_time();
 }
 
 void planFromStates(const DynamicsSignature& sig, const Eigen::VectorXd& x, Plan& plan) {

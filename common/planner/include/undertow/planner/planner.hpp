@@ -217,6 +217,14 @@ struct PlannerOptions {
   /// that old configurations still load. Plan::tightening_iterations is 0.
   int fine_grid_tightening = 0;
   double fine_grid_tolerance = 1e-6;  ///< ignored, see fine_grid_tightening
+  /// Knots of x per signature interval (>= 1, reachability solver). With
+  /// m > 1 the planner solves on the signature linearly interpolated to m
+  /// sub-intervals per interval (f1..f4, u_min_path / u_max_path,
+  /// base_joint_velocity and lambda_min_samples: the check grid's model of
+  /// the interval), and Plan::grid, lambda, dlambda and u are on that finer
+  /// grid (dt / m, (samples - 1) m + 1 samples). T is O(dt / m) above the
+  /// converged optimum (header comment, "Accuracy") at m times the cost.
+  int subdivision = 1;
 };
 
 struct GridSearchOptions {
@@ -388,7 +396,11 @@ class ReachabilityPlanner {
                      double hi, double prev, int& lookahead);
   static void fail(Plan& plan, const DynamicsSignature& sig, PlanStatus status, int k, int joint,
                    const std::string& why);
+  void solveOnGrid(const DynamicsSignature& sig, const PlannerLimits& lim, Plan& plan);
   PlannerOptions options_;
+  // PlannerOptions::subdivision > 1: the interpolated problem
+  DynamicsSignature fine_sig_;
+  PlannerLimits fine_lim_;
   // per sample: K_k, box, speed cap (lambda_min / velocity), forward states
   Eigen::VectorXd x_lo_, x_hi_, x_cap_, x_floor_, x_speed_cap_, x_;
   detail::StageWorkspace ws_;
