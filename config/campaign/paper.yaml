@@ -64,6 +64,7 @@ campaign:
     # current_limit_path_csv: limits.csv # per-sample limits along the path, t_s,u_max_0..[,u_min_0..] rows,
     #                                    # linear in t, tighter of these and the above (planner/current_limit_table.hpp)
     solver: reachability               # reachability (default) | grid (the paper's search)
+    # subdivision: 6                    # knots of x per base interval: T error / m, cost x m (planner.hpp)
     joint_velocity_max: [5.0, 5.0, 5.0]  # [rad/s] below the trial abort limit qd_max
     max_condition: 1.0e6
 

@@ -137,14 +137,15 @@ double paperConverged() {
   return converged;
 }
 
-void BM_PaperPath(benchmark::State& state) {
-  const int N = static_cast<int>(state.range(0));
+// Solves the paper problem of N samples with the limits of N = 721 and
+// labels T against the 32x grid; time per signature point.
+void runPaperPath(benchmark::State& state, int N, const PlannerOptions& options) {
   const Problem p = paperProblem(N);
   const double converged = paperConverged();
   PlannerLimits lim = p.lim;
   lim.u_max = paperProblem(721).lim.u_max;
   lim.u_min = -lim.u_max;
-  ReachabilityPlanner planner;
+  ReachabilityPlanner planner(options);
   Plan plan;
   for (auto _ : state) {
     planner.solve(p.sig, lim, plan);
@@ -159,31 +160,16 @@ void BM_PaperPath(benchmark::State& state) {
                  std::to_string(plan.worst_excess_fine.maxCoeff()));
   perPoint(state, N);
 }
+
+void BM_PaperPath(benchmark::State& state) { runPaperPath(state, static_cast<int>(state.range(0)), {}); }
 BENCHMARK(BM_PaperPath)->Arg(201)->Arg(721)->Arg(2001)->Unit(benchmark::kMicrosecond);
 
 // The same at N = 721 with PlannerOptions::subdivision = m knots of x per
-// interval (the signature linearly interpolated): T against the 32x grid,
-// time per signature point.
+// interval (the signature linearly interpolated).
 void BM_PaperPathSubdivided(benchmark::State& state) {
-  const int m = static_cast<int>(state.range(0));
-  const Problem p = paperProblem(721);
-  const double converged = paperConverged();
   PlannerOptions o;
-  o.subdivision = m;
-  ReachabilityPlanner planner(o);
-  Plan plan;
-  for (auto _ : state) {
-    planner.solve(p.sig, p.lim, plan);
-    benchmark::DoNotOptimize(std::as_const(plan).duration_s);
-  }
-  if (plan.status != PlanStatus::Optimal) {
-    state.SkipWithError(plan.message.c_str());
-    return;
-  }
-  state.SetLabel("T_opt=" + std::to_string(plan.duration_s) + " s, vs 32x grid " +
-                 std::to_string(100.0 * (plan.duration_s / converged - 1.0)) + " %, excess=" +
-                 std::to_string(plan.worst_excess_fine.maxCoeff()));
-  perPoint(state, 721);
+  o.subdivision = static_cast<int>(state.range(0));
+  runPaperPath(state, 721, o);
 }
 BENCHMARK(BM_PaperPathSubdivided)->Arg(1)->Arg(2)->Arg(4)->Arg(6)->Unit(benchmark::kMicrosecond);
 

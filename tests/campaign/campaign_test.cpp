@@ -137,6 +137,9 @@ TEST(PaperCampaign, PlannerLimitsAreCheckedAtLoad) {
                 .find("'campaign.planner.current_min_A'"),
             std::string::npos);
   EXPECT_EQ(message("    current_limit_A: [1.0, 1.0, 1.0]\n    current_min_A: [-0.5, -1.0, -1.0]"), "accepted");
+  EXPECT_NE(message("    current_limit_A: [1.0, 1.0, 1.0]\n    subdivision: 0").find("'campaign.planner.subdivision'"),
+            std::string::npos);
+  EXPECT_EQ(message("    current_limit_A: [1.0, 1.0, 1.0]\n    subdivision: 4"), "accepted");
   // Per-sample limits from a table file (planner/current_limit_table.hpp),
   // checked at load: file and line of a bad row, coverage of the path.
   const std::string table = ::testing::TempDir() + "/undertow_current_limits.csv";

@@ -872,6 +872,15 @@ TEST(ReachabilityPlanner, SubdivisionSolvesTheInterpolatedProblemAndConvergesFas
   EXPECT_NEAR(p.duration_s, q.duration_s, 1e-12);
   EXPECT_LE(p.worst_excess_fine.maxCoeff(), 1e-6);
   for (int i = 0; i < fine.grid.samples; ++i) ASSERT_GE(p.lambda(i), fl.lambda_min_samples(i) * (1.0 - 1e-9));
+  // Speed caps on the finer grid (a previous plan's lambda / factor, the
+  // refinement rounds' trust region) are taken as they are.
+  PlannerLimits trust = lim;
+  trust.lambda_min_samples = p.lambda / 1.5;
+  const Plan t = planTimeOptimal(sig, trust, o);
+  ASSERT_EQ(t.status, PlanStatus::Optimal) << t.message;
+  for (int i = 0; i < fine.grid.samples; ++i) ASSERT_GE(t.lambda(i), p.lambda(i) / 1.5 * (1.0 - 1e-9));
+  trust.lambda_min_samples = p.lambda.head(fine.grid.samples - 1);
+  EXPECT_THROW(planTimeOptimal(sig, trust, o), std::invalid_argument);
   // Convergence without the speed caps (which bind): m = 1, 2, 4 against a
   // converged reference (m = 64), first order in dt / m.
   lim.lambda_min_samples.resize(0);

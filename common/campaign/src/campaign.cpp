@@ -159,7 +159,7 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
   const config::Node planner = c.child("planner");
   planner.rejectUnknownKeys({"current_limit_A", "current_min_A", "solver", "joint_velocity_max",
                              "max_condition", "fine_grid_tightening", "x_start", "x_end", "lambda_min",
-                             "current_limit_path_csv"});
+                             "current_limit_path_csv", "subdivision"});
   // fine_grid_tightening: accepted for old files, unnecessary (planner.hpp).
   if (planner.get<int>("fine_grid_tightening", 0) < 0) planner.fail("fine_grid_tightening", "an integer >= 0");
   s.planner_limits.u_max = toVector(planner.getVector("current_limit_A", n));
@@ -181,6 +181,11 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
     (key[2] == 's' ? s.planner_limits.x_start_max : s.planner_limits.x_end_max) = b[1];
   }
   s.solver = planner.getEnum("solver", {"reachability", "grid"});
+  // Knots of x per base interval (PlannerOptions::subdivision, planner.hpp).
+  s.planner_options.subdivision = planner.get<int>("subdivision", 1);
+  if (s.planner_options.subdivision < 1 || s.planner_options.subdivision > 64) {
+    planner.fail("subdivision", "an integer 1..64 (knots of x per base interval; 1 = the base grid)");
+  }
   if (planner.has("joint_velocity_max")) {
     s.planner_limits.joint_velocity_max = toVector(planner.getVector("joint_velocity_max", n));
   }

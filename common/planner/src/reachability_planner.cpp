@@ -454,8 +454,12 @@ bool reachHighest(const DynamicsSignature& sig, const PlannerLimits& lim, int k,
       const double c2 = sig.f4(j, k + 1) * inv2dt;
       const double al = c2 + sig.f3(j, k + 1), be = sig.f2(j, k + 1);
       const double ga = sig.f1(j, k + 1) - c2 * s;
-      ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(al, be, ga - uMinAt(lim, j, k + 1), olo, ohi);
-      ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(-al, -be, uMaxAt(lim, j, k + 1) - ga, olo, ohi);
+      // A set that is all of the range constrains nothing: not stored.
+      auto keep = [&](const IntervalPair& e, double lo, double hi) { return !(e.n == 1 && e.a0 == lo && e.b0 == hi); };
+      for (const IntervalPair& e : {quadraticSet(al, be, ga - uMinAt(lim, j, k + 1), olo, ohi),
+                                    quadraticSet(-al, -be, uMaxAt(lim, j, k + 1) - ga, olo, ohi)}) {
+        if (keep(e, olo, ohi)) ws.sets[static_cast<std::size_t>(count++)] = e;
+      }
       // Midpoint in nu = sqrt((s + y)/2), mapped to omega = sqrt(2 nu^2 - s).
       const double cm = 0.5 * (sig.f4(j, k) + sig.f4(j, k + 1)) * inv2dt;
       const double am = 2.0 * cm + sig.f3(j, k);
@@ -466,6 +470,7 @@ bool reachHighest(const DynamicsSignature& sig, const PlannerLimits& lim, int k,
       const double Bm = 0.5 * (uMaxAt(lim, j, k) + uMaxAt(lim, j, k + 1));
       const double nlo = std::sqrt(0.5 * (s + std::max(ylo, 0.0))), nhi = std::sqrt(0.5 * (s + std::max(yhi, 0.0)));
       for (const IntervalPair& e : {quadraticSet(am, bm, gm - Am, nlo, nhi), quadraticSet(-am, -bm, Bm - gm, nlo, nhi)}) {
+        if (!keep(e, nlo, nhi)) continue;
         IntervalPair o;
         o.n = e.n;
         auto back = [&](double v) { return std::clamp(std::sqrt(std::max(2.0 * v * v - s, 0.0)), olo, ohi); };
@@ -801,7 +806,17 @@ void ReachabilityPlanner::solve(const DynamicsSignature& sig, const PlannerLimit
   if (m == 1) {
     solveOnGrid(sig, lim, plan);
   } else {
-    validatePlannerInput(sig, lim);
+    // lambda_min_samples may be on the finer grid already (a previous plan's,
+    // refinement rounds); every other field is on the signature's.
+    const int fine_samples = (sig.grid.samples - 1) * m + 1;
+    const bool fine_caps = lim.lambda_min_samples.size() == fine_samples;
+    if (fine_caps) {
+      PlannerLimits coarse = lim;
+      coarse.lambda_min_samples.resize(0);
+      validatePlannerInput(sig, coarse);
+    } else {
+      validatePlannerInput(sig, lim);
+    }
     fine_sig_.grid.dt = sig.grid.dt / m;
     fine_sig_.grid.samples = (sig.grid.samples - 1) * m + 1;
     fine_sig_.condition_number = sig.condition_number;
@@ -816,8 +831,8 @@ void ReachabilityPlanner::solve(const DynamicsSignature& sig, const PlannerLimit
     fine_lim_.joint_velocity_max = lim.joint_velocity_max;
     subdivide(lim.base_joint_velocity, m, fine_lim_.base_joint_velocity);
     fine_lim_.lambda_min = lim.lambda_min;
-    if (lim.lambda_min_samples.size() == 0) {
-      fine_lim_.lambda_min_samples.resize(0);
+    if (lim.lambda_min_samples.size() == 0 || fine_caps) {
+      fine_lim_.lambda_min_samples = lim.lambda_min_samples;
     } else {
       Eigen::MatrixXd row = lim.lambda_min_samples.transpose(), fine_row;
       subdivide(row, m, fine_row);

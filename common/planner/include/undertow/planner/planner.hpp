@@ -69,7 +69,12 @@
 //     passes below find the optimum of the discretised problem exactly, test
 //     MatchesExhaustiveSearchOnTinyProblems): on the paper path +0.90 % at
 //     N = 201, +0.27 % at N = 721, +0.10 % at N = 2001 (docs/maths.md,
-//     section 5). The passes:
+//     section 5, also where it comes from). No per-interval condition can
+//     remove it (with f linear on the interval the current is the blend of
+//     the two end currents plus the bend: both end conditions are
+//     necessary); PlannerOptions::subdivision = m puts m knots of x in every
+//     interval: +0.12 / +0.053 / +0.027 % at m = 2 / 4 / 6 against the 32x
+//     grid, m times the cost. The passes:
 //       sampleBoxes       per-sample bounds [x_floor_k, x_cap_k] from
 //                         lambda_max, lambda_min, velocity limits and the
 //                         start / end bounds (x_start_*, x_end_*);
@@ -192,7 +197,9 @@ struct PlannerLimits {
   /// Optional per-sample lower bound on lambda (size = samples, finite > 0,
   /// empty = none): lambda_k >= lambda_min_samples(k), a speed cap that varies
   /// along the path (refinement rounds use it as a trust region around the
-  /// plan whose copies were learned). Reachability solver only.
+  /// plan whose copies were learned). Reachability solver only. With
+  /// PlannerOptions::subdivision = m it may also be on the finer grid
+  /// ((samples - 1) m + 1 entries, a previous plan's lambda / factor).
   Eigen::VectorXd lambda_min_samples;
   /// Explicit upper bound on lambda: the slowest allowed instant, lambda_max
   /// times slower than the base. Finite and > lambda_min. A problem that
