@@ -6,6 +6,8 @@ add_library(undertow_campaign
   src/refinement.cpp
   src/report.cpp
   src/journal.cpp
+  src/service_status.cpp
+  src/supervisor.cpp
 )
 add_library(undertow::campaign ALIAS undertow_campaign)
 target_include_directories(undertow_campaign PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

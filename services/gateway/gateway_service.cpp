@@ -215,7 +215,7 @@ GatewayService::GatewayService(dds::ServiceContext& ctx)
   last_q_ = Eigen::VectorXd::Zero(n);
   last_qd_ = Eigen::VectorXd::Zero(n);
   last_u_ = Eigen::VectorXd::Zero(n);
-  heartbeat_.setState(idl::HEALTH_OK, "idle");
+  beatIdle();
   if (watchdog_) watchdog_thread_ = std::thread([this] { watchdogLoop(); });
   if (joint_state_rate_hz_ > 0) state_thread_ = std::thread([this] { stateLoop(); });
   // SIGINT/SIGTERM: a running trial stops at once into the safe hold (in the
@@ -236,7 +236,7 @@ void GatewayService::onCommand(const idl::CampaignCommand& c) {
     const bool was = estopped_.exchange(true);
     if (trial_running_.load()) abort_.trigger("e-stop (CAMPAIGN_ESTOP)");
     if (!was) {
-      heartbeat_.setState(idl::HEALTH_DEGRADED, "e-stop active");
+      beatIdle();
       ctx_.log.warn("e-stop", {{"issuer", c.issuer()}, {"note", c.note()}});
     }
   } else if (c.kind() == idl::CAMPAIGN_STOP) {
@@ -246,9 +246,17 @@ void GatewayService::onCommand(const idl::CampaignCommand& c) {
   } else if (c.kind() == idl::CAMPAIGN_START) {
     stopped_ = false;
     if (estopped_.exchange(false)) {
-      heartbeat_.setState(idl::HEALTH_OK, "idle");
+      beatIdle();
       ctx_.log.info("e-stop cleared", {{"issuer", c.issuer()}});
     }
+  }
+}
+
+void GatewayService::beatIdle() {
+  if (estopped_.load()) {
+    heartbeat_.setState(idl::HEALTH_DEGRADED, idl::ACTIVITY_IDLE, "e-stop active", idl::SERVICE_ERROR_ESTOP);
+  } else {
+    heartbeat_.setState(idl::HEALTH_OK, idl::ACTIVITY_IDLE, "idle");
   }
 }
 
@@ -335,7 +343,9 @@ void GatewayService::reject(const std::string& reason_label) { m_.rejected.at(re
 
 void GatewayService::recordTrial(const gateway::TrialRequest& request) {
   const gateway::TrialResult& r = result_;
-  if (r.status == gateway::TrialStatus::Rejected) {
+  // Rejected by the runner, or failed before its loop started (abort_ns
+  // marks a loop that stopped early): the request never ran.
+  if (r.status == gateway::TrialStatus::Rejected || (r.status == gateway::TrialStatus::Failed && r.abort_ns == 0)) {
     reject("backend_not_ready");
     return;
   }
@@ -405,7 +415,7 @@ idl::TrialResult GatewayService::handle(const idl::TrialRequest& request) {
     results_.write(rejected);
     return rejected;
   }
-  heartbeat_.setState(idl::HEALTH_OK, "running trial " + std::to_string(request.trial_id()));
+  heartbeat_.setState(idl::HEALTH_OK, idl::ACTIVITY_WORKING, "running trial " + std::to_string(request.trial_id()));
   publishState(core.q_ref.col(0), Eigen::VectorXd::Zero(core.joints()), Eigen::VectorXd::Zero(core.joints()),
                request.trial_id(), true, 0.0);
   setBackendState(true);
@@ -455,7 +465,7 @@ idl::TrialResult GatewayService::handle(const idl::TrialRequest& request) {
     last_u_ = result_.u.col(done - 1);
   }
   publishState(last_q_, last_qd_, last_u_, request.trial_id(), false, done * result_.period_s);
-  heartbeat_.setState(idl::HEALTH_OK, "idle");
+  beatIdle();
   ctx_.log.info("trial done", {{"trial_id", request.trial_id()}, {"motion", request.motion_id()},
                                {"purpose", request.purpose()}, {"status", gateway::toString(result_.status)},
                                {"samples", done}, {"rms_rad", result_.rms_joint_error_rad},

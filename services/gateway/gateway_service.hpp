@@ -128,6 +128,8 @@ class GatewayService {
   void onCommand(const idl::CampaignCommand& c);
   void watchdogLoop();
   void stateLoop();  ///< joint state during trials (joint_state_rate_hz)
+  /// The heartbeat between trials: OK/IDLE, or DEGRADED/SERVICE_ERROR_ESTOP while an e-stop is latched.
+  void beatIdle();
 
   dds::ServiceContext& ctx_;
   // Touched by DDS listener threads and the watchdog thread: before runtime_.

@@ -41,8 +41,9 @@
 // pattern. At start-up leftover temporary files are removed and every file
 // verified; a damaged file is logged (level error, file and status) and never
 // loaded (journal.hpp says what is started over). A persisted campaign's
-// learned patterns are republished at start-up. Heartbeat detail: "idle"
-// (waiting for a START; also after a campaign), "learning <motion>".
+// learned patterns are republished at start-up. Heartbeat activity IDLE
+// (waiting for a START; also after a campaign: a supervisor re-sends its
+// START on it), WORKING while learning or refining (detail "learning <motion>").
 //
 //   in : ut/campaign_command, ut/refinement_request, ut/trial_result
 //   out: ut/trial_request, ut/learned_pattern
@@ -134,7 +135,7 @@ int serve(ud::ServiceContext& ctx) {
   // The campaign this process knows (persisted or run here) and its learners.
   unsigned long long campaign_id = 0;
   std::vector<std::unique_ptr<campaign::MotionLearner>> learners;
-  std::map<unsigned long, std::unique_ptr<campaign::MotionLearner>> copies;  // refinement copies by motion id
+  std::map<std::string, std::unique_ptr<campaign::MotionLearner>> copies;  // refinement copies by motion id
   auto freshLearners = [&]() {
     learners.clear();
     copies.clear();
@@ -144,7 +145,7 @@ int serve(ud::ServiceContext& ctx) {
   auto publish = [&](std::size_t i) {
     const campaign::MotionLearner& learner = *learners[i];
     idl::LearnedPattern sample =
-        ud::toIdl(learner.outcome(), settings.motions[i], static_cast<unsigned long>(i + 1), campaign_id, base.grid);
+        ud::toIdl(learner.outcome(), settings.motions[i], campaign_id, base.grid);
     std::string why;
     if (!patterns.write(sample, &why)) ctx.log.error("cannot publish pattern", {{"motion", learner.motion().id}, {"error", why}});
     ctx.log.info("pattern published", {{"motion", learner.motion().id}, {"campaign", campaign_id},
@@ -172,7 +173,7 @@ int serve(ud::ServiceContext& ctx) {
       freshLearners();
       int restored = 0, damaged = 0;
       for (std::size_t i = 0; i < motions; ++i) {
-        switch (journal->restoreLearner(i, *learners[i])) {
+        switch (journal->restoreLearner(*learners[i])) {
           case campaign::CampaignJournal::Restore::Restored: ++restored; break;
           case campaign::CampaignJournal::Restore::Damaged: ++damaged; break;
           case campaign::CampaignJournal::Restore::Missing: break;
@@ -198,7 +199,8 @@ int serve(ud::ServiceContext& ctx) {
       pending = self;
     }
   }
-  heartbeat.setState(idl::HEALTH_OK, pending ? "learning (resuming)" : "idle");
+  heartbeat.setState(idl::HEALTH_OK, pending ? idl::ACTIVITY_WORKING : idl::ACTIVITY_IDLE,
+                     pending ? "learning (resuming)" : "idle");
 
   std::optional<idl::RefinementRequest> refinement;  // the newest request not yet served
   std::optional<idl::RefinementRequest> held;        // stopped mid-refinement, waiting for a START
@@ -239,9 +241,9 @@ int serve(ud::ServiceContext& ctx) {
     return false;
   };
 
-  // One trial of `learner` (journal index `index`): run (or replayed), absorbed, checkpointed, logged.
+  // One trial of `learner`: run (or replayed), absorbed, checkpointed, logged.
   // False when the gateway stopped it for an operator (see stoppedOnGateway).
-  auto runTrial = [&](campaign::MotionLearner& learner, std::size_t index, campaign::JournalingExecutor& jexec) {
+  auto runTrial = [&](campaign::MotionLearner& learner, campaign::JournalingExecutor& jexec) {
     const auto t0 = std::chrono::steady_clock::now();
     const undertow::gateway::TrialResult result = jexec.execute(learner.nextRequest());
     m_trial_time.observe(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
@@ -251,7 +253,7 @@ int serve(ud::ServiceContext& ctx) {
       return false;
     }
     const bool ok = learner.absorb(result);
-    if (journal) journal->saveLearner(index, learner);
+    if (journal) journal->saveLearner(learner);
     const auto& o = learner.outcome();
     ctx.log.info("ilc trial", {{"motion", learner.motion().id}, {"iteration", learner.iteration()},
                                {"rms_mm", o.rms_mm.empty() ? 0.0 : o.rms_mm.back()}, {"ok", ok},
@@ -274,26 +276,25 @@ int serve(ud::ServiceContext& ctx) {
     const std::vector<campaign::RefinementCopy> wanted = ud::toCore(request);
     ctx.log.info("refinement started", {{"campaign", campaign_id}, {"round", request.round()}, {"copies", wanted.size()}});
     for (std::size_t c = 0; c < wanted.size(); ++c) {
-      const unsigned long id = request.motions()[c].motion_id();
-      const std::size_t index = id - 1;
+      const std::string& id = wanted[c].motion.id;
       auto learner = std::make_unique<campaign::MotionLearner>(base, arm, wanted[c].motion, settings.trial, copy_learning,
                                                                wanted[c].u0);
       auto known = copies.find(id);
       if (known != copies.end() && known->second->fingerprint() == learner->fingerprint()) {
         learner = std::move(known->second);
       } else if (journal) {
-        journal->restoreLearner(index, *learner);
+        journal->restoreLearner(*learner);
       }
       campaign::MotionLearner& l = *learner;
       copies[id] = std::move(learner);
       executor.setLabel(id, "refine");
       campaign::JournalingExecutor jexec(executor, journal ? &journal->store() : nullptr,
-                                         campaign::CampaignJournal::learningTrialPrefix(index), on_damage);
-      heartbeat.setState(idl::HEALTH_OK, "refining " + l.motion().id);
+                                         campaign::CampaignJournal::learningTrialPrefix(id), on_damage);
+      heartbeat.setState(idl::HEALTH_OK, idl::ACTIVITY_WORKING, "refining " + l.motion().id);
       while (!l.done()) {
-        if (stopRequested() || !runTrial(l, index, jexec)) return false;
+        if (stopRequested() || !runTrial(l, jexec)) return false;
       }
-      idl::LearnedPattern sample = ud::toIdl(l.outcome(), l.motion(), id, campaign_id, base.grid);
+      idl::LearnedPattern sample = ud::toIdl(l.outcome(), l.motion(), campaign_id, base.grid);
       sample.time_scale(request.motions()[c].time_scale());  // exactly the requested samples
       std::string why;
       if (!patterns.write(sample, &why)) ctx.log.error("cannot publish pattern", {{"motion", l.motion().id}, {"error", why}});
@@ -314,7 +315,7 @@ int serve(ud::ServiceContext& ctx) {
         held = request;  // a STOP/E-STOP: a START of this campaign resumes it
         setStage("stopped");
       }
-      heartbeat.setState(idl::HEALTH_OK, "idle");
+      heartbeat.setState(idl::HEALTH_OK, idl::ACTIVITY_IDLE, "idle");
       continue;
     }
     std::optional<idl::CampaignCommand> cmd;
@@ -352,12 +353,12 @@ int serve(ud::ServiceContext& ctx) {
     for (std::size_t i = first; i < motions && !stopped; ++i) {
       campaign::MotionLearner& learner = *learners[i];
       const campaign::BasicMotion& motion = settings.motions[i];
-      executor.setLabel(static_cast<unsigned long>(i + 1), "ilc");
+      executor.setLabel(motion.id, "ilc");
       campaign::JournalingExecutor jexec(executor, journal ? &journal->store() : nullptr,
-                                         campaign::CampaignJournal::learningTrialPrefix(i), on_damage);
-      heartbeat.setState(idl::HEALTH_OK, "learning " + motion.id);
+                                         campaign::CampaignJournal::learningTrialPrefix(motion.id), on_damage);
+      heartbeat.setState(idl::HEALTH_OK, idl::ACTIVITY_WORKING, "learning " + motion.id);
       while (!learner.done()) {
-        if (stopRequested() || !runTrial(learner, i, jexec)) {
+        if (stopRequested() || !runTrial(learner, jexec)) {
           stopped = true;
           break;
         }
@@ -382,7 +383,7 @@ int serve(ud::ServiceContext& ctx) {
     } else if (!pending && !ctx.shutdown.requested()) {
       setStage("stopped");  // a STOP/E-STOP: wait for a START to resume
     }
-    heartbeat.setState(idl::HEALTH_OK, "idle");
+    heartbeat.setState(idl::HEALTH_OK, idl::ACTIVITY_IDLE, "idle");
   }
   heartbeat.stop();
   return 0;

@@ -61,6 +61,25 @@ const char* planStatus(idl::PlanStatus s) {
   return "?";
 }
 
+/// The stage's name, as the supervisor's metrics and logs spell it.
+const char* stageName(idl::CampaignStage stage) {
+  switch (stage) {
+    case idl::STAGE_INIT: return "init";
+    case idl::STAGE_WAIT_SERVICES: return "wait_services";
+    case idl::STAGE_LEARNING: return "learning";
+    case idl::STAGE_SIGNATURE: return "signature";
+    case idl::STAGE_PLAN: return "plan";
+    case idl::STAGE_REFINE: return "refine";
+    case idl::STAGE_EXECUTE: return "execute";
+    case idl::STAGE_REPORT: return "report";
+    case idl::STAGE_DONE: return "done";
+    case idl::STAGE_FAILED: return "failed";
+    case idl::STAGE_STOPPED: return "stopped";
+    case idl::STAGE_REFUSED: return "refused";
+  }
+  return "?";
+}
+
 /// The newest campaign (largest id: ids are start times) among the latched
 /// reports: waits up to `timeout` for the first (discovery), then 300 ms more.
 std::optional<CampaignSeen> newestCampaign(dds::Reader<idl::CampaignReport>& reports, std::chrono::milliseconds timeout) {
@@ -74,8 +93,8 @@ std::optional<CampaignSeen> newestCampaign(dds::Reader<idl::CampaignReport>& rep
     }
     auto r = reports.take(20ms);
     if (!r) continue;
-    CampaignSeen c{r->campaign_id(), r->state(), r->detail(), r->finished(), r->trials(), r->t_opt_s()};
-    seen[std::strtoull(r->campaign_id().c_str(), nullptr, 10)] = c;
+    CampaignSeen c{std::to_string(r->campaign_id()), stageName(r->stage()), r->detail(), r->finished(), r->trials(), r->t_opt_s()};
+    seen[r->campaign_id()] = c;
   }
   if (seen.empty()) return std::nullopt;
   return seen.rbegin()->second;
@@ -115,8 +134,8 @@ Status collectStatus(dds::Runtime& rt, std::chrono::milliseconds window) {
       any = true;
     }
     while (auto r = reports.take(0ms)) {
-      campaigns[std::strtoull(r->campaign_id().c_str(), nullptr, 10)] =
-          CampaignSeen{r->campaign_id(), r->state(), r->detail(), r->finished(), r->trials(), r->t_opt_s()};
+      campaigns[r->campaign_id()] = CampaignSeen{std::to_string(r->campaign_id()), stageName(r->stage()), r->detail(),
+                                                 r->finished(), r->trials(), r->t_opt_s()};
       any = true;
     }
     if (!any) std::this_thread::sleep_for(10ms);
@@ -224,7 +243,7 @@ CommandOutcome sendCommand(dds::Runtime& rt, CommandKind kind, const std::string
     }
     for (auto h = beats.take(0ms); h; h = beats.take(0ms)) {
       const std::string& svc = h->service();
-      if (kind == CommandKind::Estop && svc.rfind("gateway", 0) == 0 && h->detail() == "e-stop active") o.confirmed = true;
+      if (kind == CommandKind::Estop && svc.rfind("gateway", 0) == 0 && h->error() == idl::SERVICE_ERROR_ESTOP) o.confirmed = true;
       if (svc.rfind("gateway", 0) == 0 || svc.rfind("learning", 0) == 0 || svc.rfind("supervisor", 0) == 0) {
         readers_seen.insert(svc);
         gateway_seen = gateway_seen || svc.rfind("gateway", 0) == 0;
@@ -294,7 +313,7 @@ int echo(dds::Runtime& rt, const std::string& topic, std::ostream& out, int coun
       auto s = r.take(100ms);
       if (!s) return std::nullopt;
       std::ostringstream o;
-      o << "campaign=" << s->campaign_id() << " state=" << s->state() << (s->detail().empty() ? "" : " detail=\"" + s->detail() + "\"")
+      o << "campaign=" << s->campaign_id() << " state=" << stageName(s->stage()) << (s->detail().empty() ? "" : " detail=\"" + s->detail() + "\"")
         << (s->finished() ? " finished t_opt_s=" + std::to_string(s->t_opt_s()) + " trials=" + std::to_string(s->trials()) : "");
       return o.str();
     };

@@ -14,7 +14,7 @@
 //   estop    CAMPAIGN_ESTOP: the gateway aborts a running trial into the safe
 //            hold and refuses trials until a START; learning stops; the
 //            supervisor pauses. Re-sent every 20 ms until the gateway's
-//            heartbeat says "e-stop active" (confirmed) or the timeout.
+//            heartbeat reports SERVICE_ERROR_ESTOP (confirmed) or the timeout.
 //   stop     CAMPAIGN_STOP of the newest campaign: the same hold, not latched
 //            on the gateway beyond the campaign; the supervisor pauses
 //            ("stopped") until a resume

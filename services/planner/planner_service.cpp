@@ -61,7 +61,7 @@ int serve(ud::ServiceContext& ctx) {
     ctx.log.warn("sample rejected", {{"topic", ud::topics::kPlanRequest}, {"reason", why}});
   });
   ud::HeartbeatPublisher heartbeat(rt, ctx.info.name, std::chrono::milliseconds(ctx.dds.heartbeat_period_ms));
-  heartbeat.setState(idl::HEALTH_OK, "waiting for a signature");
+  heartbeat.setState(idl::HEALTH_OK, idl::ACTIVITY_WAITING, "waiting for a signature");
 
   std::optional<idl::DynamicsSignature> signature;
   unsigned long long request_id = 0;
@@ -128,7 +128,11 @@ int serve(ud::ServiceContext& ctx) {
     out.round(signature->round());
     std::string why;
     if (!plans.write(out, &why)) ctx.log.error("cannot publish plan", {{"error", why}});
-    heartbeat.setState(out.status() == idl::PLAN_OPTIMAL ? idl::HEALTH_OK : idl::HEALTH_DEGRADED, out.reason());
+    if (out.status() == idl::PLAN_OPTIMAL) {
+      heartbeat.setState(idl::HEALTH_OK, idl::ACTIVITY_WAITING, "plan published");
+    } else {
+      heartbeat.setState(idl::HEALTH_DEGRADED, idl::ACTIVITY_WAITING, out.reason(), idl::SERVICE_ERROR_PLAN);
+    }
     ctx.log.info("plan published", {{"campaign", out.campaign_id()}, {"round", out.round()}, {"status", static_cast<int>(out.status())},
                                     {"t_opt_s", out.t_opt_s()}, {"solve_ms", out.solve_time_ms()},
                                     {"reason", out.reason()}});

@@ -25,8 +25,12 @@
 // (learning ignores nothing: a copy already learned is only republished).
 // Watches every service's heartbeat (logs a service that goes silent; a
 // replacement that joins late gets the latched patterns/signature and the
-// campaign continues); a service whose heartbeat says DEGRADED with
-// "error: ..." ends the campaign with that reason. SIGINT/SIGTERM: CAMPAIGN_STOP
+// campaign continues); the decisions on them are campaign/supervisor.hpp's
+// (typed fields, never the text `detail`): a watched service of another
+// interface version (Heartbeat.interface_version != idl::UNDERTOW_INTERFACE_VERSION)
+// ends the campaign with "interface version mismatch: ...", one DEGRADED with
+// an error that endsCampaign (SERVICE_ERROR_SIGNATURE) with that error.
+// SIGINT/SIGTERM: CAMPAIGN_STOP
 // at once (from the signal thread: the gateway aborts a running trial into the
 // safe hold, learning stops), then exit 3 (stopped; the durable state is kept).
 // A failed campaign also sends CAMPAIGN_STOP and exits 1. Exit codes:
@@ -37,7 +41,7 @@
 // past wait_services, or that started earlier (smaller id) and waits too,
 // owns the arm; this one then exits 4 (refused, exit_codes.hpp) with a log
 // line naming that campaign, its state and detail, sends no command and
-// publishes a report with state "refused" (a new campaign's journal record is
+// publishes a report with stage STAGE_REFUSED (a new campaign's journal record is
 // cleared; a resumed one's is kept). Two supervisors started at once: the
 // later one yields.
 // Operator commands (ut/campaign_command from another issuer, the `undertow`
@@ -47,10 +51,10 @@
 // CAMPAIGN_START with this campaign's id (`undertow resume`), which continues
 // it where it was (an aborted trial is repeated as after a tether cut), or
 // SIGINT/SIGTERM (exit 3).
-// Publishes progress on ut/campaign_report (latched).
+// Publishes progress on ut/campaign_report (latched, key campaign_id, stage enum).
 // While waiting for the patterns it re-sends the campaign's START (same id,
 // at most once per start_resend_s, default 0.25 s) whenever the learning service's heartbeat
-// says "idle": a restarted learning service then resumes from its checkpoint
+// says ACTIVITY_IDLE: a restarted learning service then resumes from its checkpoint
 // (commands are volatile; learning_service.cpp ignores a START of the
 // campaign it is running).
 //
@@ -95,6 +99,7 @@
 #include "undertow/campaign/journal.hpp"
 #include "undertow/campaign/refinement.hpp"
 #include "undertow/campaign/report.hpp"
+#include "undertow/campaign/supervisor.hpp"
 #include "undertow/persistence/state_dir.hpp"
 #include "undertow/dds_runtime/campaign_conversions.hpp"
 #include "undertow/dds_runtime/conversions.hpp"
@@ -172,9 +177,7 @@ class Supervisor {
         executor_(rt_),
         heartbeat_(rt_, ctx.info.name, std::chrono::milliseconds(ctx.dds.heartbeat_period_ms)),
         metrics_(ctx, rt_),
-        m_state_(metrics_.registry(), cat::supervisorCampaignState(),
-                 {"init", "wait_services", "learning", "signature", "plan", "refine", "execute", "report", "done", "failed"},
-                 "init"),
+        m_state_(metrics_.registry(), cat::supervisorCampaignState(), stageNames(), toString(Stage::Init)),
         m_round_(metrics_.registry().gauge(cat::supervisorRefinementRound())),
         campaigns_(rt_.makeReader<idl::CampaignReport>(ud::topics::kCampaignReport, ud::topics::kProfileLatched,
                                                        [](const idl::CampaignReport& r) { return ud::check(r); })) {
@@ -280,15 +283,16 @@ class Supervisor {
 
   int campaign() {
     if (!beginOrResume()) return 0;
-    state("wait_services", "");
+    state(Stage::WaitServices, "");
     const auto startup_deadline = Clock::now() + ms(options_.startup_timeout_s);
     const auto listen_until = Clock::now() + ms(options_.ownership_listen_s);
     for (;;) {
       if (auto owner = owningCampaign()) return refuse(*owner);
       const bool alive = health_.waitAlive(options_.watch, 100ms);
+      updatePeerHealth();
+      if (auto why = campaign::peerProblem(peerStatuses(), options_.watch, idl::UNDERTOW_INTERFACE_VERSION)) return fail(*why);
       if (alive && Clock::now() >= listen_until) break;
       if (alive) ctx_.shutdown.waitFor(20ms);
-      updatePeerHealth();
       if (ctx_.shutdown.requested()) return fail("stopped by signal");
       if (Clock::now() > startup_deadline) return fail("services not alive within startup_timeout_s: " + missing());
     }
@@ -303,30 +307,32 @@ class Supervisor {
     deadline_ = Clock::now() + ms(std::max(0.0, options_.campaign_timeout_s - elapsedS()));
 
     // 1. learning: one pattern per motion, of this campaign.
-    state("learning", "");
-    std::map<unsigned long, idl::LearnedPattern> learned;
+    state(Stage::Learning, "");
+    std::map<std::string, idl::LearnedPattern> learned;  // basic motions by id
+    auto isBasic = [this](const std::string& id) {
+      for (const auto& m : settings_.motions) {
+        if (m.id == id) return true;
+      }
+      return false;
+    };
     while (learned.size() < settings_.motions.size()) {
       if (auto why = interrupted()) return fail(*why);
-      if (Clock::now() - last_start > ms(options_.start_resend_s)) {
-        for (const auto& h : health_.snapshot()) {
-          if (h.service == "learning" && h.alive && h.detail.rfind("idle", 0) == 0) {
-            commands_.write(start_cmd);
-            last_start = Clock::now();
-            ctx_.log.info("campaign start re-sent", {{"campaign", campaign_id_}, {"reason", "learning idle"}});
-          }
-        }
+      if (Clock::now() - last_start > ms(options_.start_resend_s) && campaign::learnerIdle(peerStatuses())) {
+        commands_.write(start_cmd);
+        last_start = Clock::now();
+        ctx_.log.info("campaign start re-sent", {{"campaign", campaign_id_}, {"reason", "learning idle"}});
       }
       auto p = takePattern(100ms);
-      if (!p || p->motion_id() > settings_.motions.size()) continue;
-      ctx_.log.info("motion learned", {{"motion", p->motion_name()}, {"trials", p->iterations()},
+      if (!p || !isBasic(p->motion_id())) continue;
+      ctx_.log.info("motion learned", {{"motion", p->motion_id()}, {"trials", p->iterations()},
                                        {"final_rms_mm", p->learning_curve_rms_mm().empty() ? -1.0 : p->learning_curve_rms_mm().back()},
                                        {"failure", p->failure()}});
-      if (!p->failure().empty()) return fail("learning " + p->motion_name() + ": " + p->failure());
+      if (!p->failure().empty()) return fail("learning " + p->motion_id() + ": " + p->failure());
       learned[p->motion_id()] = std::move(*p);
-      state("learning", std::to_string(learned.size()) + "/" + std::to_string(settings_.motions.size()) + " motions");
+      state(Stage::Learning, std::to_string(learned.size()) + "/" + std::to_string(settings_.motions.size()) + " motions");
     }
     // 2-3. signature and plan from the other services.
-    state("signature", "");
+    state(Stage::Signature, "");
     // After a restart past round 0 the latched signature is a later round's: ask again.
     if (resume_round_ > 0 && settings_.refinement.rounds() > 0) {
       std::vector<std::string> basics;
@@ -336,7 +342,7 @@ class Supervisor {
     std::optional<idl::DynamicsSignature> signature;
     if (auto why = awaitRound(signatures_, 0, signature)) return fail(*why);
     if (!signature->failure().empty()) return fail("signature: " + signature->failure());
-    state("plan", "condition number " + std::to_string(signature->condition_number()));
+    state(Stage::Plan, "condition number " + std::to_string(signature->condition_number()));
     std::optional<idl::Plan> plan;
     if (auto why = awaitRound(plans_, 0, plan)) return fail(*why);
     if (plan->status() != idl::PLAN_OPTIMAL) return fail("plan: " + plan->reason());
@@ -346,8 +352,8 @@ class Supervisor {
     campaign::CampaignReport report;
     report.base = campaign::makeBasePath(settings_);
     report.T_base_s = report.base.grid.duration();
-    for (auto& [id, p] : learned) {
-      report.learning.push_back(ud::toCore(p, "r" + std::to_string(id)));
+    for (const auto& motion : settings_.motions) {
+      report.learning.push_back(ud::toOutcome(learned.at(motion.id)));
       report.trials += report.learning.back().trials;
     }
     report.signature = ud::toCore(*signature);
@@ -384,8 +390,8 @@ class Supervisor {
     report.u_opt_motion = campaign::optimumFeedforward(report.plan, settings_.trial.period_s);
     for (const char* id : {"ff_fb", "fb_only"}) {
       if (auto why = interrupted()) return fail(*why);
-      state("execute", id);
-      executor_.setLabel(0, id);
+      state(Stage::Execute, id);
+      executor_.setLabel("", id);
       const bool ff = std::string(id) == "ff_fb";
       campaign::JournalingExecutor jexec(executor_, journal_ ? &journal_->store() : nullptr, "exec-trial",
                                          [this](const std::string& key, undertow::persistence::ReadStatus status,
@@ -427,7 +433,7 @@ class Supervisor {
         ctx_.log.warn("no model-based truth", {{"error", e.what()}});
       }
     }
-    m_state_.set("report");
+    m_state_.set(toString(Stage::Report));
     report.campaign_wall_s = elapsedS();
     campaign::writeReport(report, settings_, context, options_.out_dir);
     undertow::service_metrics::publishCampaignFigures(metrics_.registry(), std::to_string(campaign_id_), report, settings_, m_state_.secondsPerState());
@@ -437,8 +443,8 @@ class Supervisor {
     std::fflush(stdout);
 
     idl::CampaignReport out;
-    out.campaign_id(std::to_string(campaign_id_));
-    out.state(report.ok ? "done" : "failed");
+    out.campaign_id(campaign_id_);
+    out.stage(ud::toIdl(report.ok ? Stage::Done : Stage::Failed));
     out.detail(report.failure);
     out.finished(true);
     out.t_base_s(report.T_base_s);
@@ -453,7 +459,7 @@ class Supervisor {
     js << json.rdbuf();
     out.json(js.str());
     reports_.write(out);
-    m_state_.set(report.ok ? "done" : "failed");
+    m_state_.set(toString(report.ok ? Stage::Done : Stage::Failed));
     if (journal_) {  // the report is written: nothing left to resume but the fact
       journal_->clear();
       record_.stage = "done";
@@ -466,13 +472,29 @@ class Supervisor {
   }
 
  private:
+  using Stage = campaign::CampaignStage;
   static std::chrono::milliseconds ms(double s) { return std::chrono::milliseconds(static_cast<long long>(s * 1000)); }
 
-  /// The next LearnedPattern of this campaign (also kept by name).
+  static std::vector<std::string> stageNames() {
+    std::vector<std::string> names;
+    for (int s = static_cast<int>(Stage::Init); s <= static_cast<int>(Stage::Failed); ++s) {
+      names.emplace_back(toString(static_cast<Stage>(s)));
+    }
+    return names;
+  }
+
+  /// The watched services' last heartbeats, typed (campaign/service_status.hpp).
+  std::vector<campaign::ServiceStatus> peerStatuses() const {
+    std::vector<campaign::ServiceStatus> out;
+    for (const auto& h : health_.snapshot()) out.push_back(ud::toCore(h));
+    return out;
+  }
+
+  /// The next LearnedPattern of this campaign (also kept by motion id).
   std::optional<idl::LearnedPattern> takePattern(std::chrono::milliseconds timeout) {
     auto p = patterns_.take(timeout);
     if (!p || p->campaign_id() != campaign_id_) return std::nullopt;
-    by_name_[p->motion_name()] = *p;
+    by_id_[p->motion_id()] = *p;
     return p;
   }
 
@@ -490,11 +512,11 @@ class Supervisor {
 
   /// Waits for the pattern named `name` of this campaign; the reason if interrupted.
   std::optional<std::string> awaitPattern(const std::string& name, idl::LearnedPattern& out) {
-    while (by_name_.count(name) == 0) {
+    while (by_id_.count(name) == 0) {
       if (auto why = interrupted()) return why;
       takePattern(100ms);
     }
-    out = by_name_.at(name);
+    out = by_id_.at(name);
     return std::nullopt;
   }
 
@@ -503,11 +525,10 @@ class Supervisor {
   /// and report.signature / plan / trials of the accepted rounds.
   std::optional<std::string> refine(campaign::CampaignReport& report, const campaign::TruthModel& truth) {
     const campaign::RefinementSettings& rs = settings_.refinement;
-    auto next_id = static_cast<unsigned long>(settings_.motions.size() + 1);
     for (int k = 1; k <= rs.rounds(); ++k) {
       // Rounds finished before a restart are replayed; the journal keeps its stage.
       if (k >= resume_round_) replaying_ = false;
-      state("refine", "round " + std::to_string(k), replaying_ ? record_.stage : "refine:" + std::to_string(k));
+      state(Stage::Refine, "round " + std::to_string(k), replaying_ ? record_.stage : "refine:" + std::to_string(k));
       m_round_.set(k);
       campaign::RefinementRound round;
       round.round = k;
@@ -515,16 +536,15 @@ class Supervisor {
           campaign::beginRefinementRound(round, report.plan, report.signature, rs, settings_.trial);
       bool learned = !copies.empty();
       if (learned && k >= resume_round_) {
-        refinement_requests_.write(ud::toIdl(copies, k, next_id, campaign_id_, report.base.grid, rs));
+        refinement_requests_.write(ud::toIdl(copies, k, campaign_id_, report.base.grid, rs));
       }
       for (std::size_t i = 0; learned && i < copies.size(); ++i) {
         idl::LearnedPattern p;
         if (auto why = awaitPattern(copies[i].motion.id, p)) return why;
-        ctx_.log.info("copy learned", {{"motion", p.motion_name()}, {"round", k}, {"trials", p.iterations()},
+        ctx_.log.info("copy learned", {{"motion", p.motion_id()}, {"round", k}, {"trials", p.iterations()},
                                        {"final_rms_mm", p.learning_curve_rms_mm().empty() ? -1.0 : p.learning_curve_rms_mm().back()}});
-        learned = campaign::absorbRefinementCopy(round, ud::toCore(p, copies[i].motion.id), rs);
+        learned = campaign::absorbRefinementCopy(round, ud::toOutcome(p), rs);
       }
-      next_id += static_cast<unsigned long>(round.slowdowns.size());
       if (learned) {
         signature_requests_.write(ud::toIdl(copies, k, campaign_id_, report.signature,
                                             campaign::refinementLambdaMin(report.plan, rs)));
@@ -572,40 +592,36 @@ class Supervisor {
     updatePeerHealth();
     if (ctx_.shutdown.requested()) return std::string("stopped by signal");  // CAMPAIGN_STOP already sent
     if (auto why = pausedByOperator()) return why;
-    if (Clock::now() > deadline_) return std::string("campaign_timeout_s exceeded in state ") + state_;
-    // A service that reports an error it cannot recover from by itself
-    // (heartbeat DEGRADED with detail "error: ...") ends the campaign now.
-    for (const auto& h : health_.snapshot()) {
-      if (h.alive && h.state == idl::HEALTH_DEGRADED && h.detail.rfind("error:", 0) == 0 &&
-          std::find(options_.watch.begin(), options_.watch.end(), h.service) != options_.watch.end()) {
-        return h.service + " reports " + h.detail;
-      }
-    }
+    if (Clock::now() > deadline_) return std::string("campaign_timeout_s exceeded in state ") + toString(state_);
+    // A service of another interface version, or one that reports an error it
+    // cannot recover from by itself, ends the campaign now.
+    if (auto why = campaign::peerProblem(peerStatuses(), options_.watch, idl::UNDERTOW_INTERFACE_VERSION)) return why;
     const std::string m = missing();
     if (m != last_missing_) {
-      if (!m.empty()) ctx_.log.warn("services silent", {{"services", m}, {"state", state_}});
-      else ctx_.log.info("all services alive", {{"state", state_}});
-      heartbeat_.setState(m.empty() ? idl::HEALTH_OK : idl::HEALTH_DEGRADED, m.empty() ? state_ : "silent: " + m);
+      if (!m.empty()) ctx_.log.warn("services silent", {{"services", m}, {"state", toString(state_)}});
+      else ctx_.log.info("all services alive", {{"state", toString(state_)}});
+      if (m.empty()) heartbeat_.setState(idl::HEALTH_OK, idl::ACTIVITY_WORKING, toString(state_));
+      else heartbeat_.setState(idl::HEALTH_DEGRADED, idl::ACTIVITY_WORKING, "silent: " + m, idl::SERVICE_ERROR_PEERS_SILENT);
       last_missing_ = m;
     }
     return std::nullopt;
   }
 
-  /// Enters state `s`; the journal's stage becomes `stage` ("" = s).
-  void state(const std::string& s, const std::string& detail, const std::string& stage = "") {
+  /// Enters stage `s`; the journal's stage becomes `stage` ("" = toString(s)).
+  void state(Stage s, const std::string& detail, const std::string& stage = "") {
     state_ = s;
-    m_state_.set(s);
-    heartbeat_.setState(idl::HEALTH_OK, s);
-    ctx_.log.info("campaign state", {{"state", s}, {"detail", detail}, {"campaign", campaign_id_}});
+    m_state_.set(toString(s));
+    heartbeat_.setState(idl::HEALTH_OK, idl::ACTIVITY_WORKING, toString(s));
+    ctx_.log.info("campaign state", {{"state", toString(s)}, {"detail", detail}, {"campaign", campaign_id_}});
     // Replaying what a restart found finished, the journal keeps its stage.
-    const std::string journal_stage = !stage.empty() ? stage : replaying_ ? record_.stage : s;
+    const std::string journal_stage = !stage.empty() ? stage : replaying_ ? record_.stage : toString(s);
     if (journal_ && record_.stage != journal_stage) {
       record_.stage = journal_stage;
       journal_->update(record_);
     }
     idl::CampaignReport r;
-    r.campaign_id(std::to_string(campaign_id_));
-    r.state(s);
+    r.campaign_id(campaign_id_);
+    r.stage(ud::toIdl(s));
     r.detail(detail);
     reports_.write(r);
   }
@@ -614,24 +630,24 @@ class Supervisor {
   /// file header), from the latched reports seen so far.
   std::optional<idl::CampaignReport> owningCampaign() {
     while (auto r = campaigns_.take(0ms)) others_[r->campaign_id()] = *r;
-    for (const auto& [id, r] : others_) {
-      const unsigned long long other = std::strtoull(id.c_str(), nullptr, 10);
+    for (const auto& [other, r] : others_) {
       if (other == campaign_id_ || r.finished()) continue;
-      if (r.state() != "wait_services" || other < campaign_id_) return r;
+      if (r.stage() != idl::STAGE_WAIT_SERVICES || other < campaign_id_) return r;
     }
     return std::nullopt;
   }
 
   /// Ends this supervisor without touching the arm: exit 4.
   int refuse(const idl::CampaignReport& owner) {
-    m_state_.set("failed");
+    m_state_.set(toString(Stage::Failed));
+    const char* owner_stage = toString(ud::toCore(owner.stage()));
     ctx_.log.error("campaign refused: the arm is owned by another campaign",
-                   {{"campaign", campaign_id_}, {"owner", owner.campaign_id()}, {"owner_state", owner.state()},
+                   {{"campaign", campaign_id_}, {"owner", owner.campaign_id()}, {"owner_state", owner_stage},
                     {"owner_detail", owner.detail()}});
     idl::CampaignReport r;
-    r.campaign_id(std::to_string(campaign_id_));
-    r.state("refused");
-    r.detail("the arm is owned by campaign " + owner.campaign_id() + " (state " + owner.state() + ")");
+    r.campaign_id(campaign_id_);
+    r.stage(idl::STAGE_REFUSED);
+    r.detail("the arm is owned by campaign " + std::to_string(owner.campaign_id()) + " (state " + owner_stage + ")");
     r.finished(true);
     reports_.write(r);
     if (journal_ && !resumed_) journal_->clear();
@@ -651,12 +667,12 @@ class Supervisor {
     const auto paused_at = Clock::now();
     const std::string what = std::string(estop ? "e-stop" : "stop") + " by " + pause->issuer();
     ctx_.log.warn("campaign paused by an operator", {{"campaign", campaign_id_}, {"kind", estop ? "estop" : "stop"},
-                                                     {"issuer", pause->issuer()}, {"note", pause->note()}, {"state", state_}});
-    heartbeat_.setState(idl::HEALTH_OK, "stopped");
+                                                     {"issuer", pause->issuer()}, {"note", pause->note()}, {"state", toString(state_)}});
+    heartbeat_.setState(idl::HEALTH_OK, idl::ACTIVITY_IDLE, "stopped");
     idl::CampaignReport r;
-    r.campaign_id(std::to_string(campaign_id_));
-    r.state("stopped");
-    r.detail(what + " in " + state_ + "; `undertow resume` continues");
+    r.campaign_id(campaign_id_);
+    r.stage(idl::STAGE_STOPPED);
+    r.detail(what + " in " + toString(state_) + "; `undertow resume` continues");
     reports_.write(r);
     for (;;) {
       updatePeerHealth();
@@ -664,11 +680,11 @@ class Supervisor {
       auto c = operator_commands_.take(100ms);
       if (c && c->kind() == idl::CAMPAIGN_START && c->command_id() == campaign_id_ && c->issuer() != ctx_.info.name) {
         deadline_ += Clock::now() - paused_at;
-        ctx_.log.info("campaign resumed by an operator", {{"campaign", campaign_id_}, {"issuer", c->issuer()}, {"state", state_}});
-        heartbeat_.setState(idl::HEALTH_OK, state_);
+        ctx_.log.info("campaign resumed by an operator", {{"campaign", campaign_id_}, {"issuer", c->issuer()}, {"state", toString(state_)}});
+        heartbeat_.setState(idl::HEALTH_OK, idl::ACTIVITY_WORKING, toString(state_));
         idl::CampaignReport back;
-        back.campaign_id(std::to_string(campaign_id_));
-        back.state(state_);
+        back.campaign_id(campaign_id_);
+        back.stage(ud::toIdl(state_));
         back.detail("resumed by " + c->issuer());
         reports_.write(back);
         return std::nullopt;
@@ -690,11 +706,11 @@ class Supervisor {
 
   int fail(const std::string& why) {
     sendStop(why);
-    m_state_.set("failed");
-    ctx_.log.error("campaign failed", {{"state", state_}, {"reason", why}});
+    m_state_.set(toString(Stage::Failed));
+    ctx_.log.error("campaign failed", {{"state", toString(state_)}, {"reason", why}});
     idl::CampaignReport r;
-    r.campaign_id(std::to_string(campaign_id_));
-    r.state("failed");
+    r.campaign_id(campaign_id_);
+    r.stage(idl::STAGE_FAILED);
     r.detail(why);
     r.finished(true);
     reports_.write(r);
@@ -723,20 +739,20 @@ class Supervisor {
   undertow::service_metrics::StateGauge m_state_;
   undertow::metrics::Gauge m_round_;
   std::vector<undertow::metrics::Gauge> m_round_t_opt_;  // round 0 .. rounds
-  std::map<std::string, idl::LearnedPattern> by_name_;   // this campaign's patterns, by motion name
+  std::map<std::string, idl::LearnedPattern> by_id_;   // this campaign's patterns, by motion id
   int resume_round_ = 0;  // rounds before it were finished before a restart
   bool replaying_ = false;  // a restart is replaying the stages before resume_round_
   std::vector<std::pair<std::string, undertow::metrics::Gauge>> m_peer_healthy_;
   std::map<std::string, undertow::metrics::Counter> m_estops_;  ///< by reason
   ud::Reader<idl::CampaignReport>& campaigns_;  ///< every supervisor's reports (this one's too): ownership
-  std::map<std::string, idl::CampaignReport> others_;  ///< newest report per campaign id
+  std::map<unsigned long long, idl::CampaignReport> others_;  ///< newest report per campaign id
   bool resumed_ = false;  ///< this campaign was resumed from the journal
   std::atomic<unsigned long long> campaign_id_{0};
   std::atomic<bool> stop_sent_{false};
   std::unique_ptr<campaign::CampaignJournal> journal_;
   undertow::persistence::CampaignRecord record_;
   Clock::time_point deadline_ = Clock::now() + 24h;
-  std::string state_ = "init";
+  Stage state_ = Stage::Init;
   std::string last_missing_;
 };
 

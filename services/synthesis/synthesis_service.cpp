@@ -74,7 +74,6 @@ int serve(ud::ServiceContext& ctx) {
   }
   const std::string path_id = svc.get<std::string>("path_id", "path");
   const undertow::JointPath base = undertow::campaign::makeBasePath(settings);
-  const std::size_t motions = settings.motions.size();
 
   ud::Runtime rt(ctx.runtimeOptions());
   undertow::service_metrics::ServiceMetrics metrics(ctx, rt);
@@ -98,9 +97,9 @@ int serve(ud::ServiceContext& ctx) {
     ctx.log.warn("sample rejected", {{"topic", ud::topics::kSynthesisRequest}, {"reason", why}});
   });
   ud::HeartbeatPublisher heartbeat(rt, ctx.info.name, std::chrono::milliseconds(ctx.dds.heartbeat_period_ms));
-  heartbeat.setState(idl::HEALTH_OK, "waiting for patterns");
+  heartbeat.setState(idl::HEALTH_OK, idl::ACTIVITY_WAITING, "waiting for patterns");
 
-  std::map<unsigned long, idl::LearnedPattern> latest;
+  std::map<std::string, idl::LearnedPattern> latest;  // by motion id
   std::optional<undertow::DynamicsSignature> signature;
   unsigned long long published_for = 0;
   // A restored signature waits for evidence that its campaign still runs.
@@ -121,13 +120,10 @@ int serve(ud::ServiceContext& ctx) {
   // Serves `wanted` once all its patterns are here; false while some are missing.
   auto serveRequest = [&]() {
     std::vector<undertow::LearnedPattern> core;
-    for (const std::string& name : wanted->motion_names()) {
-      const idl::LearnedPattern* found = nullptr;
-      for (const auto& [id, p] : latest) {
-        if (p.motion_name() == name && p.campaign_id() == wanted->campaign_id()) found = &p;
-      }
-      if (found == nullptr) return false;
-      core.push_back(ud::toCore(*found));
+    for (const std::string& id : wanted->motion_ids()) {
+      const auto found = latest.find(id);
+      if (found == latest.end() || found->second.campaign_id() != wanted->campaign_id()) return false;
+      core.push_back(ud::toCore(found->second));
     }
     idl::DynamicsSignature out;
     const auto t0 = std::chrono::steady_clock::now();
@@ -152,13 +148,13 @@ int serve(ud::ServiceContext& ctx) {
     ctx.log.info("signature published", {{"campaign", wanted->campaign_id()}, {"round", wanted->round()},
                                          {"patterns", core.size()}, {"condition_number", out.condition_number()},
                                          {"failure", out.failure()}});
-    heartbeat.setState(idl::HEALTH_OK, "signature published");
+    heartbeat.setState(idl::HEALTH_OK, idl::ACTIVITY_WAITING, "signature published");
     return true;
   };
   while (!ctx.shutdown.requested()) {
     bool changed = false;
     while (auto p = patterns.take(0ms)) {
-      ctx.log.info("pattern received", {{"motion", p->motion_name()}, {"campaign", p->campaign_id()},
+      ctx.log.info("pattern received", {{"motion", p->motion_id()}, {"campaign", p->campaign_id()},
                                         {"samples", p->pattern_A().cols()}});
       if (restored && p->campaign_id() == restored_for && published_for != restored_for) {
         idl::DynamicsSignature out = ud::toIdl(*restored, path_id);
@@ -169,28 +165,31 @@ int serve(ud::ServiceContext& ctx) {
           signature = std::move(restored);
           published_for = restored_for;
           if (std::isfinite(condition)) m_condition.set(condition);
-          heartbeat.setState(idl::HEALTH_OK, "signature published");
+          heartbeat.setState(idl::HEALTH_OK, idl::ACTIVITY_WAITING, "signature published");
           ctx.log.info("signature republished", {{"campaign", restored_for}, {"condition_number", condition}});
         } else {
           ctx.log.error("cannot republish signature", {{"error", why}});
         }
         restored.reset();
       }
-      latest[p->motion_id()] = std::move(*p);
+      const std::string id = p->motion_id();
+      latest[id] = std::move(*p);
       changed = true;
     }
-    // Round 0: the basic motions 1..motions (copies have larger ids).
-    const auto basics_end = latest.upper_bound(static_cast<unsigned long>(motions));
-    if (changed && latest.count(1) == 1 && static_cast<std::size_t>(std::distance(latest.begin(), basics_end)) == motions) {
-      const unsigned long long campaign = latest.begin()->second.campaign_id();
+    // Round 0: a pattern of every basic motion of the campaign file, in its order.
+    std::vector<const idl::LearnedPattern*> basics;
+    for (const auto& motion : settings.motions) {
+      const auto it = latest.find(motion.id);
+      if (it != latest.end()) basics.push_back(&it->second);
+    }
+    if (changed && basics.size() == settings.motions.size()) {
+      const unsigned long long campaign = basics.front()->campaign_id();
       bool same = true;
-      for (auto it = latest.begin(); it != basics_end; ++it) {
-        same = same && it->second.campaign_id() == campaign && it->second.failure().empty();
-      }
+      for (const idl::LearnedPattern* b : basics) same = same && b->campaign_id() == campaign && b->failure().empty();
       if (same && campaign != published_for) {
         try {
           std::vector<undertow::LearnedPattern> core;
-          for (auto it = latest.begin(); it != basics_end; ++it) core.push_back(ud::toCore(it->second));
+          for (const idl::LearnedPattern* b : basics) core.push_back(ud::toCore(*b));
           const auto t0 = std::chrono::steady_clock::now();
           signature = undertow::campaign::recoverCampaignSignature(core, base, settings);
           const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -210,11 +209,12 @@ int serve(ud::ServiceContext& ctx) {
           }
           signature_out.write(out);
           published_for = campaign;
-          heartbeat.setState(idl::HEALTH_OK, "signature published");
+          heartbeat.setState(idl::HEALTH_OK, idl::ACTIVITY_WAITING, "signature published");
           ctx.log.info("signature published", {{"campaign", campaign}, {"condition_number", signature->condition_number},
                                                {"synthesis_ms", ms}});
         } catch (const std::exception& e) {
-          heartbeat.setState(idl::HEALTH_DEGRADED, std::string("error: signature: ") + e.what());
+          heartbeat.setState(idl::HEALTH_DEGRADED, idl::ACTIVITY_WAITING, std::string("signature: ") + e.what(),
+                             idl::SERVICE_ERROR_SIGNATURE);
           ctx.log.error("signature recovery failed", {{"campaign", campaign}, {"error", e.what()}});
           published_for = campaign;
         }
@@ -222,7 +222,7 @@ int serve(ud::ServiceContext& ctx) {
     }
     while (auto r = signature_requests.take(0ms)) {
       ctx.log.info("signature request", {{"campaign", r->campaign_id()}, {"round", r->round()},
-                                         {"patterns", r->motion_names().size()}});
+                                         {"patterns", r->motion_ids().size()}});
       wanted = std::move(*r);
       changed = true;
     }

@@ -12,3 +12,7 @@ undertow_add_gtest(resume_test SOURCES resume_test.cpp
 # (hermetic, no plant).
 undertow_add_gtest(refinement_test SOURCES refinement_test.cpp
   LIBS undertow::campaign undertow::config)
+
+# The supervisor's decisions on typed service status (hermetic, no DDS).
+undertow_add_gtest(supervisor_test SOURCES supervisor_test.cpp
+  LIBS undertow::campaign)

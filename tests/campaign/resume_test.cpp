@@ -150,10 +150,10 @@ TEST(LearnerCheckpoint, RefusesACheckpointOfAnotherMotionOrConfiguration) {
 /// checkpoint) for at most `trials` trials.
 void runJournaled(campaign::CampaignJournal& journal, campaign::MotionLearner& learner, campaign::TrialExecutor& exec,
                   int trials, bool checkpoint_last = true) {
-  campaign::JournalingExecutor jexec(exec, &journal.store(), campaign::CampaignJournal::learningTrialPrefix(0));
+  campaign::JournalingExecutor jexec(exec, &journal.store(), campaign::CampaignJournal::learningTrialPrefix(learner.motion().id));
   for (int k = 0; k < trials && !learner.done(); ++k) {
     learner.absorb(jexec.execute(learner.nextRequest()));
-    if (checkpoint_last || k + 1 < trials) journal.saveLearner(0, learner);
+    if (checkpoint_last || k + 1 < trials) journal.saveLearner(learner);
   }
 }
 
@@ -178,7 +178,7 @@ TEST(CampaignJournal, KilledAnywhereResumesExactlyAndNeverRunsACompletedTrialAga
       ASSERT_TRUE(record.has_value());
       EXPECT_EQ(record->campaign_id, 77u);
       campaign::MotionLearner learner = f.make();
-      const auto restore = journal.restoreLearner(0, learner);
+      const auto restore = journal.restoreLearner(learner);
       if (before_checkpoint && kill_after == 1) {
         EXPECT_EQ(restore, campaign::CampaignJournal::Restore::Missing);
       } else {
@@ -188,7 +188,7 @@ TEST(CampaignJournal, KilledAnywhereResumesExactlyAndNeverRunsACompletedTrialAga
       runJournaled(journal, learner, gateway, 100);
       expectSameOutcome(learner.outcome(), f.uninterrupted);
       EXPECT_EQ(gateway.calls, 6) << "a persisted trial was run again";
-      EXPECT_TRUE(up::loadLearnedPattern(journal.store(), "m1-pattern").u == f.uninterrupted.pattern.u);
+      EXPECT_TRUE(up::loadLearnedPattern(journal.store(), "motion-r1-pattern").u == f.uninterrupted.pattern.u);
     }
   }
 }
@@ -204,7 +204,7 @@ TEST(CampaignJournal, DamagedCheckpointIsReportedRemovedAndTheMotionReplaysItsPe
     journal.begin({78, fp, 1, "learning"});
     campaign::MotionLearner learner = f.make();
     runJournaled(journal, learner, gateway, 4);
-    path = journal.store().pathOf("m1-checkpoint");
+    path = journal.store().pathOf("motion-r1-checkpoint");
   }
   std::filesystem::resize_file(path, std::filesystem::file_size(path) - 100);
   std::vector<std::string> reported;
@@ -213,11 +213,11 @@ TEST(CampaignJournal, DamagedCheckpointIsReportedRemovedAndTheMotionReplaysItsPe
   });
   ASSERT_EQ(journal.damagedAtStartup().size(), 1u);
   ASSERT_EQ(reported.size(), 1u);
-  EXPECT_NE(reported[0].find("m1-checkpoint|truncated|"), std::string::npos) << reported[0];
+  EXPECT_NE(reported[0].find("motion-r1-checkpoint|truncated|"), std::string::npos) << reported[0];
   EXPECT_NE(reported[0].find(path), std::string::npos) << reported[0];
   campaign::MotionLearner learner = f.make();
   std::string message;
-  EXPECT_EQ(journal.restoreLearner(0, learner, &message), campaign::CampaignJournal::Restore::Damaged);
+  EXPECT_EQ(journal.restoreLearner(learner, &message), campaign::CampaignJournal::Restore::Damaged);
   EXPECT_NE(message.find(path), std::string::npos) << message;
   EXPECT_EQ(learner.iteration(), 0);  // nothing half-loaded
   EXPECT_FALSE(std::filesystem::exists(path));
@@ -247,7 +247,7 @@ TEST(CampaignJournal, DamagedTrialResultIsRunAgainAndDamagedCampaignRecordIsNotR
   // busy machine, so not by modification time).
   std::string trial_key;
   for (const auto& k : store.list())
-    if (k.rfind("m1-trial-", 0) == 0 && std::find(before_third.begin(), before_third.end(), k) == before_third.end())
+    if (k.rfind("motion-r1-trial-", 0) == 0 && std::find(before_third.begin(), before_third.end(), k) == before_third.end())
       trial_key = k;
   ASSERT_FALSE(trial_key.empty());
   {  // flip one payload bit of the newest trial result
@@ -263,7 +263,7 @@ TEST(CampaignJournal, DamagedTrialResultIsRunAgainAndDamagedCampaignRecordIsNotR
   campaign::CampaignJournal journal(dir.path(), [&](const std::string&, up::ReadStatus, const std::string&) { ++damaged_reports; });
   EXPECT_EQ(damaged_reports, 1);
   campaign::MotionLearner learner = f.make();
-  ASSERT_EQ(journal.restoreLearner(0, learner), campaign::CampaignJournal::Restore::Restored);
+  ASSERT_EQ(journal.restoreLearner(learner), campaign::CampaignJournal::Restore::Restored);
   ASSERT_EQ(learner.iteration(), 2);
   const int before = gateway.calls;
   runJournaled(journal, learner, gateway, 100);

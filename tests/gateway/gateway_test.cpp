@@ -140,11 +140,11 @@ TEST(Validation, RejectsMalformedRequestsWithReasons) {
   const TrialResult res = runner.run(bad);
   EXPECT_EQ(res.status, TrialStatus::Rejected);
   EXPECT_NE(res.reason.find("sample 7"), std::string::npos) << res.reason;
-  // A period the simulator cannot realise.
+  // A period the simulator cannot realise: the backend refuses to start it.
   TrialRequest odd = holdRequest(10);
   odd.period_s = 0.0015;
   const TrialResult res2 = runner.run(odd);
-  EXPECT_EQ(res2.status, TrialStatus::Rejected);
+  EXPECT_EQ(res2.status, TrialStatus::Failed);
   EXPECT_NE(res2.reason.find("multiple"), std::string::npos) << res2.reason;
   EXPECT_EQ(backend->state(), BackendState::Active);
 }
@@ -169,7 +169,7 @@ TEST(Lifecycle, FollowsTheStateMachine) {
   EXPECT_EQ(runner.run(holdRequest(5)).status, TrialStatus::Completed);
   ASSERT_TRUE(b.deactivate());
   const TrialResult res = runner.run(holdRequest(5));
-  EXPECT_EQ(res.status, TrialStatus::Rejected);
+  EXPECT_EQ(res.status, TrialStatus::Failed);
   EXPECT_NE(res.reason.find("not active"), std::string::npos);
 }
 
@@ -387,7 +387,7 @@ TEST(Recovery, ABackendFaultCostsOneTrialAndTheNextOneRecoversTheBackend) {
   backend.fail_write_at = 3;
   TrialRunner runner(backend, GatewayConfig{});
   const TrialResult first = runner.run(holdRequest(20));
-  ASSERT_EQ(first.status, TrialStatus::Aborted);
+  ASSERT_EQ(first.status, TrialStatus::Failed);
   EXPECT_NE(first.reason.find("watchdog"), std::string::npos) << first.reason;
   EXPECT_EQ(backend.state(), BackendState::Error);
   const TrialResult second = runner.run(holdRequest(20));
@@ -399,14 +399,14 @@ TEST(Recovery, ABackendFaultCostsOneTrialAndTheNextOneRecoversTheBackend) {
   // A backend that fails every trial is recovered maxRecoveries() times in a row, then left in Error.
   backend.fail_write_at = 0;
   backend.fail_always = true;
-  int aborted = 0;
+  int failed_in_loop = 0;
   TrialResult last;
   for (int t = 0; t < 6; ++t) {
     last = runner.run(holdRequest(20));
-    if (last.status == TrialStatus::Aborted) ++aborted;
+    if (last.status == TrialStatus::Failed && last.reason.find("write failed") != std::string::npos) ++failed_in_loop;
   }
-  EXPECT_EQ(aborted, 1 + runner.maxRecoveries());
-  EXPECT_EQ(last.status, TrialStatus::Rejected);
+  EXPECT_EQ(failed_in_loop, 1 + runner.maxRecoveries());
+  EXPECT_EQ(last.status, TrialStatus::Failed);
   EXPECT_NE(last.reason.find("not active"), std::string::npos) << last.reason;
   EXPECT_EQ(runner.recoveries(), 1 + runner.maxRecoveries());
 }
@@ -459,7 +459,7 @@ TEST(RealTime, FifoPriorityIsAppliedOrRefusedWithAReason) {
   cfg.realtime_priority = 10;
   TrialRunner runner(*backend, cfg);
   const TrialResult res = runner.run(holdRequest(20));
-  if (res.status == TrialStatus::Rejected) {
+  if (res.status == TrialStatus::Failed) {
     EXPECT_NE(res.reason.find("SCHED_FIFO"), std::string::npos) << res.reason;  // no permission here
   } else {
     EXPECT_EQ(res.status, TrialStatus::Completed) << res.reason;

@@ -358,7 +358,7 @@ TEST(SecurityAccess, AuthenticatedParticipantWithoutPublishPermissionIsDenied) {
 
 struct CampaignRun {
   int rc = -1;
-  std::map<unsigned, idl::LearnedPattern> patterns;
+  std::map<std::string, idl::LearnedPattern> patterns;
   std::optional<idl::Plan> plan;
   std::string report;
   double wall_s = 0;
@@ -422,9 +422,9 @@ TEST(SecurityCampaign, SecureCampaignGivesBitIdenticalResults) {
   ASSERT_EQ(secure.patterns.size(), 4u);
   for (const auto& [motion, p] : plain.patterns) {
     const auto& s = secure.patterns.at(motion);
-    EXPECT_EQ(p.motion_name(), s.motion_name());
-    EXPECT_TRUE(sameBits(p.pattern_A().data(), s.pattern_A().data())) << "learned pattern " << p.motion_name();
-    EXPECT_TRUE(sameBits(p.learning_curve_rms_mm(), s.learning_curve_rms_mm())) << p.motion_name();
+    EXPECT_EQ(p.motion_id(), s.motion_id());
+    EXPECT_TRUE(sameBits(p.pattern_A().data(), s.pattern_A().data())) << "learned pattern " << p.motion_id();
+    EXPECT_TRUE(sameBits(p.learning_curve_rms_mm(), s.learning_curve_rms_mm())) << p.motion_id();
   }
   ASSERT_TRUE(plain.plan && secure.plan);
   EXPECT_TRUE(sameBits({plain.plan->t_opt_s()}, {secure.plan->t_opt_s()}))

@@ -263,7 +263,7 @@ struct RealtimeGatewayBench {
         requests(client.makeWriter<idl::TrialRequest>(topics::kTrialRequest, topics::kProfileTrial)),
         results(client.makeReader<idl::TrialResult>(topics::kTrialResult, topics::kProfileTrial)),
         beats(client, "learning", std::chrono::milliseconds(50)) {
-    beats.setState(idl::HEALTH_OK, "test");
+    beats.setState(idl::HEALTH_OK, idl::ACTIVITY_IDLE, "test");
   }
   /// The gateway matched (and has seen a few beats).
   bool ready() {

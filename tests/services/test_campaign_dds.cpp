@@ -198,7 +198,7 @@ TEST(CampaignOverDds, WrongSizeSamplesAreDroppedAndNobodyCrashes) {
   bad.f4_A(m);
   ASSERT_TRUE(sig.write(bad));
   idl::LearnedPattern badp;
-  badp.motion_id(1);
+  badp.motion_id("r1");
   badp.period_s(0.001);
   badp.pattern_A(m);
   ASSERT_TRUE(pat.write(badp));

@@ -188,7 +188,7 @@ TEST(DdsConversions, FailedSignatureIsAcceptedEmptyAndRefusedAsACoreSignature) {
 
 TEST(DdsConversions, LearnedPatternToCore) {
   idl::LearnedPattern p;
-  p.motion_id(2);
+  p.motion_id("r2");
   p.time_scale(polynomialTimeScale({0.0, 3.0}));
   p.period_s(0.001);
   p.pattern_A(toIdl(sampleMatrix(3, 5401, 0.5)));
@@ -226,7 +226,7 @@ TEST(DdsConversions, TrialRequestAndResultRoundTrip) {
   r.q_max = Eigen::Vector3d::Constant(3);
   r.qd_max = Eigen::Vector3d::Constant(5);
   r.policy = gateway::SaturationPolicy::Abort;
-  const idl::TrialRequest ir = toIdl(r, 7, 3, "ilc");
+  const idl::TrialRequest ir = toIdl(r, 7, "r3", "ilc");
   EXPECT_EQ(check(ir), "");
   const gateway::TrialRequest back = toCore(ir);
   EXPECT_EQ(back.q_ref, r.q_ref);
@@ -253,7 +253,7 @@ TEST(DdsConversions, TrialRequestAndResultRoundTrip) {
   res.saturation_count.resize(3);
   res.saturation_count << 0, 4, 1;
   res.rms_joint_error_rad = 0.01;
-  const idl::TrialResult ires = toIdl(res, 7, 3);
+  const idl::TrialResult ires = toIdl(res, 7, "r3");
   EXPECT_EQ(check(ires), "");  // NaN tail not sent
   EXPECT_EQ(ires.q_rad().cols(), 20u);
   const gateway::TrialResult rb = toCore(ires);
@@ -288,9 +288,9 @@ TEST(DdsConversions, RefinementRequestRoundTripsAndBadFieldsAreNamed) {
   rs.iterations = 5;
   rs.average_last = 2;
   rs.q_cutoff_hz = 8.0;
-  const idl::RefinementRequest r = toIdl({copy}, 1, 5, 77, plan.grid, rs);
+  const idl::RefinementRequest r = toIdl({copy}, 1, 77, plan.grid, rs);
   ASSERT_EQ(check(r), "");
-  EXPECT_EQ(r.motions()[0].motion_id(), 5u);
+  EXPECT_EQ(r.motions()[0].motion_id(), "q1_1");
   const std::vector<campaign::RefinementCopy> back = toCore(r);
   ASSERT_EQ(back.size(), 1u);
   EXPECT_EQ(back[0].motion.id, "q1_1");
@@ -329,7 +329,7 @@ TEST(DdsConversions, SignatureRequestNeedsOneFactorPerCopyAndAValidPrevious) {
   b.slowdown = 1.3;
   const idl::SignatureRequest r = toIdl({a, b}, 1, 77, previous, Eigen::VectorXd::Constant(11, 0.4));
   ASSERT_EQ(check(r), "");
-  EXPECT_EQ(r.motion_names(), (std::vector<std::string>{"q1_1", "q1_2"}));
+  EXPECT_EQ(r.motion_ids(), (std::vector<std::string>{"q1_1", "q1_2"}));
   EXPECT_EQ(r.slowdowns(), (std::vector<double>{1.1, 1.3}));
   idl::SignatureRequest bad = r;
   bad.slowdowns({1.1});
@@ -369,15 +369,80 @@ TEST(DdsConversions, CampaignControlAndHealthSamplesAreChecked) {
   h.service("gateway");
   h.state(static_cast<idl::HealthState>(99));
   EXPECT_NE(dds::check(h).find("Heartbeat.state"), std::string::npos);
+  h.state(idl::HEALTH_OK);
+  h.activity(static_cast<idl::ServiceActivity>(7));
+  EXPECT_NE(dds::check(h).find("Heartbeat.activity"), std::string::npos);
+  h.activity(idl::ACTIVITY_IDLE);
+  h.error(static_cast<idl::ServiceError>(42));
+  EXPECT_NE(dds::check(h).find("Heartbeat.error"), std::string::npos);
 
   idl::CampaignReport r;
-  r.campaign_id("1");
+  r.campaign_id(1);
   r.t_opt_s(std::nan(""));  // not known yet
   EXPECT_EQ(dds::check(r), "");
   r.t_opt_s(INFINITY);
   EXPECT_NE(dds::check(r).find("CampaignReport.t_opt_s"), std::string::npos);
   r.t_opt_s(-1.0);
   EXPECT_NE(dds::check(r).find("CampaignReport.t_opt_s"), std::string::npos);
+  r.t_opt_s(0.5);
+  r.stage(static_cast<idl::CampaignStage>(11));
+  EXPECT_NE(dds::check(r).find("CampaignReport.stage"), std::string::npos);
 }
 
 }  // namespace
+
+#if defined(UNDERTOW_HAVE_GATEWAY_CORE) && defined(UNDERTOW_HAVE_DDS_CAMPAIGN)
+namespace undertow::dds {
+namespace {
+
+// Every enumerator of an enum with a core twin converts both ways, one to
+// one, and keeps its position (the orders agree; TrialStatus is persisted).
+template <class Core, class Idl>
+void expectOneToOne(int core_count, int idl_count) {
+  ASSERT_EQ(core_count, idl_count);
+  for (int i = 0; i < core_count; ++i) {
+    const Core c = static_cast<Core>(i);
+    const Idl w = toIdl(c);
+    EXPECT_EQ(static_cast<int>(w), i) << "enumerator " << i;
+    EXPECT_EQ(toCore(w), c) << "enumerator " << i;
+  }
+}
+
+TEST(DdsConversions, EnumsWithACoreTwinConvertOneToOneInTheSameOrder) {
+  expectOneToOne<gateway::TrialStatus, idl::TrialStatus>(static_cast<int>(gateway::TrialStatus::Failed) + 1,
+                                                         static_cast<int>(idl::TRIAL_FAILED) + 1);
+  expectOneToOne<campaign::HealthState, idl::HealthState>(static_cast<int>(campaign::HealthState::Stopping) + 1,
+                                                          static_cast<int>(idl::HEALTH_STOPPING) + 1);
+  expectOneToOne<campaign::ServiceActivity, idl::ServiceActivity>(
+      static_cast<int>(campaign::ServiceActivity::Working) + 1, static_cast<int>(idl::ACTIVITY_WORKING) + 1);
+  expectOneToOne<campaign::ServiceError, idl::ServiceError>(static_cast<int>(campaign::ServiceError::PeersSilent) + 1,
+                                                            static_cast<int>(idl::SERVICE_ERROR_PEERS_SILENT) + 1);
+  expectOneToOne<campaign::CampaignStage, idl::CampaignStage>(static_cast<int>(campaign::CampaignStage::Refused) + 1,
+                                                              static_cast<int>(idl::STAGE_REFUSED) + 1);
+  // The core TrialStatus values are persisted (records.cpp) and fixed.
+  EXPECT_EQ(static_cast<int>(gateway::TrialStatus::Completed), 0);
+  EXPECT_EQ(static_cast<int>(gateway::TrialStatus::Failed), 3);
+  // PlanStatus: the three core statuses in the IDL's order; PLAN_ERROR (bad input) has no twin.
+  for (PlanStatus s : {PlanStatus::Optimal, PlanStatus::Infeasible, PlanStatus::Unbounded}) {
+    EXPECT_EQ(static_cast<int>(toIdl(s)), static_cast<int>(s));
+    EXPECT_EQ(toCore(toIdl(s)), s);
+  }
+  EXPECT_EQ(toCore(idl::PLAN_ERROR), PlanStatus::Infeasible);
+}
+
+TEST(DdsConversions, AFailedTrialIsSentAsFailedAndCheckedStatusesAreKnown) {
+  gateway::TrialResult failed;
+  failed.status = gateway::TrialStatus::Failed;
+  failed.reason = "backend 'bpl' is not active (state error)";
+  const idl::TrialResult sent = toIdl(failed, 9, "r3");
+  EXPECT_EQ(sent.status(), idl::TRIAL_FAILED);
+  EXPECT_EQ(sent.motion_id(), "r3");
+  EXPECT_EQ(toCore(sent).status, gateway::TrialStatus::Failed);
+  idl::TrialResult unknown = sent;
+  unknown.status(static_cast<idl::TrialStatus>(4));
+  EXPECT_NE(check(unknown).find("TrialResult.status"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace undertow::dds
+#endif

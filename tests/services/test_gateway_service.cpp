@@ -241,7 +241,7 @@ TEST(GatewayService, WatchdogAndEstopStopARunningTrialIntoTheHoldAndDuplicatesAr
   // 1. The topside ("learning") beats, then falls silent 0.5 s into a 3 s trial.
   {
     auto beats = std::make_unique<HeartbeatPublisher>(client, "learning", 50ms);
-    beats->setState(idl::HEALTH_OK, "test");
+    beats->setState(idl::HEALTH_OK, idl::ACTIVITY_IDLE, "test");
     std::this_thread::sleep_for(300ms);
     ASSERT_TRUE(requests.write(threeSeconds(201)));
     std::this_thread::sleep_for(500ms);
@@ -265,7 +265,7 @@ TEST(GatewayService, WatchdogAndEstopStopARunningTrialIntoTheHoldAndDuplicatesAr
 
   // 3. An e-stop 0.4 s into a trial stops it at once (the topside beating).
   HeartbeatPublisher beats(client, "supervisor", 50ms);
-  beats.setState(idl::HEALTH_OK, "test");
+  beats.setState(idl::HEALTH_OK, idl::ACTIVITY_IDLE, "test");
   std::this_thread::sleep_for(200ms);
   ASSERT_TRUE(requests.write(threeSeconds(202)));
   std::this_thread::sleep_for(600ms);

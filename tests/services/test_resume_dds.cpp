@@ -295,10 +295,10 @@ TEST(ResumeOverDds, DamagedStateIsReportedNamingTheFileAndNotLoaded) {
   persistence::save(store, "campaign", persistence::CampaignRecord{4242, 1, 1, "learning"});
   persistence::LearnerCheckpoint cp;
   cp.motion_id = "r1";
-  persistence::save(store, "m1-checkpoint", cp);
+  persistence::save(store, "motion-r1-checkpoint", cp);
   std::filesystem::resize_file(store.pathOf("campaign"), std::filesystem::file_size(store.pathOf("campaign")) - 5);
   {  // one flipped payload bit
-    std::fstream io(store.pathOf("m1-checkpoint"), std::ios::in | std::ios::out | std::ios::binary);
+    std::fstream io(store.pathOf("motion-r1-checkpoint"), std::ios::in | std::ios::out | std::ios::binary);
     io.seekp(40);
     io.put('\x7f');
   }
@@ -320,8 +320,8 @@ TEST(ResumeOverDds, DamagedStateIsReportedNamingTheFileAndNotLoaded) {
   const std::string out = learning.output();
   EXPECT_NE(out.find("msg=\"damaged state file not loaded\" key=campaign status=truncated"), std::string::npos) << out;
   EXPECT_NE(out.find(store.pathOf("campaign")), std::string::npos) << out;
-  EXPECT_NE(out.find("key=m1-checkpoint status=\"payload checksum mismatch\""), std::string::npos) << out;
-  EXPECT_NE(out.find(store.pathOf("m1-checkpoint")), std::string::npos) << out;
+  EXPECT_NE(out.find("key=motion-r1-checkpoint status=\"payload checksum mismatch\""), std::string::npos) << out;
+  EXPECT_NE(out.find(store.pathOf("motion-r1-checkpoint")), std::string::npos) << out;
   EXPECT_NE(out.find("temp_files_removed=1"), std::string::npos) << out;
   EXPECT_NE(out.find("msg=\"campaign state not resumed\""), std::string::npos) << out;
   EXPECT_EQ(out.find("msg=\"campaign state restored\""), std::string::npos) << out;  // nothing loaded

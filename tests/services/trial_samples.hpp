@@ -25,7 +25,7 @@ inline idl::Matrix constant(uint32_t rows, uint32_t cols, const std::vector<doub
 inline idl::TrialRequest holdRequest(unsigned long long id, const std::string& purpose = "test") {
   idl::TrialRequest r;
   r.trial_id(id);
-  r.motion_id(0);
+  r.motion_id("");
   r.purpose(purpose);
   r.control_period_s(0.001);
   r.reference_q_rad(constant(3, 200, {0.0, 0.3, -0.5}));

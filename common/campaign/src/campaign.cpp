@@ -109,7 +109,12 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
   for (std::size_t i = 0; i < motions.size(); ++i) {
     const config::Node m = motions.at(i);
     m.rejectUnknownKeys({"id", "scale", "k", "coeffs"});
-    s.motions.push_back({m.get<std::string>("id"), scaleFromConfig(m)});
+    const std::string id = m.get<std::string>("id");
+    if (const std::string why = motionIdProblem(id); !why.empty()) m.fail("id", why);
+    for (const BasicMotion& other : s.motions) {
+      if (other.id == id) m.fail("id", "a motion id unique in the campaign ('" + id + "' is given twice)");
+    }
+    s.motions.push_back({id, scaleFromConfig(m)});
   }
 
   const config::Node trial = c.child("trial");

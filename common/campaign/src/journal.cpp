@@ -11,9 +11,7 @@ namespace up = persistence;
 const char* const kCampaignKey = "campaign";
 const char* const kSignatureKey = "signature";
 
-std::string motionKey(std::size_t motion_index, const char* what) {
-  return "m" + std::to_string(motion_index + 1) + "-" + what;
-}
+std::string motionKey(const std::string& motion_id, const char* what) { return "motion-" + motion_id + "-" + what; }
 
 }  // namespace
 
@@ -105,14 +103,13 @@ void CampaignJournal::begin(const up::CampaignRecord& record) {
 
 void CampaignJournal::update(const up::CampaignRecord& record) { up::save(store_, kCampaignKey, record); }
 
-void CampaignJournal::saveLearner(std::size_t motion_index, const MotionLearner& learner) const {
-  if (learner.done()) up::save(store_, motionKey(motion_index, "pattern"), learner.outcome().pattern);
-  up::save(store_, motionKey(motion_index, "checkpoint"), learner.checkpoint());
+void CampaignJournal::saveLearner(const MotionLearner& learner) const {
+  if (learner.done()) up::save(store_, motionKey(learner.motion().id, "pattern"), learner.outcome().pattern);
+  up::save(store_, motionKey(learner.motion().id, "checkpoint"), learner.checkpoint());
 }
 
-CampaignJournal::Restore CampaignJournal::restoreLearner(std::size_t motion_index, MotionLearner& learner,
-                                                         std::string* message) const {
-  const std::string key = motionKey(motion_index, "checkpoint");
+CampaignJournal::Restore CampaignJournal::restoreLearner(MotionLearner& learner, std::string* message) const {
+  const std::string key = motionKey(learner.motion().id, "checkpoint");
   const up::ReadResult r = store_.read(key);
   if (r.status == up::ReadStatus::Missing) return Restore::Missing;
   std::string why;
@@ -134,7 +131,7 @@ CampaignJournal::Restore CampaignJournal::restoreLearner(std::size_t motion_inde
   return Restore::Damaged;
 }
 
-std::string CampaignJournal::learningTrialPrefix(std::size_t motion_index) { return motionKey(motion_index, "trial"); }
+std::string CampaignJournal::learningTrialPrefix(const std::string& motion_id) { return motionKey(motion_id, "trial"); }
 
 void CampaignJournal::saveSignature(const DynamicsSignature& signature) const {
   up::save(store_, kSignatureKey, signature);

@@ -22,6 +22,22 @@ void hashArm(persistence::Fnv1a64& h, const kinematics::Arm& arm) {
   h.vector(arm.qStart());
 }
 
+std::string motionIdProblem(const std::string& id) {
+  const char* expected = "1..64 characters of [A-Za-z0-9_-], not of the refinement copies' form q<round>_<index>";
+  if (id.empty() || id.size() > 64) return expected;
+  for (char c : id) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
+    if (!ok) return expected;
+  }
+  const std::size_t underscore = id.find('_');
+  auto digits = [](const std::string& t) { return !t.empty() && t.find_first_not_of("0123456789") == std::string::npos; };
+  if (id[0] == 'q' && underscore != std::string::npos && digits(id.substr(1, underscore - 1)) &&
+      digits(id.substr(underscore + 1))) {
+    return expected;
+  }
+  return {};
+}
+
 std::vector<BasicMotion> paperBasicMotions() {
   return {{"r1", TimeScale::uniform(1.0)},
           {"r2", TimeScale::uniform(3.0)},

@@ -12,6 +12,7 @@ const char* toString(TrialStatus status) {
     case TrialStatus::Completed: return "completed";
     case TrialStatus::Aborted: return "aborted";
     case TrialStatus::Rejected: return "rejected";
+    case TrialStatus::Failed: return "failed";
   }
   return "?";
 }

@@ -103,11 +103,13 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
     ++recoveries_;
     const std::string fault = backend_.lastError();
     if (!backend_.recover()) {
+      r.status = TrialStatus::Failed;
       r.reason = "backend '" + backend_.kind() + "' did not recover from \"" + fault + "\": " + backend_.lastError();
       return;
     }
   }
   if (backend_.state() != BackendState::Active) {
+    r.status = TrialStatus::Failed;
     r.reason = "backend '" + backend_.kind() + "' is not active (state " + toString(backend_.state()) + ")" +
                (backend_.lastError().empty() ? std::string() : ": " + backend_.lastError());
     return;
@@ -117,6 +119,7 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
     return;
   }
   if (!(config_.hold_time_s >= 0.0) || !std::isfinite(config_.hold_time_s)) {
+    r.status = TrialStatus::Failed;
     r.reason = "gateway hold_time_s must be finite and >= 0";
     return;
   }
@@ -146,6 +149,7 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
   start_ = req.q_ref.col(0);
   backend_.setTrialKey(trialContentKey(req));
   if (!backend_.startTrial(start_, req.period_s)) {
+    r.status = TrialStatus::Failed;
     r.reason = "backend could not start the trial: " + backend_.lastError();
     return;
   }
@@ -153,11 +157,13 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
   // The default 50 us timer slack of normal threads would show up as jitter.
   if (realtime) prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
   if (realtime && config_.lock_memory && mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+    r.status = TrialStatus::Failed;
     r.reason = std::string("cannot lock memory (mlockall): ") + std::strerror(errno);
     return;
   }
   const ScopedRealtimePriority priority(realtime ? config_.realtime_priority : 0);
   if (!priority.error().empty()) {
+    r.status = TrialStatus::Failed;
     r.reason = priority.error();
     return;
   }
@@ -296,7 +302,7 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
     }
   }
   r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-  r.status = aborted ? TrialStatus::Aborted : TrialStatus::Completed;
+  r.status = backend_failed ? TrialStatus::Failed : aborted ? TrialStatus::Aborted : TrialStatus::Completed;
   if (!aborted) recoveries_in_a_row_ = 0;
 
   // ---- statistics (no allocation: in-place selection on the preallocated buffer)

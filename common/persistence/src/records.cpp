@@ -210,7 +210,7 @@ gateway::TrialResult decodeTrialResult(const Bytes& payload) {
   expectHeader(in, kTrialTag, "trial result");
   gateway::TrialResult r;
   const std::uint32_t status = in.u32("status");
-  if (status > static_cast<std::uint32_t>(gateway::TrialStatus::Rejected)) {
+  if (status > static_cast<std::uint32_t>(gateway::TrialStatus::Failed)) {
     std::ostringstream os;
     os << "decode: trial result status " << status << " unknown";
     throw DecodeError(os.str());

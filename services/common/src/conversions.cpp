@@ -249,6 +249,7 @@ DynamicsSignature toCore(const idl::DynamicsSignature& s) {
 }
 
 std::string check(const idl::LearnedPattern& p) {
+  if (p.motion_id().empty()) return "LearnedPattern.motion_id: empty";
   if (!(std::isfinite(p.period_s()) && p.period_s() > 0.0)) return "LearnedPattern.period_s: expected > 0";
   if (p.pattern_A().rows() < 1 || p.pattern_A().cols() < 2) return "LearnedPattern.pattern_A: expected joints x (>= 2) samples";
   return firstNonEmpty({checkTimeScale(p.time_scale(), "LearnedPattern.time_scale"),
@@ -322,11 +323,7 @@ PlannerLimits toCore(const idl::PlanRequest& r) {
 idl::Plan toIdl(const Plan& p, unsigned long long request_id) {
   idl::Plan out;
   out.request_id(request_id);
-  switch (p.status) {
-    case PlanStatus::Optimal: out.status(idl::PLAN_OPTIMAL); break;
-    case PlanStatus::Infeasible: out.status(idl::PLAN_INFEASIBLE); break;
-    case PlanStatus::Unbounded: out.status(idl::PLAN_UNBOUNDED); break;
-  }
+  out.status(toIdl(p.status));
   out.reason(p.message);
   out.grid(toIdl(p.grid));
   out.lambda_opt(toStd(p.lambda));
@@ -341,6 +338,25 @@ idl::Plan toIdl(const Plan& p, unsigned long long request_id) {
   out.binding_fraction(p.binding_fraction);
   out.solve_time_ms(p.solve_time_ms);
   return out;
+}
+
+idl::PlanStatus toIdl(PlanStatus status) {
+  switch (status) {
+    case PlanStatus::Optimal: return idl::PLAN_OPTIMAL;
+    case PlanStatus::Infeasible: return idl::PLAN_INFEASIBLE;
+    case PlanStatus::Unbounded: return idl::PLAN_UNBOUNDED;
+  }
+  return idl::PLAN_ERROR;
+}
+
+PlanStatus toCore(idl::PlanStatus status) {
+  switch (status) {
+    case idl::PLAN_OPTIMAL: return PlanStatus::Optimal;
+    case idl::PLAN_INFEASIBLE: return PlanStatus::Infeasible;
+    case idl::PLAN_UNBOUNDED: return PlanStatus::Unbounded;
+    case idl::PLAN_ERROR: return PlanStatus::Infeasible;
+  }
+  return PlanStatus::Infeasible;
 }
 
 std::string check(const idl::Plan& p) {
@@ -358,11 +374,7 @@ std::string check(const idl::Plan& p) {
 Plan toCore(const idl::Plan& p) {
   throwIf(check(p));
   Plan out;
-  switch (p.status()) {
-    case idl::PLAN_OPTIMAL: out.status = PlanStatus::Optimal; break;
-    case idl::PLAN_UNBOUNDED: out.status = PlanStatus::Unbounded; break;
-    default: out.status = PlanStatus::Infeasible; break;
-  }
+  out.status = toCore(p.status());
   out.message = p.reason();
   if (p.status() == idl::PLAN_OPTIMAL) out.grid = toCore(p.grid(), "Plan.grid");
   out.lambda = toEigen(p.lambda_opt(), "Plan.lambda_opt");
@@ -405,6 +417,10 @@ std::string check(const idl::TrialRequest& r) {
 }
 
 std::string check(const idl::TrialResult& r) {
+  const auto status = static_cast<int>(r.status());
+  if (status < static_cast<int>(idl::TRIAL_COMPLETED) || status > static_cast<int>(idl::TRIAL_FAILED)) {
+    return "TrialResult.status: unknown (" + std::to_string(status) + ")";
+  }
   const long n = r.q_rad().rows();
   const long m = r.q_rad().cols();
   return firstNonEmpty({checkMatrix(r.q_rad(), "TrialResult.q_rad"),
@@ -438,8 +454,11 @@ std::string check(const idl::CampaignCommand& c) {
 }
 
 std::string check(const idl::CampaignReport& r) {
-  return firstNonEmpty({checkText(r.campaign_id(), "CampaignReport.campaign_id"), checkText(r.state(), "CampaignReport.state"),
-                        checkText(r.detail(), "CampaignReport.detail"), checkFigure(r.t_base_s(), "CampaignReport.t_base_s"),
+  const auto stage = static_cast<int>(r.stage());
+  if (stage < static_cast<int>(idl::STAGE_INIT) || stage > static_cast<int>(idl::STAGE_REFUSED)) {
+    return "CampaignReport.stage: unknown (" + std::to_string(stage) + ")";
+  }
+  return firstNonEmpty({checkText(r.detail(), "CampaignReport.detail"), checkFigure(r.t_base_s(), "CampaignReport.t_base_s"),
                         checkFigure(r.t_opt_s(), "CampaignReport.t_opt_s"),
                         checkFigure(r.tracking_rms_ff_fb_mm(), "CampaignReport.tracking_rms_ff_fb_mm"),
                         checkFigure(r.tracking_rms_fb_only_mm(), "CampaignReport.tracking_rms_fb_only_mm"),
@@ -451,6 +470,14 @@ std::string check(const idl::Heartbeat& h) {
   const auto state = static_cast<int>(h.state());
   if (state < static_cast<int>(idl::HEALTH_STARTING) || state > static_cast<int>(idl::HEALTH_STOPPING)) {
     return "Heartbeat.state: unknown (" + std::to_string(state) + ")";
+  }
+  const auto activity = static_cast<int>(h.activity());
+  if (activity < static_cast<int>(idl::ACTIVITY_IDLE) || activity > static_cast<int>(idl::ACTIVITY_WORKING)) {
+    return "Heartbeat.activity: unknown (" + std::to_string(activity) + ")";
+  }
+  const auto error = static_cast<int>(h.error());
+  if (error < static_cast<int>(idl::SERVICE_ERROR_NONE) || error > static_cast<int>(idl::SERVICE_ERROR_PEERS_SILENT)) {
+    return "Heartbeat.error: unknown (" + std::to_string(error) + ")";
   }
   return firstNonEmpty({checkText(h.service(), "Heartbeat.service", true), checkText(h.detail(), "Heartbeat.detail")});
 }

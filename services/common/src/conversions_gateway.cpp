@@ -22,11 +22,11 @@ gateway::TrialRequest toCore(const idl::TrialRequest& r) {
   return out;
 }
 
-idl::TrialRequest toIdl(const gateway::TrialRequest& r, unsigned long long trial_id, unsigned long motion_id,
+idl::TrialRequest toIdl(const gateway::TrialRequest& r, unsigned long long trial_id, const std::string& motion_id,
                         const std::string& purpose) {
   idl::TrialRequest out;
   out.trial_id(trial_id);
-  out.motion_id(static_cast<uint32_t>(motion_id));
+  out.motion_id(motion_id);
   out.purpose(purpose);
   out.control_period_s(r.period_s);
   out.reference_q_rad(toIdl(r.q_ref));
@@ -51,15 +51,11 @@ idl::Matrix leftColumns(const Eigen::MatrixXd& m, int cols) {
 }
 }  // namespace
 
-idl::TrialResult toIdl(const gateway::TrialResult& r, unsigned long long trial_id, unsigned long motion_id) {
+idl::TrialResult toIdl(const gateway::TrialResult& r, unsigned long long trial_id, const std::string& motion_id) {
   idl::TrialResult out;
   out.trial_id(trial_id);
-  out.motion_id(static_cast<uint32_t>(motion_id));
-  switch (r.status) {
-    case gateway::TrialStatus::Completed: out.status(idl::TRIAL_COMPLETED); break;
-    case gateway::TrialStatus::Aborted: out.status(idl::TRIAL_ABORTED); break;
-    case gateway::TrialStatus::Rejected: out.status(idl::TRIAL_REJECTED); break;
-  }
+  out.motion_id(motion_id);
+  out.status(toIdl(r.status));
   out.reason(r.reason);
   out.control_period_s(r.period_s);
   out.q_rad(leftColumns(r.q, r.samples_completed));
@@ -82,11 +78,7 @@ idl::TrialResult toIdl(const gateway::TrialResult& r, unsigned long long trial_i
 gateway::TrialResult toCore(const idl::TrialResult& r) {
   if (std::string why = check(r); !why.empty()) throw std::invalid_argument(why);
   gateway::TrialResult out;
-  switch (r.status()) {
-    case idl::TRIAL_COMPLETED: out.status = gateway::TrialStatus::Completed; break;
-    case idl::TRIAL_REJECTED: out.status = gateway::TrialStatus::Rejected; break;
-    default: out.status = gateway::TrialStatus::Aborted; break;
-  }
+  out.status = toCore(r.status());
   out.reason = r.reason();
   out.period_s = r.control_period_s();
   out.samples_completed = static_cast<int>(r.samples_completed());
@@ -107,10 +99,30 @@ gateway::TrialResult toCore(const idl::TrialResult& r) {
   return out;
 }
 
-idl::TrialResult rejectedResult(unsigned long long trial_id, unsigned long motion_id, const std::string& reason) {
+idl::TrialStatus toIdl(gateway::TrialStatus status) {
+  switch (status) {
+    case gateway::TrialStatus::Completed: return idl::TRIAL_COMPLETED;
+    case gateway::TrialStatus::Aborted: return idl::TRIAL_ABORTED;
+    case gateway::TrialStatus::Rejected: return idl::TRIAL_REJECTED;
+    case gateway::TrialStatus::Failed: return idl::TRIAL_FAILED;
+  }
+  return idl::TRIAL_FAILED;
+}
+
+gateway::TrialStatus toCore(idl::TrialStatus status) {
+  switch (status) {
+    case idl::TRIAL_COMPLETED: return gateway::TrialStatus::Completed;
+    case idl::TRIAL_ABORTED: return gateway::TrialStatus::Aborted;
+    case idl::TRIAL_REJECTED: return gateway::TrialStatus::Rejected;
+    case idl::TRIAL_FAILED: return gateway::TrialStatus::Failed;
+  }
+  return gateway::TrialStatus::Failed;
+}
+
+idl::TrialResult rejectedResult(unsigned long long trial_id, const std::string& motion_id, const std::string& reason) {
   idl::TrialResult out;
   out.trial_id(trial_id);
-  out.motion_id(static_cast<uint32_t>(motion_id));
+  out.motion_id(motion_id);
   out.status(idl::TRIAL_REJECTED);
   out.reason(reason);
   return out;

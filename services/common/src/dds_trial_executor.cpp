@@ -13,7 +13,7 @@ namespace undertow::dds {
 namespace {
 gateway::TrialResult transportFailure(const std::string& why, double period) {
   gateway::TrialResult r;
-  r.status = gateway::TrialStatus::Rejected;
+  r.status = gateway::TrialStatus::Failed;
   r.reason = why;
   r.period_s = period;
   return r;
@@ -34,8 +34,8 @@ DdsTrialExecutor::DdsTrialExecutor(Runtime& runtime, DdsTrialExecutorOptions opt
                                                     [](const idl::TrialResult& r) { return check(r); })),
       next_id_((static_cast<unsigned long long>(::getpid()) << 32) + 1) {}
 
-void DdsTrialExecutor::setLabel(unsigned long motion_id, std::string purpose) {
-  motion_id_ = motion_id;
+void DdsTrialExecutor::setLabel(std::string motion_id, std::string purpose) {
+  motion_id_ = std::move(motion_id);
   purpose_ = std::move(purpose);
 }
 
@@ -88,7 +88,8 @@ gateway::TrialResult DdsTrialExecutor::execute(const gateway::TrialRequest& requ
   ++executed_;
   gateway::TrialResult result = toCore(*answer);
   const Eigen::Index n = request.joints(), m = request.samples();
-  if (result.status != gateway::TrialStatus::Rejected) {
+  if (result.samples_completed > 0 || result.status == gateway::TrialStatus::Completed ||
+      result.status == gateway::TrialStatus::Aborted) {
     padColumns(result.q, n, m);
     padColumns(result.qd, n, m);
     padColumns(result.u, n, m);

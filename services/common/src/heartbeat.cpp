@@ -14,9 +14,12 @@ HeartbeatPublisher::HeartbeatPublisher(Runtime& runtime, std::string service, st
 
 HeartbeatPublisher::~HeartbeatPublisher() { stop(); }
 
-void HeartbeatPublisher::setState(idl::HealthState state, std::string detail) {
+void HeartbeatPublisher::setState(idl::HealthState state, idl::ServiceActivity activity, std::string detail,
+                                  idl::ServiceError error) {
   std::lock_guard<std::mutex> lock(mutex_);
   state_ = state;
+  activity_ = activity;
+  error_ = error;
   detail_ = std::move(detail);
 }
 
@@ -39,10 +42,13 @@ void HeartbeatPublisher::run() {
   for (;;) {
     idl::Heartbeat hb;
     hb.service(service_);
+    hb.interface_version(idl::UNDERTOW_INTERFACE_VERSION);
     hb.sequence_number(++seq_);
     hb.uptime_ms(static_cast<unsigned long long>(
         std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - start_).count()));
     hb.state(state_);
+    hb.activity(activity_);
+    hb.error(error_);
     hb.detail(detail_);
     const bool last = stopping_;
     lock.unlock();
@@ -70,7 +76,10 @@ std::vector<ServiceHealth> HealthMonitor::snapshot() const {
   for (const auto& [name, e] : entries_) {
     ServiceHealth h;
     h.service = name;
+    h.interface_version = e.last.interface_version();
     h.state = e.last.state();
+    h.activity = e.last.activity();
+    h.error = e.last.error();
     h.detail = e.last.detail();
     h.age_s = std::chrono::duration<double>(now - e.at).count();
     h.alive = (now - e.at) <= max_age_ && h.state != idl::HEALTH_STOPPING;

@@ -91,17 +91,21 @@ class CampaignJournal {
   void clear();
 
   // ---- learning service
-  /// Persists the learner's checkpoint for motion `motion_index` (0-based),
-  /// and its pattern once the learner is done.
-  void saveLearner(std::size_t motion_index, const MotionLearner& learner) const;
+  // Files of a motion are keyed by its id (the campaign file's motion id, a
+  // refinement copy's refinementMotionId): "motion-<id>-checkpoint",
+  // "motion-<id>-pattern", "motion-<id>-trial-...", the same id the IDL's
+  // motion_id carries.
+  /// Persists the learner's checkpoint (key from learner.motion().id), and
+  /// its pattern once the learner is done.
+  void saveLearner(const MotionLearner& learner) const;
   enum class Restore { Missing, Restored, Damaged };
-  /// Restores `learner` from motion `motion_index`'s checkpoint. Damaged
+  /// Restores `learner` from its motion's checkpoint. Damaged
   /// (unreadable, undecodable, or refused by MotionLearner::restore): the
   /// file is reported to on_damage, removed, *message says why, and the
   /// learner is left as it was.
-  Restore restoreLearner(std::size_t motion_index, MotionLearner& learner, std::string* message = nullptr) const;
-  /// Key prefix of motion `motion_index`'s trial results (for JournalingExecutor).
-  static std::string learningTrialPrefix(std::size_t motion_index);
+  Restore restoreLearner(MotionLearner& learner, std::string* message = nullptr) const;
+  /// Key prefix of motion `motion_id`'s trial results (for JournalingExecutor).
+  static std::string learningTrialPrefix(const std::string& motion_id);
 
   // ---- synthesis service
   void saveSignature(const DynamicsSignature& signature) const;

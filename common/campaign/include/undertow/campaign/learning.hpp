@@ -41,10 +41,17 @@
 namespace undertow::campaign {
 
 /// One basic motion: an identifier ("r1".."r4") and its time scale.
+/// A motion to learn. `id` is its one identity everywhere: the campaign
+/// file's motion id, the IDL's motion_id, the journal's keys, the report.
 struct BasicMotion {
   std::string id;
   TimeScale scale;
 };
+
+/// Empty if `id` can be a basic motion's id: 1..64 characters of
+/// [A-Za-z0-9_-] (it names state files), not of the refinement copies' form
+/// "q<round>_<index>"; otherwise what is expected.
+std::string motionIdProblem(const std::string& id);
 
 /// The paper's design: r1 = t, r2 = 3t, r3 = 1.5t, r4 = t + t^2/5.
 std::vector<BasicMotion> paperBasicMotions();

@@ -19,7 +19,12 @@
 namespace undertow::gateway {
 
 enum class SaturationPolicy { Clamp, Abort };
-enum class TrialStatus { Completed, Aborted, Rejected };
+/// Completed: ran to the end. Aborted: stopped early into the safe hold (a
+/// limit, an abort signal). Rejected: the request was refused, nothing ran.
+/// Failed: the backend (or the transport to it) failed: not active, could not
+/// start, a read or write failed (no safe hold through a failed backend).
+/// The values are persisted (persistence records) and equal idl::TrialStatus's.
+enum class TrialStatus { Completed = 0, Aborted = 1, Rejected = 2, Failed = 3 };
 
 const char* toString(SaturationPolicy policy);
 const char* toString(TrialStatus status);

@@ -2,8 +2,10 @@
 // The gateway's real-time core: runs TrialRequests on a HardwareBackend.
 //
 // run():
-//   1. validates the request (validateTrialRequest) and the backend state
-//      (Active) -> Rejected with the reason otherwise. A backend in Error after
+//   1. validates the request (validateTrialRequest) -> Rejected with the
+//      reason otherwise, and the backend state (Active) -> Failed with the
+//      reason otherwise (so are a failed startTrial, mlockall or real-time
+//      priority, and an invalid hold_time_s). A backend in Error after
 //      an I/O fault of an earlier trial (a demand-watchdog hold, a lost state)
 //      is first recovered (HardwareBackend::recover: safe stop, activate anew),
 //      at most maxRecoveries() times in a row without a completed trial, so a
@@ -18,13 +20,14 @@
 //      for a seed, bit for bit);
 //   4. on a joint position/velocity limit violation (negated comparisons: a
 //      NaN position or velocity violates every limit), a non-finite command
-//      (never written), saturation with policy Abort, or a backend I/O failure
-//      the trial stops: Aborted with a reason,
-//      then (if the backend still works) the safe hold for
+//      (never written) or saturation with policy Abort the trial stops:
+//      Aborted with a reason, then the safe hold for
 //      GatewayConfig::hold_time_s: feedforward off, PD (the request's kp, kd)
 //      to the position measured at the abort (the last finite one if that is
 //      not finite) with zero velocity, current clamped to [u_min, u_max]; a
 //      non-finite measurement during the hold ends it without a command.
+//      A backend read or write failure stops it too: Failed with a reason,
+//      no hold (the backend does not work; its own watchdog holds the arm).
 //   5. an AbortSignal (setAbortSignal; raised from another thread, e.g. the
 //      gateway's link watchdog when the tether is lost) is polled at the start
 //      of every period: once raised the trial stops there exactly like a limit

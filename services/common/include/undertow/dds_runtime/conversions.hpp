@@ -68,6 +68,10 @@ PlannerLimits toCore(const idl::PlanRequest& r);
 std::string check(const idl::PlanRequest& r);
 idl::Plan toIdl(const Plan& p, unsigned long long request_id);
 Plan toCore(const idl::Plan& p);
+/// Explicit conversions (no cast on the order): PLAN_ERROR (bad input, the
+/// reason says what) has no core twin and becomes Infeasible.
+idl::PlanStatus toIdl(PlanStatus status);
+PlanStatus toCore(idl::PlanStatus status);
 std::string check(const idl::Plan& p);
 
 // ---- synthesis

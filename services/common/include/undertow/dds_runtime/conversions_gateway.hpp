@@ -17,14 +17,18 @@ namespace undertow::dds {
 /// naming the field. The physics (limits, monotonic time) is checked by
 /// gateway::validateTrialRequest.
 gateway::TrialRequest toCore(const idl::TrialRequest& r);
-idl::TrialRequest toIdl(const gateway::TrialRequest& r, unsigned long long trial_id, unsigned long motion_id,
+idl::TrialRequest toIdl(const gateway::TrialRequest& r, unsigned long long trial_id, const std::string& motion_id,
                         const std::string& purpose);
 
-idl::TrialResult toIdl(const gateway::TrialResult& r, unsigned long long trial_id, unsigned long motion_id);
+idl::TrialResult toIdl(const gateway::TrialResult& r, unsigned long long trial_id, const std::string& motion_id);
 /// Matrices have samples_completed columns (see above).
 gateway::TrialResult toCore(const idl::TrialResult& r);
 
 /// A Rejected result carrying `reason` (no matrices).
-idl::TrialResult rejectedResult(unsigned long long trial_id, unsigned long motion_id, const std::string& reason);
+idl::TrialResult rejectedResult(unsigned long long trial_id, const std::string& motion_id, const std::string& reason);
+
+/// Explicit conversions, one case per enumerator (the orders agree too).
+idl::TrialStatus toIdl(gateway::TrialStatus status);
+gateway::TrialStatus toCore(idl::TrialStatus status);
 
 }  // namespace undertow::dds

@@ -4,7 +4,7 @@
 //
 // Failures of the transport never throw: no gateway matched within
 // match_timeout, or no result within result_timeout (+ the trial's own
-// duration), give a Rejected result whose reason says so (the campaign's
+// duration), give a Failed result whose reason says so (the campaign's
 // learner then retries or stops, see learning.hpp). A result's matrices
 // are padded back to the request's sample count with NaN after an abort
 // (the gateway sends only the executed columns; trial.hpp's convention).
@@ -41,8 +41,8 @@ class DdsTrialExecutor final : public campaign::TrialExecutor {
   DdsTrialExecutor(Runtime& runtime, DdsTrialExecutorOptions options = {});
   gateway::TrialResult execute(const gateway::TrialRequest& request) override;
 
-  /// Labels carried by the next requests (motion 1..4, 0 = other; purpose).
-  void setLabel(unsigned long motion_id, std::string purpose);
+  /// Labels carried by the next requests (the motion's id, "" = the optimum / other; purpose).
+  void setLabel(std::string motion_id, std::string purpose);
   unsigned long long lastTrialId() const { return next_id_ - 1; }
   int executed() const { return executed_; }
   int resent() const { return resent_; }
@@ -52,7 +52,7 @@ class DdsTrialExecutor final : public campaign::TrialExecutor {
   Writer<idl::TrialRequest>& requests_;
   Reader<idl::TrialResult>& results_;
   unsigned long long next_id_;
-  unsigned long motion_id_ = 0;
+  std::string motion_id_;
   std::string purpose_ = "trial";
   int executed_ = 0;
   int resent_ = 0;

@@ -3,11 +3,17 @@
 // 1 s, liveliness lease 1 s).
 //
 // HeartbeatPublisher: a thread that publishes this service's Heartbeat every
-// period. HealthMonitor: keeps, per service, the last heartbeat and when it
-// arrived, so a supervisor can tell which services are alive.
+// period, with this build's idl::UNDERTOW_INTERFACE_VERSION, its health state, what it
+// is doing (activity) and the error it reports (error; SERVICE_ERROR_NONE
+// unless DEGRADED). `detail` is text for people: no decision reads it.
+// HealthMonitor: keeps, per service, the last heartbeat and when it arrived,
+// so a supervisor can tell which services are alive and whether they speak
+// its interface version (campaign/supervisor.hpp decides).
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
+#include <cstdint>
 #include <map>
 #include <mutex>
 #include <string>
@@ -22,7 +28,8 @@ class HeartbeatPublisher {
  public:
   HeartbeatPublisher(Runtime& runtime, std::string service, std::chrono::milliseconds period);
   ~HeartbeatPublisher();  ///< stops the thread and publishes a final STOPPING beat
-  void setState(idl::HealthState state, std::string detail = {});
+  void setState(idl::HealthState state, idl::ServiceActivity activity, std::string detail = {},
+                idl::ServiceError error = idl::SERVICE_ERROR_NONE);
   void stop();
 
  private:
@@ -34,6 +41,8 @@ class HeartbeatPublisher {
   std::mutex mutex_;
   std::condition_variable cv_;
   idl::HealthState state_ = idl::HEALTH_STARTING;
+  idl::ServiceActivity activity_ = idl::ACTIVITY_IDLE;
+  idl::ServiceError error_ = idl::SERVICE_ERROR_NONE;
   std::string detail_;
   bool stopping_ = false;
   unsigned long long seq_ = 0;
@@ -42,7 +51,10 @@ class HeartbeatPublisher {
 
 struct ServiceHealth {
   std::string service;
+  std::uint32_t interface_version = 0;  ///< the sender's idl::UNDERTOW_INTERFACE_VERSION
   idl::HealthState state = idl::HEALTH_STARTING;
+  idl::ServiceActivity activity = idl::ACTIVITY_IDLE;
+  idl::ServiceError error = idl::SERVICE_ERROR_NONE;
   std::string detail;
   double age_s = 0.0;  ///< time since its last heartbeat arrived [s]
   bool alive = false;  ///< age_s <= the monitor's max age
