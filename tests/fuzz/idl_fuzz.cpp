@@ -80,7 +80,7 @@ idl::TimeScale timeScale(FuzzedDataProvider& f, std::size_t samples) {
 void trialRequest(FuzzedDataProvider& f, std::size_t n, std::size_t k) {
   idl::TrialRequest r;
   r.trial_id(f.ConsumeIntegral<std::uint64_t>());
-  r.motion_id(f.ConsumeIntegralInRange<std::uint32_t>(0, 5));
+  r.motion_id(f.ConsumeRandomLengthString(8));
   r.control_period_s(number(f));
   r.reference_q_rad(mat(f, n, k));
   r.reference_qd_rad_s(mat(f, n, k));
@@ -148,8 +148,7 @@ void signature(FuzzedDataProvider& f, std::size_t n, std::size_t k) {
 
 void pattern(FuzzedDataProvider& f, std::size_t n, std::size_t k) {
   idl::LearnedPattern p;
-  p.motion_id(f.ConsumeIntegralInRange<std::uint32_t>(0, 6));
-  p.motion_name("r1");
+  p.motion_id(f.ConsumeBool() ? std::string("r1") : f.ConsumeRandomLengthString(8));
   p.time_scale(timeScale(f, k));
   p.period_s(number(f));
   p.pattern_A(mat(f, n, k));
@@ -183,6 +182,9 @@ void small(FuzzedDataProvider& f) {
   idl::Heartbeat h;
   h.service(f.ConsumeRandomLengthString(16));
   h.state(static_cast<idl::HealthState>(f.ConsumeIntegralInRange<int>(0, 7)));
+  h.activity(static_cast<idl::ServiceActivity>(f.ConsumeIntegralInRange<int>(0, 5)));
+  h.error(static_cast<idl::ServiceError>(f.ConsumeIntegralInRange<int>(0, 7)));
+  h.interface_version(f.ConsumeIntegral<std::uint32_t>());
   (void)dds::check(h);
 }
 
