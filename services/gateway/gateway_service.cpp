@@ -234,14 +234,16 @@ GatewayService::GatewayService(dds::ServiceContext& ctx)
 void GatewayService::onCommand(const idl::CampaignCommand& c) {
   if (c.kind() == idl::CAMPAIGN_ESTOP) {
     const bool was = estopped_.exchange(true);
-    if (trial_running_.load()) abort_.trigger("e-stop (CAMPAIGN_ESTOP)");
+    if (trial_running_.load()) abortForOperator(gateway::OperatorHold::Estop, "e-stop (CAMPAIGN_ESTOP)");
     if (!was) {
       beatIdle();
       ctx_.log.warn("e-stop", {{"issuer", c.issuer()}, {"note", c.note()}});
     }
   } else if (c.kind() == idl::CAMPAIGN_STOP) {
     const bool was = stopped_.exchange(true);
-    if (trial_running_.load()) abort_.trigger(("campaign stop (CAMPAIGN_STOP from " + c.issuer() + ")").c_str());
+    if (trial_running_.load()) {
+      abortForOperator(gateway::OperatorHold::Stop, ("campaign stop (CAMPAIGN_STOP from " + c.issuer() + ")").c_str());
+    }
     if (!was) ctx_.log.warn("campaign stop", {{"issuer", c.issuer()}, {"note", c.note()}, {"trial_running", trial_running_.load()}});
   } else if (c.kind() == idl::CAMPAIGN_START) {
     stopped_ = false;
@@ -250,6 +252,10 @@ void GatewayService::onCommand(const idl::CampaignCommand& c) {
       ctx_.log.info("e-stop cleared", {{"issuer", c.issuer()}});
     }
   }
+}
+
+void GatewayService::abortForOperator(gateway::OperatorHold hold, const char* reason) {
+  if (abort_.trigger(reason)) abort_hold_.store(hold);
 }
 
 void GatewayService::beatIdle() {
@@ -388,12 +394,15 @@ idl::TrialResult GatewayService::handle(const idl::TrialRequest& request) {
     }
   }
   std::string reason, reason_label;
+  gateway::OperatorHold hold = gateway::OperatorHold::None;
   if (estopped_) {
     reason = "e-stop active: no trial runs until the next CAMPAIGN_START";
     reason_label = "estop";
+    hold = gateway::OperatorHold::Estop;
   } else if (stopped_) {
     reason = "campaign stopped: no trial runs until the next CAMPAIGN_START";
     reason_label = "stopped";
+    hold = gateway::OperatorHold::Stop;
   } else if (ctx_.shutdown.requested()) {
     reason = "gateway shutting down";
     reason_label = "shutdown";
@@ -412,6 +421,7 @@ idl::TrialResult GatewayService::handle(const idl::TrialRequest& request) {
     requests_.countRejected();
     ctx_.log.warn("trial rejected", {{"trial_id", request.trial_id()}, {"reason", reason}});
     idl::TrialResult rejected = dds::rejectedResult(request.trial_id(), request.motion_id(), reason);
+    rejected.operator_hold(dds::toIdl(hold));
     results_.write(rejected);
     return rejected;
   }
@@ -422,6 +432,7 @@ idl::TrialResult GatewayService::handle(const idl::TrialRequest& request) {
   ctx_.log.info("trial started", {{"trial_id", request.trial_id()}, {"motion", request.motion_id()},
                                   {"purpose", request.purpose()}, {"samples", core.samples()}});
   abort_.reset();
+  abort_hold_.store(gateway::OperatorHold::None);
   {
     std::lock_guard<std::mutex> lock(tap_mutex_);  // the state thread reads no column while run() sizes them
     progress_.store(0);
@@ -430,11 +441,15 @@ idl::TrialResult GatewayService::handle(const idl::TrialRequest& request) {
   }
   if (watchdog_) watchdog_->arm(gateway::monotonicNowNs());
   trial_running_ = true;
-  if (estopped_.load()) abort_.trigger("e-stop (CAMPAIGN_ESTOP)");
-  if (stopped_.load()) abort_.trigger("campaign stop (CAMPAIGN_STOP)");
+  if (estopped_.load()) abortForOperator(gateway::OperatorHold::Estop, "e-stop (CAMPAIGN_ESTOP)");
+  if (stopped_.load()) abortForOperator(gateway::OperatorHold::Stop, "campaign stop (CAMPAIGN_STOP)");
   if (ctx_.shutdown.requested()) abort_.trigger("shutdown requested");
   runner_->run(core, result_);
   trial_running_ = false;
+  // Only an abort on the signal the operator's command raised first.
+  result_.operator_hold = result_.status == gateway::TrialStatus::Aborted && result_.abort_signal_ns != 0
+                              ? abort_hold_.load()
+                              : gateway::OperatorHold::None;
   {
     std::lock_guard<std::mutex> lock(tap_mutex_);
     progress_.store(0);

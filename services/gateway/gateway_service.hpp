@@ -19,7 +19,9 @@
 //                            request is rejected ("e-stop active") until a
 //                            CAMPAIGN_START; CAMPAIGN_STOP: the same, reason
 //                            "campaign stop", rejected "campaign stopped"
-//                            until a CAMPAIGN_START (which clears both)
+//                            until a CAMPAIGN_START (which clears both);
+//                            such results carry operator_hold ESTOP / STOP
+//                            (learning repeats them after the resume)
 //   ut/heartbeat        (in) the topside's heartbeats feed the link watchdog
 //
 // Link watchdog (the tether): while a trial runs, a thread checks every
@@ -137,6 +139,10 @@ class GatewayService {
   std::atomic<bool> stopped_{false};
   bool interrupted_by_shutdown_ = false;  ///< a trial was aborted by SIGINT/SIGTERM: exit 3  ///< CAMPAIGN_STOP received, cleared by CAMPAIGN_START
   gateway::AbortSignal abort_;
+  /// The operator's command whose trigger of abort_ won (None: another cause, or none).
+  std::atomic<gateway::OperatorHold> abort_hold_{gateway::OperatorHold::None};
+  /// Raises abort_ for an operator's STOP/E-STOP; remembers `hold` if it was first.
+  void abortForOperator(gateway::OperatorHold hold, const char* reason);
   std::unique_ptr<gateway::LinkWatchdog> watchdog_;  ///< set before any reader exists; null = disabled
   std::int64_t watchdog_check_ms_ = 2;
   std::atomic<bool> trial_running_{false};

@@ -230,15 +230,11 @@ int serve(ud::ServiceContext& ctx) {
   };
 
   // A trial the gateway refused or aborted because of an operator's STOP or
-  // E-STOP (gateway_service.hpp's reasons). The command can reach the gateway
-  // before it reaches this service: such a trial is not learned from (not
-  // absorbed, not journaled) but repeated after the START that resumes.
+  // E-STOP (its operator_hold, gateway_service.hpp). The command can reach the
+  // gateway before it reaches this service: such a trial is not learned from
+  // (not absorbed, not journaled) but repeated after the START that resumes.
   auto stoppedOnGateway = [](const undertow::gateway::TrialResult& r) {
-    if (r.status == undertow::gateway::TrialStatus::Completed) return false;
-    for (const char* p : {"campaign stopped", "e-stop active", "abort requested: campaign stop", "abort requested: e-stop"}) {
-      if (r.reason.rfind(p, 0) == 0) return true;
-    }
-    return false;
+    return r.status != undertow::gateway::TrialStatus::Completed && r.operator_hold != undertow::gateway::OperatorHold::None;
   };
 
   // One trial of `learner`: run (or replayed), absorbed, checkpointed, logged.
@@ -249,7 +245,8 @@ int serve(ud::ServiceContext& ctx) {
     m_trial_time.observe(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     if (stoppedOnGateway(result)) {
       ctx.log.warn("trial stopped on the gateway, repeated after a resume",
-                   {{"motion", learner.motion().id}, {"iteration", learner.iteration()}, {"reason", result.reason}});
+                   {{"motion", learner.motion().id}, {"iteration", learner.iteration()},
+                    {"hold", undertow::gateway::toString(result.operator_hold)}, {"reason", result.reason}});
       return false;
     }
     const bool ok = learner.absorb(result);

@@ -29,6 +29,26 @@ const char* healthName(idl::HealthState s) {
   return "?";
 }
 
+const char* activityName(idl::ServiceActivity a) {
+  switch (a) {
+    case idl::ACTIVITY_IDLE: return "idle";
+    case idl::ACTIVITY_WAITING: return "waiting";
+    case idl::ACTIVITY_WORKING: return "working";
+  }
+  return "?";
+}
+
+const char* errorName(idl::ServiceError e) {
+  switch (e) {
+    case idl::SERVICE_ERROR_NONE: return "none";
+    case idl::SERVICE_ERROR_ESTOP: return "estop";
+    case idl::SERVICE_ERROR_PLAN: return "plan";
+    case idl::SERVICE_ERROR_SIGNATURE: return "signature";
+    case idl::SERVICE_ERROR_PEERS_SILENT: return "peers_silent";
+  }
+  return "?";
+}
+
 long long unixNowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
@@ -143,8 +163,9 @@ Status collectStatus(dds::Runtime& rt, std::chrono::milliseconds window) {
   Status s;
   const auto now = Clock::now();
   for (const auto& [name, entry] : last) {
-    s.services.push_back(ServiceSeen{name, healthName(entry.first.state()), entry.first.detail(),
-                                     std::chrono::duration<double>(now - entry.second).count()});
+    const idl::Heartbeat& h = entry.first;
+    s.services.push_back(ServiceSeen{name, healthName(h.state()), h.detail(), activityName(h.activity()), errorName(h.error()),
+                                     h.interface_version(), std::chrono::duration<double>(now - entry.second).count()});
   }
   if (!campaigns.empty()) s.campaign = campaigns.rbegin()->second;
   for (const auto& [src, t] : trials) s.trials.push_back(t);
@@ -153,11 +174,21 @@ Status collectStatus(dds::Runtime& rt, std::chrono::milliseconds window) {
 
 void printStatus(const Status& s, int domain, std::ostream& out) {
   out << "domain " << domain << ": " << s.services.size() << " service(s) seen\n";
-  out << std::left << std::setw(14) << "SERVICE" << std::setw(10) << "STATE" << std::setw(8) << "AGE_S" << "DETAIL\n";
+  std::set<unsigned long> versions;
+  for (const auto& v : s.services) versions.insert(v.interface_version);
+  if (!versions.empty()) {
+    out << "interface version(s) seen:";
+    for (unsigned long v : versions) out << " " << v;
+    const bool ok = versions.size() == 1 && *versions.begin() == idl::UNDERTOW_INTERFACE_VERSION;
+    out << " (this CLI: " << idl::UNDERTOW_INTERFACE_VERSION << (ok ? ")" : "; MISMATCH: a supervisor refuses such services)") << "\n";
+  }
+  out << std::left << std::setw(14) << "SERVICE" << std::setw(10) << "STATE" << std::setw(9) << "ACTIVITY" << std::setw(13)
+      << "ERROR" << std::setw(7) << "IFACE" << std::setw(8) << "AGE_S" << "DETAIL\n";
   for (const auto& v : s.services) {
     std::ostringstream age;
     age << std::fixed << std::setprecision(1) << v.age_s;
-    out << std::left << std::setw(14) << v.service << std::setw(10) << v.state << std::setw(8) << age.str() << v.detail << "\n";
+    out << std::left << std::setw(14) << v.service << std::setw(10) << v.state << std::setw(9) << v.activity << std::setw(13)
+        << v.error << std::setw(7) << ("v" + std::to_string(v.interface_version)) << std::setw(8) << age.str() << v.detail << "\n";
   }
   if (s.campaign) {
     const CampaignSeen& c = *s.campaign;

@@ -7,7 +7,8 @@
 // "operator" (deploy/security/make_pki.sh grants it ut/campaign_command and
 // reading the status topics).
 //
-//   status   services seen (heartbeats: state, detail, age), the newest
+//   status   services seen (heartbeats: state, activity, error, interface
+//            version, detail, age; the versions seen against this CLI's), the newest
 //            campaign (ut/campaign_report, latched: id, stage, progress) and
 //            the gateway's last trial (ut/joint_state: trial id, running)
 //   list     services seen and every topic with its QoS profile and type
@@ -41,6 +42,9 @@ namespace undertow::ops {
 
 struct ServiceSeen {
   std::string service, state, detail;
+  std::string activity;                ///< idle, waiting, working (the heartbeat's activity)
+  std::string error;                   ///< none, estop, plan, signature, peers_silent
+  unsigned long interface_version = 0; ///< the service build's idl::UNDERTOW_INTERFACE_VERSION
   double age_s = 0;
 };
 

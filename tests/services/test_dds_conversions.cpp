@@ -385,7 +385,7 @@ TEST(DdsConversions, CampaignControlAndHealthSamplesAreChecked) {
   r.t_opt_s(-1.0);
   EXPECT_NE(dds::check(r).find("CampaignReport.t_opt_s"), std::string::npos);
   r.t_opt_s(0.5);
-  r.stage(static_cast<idl::CampaignStage>(11));
+  r.stage(static_cast<idl::CampaignStage>(static_cast<int>(idl::STAGE_REFUSED) + 1));
   EXPECT_NE(dds::check(r).find("CampaignReport.stage"), std::string::npos);
 }
 
@@ -411,6 +411,8 @@ void expectOneToOne(int core_count, int idl_count) {
 TEST(DdsConversions, EnumsWithACoreTwinConvertOneToOneInTheSameOrder) {
   expectOneToOne<gateway::TrialStatus, idl::TrialStatus>(static_cast<int>(gateway::TrialStatus::Failed) + 1,
                                                          static_cast<int>(idl::TRIAL_FAILED) + 1);
+  expectOneToOne<gateway::OperatorHold, idl::OperatorHold>(static_cast<int>(gateway::OperatorHold::Estop) + 1,
+                                                           static_cast<int>(idl::OPERATOR_HOLD_ESTOP) + 1);
   expectOneToOne<campaign::HealthState, idl::HealthState>(static_cast<int>(campaign::HealthState::Stopping) + 1,
                                                           static_cast<int>(idl::HEALTH_STOPPING) + 1);
   expectOneToOne<campaign::ServiceActivity, idl::ServiceActivity>(
@@ -441,6 +443,19 @@ TEST(DdsConversions, AFailedTrialIsSentAsFailedAndCheckedStatusesAreKnown) {
   idl::TrialResult unknown = sent;
   unknown.status(static_cast<idl::TrialStatus>(4));
   EXPECT_NE(check(unknown).find("TrialResult.status"), std::string::npos);
+}
+
+TEST(DdsConversions, AnOperatorsHoldCrossesTheWireAndAnUnknownOneIsRefused) {
+  gateway::TrialResult stopped;
+  stopped.status = gateway::TrialStatus::Aborted;
+  stopped.operator_hold = gateway::OperatorHold::Stop;
+  const idl::TrialResult sent = toIdl(stopped, 5, "r1");
+  EXPECT_EQ(sent.operator_hold(), idl::OPERATOR_HOLD_STOP);
+  EXPECT_EQ(toCore(sent).operator_hold, gateway::OperatorHold::Stop);
+  EXPECT_EQ(toIdl(gateway::TrialResult{}, 6, "r1").operator_hold(), idl::OPERATOR_HOLD_NONE);
+  idl::TrialResult unknown = sent;
+  unknown.operator_hold(static_cast<idl::OperatorHold>(3));
+  EXPECT_NE(check(unknown).find("TrialResult.operator_hold"), std::string::npos);
 }
 
 }  // namespace

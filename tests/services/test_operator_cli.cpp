@@ -71,6 +71,7 @@ TEST(OperatorCli, EstopStopsARealTimeTrialIntoTheSafeHold) {
   ASSERT_TRUE(stopped.has_value()) << gw.output();
   EXPECT_EQ(stopped->status(), idl::TRIAL_ABORTED);
   EXPECT_NE(stopped->reason().find("abort requested: e-stop"), std::string::npos) << stopped->reason();
+  EXPECT_EQ(stopped->operator_hold(), idl::OPERATOR_HOLD_ESTOP);
   EXPECT_LT(stopped->samples_completed(), 9000u);
   const std::string log = gw.output();
   const long long hold = field(log, "hold_start_unix_ns");
@@ -91,6 +92,7 @@ TEST(OperatorCli, EstopStopsARealTimeTrialIntoTheSafeHold) {
   ASSERT_TRUE(refused.has_value());
   EXPECT_EQ(refused->status(), idl::TRIAL_REJECTED);
   EXPECT_NE(refused->reason().find("e-stop active"), std::string::npos) << refused->reason();
+  EXPECT_EQ(refused->operator_hold(), idl::OPERATOR_HOLD_ESTOP);
 }
 
 TEST(OperatorCli, StatusEchoStopAndResumeOfARunningCampaign) {
@@ -100,9 +102,20 @@ TEST(OperatorCli, StatusEchoStopAndResumeOfARunningCampaign) {
       << test::tail(run.log());
   const CliRun status = cli(run.domain, {"status"}, dir);
   EXPECT_EQ(status.rc, 0) << status.out;
+  // Every service's line: its interface version (this build's) and activity.
+  const std::string version = " v" + std::to_string(idl::UNDERTOW_INTERFACE_VERSION) + " ";
   for (const char* s : {"gateway", "learning", "synthesis", "planner", "supervisor"}) {
-    EXPECT_NE(status.out.find(std::string("\n") + s + " "), std::string::npos) << s << "\n" << status.out;
+    const std::size_t at = status.out.find(std::string("\n") + s + " ");
+    ASSERT_NE(at, std::string::npos) << s << "\n" << status.out;
+    const std::string line = status.out.substr(at + 1, status.out.find('\n', at + 1) - at - 1);
+    EXPECT_NE(line.find(version), std::string::npos) << line;
+    const std::string activity = std::string(s) == "learning" || std::string(s) == "supervisor" ? " working " : "";
+    if (!activity.empty()) {
+      EXPECT_NE(line.find(activity), std::string::npos) << line;  // learning a motion, running the campaign
+    }
   }
+  EXPECT_NE(status.out.find("interface version(s) seen: " + std::to_string(idl::UNDERTOW_INTERFACE_VERSION) + " (this CLI"),
+            std::string::npos) << status.out;
   EXPECT_NE(status.out.find(": stage learning"), std::string::npos) << status.out;
   EXPECT_NE(status.out.find("trial (gateway): "), std::string::npos) << status.out;
   const CliRun list = cli(run.domain, {"list"}, dir);

@@ -17,6 +17,15 @@ const char* toString(TrialStatus status) {
   return "?";
 }
 
+const char* toString(OperatorHold hold) {
+  switch (hold) {
+    case OperatorHold::None: return "none";
+    case OperatorHold::Stop: return "stop";
+    case OperatorHold::Estop: return "estop";
+  }
+  return "?";
+}
+
 namespace {
 
 std::string dims(const Eigen::MatrixXd& m) {

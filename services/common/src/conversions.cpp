@@ -421,6 +421,10 @@ std::string check(const idl::TrialResult& r) {
   if (status < static_cast<int>(idl::TRIAL_COMPLETED) || status > static_cast<int>(idl::TRIAL_FAILED)) {
     return "TrialResult.status: unknown (" + std::to_string(status) + ")";
   }
+  const auto hold = static_cast<int>(r.operator_hold());
+  if (hold < static_cast<int>(idl::OPERATOR_HOLD_NONE) || hold > static_cast<int>(idl::OPERATOR_HOLD_ESTOP)) {
+    return "TrialResult.operator_hold: unknown (" + std::to_string(hold) + ")";
+  }
   const long n = r.q_rad().rows();
   const long m = r.q_rad().cols();
   return firstNonEmpty({checkMatrix(r.q_rad(), "TrialResult.q_rad"),

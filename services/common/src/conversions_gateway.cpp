@@ -57,6 +57,7 @@ idl::TrialResult toIdl(const gateway::TrialResult& r, unsigned long long trial_i
   out.motion_id(motion_id);
   out.status(toIdl(r.status));
   out.reason(r.reason);
+  out.operator_hold(toIdl(r.operator_hold));
   out.control_period_s(r.period_s);
   out.q_rad(leftColumns(r.q, r.samples_completed));
   out.qd_rad_s(leftColumns(r.qd, r.samples_completed));
@@ -80,6 +81,7 @@ gateway::TrialResult toCore(const idl::TrialResult& r) {
   gateway::TrialResult out;
   out.status = toCore(r.status());
   out.reason = r.reason();
+  out.operator_hold = toCore(r.operator_hold());
   out.period_s = r.control_period_s();
   out.samples_completed = static_cast<int>(r.samples_completed());
   out.q = toEigen(r.q_rad(), "TrialResult.q_rad");
@@ -117,6 +119,24 @@ gateway::TrialStatus toCore(idl::TrialStatus status) {
     case idl::TRIAL_FAILED: return gateway::TrialStatus::Failed;
   }
   return gateway::TrialStatus::Failed;
+}
+
+idl::OperatorHold toIdl(gateway::OperatorHold hold) {
+  switch (hold) {
+    case gateway::OperatorHold::None: return idl::OPERATOR_HOLD_NONE;
+    case gateway::OperatorHold::Stop: return idl::OPERATOR_HOLD_STOP;
+    case gateway::OperatorHold::Estop: return idl::OPERATOR_HOLD_ESTOP;
+  }
+  return idl::OPERATOR_HOLD_NONE;
+}
+
+gateway::OperatorHold toCore(idl::OperatorHold hold) {
+  switch (hold) {
+    case idl::OPERATOR_HOLD_NONE: return gateway::OperatorHold::None;
+    case idl::OPERATOR_HOLD_STOP: return gateway::OperatorHold::Stop;
+    case idl::OPERATOR_HOLD_ESTOP: return gateway::OperatorHold::Estop;
+  }
+  return gateway::OperatorHold::None;
 }
 
 idl::TrialResult rejectedResult(unsigned long long trial_id, const std::string& motion_id, const std::string& reason) {

@@ -18,8 +18,9 @@ class AbortSignal {
  public:
   static constexpr int kMaxReason = 256;
 
-  /// Raises the signal with `reason` (first one wins). Thread-safe.
-  void trigger(const char* reason) noexcept;
+  /// Raises the signal with `reason` (first one wins: true for that call,
+  /// false when it was already raised). Thread-safe.
+  bool trigger(const char* reason) noexcept;
   /// True once triggered (until reset()).
   bool triggered() const noexcept { return state_.load(std::memory_order_acquire) == kSet; }
   /// The first reason ("" if not triggered).

@@ -25,9 +25,17 @@ enum class SaturationPolicy { Clamp, Abort };
 /// start, a read or write failed (no safe hold through a failed backend).
 /// The values are persisted (persistence records) and equal idl::TrialStatus's.
 enum class TrialStatus { Completed = 0, Aborted = 1, Rejected = 2, Failed = 3 };
+/// Whether an operator's command stopped the trial (idl::OperatorHold, same
+/// order): Stop / Estop when the gateway refused it (Rejected) or aborted it
+/// (Aborted) because of a CAMPAIGN_STOP / CAMPAIGN_ESTOP; None otherwise
+/// (also when another abort, e.g. the watchdog's, came first). Set by the
+/// gateway service, not by TrialRunner; not persisted (only completed
+/// results are, whose hold is None).
+enum class OperatorHold { None = 0, Stop = 1, Estop = 2 };
 
 const char* toString(SaturationPolicy policy);
 const char* toString(TrialStatus status);
+const char* toString(OperatorHold hold);
 
 struct TrialRequest {
   double period_s = 0.001;   ///< control period [s] (> 0; for MuJoCo a multiple of its step)
@@ -69,6 +77,7 @@ std::uint64_t trialContentKey(const TrialRequest& request);
 struct TrialResult {
   TrialStatus status = TrialStatus::Rejected;
   std::string reason;        ///< empty when Completed; why it was Aborted/Rejected
+  OperatorHold operator_hold = OperatorHold::None;  ///< an operator's STOP/E-STOP caused it (see OperatorHold)
   double period_s = 0.0;
   /// Reference samples executed (== samples when Completed; the abort sample
   /// index when Aborted, 0 when Rejected).

@@ -30,5 +30,7 @@ idl::TrialResult rejectedResult(unsigned long long trial_id, const std::string& 
 /// Explicit conversions, one case per enumerator (the orders agree too).
 idl::TrialStatus toIdl(gateway::TrialStatus status);
 gateway::TrialStatus toCore(idl::TrialStatus status);
+idl::OperatorHold toIdl(gateway::OperatorHold hold);
+gateway::OperatorHold toCore(idl::OperatorHold hold);
 
 }  // namespace undertow::dds
