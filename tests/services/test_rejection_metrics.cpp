@@ -144,22 +144,22 @@ TEST(RejectionMetrics, EveryCountedRejectionOnTheGatewayPathIsOnItsMetricsPage) 
   strong.current_max_A({5, 5, 5});
   strong.feedforward_A(test::constant(3, 200, {4.5, 0, 0}));
   const idl::TrialResult refused = run(strong);
-  EXPECT_EQ(refused.status(), idl::TRIAL_ABORTED) << refused.reason();
+  EXPECT_EQ(refused.status(), idl::TRIAL_FAILED) << refused.reason();  // a backend write failed
   EXPECT_NE(refused.reason().find("max_current_mA"), std::string::npos) << refused.reason();
 
   // A valid trial completes after all of the above (the backend recovered).
   const idl::TrialResult ok = run(test::holdRequest(4));
   EXPECT_EQ(ok.status(), idl::TRIAL_COMPLETED) << ok.reason();
 
-  // The arm reports NaN in the middle of a trial: aborted with the reason
+  // The arm reports NaN in the middle of a trial: failed (a backend read) with the reason
   // (every sample asks for the state: the 60th answer is well inside the 200).
   arm.nanAfterRequests(1, 60);
   const idl::TrialResult nan_trial = run(test::holdRequest(5));
-  EXPECT_EQ(nan_trial.status(), idl::TRIAL_ABORTED) << nan_trial.reason();
+  EXPECT_EQ(nan_trial.status(), idl::TRIAL_FAILED) << nan_trial.reason();
   EXPECT_NE(nan_trial.reason().find("non-finite"), std::string::npos) << nan_trial.reason();
-  // It goes on reporting NaN: the next trial does not start (refused, the arm not switched to current).
+  // It goes on reporting NaN: the next trial does not start (failed, the arm not switched to current).
   const idl::TrialResult nan_start = run(test::holdRequest(7));
-  EXPECT_EQ(nan_start.status(), idl::TRIAL_REJECTED) << nan_start.reason();
+  EXPECT_EQ(nan_start.status(), idl::TRIAL_FAILED) << nan_start.reason();
   EXPECT_NE(nan_start.reason().find("non-finite"), std::string::npos) << nan_start.reason();
 
   std::string page;
