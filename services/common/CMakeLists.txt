@@ -1,9 +1,15 @@
 find_package(tinyxml2 REQUIRED)
 find_package(OpenSSL REQUIRED)
 
+# undertow::service_log: the services' log lines (log.hpp), no DDS: the
+# supervisor's core (services/supervisor) logs through it in tests too.
+add_library(undertow_service_log src/log.cpp)
+add_library(undertow::service_log ALIAS undertow_service_log)
+target_include_directories(undertow_service_log PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+undertow_project_options(undertow_service_log)
+
 add_library(undertow_dds_runtime
   src/runtime.cpp
-  src/log.cpp
   src/heartbeat.cpp
   src/service.cpp
   src/security.cpp
@@ -11,7 +17,7 @@ add_library(undertow_dds_runtime
 )
 add_library(undertow::dds_runtime ALIAS undertow_dds_runtime)
 target_include_directories(undertow_dds_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(undertow_dds_runtime PUBLIC undertow::idl undertow::config fastrtps fastcdr PRIVATE tinyxml2::tinyxml2 OpenSSL::Crypto)
+target_link_libraries(undertow_dds_runtime PUBLIC undertow::idl undertow::config undertow::service_log fastrtps fastcdr PRIVATE tinyxml2::tinyxml2 OpenSSL::Crypto)
 target_compile_definitions(undertow_dds_runtime PRIVATE
   UNDERTOW_INSTALL_SERVICES_REL="${UNDERTOW_INSTALL_SERVICES_REL}" UNDERTOW_INSTALL_DATA_REL="${UNDERTOW_INSTALL_DATA_REL}")
 undertow_project_options(undertow_dds_runtime)

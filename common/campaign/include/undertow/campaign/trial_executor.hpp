@@ -16,7 +16,7 @@ class TrialExecutor {
  public:
   virtual ~TrialExecutor() = default;
   /// Runs `request` to completion (or abort/rejection) and returns its result.
-  /// Implementations report transport failures as a Rejected result whose
+  /// Implementations report transport failures as a Failed result whose
   /// reason says so; they do not throw for a failed trial.
   virtual gateway::TrialResult execute(const gateway::TrialRequest& request) = 0;
 };

@@ -1,0 +1,197 @@
+#pragma once
+// The supervisor's state machine without DDS: the campaign over the other
+// services, seen through SupervisorPorts (their status, the samples they
+// latch, the commands and requests it sends, the trials it runs). The DDS
+// service (supervisor_service.cpp) implements the ports over topics; tests
+// implement them with fakes (tests/services/supervisor_core_test.cpp), as
+// Drake tests its receiver without LCM.
+//
+//   wait_services -> learning (CAMPAIGN_START; one pattern per basic motion)
+//   -> signature (round 0) -> plan -> refine (campaign.refinement rounds) ->
+//   execute (the optimum FF+FB, then FB-only) -> report -> done; any stage ->
+//   failed (a service error that endsCampaign, a service of another interface
+//   version, a failed learning/signature/plan, timeouts) or stopped (stop
+//   requested: CAMPAIGN_STOP sent, the durable state kept).
+//
+// The refinement rounds use the same decision functions as the in-process
+// campaign (refinement.hpp), so both give identical results. Round k: the
+// copies and their u_0 (beginRefinementRound) go out as one refinement
+// request; each copy's pattern is judged (absorbRefinementCopy); then a
+// signature request (the kept signature, the copies with their factors, the
+// trust region) and the round's signature and plan are awaited by their
+// round number (finishRefinementRound). With a truth model (the simulated
+// plant, via the model-truth helper process) every accepted round's true
+// peak current is computed as in process.
+//
+// Durable state (campaign::CampaignJournal) in Options::state_dir ("" =
+// none): the campaign record (id, start time, stage) and the results of the
+// FF+FB / FB-only executions. An unfinished campaign of the same
+// configuration is resumed: same id, START re-sent, the latched samples
+// received again, the rounds before the journal's "refine:<k>" replayed from
+// the latched copies' patterns (no request re-sent; round 0's signature asked
+// for again), executions already done not run again; campaign_wall_s counts
+// from the original start. After the report the state is reduced to the
+// record with stage "done": a restart (Options::restarted) then ends at once
+// with 0, any other start begins a new campaign. A failed campaign's state is
+// cleared; a stopped one's kept. Damaged files are logged and not loaded.
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "undertow/campaign/campaign.hpp"
+#include "undertow/campaign/journal.hpp"
+#include "undertow/campaign/learning.hpp"
+#include "undertow/campaign/refinement.hpp"
+#include "undertow/campaign/service_status.hpp"
+#include "undertow/campaign/trial_executor.hpp"
+#include "undertow/config/node.hpp"
+#include "undertow/dds_runtime/log.hpp"
+
+namespace undertow::supervisor {
+
+/// supervisor_service.{watch, startup_timeout_s, campaign_timeout_s, out_dir,
+/// truth, state_dir, start_resend_s} (campaign_config is read by the caller).
+struct Options {
+  std::vector<std::string> watch;     ///< services that must be alive (heartbeats)
+  double startup_timeout_s = 30;      ///< for every watched service to be alive [s]
+  double campaign_timeout_s = 600;    ///< from the campaign's (original) start [s]
+  std::string out_dir = "out";        ///< report.json and the CSVs
+  bool truth = true;                  ///< model-based truth when the gateway file simulates
+  std::string state_dir;              ///< this service's state directory ("" = none)
+  double start_resend_s = 0.25;       ///< minimum interval between re-sent STARTs [s]
+  bool restarted = false;             ///< a launcher restart of this service (env UNDERTOW_RESTART_COUNT > 0)
+  std::uint32_t interface_version = 0;  ///< this build's (idl::UNDERTOW_INTERFACE_VERSION)
+  std::chrono::milliseconds poll{100};  ///< longest wait for one sample or heartbeat
+};
+
+/// Options from the supervisor_service node (unknown keys refused); env
+/// UNDERTOW_OUT_DIR overrides out_dir, UNDERTOW_STATE_DIR the state root,
+/// UNDERTOW_RESTART_COUNT sets restarted (config/environment.hpp).
+Options readOptions(const config::Node& service_node, std::uint32_t interface_version);
+
+/// A learned pattern (basic motion or refinement copy) of some campaign.
+struct PatternSample {
+  std::uint64_t campaign_id = 0;
+  campaign::LearningOutcome outcome;  ///< outcome.motion_id is the motion's id
+};
+
+/// A dynamics signature of some campaign and round (failure: the recovery failed).
+struct SignatureSample {
+  std::uint64_t campaign_id = 0;
+  int round = 0;
+  std::string failure;
+  DynamicsSignature signature;
+};
+
+/// A plan of some campaign and round.
+struct PlanSample {
+  std::uint64_t campaign_id = 0;
+  int round = 0;
+  Plan plan;
+};
+
+/// Progress of the campaign for operators (a CampaignReport sample).
+struct Progress {
+  std::uint64_t campaign_id = 0;
+  campaign::CampaignStage stage = campaign::CampaignStage::Init;
+  std::string detail;
+  bool finished = false;
+  const campaign::CampaignReport* report = nullptr;  ///< when finished with a report
+  std::string json;                                  ///< report.json's contents, then
+};
+
+enum class Command { Start, Stop };
+
+/// What the state machine needs from the other services. take*() wait at
+/// most `timeout` for the next sample (of any campaign: the core filters).
+class SupervisorPorts {
+ public:
+  virtual ~SupervisorPorts() = default;
+  /// The last heartbeat of every service heard of.
+  virtual std::vector<campaign::ServiceStatus> services() = 0;
+  /// Sleeps up to `timeout`; true if a stop was requested (then at once).
+  virtual bool waitFor(std::chrono::milliseconds timeout) = 0;
+  virtual bool stopRequested() = 0;
+  /// True once a learning service reads the commands (within `timeout`).
+  virtual bool learnerListening(std::chrono::milliseconds timeout) = 0;
+  /// Thread-safe (a stop is sent from the signal thread).
+  virtual void sendCommand(Command command, std::uint64_t command_id, const std::string& note) = 0;
+  virtual void requestRefinement(const std::vector<campaign::RefinementCopy>& copies, int round,
+                                 std::uint64_t campaign_id, const BaseGrid& grid,
+                                 const campaign::RefinementSettings& refinement) = 0;
+  virtual void requestSignature(const std::vector<campaign::RefinementCopy>& copies, int round,
+                                std::uint64_t campaign_id, const DynamicsSignature& previous,
+                                const Eigen::VectorXd& lambda_min_samples) = 0;
+  virtual void requestBasicSignature(const std::vector<std::string>& motion_ids, std::uint64_t campaign_id) = 0;
+  virtual std::optional<PatternSample> takePattern(std::chrono::milliseconds timeout) = 0;
+  virtual std::optional<SignatureSample> takeSignature(std::chrono::milliseconds timeout) = 0;
+  virtual std::optional<PlanSample> takePlan(std::chrono::milliseconds timeout) = 0;
+  /// The gateway, its next requests labelled (motion id, "" = the optimum; purpose).
+  virtual campaign::TrialExecutor& executor(const std::string& motion_id, const std::string& purpose) = 0;
+  virtual void publishProgress(const Progress& progress) = 0;
+  /// This service's own heartbeat.
+  virtual void setOwnStatus(campaign::HealthState state, campaign::ServiceActivity activity, const std::string& detail,
+                            campaign::ServiceError error) = 0;
+  // Observers (metrics); no-ops by default.
+  virtual void onStage(campaign::CampaignStage) {}
+  virtual void onRoundStarted(int /*round*/) {}
+  /// Round `round`'s kept plan (round 0: the basic motions' plan).
+  virtual void onRoundPlanned(int /*round*/, double /*t_opt_s*/) {}
+  virtual void onPeers(const std::vector<campaign::ServiceStatus>&) {}
+  virtual void onFinished(const campaign::CampaignReport&, std::uint64_t /*campaign_id*/) {}
+};
+
+class SupervisorCore {
+ public:
+  SupervisorCore(Options options, campaign::CampaignSettings settings, SupervisorPorts& ports, dds::Logger& log);
+
+  /// Runs the campaign (see the file header). Returns the exit code:
+  /// 0 done (or nothing to resume), 1 failed, 3 stopped.
+  int run();
+  /// CAMPAIGN_STOP of this campaign, once. Thread-safe.
+  void sendStop(const std::string& note);
+
+  std::uint64_t campaignId() const { return campaign_id_.load(); }
+  campaign::CampaignStage stage() const { return stage_; }
+  /// Why the campaign failed ("" while it has not).
+  const std::string& failure() const { return failure_; }
+  const Options& options() const { return options_; }
+
+ private:
+  bool beginOrResume();
+  double elapsedS() const;
+  std::optional<PatternSample> takePattern();
+  std::optional<std::string> awaitPattern(const std::string& id, campaign::LearningOutcome& out);
+  std::optional<std::string> awaitSignature(int round, std::optional<SignatureSample>& out);
+  std::optional<std::string> awaitPlan(int round, std::optional<PlanSample>& out);
+  std::optional<std::string> refine(campaign::CampaignReport& report, const campaign::TruthModel& truth);
+  std::string missing(const std::vector<campaign::ServiceStatus>& statuses) const;
+  std::optional<std::string> interrupted();
+  void enter(campaign::CampaignStage s, const std::string& detail, const std::string& journal_stage = "");
+  int fail(const std::string& why);
+  void reportDamage(const std::string& key, persistence::ReadStatus status, const std::string& message);
+
+  Options options_;
+  campaign::CampaignSettings settings_;
+  SupervisorPorts& ports_;
+  dds::Logger& log_;
+  std::map<std::string, campaign::LearningOutcome> by_id_;  ///< this campaign's patterns, by motion id
+  int resume_round_ = 0;    ///< rounds before it were finished before a restart
+  bool replaying_ = false;  ///< a restart is replaying the stages before resume_round_
+  std::atomic<std::uint64_t> campaign_id_{0};
+  std::atomic<bool> stop_sent_{false};
+  std::unique_ptr<campaign::CampaignJournal> journal_;
+  persistence::CampaignRecord record_;
+  std::chrono::steady_clock::time_point deadline_;
+  campaign::CampaignStage stage_ = campaign::CampaignStage::Init;
+  std::string last_missing_;
+  std::string failure_;
+};
+
+}  // namespace undertow::supervisor
