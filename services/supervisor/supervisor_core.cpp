@@ -154,11 +154,11 @@ int SupervisorCore::run() {
     ports_.requestBasicSignature(basics, campaignId());
   }
   std::optional<SignatureSample> signature;
-  if (auto why = awaitSignature(0, signature)) return fail(*why);
+  if (auto why = awaitRound(&SupervisorPorts::takeSignature, 0, signature)) return fail(*why);
   if (!signature->failure.empty()) return fail("signature: " + signature->failure);
   enter(Stage::Plan, "condition number " + std::to_string(signature->signature.condition_number));
   std::optional<PlanSample> plan;
-  if (auto why = awaitPlan(0, plan)) return fail(*why);
+  if (auto why = awaitRound(&SupervisorPorts::takePlan, 0, plan)) return fail(*why);
   if (plan->plan.status != PlanStatus::Optimal) return fail("plan: " + plan->plan.message);
   log_.info("plan received", {{"t_opt_s", plan->plan.duration_s}, {"solve_ms", plan->plan.solve_time_ms}});
 
@@ -285,19 +285,12 @@ std::optional<PatternSample> SupervisorCore::takePattern() {
   return p;
 }
 
-std::optional<std::string> SupervisorCore::awaitSignature(int round, std::optional<SignatureSample>& out) {
+template <class Sample>
+std::optional<std::string> SupervisorCore::awaitRound(
+    std::optional<Sample> (SupervisorPorts::*take)(std::chrono::milliseconds), int round, std::optional<Sample>& out) {
   while (!out) {
     if (auto why = interrupted()) return why;
-    auto s = ports_.takeSignature(options_.poll);
-    if (s && s->campaign_id == campaignId() && s->round == round) out = std::move(*s);
-  }
-  return std::nullopt;
-}
-
-std::optional<std::string> SupervisorCore::awaitPlan(int round, std::optional<PlanSample>& out) {
-  while (!out) {
-    if (auto why = interrupted()) return why;
-    auto s = ports_.takePlan(options_.poll);
+    auto s = (ports_.*take)(options_.poll);
     if (s && s->campaign_id == campaignId() && s->round == round) out = std::move(*s);
   }
   return std::nullopt;
@@ -335,12 +328,12 @@ std::optional<std::string> SupervisorCore::refine(campaign::CampaignReport& repo
     if (learned) {
       ports_.requestSignature(copies, k, campaignId(), report.signature, campaign::refinementLambdaMin(report.plan, rs));
       std::optional<SignatureSample> sig;
-      if (auto why = awaitSignature(k, sig)) return why;
+      if (auto why = awaitRound(&SupervisorPorts::takeSignature, k, sig)) return why;
       if (!sig->failure.empty()) {
         campaign::failRefinementRound(round, sig->failure);
       } else {
         std::optional<PlanSample> plan;
-        if (auto why = awaitPlan(k, plan)) return why;
+        if (auto why = awaitRound(&SupervisorPorts::takePlan, k, plan)) return why;
         if (campaign::finishRefinementRound(round, plan->plan)) {
           report.signature = std::move(sig->signature);
           report.plan = std::move(plan->plan);

@@ -168,8 +168,10 @@ class SupervisorCore {
   double elapsedS() const;
   std::optional<PatternSample> takePattern();
   std::optional<std::string> awaitPattern(const std::string& id, campaign::LearningOutcome& out);
-  std::optional<std::string> awaitSignature(int round, std::optional<SignatureSample>& out);
-  std::optional<std::string> awaitPlan(int round, std::optional<PlanSample>& out);
+  /// Waits for this campaign's sample of `round` from `take` (signature or plan).
+  template <class Sample>
+  std::optional<std::string> awaitRound(std::optional<Sample> (SupervisorPorts::*take)(std::chrono::milliseconds),
+                                        int round, std::optional<Sample>& out);
   std::optional<std::string> refine(campaign::CampaignReport& report, const campaign::TruthModel& truth);
   std::string missing(const std::vector<campaign::ServiceStatus>& statuses) const;
   std::optional<std::string> interrupted();
