@@ -27,7 +27,7 @@ long long unixNs() {
 
 Options readOptions(const config::Node& svc, std::uint32_t interface_version) {
   svc.rejectUnknownKeys({"campaign_config", "watch", "startup_timeout_s", "campaign_timeout_s", "out_dir", "truth",
-                         "state_dir", "start_resend_s"});
+                         "state_dir", "start_resend_s", "ownership_listen_s"});
   Options o;
   const auto w = svc.child("watch");
   for (std::size_t i = 0; i < w.size(); ++i) o.watch.push_back(w.at(i).as<std::string>());
@@ -39,6 +39,7 @@ Options readOptions(const config::Node& svc, std::uint32_t interface_version) {
   o.state_dir = persistence::serviceStateDirectory(svc.get<std::string>("state_dir", ""),
                                                    config::envValue("UNDERTOW_STATE_DIR"), "supervisor");
   if (svc.has("start_resend_s")) o.start_resend_s = svc.getPositive("start_resend_s");
+  if (svc.has("ownership_listen_s")) o.ownership_listen_s = svc.getPositive("ownership_listen_s");
   const char* restarts = config::envValue("UNDERTOW_RESTART_COUNT");
   o.restarted = restarts != nullptr && std::atoi(restarts) > 0;
   o.interface_version = interface_version;
@@ -82,6 +83,7 @@ bool SupervisorCore::beginOrResume() {
         resume_round_ = settings_.refinement.rounds() + 1;
       }
       replaying_ = resume_round_ > 0;
+      resumed_ = true;
       log_.info("campaign resumed", {{"campaign", campaignId()}, {"stage", record_.stage},
                                      {"elapsed_s", static_cast<double>(unixNs() - record_.start_unix_ns) * 1e-9}});
       return true;
@@ -106,15 +108,18 @@ int SupervisorCore::run() {
   if (!beginOrResume()) return dds::exit_code::kDone;
   enter(Stage::WaitServices, "");
   const auto startup_deadline = Clock::now() + ms(options_.startup_timeout_s);
+  const auto listen_until = Clock::now() + ms(options_.ownership_listen_s);
   for (;;) {
+    if (auto owner = owningCampaign()) return refuse(*owner);
     const std::vector<campaign::ServiceStatus> statuses = ports_.services();
     ports_.onPeers(statuses);
     if (auto why = campaign::peerProblem(statuses, options_.watch, options_.interface_version)) return fail(*why);
-    if (missing(statuses).empty()) break;
+    if (missing(statuses).empty() && Clock::now() >= listen_until) break;
     if (ports_.stopRequested()) return fail("stopped by signal");
     if (Clock::now() > startup_deadline) return fail("services not alive within startup_timeout_s: " + missing(statuses));
     ports_.waitFor(std::chrono::milliseconds(20));
   }
+  if (auto owner = owningCampaign()) return refuse(*owner);
   if (!ports_.learnerListening(std::chrono::seconds(10))) return fail("no learning service reads campaign commands");
   ports_.sendCommand(Command::Start, campaignId(), "");
   auto last_start = Clock::now();
@@ -198,7 +203,7 @@ int SupervisorCore::run() {
   }
   if (auto why = refine(report, truth)) return fail(*why);
   replaying_ = false;
-  const YawPitchPitchArm arm(settings_.arm);
+  const kinematics::Arm& arm = settings_.arm;
   const TimeScale opt = campaign::planTimeScale(report.plan);
   report.u_opt_motion = campaign::optimumFeedforward(report.plan, settings_.trial.period_s);
   for (const char* id : {"ff_fb", "fb_only"}) {
@@ -367,6 +372,7 @@ std::optional<std::string> SupervisorCore::interrupted() {
   const std::vector<campaign::ServiceStatus> statuses = ports_.services();
   ports_.onPeers(statuses);
   if (ports_.stopRequested()) return std::string("stopped by signal");  // CAMPAIGN_STOP already sent
+  if (auto why = pausedByOperator()) return why;
   if (Clock::now() > deadline_) return std::string("campaign_timeout_s exceeded in state ") + toString(stage_);
   // A service of another interface version, or one that reports an error it
   // cannot recover from by itself, ends the campaign now.
@@ -404,6 +410,69 @@ void SupervisorCore::enter(Stage s, const std::string& detail, const std::string
   r.stage = s;
   r.detail = detail;
   ports_.publishProgress(r);
+}
+
+std::optional<Progress> SupervisorCore::owningCampaign() {
+  while (auto p = ports_.takeCampaignProgress(std::chrono::milliseconds(0))) others_[p->campaign_id] = *p;
+  for (const auto& [other, p] : others_) {
+    if (other == campaignId() || p.finished) continue;
+    if (p.stage != Stage::WaitServices || other < campaignId()) return p;
+  }
+  return std::nullopt;
+}
+
+int SupervisorCore::refuse(const Progress& owner) {
+  stage_ = Stage::Refused;
+  ports_.onStage(Stage::Refused);
+  failure_ = "the arm is owned by campaign " + std::to_string(owner.campaign_id) + " (state " + toString(owner.stage) + ")";
+  log_.error("campaign refused: the arm is owned by another campaign",
+             {{"campaign", campaignId()}, {"owner", owner.campaign_id}, {"owner_state", toString(owner.stage)},
+              {"owner_detail", owner.detail}});
+  Progress r;
+  r.campaign_id = campaignId();
+  r.stage = Stage::Refused;
+  r.detail = failure_;
+  r.finished = true;
+  ports_.publishProgress(r);
+  if (journal_ && !resumed_) journal_->clear();
+  return dds::exit_code::kRefused;
+}
+
+std::optional<std::string> SupervisorCore::pausedByOperator() {
+  std::optional<OperatorCommand> pause;
+  while (auto c = ports_.takeOperatorCommand(std::chrono::milliseconds(0))) {
+    if (c->command != Command::Start) pause = *c;
+  }
+  if (!pause) return std::nullopt;
+  const bool estop = pause->command == Command::Estop;
+  if (estop) ports_.onOperatorEstop();
+  const auto paused_at = Clock::now();
+  const std::string what = std::string(estop ? "e-stop" : "stop") + " by " + pause->issuer;
+  log_.warn("campaign paused by an operator", {{"campaign", campaignId()}, {"kind", estop ? "estop" : "stop"},
+                                               {"issuer", pause->issuer}, {"note", pause->note}, {"state", toString(stage_)}});
+  ports_.setOwnStatus(campaign::HealthState::Ok, campaign::ServiceActivity::Idle, "stopped", campaign::ServiceError::None);
+  Progress r;
+  r.campaign_id = campaignId();
+  r.stage = Stage::Stopped;
+  r.detail = what + " in " + toString(stage_) + "; `undertow resume` continues";
+  ports_.publishProgress(r);
+  for (;;) {
+    ports_.onPeers(ports_.services());
+    if (ports_.stopRequested()) return std::string("stopped by signal (paused: ") + what + ")";
+    auto c = ports_.takeOperatorCommand(options_.poll);
+    if (c && c->command == Command::Start && c->command_id == campaignId()) {
+      deadline_ += Clock::now() - paused_at;
+      log_.info("campaign resumed by an operator", {{"campaign", campaignId()}, {"issuer", c->issuer}, {"state", toString(stage_)}});
+      ports_.setOwnStatus(campaign::HealthState::Ok, campaign::ServiceActivity::Working, toString(stage_),
+                          campaign::ServiceError::None);
+      Progress back;
+      back.campaign_id = campaignId();
+      back.stage = stage_;
+      back.detail = "resumed by " + c->issuer;
+      ports_.publishProgress(back);
+      return std::nullopt;
+    }
+  }
 }
 
 void SupervisorCore::sendStop(const std::string& note) {

@@ -4,15 +4,19 @@
 // its header); this file is its DDS adapter: DdsPorts maps the core's ports
 // onto topics (heartbeats through a HealthMonitor, latched patterns,
 // signatures and plans, commands, refinement and signature requests,
-// DdsTrialExecutor for the trials, ut/campaign_report for progress), its own
-// heartbeat and its metrics.
+// DdsTrialExecutor for the trials, ut/campaign_report for progress and, read
+// back, the other supervisors' campaigns (one campaign per arm),
+// ut/campaign_command from other issuers for an operator's stop/e-stop/resume),
+// its own heartbeat and its metrics.
 //
 // Exit codes (services/common/include/undertow/dds_runtime/exit_codes.hpp):
 // 0 done, 1 failed (CAMPAIGN_STOP sent), 3 stopped by SIGINT/SIGTERM
 // (CAMPAIGN_STOP sent at once from the signal thread: the gateway aborts a
-// running trial into the safe hold, learning stops; the durable state is kept).
+// running trial into the safe hold, learning stops; the durable state is
+// kept), 4 refused (another campaign owns the arm; nothing sent).
 // Config: supervisor_service.{campaign_config, watch, startup_timeout_s,
-// campaign_timeout_s, out_dir, truth, state_dir, start_resend_s}; env
+// campaign_timeout_s, out_dir, truth, state_dir, start_resend_s,
+// ownership_listen_s}; env
 // UNDERTOW_OUT_DIR overrides out_dir, UNDERTOW_STATE_DIR the state root
 // (undertow_launch --state-dir), UNDERTOW_RESTART_COUNT marks a launcher restart.
 // Env UNDERTOW_LINGER_S=N (undertow_launch --linger N): after the campaign
@@ -23,8 +27,9 @@
 // refine, execute, report, done, failed), refinement round and T_opt per
 // round, peer healthy per watched service (updated while the campaign waits,
 // and while lingering), e-stops per reason (operator, timeout, service_error:
-// created at 0; this supervisor stops a campaign with CAMPAIGN_STOP and
-// issues no e-stop yet).
+// created at 0; "operator" counts the operators' e-stops it saw; this
+// supervisor stops a campaign with CAMPAIGN_STOP and issues no e-stop itself).
+// A refused campaign shows as "failed" in the state metric.
 
 #include <algorithm>
 #include <map>
@@ -75,6 +80,10 @@ class DdsPorts final : public sv::SupervisorPorts {
             rt_.makeWriter<idl::RefinementRequest>(ud::topics::kRefinementRequest, ud::topics::kProfileLatched)),
         signature_requests_(
             rt_.makeWriter<idl::SignatureRequest>(ud::topics::kSignatureRequest, ud::topics::kProfileLatched)),
+        operator_commands_(rt_.makeReader<idl::CampaignCommand>(ud::topics::kCampaignCommand, ud::topics::kProfileCommand,
+                                                                [](const idl::CampaignCommand& c) { return ud::check(c); })),
+        campaigns_(rt_.makeReader<idl::CampaignReport>(ud::topics::kCampaignReport, ud::topics::kProfileLatched,
+                                                       [](const idl::CampaignReport& r) { return ud::check(r); })),
         patterns_(rt_.makeReader<idl::LearnedPattern>(ud::topics::kLearnedPattern, ud::topics::kProfileLatched,
                                                       [](const idl::LearnedPattern& p) { return ud::check(p); })),
         signatures_(rt_.makeReader<idl::DynamicsSignature>(ud::topics::kSignature, ud::topics::kProfileLatched,
@@ -95,7 +104,7 @@ class DdsPorts final : public sv::SupervisorPorts {
       m_peer_healthy_.emplace_back(peer, metrics_.registry().gauge(cat::supervisorPeerHealthy(), {{cat::kLabelPeer, peer}}));
     }
     for (const char* reason : {"operator", "timeout", "service_error"}) {
-      metrics_.registry().counter(cat::supervisorEstops(), {{cat::kLabelReason, reason}});
+      m_estops_.emplace(reason, metrics_.registry().counter(cat::supervisorEstops(), {{cat::kLabelReason, reason}}));
     }
   }
 
@@ -115,7 +124,9 @@ class DdsPorts final : public sv::SupervisorPorts {
   void sendCommand(sv::Command command, std::uint64_t command_id, const std::string& note) override {
     idl::CampaignCommand c;
     c.command_id(command_id);
-    c.kind(command == sv::Command::Start ? idl::CAMPAIGN_START : idl::CAMPAIGN_STOP);
+    c.kind(command == sv::Command::Start ? idl::CAMPAIGN_START
+           : command == sv::Command::Stop ? idl::CAMPAIGN_STOP
+                                          : idl::CAMPAIGN_ESTOP);
     c.issuer(ctx_.info.name);
     c.note(note);
     std::lock_guard<std::mutex> lock(command_mutex_);
@@ -152,6 +163,33 @@ class DdsPorts final : public sv::SupervisorPorts {
     if (!p) return std::nullopt;
     return sv::PlanSample{p->campaign_id(), static_cast<int>(p->round()), ud::toCore(*p)};
   }
+  std::optional<sv::OperatorCommand> takeOperatorCommand(std::chrono::milliseconds timeout) override {
+    const auto end = Clock::now() + timeout;
+    for (;;) {
+      auto c = operator_commands_.take(std::max(std::chrono::milliseconds(0),
+                                                std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now())));
+      if (!c) return std::nullopt;
+      if (c->issuer() == ctx_.info.name) continue;  // this supervisor's own START/STOP
+      sv::OperatorCommand out;
+      out.command = c->kind() == idl::CAMPAIGN_START ? sv::Command::Start
+                    : c->kind() == idl::CAMPAIGN_STOP ? sv::Command::Stop
+                                                      : sv::Command::Estop;
+      out.command_id = c->command_id();
+      out.issuer = c->issuer();
+      out.note = c->note();
+      return out;
+    }
+  }
+  std::optional<sv::Progress> takeCampaignProgress(std::chrono::milliseconds timeout) override {
+    auto r = campaigns_.take(timeout);
+    if (!r) return std::nullopt;
+    sv::Progress out;
+    out.campaign_id = r->campaign_id();
+    out.stage = ud::toCore(r->stage());
+    out.detail = r->detail();
+    out.finished = r->finished();
+    return out;
+  }
   campaign::TrialExecutor& executor(const std::string& motion_id, const std::string& purpose) override {
     executor_.setLabel(motion_id, purpose);
     return executor_;
@@ -178,7 +216,8 @@ class DdsPorts final : public sv::SupervisorPorts {
                     campaign::ServiceError error) override {
     heartbeat_.setState(ud::toIdl(state), ud::toIdl(activity), detail, ud::toIdl(error));
   }
-  void onStage(Stage s) override { m_state_.set(toString(s)); }
+  void onStage(Stage s) override { m_state_.set(toString(s == Stage::Refused ? Stage::Failed : s)); }
+  void onOperatorEstop() override { m_estops_.at("operator").inc(); }
   void onRoundStarted(int round) override { m_round_.set(round); }
   void onRoundPlanned(int round, double t_opt_s) override {
     if (round >= 0 && static_cast<std::size_t>(round) < m_round_t_opt_.size()) {
@@ -206,6 +245,8 @@ class DdsPorts final : public sv::SupervisorPorts {
   ud::Writer<idl::CampaignReport>& reports_;
   ud::Writer<idl::RefinementRequest>& refinement_requests_;
   ud::Writer<idl::SignatureRequest>& signature_requests_;
+  ud::Reader<idl::CampaignCommand>& operator_commands_;  ///< ut/campaign_command: an operator's stop/e-stop/resume
+  ud::Reader<idl::CampaignReport>& campaigns_;           ///< every supervisor's reports (this one's too): ownership
   ud::Reader<idl::LearnedPattern>& patterns_;
   ud::Reader<idl::DynamicsSignature>& signatures_;
   ud::Reader<idl::Plan>& plans_;
@@ -217,6 +258,7 @@ class DdsPorts final : public sv::SupervisorPorts {
   undertow::metrics::Gauge m_round_;
   std::vector<undertow::metrics::Gauge> m_round_t_opt_;  // round 0 .. rounds
   std::vector<std::pair<std::string, undertow::metrics::Gauge>> m_peer_healthy_;
+  std::map<std::string, undertow::metrics::Counter> m_estops_;  ///< by reason
 };
 
 int runSupervisor(ud::ServiceContext& ctx) {

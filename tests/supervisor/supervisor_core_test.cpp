@@ -3,13 +3,16 @@
 // the services do (patterns after a START, a signature, the real planner's
 // plan on it, a gateway that tracks perfectly) and lets a test break one
 // thing: a service error, a service of another interface version, a stop in
-// the middle of the executions followed by a resume from the journal.
+// the middle of the executions followed by a resume from the journal, an
+// operator's stop/e-stop and resume, another supervisor's campaign on the arm.
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <deque>
 #include <filesystem>
+#include <limits>
 
 #include "../support/test_support.hpp"
 #include "undertow/campaign/campaign.hpp"
@@ -146,12 +149,29 @@ class FakeWorld final : public SupervisorPorts {
     if (!plan) plan = campaign::planWith(settings_, fakeSignature(base_.grid, 3), base_);
     return PlanSample{campaign_id, 0, *plan};
   }
+  std::optional<OperatorCommand> takeOperatorCommand(std::chrono::milliseconds) override {
+    if (operator_commands.empty()) return std::nullopt;
+    OperatorCommand c = operator_commands.front();
+    operator_commands.pop_front();
+    return c;
+  }
+  std::optional<Progress> takeCampaignProgress(std::chrono::milliseconds) override {
+    if (other_campaigns.empty()) return std::nullopt;
+    Progress p = other_campaigns.front();
+    other_campaigns.pop_front();
+    return p;
+  }
+  void onOperatorEstop() override { ++operator_estops; }
   campaign::TrialExecutor& executor(const std::string& motion_id, const std::string& purpose) override {
     gateway.label = motion_id + "/" + purpose;
     return gateway;
   }
   void publishProgress(const Progress& p) override {
     progress.push_back(p);
+    if (p.stage == CampaignStage::Stopped) {  // the operator answers the pause
+      if (signal_when_paused) stop = true;
+      for (std::uint64_t id : resume_ids) operator_commands.push_back({Command::Start, id == 0 ? p.campaign_id : id, "operator", ""});
+    }
     if (p.stage == CampaignStage::Learning && error_in_learning) {
       ServiceStatus& s = status("synthesis");
       s.state = HealthState::Degraded;
@@ -181,6 +201,11 @@ class FakeWorld final : public SupervisorPorts {
   std::vector<ServiceStatus> statuses;
   std::vector<Sent> commands;
   std::deque<PatternSample> patterns;
+  std::deque<OperatorCommand> operator_commands;  ///< from other issuers
+  std::vector<std::uint64_t> resume_ids;          ///< STARTs sent once paused (0 = the paused campaign's id)
+  bool signal_when_paused = false;                ///< SIGTERM once paused instead
+  int operator_estops = 0;
+  std::deque<Progress> other_campaigns;           ///< other supervisors' progress
   std::vector<Progress> progress;
   PerfectGateway gateway;
   std::optional<Plan> plan;
@@ -213,6 +238,7 @@ struct Harness {
     o.start_resend_s = 0.001;
     o.interface_version = kVersion;
     o.poll = std::chrono::milliseconds(1);
+    o.ownership_listen_s = 0.01;
     return o;
   }
 };
@@ -312,6 +338,91 @@ TEST(SupervisorCore, StoppedDuringTheExecutionsResumesFromTheJournalWithoutRepea
   SupervisorCore after(restarted, h.s, third, h.log);
   EXPECT_EQ(after.run(), 0);
   EXPECT_TRUE(third.commands.empty());
+}
+
+/// The stages of `w` with an operator's pause: learning, stopped, learning again.
+bool pausedInLearning(const FakeWorld& w) {
+  const std::vector<CampaignStage> st = w.stages();
+  for (std::size_t i = 1; i + 1 < st.size(); ++i) {
+    if (st[i] == CampaignStage::Stopped && st[i - 1] == CampaignStage::Learning && st[i + 1] == CampaignStage::Learning) return true;
+  }
+  return false;
+}
+
+TEST(SupervisorCore, AnOperatorsStopPausesTheCampaignUntilTheResumeOfItsIdThenItFinishes) {
+  Harness h;
+  h.world.operator_commands.push_back({Command::Stop, 0, "operator", "lunch"});
+  h.world.resume_ids = {12345, 0};  // another campaign's START is not a resume of this one
+  SupervisorCore core(h.options(), h.s, h.world, h.log);
+  ASSERT_EQ(core.run(), 0) << core.failure();
+  EXPECT_TRUE(pausedInLearning(h.world));
+  const auto stopped = std::find_if(h.world.progress.begin(), h.world.progress.end(),
+                                    [](const Progress& p) { return p.stage == CampaignStage::Stopped; });
+  ASSERT_NE(stopped, h.world.progress.end());
+  EXPECT_EQ(stopped->detail, "stop by operator in learning; `undertow resume` continues");
+  EXPECT_FALSE(stopped->finished);
+  EXPECT_EQ(std::next(stopped)->detail, "resumed by operator");
+  for (const auto& c : h.world.commands) EXPECT_EQ(c.command, Command::Start);  // the core sent no STOP
+  EXPECT_EQ(h.world.gateway.labels, (std::vector<std::string>{"/ff_fb", "/fb_only"}));
+  EXPECT_EQ(h.world.operator_estops, 0);
+  EXPECT_TRUE(h.world.progress.back().finished);
+  EXPECT_EQ(h.world.progress.back().stage, CampaignStage::Done);
+}
+
+TEST(SupervisorCore, ASignalWhilePausedByAnEstopEndsTheCampaignStoppedWithItsStateKept) {
+  Harness h;
+  const std::string state = h.dir.path() + "/state";
+  h.world.operator_commands.push_back({Command::Estop, 0, "operator", ""});
+  h.world.signal_when_paused = true;
+  SupervisorCore core(h.options(state), h.s, h.world, h.log);
+  EXPECT_EQ(core.run(), 3);
+  EXPECT_EQ(core.failure(), "stopped by signal (paused: e-stop by operator)");
+  EXPECT_EQ(h.world.operator_estops, 1);
+  EXPECT_EQ(h.world.gateway.trials, 0);
+  EXPECT_EQ(h.world.commands.back().command, Command::Stop);
+  FakeWorld again(h.s);  // a stopped campaign is resumed by the next start
+  SupervisorCore resumed(h.options(state), h.s, again, h.log);
+  ASSERT_EQ(resumed.run(), 0) << resumed.failure();
+  EXPECT_EQ(resumed.campaignId(), core.campaignId());
+}
+
+Progress otherCampaign(std::uint64_t id, CampaignStage stage, bool finished = false) {
+  Progress p;
+  p.campaign_id = id;
+  p.stage = stage;
+  p.detail = "other";
+  p.finished = finished;
+  return p;
+}
+
+TEST(SupervisorCore, AnotherUnfinishedCampaignPastItsWaitOwnsTheArmAndThisOneIsRefusedSendingNothing) {
+  Harness h;
+  h.world.other_campaigns.push_back(otherCampaign(1, CampaignStage::Done, true));  // finished: no owner
+  h.world.other_campaigns.push_back(otherCampaign(std::numeric_limits<std::uint64_t>::max(), CampaignStage::Learning));
+  SupervisorCore core(h.options(), h.s, h.world, h.log);
+  EXPECT_EQ(core.run(), 4);
+  EXPECT_EQ(core.stage(), CampaignStage::Refused);
+  EXPECT_TRUE(h.world.commands.empty());
+  const Progress& last = h.world.progress.back();
+  EXPECT_EQ(last.stage, CampaignStage::Refused);
+  EXPECT_TRUE(last.finished);
+  EXPECT_EQ(last.detail, "the arm is owned by campaign " + std::to_string(std::numeric_limits<std::uint64_t>::max()) +
+                             " (state learning)");
+}
+
+TEST(SupervisorCore, OfTwoCampaignsWaitingTheLaterYieldsAndTheEarlierRuns) {
+  {
+    Harness h;  // the other one started earlier (smaller id) and waits too: it owns the arm
+    h.world.other_campaigns.push_back(otherCampaign(1, CampaignStage::WaitServices));
+    SupervisorCore core(h.options(), h.s, h.world, h.log);
+    EXPECT_EQ(core.run(), 4);
+    EXPECT_TRUE(h.world.commands.empty());
+  }
+  Harness h;  // the other one started later and waits: this one runs
+  h.world.other_campaigns.push_back(otherCampaign(std::numeric_limits<std::uint64_t>::max(), CampaignStage::WaitServices));
+  SupervisorCore core(h.options(), h.s, h.world, h.log);
+  ASSERT_EQ(core.run(), 0) << core.failure();
+  EXPECT_EQ(h.world.progress.back().stage, CampaignStage::Done);
 }
 
 }  // namespace

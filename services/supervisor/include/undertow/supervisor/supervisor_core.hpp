@@ -13,6 +13,29 @@
 //   version, a failed learning/signature/plan, timeouts) or stopped (stop
 //   requested: CAMPAIGN_STOP sent, the durable state kept).
 //
+// While it waits for the basic motions' patterns it re-sends the campaign's
+// START (same id, at most once per Options::start_resend_s) whenever the
+// learning service reports ServiceActivity::Idle: a restarted learning
+// service then resumes from its checkpoint (campaign/supervisor.hpp decides).
+//
+// One campaign per arm: before its START the core reads the other
+// supervisors' progress (SupervisorPorts::takeCampaignProgress) for at least
+// Options::ownership_listen_s while it waits for the services: another
+// unfinished campaign that is past wait_services, or that started earlier
+// (smaller id) and waits too, owns the arm; run() then returns 4 (refused)
+// with a log line naming that campaign, its stage and detail, sends no
+// command, and publishes its progress as Refused, finished (a new campaign's
+// journal record is cleared; a resumed one's is kept). Two supervisors
+// started at once: the later one yields.
+//
+// An operator's command (SupervisorPorts::takeOperatorCommand: STOP or
+// E-STOP from another issuer) pauses the campaign wherever it waits: its
+// progress says Stopped ("<kind> by <issuer> in <stage>"), its own status
+// Idle, the campaign timeout does not run meanwhile, until a START with this
+// campaign's id (`undertow resume`), after which it continues where it was
+// (progress back to its stage, "resumed by <issuer>"), or a stop request
+// (then it ends as stopped, exit 3).
+//
 // The refinement rounds use the same decision functions as the in-process
 // campaign (refinement.hpp), so both give identical results. Round k: the
 // copies and their u_0 (beginRefinementRound) go out as one refinement
@@ -56,7 +79,8 @@
 namespace undertow::supervisor {
 
 /// supervisor_service.{watch, startup_timeout_s, campaign_timeout_s, out_dir,
-/// truth, state_dir, start_resend_s} (campaign_config is read by the caller).
+/// truth, state_dir, start_resend_s, ownership_listen_s} (campaign_config is
+/// read by the caller).
 struct Options {
   std::vector<std::string> watch;     ///< services that must be alive (heartbeats)
   double startup_timeout_s = 30;      ///< for every watched service to be alive [s]
@@ -65,6 +89,7 @@ struct Options {
   bool truth = true;                  ///< model-based truth when the gateway file simulates
   std::string state_dir;              ///< this service's state directory ("" = none)
   double start_resend_s = 0.25;       ///< minimum interval between re-sent STARTs [s]
+  double ownership_listen_s = 1.0;    ///< listen for another campaign on the arm before the START [s]
   bool restarted = false;             ///< a launcher restart of this service (env UNDERTOW_RESTART_COUNT > 0)
   std::uint32_t interface_version = 0;  ///< this build's (idl::UNDERTOW_INTERFACE_VERSION)
   std::chrono::milliseconds poll{100};  ///< longest wait for one sample or heartbeat
@@ -106,7 +131,14 @@ struct Progress {
   std::string json;                                  ///< report.json's contents, then
 };
 
-enum class Command { Start, Stop };
+enum class Command { Start, Stop, Estop };
+
+/// A campaign command from another issuer (an operator's `undertow` CLI).
+struct OperatorCommand {
+  Command command = Command::Stop;
+  std::uint64_t command_id = 0;  ///< a START's campaign id
+  std::string issuer, note;
+};
 
 /// What the state machine needs from the other services. take*() wait at
 /// most `timeout` for the next sample (of any campaign: the core filters).
@@ -132,6 +164,10 @@ class SupervisorPorts {
   virtual std::optional<PatternSample> takePattern(std::chrono::milliseconds timeout) = 0;
   virtual std::optional<SignatureSample> takeSignature(std::chrono::milliseconds timeout) = 0;
   virtual std::optional<PlanSample> takePlan(std::chrono::milliseconds timeout) = 0;
+  /// The next campaign command from another issuer than this supervisor.
+  virtual std::optional<OperatorCommand> takeOperatorCommand(std::chrono::milliseconds timeout) = 0;
+  /// The next progress sample of any supervisor's campaign (this one's too; latched: ownership).
+  virtual std::optional<Progress> takeCampaignProgress(std::chrono::milliseconds timeout) = 0;
   /// The gateway, its next requests labelled (motion id, "" = the optimum; purpose).
   virtual campaign::TrialExecutor& executor(const std::string& motion_id, const std::string& purpose) = 0;
   virtual void publishProgress(const Progress& progress) = 0;
@@ -144,6 +180,8 @@ class SupervisorPorts {
   /// Round `round`'s kept plan (round 0: the basic motions' plan).
   virtual void onRoundPlanned(int /*round*/, double /*t_opt_s*/) {}
   virtual void onPeers(const std::vector<campaign::ServiceStatus>&) {}
+  /// An operator's E-STOP seen (the supervisor's e-stops{reason="operator"}).
+  virtual void onOperatorEstop() {}
   virtual void onFinished(const campaign::CampaignReport&, std::uint64_t /*campaign_id*/) {}
 };
 
@@ -152,7 +190,7 @@ class SupervisorCore {
   SupervisorCore(Options options, campaign::CampaignSettings settings, SupervisorPorts& ports, dds::Logger& log);
 
   /// Runs the campaign (see the file header). Returns the exit code:
-  /// 0 done (or nothing to resume), 1 failed, 3 stopped.
+  /// 0 done (or nothing to resume), 1 failed, 3 stopped, 4 refused.
   int run();
   /// CAMPAIGN_STOP of this campaign, once. Thread-safe.
   void sendStop(const std::string& note);
@@ -175,6 +213,12 @@ class SupervisorCore {
   std::optional<std::string> refine(campaign::CampaignReport& report, const campaign::TruthModel& truth);
   std::string missing(const std::vector<campaign::ServiceStatus>& statuses) const;
   std::optional<std::string> interrupted();
+  /// Another supervisor's unfinished campaign that owns the arm (file header).
+  std::optional<Progress> owningCampaign();
+  /// Ends without touching the arm: 4.
+  int refuse(const Progress& owner);
+  /// An operator's STOP/E-STOP: waits for the resume (nullopt) or a stop request (its reason).
+  std::optional<std::string> pausedByOperator();
   void enter(campaign::CampaignStage s, const std::string& detail, const std::string& journal_stage = "");
   int fail(const std::string& why);
   void reportDamage(const std::string& key, persistence::ReadStatus status, const std::string& message);
@@ -186,6 +230,8 @@ class SupervisorCore {
   std::map<std::string, campaign::LearningOutcome> by_id_;  ///< this campaign's patterns, by motion id
   int resume_round_ = 0;    ///< rounds before it were finished before a restart
   bool replaying_ = false;  ///< a restart is replaying the stages before resume_round_
+  bool resumed_ = false;    ///< this campaign was resumed from the journal
+  std::map<std::uint64_t, Progress> others_;  ///< newest progress per campaign id seen (ownership)
   std::atomic<std::uint64_t> campaign_id_{0};
   std::atomic<bool> stop_sent_{false};
   std::unique_ptr<campaign::CampaignJournal> journal_;
