@@ -132,8 +132,17 @@ TEST(OperatorCli, StatusEchoStopAndResumeOfARunningCampaign) {
   EXPECT_EQ(stop.rc, 0) << stop.out;
   ASSERT_TRUE(run.waitFor([](const std::string& l) { return l.find("campaign paused by an operator") != std::string::npos; }, 10s))
       << test::tail(run.log());
-  ASSERT_TRUE(run.waitFor([](const std::string& l) { return l.find("abort requested: campaign stop") != std::string::npos; }, 10s))
-      << test::tail(run.log());
+  // The gateway takes the stop: it aborts the running trial into the safe hold,
+  // or, when the stop falls between two trials, refuses the next one.
+  auto gatewayStopLine = [](const std::string& l) {
+    const std::size_t at = l.find("service=gateway level=warn msg=\"campaign stop\"");
+    return at == std::string::npos ? std::string() : l.substr(at, l.find('\n', at) - at);
+  };
+  ASSERT_TRUE(run.waitFor([&](const std::string& l) { return !gatewayStopLine(l).empty(); }, 10s)) << test::tail(run.log());
+  if (gatewayStopLine(run.log()).find("trial_running=true") != std::string::npos) {
+    ASSERT_TRUE(run.waitFor([](const std::string& l) { return l.find("abort requested: campaign stop") != std::string::npos; }, 10s))
+        << test::tail(run.log());
+  }
   std::this_thread::sleep_for(1500ms);
   const std::size_t started_paused = test::count(run.log(), "msg=\"trial started\"");
   EXPECT_LE(started_paused, started_before + 1) << "no trial starts while stopped";
