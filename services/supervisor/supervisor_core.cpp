@@ -405,10 +405,15 @@ void SupervisorCore::enter(Stage s, const std::string& detail, const std::string
     record_.stage = journal_stage;
     journal_->update(record_);
   }
+  publishStage(s, detail);
+}
+
+void SupervisorCore::publishStage(Stage stage, const std::string& detail, bool finished) {
   Progress r;
   r.campaign_id = campaignId();
-  r.stage = s;
+  r.stage = stage;
   r.detail = detail;
+  r.finished = finished;
   ports_.publishProgress(r);
 }
 
@@ -428,12 +433,7 @@ int SupervisorCore::refuse(const Progress& owner) {
   log_.error("campaign refused: the arm is owned by another campaign",
              {{"campaign", campaignId()}, {"owner", owner.campaign_id}, {"owner_state", toString(owner.stage)},
               {"owner_detail", owner.detail}});
-  Progress r;
-  r.campaign_id = campaignId();
-  r.stage = Stage::Refused;
-  r.detail = failure_;
-  r.finished = true;
-  ports_.publishProgress(r);
+  publishStage(Stage::Refused, failure_, true);
   if (journal_ && !resumed_) journal_->clear();
   return dds::exit_code::kRefused;
 }
@@ -451,11 +451,7 @@ std::optional<std::string> SupervisorCore::pausedByOperator() {
   log_.warn("campaign paused by an operator", {{"campaign", campaignId()}, {"kind", estop ? "estop" : "stop"},
                                                {"issuer", pause->issuer}, {"note", pause->note}, {"state", toString(stage_)}});
   ports_.setOwnStatus(campaign::HealthState::Ok, campaign::ServiceActivity::Idle, "stopped", campaign::ServiceError::None);
-  Progress r;
-  r.campaign_id = campaignId();
-  r.stage = Stage::Stopped;
-  r.detail = what + " in " + toString(stage_) + "; `undertow resume` continues";
-  ports_.publishProgress(r);
+  publishStage(Stage::Stopped, what + " in " + toString(stage_) + "; `undertow resume` continues");
   for (;;) {
     ports_.onPeers(ports_.services());
     if (ports_.stopRequested()) return std::string("stopped by signal (paused: ") + what + ")";
@@ -465,11 +461,7 @@ std::optional<std::string> SupervisorCore::pausedByOperator() {
       log_.info("campaign resumed by an operator", {{"campaign", campaignId()}, {"issuer", c->issuer}, {"state", toString(stage_)}});
       ports_.setOwnStatus(campaign::HealthState::Ok, campaign::ServiceActivity::Working, toString(stage_),
                           campaign::ServiceError::None);
-      Progress back;
-      back.campaign_id = campaignId();
-      back.stage = stage_;
-      back.detail = "resumed by " + c->issuer;
-      ports_.publishProgress(back);
+      publishStage(stage_, "resumed by " + c->issuer);
       return std::nullopt;
     }
   }
@@ -487,12 +479,7 @@ int SupervisorCore::fail(const std::string& why) {
   stage_ = Stage::Failed;
   ports_.onStage(Stage::Failed);
   log_.error("campaign failed", {{"state", toString(was)}, {"reason", why}});
-  Progress r;
-  r.campaign_id = campaignId();
-  r.stage = Stage::Failed;
-  r.detail = why;
-  r.finished = true;
-  ports_.publishProgress(r);
+  publishStage(Stage::Failed, why, true);
   // A failed campaign is not resumed; one stopped by a signal is.
   const bool stopped = ports_.stopRequested();
   if (journal_ && !stopped) journal_->clear();

@@ -215,6 +215,8 @@ class SupervisorCore {
   std::optional<std::string> interrupted();
   /// Another supervisor's unfinished campaign that owns the arm (file header).
   std::optional<Progress> owningCampaign();
+  /// Publishes this campaign's progress: `stage`, `detail`, `finished`.
+  void publishStage(campaign::CampaignStage stage, const std::string& detail, bool finished = false);
   /// Ends without touching the arm: 4.
   int refuse(const Progress& owner);
   /// An operator's STOP/E-STOP: waits for the resume (nullopt) or a stop request (its reason).
