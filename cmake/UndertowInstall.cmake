@@ -3,7 +3,7 @@
 # Layout under the install prefix P (`cmake --install build --prefix P`; the
 # package installs into /usr); services/common/include/undertow/dds_runtime/
 # install_layout.hpp finds these directories from the running executable:
-#   P/bin/                       undertow_launch, undertow (operator CLI), undertow-pipeline, bpl-emulator
+#   P/bin/                       undertow_launch, undertow (operator CLI), undertow_pipeline, undertow_bpl_emulator
 #   P/libexec/undertow/<dir>/    the services, as in the build tree (gateway/undertow_gateway, ...):
 #                                the installed launcher's default --bin-dir
 #   P/share/undertow/config/     config/ (arm, campaign, dds, gateway, services, bpl)
@@ -23,7 +23,7 @@ file(RELATIVE_PATH UNDERTOW_INSTALL_DATA_REL "/p/${CMAKE_INSTALL_BINDIR}" "/p/${
 
 # undertow_install(): the rules, once every target exists (end of the top-level CMakeLists).
 function(undertow_install)
-  foreach(_tool undertow-pipeline bpl-emulator)
+  foreach(_tool undertow_pipeline undertow_bpl_emulator)
     if(TARGET ${_tool})
       install(TARGETS ${_tool} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
     endif()

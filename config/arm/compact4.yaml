@@ -1,7 +1,7 @@
 # The compact 4-joint arm (compact4.xml, shaped like a Reach Alpha 5) as a MuJoCo plant.
 # Loaded by undertow::plant::UnderwaterArmPlant::fromConfig; schema and units as paper_arm.yaml.
 # Geometry, masses and fluid coefficients are in the MJCF; the drive constants are here.
-# current_to_torque from `undertow-pipeline check-arm --config config/campaign/compact4.yaml`:
+# current_to_torque from `undertow_pipeline check-arm --config config/campaign/compact4.yaml`:
 # base-motion peak torques 0.087 / 0.336 / 0.059 / ~0 N m (shoulder: 99 % static, buoyancy
 # cancels 63 % of the weight) -> shoulder 0.336 / 0.7 A = 0.48 N m/A; the yaw and elbow,
 # almost all dynamic, get room for a speed-up (peak ~0.5 A: 0.175, 0.12); the roll carries no

@@ -1,7 +1,7 @@
 # The 6-joint arm (six_joint.xml, proportions of a Reach Bravo 7) as a MuJoCo plant.
 # Loaded by undertow::plant::UnderwaterArmPlant::fromConfig; schema and units as paper_arm.yaml.
 # Geometry, masses and fluid coefficients are in the MJCF; the drive constants are here.
-# current_to_torque from `undertow-pipeline check-arm --config config/campaign/six_joint.yaml`
+# current_to_torque from `undertow_pipeline check-arm --config config/campaign/six_joint.yaml`
 # base-motion peak torques 1.68 / 7.77 / 2.10 / 0.09 / 0.44 / 0.08 N m (j2: 98 % static, buoyancy
 # cancels 57 % of the weight; j1 92 % dynamic) -> 0.7 A peak on the loaded joints j2, j3, j5
 # (11.1, 3.0, 0.62 N m/A) and ~0.5 A on the dynamic ones j1, j4, j6 (3.35, 0.19, 0.16): room

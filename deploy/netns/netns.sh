@@ -10,7 +10,7 @@
 #       that nothing can rely on multicast discovery. N defaults to a hash of id.
 #       On any failure everything created so far is removed.
 #   netns.sh impair <id> [--loss PCT] [--delay-ms MS] [--seed S] [--tether PATH]
-#       start undertow-tether in each namespace (queue 10 vehicle, 11 topside;
+#       start undertow_tether in each namespace (queue 10 vehicle, 11 topside;
 #       seeds S and S+1) and queue that namespace's outgoing veth traffic to it:
 #       each direction loses PCT % and is delayed MS.
 #   netns.sh unimpair <id>   remove the NFQUEUE rules, stop the tether tools
@@ -169,8 +169,8 @@ cmd_impair() {
     esac
   done
   [[ "$seed" =~ ^[0-9]+$ ]] || die "--seed must be a non-negative integer"
-  if [ -z "$tether" ]; then tether=$(command -v undertow-tether || true); fi
-  [ -n "$tether" ] && [ -x "$tether" ] || die "undertow-tether not found (--tether PATH or UNDERTOW_TETHER)"
+  if [ -z "$tether" ]; then tether=$(command -v undertow_tether || true); fi
+  [ -n "$tether" ] && [ -x "$tether" ] || die "undertow_tether not found (--tether PATH or UNDERTOW_TETHER)"
   ns_exists "$NS_V" && ns_exists "$NS_T" || die "namespaces for '$ID' are not up"
   [ ! -f "$RUN_DIR/tether-vehicle.pid" ] && [ ! -f "$RUN_DIR/tether-topside.pid" ] || die "already impaired (unimpair first)"
   trap 'echo "netns.sh: impair $ID failed, removing the impairment" >&2; stop_tethers || true' ERR

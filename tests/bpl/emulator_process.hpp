@@ -62,7 +62,7 @@ class EmulatorProcess {
       if (n <= 0) break;
       line.append(c, static_cast<std::size_t>(n));
     }
-    const std::string prefix = "bpl-emulator: ready ";
+    const std::string prefix = "undertow_bpl_emulator: ready ";
     if (line.rfind(prefix, 0) != 0) {
       stop();
       throw std::runtime_error("emulator did not start: '" + line + "'");

@@ -22,7 +22,7 @@ trap 'rm -rf "$tmp"' EXIT
 P="$tmp/prefix"
 
 cmake --install "$BUILD" --prefix "$P" >"$tmp/install.log" 2>&1 || { cat "$tmp/install.log"; fail "cmake --install"; }
-for f in bin/undertow_launch bin/undertow bin/undertow-pipeline \
+for f in bin/undertow_launch bin/undertow bin/undertow_pipeline \
          libexec/undertow/gateway/undertow_gateway libexec/undertow/gateway/undertow_gateway_bpl \
          libexec/undertow/learning/undertow_learning libexec/undertow/synthesis/undertow_synthesis \
          libexec/undertow/planner/undertow_planner libexec/undertow/supervisor/undertow_supervisor \

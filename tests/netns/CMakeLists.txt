@@ -1,7 +1,7 @@
 # Network-namespace tether tests (label netns): need root and `ip netns`;
 # skipped (exit 77) otherwise. Bounded in time, clean up after themselves.
 if(UNDERTOW_TETHER_AVAILABLE)
-  set(_tether $<TARGET_FILE:undertow-tether>)
+  set(_tether $<TARGET_FILE:undertow_tether>)
 else()
   set(_tether "")
 endif()

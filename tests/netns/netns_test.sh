@@ -6,7 +6,7 @@
 # Exit 77 (ctest SKIP_RETURN_CODE) when not root or `ip netns` is unusable.
 # Traffic only goes to the namespaces' own addresses and their loopback.
 #
-# usage: netns_test.sh <deploy/netns dir> <undertow-tether binary or "">
+# usage: netns_test.sh <deploy/netns dir> <undertow_tether binary or "">
 set -euo pipefail
 
 NETNS_DIR=$1
@@ -137,7 +137,7 @@ stop_echo
 
 # --- lossy, slow tether
 if [ -z "$TETHER" ] || [ ! -x "$TETHER" ]; then
-  echo "note: undertow-tether not built (libnetfilter_queue missing): impairment part not run"
+  echo "note: undertow_tether not built (libnetfilter_queue missing): impairment part not run"
 else
   LOSS=10 DELAY=50 N=600
   "$NETNS" impair "$ID" --loss $LOSS --delay-ms $DELAY --seed 7 --tether "$TETHER"

@@ -6,11 +6,11 @@
 # multicast). Each scenario compares with a single-host run of the same
 # campaign (fast clock, same seed) where that is the claim.
 #
-#   tether_campaign_test.sh <scenario> <services bin dir> <source dir> [undertow-tether]
+#   tether_campaign_test.sh <scenario> <services bin dir> <source dir> [undertow_tether]
 #
 # scenarios:
 #   split     clean tether: report identical to the single-host run
-#   lossy     10 % loss + 50 ms delay each way (undertow-tether): identical, wall time reported
+#   lossy     10 % loss + 50 ms delay each way (undertow_tether): identical, wall time reported
 #   cut       real-time gateway, short campaign; the tether is cut four times mid-trial
 #             (three ILC trials, the optimum's FF+FB execution): the
 #             gateway's watchdog holds within 250 ms (measured from the cut to
@@ -55,7 +55,7 @@ PY=$(command -v python3)
 
 ID="tc${SCENARIO:0:3}$$"
 ID=${ID:0:10}
-WORK=$(mktemp -d /tmp/undertow-tether-$SCENARIO.XXXXXX)
+WORK=$(mktemp -d /tmp/undertow_tether-$SCENARIO.XXXXXX)
 export UT_NETNS_RUN_DIR="$WORK/run"
 VEHICLE_PID=""
 TOPSIDE_PID=""
@@ -200,7 +200,7 @@ case "$SCENARIO" in
 split|lossy)
   run_single_host "$WORK/ref"
   if [ "$SCENARIO" = lossy ]; then
-    [ -n "$TETHER" ] && [ -x "$TETHER" ] || skip "undertow-tether not built (libnetfilter-queue-dev missing)"
+    [ -n "$TETHER" ] && [ -x "$TETHER" ] || skip "undertow_tether not built (libnetfilter-queue-dev missing)"
     "$NETNS" impair "$ID" --loss 10 --delay-ms 50 --seed 11 --tether "$TETHER" >/dev/null
   fi
   t0=$SECONDS

@@ -90,8 +90,8 @@ undertow_add_campaign_test(test_refinement_dds
   SOURCES test_refinement_dds.cpp
   LIBS undertow::dds_runtime
   LABELS dds integration resume TIMEOUT 240
-  DEFINITIONS UNDERTOW_PIPELINE_EXE="$<TARGET_FILE:undertow-pipeline>"
-  DEPENDS undertow-pipeline)
+  DEFINITIONS UNDERTOW_PIPELINE_EXE="$<TARGET_FILE:undertow_pipeline>"
+  DEPENDS undertow_pipeline)
 
 # A safe stop on every exit path: SIGTERM to the launcher, the supervisor or
 # the gateway mid-trial (real-time clock) -> safe hold, exit codes. Domains 220-223.
@@ -116,8 +116,8 @@ undertow_add_campaign_test(test_any_arm_dds
   SOURCES test_any_arm_dds.cpp
   LIBS undertow::dds_runtime
   LABELS dds integration TIMEOUT 400
-  DEFINITIONS UNDERTOW_PIPELINE_EXE="$<TARGET_FILE:undertow-pipeline>"
-  DEPENDS undertow-pipeline)
+  DEFINITIONS UNDERTOW_PIPELINE_EXE="$<TARGET_FILE:undertow_pipeline>"
+  DEPENDS undertow_pipeline)
 
 # One campaign per arm: a second supervisor on the domain of a running
 # campaign is refused (exit 4) naming it; the first's report is a lone run's. Domains 226-227.

@@ -1,7 +1,7 @@
 // Any arm over DDS: the five services under the launcher (fast mode) run the
 // shipped 4-joint (compact4) and 6-joint (six_joint, a pose path) campaigns,
 // reduced to 4 ILC trials per motion, and report.json must be identical to the
-// in-process `undertow-pipeline experiment` of the same configuration (every
+// in-process `undertow_pipeline experiment` of the same configuration (every
 // service is joint-count agnostic; the IDL carries n joints). And the gateway
 // refuses to start when its simulated arm is not the campaign's (a 2 mm base
 // error of the 6-joint plant): a named error, exit code 2. Domains 228..230.

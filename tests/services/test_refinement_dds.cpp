@@ -1,7 +1,7 @@
 // Refinement rounds over DDS: the five services under the launcher (fast
 // mode, state directory, restart on crash) run a reduced campaign with
 // refinement, and report.json must be IDENTICAL to the in-process
-// `undertow-pipeline experiment` of the same configuration (T_opt, every
+// `undertow_pipeline experiment` of the same configuration (T_opt, every
 // learning curve including the copies', every pattern digest, the rounds).
 // Then the same with the learning service, and with the supervisor, killed
 // (SIGKILL) in the middle of a refinement round: the campaign resumes and the

@@ -3,7 +3,7 @@
 # gateway and the pipeline are the control (they must link it).
 set(_without undertow_learning_service undertow_synthesis_service undertow_planner_service
   undertow_supervisor_service undertow_launch undertow_gateway_bpl_service)
-set(_with undertow_gateway_service undertow_supervisor_truth undertow-pipeline)
+set(_with undertow_gateway_service undertow_supervisor_truth undertow_pipeline)
 set(_args_without "")
 foreach(_t IN LISTS _without)
   list(APPEND _args_without $<TARGET_FILE:${_t}>)

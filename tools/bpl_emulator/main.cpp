@@ -1,4 +1,4 @@
-// bpl-emulator: a Reach BPL arm (one device per joint) over UDP on a local
+// undertow_bpl_emulator: a Reach BPL arm (one device per joint) over UDP on a local
 // address or over a pseudo-terminal, backed by the MuJoCo underwater arm
 // (undertow::gateway::MujocoBackend: the same plant, encoder, velocity filter,
 // current noise and command delay as the gateway's direct `mujoco` backend).
@@ -51,13 +51,13 @@
 // applies to every device).
 //
 // Command line:
-//   bpl-emulator --config FILE [--port N] [--serial] [--timing lockstep|realtime]
+//   undertow_bpl_emulator --config FILE [--port N] [--serial] [--timing lockstep|realtime]
 //                [--delay-ms X] [--silent-after-demands N] [--record FILE]
 //   --port 0 picks a free port. --serial opens a pty instead of UDP.
 //   --silent-after-demands N stops sending (keeps receiving) after N complete
 //   current demand sets: a silent arm for tests. --record writes one line per
 //   received packet "<t_s> <packet_id> <device_id> <value>" at exit.
-// Prints "bpl-emulator: ready <endpoint>" on stdout when it listens. Exits on
+// Prints "undertow_bpl_emulator: ready <endpoint>" on stdout when it listens. Exits on
 // SIGTERM/SIGINT after processing what has already arrived.
 
 #include <fcntl.h>
@@ -250,7 +250,7 @@ class Emulator {
       rejected_["datagram longer than the receive buffer"] += static_cast<long>(transport_->truncatedDatagrams());
     }
     if (decoder_.errors() > 0) rejected_["malformed frame"] += static_cast<long>(decoder_.errors());
-    for (const auto& [why, count] : rejected_) std::fprintf(stderr, "bpl-emulator: rejected %ld x %s\n", count, why.c_str());
+    for (const auto& [why, count] : rejected_) std::fprintf(stderr, "undertow_bpl_emulator: rejected %ld x %s\n", count, why.c_str());
   }
 
  private:
@@ -277,7 +277,7 @@ class Emulator {
   // Counts a rejection; logs the first few of each reason, then every 1000th.
   void reject(const std::string& why) {
     const long count = ++rejected_[why];
-    if (count <= 5 || count % 1000 == 0) std::fprintf(stderr, "bpl-emulator: rejected (%ld so far): %s\n", count, why.c_str());
+    if (count <= 5 || count % 1000 == 0) std::fprintf(stderr, "undertow_bpl_emulator: rejected (%ld so far): %s\n", count, why.c_str());
   }
 
   // One datagram (UDP) or one read (serial): its packets, then the answers to
@@ -325,7 +325,7 @@ class Emulator {
     reject("POSITION set the plant refused: " + arm_.lastError());
     if (arm_.state() != gateway::BackendState::Active) {
       if (!arm_.configure(o_.mujoco) || !arm_.activate()) {
-        std::fprintf(stderr, "bpl-emulator: plant cannot be restarted: %s\n", arm_.lastError().c_str());
+        std::fprintf(stderr, "undertow_bpl_emulator: plant cannot be restarted: %s\n", arm_.lastError().c_str());
         g_stop = 1;
         return;
       }
@@ -345,7 +345,7 @@ class Emulator {
 
   void step() {
     if (!arm_.write(current_A_) || !arm_.read(m_)) {
-      std::fprintf(stderr, "bpl-emulator: plant failed: %s\n", arm_.lastError().c_str());
+      std::fprintf(stderr, "undertow_bpl_emulator: plant failed: %s\n", arm_.lastError().c_str());
       g_stop = 1;
     }
   }
@@ -553,12 +553,12 @@ int main(int argc, char** argv) {
     sigaction(SIGTERM, &sa, nullptr);
     sigaction(SIGINT, &sa, nullptr);
     std::signal(SIGPIPE, SIG_IGN);
-    std::printf("bpl-emulator: ready %s\n", emulator.endpoint().c_str());
+    std::printf("undertow_bpl_emulator: ready %s\n", emulator.endpoint().c_str());
     std::fflush(stdout);
     emulator.run();
     return 0;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "bpl-emulator: %s\n", e.what());
+    std::fprintf(stderr, "undertow_bpl_emulator: %s\n", e.what());
     return 1;
   }
 }

@@ -1,5 +1,5 @@
 #pragma once
-// `undertow-pipeline analytic`: the core maths on the analytic reference arm
+// `undertow_pipeline analytic`: the core maths on the analytic reference arm
 // (docs/maths.md sections 1-5). Path (16) -> IK -> model signature -> both planners.
 
 #include <ostream>

@@ -1,5 +1,5 @@
 #pragma once
-// `undertow-pipeline check-arm --config FILE [--plant FILE] [--target-peak-A A]`:
+// `undertow_pipeline check-arm --config FILE [--plant FILE] [--target-peak-A A]`:
 // what a new arm needs before its first trial, from the campaign's arm model,
 // path and limits and the plant (the MuJoCo model and its YAML; default the
 // campaign's gateway_config mujoco.plant_config). Printed per joint, along the

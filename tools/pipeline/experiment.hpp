@@ -1,5 +1,5 @@
 #pragma once
-// `undertow-pipeline experiment`: the paper's experiment in one process on the
+// `undertow_pipeline experiment`: the paper's experiment in one process on the
 // gateway core (docs/maths.md section 3): learn the basic motions by ILC on the
 // configured backend, recover the signature, plan, execute FF+FB and FB-only,
 // compare with the model-based truth, print the table and write out/.

@@ -1,7 +1,7 @@
-// undertow-pipeline: the method in one process (no DDS).
-//   undertow-pipeline analytic                       core maths on the analytic arm
-//   undertow-pipeline experiment --config FILE [--out DIR] [--quiet] [--truth-plant FILE]
-//   undertow-pipeline check-arm --config FILE [--plant FILE] [--target-peak-A A]   (check_arm.hpp)
+// undertow_pipeline: the method in one process (no DDS).
+//   undertow_pipeline analytic                       core maths on the analytic arm
+//   undertow_pipeline experiment --config FILE [--out DIR] [--quiet] [--truth-plant FILE]
+//   undertow_pipeline check-arm --config FILE [--plant FILE] [--target-peak-A A]   (check_arm.hpp)
 #include <cstring>
 #include <exception>
 #include <iostream>
@@ -14,10 +14,10 @@
 namespace {
 
 void usage(std::ostream& out) {
-  out << "usage: undertow-pipeline analytic\n"
-         "       undertow-pipeline experiment --config config/campaign/paper.yaml [--out out] [--quiet]\n"
+  out << "usage: undertow_pipeline analytic\n"
+         "       undertow_pipeline experiment --config config/campaign/paper.yaml [--out out] [--quiet]\n"
          "                  [--truth-plant config/arm/paper_arm.yaml]   (model-based T*, comparison only)\n"
-         "       undertow-pipeline check-arm --config config/campaign/paper.yaml [--plant FILE] [--target-peak-A 0.7]\n";
+         "       undertow_pipeline check-arm --config config/campaign/paper.yaml [--plant FILE] [--target-peak-A 0.7]\n";
 }
 
 }  // namespace
@@ -41,13 +41,13 @@ int main(int argc, char** argv) {
         } else if (a == "--target-peak-A" && i + 1 < argc) {
           o.target_peak_A = std::stod(argv[++i]);
         } else {
-          std::cerr << "undertow-pipeline: unknown argument '" << a << "'\n";
+          std::cerr << "undertow_pipeline: unknown argument '" << a << "'\n";
           usage(std::cerr);
           return 2;
         }
       }
       if (o.campaign_config.empty() || !(o.target_peak_A > 0.0)) {
-        std::cerr << "undertow-pipeline: check-arm needs --config FILE (and --target-peak-A > 0)\n";
+        std::cerr << "undertow_pipeline: check-arm needs --config FILE (and --target-peak-A > 0)\n";
         return 2;
       }
       return undertow::tools::runCheckArm(o, std::cout);
@@ -65,22 +65,22 @@ int main(int argc, char** argv) {
         } else if (a == "--quiet") {
           o.quiet = true;
         } else {
-          std::cerr << "undertow-pipeline: unknown argument '" << a << "'\n";
+          std::cerr << "undertow_pipeline: unknown argument '" << a << "'\n";
           usage(std::cerr);
           return 2;
         }
       }
       if (o.campaign_config.empty()) {
-        std::cerr << "undertow-pipeline: experiment needs --config FILE\n";
+        std::cerr << "undertow_pipeline: experiment needs --config FILE\n";
         return 2;
       }
       return undertow::tools::runExperiment(o, std::cout);
     }
   } catch (const std::exception& e) {
-    std::cerr << "undertow-pipeline: error: " << e.what() << "\n";
+    std::cerr << "undertow_pipeline: error: " << e.what() << "\n";
     return 2;
   }
-  std::cerr << "undertow-pipeline: unknown mode '" << mode << "'\n";
+  std::cerr << "undertow_pipeline: unknown mode '" << mode << "'\n";
   usage(std::cerr);
   return 2;
 }

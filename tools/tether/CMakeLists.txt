@@ -1,15 +1,15 @@
-# undertow-tether: NFQUEUE loss/delay tool for network-namespace tether tests
+# undertow_tether: NFQUEUE loss/delay tool for network-namespace tether tests
 # (the kernel here has no netem). Built only when libnetfilter_queue is found.
 find_package(PkgConfig QUIET)
 if(PKG_CONFIG_FOUND)
   pkg_check_modules(NETFILTER_QUEUE IMPORTED_TARGET libnetfilter_queue)
 endif()
 if(NETFILTER_QUEUE_FOUND)
-  add_executable(undertow-tether tether.cpp)
-  target_link_libraries(undertow-tether PRIVATE PkgConfig::NETFILTER_QUEUE)
-  undertow_project_options(undertow-tether)
-  set(UNDERTOW_TETHER_AVAILABLE ON CACHE INTERNAL "undertow-tether is built")
+  add_executable(undertow_tether tether.cpp)
+  target_link_libraries(undertow_tether PRIVATE PkgConfig::NETFILTER_QUEUE)
+  undertow_project_options(undertow_tether)
+  set(UNDERTOW_TETHER_AVAILABLE ON CACHE INTERNAL "undertow_tether is built")
 else()
-  message(STATUS "undertow-tether: libnetfilter_queue not found (scripts/deps installs libnetfilter-queue-dev); not built")
-  set(UNDERTOW_TETHER_AVAILABLE OFF CACHE INTERNAL "undertow-tether is built")
+  message(STATUS "undertow_tether: libnetfilter_queue not found (scripts/deps installs libnetfilter-queue-dev); not built")
+  set(UNDERTOW_TETHER_AVAILABLE OFF CACHE INTERNAL "undertow_tether is built")
 endif()

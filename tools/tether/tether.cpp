@@ -1,4 +1,4 @@
-// undertow-tether: a lossy, slow tether for packets routed to an NFQUEUE.
+// undertow_tether: a lossy, slow tether for packets routed to an NFQUEUE.
 //
 // Meant to run INSIDE a network namespace (the kernel here has no netem qdisc),
 // with rules such as
@@ -11,7 +11,7 @@
 // trip sees 2 x delay and (1 - loss)^2 delivery.
 //
 // Usage:
-//   undertow-tether --queue N [--loss PCT] [--delay-ms MS] [--seed S]
+//   undertow_tether --queue N [--loss PCT] [--delay-ms MS] [--seed S]
 //                   [--ready-file PATH] [--stats-file PATH]
 // --ready-file is created once the queue is bound (add the iptables rule after
 // it exists: without a listener the kernel drops queued packets). On SIGTERM or
@@ -72,8 +72,8 @@ struct State {
 
 [[noreturn]] void usage(const char* why) {
   std::fprintf(stderr,
-               "undertow-tether: %s\n"
-               "usage: undertow-tether --queue N [--loss PCT] [--delay-ms MS] [--seed S]\n"
+               "undertow_tether: %s\n"
+               "usage: undertow_tether --queue N [--loss PCT] [--delay-ms MS] [--seed S]\n"
                "                       [--ready-file PATH] [--stats-file PATH]\n",
                why);
   std::exit(2);
@@ -112,7 +112,7 @@ Options parse(int argc, char** argv) {
 
 void verdict(State& s, std::uint32_t id, std::uint32_t what) {
   if (nfq_set_verdict(s.queue, id, what, 0, nullptr) < 0)
-    std::fprintf(stderr, "undertow-tether: verdict for packet %u failed: %s\n", id, std::strerror(errno));
+    std::fprintf(stderr, "undertow_tether: verdict for packet %u failed: %s\n", id, std::strerror(errno));
 }
 
 int onPacket(nfq_q_handle*, nfgenmsg*, nfq_data* nfa, void* data) {
@@ -174,23 +174,23 @@ int main(int argc, char** argv) {
 
   nfq_handle* h = nfq_open();
   if (h == nullptr) {
-    std::fprintf(stderr, "undertow-tether: nfq_open failed: %s (root / CAP_NET_ADMIN needed)\n", std::strerror(errno));
+    std::fprintf(stderr, "undertow_tether: nfq_open failed: %s (root / CAP_NET_ADMIN needed)\n", std::strerror(errno));
     return 1;
   }
   if (nfq_bind_pf(h, AF_INET) < 0) {
-    std::fprintf(stderr, "undertow-tether: nfq_bind_pf(AF_INET) failed: %s\n", std::strerror(errno));
+    std::fprintf(stderr, "undertow_tether: nfq_bind_pf(AF_INET) failed: %s\n", std::strerror(errno));
     nfq_close(h);
     return 1;
   }
   s.queue = nfq_create_queue(h, static_cast<std::uint16_t>(s.options.queue), &onPacket, &s);
   if (s.queue == nullptr) {
-    std::fprintf(stderr, "undertow-tether: cannot bind queue %d: %s (already in use?)\n", s.options.queue,
+    std::fprintf(stderr, "undertow_tether: cannot bind queue %d: %s (already in use?)\n", s.options.queue,
                  std::strerror(errno));
     nfq_close(h);
     return 1;
   }
   if (nfq_set_mode(s.queue, NFQNL_COPY_META, 0) < 0) {
-    std::fprintf(stderr, "undertow-tether: nfq_set_mode failed: %s\n", std::strerror(errno));
+    std::fprintf(stderr, "undertow_tether: nfq_set_mode failed: %s\n", std::strerror(errno));
     nfq_destroy_queue(s.queue);
     nfq_close(h);
     return 1;
@@ -203,7 +203,7 @@ int main(int argc, char** argv) {
     std::ofstream ready(s.options.ready_file, std::ios::trunc);
     ready << getpid() << "\n";
   }
-  std::fprintf(stderr, "undertow-tether: queue %d, loss %.3g %%, delay %.3g ms, seed %llu\n", s.options.queue,
+  std::fprintf(stderr, "undertow_tether: queue %d, loss %.3g %%, delay %.3g ms, seed %llu\n", s.options.queue,
                s.options.loss_percent, s.options.delay_ms, static_cast<unsigned long long>(s.options.seed));
 
   alignas(8) char buffer[65536];
@@ -221,7 +221,7 @@ int main(int argc, char** argv) {
     pollfd pfd{fd, POLLIN, 0};
     const int rc = ::poll(&pfd, 1, timeout_ms);
     if (rc < 0 && errno != EINTR) {
-      std::fprintf(stderr, "undertow-tether: poll failed: %s\n", std::strerror(errno));
+      std::fprintf(stderr, "undertow_tether: poll failed: %s\n", std::strerror(errno));
       break;
     }
     if (rc > 0 && (pfd.revents & POLLIN)) {
@@ -229,7 +229,7 @@ int main(int argc, char** argv) {
         const ssize_t n = ::recv(fd, buffer, sizeof buffer, MSG_DONTWAIT);
         if (n < 0) {
           if (errno == ENOBUFS) {
-            std::fprintf(stderr, "undertow-tether: netlink overrun (kernel dropped queue messages)\n");
+            std::fprintf(stderr, "undertow_tether: netlink overrun (kernel dropped queue messages)\n");
             continue;
           }
           break;  // EAGAIN: drained
@@ -246,7 +246,7 @@ int main(int argc, char** argv) {
     s.held.pop_front();
   }
   writeStats(s);
-  std::fprintf(stderr, "undertow-tether: received %llu dropped %llu accepted %llu\n",
+  std::fprintf(stderr, "undertow_tether: received %llu dropped %llu accepted %llu\n",
                static_cast<unsigned long long>(s.received), static_cast<unsigned long long>(s.dropped),
                static_cast<unsigned long long>(s.accepted));
   nfq_destroy_queue(s.queue);

@@ -1,6 +1,6 @@
 #pragma once
 // The gateway core in this process as a campaign::TrialExecutor: what
-// undertow-pipeline and the in-process tests run trials on. Its own target
+// undertow_pipeline and the in-process tests run trials on. Its own target
 // (undertow::in_process_executor), so that the campaign library does not link
 // the gateway's runner; the backend is created by name (gateway.backend), so
 // a consumer links the backend it wants (undertow::mujoco_autoregister,

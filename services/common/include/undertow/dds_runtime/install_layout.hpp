@@ -3,7 +3,7 @@
 // found from the running executable so that any install prefix works
 // (`cmake --install build --prefix P`, the Debian package's /usr):
 //
-//   P/bin/                      undertow_launch, undertow, undertow-pipeline, bpl-emulator
+//   P/bin/                      undertow_launch, undertow, undertow_pipeline, undertow_bpl_emulator
 //   P/libexec/undertow/<dir>/   the services (gateway/undertow_gateway, ..., supervisor/undertow_supervisor_truth)
 //   P/share/undertow/config/    the source tree's config/ (paths inside are relative to each file)
 //   P/share/undertow/deploy/    the deployment profiles (../config/... from there), tether template, PKI helper
