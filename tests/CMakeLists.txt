@@ -37,5 +37,5 @@ if(UNDERTOW_BUILD_BENCHMARKS)
 endif()
 
 # scripts/progress.py (scripts/demo's progress per stage) on synthetic service logs.
-add_test(NAME progress_script COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/progress_test.sh ${PROJECT_SOURCE_DIR})
-set_tests_properties(progress_script PROPERTIES LABELS unit TIMEOUT 30)
+add_test(NAME progress_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/progress_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(progress_test PROPERTIES LABELS unit TIMEOUT 30)

@@ -9,7 +9,7 @@ gateway_service:
   core_config: ../gateway/gateway.yaml   # gateway core + backend (MuJoCo) section
   joint_state_period_ms: 100             # idle joint-state publishing period
   # Joint state during trials from a thread of its own [Hz] (0 = only at each trial's start and
-  # end). Off here: at 50 Hz the tether tests (netns_campaign_lossy, _cut; 150 ms watchdog, load ~9)
+  # end). Off here: at 50 Hz the tether tests (netns_campaign_lossy_test, _cut_test; 150 ms watchdog, load ~9)
   # saw watchdog holds on a tether that was not cut, not yet understood; 50 for a bench or the CLI.
   joint_state_rate_hz: 0
   arm_model: ../arm/paper_arm.xml        # the arm's MJCF/URDF for the tracking-error metric when no campaign

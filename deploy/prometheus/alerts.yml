@@ -1,6 +1,6 @@
 # Alert rules for undertow, loaded by local.yml and split.yml (rule_files).
 # Tested with `promtool test rules deploy/prometheus/alerts_test.yml`
-# (ctest prometheus_alert_rules). Prometheus' own /alerts page lists them;
+# (ctest prometheus_alert_rules_test). Prometheus' own /alerts page lists them;
 # no Alertmanager is configured (add one under `alerting:` to be paged).
 #
 # Every alert carries labels severity (critical: the arm is or may be in the

@@ -1,4 +1,4 @@
-# promtool test rules deploy/prometheus/alerts_test.yml (ctest prometheus_alert_rules).
+# promtool test rules deploy/prometheus/alerts_test.yml (ctest prometheus_alert_rules_test).
 # Each alert fires on the series that should raise it, and stays quiet on
 # the normal course of a campaign.
 rule_files:

@@ -29,7 +29,7 @@ undertow_add_gtest(bpl_autoregister_test SOURCES autoregister_test.cpp
   LABELS unit TIMEOUT 30)
 
 # --- the whole campaign through BPL (emulator on 127.0.0.1:6789) vs the direct MuJoCo backend
-undertow_add_gtest(bpl_campaign_test SOURCES campaign_bpl_test.cpp
+undertow_add_gtest(bpl_campaign_test SOURCES campaign_test.cpp
   LIBS undertow::bpl_backend undertow::in_process_executor undertow::mujoco_autoregister undertow::config
   LABELS integration slow TIMEOUT 600)
 add_dependencies(bpl_campaign_test undertow_bpl_emulator)

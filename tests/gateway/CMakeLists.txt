@@ -1,5 +1,5 @@
 undertow_add_gtest(gateway_core_test
-  SOURCES gateway_test.cpp
+  SOURCES gateway_core_test.cpp
   LIBS undertow::gateway_core undertow::mujoco_autoregister undertow::plant undertow::config
   LABELS plant
   TIMEOUT 120)

@@ -1,11 +1,11 @@
-undertow_add_gtest(math_tests
+undertow_add_gtest(math_test
   SOURCES
-    test_kinematics.cpp
-    test_time_scale.cpp
-    test_signature.cpp
-    test_ilc.cpp
-    test_rest_model.cpp
-    test_reference_arm_dynamics.cpp
+    kinematics_test.cpp
+    time_scale_test.cpp
+    signature_test.cpp
+    ilc_test.cpp
+    rest_model_test.cpp
+    reference_arm_dynamics_test.cpp
   LIBS undertow::math
   LABELS unit
   TIMEOUT 120)

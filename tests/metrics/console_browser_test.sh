@@ -9,7 +9,7 @@
 # - five consecutive free loopback ports B..B+4 for the services
 #   (undertow_launch --metrics-port-base B), one for Prometheus; DDS domain
 #   210 + pid % 10 (210..219: clear of the DDS tests 110..149, security
-#   150..169, resume 170..179, tether 180..189, test_prometheus_campaign
+#   150..169, resume 170..179, tether 180..189, prometheus_campaign_test
 #   190..199, bench_dds 200);
 # - the campaign: config/campaign/paper.yaml shortened to 1 ILC iteration
 #   per motion on a realtime-clock gateway: 4 ILC trials + FF+FB + FB only in

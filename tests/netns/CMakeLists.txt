@@ -5,9 +5,9 @@ if(UNDERTOW_TETHER_AVAILABLE)
 else()
   set(_tether "")
 endif()
-add_test(NAME netns_tether
+add_test(NAME netns_tether_test
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns_test.sh ${PROJECT_SOURCE_DIR}/deploy/netns "${_tether}")
-set_tests_properties(netns_tether PROPERTIES LABELS netns TIMEOUT 120 SKIP_RETURN_CODE 77 RUN_SERIAL ON)
+set_tests_properties(netns_tether_test PROPERTIES LABELS netns TIMEOUT 120 SKIP_RETURN_CODE 77 RUN_SERIAL ON)
 
 # The tether's Fast DDS profile (deploy/tether/tether.xml with the test
 # bench's addresses, UNDERTOW_TEST_TETHER_FILE): loads, and says what the
@@ -28,17 +28,17 @@ if(TARGET fastrtps)
 else()
   set(_probe "")
 endif()
-set_property(TEST netns_tether APPEND PROPERTY ENVIRONMENT "UNDERTOW_DISCOVERY_PROBE=${_probe}")
+set_property(TEST netns_tether_test APPEND PROPERTY ENVIRONMENT "UNDERTOW_DISCOVERY_PROBE=${_probe}")
 
 # The campaign split across the namespaces (gateway = vehicle, the rest =
 # topside): clean, lossy, tether cuts with the watchdog's safe hold, gateway
 # restart. Root only (skip 77 otherwise); each removes its namespaces.
 if(TARGET undertow_launch AND TARGET undertow_gateway_service)
   foreach(_scenario split lossy cut gwrestart crash)
-    add_test(NAME netns_campaign_${_scenario}
+    add_test(NAME netns_campaign_${_scenario}_test
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tether_campaign_test.sh ${_scenario}
               ${PROJECT_BINARY_DIR}/services ${PROJECT_SOURCE_DIR} "${_tether}")
-    set_tests_properties(netns_campaign_${_scenario} PROPERTIES
+    set_tests_properties(netns_campaign_${_scenario}_test PROPERTIES
       LABELS "netns;tether" TIMEOUT 600 SKIP_RETURN_CODE 77 RUN_SERIAL ON)
   endforeach()
 endif()

@@ -385,7 +385,7 @@ crash)
       [ $SECONDS -lt $deadline ] || fail "$svc was not restarted"
       sleep 0.01
     done
-    back_ns=$(date +%s%N)  # the launcher has started it again (time to resume: test_resume_dds)
+    back_ns=$(date +%s%N)  # the launcher has started it again (time to resume: resume_dds_test)
     echo "crash: killed $svc after trial $at; the launcher restarted it $(( (back_ns - kill_ns) / 1000000 )) ms later"
   done
   wait_topside 400

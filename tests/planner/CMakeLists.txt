@@ -1,5 +1,5 @@
-undertow_add_gtest(test_planner
-  SOURCES test_planner.cpp
+undertow_add_gtest(planner_test
+  SOURCES planner_test.cpp
   LIBS undertow::planner undertow::math
   LABELS unit
   TIMEOUT 120)

@@ -1,6 +1,6 @@
 #pragma once
-// Launcher runs for the crash-and-resume tests (test_resume_dds.cpp,
-// test_refinement_dds.cpp): a reduced campaign, the five services under the
+// Launcher runs for the crash-and-resume tests (resume_dds_test.cpp,
+// refinement_dds_test.cpp): a reduced campaign, the five services under the
 // launcher on a localhost UDP-only participant with a state directory and
 // restart on crash, and the report to compare.
 

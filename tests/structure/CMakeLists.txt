@@ -12,9 +12,9 @@ set(_args_with "")
 foreach(_t IN LISTS _with)
   list(APPEND _args_with $<TARGET_FILE:${_t}>)
 endforeach()
-add_test(NAME structure_no_mujoco COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/no_mujoco.sh without ${_args_without})
-add_test(NAME structure_mujoco_control COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/no_mujoco.sh with ${_args_with})
-set_tests_properties(structure_no_mujoco structure_mujoco_control PROPERTIES LABELS unit TIMEOUT 30)
+add_test(NAME structure_no_mujoco_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/no_mujoco_test.sh without ${_args_without})
+add_test(NAME structure_mujoco_control_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/no_mujoco_test.sh with ${_args_with})
+set_tests_properties(structure_no_mujoco_test structure_mujoco_control_test PROPERTIES LABELS unit TIMEOUT 30)
 
 undertow_add_gtest(model_truth_test SOURCES model_truth_test.cpp
   LIBS undertow::model_truth undertow::campaign undertow::plant undertow::config

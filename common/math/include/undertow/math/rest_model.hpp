@@ -55,7 +55,7 @@ struct RestModelSettings {
   /// minimum-norm solution then leaves M0 undetermined along directions the
   /// window hardly excites instead of fitting the learned values' errors
   /// there. 0 = Eigen's default (machine precision x size: no truncation).
-  /// A trade (tests/math/test_rest_model.cpp): better when the learned f3, f4
+  /// A trade (tests/math/rest_model_test.cpp): better when the learned f3, f4
   /// in the window are ~10 % off, worse when they are ~1 % off. On the paper
   /// arm the untruncated fit next to the end of the path gave 1.6-1.9 x the
   /// plant's f3 there, 0.01 gives 1.2-1.4 x (README, seeds 1-5).

@@ -67,7 +67,7 @@ TEST(PrometheusLiveCampaign, EveryPanelQueryReturnsDataFromTheFiveServicesOfACam
   std::vector<mt::ScrapeTarget> targets;
   for (std::size_t i = 0; i < services.size(); ++i) targets.push_back({services[i], static_cast<std::uint16_t>(base + i)});
 
-  // 190..199: clear of the security tests (150..169), test_resume_dds (170..179),
+  // 190..199: clear of the security tests (150..169), resume_dds_test (170..179),
   // the tether tests (180..189) and bench_dds (200).
   const std::string domain = std::to_string(190 + ::getpid() % 10);
   const std::string launch_log = (dir.path() / "launch.log").string();

@@ -1,5 +1,5 @@
 #!/bin/sh
-# no_mujoco.sh EXPECT EXE...: EXPECT "without" - none of the executables has
+# no_mujoco_test.sh EXPECT EXE...: EXPECT "without" - none of the executables has
 # libmujoco among its shared libraries (ldd); "with" - each of them has (the
 # control: the check can fail). Prints each executable's verdict.
 set -u
