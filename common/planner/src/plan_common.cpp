@@ -36,6 +36,7 @@ void checkMatrix(const Eigen::MatrixXd& m, const char* name, int joints, int sam
        << samples << " (joints x samples)";
     fail(os.str());
   }
+  if (m.allFinite()) return;
   for (int k = 0; k < samples; ++k) {
     for (int j = 0; j < joints; ++j) {
       if (!std::isfinite(m(j, k))) {
@@ -199,17 +200,38 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
   for (int k = 0; k + 1 < N && R > 1; ++k) {
     const double x0 = xAt(k), x1 = xAt(k + 1);
     const double half_dx = 0.5 * (x1 - x0) / dt;
-    for (int m = 0; m <= R; ++m) {
-      const double tau = m * inv_R;
-      xs[m] = (1.0 - tau) * x0 + tau * x1;
-      ws[m] = std::sqrt(xs[m]);
-    }
+    ws[0] = std::sqrt(x0);
+    ws[R] = std::sqrt(x1);
+    bool filled = false;
     for (int j = 0; j < n; ++j) {
       const double a1 = sig.f1(j, k), b1 = sig.f1(j, k + 1), a2 = sig.f2(j, k), b2 = sig.f2(j, k + 1);
       const double a3 = sig.f3(j, k), b3 = sig.f3(j, k + 1);
       const double a4 = sig.f4(j, k) * half_dx, b4 = sig.f4(j, k + 1) * half_dx;
       const double lo0 = detail::uMinAt(limits, j, k), lo1 = detail::uMinAt(limits, j, k + 1);
       const double hi0 = detail::uMaxAt(limits, j, k), hi1 = detail::uMaxAt(limits, j, k + 1);
+      // A lower bound on the interval's margin (Bernstein hull of the
+      // quadratic part, corner bounds of the sqrt part): where it is above
+      // what the check grid could change (the worst so far and 0, with a
+      // slack far above rounding) the points are not evaluated.
+      {
+        const double c0 = a1 + a4 + a3 * x0, c2 = b1 + b4 + b3 * x1;
+        const double c1 = 0.5 * (a1 + a4 + a3 * x1 + b1 + b4 + b3 * x0);
+        const double wa = ws[0], wb = ws[R];
+        const double p1 = a2 * wa, p2 = a2 * wb, p3 = b2 * wa, p4 = b2 * wb;
+        const double smin = std::min({p1, p2, p3, p4}), smax = std::max({p1, p2, p3, p4});
+        const double bound = std::min({c0 - lo0, c1 - 0.5 * (lo0 + lo1), c2 - lo1}) + smin;
+        const double bound_hi = std::min({hi0 - c0, 0.5 * (hi0 + hi1) - c1, hi1 - c2}) - smax;
+        const double slack = 1e-9 * (1.0 + std::abs(lo0) + std::abs(lo1) + std::abs(hi0) + std::abs(hi1));
+        if (std::min(bound, bound_hi) > std::max(worst_fine, 0.0) + slack) continue;
+      }
+      if (!filled) {
+        for (int m = 0; m <= R; ++m) {
+          const double tau = m * inv_R;
+          xs[m] = (1.0 - tau) * x0 + tau * x1;
+          ws[m] = std::sqrt(xs[m]);
+        }
+        filled = true;
+      }
       double low = std::numeric_limits<double>::infinity();
       for (int m = 0; m <= R; ++m) {
         const double tau = m * inv_R, rest = 1.0 - tau;

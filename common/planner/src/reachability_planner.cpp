@@ -448,6 +448,64 @@ bool reachHighest(const DynamicsSignature& sig, const PlannerLimits& lim, int k,
     yhi = std::min(yhi, std::max(ya, yb));
   }
   const double olo = std::sqrt(std::max(ylo, 0.0)), ohi = std::sqrt(std::max(yhi, 0.0));
+  // Lazily: from the top, lower omega to the highest point of each condition
+  // it violates until all hold (the sets are built only for those).
+  if (ylo <= yhi && y_low == nullptr && !std::isinf(ohi)) {
+    double cur = ohi;
+    bool empty = false;
+    for (int pass = 0; pass <= 4 * n + 1 && !empty; ++pass) {
+      bool moved = false;
+      for (int j = 0; j < n && !empty; ++j) {
+        const double c2 = sig.f4(j, k + 1) * inv2dt;
+        const double al = c2 + sig.f3(j, k + 1), be = sig.f2(j, k + 1);
+        const double ga = sig.f1(j, k + 1) - c2 * s;
+        const double A2 = uMinAt(lim, j, k + 1), B2 = uMaxAt(lim, j, k + 1);
+        const double v = (al * cur + be) * cur + ga;
+        if (v < A2 || v > B2) {
+          const IntervalPair e = v < A2 ? quadraticSet(al, be, ga - A2, olo, cur)
+                                        : quadraticSet(-al, -be, B2 - ga, olo, cur);
+          const double top = e.n == 2 ? e.b1 : e.b0;
+          if (e.n == 0) {
+            empty = true;
+          } else if (top < cur) {
+            cur = top;
+            moved = true;
+          }
+        }
+        if (empty) break;
+        const double cm = 0.5 * (sig.f4(j, k) + sig.f4(j, k + 1)) * inv2dt;
+        const double am = 2.0 * cm + sig.f3(j, k);
+        const double bm = 0.5 * (sig.f2(j, k) + sig.f2(j, k + 1));
+        const double gm = 0.5 * (sig.f1(j, k) + sig.f1(j, k + 1)) - 2.0 * cm * s +
+                          0.5 * (sig.f3(j, k + 1) - sig.f3(j, k)) * s;
+        const double Am = 0.5 * (uMinAt(lim, j, k) + uMinAt(lim, j, k + 1));
+        const double Bm = 0.5 * (uMaxAt(lim, j, k) + uMaxAt(lim, j, k + 1));
+        const double nc = std::sqrt(0.5 * (s + cur * cur));
+        const double vm = (am * nc + bm) * nc + gm;
+        if (vm < Am || vm > Bm) {
+          const double nlo = std::sqrt(0.5 * (s + std::max(ylo, 0.0)));
+          const IntervalPair e = vm < Am ? quadraticSet(am, bm, gm - Am, nlo, nc)
+                                         : quadraticSet(-am, -bm, Bm - gm, nlo, nc);
+          if (e.n == 0) {
+            empty = true;
+          } else {
+            const double top = std::clamp(std::sqrt(std::max(2.0 * (e.n == 2 ? e.b1 : e.b0) *
+                                                                (e.n == 2 ? e.b1 : e.b0) - s, 0.0)),
+                                          olo, ohi);
+            if (top < cur) {
+              cur = top;
+              moved = true;
+            }
+          }
+        }
+      }
+      if (!moved) break;
+    }
+    if (!empty && cur >= olo) {
+      y = cur * cur;
+      return true;
+    }
+  }
   int count = 0;
   if (ylo <= yhi) {
     for (int j = 0; j < n; ++j) {
@@ -740,8 +798,10 @@ void ReachabilityPlanner::greedyForward(const DynamicsSignature& sig, const Plan
   }
   for (int k = 0; k + 1 < N; ++k) {
     double y = 0.0, y_low = 0.0;
-    detail::reachHighest(sig, lim, k, x_(k), x_lo_(k + 1), x_hi_(k + 1), ws_, y, &y_low);
-    if (k + 2 < N && detail::singularStage(sig, k + 1)) {
+    const bool singular = k + 2 < N && detail::singularStage(sig, k + 1);
+    detail::reachHighest(sig, lim, k, x_(k), x_lo_(k + 1), x_hi_(k + 1), ws_, y,
+                         singular ? &y_low : nullptr);
+    if (singular) {
       y = chooseState(sig, lim, k + 1, y_low, y, x_(k), plan.lookahead_stages);
     }
     x_(k + 1) = y;
