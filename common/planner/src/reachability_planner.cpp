@@ -105,9 +105,12 @@ namespace {
 // top itself satisfies all pairs. False: undecided (the caller builds all
 // pair sets instead).
 bool activeSetComponent(const StageWorkspace& ws, int nl, int nu, int single_sets, double wlo,
-                        double whi, double w_hint, double w_warm, double& a, double& b) {
+                        double whi, double w_hint, double w_warm, double& a, double& b,
+                        int& pair_lower, int& pair_upper, double& sa_out) {
+  pair_lower = pair_upper = -1;
   double sa = wlo, sb = whi;
   if (single_sets > 0 && !lowestComponent(ws.sets.data(), single_sets, wlo, whi, sa, sb)) return false;
+  sa_out = sa;
   int im = -1, ip = -1;
   if (nu == 0 || !(gapAt(ws, nl, nu, sa, im, ip) >= 0.0)) return false;
   // A violated point above sa (just above the previous round's top w_warm,
@@ -133,6 +136,8 @@ bool activeSetComponent(const StageWorkspace& ws, int nl, int nu, int single_set
     const IntervalPair f = quadraticSet(ub.p - lb.p, ub.q - lb.q, ub.r - lb.r, sa, top);
     if (f.n == 0 || f.a0 > sa) return false;
     top = f.b0;
+    pair_lower = im;
+    pair_upper = ip;
     if (std::isinf(top)) return false;
     const double used = std::max(sa, top * (1.0 - kShrink));
     if (gapAt(ws, nl, nu, used, im, ip) >= 0.0) {
@@ -141,6 +146,213 @@ bool activeSetComponent(const StageWorkspace& ws, int nl, int nu, int single_set
       return true;
     }
   }
+  return false;
+}
+
+// The bound of `source` (YBound::source) in the role lower (or upper) with
+// the chord points omega (far end) and nu (midpoint), as controllableStage's
+// rounds build it; the chord-free ones are looked up among the first `fixed`
+// bounds of that role. False if it is not a bound (a vanishing coefficient).
+bool stageBound(const StageWorkspace& ws, int source, bool lower, int fixed, double root_L,
+                double root_m, double omega, double nu, YBound& out) {
+  if (source < 0 || source % 3 == 0) {
+    const std::vector<YBound>& v = lower ? ws.lower : ws.upper;
+    for (int m = 0; m < fixed; ++m) {
+      if (v[static_cast<std::size_t>(m)].source == source) {
+        out = v[static_cast<std::size_t>(m)];
+        return true;
+      }
+    }
+    return false;
+  }
+  const StageJoint& c = ws.joint[static_cast<std::size_t>(source / 3)];
+  double alpha = 0.0, p = 0.0, beta = 0.0, A = 0.0, B = 0.0;
+  if (source % 3 == 1) {
+    const double sigma2 = 1.0 / (root_L + omega), iota2 = root_L * omega * sigma2;
+    alpha = c.c2 + c.f3b + c.f2b * sigma2;
+    beta = c.f1b + c.f2b * iota2;
+    if (alpha == 0.0) return false;
+    p = c.c2 / alpha;
+    A = c.A2;
+    B = c.B2;
+  } else {
+    const double sigma3 = 1.0 / (root_m + nu), iota3 = root_m * nu * sigma3;
+    alpha = c.cm + 0.5 * c.f3a + 0.5 * c.f2m * sigma3;
+    const double gamma3 = -c.cm + 0.5 * c.f3b + 0.5 * c.f2m * sigma3;
+    beta = c.f1m + c.f2m * iota3;
+    if (alpha == 0.0) return false;
+    p = -gamma3 / alpha;
+    A = c.Am;
+    B = c.Bm;
+  }
+  const double ia = 1.0 / alpha;
+  const bool use_A = (alpha > 0.0) == lower;
+  out = {p, 0.0, ((use_A ? A : B) - beta) * ia, source};
+  return true;
+}
+
+// The chord map of one active structure: the top b and the far-end /
+// midpoint chord points (omega', nu') it gives for chord points (o, n).
+struct ChordMap {
+  const StageWorkspace& ws;
+  const StageWorkspace::Structure& st;
+  int nl0, nu0;
+  double root_L, root_m, L, H, sa, whi, b_fixed;
+  bool operator()(double o, double n, double& o2, double& n2) const {
+    double b = b_fixed;
+    if (st.pair) {
+      YBound lb, ub;
+      if (!stageBound(ws, st.lower, true, nl0, root_L, root_m, o, n, lb) ||
+          !stageBound(ws, st.upper, false, nu0, root_L, root_m, o, n, ub)) {
+        return false;
+      }
+      const IntervalPair f = quadraticSet(ub.p - lb.p, ub.q - lb.q, ub.r - lb.r, sa, whi);
+      if (f.n == 0 || f.a0 > sa || std::isinf(f.b0)) return false;
+      b = f.b0;
+    }
+    double ystar = H;
+    if (!st.clip_H) {
+      YBound yb;
+      if (!stageBound(ws, st.ymax, true, nl0, root_L, root_m, o, n, yb)) return false;
+      ystar = std::max(L, (yb.p * b + yb.q) * b + yb.r);
+      if (!std::isinf(H)) ystar = std::min(ystar, H);
+    }
+    o2 = std::sqrt(std::max(ystar, 1e-300));
+    n2 = std::sqrt(std::max(0.5 * (b * b + ystar), 1e-300));
+    return std::isfinite(o2) && std::isfinite(n2);
+  }
+};
+
+// The exact condition of `source` in the role lower / upper at the top
+// (w = sqrt(x_k), o = sqrt(x_{k+1})), E = 0 on its boundary, and its
+// gradient; the side (u_min or u_max) as the chord bound with chord points
+// (o, n) has it. False if the source is not a condition of a joint or L / H.
+bool exactCondition(const StageWorkspace& ws, int source, bool lower, double root_L, double root_m,
+                    double L, double H, double w, double o, double n, double& E, double& dw,
+                    double& dO) {
+  const double x = w * w, y = o * o;
+  if (source < 0) {
+    E = y - (lower ? L : H);
+    dw = 0.0;
+    dO = 2.0 * o;
+    return lower || !std::isinf(H);
+  }
+  const StageJoint& c = ws.joint[static_cast<std::size_t>(source / 3)];
+  switch (source % 3) {
+    case 0: {
+      if (c.c1 == 0.0) return false;
+      const double U = (c.c1 > 0.0) == lower ? c.A1 : c.B1;
+      E = c.c1 * (y - x) + c.f3a * x + c.f2a * w + c.f1a - U;
+      dw = -2.0 * c.c1 * w + 2.0 * c.f3a * w + c.f2a;
+      dO = 2.0 * c.c1 * o;
+      return true;
+    }
+    case 1: {
+      const double alpha = c.c2 + c.f3b + c.f2b / (root_L + o);
+      if (alpha == 0.0) return false;
+      const double U = (alpha > 0.0) == lower ? c.A2 : c.B2;
+      E = c.c2 * (y - x) + c.f3b * y + c.f2b * o + c.f1b - U;
+      dw = -2.0 * c.c2 * w;
+      dO = 2.0 * (c.c2 + c.f3b) * o + c.f2b;
+      return true;
+    }
+    default: {
+      const double alpha = c.cm + 0.5 * c.f3a + 0.5 * c.f2m / (root_m + n);
+      if (alpha == 0.0) return false;
+      const double U = (alpha > 0.0) == lower ? c.Am : c.Bm;
+      const double nu = std::sqrt(0.5 * (x + y));
+      if (!(nu > 0.0)) return false;
+      const double h = 0.5 * c.f2m / nu;
+      E = c.cm * (y - x) + 0.5 * (c.f3a * y + c.f3b * x) + c.f2m * nu + c.f1m - U;
+      dw = (-2.0 * c.cm + c.f3b + h) * w;
+      dO = (2.0 * c.cm + c.f3a + h) * o;
+      return true;
+    }
+  }
+}
+
+// The top of a pair structure exactly: Newton on its two conditions in
+// (w, o) from the previous stage's top; omega = o, nu = sqrt((w^2 + o^2)/2)
+// are then the converged chord points. False if it does not converge.
+bool pairTop(const StageWorkspace& ws, const StageWorkspace::Structure& st, double root_L,
+             double root_m, double L, double H, double& omega, double& nu) {
+  double w = st.w, o = st.omega;
+  if (!(w > 0.0) || !(o > 0.0)) return false;
+  for (int it = 0; it < 10; ++it) {
+    double E1 = 0, a1 = 0, b1 = 0, E2 = 0, a2 = 0, b2 = 0;
+    if (!exactCondition(ws, st.lower, true, root_L, root_m, L, H, w, o, nu, E1, a1, b1) ||
+        !exactCondition(ws, st.upper, false, root_L, root_m, L, H, w, o, nu, E2, a2, b2)) {
+      return false;
+    }
+    const double det = a1 * b2 - b1 * a2;
+    if (!(std::abs(det) > 0.0) || !std::isfinite(det)) return false;
+    const double dw = (E1 * b2 - b1 * E2) / det, dO = (a1 * E2 - E1 * a2) / det;
+    w -= dw;
+    o -= dO;
+    if (!(w > 0.0) || !(o > 0.0) || !std::isfinite(w) || !std::isfinite(o)) return false;
+    if (std::abs(dw) <= 1e-14 * w && std::abs(dO) <= 1e-14 * o) {
+      omega = o;
+      nu = std::sqrt(0.5 * (w * w + o * o));
+      return true;
+    }
+  }
+  return false;
+}
+
+// Fixed point (omega, nu) = map(omega, nu) by Broyden steps from the given
+// point (Jacobian of map - identity from the previous stage's, else finite
+// differences), to a relative kMiniTol. False (omega, nu unchanged) if it
+// does not converge.
+bool chordFixedPoint(const ChordMap& map, StageWorkspace::Structure& st, double& omega, double& nu) {
+  constexpr double kMiniTol = 1e-13;
+  double o = omega, n = nu, fo = 0.0, fn = 0.0;
+  if (!map(o, n, fo, fn)) return false;
+  double g1 = fo - o, g2 = fn - n;
+  double* J = st.jac;
+  auto finite_diff = [&]() {
+    const double h1 = 1e-7 * o, h2 = 1e-7 * n;
+    double a1 = 0.0, a2 = 0.0, c1 = 0.0, c2 = 0.0;
+    if (!map(o + h1, n, a1, a2) || !map(o, n + h2, c1, c2)) return false;
+    J[0] = (a1 - o - h1 - g1) / h1;
+    J[2] = (a2 - n - g2) / h1;
+    J[1] = (c1 - o - g1) / h2;
+    J[3] = (c2 - n - h2 - g2) / h2;
+    st.jac_valid = true;
+    return true;
+  };
+  if (!st.jac_valid && !finite_diff()) return false;
+  for (int it = 0; it < 12; ++it) {
+    if (std::abs(g1) <= kMiniTol * o && std::abs(g2) <= kMiniTol * n) {
+      omega = o;
+      nu = n;
+      return true;
+    }
+    double det = J[0] * J[3] - J[1] * J[2];
+    if (!(std::abs(det) > 1e-300) || !std::isfinite(det)) {
+      if (!finite_diff()) return false;
+      det = J[0] * J[3] - J[1] * J[2];
+      if (!(std::abs(det) > 1e-300)) return false;
+    }
+    const double d1 = -(J[3] * g1 - J[1] * g2) / det, d2 = -(J[0] * g2 - J[2] * g1) / det;
+    const double o1 = o + d1, n1 = n + d2;
+    if (!(o1 > 0.0) || !(n1 > 0.0) || !std::isfinite(o1) || !std::isfinite(n1)) return false;
+    double fo1 = 0.0, fn1 = 0.0;
+    if (!map(o1, n1, fo1, fn1)) return false;
+    const double h1 = fo1 - o1 - g1, h2 = fn1 - n1 - g2;  // change of the residual
+    const double ss = d1 * d1 + d2 * d2;
+    if (ss > 0.0) {
+      const double r1 = h1 - (J[0] * d1 + J[1] * d2), r2 = h2 - (J[2] * d1 + J[3] * d2);
+      J[0] += r1 * d1 / ss;
+      J[1] += r1 * d2 / ss;
+      J[2] += r2 * d1 / ss;
+      J[3] += r2 * d2 / ss;
+    }
+    o = o1;
+    n = n1;
+    g1 = fo1 - o1;
+    g2 = fn1 - n1;
+  }
+  st.jac_valid = false;
   return false;
 }
 
@@ -318,6 +530,24 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     c.f1m = 0.5 * (f1a + c.f1b);
     c.Am = 0.5 * (A1 + c.A2);
     c.Bm = 0.5 * (B1 + c.B2);
+    c.c1 = c1;
+    c.f2a = f2a;
+    c.f1a = f1a;
+    c.A1 = A1;
+    c.B1 = B1;
+  }
+  // Chord points from the previous stage's active structure, solved for this
+  // stage's coefficients; the first round then only confirms them.
+  StageWorkspace::Structure& st = ws.structure;
+  const bool predict = viscous && only_joint < 0 && active == n;
+  if (predict && st.valid && st.pair && st.ymax == st.lower &&
+      pairTop(ws, st, root_L, root_m, L, H, omega, nu)) {
+  } else if (predict && st.valid) {
+    double sa0 = wlo, sb0 = whi;
+    if (count0 == 0 || lowestComponent(ws.sets.data(), count0, wlo, whi, sa0, sb0)) {
+      const ChordMap map{ws, st, nl0, nu0, root_L, root_m, L, H, sa0, whi, sb0};
+      chordFixedPoint(map, st, omega, nu);
+    }
   }
   for (int round = 0; round < kRounds; ++round) {
     int nl = nl0, nu_count = nu0;
@@ -358,7 +588,10 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     // pair to the first crossing; the full construction below if in doubt.
     // A point just above the previous round's top starts the walk.
     const double w_warm = round > 0 && !used_full && !std::isinf(b) ? b * (1.0 + 1e-7) : 0.0;
-    used_full = !activeSetComponent(ws, nl, nu_bounds, count, wlo, whi, 1.1 * omega, w_warm, a, b);
+    int pair_lower = -1, pair_upper = -1;
+    double sa = wlo;
+    used_full = !activeSetComponent(ws, nl, nu_bounds, count, wlo, whi, 1.1 * omega, w_warm, a, b,
+                                    pair_lower, pair_upper, sa);
     if (used_full) {
     // 1-D Helly: the y intervals have a common point in [L, H] iff every
     // lower bound is below every upper bound.
@@ -375,11 +608,33 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     }
     if (!viscous || std::isinf(b)) break;
     double ystar = L;
+    int ymax = 0;
     for (int m = 0; m < nl; ++m) {
       const YBound& lb = ws.lower[static_cast<std::size_t>(m)];
-      ystar = std::max(ystar, (lb.p * b + lb.q) * b + lb.r);
+      const double v = (lb.p * b + lb.q) * b + lb.r;
+      if (v > ystar) {
+        ystar = v;
+        ymax = m;
+      }
     }
-    if (!std::isinf(H)) ystar = std::min(ystar, H);
+    const bool clip_H = !std::isinf(H) && ystar > H;
+    if (clip_H) ystar = H;
+    // This round's active structure (valid if the walk decided it).
+    if (predict) {
+      const bool same = st.valid && st.pair == (pair_lower >= 0) && st.clip_H == clip_H &&
+                        st.ymax == ws.lower[static_cast<std::size_t>(ymax)].source &&
+                        (!st.pair || (st.lower == ws.lower[static_cast<std::size_t>(pair_lower)].source &&
+                                      st.upper == ws.upper[static_cast<std::size_t>(pair_upper)].source));
+      if (!same) st.jac_valid = false;
+      st.valid = !used_full;
+      st.pair = pair_lower >= 0;
+      st.lower = st.pair ? ws.lower[static_cast<std::size_t>(pair_lower)].source : -1;
+      st.upper = st.pair ? ws.upper[static_cast<std::size_t>(pair_upper)].source : -1;
+      st.ymax = ws.lower[static_cast<std::size_t>(ymax)].source;
+      st.clip_H = clip_H;
+      st.w = b;
+      st.omega = std::sqrt(std::max(ystar, 0.0));
+    }
     const double omega_new = std::sqrt(std::max(ystar, 1e-300));
     const double nu_new = std::sqrt(std::max(0.5 * (b * b + ystar), 1e-300));
     // Converged: the chords are exact at this top's x_{k+1}.
@@ -407,6 +662,21 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
       const double next = cur - g * (cur - prev) / (g - gp);
       return next > 0.0 && std::isfinite(next) ? next : img;
     };
+    // The structure this round found, solved for its fixed point; the secant
+    // step if that fails.
+    if (predict && st.valid) {
+      const ChordMap map{ws, st, nl0, nu0, root_L, root_m, L, H, sa, whi, b};
+      double o = omega, n_ = nu;
+      if ((st.pair && st.ymax == st.lower && pairTop(ws, st, root_L, root_m, L, H, o, n_)) ||
+          chordFixedPoint(map, st, o, n_)) {
+        b_prev = b;
+        omega_prev = omega;
+        omega_prev_img = omega_new;
+        omega = o;
+        nu = n_;
+        continue;
+      }
+    }
     const double omega_next = secant(omega, omega_new, omega_prev, omega_prev_img, ws.chord_slope_omega);
     // The next round's top moves with omega: predicted linearly from the
     // last two rounds for the midpoint's chord point.
@@ -694,6 +964,7 @@ bool ReachabilityPlanner::controllableSets(const DynamicsSignature& sig, const P
   x_hi_(N - 1) = x_cap_(N - 1);
   ws_.chord_hint_omega = ws_.chord_hint_nu = ws_.chord_hint_omega_prev = ws_.chord_hint_nu_prev = 0.0;
   ws_.chord_slope_omega = 0.0;
+  ws_.structure = {};
   for (int k = N - 2; k >= 0; --k) {
     bool island = false;
     double lo = 0.0, hi = 0.0;

@@ -334,6 +334,7 @@ struct StageJoint {
   int j = 0;
   double c2 = 0, f3b = 0, f2b = 0, f1b = 0, A2 = 0, B2 = 0;
   double cm = 0, f3a = 0, f2m = 0, f1m = 0, Am = 0, Bm = 0;
+  double c1 = 0, f2a = 0, f1a = 0, A1 = 0, B1 = 0;  ///< start end
 };
 struct StageWorkspace {
   std::vector<StageJoint> joint;
@@ -347,6 +348,18 @@ struct StageWorkspace {
   /// Slope of the far-end chord point's map the last secant step measured
   /// (the next stage's first step).
   double chord_slope_omega = 0.0;
+  /// The active structure of the last converged round (controllableStage):
+  /// the sources (YBound::source) of the lower / upper bound whose crossing
+  /// set the top (pair = false: a single-w set or the box did), of the
+  /// largest lower bound there, and whether H clipped x_{k+1}; with the
+  /// Jacobian of its chord map (Broyden): the next stage's prediction.
+  struct Structure {
+    int lower = -1, upper = -1, ymax = -1;
+    bool pair = false, clip_H = false, valid = false;
+    double jac[4] = {0, 0, 0, 0};
+    bool jac_valid = false;
+    double w = 0.0, omega = 0.0;  ///< its top sqrt(x_k) and sqrt(x_{k+1})
+  } structure;
   void reserve(int joints);
 };
 /// Effective limits of joint j at sample k (PlannerLimits::u_*_path).
