@@ -275,7 +275,7 @@ bool exactCondition(const StageWorkspace& ws, int source, bool lower, double roo
 // (w, o) from the previous stage's top; omega = o, nu = sqrt((w^2 + o^2)/2)
 // are then the converged chord points. False if it does not converge.
 bool pairTop(const StageWorkspace& ws, const StageWorkspace::Structure& st, double root_L,
-             double root_m, double L, double H, double& omega, double& nu) {
+             double root_m, double L, double H, double& omega, double& nu, double& w_top) {
   double w = st.w, o = st.omega;
   if (!(w > 0.0) || !(o > 0.0)) return false;
   for (int it = 0; it < 10; ++it) {
@@ -293,6 +293,7 @@ bool pairTop(const StageWorkspace& ws, const StageWorkspace::Structure& st, doub
     if (std::abs(dw) <= 1e-14 * w && std::abs(dO) <= 1e-14 * o) {
       omega = o;
       nu = std::sqrt(0.5 * (w * w + o * o));
+      w_top = w;
       return true;
     }
   }
@@ -540,8 +541,9 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
   // stage's coefficients; the first round then only confirms them.
   StageWorkspace::Structure& st = ws.structure;
   const bool predict = viscous && only_joint < 0 && active == n;
+  double w_pred = 0.0;  // the predicted top (0: none)
   if (predict && st.valid && st.pair && st.ymax == st.lower &&
-      pairTop(ws, st, root_L, root_m, L, H, omega, nu)) {
+      pairTop(ws, st, root_L, root_m, L, H, omega, nu, w_pred)) {
   } else if (predict && st.valid) {
     double sa0 = wlo, sb0 = whi;
     if (count0 == 0 || lowestComponent(ws.sets.data(), count0, wlo, whi, sa0, sb0)) {
@@ -587,7 +589,9 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     // Fast path: from the lowest feasible w, follow the active (lower, upper)
     // pair to the first crossing; the full construction below if in doubt.
     // A point just above the previous round's top starts the walk.
-    const double w_warm = round > 0 && !used_full && !std::isinf(b) ? b * (1.0 + 1e-7) : 0.0;
+    const double w_warm = round > 0 && !used_full && !std::isinf(b) ? b * (1.0 + 1e-7)
+                          : round == 0 && w_pred > 0.0            ? w_pred * (1.0 + 1e-7)
+                                                                  : 0.0;
     int pair_lower = -1, pair_upper = -1;
     double sa = wlo;
     used_full = !activeSetComponent(ws, nl, nu_bounds, count, wlo, whi, 1.1 * omega, w_warm, a, b,
@@ -667,7 +671,7 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     if (predict && st.valid) {
       const ChordMap map{ws, st, nl0, nu0, root_L, root_m, L, H, sa, whi, b};
       double o = omega, n_ = nu;
-      if ((st.pair && st.ymax == st.lower && pairTop(ws, st, root_L, root_m, L, H, o, n_)) ||
+      if ((st.pair && st.ymax == st.lower && pairTop(ws, st, root_L, root_m, L, H, o, n_, w_pred)) ||
           chordFixedPoint(map, st, o, n_)) {
         b_prev = b;
         omega_prev = omega;
@@ -721,7 +725,7 @@ bool reachHighest(const DynamicsSignature& sig, const PlannerLimits& lim, int k,
   // Lazily: from the top, lower omega to the highest point of each condition
   // it violates until all hold (the sets are built only for those).
   if (ylo <= yhi && y_low == nullptr && !std::isinf(ohi)) {
-    double cur = ohi;
+    double cur = ohi, nc = std::sqrt(0.5 * (s + cur * cur));
     bool empty = false;
     for (int pass = 0; pass <= 4 * n + 1 && !empty; ++pass) {
       bool moved = false;
@@ -739,6 +743,7 @@ bool reachHighest(const DynamicsSignature& sig, const PlannerLimits& lim, int k,
             empty = true;
           } else if (top < cur) {
             cur = top;
+            nc = std::sqrt(0.5 * (s + cur * cur));
             moved = true;
           }
         }
@@ -750,7 +755,6 @@ bool reachHighest(const DynamicsSignature& sig, const PlannerLimits& lim, int k,
                           0.5 * (sig.f3(j, k + 1) - sig.f3(j, k)) * s;
         const double Am = 0.5 * (uMinAt(lim, j, k) + uMinAt(lim, j, k + 1));
         const double Bm = 0.5 * (uMaxAt(lim, j, k) + uMaxAt(lim, j, k + 1));
-        const double nc = std::sqrt(0.5 * (s + cur * cur));
         const double vm = (am * nc + bm) * nc + gm;
         if (vm < Am || vm > Bm) {
           const double nlo = std::sqrt(0.5 * (s + std::max(ylo, 0.0)));
@@ -764,6 +768,7 @@ bool reachHighest(const DynamicsSignature& sig, const PlannerLimits& lim, int k,
                                           olo, ohi);
             if (top < cur) {
               cur = top;
+              nc = std::sqrt(0.5 * (s + cur * cur));
               moved = true;
             }
           }
