@@ -441,6 +441,9 @@ bool lowestComponent(const IntervalPair* sets, int count, double lo, double hi, 
 void StageWorkspace::reserve(int joints) {
   const std::size_t bounds = static_cast<std::size_t>(3 * joints + 1);
   joint.resize(static_cast<std::size_t>(joints));
+  reach.resize(static_cast<std::size_t>(joints));
+  reach_a.resize(static_cast<std::size_t>(joints));
+  reach_b.resize(static_cast<std::size_t>(joints));
   lower.resize(bounds);
   upper.resize(bounds);
   sets.resize(bounds * bounds + static_cast<std::size_t>(6 * joints));
@@ -707,17 +710,52 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
   return true;
 }
 
+void reachCoefficients(const DynamicsSignature& sig, const PlannerLimits& lim, int k,
+                       ReachJoint* out) {
+  const double inv2dt = 0.5 / sig.grid.dt;
+  for (int j = 0; j < sig.joints(); ++j) {
+    ReachJoint& c = out[j];
+    c.c1 = sig.f4(j, k) * inv2dt;
+    c.f3a = sig.f3(j, k);
+    c.f2a = sig.f2(j, k);
+    c.f1a = sig.f1(j, k);
+    c.A1 = uMinAt(lim, j, k);
+    c.B1 = uMaxAt(lim, j, k);
+    c.c2 = sig.f4(j, k + 1) * inv2dt;
+    c.al = c.c2 + sig.f3(j, k + 1);
+    c.be = sig.f2(j, k + 1);
+    c.f1b = sig.f1(j, k + 1);
+    c.A2 = uMinAt(lim, j, k + 1);
+    c.B2 = uMaxAt(lim, j, k + 1);
+    c.cm = 0.5 * (sig.f4(j, k) + sig.f4(j, k + 1)) * inv2dt;
+    c.am = 2.0 * c.cm + sig.f3(j, k);
+    c.bm = 0.5 * (sig.f2(j, k) + sig.f2(j, k + 1));
+    c.f1m = 0.5 * (sig.f1(j, k) + sig.f1(j, k + 1));
+    c.f3d = 0.5 * (sig.f3(j, k + 1) - sig.f3(j, k));
+    c.Am = 0.5 * (c.A1 + c.A2);
+    c.Bm = 0.5 * (c.B1 + c.B2);
+  }
+}
+
 bool reachHighest(const DynamicsSignature& sig, const PlannerLimits& lim, int k, double s,
                   double L, double H, StageWorkspace& ws, double& y, double* y_low) {
+  if (ws.reach.size() < static_cast<std::size_t>(sig.joints())) ws.reach.resize(static_cast<std::size_t>(sig.joints()));
+  reachCoefficients(sig, lim, k, ws.reach.data());
+  return reachHighestFrom(ws.reach.data(), sig, lim, k, s, L, H, ws, y, y_low);
+}
+
+bool reachHighestFrom(const ReachJoint* rc, const DynamicsSignature& sig, const PlannerLimits& lim,
+                      int k, double s, double L, double H, StageWorkspace& ws, double& y,
+                      double* y_low) {
   const int n = sig.joints();
   const double inv2dt = 0.5 / sig.grid.dt;
   const double w = std::sqrt(s);
   double ylo = L, yhi = H;
   for (int j = 0; j < n; ++j) {
-    const double c1 = sig.f4(j, k) * inv2dt;
-    if (c1 == 0.0) continue;
-    const double g = sig.f3(j, k) * s + sig.f2(j, k) * w + sig.f1(j, k);
-    const double ya = s + (uMinAt(lim, j, k) - g) / c1, yb = s + (uMaxAt(lim, j, k) - g) / c1;
+    const ReachJoint& c = rc[j];
+    if (c.c1 == 0.0) continue;
+    const double g = c.f3a * s + c.f2a * w + c.f1a;
+    const double ya = s + (c.A1 - g) / c.c1, yb = s + (c.B1 - g) / c.c1;
     ylo = std::max(ylo, std::min(ya, yb));
     yhi = std::min(yhi, std::max(ya, yb));
   }
@@ -730,10 +768,9 @@ bool reachHighest(const DynamicsSignature& sig, const PlannerLimits& lim, int k,
     for (int pass = 0; pass <= 4 * n + 1 && !empty; ++pass) {
       bool moved = false;
       for (int j = 0; j < n && !empty; ++j) {
-        const double c2 = sig.f4(j, k + 1) * inv2dt;
-        const double al = c2 + sig.f3(j, k + 1), be = sig.f2(j, k + 1);
-        const double ga = sig.f1(j, k + 1) - c2 * s;
-        const double A2 = uMinAt(lim, j, k + 1), B2 = uMaxAt(lim, j, k + 1);
+        const ReachJoint& c = rc[j];
+        const double al = c.al, be = c.be, A2 = c.A2, B2 = c.B2;
+        const double ga = c.f1b - c.c2 * s;
         const double v = (al * cur + be) * cur + ga;
         if (v < A2 || v > B2) {
           const IntervalPair e = v < A2 ? quadraticSet(al, be, ga - A2, olo, cur)
@@ -748,13 +785,8 @@ bool reachHighest(const DynamicsSignature& sig, const PlannerLimits& lim, int k,
           }
         }
         if (empty) break;
-        const double cm = 0.5 * (sig.f4(j, k) + sig.f4(j, k + 1)) * inv2dt;
-        const double am = 2.0 * cm + sig.f3(j, k);
-        const double bm = 0.5 * (sig.f2(j, k) + sig.f2(j, k + 1));
-        const double gm = 0.5 * (sig.f1(j, k) + sig.f1(j, k + 1)) - 2.0 * cm * s +
-                          0.5 * (sig.f3(j, k + 1) - sig.f3(j, k)) * s;
-        const double Am = 0.5 * (uMinAt(lim, j, k) + uMinAt(lim, j, k + 1));
-        const double Bm = 0.5 * (uMaxAt(lim, j, k) + uMaxAt(lim, j, k + 1));
+        const double am = c.am, bm = c.bm, Am = c.Am, Bm = c.Bm;
+        const double gm = c.f1m - 2.0 * c.cm * s + c.f3d * s;
         const double vm = (am * nc + bm) * nc + gm;
         if (vm < Am || vm > Bm) {
           const double nlo = std::sqrt(0.5 * (s + std::max(ylo, 0.0)));
@@ -1012,13 +1044,19 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
   // Cost of intervals i-1 .. i+1 with x_i = v and the greedy continuation;
   // infinite where the step from v fails (K_i is exact at its top only, the
   // chords of the sqrt terms, so an interior v may have no exact successor).
+  detail::reachCoefficients(sig, lim, i, ws_.reach_a.data());
+  if (i + 2 < N) detail::reachCoefficients(sig, lim, i + 1, ws_.reach_b.data());
   auto cost = [&](double v) {
     double y1 = 0.0, y2 = 0.0;
-    if (!detail::reachHighest(sig, lim, i, v, x_lo_(i + 1), x_hi_(i + 1), ws_, y1)) return kInf;
+    if (!detail::reachHighestFrom(ws_.reach_a.data(), sig, lim, i, v, x_lo_(i + 1), x_hi_(i + 1), ws_, y1)) {
+      return kInf;
+    }
     double c = (std::isnan(prev) ? 0.0 : 2.0 * dt / (std::sqrt(prev) + std::sqrt(v))) +
                2.0 * dt / (std::sqrt(v) + std::sqrt(y1));
     if (i + 2 < N) {
-      if (!detail::reachHighest(sig, lim, i + 1, y1, x_lo_(i + 2), x_hi_(i + 2), ws_, y2)) return kInf;
+      if (!detail::reachHighestFrom(ws_.reach_b.data(), sig, lim, i + 1, y1, x_lo_(i + 2), x_hi_(i + 2), ws_, y2)) {
+        return kInf;
+      }
       c += 2.0 * dt / (std::sqrt(y1) + std::sqrt(y2));
     }
     return c;

@@ -336,8 +336,18 @@ struct StageJoint {
   double cm = 0, f3a = 0, f2m = 0, f1m = 0, Am = 0, Bm = 0;
   double c1 = 0, f2a = 0, f1a = 0, A1 = 0, B1 = 0;  ///< start end
 };
+/// reachHighest's per-joint coefficients of interval k (start end, far end,
+/// middle point; the same for every x_k).
+struct ReachJoint {
+  double c1 = 0, f3a = 0, f2a = 0, f1a = 0, A1 = 0, B1 = 0;
+  double c2 = 0, al = 0, be = 0, f1b = 0, A2 = 0, B2 = 0;
+  double cm = 0, am = 0, bm = 0, f1m = 0, f3d = 0, Am = 0, Bm = 0;
+};
 struct StageWorkspace {
   std::vector<StageJoint> joint;
+  /// reachHighest's coefficients: scratch, and two stages kept by
+  /// ReachabilityPlanner::chooseState (reach_k: their k, -1 = none).
+  std::vector<ReachJoint> reach, reach_a, reach_b;
   std::vector<YBound> lower, upper;
   std::vector<IntervalPair> sets;
   /// controllableStage's last converged chord points / sqrt(top of K_{k+1})
@@ -384,6 +394,13 @@ bool controllableStage(const DynamicsSignature& signature, const PlannerLimits& 
 /// (exact). False (y = the nearest bound) if none is, e.g. by rounding.
 bool reachHighest(const DynamicsSignature& signature, const PlannerLimits& limits, int k, double s,
                   double L, double H, StageWorkspace& ws, double& y, double* y_low = nullptr);
+/// ReachJoint of interval k for every joint (out: joints entries).
+void reachCoefficients(const DynamicsSignature& signature, const PlannerLimits& limits, int k,
+                       ReachJoint* out);
+/// reachHighest with the coefficients of interval k given (reachCoefficients).
+bool reachHighestFrom(const ReachJoint* coef, const DynamicsSignature& signature,
+                      const PlannerLimits& limits, int k, double s, double L, double H,
+                      StageWorkspace& ws, double& y, double* y_low = nullptr);
 /// Stage k may be singular: for some joint at t_k or t_{k+1} the inertia
 /// coefficient |f4|/(2 dt) is below |f3|, so a larger x_k can lower the
 /// largest reachable x_{k+1} (near rest points with zero acceleration).
