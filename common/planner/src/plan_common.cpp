@@ -155,35 +155,54 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
   std::vector<int> near_big;
   if (n > 16) near_big.assign(static_cast<std::size_t>(n), 0);
   int* near = n > 16 ? near_big.data() : near_small;
-  auto xAt = [&](int k) { return 1.0 / (plan.lambda(k) * plan.lambda(k)); };
+  // Raw column-major views (the stores to plan.u cannot alias them).
+  const double* f1 = sig.f1.data();
+  const double* f2 = sig.f2.data();
+  const double* f3 = sig.f3.data();
+  const double* f4 = sig.f4.data();
+  const double* lambda = plan.lambda.data();
+  const double* dlambda = plan.dlambda.data();
+  double* u_out = plan.u.data();
+  double* excess = plan.worst_excess_fine.data();
+  const double* u_min = limits.u_min.data();
+  const double* u_max = limits.u_max.data();
+  const double* lo_path = limits.u_min_path.size() != 0 ? limits.u_min_path.data() : nullptr;
+  const double* hi_path = limits.u_max_path.size() != 0 ? limits.u_max_path.data() : nullptr;
+  auto loAt = [&](int j, int k) { return lo_path ? std::max(u_min[j], lo_path[j + k * n]) : u_min[j]; };
+  auto hiAt = [&](int j, int k) { return hi_path ? std::min(u_max[j], hi_path[j + k * n]) : u_max[j]; };
+  auto xAt = [&](int k) { return 1.0 / (lambda[k] * lambda[k]); };
+  double x_prev = 0.0, x = N > 0 ? xAt(0) : 0.0;
   for (int k = 0; k < N; ++k) {
-    const double l = plan.lambda(k);
+    const double l = lambda[k];
     const double inv = 1.0 / l;
-    const double x = inv * inv;
-    const double acc = -plan.dlambda(k) * x * inv;  // -lambda'/lambda^3 = x'/2
+    const double acc = -dlambda[k] * x * inv;  // -lambda'/lambda^3 = x'/2
+    const double x_next = k + 1 < N ? xAt(k + 1) : 0.0;
     // The one-sided x'/2 of the intervals meeting at t_k.
-    const double half_left = k > 0 ? 0.5 * (x - xAt(k - 1)) / dt : 0.0;
-    const double half_right = k + 1 < N ? 0.5 * (xAt(k + 1) - x) / dt : 0.0;
+    const double half_left = k > 0 ? 0.5 * (x - x_prev) / dt : 0.0;
+    const double half_right = k + 1 < N ? 0.5 * (x_next - x) / dt : 0.0;
     for (int j = 0; j < n; ++j) {
-      const double base = sig.f1(j, k) + sig.f2(j, k) * inv + sig.f3(j, k) * x;
-      const double u = base + sig.f4(j, k) * acc;
-      plan.u(j, k) = u;
-      const double lo = detail::uMinAt(limits, j, k), hi = detail::uMaxAt(limits, j, k);
+      const int c = j + k * n;
+      const double base = f1[c] + f2[c] * inv + f3[c] * x;
+      const double u = base + f4[c] * acc;
+      u_out[c] = u;
+      const double lo = loAt(j, k), hi = hiAt(j, k);
       const double m = std::min(u - lo, hi - u);
       if (m < worst) worst = m;
-      if (-m > plan.worst_excess_fine(j)) plan.worst_excess_fine(j) = -m;
+      if (-m > excess[j]) excess[j] = -m;
       // Riding: either one-sided current (the intervals' ends) near a limit.
       double ride = m;
       if (k > 0) {
-        const double us = base + sig.f4(j, k) * half_left;
+        const double us = base + f4[c] * half_left;
         ride = std::min({ride, us - lo, hi - us});
       }
       if (k + 1 < N) {
-        const double us = base + sig.f4(j, k) * half_right;
+        const double us = base + f4[c] * half_right;
         ride = std::min({ride, us - lo, hi - us});
       }
       if (ride < binding_tolerance) ++near[j];
     }
+    x_prev = x;
+    x = x_next;
   }
   double worst_fine = worst;
   const int R = validation_refinement < 1 ? 1 : validation_refinement;
@@ -197,18 +216,21 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
   }
   double* xs = R > kStack ? xs_big.data() : xs_small;
   double* ws = R > kStack ? ws_big.data() : ws_small;
+  double x1 = N > 0 ? xAt(0) : 0.0;
   for (int k = 0; k + 1 < N && R > 1; ++k) {
-    const double x0 = xAt(k), x1 = xAt(k + 1);
+    const double x0 = x1;
+    x1 = xAt(k + 1);
     const double half_dx = 0.5 * (x1 - x0) / dt;
     ws[0] = std::sqrt(x0);
     ws[R] = std::sqrt(x1);
     bool filled = false;
     for (int j = 0; j < n; ++j) {
-      const double a1 = sig.f1(j, k), b1 = sig.f1(j, k + 1), a2 = sig.f2(j, k), b2 = sig.f2(j, k + 1);
-      const double a3 = sig.f3(j, k), b3 = sig.f3(j, k + 1);
-      const double a4 = sig.f4(j, k) * half_dx, b4 = sig.f4(j, k + 1) * half_dx;
-      const double lo0 = detail::uMinAt(limits, j, k), lo1 = detail::uMinAt(limits, j, k + 1);
-      const double hi0 = detail::uMaxAt(limits, j, k), hi1 = detail::uMaxAt(limits, j, k + 1);
+      const int c = j + k * n, d = c + n;
+      const double a1 = f1[c], b1 = f1[d], a2 = f2[c], b2 = f2[d];
+      const double a3 = f3[c], b3 = f3[d];
+      const double a4 = f4[c] * half_dx, b4 = f4[d] * half_dx;
+      const double lo0 = loAt(j, k), lo1 = loAt(j, k + 1);
+      const double hi0 = hiAt(j, k), hi1 = hiAt(j, k + 1);
       // A lower bound on the interval's margin (Bernstein hull of the
       // quadratic part, corner bounds of the sqrt part): where it is above
       // what the check grid could change (the worst so far and 0, with a
@@ -235,12 +257,12 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
       double low = std::numeric_limits<double>::infinity();
       for (int m = 0; m <= R; ++m) {
         const double tau = m * inv_R, rest = 1.0 - tau;
-        const double x = xs[m], w = ws[m];
-        const double u = rest * (a1 + a2 * w + a3 * x + a4) + tau * (b1 + b2 * w + b3 * x + b4);
+        const double xm = xs[m], w = ws[m];
+        const double u = rest * (a1 + a2 * w + a3 * xm + a4) + tau * (b1 + b2 * w + b3 * xm + b4);
         low = std::min({low, u - (rest * lo0 + tau * lo1), (rest * hi0 + tau * hi1) - u});
       }
       if (low < worst_fine) worst_fine = low;
-      if (-low > plan.worst_excess_fine(j)) plan.worst_excess_fine(j) = -low;
+      if (-low > excess[j]) excess[j] = -low;
     }
   }
   plan.worst_margin = worst;
