@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -1254,17 +1255,24 @@ void ReachabilityPlanner::solveOnGrid(const DynamicsSignature& sig, const Planne
   }
   plan.speed_bound_active = plan.speed_bound_samples > 0;
   evaluatePlan(sig, lim, options_.validation_refinement, options_.binding_tolerance, plan);
-  std::ostringstream os;
-  os << "Optimal: T = " << plan.duration_s << " s over base T1 = " << sig.grid.duration()
-     << " s, worst margin " << plan.worst_margin << " (fine grid " << plan.worst_margin_fine
-     << "), joint " << plan.binding_joint << " at its limit on "
-     << 100.0 * plan.binding_fraction << "% of the samples";
-  if (plan.speed_bound_active) os << "; speed bound active at " << plan.speed_bound_samples << " samples";
-  if (plan.slow_bound_active) os << "; lambda_max active";
+  // snprintf's %g is the stream's default format (no locale set-up per solve).
+  char buf[512];
+  int len = std::snprintf(buf, sizeof buf,
+                          "Optimal: T = %g s over base T1 = %g s, worst margin %g (fine grid %g), joint %d "
+                          "at its limit on %g%% of the samples",
+                          plan.duration_s, sig.grid.duration(), plan.worst_margin, plan.worst_margin_fine,
+                          plan.binding_joint, 100.0 * plan.binding_fraction);
+  auto append = [&](const char* fmt, int value) {
+    if (len >= 0 && len < static_cast<int>(sizeof buf)) {
+      len += std::snprintf(buf + len, sizeof buf - static_cast<std::size_t>(len), fmt, value);
+    }
+  };
+  if (plan.speed_bound_active) append("; speed bound active at %d samples", plan.speed_bound_samples);
+  if (plan.slow_bound_active) append("; lambda_max active", 0);  // no conversion: the value is unused
   if (plan.skipped_island_stages > 0) {
-    os << "; " << plan.skipped_island_stages << " stages had faster disconnected islands (not explored)";
+    append("; %d stages had faster disconnected islands (not explored)", plan.skipped_island_stages);
   }
-  plan.message = os.str();
+  plan.message.assign(buf, static_cast<std::size_t>(std::clamp(len, 0, static_cast<int>(sizeof buf) - 1)));
 }
 
 void planFromStates(const DynamicsSignature& sig, const Eigen::VectorXd& x, Plan& plan) {
