@@ -86,15 +86,24 @@
 //                         quadratic inequalities solved in closed form; the
 //                         sqrt terms of the far end and the middle point are
 //                         replaced by their chords from the bottom of K_{k+1}
-//                         to the optimum's x_{k+1} (secant rounds until that
-//                         point has converged to a relative 1e-10, first
-//                         guess from the previous stage; three fixed rounds
-//                         left the top of K_k up to 1e-5 A infeasible on a
-//                         coarse grid), so the bound is exact at both ends;
-//                         an active-set
-//                         walk from the bottom finds the first crossing pair
-//                         (in later chord rounds it starts just above the
-//                         previous round's top), all pairs are built only
+//                         to the optimum's x_{k+1} (rounds until that point
+//                         has converged to a relative 1e-10; three fixed
+//                         rounds left the top of K_k up to 1e-5 A infeasible
+//                         on a coarse grid), so the bound is exact at both
+//                         ends. The chord points of the first round come from
+//                         the previous stage's active structure (the lower /
+//                         upper bound pair whose crossing set the top, and the
+//                         largest lower bound there, ws.structure): that
+//                         pair's two exact conditions are solved by Newton in
+//                         (sqrt x_k, sqrt x_{k+1}) from the previous top, so
+//                         the round only confirms them (1.01 rounds per stage
+//                         on the bench paths instead of 2.6); other structures
+//                         take Broyden steps on the chord map, and a round
+//                         that does not confirm continues from its own
+//                         structure (secant steps if that fails). An
+//                         active-set walk from the bottom finds the first
+//                         crossing pair (starting just above the predicted or
+//                         the previous round's top), all pairs are built only
 //                         when it cannot decide.
 //                         The top of K_k is then lowered by a relative
 //                         1e-12 (in sqrt x) so that the forward step never meets an empty
@@ -105,7 +114,10 @@
 //       greedyForward     x_0 = max K_0, then the largest x_{k+1} in K_{k+1}
 //                         reachable from x_k, exactly (detail::reachHighest:
 //                         the far end is a quadratic in sqrt(x_{k+1}), the
-//                         middle one in sqrt((x_k + x_{k+1})/2)). At a
+//                         middle one in sqrt((x_k + x_{k+1})/2); from the top
+//                         of the start end's range it moves down to the
+//                         highest point of each condition it breaks until all
+//                         hold, building those conditions' sets only). At a
 //                         singular stage (detail::singularStage: near rest
 //                         points with zero acceleration, where |f4|/(2 dt) <
 //                         |f3|, a larger x_k can lower the reachable x_{k+1})
@@ -115,7 +127,12 @@
 //                         and golden section, chooseState; counted in
 //                         Plan::lookahead_stages);
 //       planFromStates    lambda, dlambda and the exact duration (below);
-//       evaluatePlan      validation on the samples and the check grid.
+//       evaluatePlan      validation on the samples and the check grid
+//                         (an interval's points are skipped where a lower
+//                         bound on its margin, Bernstein hull of the f3 x
+//                         part and corner bounds of the sqrt part, shows they
+//                         cannot change the worst margin or excess: same
+//                         figures, fewer evaluations).
 //     Cost O(N n^2), no allocation in the passes (ReachabilityPlanner keeps
 //     the workspace).
 //
