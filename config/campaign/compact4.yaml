@@ -4,6 +4,8 @@
 # position path the roll is redundant: the posture criterion holds it at its posture (0).
 campaign:
   gateway_config: ../gateway/compact4.yaml
+  seed: 1                    # the simulated arm's noise for this campaign (replaces the gateway file's mujoco.seed;
+                             # scripts/seed_sweep varies it); a real arm has none
 
   arm:
     model: ../arm/compact4.xml   # MJCF; kinematics (FK, IK with posture) from its bodies

@@ -3,6 +3,8 @@
 # IK per sample with exact rates). Same method and keys as paper.yaml.
 campaign:
   gateway_config: ../gateway/six_joint.yaml
+  seed: 1                    # the simulated arm's noise for this campaign (replaces the gateway file's mujoco.seed;
+                             # scripts/seed_sweep varies it); a real arm has none
 
   arm:
     model: ../arm/six_joint.xml  # MJCF; kinematics from its bodies (the same chain as six_joint.urdf)

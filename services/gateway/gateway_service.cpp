@@ -132,6 +132,8 @@ CoreParts loadCore(const dds::ServiceContext& ctx, int& joint_state_period_ms, d
     } catch (const std::exception& e) {
       svc.fail(key, "a backend whose arm is the campaign's (" + settings.source_file + "): " + e.what());
     }
+    // The campaign's noise seed (campaign.seed) replaces the gateway file's.
+    if (settings.noise_seed) parts.backend->setNoiseSeed(*settings.noise_seed);
     parts.arm.emplace(settings.arm.chain());
     parts.campaign_file = settings.source_file;
     return parts;

@@ -22,7 +22,7 @@ std::string configPath() {
 
 void BM_LearnMotion1_15Iterations(benchmark::State& state) {
   const campaign::CampaignSettings s = campaign::CampaignSettings::loadFile(configPath());
-  auto executor = campaign::InProcessTrialExecutor::fromConfigFile(s.gateway_config);
+  auto executor = campaign::InProcessTrialExecutor::fromCampaign(s);
   const JointPath base = campaign::makeBasePath(s);
   const kinematics::Arm& arm = s.arm;
   double rms = 0;
@@ -43,7 +43,7 @@ BENCHMARK(BM_LearnMotion1_15Iterations)->Unit(benchmark::kMillisecond)->Iteratio
 
 void BM_WholeCampaignInProcess(benchmark::State& state) {
   const campaign::CampaignSettings s = campaign::CampaignSettings::loadFile(configPath());
-  auto executor = campaign::InProcessTrialExecutor::fromConfigFile(s.gateway_config);
+  auto executor = campaign::InProcessTrialExecutor::fromCampaign(s);
   double t_opt = 0;
   for (auto _ : state) {
     const campaign::CampaignReport r = campaign::runCampaign(*executor, s);

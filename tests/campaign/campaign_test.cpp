@@ -46,7 +46,7 @@ struct Fixture {
       plant::UnderwaterArmPlant::fromConfig(sourceDir() + "/config/arm/paper_arm.yaml");
 
   campaign::CampaignReport run() {
-    auto executor = campaign::InProcessTrialExecutor::fromConfigFile(settings.gateway_config);
+    auto executor = campaign::InProcessTrialExecutor::fromCampaign(settings);
     campaign::TruthModel truth;
     truth.signature = [&](const JointPath& base) {
       return plant::groundTruthSignature(truth_plant, base.grid, base.q, base.qd, base.qdd);
@@ -262,6 +262,41 @@ TEST(ShippedCampaigns, BasePathsRoundTripThroughTheArmModelAndThePlant) {
     }
     EXPECT_LE(worst_plant, 1e-9);
   }
+}
+
+// The campaign file's seed is the simulated arm's noise: it replaces the
+// gateway file's (gateway.yaml, mujoco.seed 1), so paper.yaml's seed 1 gives
+// the very trial the gateway file alone gives, another seed other noise; a
+// negative seed is refused naming the key.
+TEST(CampaignSeed, TheCampaignsSeedReplacesTheGatewayFiles) {
+  const campaign::CampaignSettings one = campaign::CampaignSettings::loadFile(sourceDir() + "/config/campaign/paper.yaml");
+  ASSERT_TRUE(one.noise_seed.has_value());
+  EXPECT_EQ(*one.noise_seed, 1u);
+  const campaign::CampaignSettings seven = paperWith({{"  seed: 1 ", "  seed: 7 "}});
+  ASSERT_TRUE(seven.noise_seed.has_value());
+  EXPECT_EQ(*seven.noise_seed, 7u);
+  try {
+    paperWith({{"  seed: 1 ", "  seed: -1 "}});
+    ADD_FAILURE() << "a negative seed was taken";
+  } catch (const config::ConfigError& e) {
+    EXPECT_EQ(e.key(), "campaign.seed");
+  }
+
+  const JointPath base = campaign::makeBasePath(one);
+  const MotionReference ref = referenceInMotionTime(base, one.motions[0].scale, one.trial.period_s);
+  const gateway::TrialRequest request = campaign::makeTrialRequest(ref, Eigen::MatrixXd(), one.trial);
+  const auto run = [&](campaign::InProcessTrialExecutor& executor) {
+    const gateway::TrialResult r = executor.execute(request);
+    EXPECT_EQ(r.status, gateway::TrialStatus::Completed) << r.reason;
+    return r.q;
+  };
+  const Eigen::MatrixXd gateway_file = run(*campaign::InProcessTrialExecutor::fromConfigFile(one.gateway_config));
+  const Eigen::MatrixXd seed_one = run(*campaign::InProcessTrialExecutor::fromCampaign(one));
+  const Eigen::MatrixXd seed_seven = run(*campaign::InProcessTrialExecutor::fromCampaign(seven));
+  EXPECT_TRUE(undertow::test::sameBits(seed_one, gateway_file));
+  ASSERT_EQ(seed_seven.cols(), seed_one.cols());
+  EXPECT_FALSE(undertow::test::sameBits(seed_seven, seed_one)) << "the seed did not reach the noise";
+  EXPECT_LT((seed_seven - seed_one).cwiseAbs().maxCoeff(), 1e-3) << "other noise, not another motion";
 }
 
 }  // namespace

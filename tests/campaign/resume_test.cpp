@@ -89,7 +89,7 @@ struct Fixture {
     base = campaign::makeBasePath(settings);
     arm = settings.arm;
     motion = settings.motions.at(0);
-    auto gateway = campaign::InProcessTrialExecutor::fromConfigFile(settings.gateway_config);
+    auto gateway = campaign::InProcessTrialExecutor::fromCampaign(settings);
     campaign::MotionLearner learner = make();
     while (!learner.done()) {
       const gateway::TrialResult r = gateway->execute(learner.nextRequest());

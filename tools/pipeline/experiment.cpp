@@ -44,7 +44,7 @@ int runExperiment(const ExperimentOptions& options, std::ostream& out) {
   std::optional<plant::UnderwaterArmPlant> truth_plant;
   if (!plant_yaml.empty()) truth_plant.emplace(plant::UnderwaterArmPlant::fromConfig(plant_yaml));
 
-  auto executor = campaign::InProcessTrialExecutor::fromConfigFile(settings.gateway_config);
+  auto executor = campaign::InProcessTrialExecutor::fromCampaign(settings);
   checkArmModels(settings, executor->backend(), truth_plant ? &*truth_plant : nullptr, out);
   out << "undertow experiment (in process): " << settings.motions.size() << " basic motions x "
       << settings.learning.iterations << " ILC trials on the " << executor->backend().kind() << " backend\n";

@@ -37,10 +37,16 @@ double seconds(std::chrono::steady_clock::time_point since) {
 
 CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
   c.rejectUnknownKeys(
-      {"gateway_config", "arm", "path", "base_dt_s", "motions", "trial", "learning", "synthesis", "planner", "refinement"});
+      {"gateway_config", "seed", "arm", "path", "base_dt_s", "motions", "trial", "learning", "synthesis", "planner",
+       "refinement"});
   CampaignSettings s;
   s.source_file = c.file();
   if (c.has("gateway_config")) s.gateway_config = c.resolvePath(c.get<std::string>("gateway_config"));
+  if (c.has("seed")) {
+    const long seed = c.get<long>("seed");
+    if (seed < 0) c.fail("seed", "a non-negative integer (the simulated arm's noise seed)");
+    s.noise_seed = static_cast<std::uint64_t>(seed);
+  }
 
   const config::Node arm = c.child("arm");
   if (arm.has("model")) {

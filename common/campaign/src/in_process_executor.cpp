@@ -23,6 +23,16 @@ std::unique_ptr<InProcessTrialExecutor> InProcessTrialExecutor::fromConfigFile(c
   return std::make_unique<InProcessTrialExecutor>(std::move(backend), std::move(cfg));
 }
 
+std::unique_ptr<InProcessTrialExecutor> InProcessTrialExecutor::fromCampaign(const CampaignSettings& settings) {
+  if (settings.gateway_config.empty()) {
+    throw config::ConfigError(settings.source_file, "campaign.gateway_config",
+                              "the gateway YAML to run trials in this process");
+  }
+  auto executor = fromConfigFile(settings.gateway_config);
+  if (settings.noise_seed) executor->backend().setNoiseSeed(*settings.noise_seed);
+  return executor;
+}
+
 gateway::TrialResult InProcessTrialExecutor::execute(const gateway::TrialRequest& request) {
   return runner_.run(request);
 }

@@ -67,6 +67,12 @@ void MujocoBackend::onTrialKey(std::uint64_t key) {
   reseed(z ^ (z >> 31));
 }
 
+bool MujocoBackend::onNoiseSeed(std::uint64_t seed) {
+  options_.seed = seed;
+  reseed(seed);
+  return true;
+}
+
 double MujocoBackend::checkArmModel(const Eigen::MatrixXd& q, const Eigen::MatrixXd& p, double dt) const {
   return plant::checkTipFollowsPath(plant(), q, p, dt).max_deviation_m;
 }

@@ -16,6 +16,7 @@
 // exact inverse dynamics) is optional and used for comparison only: nothing in
 // steps 1-4 sees it.
 
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -69,6 +70,11 @@ struct CampaignSettings {
   std::optional<RestModelSettings> rest_model;
   RefinementSettings refinement;     ///< `refinement:` (absent = rounds: 0, the paper's method)
   std::string gateway_config;        ///< gateway YAML for in-process runs (resolved path)
+  /// campaign.seed: the simulated arm's noise seed for this campaign, given to
+  /// the backend (HardwareBackend::setNoiseSeed) by whoever runs the trials
+  /// (InProcessTrialExecutor::fromCampaign, the gateway service); absent =
+  /// the gateway file's own (`gateway.mujoco.seed`). A real arm has no noise.
+  std::optional<std::uint64_t> noise_seed;
 
   /// Reads the `campaign` node. Throws config::ConfigError (file, key, expectation).
   static CampaignSettings fromConfig(const config::Node& campaign_node);

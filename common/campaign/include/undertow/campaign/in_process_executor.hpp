@@ -9,6 +9,7 @@
 #include <memory>
 #include <string>
 
+#include "undertow/campaign/campaign.hpp"
 #include "undertow/campaign/trial_executor.hpp"
 #include "undertow/gateway/hardware_backend.hpp"
 #include "undertow/gateway/trial_runner.hpp"
@@ -25,6 +26,11 @@ class InProcessTrialExecutor final : public TrialExecutor {
   /// Loads `gateway_yaml` (top-level key `gateway`), creates and configures the
   /// backend it names, and activates it.
   static std::unique_ptr<InProcessTrialExecutor> fromConfigFile(const std::string& gateway_yaml);
+  /// What a campaign runs on: fromConfigFile(settings.gateway_config) with
+  /// the campaign's noise seed (settings.noise_seed, if set) given to the
+  /// backend. Throws config::ConfigError (campaign file, gateway_config) if
+  /// the campaign names no gateway file.
+  static std::unique_ptr<InProcessTrialExecutor> fromCampaign(const CampaignSettings& settings);
 
   gateway::TrialResult execute(const gateway::TrialRequest& request) override;
   gateway::HardwareBackend& backend() { return *backend_; }

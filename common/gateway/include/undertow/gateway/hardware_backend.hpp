@@ -101,6 +101,11 @@ class HardwareBackend {
   /// the same request again gives the same result, whatever ran before);
   /// real hardware ignores it (the default).
   void setTrialKey(std::uint64_t key) { onTrialKey(key); }
+  /// The campaign's noise seed (campaign.seed), replacing the one of the
+  /// backend's own config section; call it after configure() and before the
+  /// first trial. True if the backend simulates noise and took the seed; a
+  /// real arm has none and returns false (the default).
+  bool setNoiseSeed(std::uint64_t seed) { return onNoiseSeed(seed); }
 
   /// What the backend refused on its wire, by reason (short snake_case, the
   /// `reason` label of undertow_gateway_backend_rejected_total): every reason
@@ -130,6 +135,7 @@ class HardwareBackend {
   virtual void onDeactivate() {}
   virtual void onStartTrial(const Eigen::VectorXd& q_start, double period_s) = 0;
   virtual void onTrialKey(std::uint64_t /*key*/) {}
+  virtual bool onNoiseSeed(std::uint64_t /*seed*/) { return false; }
   virtual bool onRead(JointMeasurement& out) = 0;
   virtual bool onWrite(const Eigen::VectorXd& current_A) = 0;
   /// Stores a message for lastError() (implementations call it before returning false).

@@ -24,6 +24,8 @@
 // tether cut, a re-sent request after a gateway restart, a resumed campaign)
 // gives the bit-identical result whatever ran before it. continuous: one
 // stream from `seed` since configure() (or reseed()), through every trial.
+// A campaign's `seed` (campaign.seed, HardwareBackend::setNoiseSeed) replaces
+// this section's: the campaign file holds the seed of its run.
 //
 // Config section (`gateway.mujoco`, see config/gateway/gateway.yaml):
 //   plant_config: ../arm/paper_arm.yaml   # relative to the gateway YAML
@@ -86,6 +88,7 @@ class MujocoBackend final : public HardwareBackend {
   void onConfigure(const config::Node& node) override;
   void onStartTrial(const Eigen::VectorXd& q_start, double period_s) override;
   void onTrialKey(std::uint64_t key) override;
+  bool onNoiseSeed(std::uint64_t seed) override;
   bool onRead(JointMeasurement& out) override;
   bool onWrite(const Eigen::VectorXd& current_A) override;
 
