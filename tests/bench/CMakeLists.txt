@@ -46,11 +46,8 @@ target_compile_definitions(bench_campaign PRIVATE UNDERTOW_SOURCE_DIR_DEFAULT="$
 add_executable(bench_bpl bench_bpl.cpp)
 undertow_project_options(bench_bpl)
 target_link_libraries(bench_bpl PRIVATE undertow::bpl_backend benchmark::benchmark)
-target_include_directories(bench_bpl PRIVATE ${PROJECT_SOURCE_DIR}/tests/bpl)
 target_link_libraries(bench_bpl PRIVATE undertow_test_support)
-add_dependencies(bench_bpl undertow_bpl_emulator)
-target_compile_definitions(bench_bpl PRIVATE
-  BPL_EMULATOR_PATH="$<TARGET_FILE:undertow_bpl_emulator>" UNDERTOW_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+undertow_test_uses_bpl_emulator(bench_bpl)
 
 # --- persistence: durable write (fsync + rename) and verified read of a learned pattern (owner: persistence)
 add_executable(bench_persistence bench_persistence.cpp)

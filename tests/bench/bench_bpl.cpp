@@ -17,7 +17,7 @@
 #include <chrono>
 #include <thread>
 
-#include "emulator_process.hpp"
+#include "../support/bpl_emulator.hpp"
 #include "undertow/bpl/bpl_backend.hpp"
 #include "undertow/bpl/codec.hpp"
 
@@ -25,8 +25,7 @@ namespace {
 
 using namespace undertow;
 using namespace undertow::bpl;
-using undertow::bpl::test::EmulatorProcess;
-using undertow::bpl::test::sourceDir;
+using namespace undertow::test;
 using Clock = std::chrono::steady_clock;
 
 void BM_BplEncodeDecode3Currents(benchmark::State& state) {
@@ -48,29 +47,19 @@ void BM_BplEncodeDecode3Currents(benchmark::State& state) {
 BENCHMARK(BM_BplEncodeDecode3Currents);
 
 BplBackendOptions options(int port, SyncMode sync, StateSource source) {
-  BplBackendOptions o;
-  o.udp_host = "127.0.0.1";
-  o.udp_port = port;
-  o.device_ids = {5, 4, 3};
+  BplBackendOptions o = emulatorBackendOptions(port);
   o.sync = sync;
   o.state = source;
   o.state_timeout_s = 0.5;
-  o.settle_time_s = 0.0;
   o.velocity_tolerance_rad_s = 0.05;
   return o;
 }
 
-Eigen::VectorXd start() {
-  Eigen::VectorXd q(3);
-  q << 0.0, 0.6, -1.5;
-  return q;
-}
-
 void BM_BplLockstepRoundTrip(benchmark::State& state) {
-  EmulatorProcess emulator({"--config", sourceDir() + "/config/bpl/emulator.yaml", "--port", "0", "--timing", "lockstep"});
+  EmulatorProcess emulator(EmulatorTiming::Lockstep);
   BplBackend bpl;
   if (!bpl.configure(options(emulator.udpPort(), SyncMode::Lockstep, StateSource::Heartbeat)) || !bpl.activate() ||
-      !bpl.startTrial(start(), 0.001)) {
+      !bpl.startTrial(emulatorHome(), 0.001)) {
     state.SkipWithError(bpl.lastError().c_str());
     return;
   }
@@ -86,7 +75,7 @@ void BM_BplLockstepRoundTrip(benchmark::State& state) {
     }
     if (++k == 2000) {  // back to the start before the arm drifts far
       state.PauseTiming();
-      bpl.startTrial(start(), 0.001);
+      bpl.startTrial(emulatorHome(), 0.001);
       k = 0;
       state.ResumeTiming();
     }
@@ -98,10 +87,10 @@ BENCHMARK(BM_BplLockstepRoundTrip)->UseRealTime()->MinTime(2.0);
 
 void BM_BplRealtimeRequest(benchmark::State& state) {
   const auto period = std::chrono::microseconds(state.range(0));
-  EmulatorProcess emulator({"--config", sourceDir() + "/config/bpl/emulator.yaml", "--port", "0", "--timing", "realtime"});
+  EmulatorProcess emulator(EmulatorTiming::Realtime);
   BplBackend bpl;
   if (!bpl.configure(options(emulator.udpPort(), SyncMode::Latest, StateSource::Request)) || !bpl.activate() ||
-      !bpl.startTrial(start(), 0.001)) {
+      !bpl.startTrial(emulatorHome(), 0.001)) {
     state.SkipWithError(bpl.lastError().c_str());
     return;
   }

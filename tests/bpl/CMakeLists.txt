@@ -12,16 +12,13 @@ undertow_add_gtest(bpl_transport_test SOURCES transport_test.cpp
 undertow_add_gtest(bpl_backend_test SOURCES backend_test.cpp
   LIBS undertow::bpl_backend undertow::mujoco_backend undertow::config
   LABELS integration TIMEOUT 120)
-add_dependencies(bpl_backend_test undertow_bpl_emulator)
-target_compile_definitions(bpl_backend_test PRIVATE BPL_EMULATOR_PATH="$<TARGET_FILE:undertow_bpl_emulator>")
+undertow_test_uses_bpl_emulator(bpl_backend_test)
 
 # --- hostile and broken input on the BPL path (scripted arm, emulator process)
 undertow_add_gtest(bpl_hostile_test SOURCES hostile_test.cpp
   LIBS undertow::bpl_backend undertow::gateway_core undertow::config
   LABELS integration TIMEOUT 120)
-add_dependencies(bpl_hostile_test undertow_bpl_emulator)
-target_compile_definitions(bpl_hostile_test PRIVATE
-  BPL_EMULATOR_PATH="$<TARGET_FILE:undertow_bpl_emulator>" UNDERTOW_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+undertow_test_uses_bpl_emulator(bpl_hostile_test)
 
 # --- registration by linking the object library only
 undertow_add_gtest(bpl_autoregister_test SOURCES autoregister_test.cpp
@@ -32,15 +29,13 @@ undertow_add_gtest(bpl_autoregister_test SOURCES autoregister_test.cpp
 undertow_add_gtest(bpl_campaign_test SOURCES campaign_test.cpp
   LIBS undertow::bpl_backend undertow::in_process_executor undertow::mujoco_autoregister undertow::config
   LABELS integration slow TIMEOUT 600)
-add_dependencies(bpl_campaign_test undertow_bpl_emulator)
-target_compile_definitions(bpl_campaign_test PRIVATE BPL_EMULATOR_PATH="$<TARGET_FILE:undertow_bpl_emulator>")
+undertow_test_uses_bpl_emulator(bpl_campaign_test)
 
 # --- property: a campaign through a lossy link (drops, duplicates, cuts, bit flips) gives the clean
 # result or a reason, never hangs, never commands a non-finite value
 undertow_add_gtest(bpl_lossy_link_test SOURCES lossy_link_test.cpp
   LIBS undertow::bpl_backend undertow::in_process_executor undertow::mujoco_autoregister undertow::config
   LABELS integration TIMEOUT 600)
-add_dependencies(bpl_lossy_link_test undertow_bpl_emulator)
-target_compile_definitions(bpl_lossy_link_test PRIVATE BPL_EMULATOR_PATH="$<TARGET_FILE:undertow_bpl_emulator>")
+undertow_test_uses_bpl_emulator(bpl_lossy_link_test)
 
 # The decoder's libFuzzer target (decoder_fuzz.cpp, corpus/) is built and run by tests/fuzz.

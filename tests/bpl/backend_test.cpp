@@ -10,7 +10,7 @@
 #include <string>
 #include <thread>
 
-#include "emulator_process.hpp"
+#include "../support/bpl_emulator.hpp"
 #include "undertow/bpl/bpl_backend.hpp"
 #include "undertow/config/node.hpp"
 #include "undertow/gateway/gateway_config.hpp"
@@ -21,29 +21,20 @@ namespace {
 
 using namespace undertow;
 using namespace undertow::bpl;
-using undertow::bpl::test::EmulatorProcess;
-using undertow::bpl::test::Recorded;
-using undertow::bpl::test::sourceDir;
+using namespace undertow::test;
 using Clock = std::chrono::steady_clock;
-
-std::string emulatorConfig() { return sourceDir() + "/config/bpl/emulator.yaml"; }
 
 std::string tempPath(const char* name) {
   return std::string(::testing::TempDir()) + "bpl_" + name + "_" + std::to_string(getpid()) + ".txt";
 }
 
 BplBackendOptions optionsFor(const EmulatorProcess& e, SyncMode sync, StateSource state, double timeout_s) {
-  BplBackendOptions o;
-  o.transport = "udp";
-  o.udp_host = "127.0.0.1";
-  o.udp_port = e.udpPort();
-  o.device_ids = {5, 4, 3};
+  BplBackendOptions o = emulatorBackendOptions(e.udpPort());
   o.state = state;
   o.heartbeat_hz = 200;
   o.sync = sync;
   o.state_timeout_s = timeout_s;
   o.activate_timeout_s = 3.0;
-  o.settle_time_s = 0.0;
   o.settle_timeout_s = 5.0;
   o.velocity_tolerance_rad_s = 0.05;
   return o;
@@ -59,7 +50,7 @@ Eigen::VectorXd pose(double q1, double q2, double q3) {
 // start a trial at `q0` with a 1 ms period, size `m` for the 3 joints.
 // Call it as ASSERT_NO_FATAL_FAILURE(startArm(...)).
 void startArm(BplBackend& bpl, const BplBackendOptions& o, gateway::JointMeasurement& m,
-              const Eigen::VectorXd& q0 = pose(0.0, 0.6, -1.5)) {
+              const Eigen::VectorXd& q0 = emulatorHome()) {
   ASSERT_TRUE(bpl.configure(o)) << bpl.lastError();
   ASSERT_TRUE(bpl.activate()) << bpl.lastError();
   ASSERT_TRUE(bpl.startTrial(q0, 0.001)) << bpl.lastError();
@@ -74,7 +65,7 @@ Eigen::VectorXd demandAt(int k) {
 
 TEST(BplBackend, LockstepRunMatchesTheDirectMujocoBackendAndPutsTheProtocolOnTheWire) {
   const std::string record = tempPath("lockstep");
-  EmulatorProcess emulator({"--config", emulatorConfig(), "--port", "0", "--timing", "lockstep", "--record", record});
+  EmulatorProcess emulator(EmulatorTiming::Lockstep, {"--record", record});
   BplBackend bpl;
   ASSERT_TRUE(bpl.configure(optionsFor(emulator, SyncMode::Lockstep, StateSource::Heartbeat, 0.5))) << bpl.lastError();
   EXPECT_EQ(bpl.state(), gateway::BackendState::Inactive);
@@ -147,7 +138,7 @@ TEST(BplBackend, LockstepRunMatchesTheDirectMujocoBackendAndPutsTheProtocolOnThe
 TEST(BplBackend, LockstepTrialNoiseIsDrawnPerTrialFromTheKey) {
   // Like MujocoBackend's noise_stream: per_trial: the same key gives the same
   // bits whatever ran before (a retried trial), another key other noise.
-  EmulatorProcess emulator({"--config", emulatorConfig(), "--port", "0", "--timing", "lockstep"});
+  EmulatorProcess emulator(EmulatorTiming::Lockstep);
   BplBackend bpl;
   ASSERT_TRUE(bpl.configure(optionsFor(emulator, SyncMode::Lockstep, StateSource::Heartbeat, 0.5))) << bpl.lastError();
   ASSERT_TRUE(bpl.activate()) << bpl.lastError();
@@ -172,7 +163,7 @@ TEST(BplBackend, LockstepTrialNoiseIsDrawnPerTrialFromTheKey) {
 }
 
 TEST(BplBackend, StateArrivesAtTheHeartbeatRateInRealTime) {
-  EmulatorProcess emulator({"--config", emulatorConfig(), "--port", "0", "--timing", "realtime"});
+  EmulatorProcess emulator(EmulatorTiming::Realtime);
   BplBackend bpl;
   // A generous timeout: this test is about the rate, not silence (2 shared cores).
   gateway::JointMeasurement m;
@@ -196,7 +187,7 @@ TEST(BplBackend, StateArrivesAtTheHeartbeatRateInRealTime) {
 }
 
 TEST(BplBackend, RequestModeGivesOneStatePerDemand) {
-  EmulatorProcess emulator({"--config", emulatorConfig(), "--port", "0", "--timing", "lockstep"});
+  EmulatorProcess emulator(EmulatorTiming::Lockstep);
   BplBackend bpl;
   gateway::JointMeasurement m;
   ASSERT_NO_FATAL_FAILURE(startArm(bpl, optionsFor(emulator, SyncMode::Lockstep, StateSource::Request, 0.5), m));
@@ -212,8 +203,7 @@ TEST(BplBackend, RequestModeGivesOneStatePerDemand) {
 
 TEST(BplBackend, SilentArmIsAnErrorWithinTheTimeoutAndGetsTheSafeStop) {
   const std::string record = tempPath("silent");
-  EmulatorProcess emulator({"--config", emulatorConfig(), "--port", "0", "--timing", "realtime",
-                            "--silent-after-demands", "200", "--record", record});
+  EmulatorProcess emulator(EmulatorTiming::Realtime, {"--silent-after-demands", "200", "--record", record});
   const double timeout_s = 0.1;
   BplBackend bpl;
   gateway::JointMeasurement m;
@@ -262,8 +252,7 @@ TEST(BplBackend, SilentArmIsAnErrorWithinTheTimeoutAndGetsTheSafeStop) {
 }
 
 TEST(BplBackend, LockstepReadFailsAfterTheTimeoutWhenTheArmStopsAnswering) {
-  EmulatorProcess emulator(
-      {"--config", emulatorConfig(), "--port", "0", "--timing", "lockstep", "--silent-after-demands", "10"});
+  EmulatorProcess emulator(EmulatorTiming::Lockstep, {"--silent-after-demands", "10"});
   const double timeout_s = 0.1;
   BplBackend bpl;
   gateway::JointMeasurement m;
@@ -287,7 +276,7 @@ TEST(BplBackend, LockstepReadFailsAfterTheTimeoutWhenTheArmStopsAnswering) {
 
 TEST(BplBackend, DemandWatchdogPutsTheArmOnPositionHoldWhenDemandsStop) {
   const std::string record = tempPath("watchdog");
-  EmulatorProcess emulator({"--config", emulatorConfig(), "--port", "0", "--timing", "lockstep", "--record", record});
+  EmulatorProcess emulator(EmulatorTiming::Lockstep, {"--record", record});
   BplBackendOptions o = optionsFor(emulator, SyncMode::Lockstep, StateSource::Heartbeat, 0.5);
   o.demand_timeout_s = 0.05;
   BplBackend bpl;
@@ -325,7 +314,7 @@ TEST(BplBackend, DemandWatchdogPutsTheArmOnPositionHoldWhenDemandsStop) {
 }
 
 TEST(BplBackend, RealTimeTrialRunsAtOneKilohertzAgainstTheRealTimeEmulator) {
-  EmulatorProcess emulator({"--config", emulatorConfig(), "--port", "0", "--timing", "realtime"});
+  EmulatorProcess emulator(EmulatorTiming::Realtime);
   const gateway::GatewayConfig gw = gateway::GatewayConfig::loadFile(sourceDir() + "/config/gateway/gateway_bpl.yaml");
   const gateway::GatewayConfig td = gateway::GatewayConfig::loadFile(sourceDir() + "/tests/support/trial_defaults.yaml");
   gateway::GatewayConfig cfg = gw;
@@ -336,7 +325,7 @@ TEST(BplBackend, RealTimeTrialRunsAtOneKilohertzAgainstTheRealTimeEmulator) {
   ASSERT_TRUE(bpl->activate()) << bpl->lastError();
   gateway::TrialRunner runner(*bpl, cfg);
   const int samples = 1000;  // 1 s at 1 kHz: hold the start pose under PD
-  const Eigen::VectorXd q0 = pose(0.0, 0.6, -1.5);
+  const Eigen::VectorXd q0 = emulatorHome();
   const Eigen::MatrixXd q_ref = q0.replicate(1, samples);
   const Eigen::MatrixXd zeros = Eigen::MatrixXd::Zero(3, samples);
   gateway::TrialRequest req = gateway::makeTrialRequest(td.trial_defaults, q_ref, zeros, zeros);
@@ -352,7 +341,7 @@ TEST(BplBackend, RealTimeTrialRunsAtOneKilohertzAgainstTheRealTimeEmulator) {
 }
 
 TEST(BplBackend, TransportDelayOfTheEmulatorShowsInTheRoundTrip) {
-  EmulatorProcess emulator({"--config", emulatorConfig(), "--port", "0", "--timing", "realtime", "--delay-ms", "5"});
+  EmulatorProcess emulator(EmulatorTiming::Realtime, {"--delay-ms", "5"});
   BplBackend bpl;
   gateway::JointMeasurement m;
   ASSERT_NO_FATAL_FAILURE(startArm(bpl, optionsFor(emulator, SyncMode::Latest, StateSource::Request, 0.2), m));
@@ -387,7 +376,7 @@ TEST(BplBackend, NoArmMeansActivateFailsWithTheEndpointInTheMessage) {
 }
 
 TEST(BplBackend, WorksOverSerialThroughAPseudoTerminal) {
-  EmulatorProcess emulator({"--config", emulatorConfig(), "--serial", "--timing", "lockstep"});
+  EmulatorProcess emulator(EmulatorTiming::Lockstep, {"--serial"});
   BplBackendOptions o;
   o.transport = "serial";
   o.serial_device = emulator.serialDevice();

@@ -8,7 +8,7 @@
 #include <chrono>
 #include <cstdio>
 
-#include "emulator_process.hpp"
+#include "../support/bpl_emulator.hpp"
 #include "undertow/campaign/in_process_executor.hpp"
 #include "undertow/bpl/bpl_backend.hpp"
 #include "undertow/campaign/campaign.hpp"
@@ -16,8 +16,7 @@
 namespace {
 
 using namespace undertow;
-using undertow::bpl::test::EmulatorProcess;
-using undertow::bpl::test::sourceDir;
+using namespace undertow::test;
 
 // Trials that completed: every learning iteration recorded plus the executions.
 int completedTrials(const campaign::CampaignReport& r) {
@@ -39,7 +38,7 @@ TEST(BplCampaign, CompletesThroughTheProtocolWithTheDirectBackendsOptimum) {
   ASSERT_TRUE(direct.ok) << direct.failure;
 
   // The emulator listens on gateway_bpl.yaml's port (6789, lock-step timing).
-  EmulatorProcess emulator({"--config", sourceDir() + "/config/bpl/emulator.yaml", "--timing", "lockstep"});
+  EmulatorProcess emulator(EmulatorTiming::Lockstep, {"--port", "6789"});
   ASSERT_EQ(emulator.udpPort(), 6789);
   auto bpl_executor = campaign::InProcessTrialExecutor::fromConfigFile(sourceDir() + "/config/gateway/gateway_bpl.yaml");
   ASSERT_EQ(bpl_executor->backend().kind(), "bpl");
@@ -79,7 +78,7 @@ TEST(BplCampaign, IsDeterministicInLockstep) {
   settings.learning.iterations = 2;
   settings.learning.average_last = 1;
   auto run = [&] {
-    EmulatorProcess emulator({"--config", sourceDir() + "/config/bpl/emulator.yaml", "--timing", "lockstep"});
+    EmulatorProcess emulator(EmulatorTiming::Lockstep, {"--port", "6789"});
     auto executor = campaign::InProcessTrialExecutor::fromConfigFile(sourceDir() + "/config/gateway/gateway_bpl.yaml");
     return campaign::runCampaign(*executor, settings);
   };

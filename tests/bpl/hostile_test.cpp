@@ -16,7 +16,7 @@
 #include <thread>
 #include <vector>
 
-#include "emulator_process.hpp"
+#include "../support/bpl_emulator.hpp"
 #include "scripted_arm.hpp"
 #include "undertow/bpl/bpl_backend.hpp"
 #include "undertow/gateway/trial_runner.hpp"
@@ -25,36 +25,22 @@ namespace {
 
 using namespace undertow;
 using namespace undertow::bpl;
-using undertow::bpl::test::EmulatorProcess;
-using undertow::bpl::test::ScriptedArm;
-using undertow::bpl::test::decodeAll;
-using undertow::bpl::test::encodeAll;
-using undertow::bpl::test::sourceDir;
+using namespace undertow::test;
+using namespace undertow::bpl::test;  // ScriptedArm, encodeAll, decodeAll
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 const std::vector<std::uint8_t> kDevices = {5, 4, 3};
 
-std::string emulatorConfig() { return sourceDir() + "/config/bpl/emulator.yaml"; }
-
+// The emulator's defaults (emulatorBackendOptions) for the scripted arm on `port`.
 BplBackendOptions scriptedOptions(int port) {
-  BplBackendOptions o;
-  o.udp_host = "127.0.0.1";
-  o.udp_port = port;
-  o.device_ids = kDevices;
+  BplBackendOptions o = emulatorBackendOptions(port);
   o.state = StateSource::Request;
   o.sync = SyncMode::Latest;
   o.state_timeout_s = 0.5;
   o.activate_timeout_s = 2.0;
   o.demand_timeout_s = 0.05;
-  o.settle_time_s = 0.0;
   o.settle_timeout_s = 1.0;
   return o;
-}
-
-Eigen::VectorXd home() {
-  Eigen::VectorXd q(3);
-  q << 0.0, 0.6, -1.5;
-  return q;
 }
 
 // Every float demand the backend put on the wire (POSITION, CURRENT) is finite and in range.
@@ -78,7 +64,7 @@ TEST(BplHostile, ArmReportingNaNIsNeverSettledAndTheStartFailsWithAReason) {
   ASSERT_TRUE(bpl.configure(scriptedOptions(arm.port())));
   ASSERT_TRUE(bpl.activate()) << bpl.lastError();
   arm.setJoint(1, kNaN);
-  EXPECT_FALSE(bpl.startTrial(home(), 0.001));
+  EXPECT_FALSE(bpl.startTrial(emulatorHome(), 0.001));
   EXPECT_EQ(bpl.state(), gateway::BackendState::Error);
   EXPECT_NE(bpl.lastError().find("non-finite"), std::string::npos) << bpl.lastError();
   EXPECT_GT(bpl.nonFiniteReceived(), 0u);
@@ -96,7 +82,7 @@ TEST(BplHostile, NaNDuringATrialIsRefusedByReadAndTheWatchdogHoldsTheLastFiniteP
     BplBackend bpl;
     ASSERT_TRUE(bpl.configure(scriptedOptions(arm.port())));
     ASSERT_TRUE(bpl.activate()) << bpl.lastError();
-    ASSERT_TRUE(bpl.startTrial(home(), 0.001)) << bpl.lastError();
+    ASSERT_TRUE(bpl.startTrial(emulatorHome(), 0.001)) << bpl.lastError();
     gateway::JointMeasurement m;
     m.resize(3);
     Eigen::VectorXd u = Eigen::VectorXd::Constant(3, 0.1);
@@ -132,7 +118,7 @@ TEST(BplHostile, NonFiniteOrHugeCurrentDemandsAreNeverSent) {
     BplBackend bpl;
     ASSERT_TRUE(bpl.configure(scriptedOptions(arm.port())));
     ASSERT_TRUE(bpl.activate()) << bpl.lastError();
-    ASSERT_TRUE(bpl.startTrial(home(), 0.001)) << bpl.lastError();
+    ASSERT_TRUE(bpl.startTrial(emulatorHome(), 0.001)) << bpl.lastError();
     Eigen::VectorXd u = Eigen::VectorXd::Constant(3, 0.1);
     u(2) = bad;  // 5 A = 5000 mA > max_current_mA 4000
     EXPECT_FALSE(bpl.write(u));
@@ -161,11 +147,11 @@ BplBackendOptions emulatorOptions(const EmulatorProcess& e) {
 // 300 lock-step periods; before period 150 `inject` (if given) sends its bytes
 // to the emulator from another socket. Returns the measured q, joint-major.
 std::vector<double> lockstepRun(const std::vector<std::uint8_t>& inject) {
-  EmulatorProcess emulator({"--config", emulatorConfig(), "--port", "0", "--timing", "lockstep"});
+  EmulatorProcess emulator(EmulatorTiming::Lockstep);
   BplBackend bpl;
   EXPECT_TRUE(bpl.configure(emulatorOptions(emulator)));
   EXPECT_TRUE(bpl.activate()) << bpl.lastError();
-  EXPECT_TRUE(bpl.startTrial(home(), 0.001)) << bpl.lastError();
+  EXPECT_TRUE(bpl.startTrial(emulatorHome(), 0.001)) << bpl.lastError();
   UdpTransport stranger = UdpTransport::connect("127.0.0.1", emulator.udpPort());
   gateway::JointMeasurement m;
   m.resize(3);
@@ -237,7 +223,7 @@ double positionOf(const std::vector<Packet>& reply, std::uint8_t device) {
 }
 
 TEST(BplHostile, EmulatorRejectsNaNAndHugeDemandsAndBoundsItsReplies) {
-  EmulatorProcess emulator({"--config", emulatorConfig(), "--port", "0", "--timing", "lockstep"});
+  EmulatorProcess emulator(EmulatorTiming::Lockstep);
   RawClient c(emulator.udpPort());
   const std::uint8_t pos_id = packet_id::kPosition;
   auto request = [&](std::uint8_t d) { return makeBytePacket(packet_id::kRequest, d, &pos_id, 1); };
@@ -277,14 +263,14 @@ TEST(BplHostile, EmulatorRejectsNaNAndHugeDemandsAndBoundsItsReplies) {
 }
 
 TEST(BplHostile, ADemandWatchdogHoldCostsOneTrialAndTheNextTrialRecoversTheBackend) {
-  EmulatorProcess emulator({"--config", emulatorConfig(), "--port", "0", "--timing", "lockstep"});
+  EmulatorProcess emulator(EmulatorTiming::Lockstep);
   BplBackendOptions o = emulatorOptions(emulator);
   o.demand_timeout_s = 0.05;
   BplBackend bpl;
   ASSERT_TRUE(bpl.configure(o));
   ASSERT_TRUE(bpl.activate()) << bpl.lastError();
   // A control loop that stalls mid-trial (a loaded machine): the watchdog holds, the next write fails.
-  ASSERT_TRUE(bpl.startTrial(home(), 0.001)) << bpl.lastError();
+  ASSERT_TRUE(bpl.startTrial(emulatorHome(), 0.001)) << bpl.lastError();
   gateway::JointMeasurement m;
   m.resize(3);
   ASSERT_TRUE(bpl.read(m));
@@ -296,7 +282,7 @@ TEST(BplHostile, ADemandWatchdogHoldCostsOneTrialAndTheNextTrialRecoversTheBacke
   gateway::TrialRunner runner(bpl, gateway::GatewayConfig{});
   gateway::TrialRequest r;
   r.period_s = 0.001;
-  r.q_ref = home().replicate(1, 100);
+  r.q_ref = emulatorHome().replicate(1, 100);
   r.qd_ref = Eigen::MatrixXd::Zero(3, 100);
   r.u_ff = Eigen::MatrixXd::Zero(3, 100);
   r.kp = Eigen::VectorXd::Constant(3, 3.0);

@@ -23,7 +23,7 @@
 #include <sstream>
 #include <thread>
 
-#include "emulator_process.hpp"
+#include "../support/bpl_emulator.hpp"
 #include "scripted_arm.hpp"
 #include "undertow/bpl/bpl_backend.hpp"
 #include "undertow/campaign/campaign.hpp"
@@ -33,10 +33,8 @@ namespace {
 
 using namespace undertow;
 using namespace undertow::bpl;
-using undertow::bpl::test::EmulatorProcess;
-using undertow::bpl::test::decodeAll;
-using undertow::bpl::test::encodeAll;
-using undertow::bpl::test::sourceDir;
+using namespace undertow::test;
+using namespace undertow::bpl::test;  // encodeAll, decodeAll
 
 struct Faults {
   double drop = 0.0, duplicate = 0.0, truncate = 0.0, corrupt = 0.0;  ///< probability per datagram
@@ -169,7 +167,7 @@ campaign::CampaignSettings shortCampaign() {
 // campaign still running after `limit` is a hang (the test ends the process).
 campaign::CampaignReport runOnce(const Faults* faults, std::uint64_t seed, long* bad_demands, long* demands,
                                  long* faults_applied) {
-  EmulatorProcess emulator({"--config", sourceDir() + "/config/bpl/emulator.yaml", "--port", "0", "--timing", "lockstep"});
+  EmulatorProcess emulator(EmulatorTiming::Lockstep);
   std::unique_ptr<LossyProxy> proxy;
   int port = emulator.udpPort();
   if (faults != nullptr) {

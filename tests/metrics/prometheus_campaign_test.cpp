@@ -60,7 +60,7 @@ TEST(PrometheusLiveCampaign, EveryPanelQueryReturnsDataFromTheFiveServicesOfACam
   const std::string launcher_exe = UNDERTOW_LAUNCHER;
   ASSERT_TRUE(fs::exists(launcher_exe)) << launcher_exe;
 
-  mt::TempDir dir;
+  undertow::test::TempDir dir("undertow-prometheus");
   std::vector<std::unique_ptr<mt::ChildProcess>> processes;  // stopped in reverse order at scope exit
   const auto& services = undertow::metrics::catalog::kServices;
   const std::uint16_t base = freePortBase(services.size());
@@ -70,7 +70,7 @@ TEST(PrometheusLiveCampaign, EveryPanelQueryReturnsDataFromTheFiveServicesOfACam
   // 190..199: clear of the security tests (150..169), resume_dds_test (170..179),
   // the tether tests (180..189) and bench_dds (200).
   const std::string domain = std::to_string(190 + ::getpid() % 10);
-  const std::string launch_log = (dir.path() / "launch.log").string();
+  const std::string launch_log = dir.path() + "/launch.log";
   mt::ChildProcess* launcher = nullptr;
   mt::ChildProcess* workers = nullptr;
   // The campaign runs in ~3-10 s: to have a scrape before and after every
@@ -80,14 +80,14 @@ TEST(PrometheusLiveCampaign, EveryPanelQueryReturnsDataFromTheFiveServicesOfACam
   auto launch = [&](const std::string& only, const std::string& log_file, bool linger) {
     std::vector<std::string> argv{launcher_exe, "--profile", mt::sourceDir() + "/deploy/local.yaml", "--only", only,
                                   "--campaign", mt::sourceDir() + "/config/campaign/paper.yaml", "--out",
-                                  (dir.path() / "out").string(), "--domain", domain, "--metrics-port-base",
+                                  dir.path() + "/out", "--domain", domain, "--metrics-port-base",
                                   std::to_string(base)};
     if (linger) argv.insert(argv.end(), {"--linger", "60"});
     processes.push_back(std::make_unique<mt::ChildProcess>(argv, log_file, std::chrono::seconds(10)));
     return processes.back().get();
   };
   mt::expectEveryPanelHasData(targets, dir, processes, test_start, deadline, [&](std::uint16_t prom_port) {
-    workers = launch("gateway,learning,synthesis,planner", (dir.path() / "workers.log").string(), false);
+    workers = launch("gateway,learning,synthesis,planner", dir.path() + "/workers.log", false);
     std::string workers_up = "count(up{job=\"undertow-local\",instance!=\"127.0.0.1:" + std::to_string(base + 4) +
                              "\"} == 1) == 4";
     bool up = false;

@@ -35,7 +35,7 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 using mt::ChildProcess;
 using mt::ScrapeTarget;
-using mt::TempDir;
+using undertow::test::TempDir;
 
 namespace {
 
@@ -54,11 +54,11 @@ std::vector<ScrapeTarget> startTargets(const TempDir& dir, std::vector<std::uniq
   }
   std::string services;
   for (const auto& s : undertow::metrics::catalog::kServices) services += (services.empty() ? "" : ",") + s;
-  const std::string port_file = (dir.path() / "exporter.ports").string();
+  const std::string port_file = dir.path() + "/exporter.ports";
   processes.push_back(std::make_unique<ChildProcess>(
       std::vector<std::string>{UNDERTOW_SAMPLE_EXPORTER, "--services", services, "--port-file", port_file,
                                "--interval-ms", "100"},
-      (dir.path() / "exporter.log").string()));
+      dir.path() + "/exporter.log"));
   const auto deadline = Clock::now() + std::chrono::seconds(10);
   while (!fs::exists(port_file)) {
     if (Clock::now() > deadline || !processes.back()->running()) {
@@ -80,7 +80,7 @@ TEST(PrometheusDashboard, EveryPanelQueryReturnsDataFromARealPrometheus) {
   const auto test_start = Clock::now();
   const auto deadline = test_start + std::chrono::seconds(50);
   ASSERT_TRUE(fs::exists("/usr/bin/prometheus")) << "prometheus missing: run scripts/deps (package prometheus)";
-  TempDir dir;
+  TempDir dir("undertow-prometheus");
   std::vector<std::unique_ptr<ChildProcess>> processes;  // stopped in reverse order at scope exit
   const std::vector<ScrapeTarget> targets = startTargets(dir, processes);
   ASSERT_EQ(targets.size(), undertow::metrics::catalog::kServices.size());

@@ -100,24 +100,6 @@ class ChildProcess {
   std::chrono::milliseconds stop_timeout_;
 };
 
-/// A fresh directory under /tmp, removed with everything in it at the end.
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "undertow_prometheus_XXXXXX").string();
-    if (::mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
 struct ScrapeTarget {
   std::string service;
   std::uint16_t port;
@@ -163,20 +145,20 @@ inline QueryOutcome query(std::uint16_t port, const std::string& expr) {
 /// onto `processes` so it is stopped with them), waits until every target is
 /// up and then until every panel query of the dashboard returns data or
 /// `deadline` passes; one failure per panel without data.
-inline void expectEveryPanelHasData(const std::vector<ScrapeTarget>& targets, const TempDir& dir,
+inline void expectEveryPanelHasData(const std::vector<ScrapeTarget>& targets, const undertow::test::TempDir& dir,
                                     std::vector<std::unique_ptr<ChildProcess>>& processes,
                                     Clock::time_point test_start, Clock::time_point deadline,
                                     const std::function<void(std::uint16_t)>& on_ready = {}) {
   const auto queries = mt::dashboardQueries(mt::loadJsonFile(sourceDir() + "/deploy/grafana/undertow.json"));
   ASSERT_FALSE(queries.empty());
-  const std::string config_file = (dir.path() / "prometheus.yml").string();
+  const std::string config_file = dir.path() + "/prometheus.yml";
   std::ofstream(config_file) << prometheusConfig(targets);
   const std::uint16_t prom_port = mt::freeLoopbackPort();
   processes.push_back(std::make_unique<ChildProcess>(
       std::vector<std::string>{"/usr/bin/prometheus", "--config.file=" + config_file,
-                               "--storage.tsdb.path=" + (dir.path() / "data").string(),
+                               "--storage.tsdb.path=" + dir.path() + "/data",
                                "--web.listen-address=127.0.0.1:" + std::to_string(prom_port), "--log.level=warn"},
-      (dir.path() / "prometheus.log").string()));
+      dir.path() + "/prometheus.log"));
   ChildProcess& prometheus = *processes.back();
 
   // Ready, then every target up.

@@ -1,7 +1,10 @@
 #pragma once
-// Test helper: runs tools/bpl_emulator as a child process (path from the
-// BPL_EMULATOR_PATH compile definition), waits for its "ready <endpoint>"
-// line and stops it (SIGTERM, then SIGKILL after 5 s) when destroyed.
+// The BPL arm emulator in a test (test-support library; a test target gets it
+// with undertow_test_uses_bpl_emulator(<target>), tests/support/CMakeLists.txt):
+// tools/bpl_emulator as a child process (path from the BPL_EMULATOR_PATH
+// compile definition) that waits for its "ready <endpoint>" line and stops it
+// (SIGTERM, then SIGKILL after 5 s) when destroyed, and the backend options
+// every emulator test starts from.
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
@@ -16,11 +19,16 @@
 #include <string>
 #include <thread>
 #include <vector>
-#include "../support/test_support.hpp"
+#include "test_support.hpp"
+#include "undertow/bpl/bpl_backend.hpp"
 
-namespace undertow::bpl::test {
+namespace undertow::test {
 
-using undertow::test::sourceDir;
+/// config/bpl/emulator.yaml: the arm the emulator simulates (devices 5, 4, 3).
+inline std::string emulatorConfig() { return sourcePath("config/bpl/emulator.yaml"); }
+
+/// --timing of the emulator: lockstep (one plant period per demand) or realtime (wall clock).
+enum class EmulatorTiming { Lockstep, Realtime };
 
 /// One received packet as the emulator's --record file lists it.
 struct Recorded {
@@ -32,6 +40,12 @@ struct Recorded {
 
 class EmulatorProcess {
  public:
+  /// The emulator of emulatorConfig() with `timing`, on a free UDP port
+  /// (--port 0) unless `extra` names the port or --serial; `extra` are further
+  /// arguments (--record FILE, --delay-ms D, ...).
+  explicit EmulatorProcess(EmulatorTiming timing, const std::vector<std::string>& extra = {})
+      : EmulatorProcess(arguments(timing, extra)) {}
+  /// The emulator with exactly these arguments.
   explicit EmulatorProcess(std::vector<std::string> args) {
     int out[2];
     if (pipe(out) != 0) throw std::runtime_error("pipe failed");
@@ -119,9 +133,39 @@ class EmulatorProcess {
   }
 
  private:
+  static std::vector<std::string> arguments(EmulatorTiming timing, const std::vector<std::string>& extra) {
+    std::vector<std::string> args = {"--config", emulatorConfig(), "--timing",
+                                     timing == EmulatorTiming::Lockstep ? "lockstep" : "realtime"};
+    bool port_given = false;
+    for (const std::string& a : extra) port_given = port_given || a == "--port" || a == "--serial";
+    if (!port_given) args.insert(args.end(), {"--port", "0"});
+    args.insert(args.end(), extra.begin(), extra.end());
+    return args;
+  }
+
   pid_t pid_ = -1;
   int stdout_ = -1;
   std::string endpoint_;
 };
 
-}  // namespace undertow::bpl::test
+/// The emulator's start-up pose (emulator.yaml home_rad) [rad].
+inline Eigen::VectorXd emulatorHome() {
+  Eigen::VectorXd q(3);
+  q << 0.0, 0.6, -1.5;
+  return q;
+}
+
+/// What every emulator test's backend starts from: UDP to 127.0.0.1:`port`
+/// (EmulatorProcess::udpPort()), the emulator's devices 5, 4, 3, no settle
+/// time; each test sets its sync, state source and timeouts on top.
+inline bpl::BplBackendOptions emulatorBackendOptions(int port) {
+  bpl::BplBackendOptions o;
+  o.transport = "udp";
+  o.udp_host = "127.0.0.1";
+  o.udp_port = port;
+  o.device_ids = {5, 4, 3};
+  o.settle_time_s = 0.0;
+  return o;
+}
+
+}  // namespace undertow::test
