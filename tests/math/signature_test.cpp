@@ -1,5 +1,6 @@
 // Structure (S), signature recovery and synthesis on the analytic plant.
 #include <cmath>
+#include <cstdio>
 
 #include <gtest/gtest.h>
 
@@ -240,6 +241,56 @@ TEST_F(SignatureTest, MotionTimePipelineOnASmoothPlant) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("pattern 1"), std::string::npos) << e.what();
   }
+}
+
+// Joint viscous friction imposed (recoverSignatureJointViscous): on exact
+// patterns it returns the model's own f2 = B q1' (B = the model's viscous
+// diagonal) and f1, f3, f4; with smooth errors in the learned patterns its
+// input for a motion three times faster than the base (a = 3, where the
+// optimum runs) is closer to the model's than the per-sample recovery's, whose
+// f2/f3 split the basic motions (a <= 1) hardly determine.
+TEST_F(SignatureTest, JointViscousRecoveryIsExactAndExtrapolatesBetter) {
+  ReferenceArmParameters p;
+  p.coulomb.setZero();
+  const ReferenceArmDynamics smooth(p);
+  const double period = 0.001;
+  std::vector<LearnedPattern> exact, perturbed;
+  int i = 0;
+  for (const auto& s : paper_scales) {
+    const Eigen::MatrixXd u = modelPatternInMotionTime(smooth, base, s, period);
+    exact.push_back({s, period, u});
+    Eigen::MatrixXd e(u.rows(), u.cols());
+    for (int m = 0; m < u.cols(); ++m) {
+      for (int j = 0; j < u.rows(); ++j) {
+        const double sm = m * period;
+        e(j, m) = 0.004 * u.row(j).cwiseAbs().maxCoeff() * std::sin((4.0 + 2.7 * i) * sm + 1.3 * i + 0.7 * j) *
+                  std::sin(3.14159 * sm / (static_cast<double>(u.cols()) * period));
+      }
+    }
+    perturbed.push_back({s, period, u + e});
+    ++i;
+  }
+  const DynamicsSignature ref = signatureFromModel(smooth, base);
+  const DynamicsSignature sig = recoverSignatureJointViscous(exact, base);
+  EXPECT_LT(relativeError(sig.f1, ref.f1), 1e-6);
+  EXPECT_LT(relativeError(sig.f2, ref.f2), 1e-5);
+  EXPECT_LT(relativeError(sig.f3, ref.f3), 1e-4);
+  EXPECT_LT(relativeError(sig.f4, ref.f4), 1e-3);
+  const int k = base.grid.samples / 3;
+  for (int j = 0; j < 3; ++j) EXPECT_NEAR(sig.f2(j, k) / base.qd(j, k), p.viscous[j], 1e-5 * p.viscous[j]) << j;
+
+  const TimeScale fast = TimeScale::uniform(1.0 / 3.0);
+  const Eigen::MatrixXd truth = modelPatternInMotionTime(smooth, base, fast, period);
+  const Eigen::MatrixXd u_per_sample = synthesize(recoverSignature(perturbed, base.grid), fast, period);
+  const Eigen::MatrixXd u_joint = synthesize(recoverSignatureJointViscous(perturbed, base), fast, period);
+  ASSERT_EQ(u_joint.cols(), truth.cols());
+  const double err_per_sample = (u_per_sample - truth).cwiseAbs().maxCoeff();
+  const double err_joint = (u_joint - truth).cwiseAbs().maxCoeff();
+  EXPECT_LT(err_joint, 0.5 * err_per_sample) << err_joint << " vs " << err_per_sample;
+  std::printf("a = 3: worst input error %.4f (joint viscous) vs %.4f (per sample) N m\n", err_joint, err_per_sample);
+
+  base.qd.conservativeResize(3, 10);
+  EXPECT_THROW(recoverSignatureJointViscous(exact, base), std::invalid_argument);
 }
 
 }  // namespace

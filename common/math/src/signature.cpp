@@ -139,14 +139,13 @@ DynamicsSignature recoverSignatureOnBaseGrid(const std::vector<TimeScale>& scale
   return sig;
 }
 
-DynamicsSignature recoverSignature(const std::vector<LearnedPattern>& patterns, const BaseGrid& grid,
-                                   double max_condition) {
+namespace {
+void resampleAll(const std::vector<LearnedPattern>& patterns, const BaseGrid& grid, std::vector<TimeScale>& scales,
+                 std::vector<Eigen::MatrixXd>& ys) {
   if (patterns.size() < 4) {
     invalid("recoverSignature: needs at least 4 patterns (one per unknown f1..f4), got " +
             std::to_string(patterns.size()));
   }
-  std::vector<TimeScale> scales;
-  std::vector<Eigen::MatrixXd> ys;
   for (std::size_t i = 0; i < patterns.size(); ++i) {
     const auto& p = patterns[i];
     if (p.u.rows() != patterns[0].u.rows()) {
@@ -162,7 +161,72 @@ DynamicsSignature recoverSignature(const std::vector<LearnedPattern>& patterns, 
     }
     scales.push_back(p.scale);
   }
+}
+}  // namespace
+
+DynamicsSignature recoverSignature(const std::vector<LearnedPattern>& patterns, const BaseGrid& grid,
+                                   double max_condition) {
+  std::vector<TimeScale> scales;
+  std::vector<Eigen::MatrixXd> ys;
+  resampleAll(patterns, grid, scales, ys);
   return recoverSignatureOnBaseGrid(scales, ys, grid, max_condition);
+}
+
+DynamicsSignature recoverSignatureJointViscous(const std::vector<LearnedPattern>& patterns, const JointPath& base,
+                                               double max_condition) {
+  const BaseGrid& grid = base.grid;
+  std::vector<TimeScale> scales;
+  std::vector<Eigen::MatrixXd> ys;
+  resampleAll(patterns, grid, scales, ys);
+  // the unconstrained solve validates the patterns and the design's condition
+  DynamicsSignature sig = recoverSignatureOnBaseGrid(scales, ys, grid, max_condition);
+  const int n = sig.joints(), P = static_cast<int>(scales.size());
+  if (base.joints() != n || base.qd.cols() != grid.samples) {
+    invalid("recoverSignatureJointViscous: base path has " + std::to_string(base.joints()) + " joints and " +
+            std::to_string(base.qd.cols()) + " samples, the patterns " + std::to_string(n) + " and " +
+            std::to_string(grid.samples));
+  }
+  Eigen::MatrixXd C(P, 3), Y(P, n);
+  Eigen::VectorXd w(P);
+  auto design = [&](int k) {
+    const double t = grid.time(k);
+    for (int i = 0; i < P; ++i) {
+      const auto& sc = scales[static_cast<std::size_t>(i)];
+      const double a = 1.0 / sc.lambda(t), b = sc.dlambda(t);
+      C(i, 0) = 1.0;
+      C(i, 1) = a * a;
+      C(i, 2) = -a * a * a * b;
+      w[i] = a;
+      Y.row(i) = ys[static_cast<std::size_t>(i)].col(k).transpose();
+    }
+  };
+  Eigen::VectorXd num = Eigen::VectorXd::Zero(n), den = Eigen::VectorXd::Zero(n);
+  for (int k = 0; k < grid.samples; ++k) {
+    design(k);
+    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(C);
+    const Eigen::VectorXd pw = w - C * qr.solve(w);
+    const Eigen::MatrixXd py = Y - C * qr.solve(Y);
+    for (int j = 0; j < n; ++j) {
+      const double v = base.qd(j, k);
+      num[j] += v * py.col(j).dot(pw);
+      den[j] += v * v * pw.squaredNorm();
+    }
+  }
+  Eigen::VectorXd B(n);
+  for (int j = 0; j < n; ++j) B[j] = den[j] > 0.0 ? std::max(0.0, num[j] / den[j]) : 0.0;
+  for (int k = 0; k < grid.samples; ++k) {
+    design(k);
+    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(C);
+    for (int j = 0; j < n; ++j) {
+      const double f2 = B[j] * base.qd(j, k);
+      const Eigen::Vector3d x = qr.solve(Eigen::VectorXd(Y.col(j) - f2 * w));
+      sig.f1(j, k) = x[0];
+      sig.f2(j, k) = f2;
+      sig.f3(j, k) = x[1];
+      sig.f4(j, k) = x[2];
+    }
+  }
+  return sig;
 }
 
 Eigen::MatrixXd synthesizeOnBaseGrid(const DynamicsSignature& sig, const Eigen::VectorXd& lambda,

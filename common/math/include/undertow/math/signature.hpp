@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 
+#include "undertow/math/cartesian_path.hpp"
 #include "undertow/math/dynamics_signature.hpp"
 #include "undertow/math/time_scale.hpp"
 
@@ -42,6 +43,25 @@ DynamicsSignature recoverSignature(const std::vector<LearnedPattern>& patterns, 
 DynamicsSignature recoverSignatureOnBaseGrid(const std::vector<TimeScale>& scales,
                                              const std::vector<Eigen::MatrixXd>& ys, const BaseGrid& grid,
                                              double max_condition = 1e6);
+
+/// recoverSignature with the viscous term's structure imposed: joint viscous
+/// friction, f2 = B q1' along the whole path with one constant B >= 0 per
+/// joint (docs/maths.md 5e). Per joint, B minimises the sum over the base
+/// samples of the least-squares residual of the per-sample fit of f1, f3, f4
+/// (variable projection: with P_k the projector onto the complement of the
+/// columns [1, a_i^2, -a_i^3 b_i] of sample k's design and w_k = [a_i] q1'(t_k),
+///     B = sum_k (P_k y_k . P_k w_k) / sum_k |P_k w_k|^2 ),
+/// then f1, f3, f4 come from that fit of y_i - a_i B q1'. A per-sample f2 is
+/// the one unknown the basic motions (a <= 1) hardly separate from f3 (the
+/// quadratic through a = 1/3, 2/3, 1), and the optimum runs at a ~ 3, where an
+/// error of the split is multiplied by a and a^2 with opposite signs. Exact
+/// where the only velocity-linear force is the joints' own damping (MuJoCo's
+/// joint damping, a motor's viscous friction); a configuration-dependent
+/// linear drag is left in f3's residual. B is clipped at 0 (friction only
+/// dissipates). Throws as recoverSignature, and std::invalid_argument if the
+/// base path's grid or joints differ from the patterns'.
+DynamicsSignature recoverSignatureJointViscous(const std::vector<LearnedPattern>& patterns, const JointPath& base,
+                                               double max_condition = 1e6);
 
 /// Input on the base grid for a new scale r0 given lambda = r0' and
 /// dlambda = r0'' at the grid's samples (note, section 4):
