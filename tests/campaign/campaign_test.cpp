@@ -179,6 +179,20 @@ TEST(PaperCampaign, RestModelIsReadAndItsFractionsChecked) {
   }
 }
 
+TEST(PaperCampaign, ViscousStructureIsReadAndChecked) {
+  const std::string key = "    viscous: joint\n";
+  EXPECT_TRUE(paperWith({{key, key}}).joint_viscous);
+  EXPECT_FALSE(paperWith({{key, "    viscous: per_sample\n"}}).joint_viscous);
+  EXPECT_FALSE(paperWith({{key, ""}}).joint_viscous);
+  try {
+    paperWith({{key, "    viscous: diagonal\n"}});
+    ADD_FAILURE() << "accepted viscous: diagonal";
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("'campaign.synthesis.viscous'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("per_sample or joint"), std::string::npos) << e.what();
+  }
+}
+
 TEST(PaperCampaign, QFilterSegmentsAtRestAreReadAndNeedDwells) {
   auto load = [&](const std::string& from, const std::string& to) { return paperWith({{from, to}}); };
   const std::string q = "      q_order: 2\n";

@@ -226,7 +226,10 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
   }
   if (c.has("synthesis")) {
     const config::Node synthesis = c.child("synthesis");
-    synthesis.rejectUnknownKeys({"rest_model"});
+    synthesis.rejectUnknownKeys({"rest_model", "viscous"});
+    const std::string viscous = synthesis.get<std::string>("viscous", "per_sample");
+    if (viscous != "per_sample" && viscous != "joint") synthesis.fail("viscous", "per_sample or joint");
+    s.joint_viscous = viscous == "joint";
     if (synthesis.has("rest_model")) {
       const config::Node rm = synthesis.child("rest_model");
       rm.rejectUnknownKeys(
@@ -308,7 +311,9 @@ Plan planWith(const CampaignSettings& settings, const DynamicsSignature& signatu
 
 DynamicsSignature recoverCampaignSignature(const std::vector<LearnedPattern>& patterns, const JointPath& base,
                                            const CampaignSettings& settings) {
-  DynamicsSignature s = recoverSignature(patterns, base.grid, settings.max_condition);
+  DynamicsSignature s = settings.joint_viscous
+                            ? recoverSignatureJointViscous(patterns, base, settings.max_condition)
+                            : recoverSignature(patterns, base.grid, settings.max_condition);
   if (settings.rest_model) s = withRestModel(s, base, *settings.rest_model);
   return s;
 }

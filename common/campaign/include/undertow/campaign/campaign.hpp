@@ -68,6 +68,10 @@ struct CampaignSettings {
   /// `synthesis.rest_model` (math/rest_model.hpp): f2..f4 next to the base
   /// motion's rests from the path's kinematics; absent = the paper's recovery.
   std::optional<RestModelSettings> rest_model;
+  /// `synthesis.viscous`: "per_sample" (the paper: f2 is an unknown at every
+  /// sample) or "joint" (f2 = B q1' with one B per joint:
+  /// recoverSignatureJointViscous, math/signature.hpp).
+  bool joint_viscous = false;
   RefinementSettings refinement;     ///< `refinement:` (absent = rounds: 0, the paper's method)
   std::string gateway_config;        ///< gateway YAML for in-process runs (resolved path)
   /// campaign.seed: the simulated arm's noise seed for this campaign, given to
@@ -93,7 +97,7 @@ JointPath makeBasePath(const CampaignSettings& settings);
 Eigen::MatrixXd basePathPoints(const CampaignSettings& settings);
 
 /// The signature of the basic motions' patterns: recoverSignature (the
-/// settings' max_condition), then withRestModel when `rest_model` is set.
+/// settings' max_condition; recoverSignatureJointViscous when joint_viscous), then withRestModel when `rest_model` is set.
 /// The in-process campaign and the synthesis service both use it.
 DynamicsSignature recoverCampaignSignature(const std::vector<LearnedPattern>& patterns, const JointPath& base,
                                            const CampaignSettings& settings);
