@@ -195,7 +195,7 @@ int SupervisorCore::run() {
   if (!plant_yaml.empty()) {
     truth.signature = [&plant_yaml, &model_truth](const JointPath& base) {
       model_truth = campaign::computeModelTruth(campaign::modelTruthHelperPath(), plant_yaml, base);
-      return model_truth->signature;
+      return campaign::TruthSignature{model_truth->signature, model_truth->coulomb};
     };
     truth.current = [&plant_yaml, &report](const MotionReference& ref) {
       return campaign::computeModelTruth(campaign::modelTruthHelperPath(), plant_yaml, report.base, {ref}).currents.at(0);

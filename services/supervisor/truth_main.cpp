@@ -8,6 +8,7 @@
 #include <cstring>
 #include <exception>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "undertow/campaign/model_truth.hpp"
@@ -33,6 +34,7 @@ int main(int argc, char** argv) {
     truth.signature = undertow::plant::groundTruthSignature(plant, base.grid, base.q, base.qd, base.qdd);
     truth.model_file = plant.parameters().mjcf_path;
     truth.current_to_torque = plant.currentToTorque();
+    std::tie(truth.coulomb.amplitude_A, truth.coulomb.smoothing_rad_s) = undertow::plant::coulombCurrentTerm(plant);
     store.write("truth", uc::encodeModelTruth(truth));
     if (store.read("references").status != undertow::persistence::ReadStatus::Missing) {
       std::vector<Eigen::MatrixXd> currents;

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -49,7 +50,9 @@ struct Fixture {
     auto executor = campaign::InProcessTrialExecutor::fromCampaign(settings);
     campaign::TruthModel truth;
     truth.signature = [&](const JointPath& base) {
-      return plant::groundTruthSignature(truth_plant, base.grid, base.q, base.qd, base.qdd);
+      const auto [amplitude, smoothing] = plant::coulombCurrentTerm(truth_plant);
+      return campaign::TruthSignature{
+          plant::groundTruthSignature(truth_plant, base.grid, base.q, base.qd, base.qdd), {amplitude, smoothing}};
     };
     truth.current = [&](const MotionReference& ref) { return plant::groundTruthCurrent(truth_plant, ref); };
     return campaign::runCampaign(*executor, settings, {}, truth);
@@ -177,6 +180,38 @@ TEST(PaperCampaign, RestModelIsReadAndItsFractionsChecked) {
       EXPECT_NE(std::string(e.what()).find("'campaign.synthesis.rest_model"), std::string::npos) << e.what();
     }
   }
+}
+
+// T* is checked against the plant: the plant's own current along the T* plan
+// stays within the limit. The compact arm's Coulomb friction is 11 % of its
+// yaw joint's limit; a truth signature carrying it at the slow base motion's
+// speed put the plant's current along the T* plan leaving the rests at 1.07 x
+// the limit. With the term at the plan's own speed (applyTruth's fixed point)
+// it is at the limit.
+TEST(TruthOptimum, IsWithinTheLimitOnThePlantWithItsCoulombFrictionAtItsOwnSpeed) {
+  const auto settings = campaign::CampaignSettings::loadFile(sourceDir() + "/config/campaign/compact4.yaml");
+  const auto truth_plant = plant::UnderwaterArmPlant::fromConfig(sourceDir() + "/config/arm/compact4.yaml");
+  auto peakRatio = [&](bool coulomb_at_speed) {
+    campaign::CampaignReport report;
+    report.base = campaign::makeBasePath(settings);
+    campaign::TruthModel truth;
+    truth.signature = [&](const JointPath& base) {
+      campaign::TruthSignature t{plant::groundTruthSignature(truth_plant, base.grid, base.q, base.qd, base.qdd), {}};
+      if (coulomb_at_speed) std::tie(t.coulomb.amplitude_A, t.coulomb.smoothing_rad_s) =
+          plant::coulombCurrentTerm(truth_plant);
+      return t;
+    };
+    truth.current = [&](const MotionReference& ref) { return plant::groundTruthCurrent(truth_plant, ref); };
+    campaign::applyTruth(report, settings, truth);
+    EXPECT_TRUE(report.truth_plan && report.truth_plan->status == PlanStatus::Optimal);
+    if (coulomb_at_speed) {
+      EXPECT_GE(report.truth_plan_iterations, 1);
+    }
+    const Eigen::VectorXd peak = report.u_true_star_motion.cwiseAbs().rowwise().maxCoeff();
+    return (peak.array() / settings.planner_limits.u_max.array()).maxCoeff();
+  };
+  EXPECT_GT(peakRatio(false), 1.03);
+  EXPECT_LT(peakRatio(true), 1.002);
 }
 
 TEST(PaperCampaign, ViscousStructureIsReadAndChecked) {

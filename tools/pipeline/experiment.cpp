@@ -61,7 +61,9 @@ int runExperiment(const ExperimentOptions& options, std::ostream& out) {
   campaign::TruthModel truth;
   if (truth_plant) {
     truth.signature = [&](const JointPath& base) {
-      return plant::groundTruthSignature(*truth_plant, base.grid, base.q, base.qd, base.qdd);
+      const auto [amplitude, smoothing] = plant::coulombCurrentTerm(*truth_plant);
+      return campaign::TruthSignature{
+          plant::groundTruthSignature(*truth_plant, base.grid, base.q, base.qd, base.qdd), {amplitude, smoothing}};
     };
     truth.current = [&](const MotionReference& ref) { return plant::groundTruthCurrent(*truth_plant, ref); };
   }

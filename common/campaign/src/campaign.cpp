@@ -419,10 +419,43 @@ bool applyRoundTruth(RefinementRound& round, const CampaignReport& report, const
   return true;
 }
 
+DynamicsSignature truthSignatureAtSpeed(const DynamicsSignature& at_base_speed, const TruthCoulomb& coulomb,
+                                        const JointPath& base, const Eigen::VectorXd& lambda) {
+  DynamicsSignature s = at_base_speed;
+  const int n = s.joints(), N = s.grid.samples;
+  if (coulomb.amplitude_A.size() == 0) return s;
+  if (coulomb.amplitude_A.size() != n || coulomb.smoothing_rad_s.size() != n || lambda.size() != N ||
+      base.qd.rows() != n || base.qd.cols() != N) {
+    throw std::invalid_argument("truthSignatureAtSpeed: Coulomb term, lambda or base path do not match the signature");
+  }
+  for (int k = 0; k < N; ++k) {
+    for (int j = 0; j < n; ++j) {
+      const double v = base.qd(j, k), eps = coulomb.smoothing_rad_s[j];
+      const double at_speed = lambda[k] > 0.0 ? std::tanh(v / (lambda[k] * eps)) : (v > 0.0) - (v < 0.0);
+      s.f1(j, k) += coulomb.amplitude_A[j] * (at_speed - std::tanh(v / eps));
+    }
+  }
+  return s;
+}
+
 void applyTruth(CampaignReport& report, const CampaignSettings& settings, const TruthModel& truth) {
   if (truth.signature) {
-    report.truth_signature = truth.signature(report.base);
+    const TruthSignature t = truth.signature(report.base);
+    report.truth_signature = t.at_base_speed;
     report.truth_plan = planWith(settings, *report.truth_signature, report.base);
+    report.truth_plan_iterations = 0;
+    for (int i = 0; i < 30 && t.coulomb.amplitude_A.size() > 0 && report.truth_plan->status == PlanStatus::Optimal;
+         ++i) {
+      const DynamicsSignature at = truthSignatureAtSpeed(t.at_base_speed, t.coulomb, report.base,
+                                                         report.truth_plan->lambda);
+      const Plan next = planWith(settings, at, report.base);
+      ++report.truth_plan_iterations;
+      if (next.status != PlanStatus::Optimal) break;
+      const double change = std::abs(next.duration_s - report.truth_plan->duration_s);
+      report.truth_signature = at;
+      report.truth_plan = next;
+      if (change <= 1e-9 * next.duration_s) break;
+    }
   }
   if (!truth.current) return;
   if (report.plan.status == PlanStatus::Optimal) {

@@ -54,6 +54,8 @@ up::Bytes encodeModelTruth(const ModelTruth& truth) {
   up::BinaryWriter w;
   w.str(truth.model_file);
   w.vector(truth.current_to_torque);
+  w.vector(truth.coulomb.amplitude_A);
+  w.vector(truth.coulomb.smoothing_rad_s);
   const up::Bytes sig = up::encodeDynamicsSignature(truth.signature);
   up::Bytes out = w.take();
   out.insert(out.end(), sig.begin(), sig.end());
@@ -65,6 +67,8 @@ ModelTruth decodeModelTruth(const up::Bytes& payload) {
   ModelTruth truth;
   truth.model_file = r.str("model_file");
   truth.current_to_torque = r.vector("current_to_torque");
+  truth.coulomb.amplitude_A = r.vector("coulomb.amplitude_A");
+  truth.coulomb.smoothing_rad_s = r.vector("coulomb.smoothing_rad_s");
   const auto offset = static_cast<std::ptrdiff_t>(r.offset());
   truth.signature = up::decodeDynamicsSignature(up::Bytes(payload.begin() + offset, payload.end()));
   return truth;

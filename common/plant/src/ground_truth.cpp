@@ -59,6 +59,17 @@ DynamicsSignature groundTruthSignature(const UnderwaterArmPlant& plant, const Ba
   return sig;
 }
 
+std::pair<Eigen::VectorXd, Eigen::VectorXd> coulombCurrentTerm(const UnderwaterArmPlant& plant) {
+  const auto& joints = plant.parameters().joints;
+  Eigen::VectorXd amplitude(plant.joints()), smoothing(plant.joints());
+  for (int j = 0; j < plant.joints(); ++j) {
+    const JointDrive& d = joints[static_cast<std::size_t>(j)];
+    amplitude[j] = d.coulomb_friction / d.current_to_torque;
+    smoothing[j] = d.coulomb_smoothing;
+  }
+  return {amplitude, smoothing};
+}
+
 Eigen::MatrixXd groundTruthCurrent(const UnderwaterArmPlant& plant, const MotionReference& reference) {
   Eigen::MatrixXd u(reference.q.rows(), reference.q.cols());
   for (Eigen::Index m = 0; m < reference.q.cols(); ++m) {

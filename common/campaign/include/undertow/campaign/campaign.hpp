@@ -29,6 +29,7 @@
 #include "undertow/campaign/refinement.hpp"
 #include "undertow/kinematics/arm.hpp"
 #include "undertow/math/dynamics_signature.hpp"
+#include "undertow/campaign/truth_coulomb.hpp"
 #include "undertow/math/rest_model.hpp"
 #include "undertow/planner/planner.hpp"
 
@@ -134,7 +135,8 @@ struct CampaignReport {
   Eigen::MatrixXd u_star_motion;
   Eigen::MatrixXd u_opt_motion;     ///< u_opt in the optimum's own time at the control period [A]
   std::optional<Plan> truth_plan;   ///< the same planner on the model-based signature
-  std::optional<DynamicsSignature> truth_signature;
+  std::optional<DynamicsSignature> truth_signature;  ///< at truth_plan's own speed (applyTruth)
+  int truth_plan_iterations = 0;    ///< re-plans of the Coulomb fixed point (applyTruth; report.json truth_plan_coulomb_replans)
   std::vector<ExecutionOutcome> executions;  ///< ff_fb, fb_only
   JointPath base;
   double T_base_s = 0.0;
@@ -144,8 +146,14 @@ struct CampaignReport {
   std::string failure;              ///< the first thing that stopped the campaign
 };
 
+/// The model-based signature at the base motion's speed and its Coulomb term.
+struct TruthSignature {
+  DynamicsSignature at_base_speed;
+  TruthCoulomb coulomb;
+};
+
 /// Model-based signature for comparison (e.g. plant::groundTruthSignature).
-using TruthSignatureFn = std::function<DynamicsSignature(const JointPath& base)>;
+using TruthSignatureFn = std::function<TruthSignature(const JointPath& base)>;
 /// Model-based current [A] along a reference in its own time (joints x
 /// samples; e.g. the plant's inverse dynamics at (q, qd, qdd) of each sample).
 using TruthCurrentFn = std::function<Eigen::MatrixXd(const MotionReference& reference)>;
@@ -168,8 +176,20 @@ CampaignReport runCampaign(TrialExecutor& executor, const CampaignSettings& sett
 bool applyRoundTruth(RefinementRound& round, const CampaignReport& report, const CampaignSettings& settings,
                      const TruthModel& truth);
 
+/// `at`'s f1 with its Coulomb term moved from the base speed to a_k = 1/lambda_k:
+///     f1 + Fc (tanh(a_k q1'/eps) - tanh(q1'/eps))    (lambda_k = 0: sgn q1').
+DynamicsSignature truthSignatureAtSpeed(const DynamicsSignature& at_base_speed, const TruthCoulomb& coulomb,
+                                        const JointPath& base, const Eigen::VectorXd& lambda);
+
 /// Fills truth_signature, truth_plan, u_true_motion and u_star_motion of a
-/// report whose plan is set (no-op parts for empty functions).
+/// report whose plan is set (no-op parts for empty functions). truth_plan
+/// (T*) is the planner's optimum on the truth signature with its Coulomb term
+/// at that plan's own speed (truthSignatureAtSpeed, iterated from the base
+/// speed until T changes by less than 1e-9 relative, at most 30 re-plans:
+/// report.truth_plan_iterations): without it a fast plan leaving a rest finds
+/// the friction of the slow base motion there, Fc tanh(q1'/eps) ~ 0, and the
+/// plant's current along the T* plan was 1.07 x the limit on an arm whose
+/// Coulomb friction is 11 % of it.
 void applyTruth(CampaignReport& report, const CampaignSettings& settings, const TruthModel& truth);
 
 /// Plans with the configured solver and limits (velocity limits use base.qd).

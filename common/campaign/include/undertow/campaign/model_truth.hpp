@@ -12,7 +12,8 @@
 //        record "references" (optional) = motion references (period; q, qd, qdd
 //        joints x samples in the motion's own time)
 //   out: record "truth" = the ground-truth signature (plant/ground_truth.hpp),
-//        the model file and current_to_torque per joint [N m/A];
+//        the model file, current_to_torque per joint [N m/A] and the
+//        Coulomb term (amplitude [A], smoothing [rad/s] per joint);
 //        record "currents" (when references were given) = the plant's exact
 //        current along each reference (plant::groundTruthCurrent) [A]
 // both undertow::persistence StateStore records (checksummed; doubles bit for
@@ -23,6 +24,7 @@
 
 #include <Eigen/Core>
 
+#include "undertow/campaign/truth_coulomb.hpp"
 #include "undertow/math/cartesian_path.hpp"
 #include "undertow/math/dynamics_signature.hpp"
 #include "undertow/math/resampling.hpp"
@@ -34,6 +36,7 @@ struct ModelTruth {
   DynamicsSignature signature;        ///< f1..f4 [A] of the base path on the plant
   std::string model_file;             ///< the plant's MJCF
   Eigen::VectorXd current_to_torque;  ///< per joint [N m/A]
+  TruthCoulomb coulomb;               ///< its Coulomb term (plant::coulombCurrentTerm)
   /// The plant's exact current along each requested reference [A], joints x
   /// samples (empty when none was requested).
   std::vector<Eigen::MatrixXd> currents;

@@ -29,7 +29,10 @@
 //                gateway with a truth model only, else null) against the plan
 //                limit: plan_true_peak_current_ratio, plan_true_time_over_limit_s
 //                (time beyond it by more than 0.1 %), and the same for the
-//                first plan (before refinement): first_plan_true_*;
+//                first plan (before refinement): first_plan_true_*, and along
+//                the T* plan: star_plan_true_peak_current_ratio;
+//   truth_plan_coulomb_replans  re-plans of T* with the truth's Coulomb term
+//                at the T* plan's own speed (campaign.hpp applyTruth);
 //   u_opt_roughness  per joint, total variation of u_opt over that of the
 //                truth optimum's current (1 = as smooth as the model-based optimum).
 // Each CSV has a header row. Plots: scripts/plot_report.py reads these.

@@ -23,6 +23,8 @@
 // Fc (tanh(a q1'/eps) - tanh(q1'/eps)) / c, confined to the instants where the
 // path is within a few eps of rest (measured in tests/plant).
 
+#include <utility>
+
 #include <Eigen/Core>
 
 #include "undertow/math/dynamics_signature.hpp"
@@ -37,6 +39,13 @@ namespace undertow::plant {
 DynamicsSignature groundTruthSignature(const UnderwaterArmPlant& plant, const BaseGrid& grid,
                                        const Eigen::MatrixXd& q1, const Eigen::MatrixXd& q1d,
                                        const Eigen::MatrixXd& q1dd);
+
+/// The smooth Coulomb friction of every joint as a current, the term of the
+/// inverse dynamics not of the form (S): Fc tanh(qd / eps) / c with
+/// amplitude Fc / c [A] (first) and smoothing eps [rad/s] (second). The
+/// signature above carries it at the base path's speed; along a motion at
+/// a = 1/lambda it is Fc tanh(a q1' / eps) / c (campaign::TruthCoulomb).
+std::pair<Eigen::VectorXd, Eigen::VectorXd> coulombCurrentTerm(const UnderwaterArmPlant& plant);
 
 /// The plant's exact current [A] along a reference in its own time: the
 /// inverse dynamics (inverseDynamicsCurrent, Coulomb friction included) at
