@@ -201,6 +201,39 @@ TEST(RestModel, RankToleranceTradesResolutionForRobustness) {
   EXPECT_THROW(withRestModel(truth, path, bad), std::invalid_argument);
 }
 
+// friction_onset_immediate: leaving a rest the learned f1 carries the slow
+// basic motions' build-up of the Coulomb friction, H tanh(q1'/eps); with the
+// option f1 next to the rest is the full friction (its value at the fit
+// window's edge), the departure side only.
+TEST(RestModel, FrictionIsOnAtOnceLeavingARest) {
+  const JointPath path = quinticPath(2);
+  DynamicsSignature learned = structuredSignature(path);
+  const Eigen::Vector2d H(0.11, 0.05), gravity(0.4, -0.2);
+  for (int k = 0; k < path.grid.samples; ++k) {
+    for (int j = 0; j < 2; ++j) learned.f1(j, k) = gravity[j] + H[j] * std::tanh(path.qd(j, k) / 0.01);
+  }
+  RestModelSettings settings;
+  settings.model_fraction = 0.15;
+  const DynamicsSignature kept = withRestModel(learned, path, settings);
+  settings.friction_onset_immediate = true;
+  const DynamicsSignature out = withRestModel(learned, path, settings);
+  EXPECT_TRUE(kept.f1.isApprox(learned.f1));
+  const int n_model = static_cast<int>(std::lround(0.15 * 180));
+  for (int rest : {0, 360}) {
+    for (int i = 0; i <= n_model; ++i) {
+      for (int j = 0; j < 2; ++j) {
+        const double full = gravity[j] + H[j] * (path.qd(j, rest + n_model + 1) > 0 ? 1.0 : -1.0);
+        EXPECT_NEAR(out.f1(j, rest + i), full, 1e-4 * H[j]) << rest << " " << i << " " << j;
+      }
+    }
+    // the learned onset there is far from it
+    EXPECT_GT(std::abs(learned.f1(0, rest + 2) - out.f1(0, rest + 2)), 0.5 * H[0]);
+  }
+  // coming to rest (before the stop and the end) and beyond the window: kept
+  for (int k : {359, 358, 720, 719, 100, 500}) EXPECT_EQ(out.f1.col(k), learned.f1.col(k)) << k;
+  EXPECT_EQ(out.f3, kept.f3);
+}
+
 TEST(RestModel, RefusesWindowsThatDoNotFit) {
   const JointPath path = quinticPath(1);
   const DynamicsSignature s = structuredSignature(path);

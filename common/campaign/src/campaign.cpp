@@ -232,8 +232,10 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
     s.joint_viscous = viscous == "joint";
     if (synthesis.has("rest_model")) {
       const config::Node rm = synthesis.child("rest_model");
-      rm.rejectUnknownKeys(
-          {"model_fraction", "fit_fraction", "approach_model_fraction", "approach_fit_fraction", "rank_tolerance"});
+      rm.rejectUnknownKeys({"model_fraction", "fit_fraction", "approach_model_fraction", "approach_fit_fraction",
+                            "rank_tolerance", "friction_onset"});
+      const std::string onset = rm.get<std::string>("friction_onset", "learned");
+      if (onset != "learned" && onset != "immediate") rm.fail("friction_onset", "learned or immediate");
       RestModelSettings r;
       r.model_fraction = rm.get<double>("model_fraction", r.model_fraction);
       r.fit_fraction = rm.get<double>("fit_fraction", r.fit_fraction);
@@ -251,6 +253,7 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
       if (!(r.fit_fraction > 0.0 && r.model_fraction + r.fit_fraction <= 1.0)) {
         rm.fail("fit_fraction", "a fraction > 0 with model_fraction + fit_fraction <= 1");
       }
+      r.friction_onset_immediate = onset == "immediate";
       s.rest_model = r;
     }
   }

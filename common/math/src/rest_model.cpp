@@ -84,6 +84,9 @@ DynamicsSignature withRestModel(const DynamicsSignature& learned, const JointPat
           out.f4(j, k) = w * f4m + (1.0 - w) * learned.f4(j, k);
           out.f3(j, k) = w * f3m + (1.0 - w) * learned.f3(j, k);
           out.f2(j, k) = w * f2m + (1.0 - w) * learned.f2(j, k);
+          if (settings.friction_onset_immediate && !approach && i <= n_model) {
+            out.f1(j, k) = learned.f1(j, rest + side * (n_model + 1));
+          }
         }
       }
     }

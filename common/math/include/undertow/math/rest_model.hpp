@@ -60,6 +60,18 @@ struct RestModelSettings {
   /// arm the untruncated fit next to the end of the path gave 1.6-1.9 x the
   /// plant's f3 there, 0.01 gives 1.2-1.4 x (README, seeds 1-5).
   double rank_tolerance = 0.0;
+  /// Leaving a rest (departure side only), f1 between the rest and the fit
+  /// window takes its value at the window's edge (the first fitted sample)
+  /// instead of the learned one. The basic motions (a <= 1) build the
+  /// Coulomb friction up over the first samples, Fc tanh(a q1'/eps) with
+  /// q1' ~ t^2, and the learned f1 carries that slow onset; the optimum
+  /// leaves the rest at a -> infinity and meets the full friction almost at
+  /// once (compact4, Fc 11 % of its yaw joint's limit: the plant's current
+  /// 1.10 x the limit in the first 25 ms, 1.01 x with this). The static load's
+  /// own change over the short departure window is neglected. Coming to
+  /// rest the learned onset errs on the safe side (the friction brakes) and
+  /// is kept. Config `friction_onset: immediate` (default `learned`).
+  bool friction_onset_immediate = false;
 };
 
 /// Sample indices where the base motion rests: the first and last sample,
