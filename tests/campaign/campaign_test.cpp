@@ -169,9 +169,11 @@ TEST(PaperCampaign, RestModelIsReadAndItsFractionsChecked) {
   EXPECT_DOUBLE_EQ(paper_settings.rest_model->approach_fit_fraction, 0.45);
   EXPECT_DOUBLE_EQ(load("rest_model: {model_fraction: 0.2, fit_fraction: 0.1}").rest_model->approach_fit_fraction, 0.1);
   EXPECT_DOUBLE_EQ(paper_settings.rest_model->rank_tolerance, 0.01);
+  EXPECT_FALSE(paper_settings.rest_model->friction_onset_immediate);
+  EXPECT_TRUE(load("rest_model: {friction_onset: immediate}").rest_model->friction_onset_immediate);
   for (const char* bad : {"rest_model: {model_fraction: 0.8, fit_fraction: 0.3}", "rest_model: {rank_tolerance: -0.1}",
                           "rest_model: {approach_model_fraction: 0.6, approach_fit_fraction: 0.5}",
-                          "rest_model: {rank_tolerance: 0.7}",
+                          "rest_model: {rank_tolerance: 0.7}", "rest_model: {friction_onset: slow}",
                           "rest_model: {model_fraction: 0, fit_fraction: 0.3}", "rest_model: {model_fractio: 0.2}"}) {
     try {
       load(bad);
