@@ -47,6 +47,12 @@ campaign:
       q_cutoff_hz: 10
       q_order: 2
 
+  synthesis:                 # as paper.yaml (docs/maths.md 5d, 5e): seed 1 T_opt/T* 1.027 -> 1.002,
+                             # the plant's peak current along the plan 1.29 -> 1.07 x the limit
+    rest_model: {model_fraction: 0.15, fit_fraction: 0.15, approach_model_fraction: 0.45, approach_fit_fraction: 0.45,
+                 rank_tolerance: 0.01, friction_onset: immediate}
+    viscous: joint
+
   planner:
     current_limit_A: [1.0, 1.0, 1.0, 1.0]
     solver: reachability
