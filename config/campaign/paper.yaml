@@ -57,7 +57,7 @@ campaign:
     # rank_tolerance: the fit ignores directions the windows hardly excite.
     # Remove the block for the paper's recovery from the patterns alone.
     rest_model: {model_fraction: 0.15, fit_fraction: 0.15, approach_model_fraction: 0.45, approach_fit_fraction: 0.45,
-                 rank_tolerance: 0.01}
+                 rank_tolerance: 0.003}
     # f2 = B q1' with one constant B per joint (joint viscous friction: the plant's
     # only velocity-linear force), fitted over the whole path; per_sample (the
     # paper's) leaves the f2/f3 split to the basic motions (a <= 1), which

@@ -58,7 +58,10 @@ struct RestModelSettings {
   /// A trade (tests/math/rest_model_test.cpp): better when the learned f3, f4
   /// in the window are ~10 % off, worse when they are ~1 % off. On the paper
   /// arm the untruncated fit next to the end of the path gave 1.6-1.9 x the
-  /// plant's f3 there, 0.01 gives 1.2-1.4 x (README, seeds 1-5).
+  /// plant's f3 there, 0.01 gives 1.2-1.4 x (README, seeds 1-5). A value
+  /// near the ratio of a direction's pivot makes the fit depend on the
+  /// grid: 0.01 kept a direction on the 2.5 ms grid and dropped it on finer
+  /// ones (T_opt 0.55 % apart); 0.003 keeps it on all (0.085 %).
   double rank_tolerance = 0.0;
   /// Leaving a rest (departure side only), f1 between the rest and the fit
   /// window takes its value at the window's edge (the first fitted sample)
