@@ -161,14 +161,14 @@ TEST(PaperCampaign, PlannerLimitsAreCheckedAtLoad) {
 
 TEST(PaperCampaign, RestModelIsReadAndItsFractionsChecked) {
   const std::string key = "rest_model: {model_fraction: 0.15, fit_fraction: 0.15, approach_model_fraction: 0.45, "
-                          "approach_fit_fraction: 0.45,\n                 rank_tolerance: 0.01}";
+                          "approach_fit_fraction: 0.45,\n                 rank_tolerance: 0.003}";
   auto load = [&](const std::string& replacement) { return paperWith({{key, replacement}}); };
   const auto paper_settings = load(key);
   ASSERT_TRUE(paper_settings.rest_model.has_value());
   EXPECT_DOUBLE_EQ(paper_settings.rest_model->model_fraction, 0.15);
   EXPECT_DOUBLE_EQ(paper_settings.rest_model->approach_fit_fraction, 0.45);
   EXPECT_DOUBLE_EQ(load("rest_model: {model_fraction: 0.2, fit_fraction: 0.1}").rest_model->approach_fit_fraction, 0.1);
-  EXPECT_DOUBLE_EQ(paper_settings.rest_model->rank_tolerance, 0.01);
+  EXPECT_DOUBLE_EQ(paper_settings.rest_model->rank_tolerance, 0.003);
   EXPECT_FALSE(paper_settings.rest_model->friction_onset_immediate);
   EXPECT_TRUE(load("rest_model: {friction_onset: immediate}").rest_model->friction_onset_immediate);
   for (const char* bad : {"rest_model: {model_fraction: 0.8, fit_fraction: 0.3}", "rest_model: {rank_tolerance: -0.1}",
