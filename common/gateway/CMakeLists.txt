@@ -3,7 +3,7 @@
 #   undertow::trial           trial request/result types, validation, the one
 #                             content digest (noise seed and journal key). Eigen only.
 #   undertow::gateway_core    HardwareBackend interface and factory, trial runner,
-#                             abort signal, link watchdog, gateway config. No MuJoCo.
+#                             abort signal, link watchdog, arm claim, gateway config. No MuJoCo.
 #   undertow::mujoco_backend  the simulated backend (undertow::plant, MuJoCo);
 #   undertow::mujoco_autoregister  link it to register kind "mujoco" (an OBJECT
 #                             library, so the linker cannot drop the registration).
@@ -17,6 +17,7 @@ undertow_project_options(undertow_trial)
 
 add_library(undertow_gateway_core
   src/abort_signal.cpp
+  src/arm_claim.cpp
   src/hardware_backend.cpp
   src/link_watchdog.cpp
   src/trial_runner.cpp

@@ -29,7 +29,7 @@ namespace cat = metrics::catalog;
 const std::vector<std::string> kAbortReasons = {"position_limit", "velocity_limit", "current_limit", "non_finite",
                                                 "backend_fault", "watchdog", "estop", "stop", "shutdown", "other"};
 const std::vector<std::string> kRejectReasons = {"estop", "stopped", "shutdown", "malformed", "invalid",
-                                                 "backend_not_ready"};
+                                                 "backend_not_ready", "claimed"};
 const std::vector<std::string> kBackendStates = {"unconfigured", "inactive", "idle", "running", "error"};
 
 /// Bounded reason label of a runner abort (TrialRunner's reason texts).
@@ -95,10 +95,25 @@ double peakRatio(const Eigen::MatrixXd& u, int cols, const Eigen::VectorXd& u_mi
   return worst;
 }
 
+/// The Runtime's options with this gateway's arm (gateway_service.arm_name, default "arm").
+dds::RuntimeOptions armRuntimeOptions(dds::ServiceContext& ctx) {
+  const config::Node svc = ctx.config.child("gateway_service");
+  ctx.arm = svc.get<std::string>("arm_name", "arm");
+  if (!gateway::isArmName(ctx.arm)) svc.fail("arm_name", gateway::kArmNameExpectation);
+  return ctx.runtimeOptions();
+}
+
+std::int64_t loadLeaseNs(const dds::ServiceContext& ctx) {
+  const config::Node svc = ctx.config.child("gateway_service");
+  const long lease_ms = svc.get<long>("claim_lease_ms", 3000);
+  if (lease_ms < 100 || lease_ms > 600000) svc.fail("claim_lease_ms", "an integer in [100, 600000] [ms]");
+  return static_cast<std::int64_t>(lease_ms) * 1000000;
+}
+
 CoreParts loadCore(const dds::ServiceContext& ctx, int& joint_state_period_ms, double& joint_state_rate_hz) {
   const config::Node svc = ctx.config.child("gateway_service");
-  svc.rejectUnknownKeys({"core_config", "joint_state_period_ms", "joint_state_rate_hz", "watchdog", "arm_model",
-                         "campaign_config"});
+  svc.rejectUnknownKeys({"arm_name", "claim_lease_ms", "core_config", "joint_state_period_ms", "joint_state_rate_hz",
+                         "watchdog", "arm_model", "campaign_config"});
   joint_state_period_ms = svc.get<int>("joint_state_period_ms", 100);
   if (joint_state_period_ms < 1) svc.fail("joint_state_period_ms", "an integer >= 1 [ms]");
   joint_state_rate_hz = svc.get<double>("joint_state_rate_hz", 50.0);
@@ -121,6 +136,10 @@ CoreParts loadCore(const dds::ServiceContext& ctx, int& joint_state_period_ms, d
     const campaign::CampaignSettings settings =
         svc.has("campaign_config") ? dds::loadCampaignSettings(svc) : campaign::CampaignSettings::loadFile(campaign_env);
     const std::string key = svc.has("core_config") ? "core_config" : "campaign_config";
+    if (settings.arm_name != ctx.arm) {
+      svc.fail("arm_name", "the arm the campaign names ('" + settings.arm_name + "' in " + settings.source_file +
+                               "), this gateway serves '" + ctx.arm + "'");
+    }
     if (settings.arm.joints() != parts.backend->joints()) {
       svc.fail(key, "a backend with the " + std::to_string(settings.arm.joints()) + " joints of the campaign's arm '" +
                         settings.arm.chain().name() + "' (" + settings.source_file + "), it has " +
@@ -155,7 +174,8 @@ CoreParts loadCore(const dds::ServiceContext& ctx, int& joint_state_period_ms, d
 
 GatewayService::GatewayService(dds::ServiceContext& ctx)
     : ctx_(ctx),
-      runtime_(ctx.runtimeOptions()),
+      claim_(loadLeaseNs(ctx)),
+      runtime_(armRuntimeOptions(ctx)),
       metrics_(ctx, runtime_),
       requests_(runtime_.makeReader<idl::TrialRequest>(dds::topics::kTrialRequest, dds::topics::kProfileTrial)),
       results_(runtime_.makeWriter<idl::TrialResult>(dds::topics::kTrialResult, dds::topics::kProfileTrial)),
@@ -170,13 +190,17 @@ GatewayService::GatewayService(dds::ServiceContext& ctx)
   if (wd.enabled) {
     watchdog_ = std::make_unique<gateway::LinkWatchdog>(wd.peers, wd.timeout_ms);
     watchdog_check_ms_ = wd.check_period_ms;
-    gateway::LinkWatchdog* w = watchdog_.get();
-    runtime_.makeReader<idl::Heartbeat>(dds::topics::kHeartbeat, dds::topics::kProfileHeartbeat,
-                                        [](const idl::Heartbeat& h) { return dds::check(h); },
-                                        [w](const idl::Heartbeat& h) {
-                                          if (h.state() != idl::HEALTH_STOPPING) w->beat(h.service(), gateway::monotonicNowNs());
-                                        });
   }
+  // The topside's heartbeats (of this arm: runtime.hpp) feed the watchdog and renew the claim.
+  runtime_.makeReader<idl::Heartbeat>(dds::topics::kHeartbeat, dds::topics::kProfileHeartbeat,
+                                      [](const idl::Heartbeat& h) { return dds::check(h); },
+                                      [this](const idl::Heartbeat& h) {
+                                        if (h.state() == idl::HEALTH_STOPPING) return;
+                                        const std::int64_t now = gateway::monotonicNowNs();
+                                        if (watchdog_) watchdog_->beat(h.service(), now);
+                                        std::lock_guard<std::mutex> lock(claim_mutex_);
+                                        claim_.renew(h.campaign_id(), now);
+                                      });
   if (core.arm_check_deviation_m >= 0.0) {
     ctx.log.info("arm model checked: the simulated tip follows the campaign path",
                  {{"campaign", core.campaign_file}, {"max_deviation_m", std::to_string(core.arm_check_deviation_m)}});
@@ -227,13 +251,33 @@ GatewayService::GatewayService(dds::ServiceContext& ctx)
   });
   std::string peers;
   for (const auto& p : wd.peers) peers += (peers.empty() ? "" : ",") + p;
-  ctx_.log.info("gateway ready", {{"backend", backend_->kind()}, {"joints", n},
+  ctx_.log.info("gateway ready", {{"arm", ctx_.arm}, {"claim_lease_ms", static_cast<long>(claim_.leaseNs() / 1000000)},
+                                  {"backend", backend_->kind()}, {"joints", n},
                                   {"clock", gateway::toString(core.config.clock)},
                                   {"watchdog_peers", wd.enabled ? peers : std::string("off")},
                                   {"watchdog_timeout_ms", static_cast<long>(wd.timeout_ms)}});
 }
 
 void GatewayService::onCommand(const idl::CampaignCommand& c) {
+  if (c.kind() == idl::CAMPAIGN_RELEASE) {
+    std::lock_guard<std::mutex> lock(claim_mutex_);
+    if (claim_.release(c.command_id())) ctx_.log.info("claim released", {{"campaign", c.command_id()}, {"note", c.note()}});
+    return;
+  }
+  if (c.kind() == idl::CAMPAIGN_START) {
+    // Only the claim's holder (or a campaign that takes a free arm) clears a stop or an e-stop.
+    gateway::ClaimDecision d;
+    {
+      std::lock_guard<std::mutex> lock(claim_mutex_);
+      d = claim_.request(c.command_id(), gateway::monotonicNowNs());
+    }
+    if (!d.accepted) {
+      ctx_.log.warn("campaign start ignored: the arm is claimed", {{"campaign", c.command_id()}, {"claimed_by", d.holder},
+                                                                   {"issuer", c.issuer()}});
+      return;
+    }
+    if (d.claimed) ctx_.log.info("arm claimed", {{"campaign", c.command_id()}, {"issuer", c.issuer()}});
+  }
   if (c.kind() == idl::CAMPAIGN_ESTOP) {
     const bool was = estopped_.exchange(true);
     if (trial_running_.load()) abortForOperator(gateway::OperatorHold::Estop, "e-stop (CAMPAIGN_ESTOP)");
@@ -397,7 +441,18 @@ idl::TrialResult GatewayService::handle(const idl::TrialRequest& request) {
   }
   std::string reason, reason_label;
   gateway::OperatorHold hold = gateway::OperatorHold::None;
-  if (estopped_) {
+  gateway::ClaimDecision claim;
+  {
+    std::lock_guard<std::mutex> lock(claim_mutex_);
+    claim = claim_.request(request.campaign_id(), gateway::monotonicNowNs());
+  }
+  if (claim.claimed) ctx_.log.info("arm claimed", {{"campaign", request.campaign_id()}, {"trial_id", request.trial_id()}});
+  if (!claim.accepted) {
+    reason = claim.refusal == gateway::ClaimRefusal::OtherCampaign
+                 ? "the arm is claimed by campaign " + std::to_string(claim.holder)
+                 : "a request without campaign_id while campaign " + std::to_string(claim.holder) + " holds the arm";
+    reason_label = "claimed";
+  } else if (estopped_) {
     reason = "e-stop active: no trial runs until the next CAMPAIGN_START";
     reason_label = "estop";
     hold = gateway::OperatorHold::Estop;
@@ -424,6 +479,9 @@ idl::TrialResult GatewayService::handle(const idl::TrialRequest& request) {
     ctx_.log.warn("trial rejected", {{"trial_id", request.trial_id()}, {"reason", reason}});
     idl::TrialResult rejected = dds::rejectedResult(request.trial_id(), request.motion_id(), reason);
     rejected.operator_hold(dds::toIdl(hold));
+    rejected.campaign_id(request.campaign_id());
+    rejected.claim_refusal(dds::toIdl(claim.refusal));
+    rejected.claimed_by(claim.accepted ? 0 : claim.holder);
     results_.write(rejected);
     return rejected;
   }
@@ -471,6 +529,7 @@ idl::TrialResult GatewayService::handle(const idl::TrialRequest& request) {
   ++trials_;
   last_trial_id_ = request.trial_id();
   idl::TrialResult out = dds::toIdl(result_, request.trial_id(), request.motion_id());
+  out.campaign_id(request.campaign_id());
   recent_.push_back(out);
   while (recent_.size() > 8) recent_.pop_front();
   std::string why;

@@ -104,6 +104,7 @@
 #include "undertow/dds_runtime/heartbeat.hpp"
 #include "undertow/dds_runtime/runtime.hpp"
 #include "undertow/dds_runtime/service.hpp"
+#include "undertow/gateway/arm_claim.hpp"
 #include "undertow/gateway/link_watchdog.hpp"
 #include "undertow/gateway/trial_runner.hpp"
 #include "undertow/kinematics/serial_chain.hpp"
@@ -136,6 +137,8 @@ class GatewayService {
   dds::ServiceContext& ctx_;
   // Touched by DDS listener threads and the watchdog thread: before runtime_.
   std::atomic<bool> estopped_{false};
+  std::mutex claim_mutex_;   ///< guards claim_ (main thread, command and heartbeat listeners)
+  gateway::ArmClaim claim_;  ///< one campaign at a time (arm_claim.hpp)
   std::atomic<bool> stopped_{false};
   bool interrupted_by_shutdown_ = false;  ///< a trial was aborted by SIGINT/SIGTERM: exit 3  ///< CAMPAIGN_STOP received, cleared by CAMPAIGN_START
   gateway::AbortSignal abort_;

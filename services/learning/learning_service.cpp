@@ -105,6 +105,7 @@ int serve(ud::ServiceContext& ctx) {
                                      {"damaged_files", journal->damagedAtStartup().size()}});
   }
 
+  ctx.arm = settings.arm_name;  // samples of other arms are not seen (runtime.hpp)
   ud::Runtime rt(ctx.runtimeOptions());
   undertow::service_metrics::ServiceMetrics metrics(ctx, rt);
   auto& reg = metrics.registry();
@@ -217,6 +218,7 @@ int serve(ud::ServiceContext& ctx) {
   auto stopRequested = [&]() {
     if (ctx.shutdown.requested()) return true;
     while (auto c = commands.take(0ms)) {
+      if (c->kind() == idl::CAMPAIGN_RELEASE) continue;  // the gateway's claim only
       if (c->kind() == idl::CAMPAIGN_START && c->command_id() == campaign_id) {
         ctx.log.debug("campaign start re-sent, already running", {{"campaign", campaign_id}, {"issuer", c->issuer()}});
         continue;
@@ -287,6 +289,8 @@ int serve(ud::ServiceContext& ctx) {
       executor.setLabel(id, "refine");
       campaign::JournalingExecutor jexec(executor, journal ? &journal->store() : nullptr,
                                          campaign::CampaignJournal::learningTrialPrefix(id), on_damage);
+      executor.setCampaign(campaign_id);
+      heartbeat.setCampaign(campaign_id);
       heartbeat.setState(idl::HEALTH_OK, idl::ACTIVITY_WORKING, "refining " + l.motion().id);
       while (!l.done()) {
         if (stopRequested() || !runTrial(l, jexec)) return false;
@@ -312,6 +316,7 @@ int serve(ud::ServiceContext& ctx) {
         held = request;  // a STOP/E-STOP: a START of this campaign resumes it
         setStage("stopped");
       }
+      heartbeat.setCampaign(0);
       heartbeat.setState(idl::HEALTH_OK, idl::ACTIVITY_IDLE, "idle");
       continue;
     }
@@ -353,6 +358,8 @@ int serve(ud::ServiceContext& ctx) {
       executor.setLabel(motion.id, "ilc");
       campaign::JournalingExecutor jexec(executor, journal ? &journal->store() : nullptr,
                                          campaign::CampaignJournal::learningTrialPrefix(motion.id), on_damage);
+      executor.setCampaign(campaign_id);
+      heartbeat.setCampaign(campaign_id);
       heartbeat.setState(idl::HEALTH_OK, idl::ACTIVITY_WORKING, "learning " + motion.id);
       while (!learner.done()) {
         if (stopRequested() || !runTrial(learner, jexec)) {
@@ -380,6 +387,7 @@ int serve(ud::ServiceContext& ctx) {
     } else if (!pending && !ctx.shutdown.requested()) {
       setStage("stopped");  // a STOP/E-STOP: wait for a START to resume
     }
+    heartbeat.setCampaign(0);  // idle: no longer renews the gateway's claim
     heartbeat.setState(idl::HEALTH_OK, idl::ACTIVITY_IDLE, "idle");
   }
   heartbeat.stop();

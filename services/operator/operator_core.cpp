@@ -141,8 +141,10 @@ Status collectStatus(dds::Runtime& rt, std::chrono::milliseconds window) {
   while (Clock::now() < std::min(settled, start + 4 * window)) {
     bool any = false;
     while (auto h = beats.take(0ms)) {
-      if (last.find(h->service()) == last.end()) settled = Clock::now() + window;
-      last[h->service()] = {*h, Clock::now()};
+      // One row per service and arm ("gateway@left": several arms on one domain).
+      const std::string name = h->arm().empty() ? h->service() : h->service() + "@" + h->arm();
+      if (last.find(name) == last.end()) settled = Clock::now() + window;
+      last[name] = {*h, Clock::now()};
       any = true;
     }
     if (beats.matchedWriters() > writers) {
@@ -150,7 +152,7 @@ Status collectStatus(dds::Runtime& rt, std::chrono::milliseconds window) {
       settled = std::max(settled, Clock::now() + window);
     }
     while (auto j = states.take(0ms)) {
-      trials[j->source()] = TrialSeen{j->source(), j->trial_id(), j->running()};
+      trials[j->source() + "@" + j->arm()] = TrialSeen{j->source(), j->trial_id(), j->running()};
       any = true;
     }
     while (auto r = reports.take(0ms)) {
@@ -182,12 +184,12 @@ void printStatus(const Status& s, int domain, std::ostream& out) {
     const bool ok = versions.size() == 1 && *versions.begin() == idl::UNDERTOW_INTERFACE_VERSION;
     out << " (this CLI: " << idl::UNDERTOW_INTERFACE_VERSION << (ok ? ")" : "; MISMATCH: a supervisor refuses such services)") << "\n";
   }
-  out << std::left << std::setw(14) << "SERVICE" << std::setw(10) << "STATE" << std::setw(9) << "ACTIVITY" << std::setw(13)
+  out << std::left << std::setw(20) << "SERVICE" << std::setw(10) << "STATE" << std::setw(9) << "ACTIVITY" << std::setw(13)
       << "ERROR" << std::setw(7) << "IFACE" << std::setw(8) << "AGE_S" << "DETAIL\n";
   for (const auto& v : s.services) {
     std::ostringstream age;
     age << std::fixed << std::setprecision(1) << v.age_s;
-    out << std::left << std::setw(14) << v.service << std::setw(10) << v.state << std::setw(9) << v.activity << std::setw(13)
+    out << std::left << std::setw(20) << v.service << std::setw(10) << v.state << std::setw(9) << v.activity << std::setw(13)
         << v.error << std::setw(7) << ("v" + std::to_string(v.interface_version)) << std::setw(8) << age.str() << v.detail << "\n";
   }
   if (s.campaign) {
@@ -273,7 +275,7 @@ CommandOutcome sendCommand(dds::Runtime& rt, CommandKind kind, const std::string
       }
     }
     for (auto h = beats.take(0ms); h; h = beats.take(0ms)) {
-      const std::string& svc = h->service();
+      const std::string svc = h->arm().empty() ? h->service() : h->service() + "@" + h->arm();
       if (kind == CommandKind::Estop && svc.rfind("gateway", 0) == 0 && h->error() == idl::SERVICE_ERROR_ESTOP) o.confirmed = true;
       if (svc.rfind("gateway", 0) == 0 || svc.rfind("learning", 0) == 0 || svc.rfind("supervisor", 0) == 0) {
         readers_seen.insert(svc);

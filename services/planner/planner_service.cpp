@@ -39,6 +39,7 @@ int serve(ud::ServiceContext& ctx) {
   auto settings = ud::loadCampaignSettings(svc);
   const undertow::JointPath base = undertow::campaign::makeBasePath(settings);
 
+  ctx.arm = settings.arm_name;  // samples of other arms are not seen (runtime.hpp)
   ud::Runtime rt(ctx.runtimeOptions());
   undertow::service_metrics::ServiceMetrics metrics(ctx, rt);
   auto& reg = metrics.registry();

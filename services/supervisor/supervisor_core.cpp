@@ -272,6 +272,7 @@ int SupervisorCore::run() {
   stage_ = out.stage;
   ports_.onStage(out.stage);
   if (!report.ok) failure_ = report.failure;
+  ports_.sendCommand(Command::Release, campaignId(), report.ok ? "done" : "failed");
   if (journal_) {  // the report is written: nothing left to resume but the fact
     journal_->clear();
     record_.stage = "done";
@@ -482,6 +483,7 @@ int SupervisorCore::fail(const std::string& why) {
   publishStage(Stage::Failed, why, true);
   // A failed campaign is not resumed; one stopped by a signal is.
   const bool stopped = ports_.stopRequested();
+  if (!stopped) ports_.sendCommand(Command::Release, campaignId(), "failed");
   if (journal_ && !stopped) journal_->clear();
   return stopped ? dds::exit_code::kStopped : dds::exit_code::kFailed;
 }

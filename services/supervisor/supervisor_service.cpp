@@ -124,9 +124,16 @@ class DdsPorts final : public sv::SupervisorPorts {
   void sendCommand(sv::Command command, std::uint64_t command_id, const std::string& note) override {
     idl::CampaignCommand c;
     c.command_id(command_id);
-    c.kind(command == sv::Command::Start ? idl::CAMPAIGN_START
-           : command == sv::Command::Stop ? idl::CAMPAIGN_STOP
-                                          : idl::CAMPAIGN_ESTOP);
+    c.kind(command == sv::Command::Start  ? idl::CAMPAIGN_START
+           : command == sv::Command::Stop   ? idl::CAMPAIGN_STOP
+           : command == sv::Command::Estop  ? idl::CAMPAIGN_ESTOP
+                                            : idl::CAMPAIGN_RELEASE);
+    if (command == sv::Command::Start) {  // the campaign's trials and beats claim the gateway (arm_claim.hpp)
+      executor_.setCampaign(command_id);
+      heartbeat_.setCampaign(command_id);
+    } else if (command == sv::Command::Release) {
+      heartbeat_.setCampaign(0);
+    }
     c.issuer(ctx_.info.name);
     c.note(note);
     std::lock_guard<std::mutex> lock(command_mutex_);
@@ -170,6 +177,7 @@ class DdsPorts final : public sv::SupervisorPorts {
                                                 std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now())));
       if (!c) return std::nullopt;
       if (c->issuer() == ctx_.info.name) continue;  // this supervisor's own START/STOP
+      if (c->kind() == idl::CAMPAIGN_RELEASE) continue;  // for the gateway's claim
       sv::OperatorCommand out;
       out.command = c->kind() == idl::CAMPAIGN_START ? sv::Command::Start
                     : c->kind() == idl::CAMPAIGN_STOP ? sv::Command::Stop
@@ -265,6 +273,7 @@ int runSupervisor(ud::ServiceContext& ctx) {
   const undertow::config::Node svc = ctx.config.child("supervisor_service");
   const sv::Options options = sv::readOptions(svc, idl::UNDERTOW_INTERFACE_VERSION);
   const campaign::CampaignSettings settings = ud::loadCampaignSettings(svc);
+  ctx.arm = settings.arm_name;  // samples of other arms (their campaigns too) are not seen (runtime.hpp)
   DdsPorts ports(ctx, options, settings);
   sv::SupervisorCore core(options, settings, ports, ctx.log);
   ctx.shutdown.onRequest([&core](int sig) { core.sendStop(sig == 0 ? "shutdown requested" : "signal " + std::to_string(sig)); });

@@ -75,6 +75,7 @@ int serve(ud::ServiceContext& ctx) {
   const std::string path_id = svc.get<std::string>("path_id", "path");
   const undertow::JointPath base = undertow::campaign::makeBasePath(settings);
 
+  ctx.arm = settings.arm_name;  // samples of other arms are not seen (runtime.hpp)
   ud::Runtime rt(ctx.runtimeOptions());
   undertow::service_metrics::ServiceMetrics metrics(ctx, rt);
   const auto m_condition = metrics.registry().gauge(undertow::metrics::catalog::synthesisConditionNumber());

@@ -3,7 +3,8 @@
 // are refused with exit code 2 and a message naming file and key; SIGTERM
 // shuts down cleanly; the link watchdog and an e-stop stop a running trial
 // into the safe hold; a duplicate request is answered from the cache, not run
-// again. Domains 130..139.
+// again; one campaign at a time by claim, other arms' requests ignored.
+// Domains 130..139.
 
 #include <gtest/gtest.h>
 
@@ -12,7 +13,9 @@
 #include <cstdlib>
 #include <fstream>
 #include <regex>
+#include <optional>
 #include <sstream>
+#include <thread>
 
 #include "child_process.hpp"
 #include "dds_test_support.hpp"
@@ -292,6 +295,79 @@ TEST(GatewayService, WatchdogAndEstopStopARunningTrialIntoTheHoldAndDuplicatesAr
   EXPECT_NE(log.find("msg=\"duplicate trial request: result sent again, not executed\" trial_id=201"), std::string::npos) << log;
   EXPECT_NE(log.find("msg=\"trial aborted on request: safe hold\" trial_id=201"), std::string::npos) << log;
   EXPECT_NE(log.find("msg=\"gateway stopping\" trials=2"), std::string::npos) << log;  // 201 ran once
+}
+
+// One campaign at a time (gateway/arm_claim.hpp) over DDS: the gateway of arm
+// "left" runs campaign 11's trial and claims the arm; campaign 22's request
+// and a request without a campaign are refused with the typed reason and the
+// holder; a request for arm "right" is not answered at all; once campaign 11
+// has been silent for the lease, 22 claims the arm; 22's CAMPAIGN_RELEASE
+// frees it for a request without a campaign. Domain 136.
+TEST(GatewayService, OneCampaignAtATimeByClaimWithALeaseAndRequestsOfAnotherArmIgnored) {
+  const int domain = 136;
+  std::ifstream in(gatewayConfig());
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string cfg = text.str();
+  cfg = std::regex_replace(cfg, std::regex("\\.\\./"), test::sourceDir() + "/config/");
+  cfg = std::regex_replace(cfg, std::regex("gateway_service:\\n"), "gateway_service:\n  arm_name: left\n  claim_lease_ms: 1500\n");
+  const std::string file = ::testing::TempDir() + "/gateway_136.yaml";
+  std::ofstream(file) << cfg;
+  test::ChildProcess gw(kGateway, {"--config", file, "--domain", std::to_string(domain)}, ::testing::TempDir() + "/gateway_136.log");
+  Runtime client(test::clientOptions(domain));  // no arm: sees every arm, its samples are for any arm
+  auto& requests = client.makeWriter<idl::TrialRequest>(topics::kTrialRequest, topics::kProfileTrial);
+  auto& results = client.makeReader<idl::TrialResult>(topics::kTrialResult, topics::kProfileTrial);
+  auto& commands = client.makeWriter<idl::CampaignCommand>(topics::kCampaignCommand, topics::kProfileCommand);
+  ASSERT_TRUE(requests.waitForReaders(1, 20s)) << gw.output();
+  ASSERT_TRUE(results.waitForWriters(1, 20s)) << gw.output();
+  ASSERT_TRUE(commands.waitForReaders(1, 20s)) << gw.output();
+  auto send = [&](unsigned long long id, unsigned long long campaign, const std::string& arm,
+                  std::chrono::milliseconds wait) -> std::optional<idl::TrialResult> {
+    idl::TrialRequest r = holdRequest(id);
+    r.campaign_id(campaign);
+    r.arm(arm);
+    EXPECT_TRUE(requests.write(r));
+    return results.takeIf([id](const idl::TrialResult& x) { return x.trial_id() == id; }, wait);
+  };
+  auto first = send(301, 11, "left", 20s);
+  ASSERT_TRUE(first) << gw.output();
+  EXPECT_EQ(first->status(), idl::TRIAL_COMPLETED) << first->reason();
+  EXPECT_EQ(first->arm(), "left");
+  EXPECT_EQ(first->campaign_id(), 11u);
+  EXPECT_EQ(first->claim_refusal(), idl::CLAIM_REFUSAL_NONE);
+  auto other = send(302, 22, "", 20s);
+  ASSERT_TRUE(other) << gw.output();
+  EXPECT_EQ(other->status(), idl::TRIAL_REJECTED);
+  EXPECT_EQ(other->claim_refusal(), idl::CLAIM_REFUSAL_OTHER_CAMPAIGN);
+  EXPECT_EQ(other->claimed_by(), 11u);
+  auto none = send(303, 0, "left", 20s);
+  ASSERT_TRUE(none) << gw.output();
+  EXPECT_EQ(none->claim_refusal(), idl::CLAIM_REFUSAL_NO_CAMPAIGN);
+  EXPECT_EQ(none->claimed_by(), 11u);
+  // Another arm's request: no answer (this wait also lets campaign 11's lease run out).
+  EXPECT_FALSE(send(304, 33, "right", 2500ms)) << gw.output();
+  auto after = send(305, 22, "left", 20s);
+  ASSERT_TRUE(after) << gw.output();
+  EXPECT_EQ(after->status(), idl::TRIAL_COMPLETED) << after->reason();
+  idl::CampaignCommand release;
+  release.command_id(22);
+  release.kind(idl::CAMPAIGN_RELEASE);
+  release.issuer("test");
+  ASSERT_TRUE(commands.write(release));
+  std::optional<idl::TrialResult> free_again;
+  for (unsigned long long id = 306; id < 320 && !(free_again && free_again->status() == idl::TRIAL_COMPLETED); ++id) {
+    free_again = send(id, 0, "", 20s);  // the release may arrive after the first of these
+    std::this_thread::sleep_for(50ms);
+  }
+  ASSERT_TRUE(free_again) << gw.output();
+  EXPECT_EQ(free_again->status(), idl::TRIAL_COMPLETED) << free_again->reason();
+  gw.signal(SIGTERM);
+  EXPECT_EQ(gw.wait(20s), 0) << gw.output();
+  const std::string log = gw.output();
+  EXPECT_NE(log.find("msg=\"arm claimed\" campaign=11"), std::string::npos) << log;
+  EXPECT_NE(log.find("msg=\"arm claimed\" campaign=22"), std::string::npos) << log;
+  EXPECT_NE(log.find("msg=\"claim released\" campaign=22"), std::string::npos) << log;
+  EXPECT_EQ(log.find("trial_id=304"), std::string::npos) << log;
 }
 
 TEST(GatewayService, SigintShutsDownCleanlyWithoutSharedMemoryLeft) {

@@ -178,16 +178,24 @@ struct LaunchRun {
   std::unique_ptr<ChildProcess> launcher;
 
   /// gateway: "" = the configured one (noise on), "noise-free" (noiseFreeGateway), "realtime" (realtimeGateway).
+  /// arm: "" = the default arm; a name: the campaign's arm_name and the gateway's (a copy of the configured one).
   LaunchRun(const std::string& name, int domain_id, int iterations, bool noise = true, const std::string& campaign_extra = "",
-            const std::string& gateway = "")
+            const std::string& gateway = "", const std::string& arm = "")
       : domain(domain_id) {
     work = ::testing::TempDir() + "/resume_" + name;
     launch_detail::fs::remove_all(work);
     launch_detail::fs::create_directories(work);
-    const std::string gw = gateway == "realtime" ? realtimeGateway(work) : noise ? "" : noiseFreeGateway(work);
+    std::string gw = gateway == "realtime" ? realtimeGateway(work) : noise ? "" : noiseFreeGateway(work);
+    if (!arm.empty()) {
+      if (gw.empty()) gw = gatewayVariant(work, "gateway", {}, "0");
+      std::string text = readFile(gw);
+      text = std::regex_replace(text, std::regex("gateway_service:\n"), "gateway_service:\n  arm_name: " + arm + "\n");
+      std::ofstream(gw) << text;
+    }
+    const std::string extra = arm.empty() ? campaign_extra : "  arm_name: " + arm + "\n" + campaign_extra;
     const std::string p = profile(work, "{policy: on-crash, max_restarts: 3, backoff_ms: 100}", gw);
     std::vector<std::string> args{"--profile", p, "--domain", std::to_string(domain), "--campaign",
-                                  reducedCampaign(work, iterations, campaign_extra), "--out", work + "/out", "--state-dir",
+                                  reducedCampaign(work, iterations, extra), "--out", work + "/out", "--state-dir",
                                   work + "/state", "--participant-file", udpOnlyParticipant(work),
                                   "--participant-profile", "localhost_udp_only"};
     launcher = std::make_unique<ChildProcess>(launch_detail::kServicesBin + "/launcher/undertow_launch", args, work + "/launch.log");

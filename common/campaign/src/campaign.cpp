@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "undertow/config/node.hpp"
+#include "undertow/gateway/arm_claim.hpp"
 #include "undertow/kinematics/model_file.hpp"
 #include "undertow/math/resampling.hpp"
 #include "undertow/math/signature.hpp"
@@ -37,10 +38,12 @@ double seconds(std::chrono::steady_clock::time_point since) {
 
 CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
   c.rejectUnknownKeys(
-      {"gateway_config", "seed", "arm", "path", "base_dt_s", "motions", "trial", "learning", "synthesis", "planner",
-       "refinement"});
+      {"gateway_config", "seed", "arm_name", "arm", "path", "base_dt_s", "motions", "trial", "learning", "synthesis",
+       "planner", "refinement"});
   CampaignSettings s;
   s.source_file = c.file();
+  s.arm_name = c.get<std::string>("arm_name", s.arm_name);
+  if (!gateway::isArmName(s.arm_name)) c.fail("arm_name", gateway::kArmNameExpectation);
   if (c.has("gateway_config")) s.gateway_config = c.resolvePath(c.get<std::string>("gateway_config"));
   if (c.has("seed")) {
     const long seed = c.get<long>("seed");

@@ -26,6 +26,15 @@ const char* toString(OperatorHold hold) {
   return "?";
 }
 
+const char* toString(ClaimRefusal refusal) {
+  switch (refusal) {
+    case ClaimRefusal::None: return "none";
+    case ClaimRefusal::OtherCampaign: return "other_campaign";
+    case ClaimRefusal::NoCampaign: return "no_campaign";
+  }
+  return "?";
+}
+
 namespace {
 
 std::string dims(const Eigen::MatrixXd& m) {

@@ -425,6 +425,10 @@ std::string check(const idl::TrialResult& r) {
   if (hold < static_cast<int>(idl::OPERATOR_HOLD_NONE) || hold > static_cast<int>(idl::OPERATOR_HOLD_ESTOP)) {
     return "TrialResult.operator_hold: unknown (" + std::to_string(hold) + ")";
   }
+  const auto refusal = static_cast<int>(r.claim_refusal());
+  if (refusal < static_cast<int>(idl::CLAIM_REFUSAL_NONE) || refusal > static_cast<int>(idl::CLAIM_REFUSAL_NO_CAMPAIGN)) {
+    return "TrialResult.claim_refusal: unknown (" + std::to_string(refusal) + ")";
+  }
   const long n = r.q_rad().rows();
   const long m = r.q_rad().cols();
   return firstNonEmpty({checkMatrix(r.q_rad(), "TrialResult.q_rad"),
@@ -451,7 +455,7 @@ std::string checkFigure(double v, const char* field) {
 
 std::string check(const idl::CampaignCommand& c) {
   const auto kind = static_cast<int>(c.kind());
-  if (kind < static_cast<int>(idl::CAMPAIGN_START) || kind > static_cast<int>(idl::CAMPAIGN_ESTOP)) {
+  if (kind < static_cast<int>(idl::CAMPAIGN_START) || kind > static_cast<int>(idl::CAMPAIGN_RELEASE)) {
     return "CampaignCommand.kind: unknown (" + std::to_string(kind) + ")";
   }
   return firstNonEmpty({checkText(c.issuer(), "CampaignCommand.issuer"), checkText(c.note(), "CampaignCommand.note")});
@@ -461,6 +465,14 @@ std::string check(const idl::CampaignReport& r) {
   const auto stage = static_cast<int>(r.stage());
   if (stage < static_cast<int>(idl::STAGE_INIT) || stage > static_cast<int>(idl::STAGE_REFUSED)) {
     return "CampaignReport.stage: unknown (" + std::to_string(stage) + ")";
+  }
+  const auto failed = static_cast<int>(r.failed_stage());
+  if (failed < static_cast<int>(idl::STAGE_INIT) || failed > static_cast<int>(idl::STAGE_REFUSED)) {
+    return "CampaignReport.failed_stage: unknown (" + std::to_string(failed) + ")";
+  }
+  const auto failure = static_cast<int>(r.failure());
+  if (failure < static_cast<int>(idl::CAMPAIGN_FAILURE_NONE) || failure > static_cast<int>(idl::CAMPAIGN_FAILURE_STOPPED)) {
+    return "CampaignReport.failure: unknown (" + std::to_string(failure) + ")";
   }
   return firstNonEmpty({checkText(r.detail(), "CampaignReport.detail"), checkFigure(r.t_base_s(), "CampaignReport.t_base_s"),
                         checkFigure(r.t_opt_s(), "CampaignReport.t_opt_s"),

@@ -58,6 +58,8 @@ idl::TrialResult toIdl(const gateway::TrialResult& r, unsigned long long trial_i
   out.status(toIdl(r.status));
   out.reason(r.reason);
   out.operator_hold(toIdl(r.operator_hold));
+  out.claim_refusal(toIdl(r.claim_refusal));
+  out.claimed_by(r.claimed_by);
   out.control_period_s(r.period_s);
   out.q_rad(leftColumns(r.q, r.samples_completed));
   out.qd_rad_s(leftColumns(r.qd, r.samples_completed));
@@ -82,6 +84,8 @@ gateway::TrialResult toCore(const idl::TrialResult& r) {
   out.status = toCore(r.status());
   out.reason = r.reason();
   out.operator_hold = toCore(r.operator_hold());
+  out.claim_refusal = toCore(r.claim_refusal());
+  out.claimed_by = r.claimed_by();
   out.period_s = r.control_period_s();
   out.samples_completed = static_cast<int>(r.samples_completed());
   out.q = toEigen(r.q_rad(), "TrialResult.q_rad");
@@ -137,6 +141,24 @@ gateway::OperatorHold toCore(idl::OperatorHold hold) {
     case idl::OPERATOR_HOLD_ESTOP: return gateway::OperatorHold::Estop;
   }
   return gateway::OperatorHold::None;
+}
+
+idl::ClaimRefusal toIdl(gateway::ClaimRefusal refusal) {
+  switch (refusal) {
+    case gateway::ClaimRefusal::None: return idl::CLAIM_REFUSAL_NONE;
+    case gateway::ClaimRefusal::OtherCampaign: return idl::CLAIM_REFUSAL_OTHER_CAMPAIGN;
+    case gateway::ClaimRefusal::NoCampaign: return idl::CLAIM_REFUSAL_NO_CAMPAIGN;
+  }
+  return idl::CLAIM_REFUSAL_NONE;
+}
+
+gateway::ClaimRefusal toCore(idl::ClaimRefusal refusal) {
+  switch (refusal) {
+    case idl::CLAIM_REFUSAL_NONE: return gateway::ClaimRefusal::None;
+    case idl::CLAIM_REFUSAL_OTHER_CAMPAIGN: return gateway::ClaimRefusal::OtherCampaign;
+    case idl::CLAIM_REFUSAL_NO_CAMPAIGN: return gateway::ClaimRefusal::NoCampaign;
+  }
+  return gateway::ClaimRefusal::None;
 }
 
 idl::TrialResult rejectedResult(unsigned long long trial_id, const std::string& motion_id, const std::string& reason) {

@@ -52,6 +52,7 @@ gateway::TrialResult DdsTrialExecutor::execute(const gateway::TrialRequest& requ
   idl::TrialRequest sample;
   try {
     sample = toIdl(request, id, motion_id_, purpose_);
+    sample.campaign_id(campaign_id_);
   } catch (const std::exception& e) {
     return transportFailure(std::string("cannot convert trial request: ") + e.what(), request.period_s);
   }

@@ -23,6 +23,11 @@ void HeartbeatPublisher::setState(idl::HealthState state, idl::ServiceActivity a
   detail_ = std::move(detail);
 }
 
+void HeartbeatPublisher::setCampaign(std::uint64_t campaign_id) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  campaign_id_ = campaign_id;
+}
+
 void HeartbeatPublisher::stop() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -50,6 +55,7 @@ void HeartbeatPublisher::run() {
     hb.activity(activity_);
     hb.error(error_);
     hb.detail(detail_);
+    hb.campaign_id(campaign_id_);
     const bool last = stopping_;
     lock.unlock();
     writer_.write(hb);
@@ -65,7 +71,7 @@ HealthMonitor::HealthMonitor(Runtime& runtime, std::chrono::milliseconds max_age
       [](const idl::Heartbeat& h) { return h.service().empty() ? std::string("heartbeat without service name") : std::string(); },
       [this](const idl::Heartbeat& h) {
         std::lock_guard<std::mutex> lock(mutex_);
-        entries_[h.service()] = Entry{h, std::chrono::steady_clock::now()};
+        entries_[{h.service(), h.arm()}] = Entry{h, std::chrono::steady_clock::now()};
       });
 }
 
@@ -73,9 +79,11 @@ std::vector<ServiceHealth> HealthMonitor::snapshot() const {
   const auto now = std::chrono::steady_clock::now();
   std::lock_guard<std::mutex> lock(mutex_);
   std::vector<ServiceHealth> out;
-  for (const auto& [name, e] : entries_) {
+  for (const auto& [key, e] : entries_) {
     ServiceHealth h;
-    h.service = name;
+    h.service = key.first;
+    h.arm = key.second;
+    h.campaign_id = e.last.campaign_id();
     h.interface_version = e.last.interface_version();
     h.state = e.last.state();
     h.activity = e.last.activity();
@@ -90,7 +98,7 @@ std::vector<ServiceHealth> HealthMonitor::snapshot() const {
 
 bool HealthMonitor::alive(const std::string& service) const {
   for (const auto& h : snapshot()) {
-    if (h.service == service) return h.alive;
+    if (h.service == service && h.alive) return true;
   }
   return false;
 }

@@ -230,7 +230,7 @@ int runService(int argc, char** argv, const ServiceInfo& info, const std::functi
     } catch (const std::invalid_argument&) {
       root.fail("log_level", "one of debug, info, warn, error");
     }
-    ServiceContext ctx{info, root, readDdsSettings(root, cli), log, shutdown};
+    ServiceContext ctx{info, root, readDdsSettings(root, cli), log, shutdown, {}};
     log.info("starting", {{"config", cli.config_path}, {"domain", ctx.dds.domain_id}, {"qos_file", ctx.dds.qos_file},
                           {"security", ctx.dds.security.enabled ? "on" : "off"}});
     const int rc = body(ctx);

@@ -43,6 +43,10 @@ namespace undertow::campaign {
 /// `campaign`; see config/campaign/paper.yaml for every key with its unit).
 struct CampaignSettings {
   std::string source_file;           ///< the YAML it came from ("" if built in code)
+  /// `arm_name`: the arm the campaign runs on, the gateway's
+  /// gateway_service.arm_name (gateway/arm_claim.hpp isArmName). Every DDS
+  /// sample of the campaign carries it; services of another arm ignore them.
+  std::string arm_name = "arm";
   /// Kinematics used for IK along the path and (18), any joint count 3..7
   /// (kinematics/arm.hpp). From `arm.model` (the arm's MJCF or URDF, with
   /// optional `tip`, `elbow_up`, `q_start` and `posture` [rad]); the paper arm's

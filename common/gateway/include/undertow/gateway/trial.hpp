@@ -32,10 +32,14 @@ enum class TrialStatus { Completed = 0, Aborted = 1, Rejected = 2, Failed = 3 };
 /// gateway service, not by TrialRunner; not persisted (only completed
 /// results are, whose hold is None).
 enum class OperatorHold { None = 0, Stop = 1, Estop = 2 };
+/// Why the gateway's claim (arm_claim.hpp) refused a request (idl::ClaimRefusal,
+/// same order): None = not refused by the claim. Set by the gateway service.
+enum class ClaimRefusal { None = 0, OtherCampaign = 1, NoCampaign = 2 };
 
 const char* toString(SaturationPolicy policy);
 const char* toString(TrialStatus status);
 const char* toString(OperatorHold hold);
+const char* toString(ClaimRefusal refusal);
 
 struct TrialRequest {
   double period_s = 0.001;   ///< control period [s] (> 0; for MuJoCo a multiple of its step)
@@ -78,6 +82,8 @@ struct TrialResult {
   TrialStatus status = TrialStatus::Rejected;
   std::string reason;        ///< empty when Completed; why it was Aborted/Rejected
   OperatorHold operator_hold = OperatorHold::None;  ///< an operator's STOP/E-STOP caused it (see OperatorHold)
+  ClaimRefusal claim_refusal = ClaimRefusal::None;  ///< Rejected by the claim: why (see ClaimRefusal)
+  std::uint64_t claimed_by = 0;  ///< the campaign holding the claim when refused by it, else 0
   double period_s = 0.0;
   /// Reference samples executed (== samples when Completed; the abort sample
   /// index when Aborted, 0 when Rejected).

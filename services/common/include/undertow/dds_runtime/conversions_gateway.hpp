@@ -32,5 +32,7 @@ idl::TrialStatus toIdl(gateway::TrialStatus status);
 gateway::TrialStatus toCore(idl::TrialStatus status);
 idl::OperatorHold toIdl(gateway::OperatorHold hold);
 gateway::OperatorHold toCore(idl::OperatorHold hold);
+idl::ClaimRefusal toIdl(gateway::ClaimRefusal refusal);
+gateway::ClaimRefusal toCore(idl::ClaimRefusal refusal);
 
 }  // namespace undertow::dds

@@ -15,6 +15,7 @@ struct TopicCounters {
   std::atomic<std::uint64_t> send_failed{0};  ///< write() returned an error
   std::atomic<std::uint64_t> received{0};     ///< samples accepted by the validator
   std::atomic<std::uint64_t> rejected{0};     ///< samples refused by the validator (dropped)
+  std::atomic<std::uint64_t> other_arm{0};    ///< reader: samples of another arm, dropped unseen (runtime.hpp)
   std::atomic<std::uint64_t> deadline_missed{0};    ///< reader: requested deadline missed
   std::atomic<std::uint64_t> liveliness_lost{0};    ///< reader: a writer lost liveliness
   std::atomic<std::int32_t> matched{0};       ///< currently matched remote endpoints

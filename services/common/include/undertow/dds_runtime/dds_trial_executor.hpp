@@ -43,6 +43,9 @@ class DdsTrialExecutor final : public campaign::TrialExecutor {
 
   /// Labels carried by the next requests (the motion's id, "" = the optimum / other; purpose).
   void setLabel(std::string motion_id, std::string purpose);
+  /// The campaign the next requests belong to (TrialRequest.campaign_id: the
+  /// gateway's claim, gateway/arm_claim.hpp); 0 = none. The arm is the Runtime's.
+  void setCampaign(unsigned long long campaign_id) { campaign_id_ = campaign_id; }
   unsigned long long lastTrialId() const { return next_id_ - 1; }
   int executed() const { return executed_; }
   int resent() const { return resent_; }
@@ -54,6 +57,7 @@ class DdsTrialExecutor final : public campaign::TrialExecutor {
   unsigned long long next_id_;
   std::string motion_id_;
   std::string purpose_ = "trial";
+  unsigned long long campaign_id_ = 0;
   int executed_ = 0;
   int resent_ = 0;
 };

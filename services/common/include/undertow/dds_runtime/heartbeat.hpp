@@ -6,7 +6,10 @@
 // period, with this build's idl::UNDERTOW_INTERFACE_VERSION, its health state, what it
 // is doing (activity) and the error it reports (error; SERVICE_ERROR_NONE
 // unless DEGRADED). `detail` is text for people: no decision reads it.
-// HealthMonitor: keeps, per service, the last heartbeat and when it arrived,
+// Each beat carries the Runtime's arm (stamped, runtime.hpp) and the
+// campaign the service works for (setCampaign; renews the gateway's claim,
+// gateway/arm_claim.hpp).
+// HealthMonitor: keeps, per service and arm, the last heartbeat and when it arrived,
 // so a supervisor can tell which services are alive and whether they speak
 // its interface version (campaign/supervisor.hpp decides).
 
@@ -30,10 +33,13 @@ class HeartbeatPublisher {
   ~HeartbeatPublisher();  ///< stops the thread and publishes a final STOPPING beat
   void setState(idl::HealthState state, idl::ServiceActivity activity, std::string detail = {},
                 idl::ServiceError error = idl::SERVICE_ERROR_NONE);
+  /// The campaign this service works for (0 = none), carried from the next beat on.
+  void setCampaign(std::uint64_t campaign_id);
   void stop();
 
  private:
   void run();
+  std::uint64_t campaign_id_ = 0;
   Writer<idl::Heartbeat>& writer_;
   std::string service_;
   std::chrono::milliseconds period_;
@@ -51,6 +57,8 @@ class HeartbeatPublisher {
 
 struct ServiceHealth {
   std::string service;
+  std::string arm;                      ///< the arm it serves ("" = none)
+  std::uint64_t campaign_id = 0;        ///< the campaign it works for (0 = none)
   std::uint32_t interface_version = 0;  ///< the sender's idl::UNDERTOW_INTERFACE_VERSION
   idl::HealthState state = idl::HEALTH_STARTING;
   idl::ServiceActivity activity = idl::ACTIVITY_IDLE;
@@ -64,7 +72,7 @@ class HealthMonitor {
  public:
   HealthMonitor(Runtime& runtime, std::chrono::milliseconds max_age);
   std::vector<ServiceHealth> snapshot() const;
-  /// True if `service` beat within max_age and is not STOPPING.
+  /// True if `service` (of any arm the Runtime reads) beat within max_age and is not STOPPING.
   bool alive(const std::string& service) const;
   /// Waits until every listed service is alive.
   bool waitAlive(const std::vector<std::string>& services, std::chrono::milliseconds timeout) const;
@@ -76,7 +84,7 @@ class HealthMonitor {
   };
   std::chrono::milliseconds max_age_;
   mutable std::mutex mutex_;
-  std::map<std::string, Entry> entries_;
+  std::map<std::pair<std::string, std::string>, Entry> entries_;  ///< by (service, arm)
 };
 
 }  // namespace undertow::dds

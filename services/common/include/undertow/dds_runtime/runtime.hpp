@@ -18,6 +18,13 @@
 // Types: every IDL type is registered on the participant while it is still
 // disabled; the participant is enabled (discovery starts) afterwards.
 //
+// Arms (idl/undertow_types.idl, "Several arms on one domain"): with
+// RuntimeOptions::arm set, every writer of a type with an `arm` field stamps
+// that arm into a sample whose arm is empty, and every reader of such a type
+// drops a sample of another non-empty arm before its validator, callback or
+// queue (counted in TopicCounters::other_arm, nowhere else). With arm empty
+// (the operator CLI, tests) samples are written as given and every arm's are read.
+//
 // Lifetime: the Runtime owns every endpoint it makes. Call shutdown() (or
 // destroy the Runtime) BEFORE destroying objects that reader callbacks touch;
 // shutdown() deletes all readers, writers, topics, publisher, subscriber and
@@ -32,6 +39,8 @@
 #include <mutex>
 #include <optional>
 #include <stdexcept>
+#include <type_traits>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -58,6 +67,17 @@ class Topic;
 
 namespace undertow::dds {
 
+namespace detail {
+template <typename T, typename = void>
+struct HasArm : std::false_type {};
+template <typename T>
+struct HasArm<T, std::void_t<decltype(std::declval<const T&>().arm())>> : std::true_type {};
+}  // namespace detail
+
+/// True for the IDL types that carry an `arm` field.
+template <typename T>
+inline constexpr bool kHasArm = detail::HasArm<T>::value;
+
 /// A QoS profile problem: missing/unreadable file, XML parse failure, profile
 /// not found. The message names the file and the profile.
 class QosError : public std::runtime_error {
@@ -67,6 +87,8 @@ class QosError : public std::runtime_error {
 
 struct RuntimeOptions {
   std::string service;          ///< participant name, e.g. "gateway"
+  /// The arm this participant serves (see the file header), "" = none: every arm's samples.
+  std::string arm;
   int domain_id = 0;            ///< DDS domain id [0, 232]
   std::string qos_file;         ///< Fast DDS XML with the endpoint profiles (required)
   /// Empty: the built-in localhost-only participant described above. Otherwise a
@@ -128,6 +150,28 @@ class Writer : public EndpointBase, private eprosima::fastdds::dds::DataWriterLi
   /// Sends one sample. Returns false (and fills *reason) if the validator
   /// refused it or DDS failed to write it; both are counted.
   bool write(const T& sample, std::string* reason = nullptr) {
+    if constexpr (kHasArm<T>) {
+      if (!arm_.empty() && sample.arm().empty()) {
+        T stamped = sample;
+        stamped.arm(arm_);
+        return writeAsIs(stamped, reason);
+      }
+    }
+    return writeAsIs(sample, reason);
+  }
+
+  /// Waits until at least `readers` remote readers are matched.
+  bool waitForReaders(int readers, std::chrono::milliseconds timeout) {
+    std::unique_lock<std::mutex> lock(match_mutex_);
+    return match_cv_.wait_for(lock, timeout, [&] { return counters_->matched.load() >= readers; });
+  }
+  int matchedReaders() const { return counters_->matched.load(); }
+  /// Readers ever matched: grows when a (restarted) reader appears.
+  std::uint64_t readerMatches() const { return counters_->matches_total.load(); }
+
+ private:
+  friend class Runtime;
+  bool writeAsIs(const T& sample, std::string* reason) {
     if (validator_) {
       std::string why = validator_(sample);
       if (!why.empty()) {
@@ -150,18 +194,6 @@ class Writer : public EndpointBase, private eprosima::fastdds::dds::DataWriterLi
     counters_->sent++;
     return true;
   }
-
-  /// Waits until at least `readers` remote readers are matched.
-  bool waitForReaders(int readers, std::chrono::milliseconds timeout) {
-    std::unique_lock<std::mutex> lock(match_mutex_);
-    return match_cv_.wait_for(lock, timeout, [&] { return counters_->matched.load() >= readers; });
-  }
-  int matchedReaders() const { return counters_->matched.load(); }
-  /// Readers ever matched: grows when a (restarted) reader appears.
-  std::uint64_t readerMatches() const { return counters_->matches_total.load(); }
-
- private:
-  friend class Runtime;
   void destroy() override;
   void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
                               const eprosima::fastdds::dds::PublicationMatchedStatus& info) override {
@@ -175,6 +207,7 @@ class Writer : public EndpointBase, private eprosima::fastdds::dds::DataWriterLi
   eprosima::fastdds::dds::DataWriterListener* listener() { return this; }
 
   Validator<T> validator_;
+  std::string arm_;  ///< stamped into samples without one (RuntimeOptions::arm)
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
 };
@@ -245,6 +278,12 @@ class Reader : public EndpointBase, private eprosima::fastdds::dds::DataReaderLi
     T sample;
     while (reader->take_next_sample(&sample, &info) == ReturnCodeOk()) {
       if (!info.valid_data) continue;
+      if constexpr (kHasArm<T>) {
+        if (!arm_.empty() && !sample.arm().empty() && sample.arm() != arm_) {
+          counters_->other_arm++;
+          continue;
+        }
+      }
       if (validator_) {
         std::string why = validator_(sample);
         if (!why.empty()) {
@@ -292,6 +331,7 @@ class Reader : public EndpointBase, private eprosima::fastdds::dds::DataReaderLi
   Callback callback_;
   RejectCallback reject_cb_;
   std::function<void()> deadline_cb_;
+  std::string arm_;  ///< samples of another non-empty arm are dropped (RuntimeOptions::arm)
   std::size_t queue_depth_;
   mutable std::mutex queue_mutex_;
   std::condition_variable queue_cv_;
@@ -315,6 +355,7 @@ class Runtime : public CounterSource {
   Writer<T>& makeWriter(const std::string& topic, const std::string& profile, Validator<T> validator = {}) {
     auto counters = newCounters(topic, "writer");
     auto w = std::make_unique<Writer<T>>(topic, counters, std::move(validator));
+    w->arm_ = options_.arm;
     w->publisher_ = publisher();
     w->writer_ = createWriter(topic, TypeTraits<T>::typeName(), profile, w->listener());
     Writer<T>& ref = *w;
@@ -328,6 +369,7 @@ class Runtime : public CounterSource {
                         typename Reader<T>::Callback callback = {}, std::size_t queue_depth = 64) {
     auto counters = newCounters(topic, "reader");
     auto r = std::make_unique<Reader<T>>(topic, counters, std::move(validator), std::move(callback), queue_depth);
+    r->arm_ = options_.arm;
     r->subscriber_ = subscriber();
     Reader<T>& ref = *r;
     // Own first: the listener may fire as soon as the reader exists.

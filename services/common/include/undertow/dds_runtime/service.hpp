@@ -135,7 +135,14 @@ struct ServiceContext {
   DdsSettings dds;
   Logger& log;
   ShutdownSignals& shutdown;
-  RuntimeOptions runtimeOptions() const { return dds::runtimeOptions(info.name, dds); }
+  /// The arm this service serves (runtime.hpp "Arms"): set by the service
+  /// before it makes its Runtime (campaign.arm_name, gateway_service.arm_name).
+  std::string arm;
+  RuntimeOptions runtimeOptions() const {
+    RuntimeOptions o = dds::runtimeOptions(info.name, dds);
+    o.arm = arm;
+    return o;
+  }
 };
 
 int runService(int argc, char** argv, const ServiceInfo& info, const std::function<int(ServiceContext&)>& body);

@@ -131,7 +131,9 @@ struct Progress {
   std::string json;                                  ///< report.json's contents, then
 };
 
-enum class Command { Start, Stop, Estop };
+/// Release: the campaign finished (done or failed), the gateway's claim is
+/// freed at once (gateway/arm_claim.hpp); a stopped campaign keeps it (its lease runs out).
+enum class Command { Start, Stop, Estop, Release };
 
 /// A campaign command from another issuer (an operator's `undertow` CLI).
 struct OperatorCommand {
