@@ -5,6 +5,7 @@ campaign:
   gateway_config: ../gateway/gateway.yaml   # in-process runs: the gateway core and backend to use
   seed: 1                    # the simulated arm's noise for this campaign (replaces the gateway file's mujoco.seed;
                              # scripts/seed_sweep varies it); a real arm has none
+  # arm_name: arm            # the arm it runs on (gateway_service.arm_name; default "arm")
 
   arm:                       # kinematics for IK and the error (18), read from the arm's own model
     model: ../arm/paper_arm.xml   # MJCF or URDF; lengths and base from its bodies (Table I)

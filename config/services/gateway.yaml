@@ -6,6 +6,10 @@ dds:
   participant_profile: ""             # "" = localhost-only participant
   heartbeat_period_ms: 200
 gateway_service:
+  arm_name: arm                          # the arm this gateway serves (several arms on one domain: each its
+                                         # own name, a-z 0-9 _ -); a campaign names it (campaign.arm_name)
+  claim_lease_ms: 3000                   # one campaign at a time: the claim of a campaign silent this long
+                                         # expires (gateway/arm_claim.hpp); its RELEASE frees it at once
   core_config: ../gateway/gateway.yaml   # gateway core + backend (MuJoCo) section
   joint_state_period_ms: 100             # idle joint-state publishing period
   # Joint state during trials from a thread of its own [Hz] (0 = only at each trial's start and

@@ -10,6 +10,11 @@ supervisor_service:
   watch: [gateway, learning, synthesis, planner]   # heartbeats that must be alive to start
   startup_timeout_s: 30
   campaign_timeout_s: 600
+  stage_timeouts:                           # each stage's bound [s]: past it the campaign fails (exit 1), typed
+    learning_motion_s: 300                  # one basic motion or refinement copy learned
+    signature_s: 60                         # a round's signature after its patterns
+    plan_s: 60                              # a round's plan after its signature
+    execution_s: 120                        # one execution (ff_fb, fb_only) with its repeats
   out_dir: out                              # report.json + CSVs (relative to the working directory)
   truth: true                               # model-based T* from the simulated plant (comparison only)
   state_dir: ""                             # durable state root ("" = none); the service uses <root>/supervisor;

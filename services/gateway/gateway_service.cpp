@@ -265,18 +265,18 @@ void GatewayService::onCommand(const idl::CampaignCommand& c) {
     return;
   }
   if (c.kind() == idl::CAMPAIGN_START) {
-    // Only the claim's holder (or a campaign that takes a free arm) clears a stop or an e-stop.
-    gateway::ClaimDecision d;
+    // Only the claim's holder (or any campaign while the arm is free) clears a
+    // stop or an e-stop; a START claims nothing (the campaign's first trial does).
+    std::uint64_t holder = 0;
     {
       std::lock_guard<std::mutex> lock(claim_mutex_);
-      d = claim_.request(c.command_id(), gateway::monotonicNowNs());
+      holder = claim_.holder(gateway::monotonicNowNs());
     }
-    if (!d.accepted) {
-      ctx_.log.warn("campaign start ignored: the arm is claimed", {{"campaign", c.command_id()}, {"claimed_by", d.holder},
+    if (holder != 0 && holder != c.command_id()) {
+      ctx_.log.warn("campaign start ignored: the arm is claimed", {{"campaign", c.command_id()}, {"claimed_by", holder},
                                                                    {"issuer", c.issuer()}});
       return;
     }
-    if (d.claimed) ctx_.log.info("arm claimed", {{"campaign", c.command_id()}, {"issuer", c.issuer()}});
   }
   if (c.kind() == idl::CAMPAIGN_ESTOP) {
     const bool was = estopped_.exchange(true);

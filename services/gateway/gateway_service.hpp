@@ -44,6 +44,20 @@
 // safe hold" carries signal_unix_ns and hold_start_unix_ns (first hold
 // command) for every abort by signal, stop, e-stop or watchdog.
 //
+// Arms and claim (gateway/arm_claim.hpp): the gateway serves the arm
+// gateway_service.arm_name (default "arm"); its Runtime drops every sample of
+// another arm (runtime.hpp), so a request for another arm is never seen nor
+// answered. With a campaign configured its campaign.arm_name must be this
+// arm (else exit 2 naming arm_name). The first trial request with a
+// campaign_id claims the arm for that campaign; the claim's lease
+// (claim_lease_ms, default 3000) is renewed by that campaign's requests and by
+// heartbeats of this arm carrying its campaign_id, and freed by its
+// CAMPAIGN_RELEASE. A request of another campaign, or one without a campaign
+// while the arm is claimed, is answered TRIAL_REJECTED with claim_refusal
+// (OTHER_CAMPAIGN / NO_CAMPAIGN) and claimed_by, counted as
+// requests_rejected{reason="claimed"}. A CAMPAIGN_START of another campaign
+// than the holder is ignored (it would clear the holder's stop or e-stop).
+//
 // Duplicate requests: the results of the last 8 trials are kept by trial_id; a
 // request whose trial_id is among them (a requester re-sending after a tether
 // cut or after it lost sight of the gateway) gets that result again, and is
@@ -57,6 +71,8 @@
 //
 // Config (config/services/gateway.yaml):
 //   gateway_service:
+//     arm_name: arm                          # see "Arms and claim"
+//     claim_lease_ms: 3000                   # [100, 600000]
 //     core_config: ../gateway/gateway.yaml   # GatewayConfig + backend section (env
 //                                            # UNDERTOW_GATEWAY_CORE_CONFIG overrides: another arm)
 //     joint_state_period_ms: 100

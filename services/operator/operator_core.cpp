@@ -164,10 +164,11 @@ Status collectStatus(dds::Runtime& rt, std::chrono::milliseconds window) {
   }
   Status s;
   const auto now = Clock::now();
-  for (const auto& [name, entry] : last) {
+  for (const auto& [key, entry] : last) {
     const idl::Heartbeat& h = entry.first;
-    s.services.push_back(ServiceSeen{name, healthName(h.state()), h.detail(), activityName(h.activity()), errorName(h.error()),
-                                     h.interface_version(), std::chrono::duration<double>(now - entry.second).count()});
+    s.services.push_back(ServiceSeen{h.service(), healthName(h.state()), h.detail(), activityName(h.activity()),
+                                     errorName(h.error()), h.interface_version(),
+                                     std::chrono::duration<double>(now - entry.second).count(), h.arm()});
   }
   if (!campaigns.empty()) s.campaign = campaigns.rbegin()->second;
   for (const auto& [src, t] : trials) s.trials.push_back(t);
@@ -184,12 +185,12 @@ void printStatus(const Status& s, int domain, std::ostream& out) {
     const bool ok = versions.size() == 1 && *versions.begin() == idl::UNDERTOW_INTERFACE_VERSION;
     out << " (this CLI: " << idl::UNDERTOW_INTERFACE_VERSION << (ok ? ")" : "; MISMATCH: a supervisor refuses such services)") << "\n";
   }
-  out << std::left << std::setw(20) << "SERVICE" << std::setw(10) << "STATE" << std::setw(9) << "ACTIVITY" << std::setw(13)
+  out << std::left << std::setw(14) << "SERVICE" << std::setw(10) << "ARM" << std::setw(10) << "STATE" << std::setw(9) << "ACTIVITY" << std::setw(13)
       << "ERROR" << std::setw(7) << "IFACE" << std::setw(8) << "AGE_S" << "DETAIL\n";
   for (const auto& v : s.services) {
     std::ostringstream age;
     age << std::fixed << std::setprecision(1) << v.age_s;
-    out << std::left << std::setw(20) << v.service << std::setw(10) << v.state << std::setw(9) << v.activity << std::setw(13)
+    out << std::left << std::setw(14) << v.service << std::setw(10) << (v.arm.empty() ? "-" : v.arm) << std::setw(10) << v.state << std::setw(9) << v.activity << std::setw(13)
         << v.error << std::setw(7) << ("v" + std::to_string(v.interface_version)) << std::setw(8) << age.str() << v.detail << "\n";
   }
   if (s.campaign) {

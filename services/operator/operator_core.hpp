@@ -7,7 +7,7 @@
 // "operator" (deploy/security/make_pki.sh grants it ut/campaign_command and
 // reading the status topics).
 //
-//   status   services seen (heartbeats: state, activity, error, interface
+//   status   services seen, one row per service and arm (heartbeats: arm, state, activity, error, interface
 //            version, detail, age; the versions seen against this CLI's), the newest
 //            campaign (ut/campaign_report, latched: id, stage, progress) and
 //            the gateway's last trial (ut/joint_state: trial id, running)
@@ -46,6 +46,7 @@ struct ServiceSeen {
   std::string error;                   ///< none, estop, plan, signature, peers_silent
   unsigned long interface_version = 0; ///< the service build's idl::UNDERTOW_INTERFACE_VERSION
   double age_s = 0;
+  std::string arm;                     ///< the arm it serves ("" = none; one row per service and arm)
 };
 
 struct CampaignSeen {

@@ -26,13 +26,22 @@ long long unixNs() {
 }  // namespace
 
 Options readOptions(const config::Node& svc, std::uint32_t interface_version) {
-  svc.rejectUnknownKeys({"campaign_config", "watch", "startup_timeout_s", "campaign_timeout_s", "out_dir", "truth",
-                         "state_dir", "start_resend_s", "ownership_listen_s"});
+  svc.rejectUnknownKeys({"campaign_config", "watch", "startup_timeout_s", "campaign_timeout_s", "stage_timeouts",
+                         "out_dir", "truth", "state_dir", "start_resend_s", "ownership_listen_s"});
   Options o;
   const auto w = svc.child("watch");
   for (std::size_t i = 0; i < w.size(); ++i) o.watch.push_back(w.at(i).as<std::string>());
   o.startup_timeout_s = svc.getPositive("startup_timeout_s");
   o.campaign_timeout_s = svc.getPositive("campaign_timeout_s");
+  if (svc.has("stage_timeouts")) {
+    const config::Node st = svc.child("stage_timeouts");
+    st.rejectUnknownKeys({"learning_motion_s", "signature_s", "plan_s", "execution_s"});
+    StageTimeouts& t = o.stage_timeouts;
+    for (auto [key, value] : {std::pair<const char*, double*>{"learning_motion_s", &t.learning_motion_s},
+                              {"signature_s", &t.signature_s}, {"plan_s", &t.plan_s}, {"execution_s", &t.execution_s}}) {
+      if (st.has(key)) *value = st.getPositive(key);
+    }
+  }
   o.out_dir = svc.get<std::string>("out_dir", "out");
   if (const char* env = config::envValue("UNDERTOW_OUT_DIR"); env != nullptr && *env != '\0') o.out_dir = env;
   o.truth = svc.get<bool>("truth", true);
@@ -46,10 +55,30 @@ Options readOptions(const config::Node& svc, std::uint32_t interface_version) {
   return o;
 }
 
+const char* toString(Failure failure) {
+  switch (failure) {
+    case Failure::None: return "none";
+    case Failure::StageTimeout: return "stage_timeout";
+    case Failure::CampaignTimeout: return "campaign_timeout";
+    case Failure::Startup: return "startup";
+    case Failure::Service: return "service";
+    case Failure::Result: return "result";
+    case Failure::Stopped: return "stopped";
+  }
+  return "?";
+}
+
 SupervisorCore::SupervisorCore(Options options, campaign::CampaignSettings settings, SupervisorPorts& ports,
                                dds::Logger& log)
     : options_(std::move(options)), settings_(std::move(settings)), ports_(ports), log_(log),
-      deadline_(Clock::now() + std::chrono::hours(24)) {}
+      deadline_(Clock::now() + std::chrono::hours(24)), stage_deadline_(deadline_) {}
+
+void SupervisorCore::bound(const char* key, double seconds, const std::string& what) {
+  stage_key_ = key;
+  stage_seconds_ = seconds;
+  stage_what_ = what;
+  stage_deadline_ = Clock::now() + ms(seconds);
+}
 
 void SupervisorCore::reportDamage(const std::string& key, persistence::ReadStatus status, const std::string& message) {
   log_.error("damaged state file not loaded", {{"key", key}, {"status", persistence::toString(status)}, {"error", message}});
@@ -113,20 +142,25 @@ int SupervisorCore::run() {
     if (auto owner = owningCampaign()) return refuse(*owner);
     const std::vector<campaign::ServiceStatus> statuses = ports_.services();
     ports_.onPeers(statuses);
-    if (auto why = campaign::peerProblem(statuses, options_.watch, options_.interface_version)) return fail(*why);
+    if (auto why = campaign::peerProblem(statuses, options_.watch, options_.interface_version)) return fail(*why, Failure::Service);
     if (missing(statuses).empty() && Clock::now() >= listen_until) break;
-    if (ports_.stopRequested()) return fail("stopped by signal");
-    if (Clock::now() > startup_deadline) return fail("services not alive within startup_timeout_s: " + missing(statuses));
+    if (ports_.stopRequested()) return fail("stopped by signal", Failure::Stopped);
+    if (Clock::now() > startup_deadline)
+      return fail("services not alive within startup_timeout_s: " + missing(statuses), Failure::Startup);
     ports_.waitFor(std::chrono::milliseconds(20));
   }
   if (auto owner = owningCampaign()) return refuse(*owner);
-  if (!ports_.learnerListening(std::chrono::seconds(10))) return fail("no learning service reads campaign commands");
+  if (!ports_.learnerListening(std::chrono::seconds(10)))
+    return fail("no learning service reads campaign commands", Failure::Startup);
   ports_.sendCommand(Command::Start, campaignId(), "");
+  started_ = true;
   auto last_start = Clock::now();
   deadline_ = Clock::now() + ms(std::max(0.0, options_.campaign_timeout_s - elapsedS()));
 
   // 1. learning: one pattern per basic motion, of this campaign.
   enter(Stage::Learning, "");
+  const StageTimeouts& limits = options_.stage_timeouts;
+  bound("learning_motion_s", limits.learning_motion_s, "a basic motion learned");
   std::map<std::string, campaign::LearningOutcome> learned;  // basic motions by id
   auto isBasic = [this](const std::string& id) {
     for (const auto& m : settings_.motions) {
@@ -148,6 +182,7 @@ int SupervisorCore::run() {
                                  {"final_rms_mm", o.rms_mm.empty() ? -1.0 : o.rms_mm.back()}, {"failure", o.failure}});
     if (!o.failure.empty()) return fail("learning " + o.motion_id + ": " + o.failure);
     learned[o.motion_id] = o;
+    bound("learning_motion_s", limits.learning_motion_s, "a basic motion learned");
     enter(Stage::Learning, std::to_string(learned.size()) + "/" + std::to_string(settings_.motions.size()) + " motions");
   }
   // 2-3. signature and plan from the other services.
@@ -159,8 +194,10 @@ int SupervisorCore::run() {
     ports_.requestBasicSignature(basics, campaignId());
   }
   std::optional<SignatureSample> signature;
+  bound("signature_s", limits.signature_s, "the signature of round 0");
   if (auto why = awaitRound(&SupervisorPorts::takeSignature, 0, signature)) return fail(*why);
   if (!signature->failure.empty()) return fail("signature: " + signature->failure);
+  bound("plan_s", limits.plan_s, "the plan of round 0");
   enter(Stage::Plan, "condition number " + std::to_string(signature->signature.condition_number));
   std::optional<PlanSample> plan;
   if (auto why = awaitRound(&SupervisorPorts::takePlan, 0, plan)) return fail(*why);
@@ -209,6 +246,7 @@ int SupervisorCore::run() {
   for (const char* id : {"ff_fb", "fb_only"}) {
     if (auto why = interrupted()) return fail(*why);
     enter(Stage::Execute, id);
+    bound("execution_s", limits.execution_s, std::string("the execution ") + id);
     campaign::TrialExecutor& executor = ports_.executor("", id);
     const bool ff = std::string(id) == "ff_fb";
     campaign::JournalingExecutor jexec(
@@ -272,7 +310,7 @@ int SupervisorCore::run() {
   stage_ = out.stage;
   ports_.onStage(out.stage);
   if (!report.ok) failure_ = report.failure;
-  ports_.sendCommand(Command::Release, campaignId(), report.ok ? "done" : "failed");
+  if (started_) ports_.sendCommand(Command::Release, campaignId(), report.ok ? "done" : "failed");
   if (journal_) {  // the report is written: nothing left to resume but the fact
     journal_->clear();
     record_.stage = "done";
@@ -325,6 +363,7 @@ std::optional<std::string> SupervisorCore::refine(campaign::CampaignReport& repo
     bool learned = !copies.empty();
     if (learned && k >= resume_round_) ports_.requestRefinement(copies, k, campaignId(), report.base.grid, rs);
     for (std::size_t i = 0; learned && i < copies.size(); ++i) {
+      bound("learning_motion_s", options_.stage_timeouts.learning_motion_s, "copy " + copies[i].motion.id + " learned");
       campaign::LearningOutcome p;
       if (auto why = awaitPattern(copies[i].motion.id, p)) return why;
       log_.info("copy learned", {{"motion", p.motion_id}, {"round", k}, {"trials", p.trials},
@@ -334,11 +373,13 @@ std::optional<std::string> SupervisorCore::refine(campaign::CampaignReport& repo
     if (learned) {
       ports_.requestSignature(copies, k, campaignId(), report.signature, campaign::refinementLambdaMin(report.plan, rs));
       std::optional<SignatureSample> sig;
+      bound("signature_s", options_.stage_timeouts.signature_s, "the signature of round " + std::to_string(k));
       if (auto why = awaitRound(&SupervisorPorts::takeSignature, k, sig)) return why;
       if (!sig->failure.empty()) {
         campaign::failRefinementRound(round, sig->failure);
       } else {
         std::optional<PlanSample> plan;
+        bound("plan_s", options_.stage_timeouts.plan_s, "the plan of round " + std::to_string(k));
         if (auto why = awaitRound(&SupervisorPorts::takePlan, k, plan)) return why;
         if (campaign::finishRefinementRound(round, plan->plan)) {
           report.signature = std::move(sig->signature);
@@ -372,12 +413,23 @@ std::string SupervisorCore::missing(const std::vector<campaign::ServiceStatus>& 
 std::optional<std::string> SupervisorCore::interrupted() {
   const std::vector<campaign::ServiceStatus> statuses = ports_.services();
   ports_.onPeers(statuses);
+  interrupted_kind_ = Failure::Stopped;
   if (ports_.stopRequested()) return std::string("stopped by signal");  // CAMPAIGN_STOP already sent
   if (auto why = pausedByOperator()) return why;
+  interrupted_kind_ = Failure::CampaignTimeout;
   if (Clock::now() > deadline_) return std::string("campaign_timeout_s exceeded in state ") + toString(stage_);
+  interrupted_kind_ = Failure::StageTimeout;
+  if (!stage_key_.empty() && Clock::now() > stage_deadline_) {
+    std::ostringstream why;
+    why << "stage_timeouts." << stage_key_ << " (" << stage_seconds_ << " s) exceeded in state " << toString(stage_)
+        << ": waiting for " << stage_what_;
+    return why.str();
+  }
   // A service of another interface version, or one that reports an error it
   // cannot recover from by itself, ends the campaign now.
+  interrupted_kind_ = Failure::Service;
   if (auto why = campaign::peerProblem(statuses, options_.watch, options_.interface_version)) return why;
+  interrupted_kind_ = Failure::None;
   const std::string m = missing(statuses);
   if (m != last_missing_) {
     if (!m.empty()) log_.warn("services silent", {{"services", m}, {"state", toString(stage_)}});
@@ -459,6 +511,7 @@ std::optional<std::string> SupervisorCore::pausedByOperator() {
     auto c = ports_.takeOperatorCommand(options_.poll);
     if (c && c->command == Command::Start && c->command_id == campaignId()) {
       deadline_ += Clock::now() - paused_at;
+      stage_deadline_ += Clock::now() - paused_at;
       log_.info("campaign resumed by an operator", {{"campaign", campaignId()}, {"issuer", c->issuer}, {"state", toString(stage_)}});
       ports_.setOwnStatus(campaign::HealthState::Ok, campaign::ServiceActivity::Working, toString(stage_),
                           campaign::ServiceError::None);
@@ -473,17 +526,30 @@ void SupervisorCore::sendStop(const std::string& note) {
   ports_.sendCommand(Command::Stop, campaignId() + 1, note);
 }
 
-int SupervisorCore::fail(const std::string& why) {
+int SupervisorCore::fail(const std::string& why, Failure kind) {
   sendStop(why);
   failure_ = why;
+  const bool stopped = ports_.stopRequested();
+  failure_kind_ = stopped ? Failure::Stopped
+                  : kind != Failure::None ? kind
+                  : interrupted_kind_ != Failure::None ? interrupted_kind_
+                                                        : Failure::Result;
+  interrupted_kind_ = Failure::None;
   const Stage was = stage_;
+  failed_stage_ = was;
   stage_ = Stage::Failed;
   ports_.onStage(Stage::Failed);
-  log_.error("campaign failed", {{"state", toString(was)}, {"reason", why}});
-  publishStage(Stage::Failed, why, true);
+  log_.error("campaign failed", {{"state", toString(was)}, {"failure", toString(failure_kind_)}, {"reason", why}});
+  Progress r;
+  r.campaign_id = campaignId();
+  r.stage = Stage::Failed;
+  r.detail = why;
+  r.finished = true;
+  r.failure = failure_kind_;
+  r.failed_stage = was;
+  ports_.publishProgress(r);
   // A failed campaign is not resumed; one stopped by a signal is.
-  const bool stopped = ports_.stopRequested();
-  if (!stopped) ports_.sendCommand(Command::Release, campaignId(), "failed");
+  if (!stopped && started_) ports_.sendCommand(Command::Release, campaignId(), "failed");
   if (journal_ && !stopped) journal_->clear();
   return stopped ? dds::exit_code::kStopped : dds::exit_code::kFailed;
 }

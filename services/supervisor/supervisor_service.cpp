@@ -68,6 +68,28 @@ std::vector<std::string> stageNames() {
 }
 
 /// The core's ports over DDS, and this service's heartbeat and metrics.
+idl::CampaignFailure toIdl(sv::Failure f) {
+  switch (f) {
+    case sv::Failure::None: return idl::CAMPAIGN_FAILURE_NONE;
+    case sv::Failure::StageTimeout: return idl::CAMPAIGN_FAILURE_STAGE_TIMEOUT;
+    case sv::Failure::CampaignTimeout: return idl::CAMPAIGN_FAILURE_CAMPAIGN_TIMEOUT;
+    case sv::Failure::Startup: return idl::CAMPAIGN_FAILURE_STARTUP;
+    case sv::Failure::Service: return idl::CAMPAIGN_FAILURE_SERVICE;
+    case sv::Failure::Result: return idl::CAMPAIGN_FAILURE_RESULT;
+    case sv::Failure::Stopped: return idl::CAMPAIGN_FAILURE_STOPPED;
+  }
+  return idl::CAMPAIGN_FAILURE_NONE;
+}
+
+/// The executions' executor: a result is awaited at most stage_timeouts.execution_s
+/// beyond the trial (default 30 s), so that the core sees the stage's bound pass.
+ud::DdsTrialExecutorOptions executorOptions(const sv::Options& options) {
+  ud::DdsTrialExecutorOptions o;
+  const auto bound = std::chrono::milliseconds(static_cast<long long>(options.stage_timeouts.execution_s * 1000));
+  o.result_timeout = std::min(o.result_timeout, bound);
+  return o;
+}
+
 class DdsPorts final : public sv::SupervisorPorts {
  public:
   DdsPorts(ud::ServiceContext& ctx, const sv::Options& options, const campaign::CampaignSettings& settings)
@@ -90,7 +112,7 @@ class DdsPorts final : public sv::SupervisorPorts {
                                                            [](const idl::DynamicsSignature& s) { return ud::check(s); })),
         plans_(rt_.makeReader<idl::Plan>(ud::topics::kPlan, ud::topics::kProfileLatched,
                                          [](const idl::Plan& p) { return ud::check(p); })),
-        executor_(rt_),
+        executor_(rt_, executorOptions(options)),
         heartbeat_(rt_, ctx.info.name, std::chrono::milliseconds(ctx.dds.heartbeat_period_ms)),
         metrics_(ctx, rt_),
         settings_(settings),
@@ -208,6 +230,8 @@ class DdsPorts final : public sv::SupervisorPorts {
     r.stage(ud::toIdl(p.stage));
     r.detail(p.detail);
     r.finished(p.finished);
+    r.failure(toIdl(p.failure));
+    r.failed_stage(ud::toIdl(p.failed_stage));
     if (const campaign::CampaignReport* report = p.report) {
       r.t_base_s(report->T_base_s);
       r.t_opt_s(report->plan.duration_s);

@@ -12,10 +12,14 @@
 #include <cmath>
 #include <deque>
 #include <filesystem>
+#include <fstream>
+#include <functional>
+#include <thread>
 #include <limits>
 
 #include "../support/test_support.hpp"
 #include "undertow/campaign/campaign.hpp"
+#include "undertow/config/node.hpp"
 #include "undertow/supervisor/supervisor_core.hpp"
 
 namespace undertow::supervisor {
@@ -61,6 +65,13 @@ class PerfectGateway final : public campaign::TrialExecutor {
     ++trials;
     labels.push_back(label);
     gateway::TrialResult out;
+    if (no_answer) {  // the DDS executor after its result timeout
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      out.status = gateway::TrialStatus::Failed;
+      out.reason = "no result for trial within 20 ms";
+      out.period_s = r.period_s;
+      return out;
+    }
     out.status = gateway::TrialStatus::Completed;
     out.period_s = r.period_s;
     out.q = r.q_ref;
@@ -72,6 +83,7 @@ class PerfectGateway final : public campaign::TrialExecutor {
     return out;
   }
   int trials = 0, stop_after = 0;
+  bool no_answer = false;  ///< a gateway that never answers
   bool* stop = nullptr;
   std::string label;
   std::vector<std::string> labels;
@@ -137,7 +149,7 @@ class FakeWorld final : public SupervisorPorts {
     return p;
   }
   std::optional<SignatureSample> takeSignature(std::chrono::milliseconds) override {
-    if (campaign_id == 0 || !patterns.empty()) return std::nullopt;
+    if (campaign_id == 0 || !patterns.empty() || silent_synthesis) return std::nullopt;
     if (stale_signature_first && !stale_sent) {  // another campaign's latched sample first
       stale_sent = true;
       return SignatureSample{campaign_id + 99, 0, "", fakeSignature(base_.grid, 3)};
@@ -145,7 +157,7 @@ class FakeWorld final : public SupervisorPorts {
     return SignatureSample{campaign_id, 0, "", fakeSignature(base_.grid, 3)};
   }
   std::optional<PlanSample> takePlan(std::chrono::milliseconds) override {
-    if (campaign_id == 0 || !patterns.empty()) return std::nullopt;
+    if (campaign_id == 0 || !patterns.empty() || silent_planner) return std::nullopt;
     if (!plan) plan = campaign::planWith(settings_, fakeSignature(base_.grid, 3), base_);
     return PlanSample{campaign_id, 0, *plan};
   }
@@ -213,6 +225,7 @@ class FakeWorld final : public SupervisorPorts {
   int starts = 0, ignore_starts = 0;
   std::size_t basic_requests = 0;
   bool stop = false, error_in_learning = false, stale_signature_first = false, stale_sent = false;
+  bool silent_synthesis = false, silent_planner = false;  ///< alive, never answer
   std::string fail_motion;
   HealthState own_state = HealthState::Starting;
   ServiceError own_error = ServiceError::None;
@@ -256,7 +269,10 @@ TEST(SupervisorCore, BasicMotionsThenSignaturePlanExecutionsAndReport) {
   EXPECT_EQ(h.world.commands[0].command, Command::Start);
   EXPECT_EQ(h.world.commands[1].command, Command::Start);  // re-sent to the idle learner, same id
   EXPECT_EQ(h.world.commands[1].id, h.world.commands[0].id);
-  for (const auto& c : h.world.commands) EXPECT_EQ(c.command, Command::Start);  // no STOP on success
+  // No STOP on success; the last command releases the gateway's claim.
+  for (std::size_t i = 0; i + 1 < h.world.commands.size(); ++i) EXPECT_EQ(h.world.commands[i].command, Command::Start);
+  EXPECT_EQ(h.world.commands.back().command, Command::Release);
+  EXPECT_EQ(h.world.commands.back().id, core.campaignId());
   EXPECT_EQ(h.world.gateway.labels, (std::vector<std::string>{"/ff_fb", "/fb_only"}));
   const Progress& last = h.world.progress.back();
   EXPECT_TRUE(last.finished);
@@ -274,11 +290,84 @@ TEST(SupervisorCore, AServiceErrorThatEndsTheCampaignFailsItAndSendsStop) {
   EXPECT_EQ(core.run(), 1);
   EXPECT_EQ(core.failure(), "synthesis reports error signature: signature: condition number above max_condition");
   EXPECT_EQ(core.stage(), CampaignStage::Failed);
-  ASSERT_FALSE(h.world.commands.empty());
-  EXPECT_EQ(h.world.commands.back().command, Command::Stop);
+  ASSERT_GE(h.world.commands.size(), 2u);
+  EXPECT_EQ(h.world.commands[h.world.commands.size() - 2].command, Command::Stop);
+  EXPECT_EQ(h.world.commands.back().command, Command::Release);  // failed: the claim is released
+  EXPECT_EQ(core.failureKind(), Failure::Service);
+  EXPECT_EQ(h.world.progress.back().failure, Failure::Service);
   EXPECT_EQ(h.world.progress.back().stage, CampaignStage::Failed);
   EXPECT_TRUE(h.world.progress.back().finished);
   EXPECT_EQ(h.world.gateway.trials, 0);
+}
+
+/// A stage whose service never answers ends the campaign at its bound: failed
+/// (1), typed StageTimeout with the stage, the key named, STOP (the gateway's
+/// safe hold) then RELEASE sent.
+void expectStageTimeout(Harness& h, SupervisorCore& core, CampaignStage stage, const std::string& key) {
+  EXPECT_EQ(core.run(), 1);
+  EXPECT_EQ(core.failureKind(), Failure::StageTimeout) << core.failure();
+  EXPECT_EQ(core.failedStage(), stage);
+  EXPECT_NE(core.failure().find("stage_timeouts." + key), std::string::npos) << core.failure();
+  const Progress& last = h.world.progress.back();
+  EXPECT_EQ(last.stage, CampaignStage::Failed);
+  EXPECT_TRUE(last.finished);
+  EXPECT_EQ(last.failure, Failure::StageTimeout);
+  EXPECT_EQ(last.failed_stage, stage);
+  ASSERT_GE(h.world.commands.size(), 2u);
+  EXPECT_EQ(h.world.commands[h.world.commands.size() - 2].command, Command::Stop);
+  EXPECT_EQ(h.world.commands.back().command, Command::Release);
+}
+
+TEST(SupervisorCore, EveryStageWhoseServiceNeverAnswersEndsTheCampaignAtItsTimeout) {
+  struct Case {
+    CampaignStage stage;
+    const char* key;
+    double StageTimeouts::*bound;
+    std::function<void(FakeWorld&)> silence;
+  };
+  const std::vector<Case> cases = {
+      {CampaignStage::Learning, "learning_motion_s", &StageTimeouts::learning_motion_s,
+       [](FakeWorld& w) { w.ignore_starts = 1000; }},  // learning alive, never learns
+      {CampaignStage::Signature, "signature_s", &StageTimeouts::signature_s, [](FakeWorld& w) { w.silent_synthesis = true; }},
+      {CampaignStage::Plan, "plan_s", &StageTimeouts::plan_s, [](FakeWorld& w) { w.silent_planner = true; }},
+      {CampaignStage::Execute, "execution_s", &StageTimeouts::execution_s, [](FakeWorld& w) { w.gateway.no_answer = true; }},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.key);
+    Harness h;
+    c.silence(h.world);
+    Options o = h.options();
+    o.stage_timeouts.*c.bound = c.stage == CampaignStage::Execute ? 0.01 : 0.05;
+    SupervisorCore core(o, h.s, h.world, h.log);
+    expectStageTimeout(h, core, c.stage, c.key);
+    // No trial before the executions; one execution attempt, not repeated past the bound.
+    EXPECT_EQ(h.world.gateway.trials, c.stage == CampaignStage::Execute ? 1 : 0);
+  }
+}
+
+TEST(SupervisorCore, StageTimeoutsAreReadAndBadValuesRefusedNamingFileAndKey) {
+  test::TempDir dir("undertow-stage-timeouts");
+  auto load = [&](const std::string& extra) {
+    const std::string file = dir.path() + "/supervisor.yaml";
+    std::ofstream(file) << "supervisor_service:\n  watch: [gateway]\n  startup_timeout_s: 5\n  campaign_timeout_s: 60\n"
+                        << extra;
+    return readOptions(config::Node::loadFile(file).child("supervisor_service"), kVersion);
+  };
+  const Options o = load("  stage_timeouts: {learning_motion_s: 12, plan_s: 3.5}\n");
+  EXPECT_EQ(o.stage_timeouts.learning_motion_s, 12.0);
+  EXPECT_EQ(o.stage_timeouts.plan_s, 3.5);
+  EXPECT_EQ(o.stage_timeouts.signature_s, StageTimeouts{}.signature_s);
+  for (const std::string bad : {"  stage_timeouts: {plan_s: 0}\n", "  stage_timeouts: {execution_s: -1}\n",
+                                "  stage_timeouts: {plan_s: soon}\n", "  stage_timeouts: {planning_s: 3}\n"}) {
+    try {
+      load(bad);
+      ADD_FAILURE() << "accepted: " << bad;
+    } catch (const config::ConfigError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("supervisor.yaml"), std::string::npos) << what;
+      EXPECT_NE(what.find("stage_timeouts"), std::string::npos) << what;
+    }
+  }
 }
 
 TEST(SupervisorCore, AFailedBasicMotionFailsTheCampaignWithItsReason) {
@@ -362,7 +451,7 @@ TEST(SupervisorCore, AnOperatorsStopPausesTheCampaignUntilTheResumeOfItsIdThenIt
   EXPECT_EQ(stopped->detail, "stop by operator in learning; `undertow resume` continues");
   EXPECT_FALSE(stopped->finished);
   EXPECT_EQ(std::next(stopped)->detail, "resumed by operator");
-  for (const auto& c : h.world.commands) EXPECT_EQ(c.command, Command::Start);  // the core sent no STOP
+  for (const auto& c : h.world.commands) EXPECT_NE(c.command, Command::Stop);  // the core sent no STOP (only STARTs, the final RELEASE)
   EXPECT_EQ(h.world.gateway.labels, (std::vector<std::string>{"/ff_fb", "/fb_only"}));
   EXPECT_EQ(h.world.operator_estops, 0);
   EXPECT_TRUE(h.world.progress.back().finished);

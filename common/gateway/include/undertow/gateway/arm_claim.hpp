@@ -1,8 +1,8 @@
 #pragma once
 // One campaign at a time on an arm: the gateway's claim with a lease.
 //
-// The gateway serves one campaign at a time. The first request (trial or
-// CAMPAIGN_START) that carries a campaign id while nobody holds the claim,
+// The gateway serves one campaign at a time. The first trial request that
+// carries a campaign id (TrialRequest.campaign_id) while nobody holds the claim,
 // or after the holder's lease ran out, claims the arm for that campaign. The
 // lease (lease_ns) is renewed by every request of the holder and by every
 // heartbeat of a service of this arm that works for it (Heartbeat.campaign_id;
@@ -15,7 +15,9 @@
 // While a lease runs, a request of another campaign is refused
 // (ClaimRefusal::OtherCampaign, with the holder's id), and so is a request
 // without a campaign id (ClaimRefusal::NoCampaign: a test client, a tool);
-// without a holder such a request is served and claims nothing.
+// without a holder such a request is served and claims nothing. The gateway
+// service honours a CAMPAIGN_START (which clears its stop and e-stop) only
+// from the holder or while the arm is free; STOP and E-STOP from anyone.
 // Not thread-safe: the gateway service calls it under its own lock. Times
 // are CLOCK_MONOTONIC [ns] (gateway::monotonicNowNs()).
 //
@@ -44,7 +46,7 @@ class ArmClaim {
  public:
   explicit ArmClaim(std::int64_t lease_ns);
 
-  /// A request (trial or START) of `campaign_id` (0 = none) at `now_ns`.
+  /// A trial request of `campaign_id` (0 = none) at `now_ns`.
   ClaimDecision request(std::uint64_t campaign_id, std::int64_t now_ns);
   /// A heartbeat of a service working for `campaign_id`: renews the holder's lease.
   void renew(std::uint64_t campaign_id, std::int64_t now_ns);

@@ -28,6 +28,18 @@
 // journal record is cleared; a resumed one's is kept). Two supervisors
 // started at once: the later one yields.
 //
+// Stage timeouts (Options::stage_timeouts, supervisor_service.stage_timeouts):
+// learning each basic motion or refinement copy (from the START or the
+// previous pattern to the next one), the signature and the plan of each
+// round, and each execution (ff_fb, fb_only, with its repeats) have a bound.
+// A stage past its bound ends the campaign as failed (exit 1) with
+// Failure::StageTimeout, the stage (Progress::failed_stage) and a reason
+// naming the key; like every failure it sends CAMPAIGN_STOP first (the
+// gateway aborts a running trial into the safe hold and refuses trials) and
+// then CAMPAIGN_RELEASE. The execution's bound is checked after each trial
+// returns: the supervisor's DDS executor waits for a result at most
+// execution_s (supervisor_service.cpp). A pause by an operator does not count.
+//
 // An operator's command (SupervisorPorts::takeOperatorCommand: STOP or
 // E-STOP from another issuer) pauses the campaign wherever it waits: its
 // progress says Stopped ("<kind> by <issuer> in <stage>"), its own status
@@ -78,13 +90,27 @@
 
 namespace undertow::supervisor {
 
-/// supervisor_service.{watch, startup_timeout_s, campaign_timeout_s, out_dir,
-/// truth, state_dir, start_resend_s, ownership_listen_s} (campaign_config is
-/// read by the caller).
+/// supervisor_service.stage_timeouts: the bound of each stage [s] (see the file
+/// header); each key optional, > 0.
+struct StageTimeouts {
+  double learning_motion_s = 300;  ///< one basic motion or refinement copy learned
+  double signature_s = 60;         ///< the signature of a round after its patterns
+  double plan_s = 60;              ///< the plan of a round after its signature
+  double execution_s = 120;        ///< one execution (ff_fb or fb_only) with its repeats
+};
+
+/// Why a campaign failed (idl::CampaignFailure, same order).
+enum class Failure { None, StageTimeout, CampaignTimeout, Startup, Service, Result, Stopped };
+const char* toString(Failure failure);
+
+/// supervisor_service.{watch, startup_timeout_s, campaign_timeout_s,
+/// stage_timeouts, out_dir, truth, state_dir, start_resend_s,
+/// ownership_listen_s} (campaign_config is read by the caller).
 struct Options {
   std::vector<std::string> watch;     ///< services that must be alive (heartbeats)
   double startup_timeout_s = 30;      ///< for every watched service to be alive [s]
   double campaign_timeout_s = 600;    ///< from the campaign's (original) start [s]
+  StageTimeouts stage_timeouts;       ///< per stage [s]
   std::string out_dir = "out";        ///< report.json and the CSVs
   bool truth = true;                  ///< model-based truth when the gateway file simulates
   std::string state_dir;              ///< this service's state directory ("" = none)
@@ -129,6 +155,8 @@ struct Progress {
   bool finished = false;
   const campaign::CampaignReport* report = nullptr;  ///< when finished with a report
   std::string json;                                  ///< report.json's contents, then
+  Failure failure = Failure::None;                   ///< stage Failed: why
+  campaign::CampaignStage failed_stage = campaign::CampaignStage::Init;  ///< stage Failed: the stage that failed
 };
 
 /// Release: the campaign finished (done or failed), the gateway's claim is
@@ -201,6 +229,9 @@ class SupervisorCore {
   campaign::CampaignStage stage() const { return stage_; }
   /// Why the campaign failed ("" while it has not).
   const std::string& failure() const { return failure_; }
+  /// The kind of failure (None while it has not) and the stage it happened in.
+  Failure failureKind() const { return failure_kind_; }
+  campaign::CampaignStage failedStage() const { return failed_stage_; }
   const Options& options() const { return options_; }
 
  private:
@@ -224,7 +255,10 @@ class SupervisorCore {
   /// An operator's STOP/E-STOP: waits for the resume (nullopt) or a stop request (its reason).
   std::optional<std::string> pausedByOperator();
   void enter(campaign::CampaignStage s, const std::string& detail, const std::string& journal_stage = "");
-  int fail(const std::string& why);
+  /// The current stage's bound: `key` of stage_timeouts, `seconds` from now, `what` for the reason.
+  void bound(const char* key, double seconds, const std::string& what);
+  /// Fails with `kind` (default: the kind interrupted() found, else Result).
+  int fail(const std::string& why, Failure kind = Failure::None);
   void reportDamage(const std::string& key, persistence::ReadStatus status, const std::string& message);
 
   Options options_;
@@ -241,6 +275,14 @@ class SupervisorCore {
   std::unique_ptr<campaign::CampaignJournal> journal_;
   persistence::CampaignRecord record_;
   std::chrono::steady_clock::time_point deadline_;
+  std::chrono::steady_clock::time_point stage_deadline_;  ///< the current stage's bound (bound())
+  std::string stage_key_;                                 ///< its stage_timeouts key, "" = none
+  double stage_seconds_ = 0;
+  std::string stage_what_;
+  Failure interrupted_kind_ = Failure::None;  ///< set by interrupted() with its reason
+  Failure failure_kind_ = Failure::None;
+  campaign::CampaignStage failed_stage_ = campaign::CampaignStage::Init;
+  bool started_ = false;  ///< the START was sent (a RELEASE is due at the end)
   campaign::CampaignStage stage_ = campaign::CampaignStage::Init;
   std::string last_missing_;
   std::string failure_;
