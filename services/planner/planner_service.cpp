@@ -90,6 +90,8 @@ int serve(ud::ServiceContext& ctx) {
       settings.planner_limits.x_end_min = limits.x_end_min;
       settings.planner_limits.x_end_max = limits.x_end_max;
       if (limits.joint_velocity_max) settings.planner_limits.joint_velocity_max = limits.joint_velocity_max;
+      // subdivision 0 keeps the campaign config's; the rate limit is the request's (0 = none).
+      settings.planner_options = ud::toCore(*r, settings.planner_options);
       request_id = r->request_id();
       replan = true;
       ctx.log.info("plan request", {{"request", request_id}});

@@ -143,6 +143,14 @@ TEST(PaperCampaign, PlannerLimitsAreCheckedAtLoad) {
   EXPECT_NE(message("    current_limit_A: [1.0, 1.0, 1.0]\n    subdivision: 0").find("'campaign.planner.subdivision'"),
             std::string::npos);
   EXPECT_EQ(message("    current_limit_A: [1.0, 1.0, 1.0]\n    subdivision: 4"), "accepted");
+  // The optional current-rate limit (PlannerOptions::current_rate_max): > 0 A/s.
+  EXPECT_NE(message("    current_limit_A: [1.0, 1.0, 1.0]\n    current_rate_max_A_s: 0")
+                .find("'campaign.planner.current_rate_max_A_s'"),
+            std::string::npos);
+  EXPECT_NE(message("    current_limit_A: [1.0, 1.0, 1.0]\n    current_rate_max_A_s: -5")
+                .find("> 0 [A/s]"),
+            std::string::npos);
+  EXPECT_EQ(message("    current_limit_A: [1.0, 1.0, 1.0]\n    current_rate_max_A_s: 200"), "accepted");
   // Per-sample limits from a table file (planner/current_limit_table.hpp),
   // checked at load: file and line of a bad row, coverage of the path.
   const std::string table = ::testing::TempDir() + "/undertow_current_limits.csv";

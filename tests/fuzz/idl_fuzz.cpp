@@ -125,7 +125,13 @@ void planRequest(FuzzedDataProvider& f, std::size_t n, std::size_t k) {
   r.x_start_max(number(f));
   r.x_end_min(number(f));
   r.x_end_max(number(f));
-  if (dds::check(r).empty()) (void)dds::toCore(r);
+  r.subdivision(f.ConsumeIntegralInRange<std::uint32_t>(0, 80));
+  r.current_rate_max_A_s(number(f));
+  if (dds::check(r).empty()) {
+    (void)dds::toCore(r);
+    const PlannerOptions o = dds::toCore(r, PlannerOptions{});
+    require(o.subdivision >= 1 && o.subdivision <= 64 && o.current_rate_max > 0.0);
+  }
 }
 
 void signature(FuzzedDataProvider& f, std::size_t n, std::size_t k) {

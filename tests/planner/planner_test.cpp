@@ -720,22 +720,32 @@ TEST(ReachabilityPlanner, PureInertiaScalesWithSqrtOfLimit) {
   EXPECT_NEAR(b.duration_s / a.duration_s, 0.5, 1e-9);
 }
 
+// 1 joint, u = m q'' (f3 = m q1'', f4 = m q1'), a rest-to-rest move over D.
+DynamicsSignature doubleIntegrator(const BaseGrid& g, double m, double D, Profile prof) {
+  const JointMotion mo = restToRest(g, Eigen::Vector2d(0, 0), Eigen::Vector2d(D, 0), prof);
+  DynamicsSignature sig;
+  sig.grid = g;
+  sig.f1 = Eigen::MatrixXd::Zero(1, g.samples);
+  sig.f2 = Eigen::MatrixXd::Zero(1, g.samples);
+  sig.f3 = m * mo.qdd.topRows(1);
+  sig.f4 = m * mo.qd.topRows(1);
+  return sig;
+}
+
+PlannerLimits oneJointLimits(double U) {
+  PlannerLimits lim;
+  lim.u_min = Eigen::VectorXd::Constant(1, -U);
+  lim.u_max = Eigen::VectorXd::Constant(1, U);
+  return lim;
+}
+
 TEST(ReachabilityPlanner, DoubleIntegratorReachesTheBangBangMinimumTime) {
   // 1 joint, u = m q'' (f3 = m q1'', f4 = m q1'), |u| <= U, distance D:
   // the minimum time is 2 sqrt(m D / U), whatever the base timing.
   const double m = 0.8, D = 1.3, U = 0.5;
   for (Profile prof : {Profile::Quintic, Profile::Cosine}) {
-    const BaseGrid g = gridOf(2001);
-    const JointMotion mo = restToRest(g, Eigen::Vector2d(0, 0), Eigen::Vector2d(D, 0), prof);
-    DynamicsSignature sig;
-    sig.grid = g;
-    sig.f1 = Eigen::MatrixXd::Zero(1, g.samples);
-    sig.f2 = Eigen::MatrixXd::Zero(1, g.samples);
-    sig.f3 = m * mo.qdd.topRows(1);
-    sig.f4 = m * mo.qd.topRows(1);
-    PlannerLimits lim;
-    lim.u_min = Eigen::VectorXd::Constant(1, -U);
-    lim.u_max = Eigen::VectorXd::Constant(1, U);
+    const DynamicsSignature sig = doubleIntegrator(gridOf(2001), m, D, prof);
+    const PlannerLimits lim = oneJointLimits(U);
     const Plan p = planTimeOptimal(sig, lim);
     ASSERT_EQ(p.status, PlanStatus::Optimal) << p.message;
     EXPECT_NEAR(p.duration_s, 2 * std::sqrt(m * D / U), 0.01 * 2 * std::sqrt(m * D / U))
@@ -981,6 +991,112 @@ TEST(ReachabilityPlanner, PolylineStopsHaveFiniteDurationsAndConverge) {
   }
   EXPECT_LT(std::abs(T[2] - T[1]), 2e-3 * T[2]) << T[0] << " " << T[1] << " " << T[2];
   EXPECT_LT(std::abs(T[2] - T[1]), std::abs(T[1] - T[0]) + 1e-12);
+}
+
+// ------------------------------------------------------ current-rate limit
+
+// Largest |u_j(t_{k+1}) - u_j(t_k)| / dtau_k of a plan, the currents
+// recomputed from lambda and dlambda (f1 + f2/l + f3/l^2 - (l'/l^3) f4) and
+// dtau_k the exact duration of interval k.
+double sampleRate(const DynamicsSignature& s, const Plan& p) {
+  double worst = 0.0;
+  auto u = [&](int j, int k) {
+    const double l = p.lambda(k);
+    return s.f1(j, k) + s.f2(j, k) / l + s.f3(j, k) / (l * l) - p.dlambda(k) / (l * l * l) * s.f4(j, k);
+  };
+  for (int k = 0; k + 1 < s.grid.samples; ++k) {
+    const double dtau = 2.0 * s.grid.dt / (1.0 / p.lambda(k) + 1.0 / p.lambda(k + 1));
+    for (int j = 0; j < s.joints(); ++j) worst = std::max(worst, std::abs(u(j, k + 1) - u(j, k)) / dtau);
+  }
+  return worst;
+}
+
+TEST(ReachabilityPlanner, CurrentRateLimitMatchesTheJerkLimitedDoubleIntegrator) {
+  // 1 joint, u = m q'' with |u| <= U and |du/dt| <= R over a distance D: the
+  // minimum time has a trapezoidal current (ramps of U/R, holds of t1):
+  //   D = (U/m) (tr + t1) (2 tr + t1), tr = U/R, T = 2 (2 tr + t1).
+  // The planner's rounds give an upper bound on it (planner.hpp); it must
+  // meet R on its samples, stay within +/-U and come within 1 % of T (ramps
+  // up to 0.2 s, 7 % of the motion; measured +0.25 / +0.28 / +0.7 %).
+  const double m = 0.8, D = 1.3, U = 0.5;
+  const DynamicsSignature sig = doubleIntegrator(gridOf(1001), m, D, Profile::Quintic);
+  const PlannerLimits lim = oneJointLimits(U);
+  const Plan free_plan = planTimeOptimal(sig, lim);
+  ASSERT_EQ(free_plan.status, PlanStatus::Optimal) << free_plan.message;
+  EXPECT_GT(sampleRate(sig, free_plan), 50.0);  // bang-bang: a jump of 2U within one interval
+  for (double R : {20.0, 10.0, 5.0}) {
+    PlannerOptions o;
+    o.current_rate_max = R;
+    const Plan p = planTimeOptimal(sig, lim, o);
+    ASSERT_EQ(p.status, PlanStatus::Optimal) << p.message;
+    const double tr = U / R, a = U / m;
+    const double t1 = 0.5 * (-3.0 * tr + std::sqrt(tr * tr + 4.0 * D / a));
+    ASSERT_GT(t1, 0.0);
+    const double T_exact = 2.0 * (2.0 * tr + t1);
+    EXPECT_LE(sampleRate(sig, p), R * (1.0 + 1e-3)) << R;
+    EXPECT_NEAR(p.worst_rate, sampleRate(sig, p), 1e-6 * R);
+    EXPECT_LE(p.worst_excess_fine.maxCoeff(), 1e-4);
+    EXPECT_GE(sampleMargin(p, lim), -1e-9);
+    EXPECT_GT(p.duration_s, free_plan.duration_s);
+    EXPECT_GT(p.duration_s, T_exact * (1.0 - 2e-3)) << R;  // no plan beats the optimum (grid error aside)
+    EXPECT_LT(p.duration_s, T_exact * 1.01) << R << ": rounds " << p.rate_iterations;
+    EXPECT_GT(p.rate_iterations, 1);
+  }
+}
+
+TEST(ReachabilityPlanner, CurrentRateLimitOnTheTwoLinkArm) {
+  // The arm with viscous terms: R = infinity and an R far above every rate
+  // reproduce the plan bit for bit; finite R meets R on the samples (dense
+  // recomputation from lambda, dlambda), keeps the limits and costs T.
+  const BaseGrid g = gridOf(361);
+  const DynamicsSignature sig = signatureOf(fullModel(), g, motionOf(g, Profile::Cosine));
+  const PlannerLimits lim = symmetric(1.0, 0.5);
+  const Plan base = planTimeOptimal(sig, lim);
+  ASSERT_EQ(base.status, PlanStatus::Optimal) << base.message;
+  const double free_rate = sampleRate(sig, base);
+  for (double R : {std::numeric_limits<double>::infinity(), 1e3 * free_rate}) {
+    PlannerOptions o;
+    o.current_rate_max = R;
+    const Plan p = planTimeOptimal(sig, lim, o);
+    ASSERT_EQ(p.status, PlanStatus::Optimal) << p.message;
+    ASSERT_EQ(p.lambda.size(), base.lambda.size());
+    for (int k = 0; k < g.samples; ++k) {
+      ASSERT_EQ(p.lambda(k), base.lambda(k)) << R << " " << k;
+      ASSERT_EQ(p.dlambda(k), base.dlambda(k)) << R << " " << k;
+    }
+    EXPECT_EQ(p.duration_s, base.duration_s);
+    EXPECT_EQ(p.rate_iterations, std::isinf(R) ? 0 : 1);
+  }
+  double previous_T = base.duration_s;
+  for (double fraction : {0.3, 0.1}) {
+    PlannerOptions o;
+    o.current_rate_max = fraction * free_rate;
+    const Plan p = planTimeOptimal(sig, lim, o);
+    ASSERT_EQ(p.status, PlanStatus::Optimal) << p.message;
+    EXPECT_LE(sampleRate(sig, p), o.current_rate_max * (1.0 + 1e-3));
+    EXPECT_GE(sampleMargin(p, lim), -1e-9);
+    EXPECT_LE(p.worst_excess_fine.maxCoeff(), 1e-4);
+    EXPECT_GE(p.duration_s, previous_T);
+    previous_T = p.duration_s;
+  }
+  // Bad options are refused by name; an unreachable rate is Infeasible and says so.
+  PlannerOptions bad;
+  bad.current_rate_max = 0.0;
+  EXPECT_THROW(planTimeOptimal(sig, lim, bad), std::invalid_argument);
+  bad.current_rate_max = std::numeric_limits<double>::quiet_NaN();
+  try {
+    planTimeOptimal(sig, lim, bad);
+    ADD_FAILURE() << "NaN rate accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("current_rate_max"), std::string::npos) << e.what();
+  }
+  PlannerOptions tiny;
+  tiny.current_rate_max = 1e-6;
+  PlannerLimits slow = lim;
+  slow.lambda_max = 2.0;
+  const Plan none = planTimeOptimal(sig, slow, tiny);
+  EXPECT_EQ(none.status, PlanStatus::Infeasible);
+  EXPECT_NE(none.message.find("current-rate limit"), std::string::npos) << none.message;
 }
 
 }  // namespace

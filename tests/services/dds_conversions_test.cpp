@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "undertow/dds_runtime/conversions.hpp"
 #ifdef UNDERTOW_HAVE_GATEWAY_CORE
@@ -135,6 +136,24 @@ TEST(DdsConversions, PlanRoundTripAndLimits) {
   more.current_max_path_A(idl::Matrix());
   more.x_end_min(3.0);
   EXPECT_NE(check(more).find("PlanRequest.x_end"), std::string::npos) << check(more);
+  // Planner options: subdivision 0 keeps the config's, the rate limit 0 = none.
+  PlannerOptions base;
+  base.subdivision = 3;
+  EXPECT_EQ(toCore(req, base).subdivision, 3);
+  EXPECT_TRUE(std::isinf(toCore(req, base).current_rate_max));
+  idl::PlanRequest opts = req;
+  opts.subdivision(6);
+  opts.current_rate_max_A_s(250.0);
+  EXPECT_EQ(toCore(opts, base).subdivision, 6);
+  EXPECT_EQ(toCore(opts, base).current_rate_max, 250.0);
+  opts.subdivision(65);
+  EXPECT_NE(check(opts).find("PlanRequest.subdivision"), std::string::npos) << check(opts);
+  EXPECT_THROW(toCore(opts, base), std::invalid_argument);
+  opts.subdivision(0);
+  opts.current_rate_max_A_s(-1.0);
+  EXPECT_NE(check(opts).find("PlanRequest.current_rate_max_A_s"), std::string::npos) << check(opts);
+  opts.current_rate_max_A_s(std::numeric_limits<double>::quiet_NaN());
+  EXPECT_NE(check(opts).find("PlanRequest.current_rate_max_A_s"), std::string::npos) << check(opts);
   req.current_max_A({1, -2, 1});
   EXPECT_EQ(check(req), "PlanRequest: joint 1 needs current_min_A < current_max_A");
 }

@@ -173,7 +173,7 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
   const config::Node planner = c.child("planner");
   planner.rejectUnknownKeys({"current_limit_A", "current_min_A", "solver", "joint_velocity_max",
                              "max_condition", "fine_grid_tightening", "x_start", "x_end", "lambda_min",
-                             "current_limit_path_csv", "subdivision"});
+                             "current_limit_path_csv", "subdivision", "current_rate_max_A_s"});
   // fine_grid_tightening: accepted for old files, unnecessary (planner.hpp).
   if (planner.get<int>("fine_grid_tightening", 0) < 0) planner.fail("fine_grid_tightening", "an integer >= 0");
   s.planner_limits.u_max = toVector(planner.getVector("current_limit_A", n));
@@ -199,6 +199,15 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
   s.planner_options.subdivision = planner.get<int>("subdivision", 1);
   if (s.planner_options.subdivision < 1 || s.planner_options.subdivision > 64) {
     planner.fail("subdivision", "an integer 1..64 (knots of x per base interval; 1 = the base grid)");
+  }
+  // Optional |du/dt| <= R [A/s] (PlannerOptions::current_rate_max, planner.hpp); absent = none.
+  if (planner.has("current_rate_max_A_s")) {
+    const double rate = planner.get<double>("current_rate_max_A_s");
+    if (!(rate > 0.0) || !std::isfinite(rate)) {
+      planner.fail("current_rate_max_A_s", "a current-rate limit > 0 [A/s] (omit the key for none)");
+    }
+    if (s.solver != "reachability") planner.fail("current_rate_max_A_s", "solver: reachability (the grid search has no rate limit)");
+    s.planner_options.current_rate_max = rate;
   }
   if (planner.has("joint_velocity_max")) {
     s.planner_limits.joint_velocity_max = toVector(planner.getVector("joint_velocity_max", n));

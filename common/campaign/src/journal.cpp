@@ -1,3 +1,4 @@
+#include <cmath>
 #include "undertow/campaign/journal.hpp"
 
 #include <stdexcept>
@@ -46,6 +47,7 @@ std::uint64_t campaignFingerprint(const CampaignSettings& s) {
   h.str(s.solver).f64(s.max_condition);
   if (s.planner_options.subdivision > 1) h.str("subdivision").i64(s.planner_options.subdivision);  // absent: as before
   if (s.joint_viscous) h.str("joint_viscous");  // absent: as before
+  if (!std::isinf(s.planner_options.current_rate_max)) h.str("current_rate_max").f64(s.planner_options.current_rate_max);
   if (s.rest_model) h.str("rest_model").f64(s.rest_model->model_fraction).f64(s.rest_model->fit_fraction);
   if (s.rest_model && s.rest_model->friction_onset_immediate) h.str("friction_onset_immediate");
   if (s.rest_model && s.rest_model->rank_tolerance > 0.0) h.str("rank_tolerance").f64(s.rest_model->rank_tolerance);

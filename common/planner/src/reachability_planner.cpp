@@ -6,6 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "undertow/planner/planner.hpp"
 
@@ -1178,8 +1180,24 @@ void ReachabilityPlanner::solve(const DynamicsSignature& sig, const PlannerLimit
     throw std::invalid_argument("undertow::planner: options.subdivision must be >= 1, got " +
                                 std::to_string(m));
   }
+  const double R = options_.current_rate_max;
+  if (!(R > 0.0)) {
+    throw std::invalid_argument("undertow::planner: options.current_rate_max must be > 0 (infinity = none), got " +
+                                std::to_string(R));
+  }
+  if (options_.rate_iterations_max < 1) {
+    throw std::invalid_argument("undertow::planner: options.rate_iterations_max must be >= 1, got " +
+                                std::to_string(options_.rate_iterations_max));
+  }
+  const bool rate = !std::isinf(R);
+  plan.rate_iterations = 0;
+  plan.worst_rate = 0.0;
   if (m == 1) {
-    solveOnGrid(sig, lim, plan);
+    if (rate) {
+      solveRateLimited(sig, lim, plan);
+    } else {
+      solveOnGrid(sig, lim, plan);
+    }
   } else {
     // lambda_min_samples may be on the finer grid already (a previous plan's,
     // refinement rounds); every other field is on the signature's.
@@ -1218,7 +1236,11 @@ void ReachabilityPlanner::solve(const DynamicsSignature& sig, const PlannerLimit
     fine_lim_.x_start_max = lim.x_start_max;
     fine_lim_.x_end_min = lim.x_end_min;
     fine_lim_.x_end_max = lim.x_end_max;
-    solveOnGrid(fine_sig_, fine_lim_, plan);
+    if (rate) {
+      solveRateLimited(fine_sig_, fine_lim_, plan);
+    } else {
+      solveOnGrid(fine_sig_, fine_lim_, plan);
+    }
   }
   plan.solve_time_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count();
@@ -1273,6 +1295,167 @@ void ReachabilityPlanner::solveOnGrid(const DynamicsSignature& sig, const Planne
     append("; %d stages had faster disconnected islands (not explored)", plan.skipped_island_stages);
   }
   plan.message.assign(buf, static_cast<std::size_t>(std::clamp(len, 0, static_cast<int>(sizeof buf) - 1)));
+}
+
+void ReachabilityPlanner::solveRateLimited(const DynamicsSignature& sig, const PlannerLimits& lim,
+                                           Plan& plan) {
+  validatePlannerInput(sig, lim);
+  const int n = sig.joints();
+  const int N = sig.grid.samples;
+  const double R = options_.current_rate_max;
+  constexpr double kRateTol = 1e-3;  // relative, planner.hpp
+  rate_lim_ = lim;
+  for (int k = 0; lim.u_min_path.size() == 0 && k < N; ++k) {
+    if (k == 0) rate_lim_.u_min_path.resize(n, N);
+    rate_lim_.u_min_path.col(k) = lim.u_min;
+  }
+  for (int k = 0; lim.u_max_path.size() == 0 && k < N; ++k) {
+    if (k == 0) rate_lim_.u_max_path.resize(n, N);
+    rate_lim_.u_max_path.col(k) = lim.u_max;
+  }
+  rate_cap_.setConstant(N, kInf);
+  const double x_floor = 1.0 / (lim.lambda_max * lim.lambda_max) * (1.0 + 1e-9);
+  auto describe = [&](int k, int j, double rate_kj) {
+    std::ostringstream os;
+    os << "the current-rate limit R = " << R << " /s: joint " << j << " changes at " << rate_kj
+       << " /s between samples " << k << " and " << k + 1;
+    return os.str();
+  };
+  // Where the narrowed limits make the problem infeasible, the last
+  // narrowing is undone and from then on only the speed caps move.
+  bool frozen = false;
+  Eigen::MatrixXd saved_lo, saved_hi;
+  std::vector<std::pair<int, double>> saved_violations;  // (k, rate / R)
+  Eigen::VectorXd saved_x;
+  auto applyCaps = [&]() {
+    if (rate_lim_.lambda_min_samples.size() != N) {
+      rate_lim_.lambda_min_samples.resize(N);
+      for (int k = 0; k < N; ++k) {
+        rate_lim_.lambda_min_samples(k) =
+            lim.lambda_min_samples.size() == N ? lim.lambda_min_samples(k) : std::numeric_limits<double>::min();
+      }
+    }
+    for (int k = 0; k < N; ++k) {
+      if (!std::isinf(rate_cap_(k))) {
+        rate_lim_.lambda_min_samples(k) = std::max(rate_lim_.lambda_min_samples(k), 1.0 / std::sqrt(rate_cap_(k)));
+      }
+    }
+  };
+  auto capAt = [&](int i, double xi, double ratio) {
+    const double cap = std::max(x_floor, std::min(rate_cap_(i), xi / ratio));
+    if (cap < rate_cap_(i) * (1.0 - 1e-12)) {
+      rate_cap_(i) = cap;
+      return true;
+    }
+    return false;
+  };
+  for (int it = 1; it <= options_.rate_iterations_max; ++it) {
+    solveOnGrid(sig, rate_lim_, plan);
+    plan.rate_iterations = it;
+    if (plan.status != PlanStatus::Optimal) {
+      if (!frozen && it > 1) {
+        frozen = true;
+        rate_lim_.u_min_path = saved_lo;
+        rate_lim_.u_max_path = saved_hi;
+        for (const auto& [k, ratio] : saved_violations) {
+          capAt(k, saved_x(k), ratio);
+          capAt(k + 1, saved_x(k + 1), ratio);
+        }
+        applyCaps();
+        continue;
+      }
+      plan.message = "with the current-rate limit R = " + std::to_string(R) + " /s: " + plan.message;
+      return;
+    }
+    saved_lo = rate_lim_.u_min_path;
+    saved_hi = rate_lim_.u_max_path;
+    saved_violations.clear();
+    saved_x = plan.lambda.array().square().inverse().matrix();
+    bool violated = false, moved = false;
+    int worst_k = 0, worst_j = 0;
+    double worst = 0.0;
+    for (int k = 0; k + 1 < N; ++k) {
+      const double x0 = 1.0 / (plan.lambda(k) * plan.lambda(k)), x1 = 1.0 / (plan.lambda(k + 1) * plan.lambda(k + 1));
+      const double dtau = 2.0 * sig.grid.dt / (std::sqrt(x0) + std::sqrt(x1));
+      double ratio = 0.0;
+      bool moved_k = false;  // a limit of this interval moved
+      for (int j = 0; j < n; ++j) {
+        const double d = plan.u(j, k + 1) - plan.u(j, k);
+        const double r = std::abs(d) / dtau;
+        if (r > worst) {
+          worst = r;
+          worst_k = k;
+          worst_j = j;
+        }
+        if (!(r > R * (1.0 + kRateTol))) continue;
+        if (frozen) {
+          ratio = std::max(ratio, r / R);
+          continue;
+        }
+        ratio = std::max(ratio, r / R);
+        // Both samples' limits half the excess (aiming just inside R) towards
+        // each other, never past f1 -/+ 5 % of the original band.
+        const double h = 0.5 * (std::abs(d) - R * (1.0 - 0.5 * kRateTol) * dtau);
+        auto lowerMax = [&](int i, double target) {
+          double& hi = rate_lim_.u_max_path(j, i);
+          const double band = detail::uMaxAt(lim, j, i) - detail::uMinAt(lim, j, i);
+          const double v = std::max(std::min(hi, target), sig.f1(j, i) + 0.01 * band);
+          if (v < hi - 1e-12 * band) {
+            hi = v;
+            moved_k = true;
+          }
+        };
+        auto raiseMin = [&](int i, double target) {
+          double& lo = rate_lim_.u_min_path(j, i);
+          const double band = detail::uMaxAt(lim, j, i) - detail::uMinAt(lim, j, i);
+          const double v = std::min(std::max(lo, target), sig.f1(j, i) - 0.01 * band);
+          if (v > lo + 1e-12 * band) {
+            lo = v;
+            moved_k = true;
+          }
+        };
+        if (d > 0.0) {
+          lowerMax(k + 1, plan.u(j, k + 1) - h);
+          raiseMin(k, plan.u(j, k) + h);
+        } else {
+          raiseMin(k + 1, plan.u(j, k + 1) + h);
+          lowerMax(k, plan.u(j, k) - h);
+        }
+      }
+      if (ratio > 0.0) {
+        violated = true;
+        saved_violations.emplace_back(k, ratio);
+        moved = moved || moved_k;
+        if (!moved_k) {  // the limits cannot help here: slow down at both samples
+          if (capAt(k, x0, ratio)) moved = true;
+          if (capAt(k + 1, x1, ratio)) moved = true;
+        }
+      }
+    }
+    plan.worst_rate = worst;
+    if (!violated) {
+      // Margins and the check grid against the limits asked for.
+      evaluatePlan(sig, lim, options_.validation_refinement, options_.binding_tolerance, plan);
+      return;
+    }
+    if (!moved) {
+      fail(plan, sig, PlanStatus::Infeasible, worst_k, worst_j,
+           describe(worst_k, worst_j, worst) + " even at lambda_max = " + std::to_string(lim.lambda_max) +
+               " with the limits at their narrowest (raise R or lambda_max)");
+      plan.rate_iterations = it;
+      plan.worst_rate = worst;
+      return;
+    }
+    applyCaps();
+    if (it == options_.rate_iterations_max) {
+      fail(plan, sig, PlanStatus::Infeasible, worst_k, worst_j,
+           describe(worst_k, worst_j, worst) + " after " + std::to_string(it) +
+               " rounds (options.rate_iterations_max)");
+      plan.rate_iterations = it;
+      plan.worst_rate = worst;
+      return;
+    }
+  }
 }
 
 void planFromStates(const DynamicsSignature& sig, const Eigen::VectorXd& x, Plan& plan) {

@@ -299,7 +299,22 @@ std::string check(const idl::PlanRequest& r) {
              "_max: expected 0 <= min, max = 0 (none) or max >= min";
     }
   }
+  if (r.subdivision() > 64) {
+    return "PlanRequest.subdivision: expected 1..64 knots of x per base interval (0 = the campaign config's), got " +
+           std::to_string(r.subdivision());
+  }
+  if (!(std::isfinite(r.current_rate_max_A_s()) && r.current_rate_max_A_s() >= 0.0)) {
+    return "PlanRequest.current_rate_max_A_s: expected a current-rate limit > 0 [A/s] or 0 (none)";
+  }
   return {};
+}
+
+PlannerOptions toCore(const idl::PlanRequest& r, PlannerOptions base) {
+  throwIf(check(r));
+  if (r.subdivision() != 0) base.subdivision = static_cast<int>(r.subdivision());
+  base.current_rate_max = r.current_rate_max_A_s() > 0.0 ? r.current_rate_max_A_s()
+                                                         : std::numeric_limits<double>::infinity();
+  return base;
 }
 
 PlannerLimits toCore(const idl::PlanRequest& r) {

@@ -249,6 +249,37 @@ struct PlannerOptions {
   /// grid (dt / m, (samples - 1) m + 1 samples). T is O(dt / m) above the
   /// converged optimum (header comment, "Accuracy") at m times the cost.
   int subdivision = 1;
+  /// Optional current-rate limit R [pattern units per second of the planned
+  /// motion's own time, A/s in the paper's units], > 0; infinity (the
+  /// default) = none, and the plan is then exactly the one without it. With
+  /// R finite the plan's sample currents (Plan::u) change by at most
+  ///     |u_j(t_{k+1}) - u_j(t_k)| <= R (1 + 1e-3) dtau_k,
+  ///     dtau_k = 2 dt / (sqrt(x_k) + sqrt(x_{k+1}))   (the interval's exact duration)
+  /// for every joint and interval, which removes the bang-bang jumps of u_opt
+  /// (a switch from one limit to the other takes at least (u_max - u_min)/R).
+  /// Method (reachability solver, ReachabilityPlanner::solve): an outer
+  /// iteration around the passes (the rate couples three consecutive x, so
+  /// it is not a condition of one interval). Each round solves, then at
+  /// every interval that breaks the rate it moves the two samples' current
+  /// limits (u_min_path / u_max_path) half the excess towards each other,
+  /// never past the static current f1 +/- 1 % of the band; where they cannot
+  /// move further it caps x at both samples by rate / R (a per-sample speed
+  /// cap, never below 1/lambda_max^2). If a round's narrowed limits leave no
+  /// plan, that narrowing is undone and only the caps move from then on.
+  /// What it guarantees: limits only tighten, so a returned plan meets the
+  /// original limits (and the 8x check, Plan::worst_excess_fine against
+  /// them) and the rate above; its T is that of the time-optimal plan of the
+  /// last tightened problem, an upper bound on the rate-limited optimum, not
+  /// the optimum. Measured: jerk-limited double integrator (closed form,
+  /// test_planner, N = 1001) +0.24 / +0.27 / +0.71 % above the exact optimum
+  /// where the switch ramp 2 U / R is 1.7 / 3.4 / 6.7 % of T; it gives up
+  /// (Infeasible) where the ramps take a larger part of the motion (there at
+  /// 11 %). Plan::rate_iterations counts the rounds (one solve each, typically
+  /// 20-150), Plan::worst_rate is the rate reached. Status Infeasible
+  /// (message names the rate limit, the joint and the samples) if the rate
+  /// cannot be met or the rounds run out (rate_iterations_max).
+  double current_rate_max = std::numeric_limits<double>::infinity();
+  int rate_iterations_max = 400;  ///< rounds of the rate limit at most (>= 1)
 };
 
 struct GridSearchOptions {
@@ -312,6 +343,11 @@ struct Plan {
   int lookahead_stages = 0;
   /// Always 0: no tightening re-plans since the first-order hold.
   int tightening_iterations = 0;
+  /// With PlannerOptions::current_rate_max: the solves of its outer
+  /// iteration, and the largest |u_j(t_{k+1}) - u_j(t_k)| / dtau_k over
+  /// joints and intervals [pattern units/s] of the plan; 0 / 0 without.
+  int rate_iterations = 0;
+  double worst_rate = 0.0;
   double solve_time_ms = 0.0;     ///< wall time of the whole call [ms]
 };
 
@@ -451,10 +487,14 @@ class ReachabilityPlanner {
   static void fail(Plan& plan, const DynamicsSignature& sig, PlanStatus status, int k, int joint,
                    const std::string& why);
   void solveOnGrid(const DynamicsSignature& sig, const PlannerLimits& lim, Plan& plan);
+  void solveRateLimited(const DynamicsSignature& sig, const PlannerLimits& lim, Plan& plan);
   PlannerOptions options_;
   // PlannerOptions::subdivision > 1: the interpolated problem
   DynamicsSignature fine_sig_;
   PlannerLimits fine_lim_;
+  // PlannerOptions::current_rate_max: the tightened problem, x caps
+  PlannerLimits rate_lim_;
+  Eigen::VectorXd rate_cap_;
   // per sample: K_k, box, speed cap (lambda_min / velocity), forward states
   Eigen::VectorXd x_lo_, x_hi_, x_cap_, x_floor_, x_speed_cap_, x_;
   detail::StageWorkspace ws_;

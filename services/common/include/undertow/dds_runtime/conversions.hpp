@@ -65,6 +65,9 @@ std::string check(const idl::LearnedPattern& p);
 
 // ---- planner
 PlannerLimits toCore(const idl::PlanRequest& r);
+/// The request's planner options over `base` (the campaign config's):
+/// subdivision 0 keeps base's, current_rate_max_A_s 0 = no rate limit.
+PlannerOptions toCore(const idl::PlanRequest& r, PlannerOptions base);
 std::string check(const idl::PlanRequest& r);
 idl::Plan toIdl(const Plan& p, unsigned long long request_id);
 Plan toCore(const idl::Plan& p);
