@@ -65,6 +65,7 @@ int serve(ud::ServiceContext& ctx) {
   heartbeat.setState(idl::HEALTH_OK, idl::ACTIVITY_WAITING, "waiting for a signature");
 
   std::optional<idl::DynamicsSignature> signature;
+  const undertow::PlannerOptions config_options = settings.planner_options;  // what a request's 0s mean
   unsigned long long request_id = 0;
   while (!ctx.shutdown.requested()) {
     bool replan = false;
@@ -91,7 +92,7 @@ int serve(ud::ServiceContext& ctx) {
       settings.planner_limits.x_end_max = limits.x_end_max;
       if (limits.joint_velocity_max) settings.planner_limits.joint_velocity_max = limits.joint_velocity_max;
       // subdivision 0 keeps the campaign config's; the rate limit is the request's (0 = none).
-      settings.planner_options = ud::toCore(*r, settings.planner_options);
+      settings.planner_options = ud::toCore(*r, config_options);
       request_id = r->request_id();
       replan = true;
       ctx.log.info("plan request", {{"request", request_id}});
