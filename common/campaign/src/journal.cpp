@@ -1,6 +1,6 @@
-#include <cmath>
 #include "undertow/campaign/journal.hpp"
 
+#include <cmath>
 #include <stdexcept>
 
 #include "undertow/persistence/digest.hpp"
