@@ -215,7 +215,7 @@ TEST(TruthOptimum, IsWithinTheLimitOnThePlantWithItsCoulombFrictionAtItsOwnSpeed
     campaign::applyTruth(report, settings, truth);
     EXPECT_TRUE(report.truth_plan && report.truth_plan->status == PlanStatus::Optimal);
     if (coulomb_at_speed) {
-      EXPECT_GE(report.truth_plan_iterations, 1);
+      EXPECT_GE(report.truth_plan_coulomb_replans, 1);
     }
     const Eigen::VectorXd peak = report.u_true_star_motion.cwiseAbs().rowwise().maxCoeff();
     return (peak.array() / settings.planner_limits.u_max.array()).maxCoeff();

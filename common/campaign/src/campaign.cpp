@@ -458,13 +458,13 @@ void applyTruth(CampaignReport& report, const CampaignSettings& settings, const 
     const TruthSignature t = truth.signature(report.base);
     report.truth_signature = t.at_base_speed;
     report.truth_plan = planWith(settings, *report.truth_signature, report.base);
-    report.truth_plan_iterations = 0;
+    report.truth_plan_coulomb_replans = 0;
     for (int i = 0; i < 30 && t.coulomb.amplitude_A.size() > 0 && report.truth_plan->status == PlanStatus::Optimal;
          ++i) {
       const DynamicsSignature at = truthSignatureAtSpeed(t.at_base_speed, t.coulomb, report.base,
                                                          report.truth_plan->lambda);
       const Plan next = planWith(settings, at, report.base);
-      ++report.truth_plan_iterations;
+      ++report.truth_plan_coulomb_replans;
       if (next.status != PlanStatus::Optimal) break;
       const double change = std::abs(next.duration_s - report.truth_plan->duration_s);
       report.truth_signature = at;

@@ -144,7 +144,7 @@ void writeReport(const CampaignReport& r, const CampaignSettings& settings, cons
     f << "  \"T_base_s\": " << num(r.T_base_s) << ",\n";
     f << "  \"T_opt_s\": " << num(r.plan.duration_s) << ",\n";
     f << "  \"T_star_s\": " << (r.truth_plan ? num(r.truth_plan->duration_s) : "null") << ",\n";
-    f << "  \"truth_plan_coulomb_replans\": " << r.truth_plan_iterations << ",\n";
+    f << "  \"truth_plan_coulomb_replans\": " << r.truth_plan_coulomb_replans << ",\n";
     f << "  \"T_opt_over_T_star\": "
       << (r.truth_plan ? num(r.plan.duration_s / r.truth_plan->duration_s) : "null") << ",\n";
     f << "  \"ilc_rms_mm\": {";

@@ -200,12 +200,19 @@ DynamicsSignature recoverSignatureJointViscous(const std::vector<LearnedPattern>
       Y.row(i) = ys[static_cast<std::size_t>(i)].col(k).transpose();
     }
   };
+  // per sample: the fit of f1, f3, f4 is linear, so with f2 = B q1' fixed it
+  // is C+ y - f2 C+ w; one QR per sample serves both B and the final fit
+  std::vector<Eigen::MatrixXd> fit_y(static_cast<std::size_t>(grid.samples));
+  std::vector<Eigen::Vector3d> fit_w(static_cast<std::size_t>(grid.samples));
   Eigen::VectorXd num = Eigen::VectorXd::Zero(n), den = Eigen::VectorXd::Zero(n);
   for (int k = 0; k < grid.samples; ++k) {
     design(k);
     const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(C);
-    const Eigen::VectorXd pw = w - C * qr.solve(w);
-    const Eigen::MatrixXd py = Y - C * qr.solve(Y);
+    const auto ks = static_cast<std::size_t>(k);
+    fit_w[ks] = qr.solve(w);
+    fit_y[ks] = qr.solve(Y);
+    const Eigen::VectorXd pw = w - C * fit_w[ks];
+    const Eigen::MatrixXd py = Y - C * fit_y[ks];
     for (int j = 0; j < n; ++j) {
       const double v = base.qd(j, k);
       num[j] += v * py.col(j).dot(pw);
@@ -215,11 +222,10 @@ DynamicsSignature recoverSignatureJointViscous(const std::vector<LearnedPattern>
   Eigen::VectorXd B(n);
   for (int j = 0; j < n; ++j) B[j] = den[j] > 0.0 ? std::max(0.0, num[j] / den[j]) : 0.0;
   for (int k = 0; k < grid.samples; ++k) {
-    design(k);
-    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(C);
+    const auto ks = static_cast<std::size_t>(k);
     for (int j = 0; j < n; ++j) {
       const double f2 = B[j] * base.qd(j, k);
-      const Eigen::Vector3d x = qr.solve(Eigen::VectorXd(Y.col(j) - f2 * w));
+      const Eigen::Vector3d x = fit_y[ks].col(j) - f2 * fit_w[ks];
       sig.f1(j, k) = x[0];
       sig.f2(j, k) = f2;
       sig.f3(j, k) = x[1];

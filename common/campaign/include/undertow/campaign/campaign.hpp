@@ -140,7 +140,7 @@ struct CampaignReport {
   Eigen::MatrixXd u_opt_motion;     ///< u_opt in the optimum's own time at the control period [A]
   std::optional<Plan> truth_plan;   ///< the same planner on the model-based signature
   std::optional<DynamicsSignature> truth_signature;  ///< at truth_plan's own speed (applyTruth)
-  int truth_plan_iterations = 0;    ///< re-plans of the Coulomb fixed point (applyTruth; report.json truth_plan_coulomb_replans)
+  int truth_plan_coulomb_replans = 0;  ///< re-plans of the Coulomb fixed point (applyTruth; the report.json key)
   std::vector<ExecutionOutcome> executions;  ///< ff_fb, fb_only
   JointPath base;
   double T_base_s = 0.0;
@@ -190,7 +190,7 @@ DynamicsSignature truthSignatureAtSpeed(const DynamicsSignature& at_base_speed, 
 /// (T*) is the planner's optimum on the truth signature with its Coulomb term
 /// at that plan's own speed (truthSignatureAtSpeed, iterated from the base
 /// speed until T changes by less than 1e-9 relative, at most 30 re-plans:
-/// report.truth_plan_iterations): without it a fast plan leaving a rest finds
+/// report.truth_plan_coulomb_replans): without it a fast plan leaving a rest finds
 /// the friction of the slow base motion there, Fc tanh(q1'/eps) ~ 0, and the
 /// plant's current along the T* plan was 1.07 x the limit on an arm whose
 /// Coulomb friction is 11 % of it.
