@@ -80,7 +80,7 @@ for f in /usr/bin/undertow_launch /usr/bin/undertow /usr/libexec/undertow/gatewa
          /usr/share/undertow/deploy/security/make_pki.sh /usr/share/undertow/config/dds/undertow_qos.xml; do
   grep -qx "$f" "$tmp/files" || fail "the package does not hold $f"
 done
-dpkg-deb -f "$deb" Depends | grep -q libfastrtps || fail "the package does not depend on libfastrtps: $(dpkg-deb -f "$deb" Depends)"
+dpkg-deb -f "$deb" Depends | grep libfastrtps >/dev/null || fail "the package does not depend on libfastrtps: $(dpkg-deb -f "$deb" Depends)"
 mkdir "$tmp/root"
 dpkg-deb -x "$deb" "$tmp/root"
 grep -qx "Environment=UNDERTOW_PREFIX=/usr" "$tmp/root/usr/lib/systemd/system/undertow@.service" ||

@@ -49,14 +49,14 @@ fill="$SRC/deploy/tether/fill_addresses.sh"
 "$fill" 10.213.0.1 10.213.0.2 "$P/split.yml" | sed "s|^  - alerts.yml\$|  - $P/alerts.yml|" > "$tmp/split.yml"
 [ "$(vehicle_address "$tmp/tether.xml")" = 10.213.0.1 ] || fail "fill_addresses.sh: the vehicle participant is not at 10.213.0.1"
 ! grep -qE '(VEHICLE|TOPSIDE)_TETHER_IP[<:]' "$tmp/tether.xml" "$tmp/split.yml" || fail "fill_addresses.sh left a placeholder"
-targets "$tmp/split.yml" | grep -qx "10.213.0.1:9464" || fail "the filled split.yml does not scrape 10.213.0.1:9464"
+targets "$tmp/split.yml" | grep -x "10.213.0.1:9464" >/dev/null || fail "the filled split.yml does not scrape 10.213.0.1:9464"
 promtool check config "$tmp/split.yml" >/dev/null || fail "promtool check config of the filled split.yml"
 bind=$(sed -n 's/^metrics_bind_address: *\([0-9.]*\).*/\1/p' "$SRC/deploy/vehicle.yaml")
 [ "$bind" = 0.0.0.0 ] || [ "$bind" = "$vehicle_xml" ] ||
   fail "vehicle.yaml binds the gateway's metrics to '$bind': the topside Prometheus cannot reach it over the tether"
 ! grep -q 'UNDERTOW_METRICS_BIND_ADDRESS: ' "$SRC/deploy/vehicle.yaml" || fail "vehicle.yaml sets UNDERTOW_METRICS_BIND_ADDRESS in env: (it would override the host's)"
 for port in 9465 9466 9467 9468; do
-  targets "$P/split.yml" | grep -qx "127.0.0.1:$port" || fail "split.yml: topside port $port not on loopback"
+  targets "$P/split.yml" | grep -x "127.0.0.1:$port" >/dev/null || fail "split.yml: topside port $port not on loopback"
 done
 echo "ok: split.yml scrapes the gateway at the vehicle's tether address (VEHICLE_TETHER_IP, filled: 10.213.0.1:9464), vehicle.yaml listens on $bind"
 
@@ -67,6 +67,6 @@ known=$(grep -oE '"undertow_[a-z0-9_]+"' "$SRC/common/metrics/src/catalog.cpp" |
 used=$(cat "$P"/consoles/*.html "$P"/console_libraries/*.lib "$P/alerts.yml" | grep -oE 'undertow_[a-z0-9_]+' |
   sed -E 's/_(bucket|sum|count)$//' | sort -u)
 for name in $used; do
-  echo "$known" | grep -qx "$name" || fail "$name (consoles or alerts.yml) is not in the metrics catalog"
+  echo "$known" | grep -x "$name" >/dev/null || fail "$name (consoles or alerts.yml) is not in the metrics catalog"
 done
 echo "ok: $(echo "$used" | wc -l) metric names of the consoles and alerts are in the catalog"

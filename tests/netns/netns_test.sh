@@ -88,15 +88,15 @@ client() { timeout 60 "$NETNS" exec "$ID" vehicle $ECHO client --target "$TOPSID
 # --- up
 timeout 30 "$NETNS" up "$ID"
 for ns in "ut-vehicle-$ID" "ut-topside-$ID"; do
-  ip netns list | awk '{print $1}' | grep -qx "$ns" || fail "namespace $ns missing"
-  ip -n "$ns" link show lo | grep -q "UP" || fail "loopback down in $ns"
+  ip netns list | awk '{print $1}' | grep -x "$ns" >/dev/null || fail "namespace $ns missing"
+  ip -n "$ns" link show lo | grep "UP" >/dev/null || fail "loopback down in $ns"
 done
 ip -n "ut-vehicle-$ID" link show "utv-$ID" >/dev/null || fail "veth utv-$ID not in the vehicle namespace"
 ip -n "ut-topside-$ID" link show "utt-$ID" >/dev/null || fail "veth utt-$ID not in the topside namespace"
 ! ip link show "utv-$ID" >/dev/null 2>&1 || fail "veth visible in the host namespace"
 VEHICLE=$("$NETNS" addr "$ID" vehicle)
 TOPSIDE=$("$NETNS" addr "$ID" topside)
-! ip -o addr show | grep -q "$TOPSIDE" || fail "tether address visible in the host namespace"
+! ip -o addr show | grep "$TOPSIDE" >/dev/null || fail "tether address visible in the host namespace"
 for ns in "ut-vehicle-$ID" "ut-topside-$ID"; do
   ip netns exec "$ns" iptables -C OUTPUT -d 224.0.0.0/4 -j DROP || fail "no multicast block in $ns"
   ip netns exec "$ns" iptables -C INPUT -d 224.0.0.0/4 -j DROP || fail "no multicast block in $ns"
@@ -169,7 +169,7 @@ PY
   [ $((N - V_DROPPED)) = "$AT_SERVER" ] || fail "vehicle tether dropped $V_DROPPED of $N, server got $AT_SERVER"
   dds_discovery "lossy tether (10 % + 50 ms each way):"
   "$NETNS" unimpair "$ID"
-  ! ip netns exec "ut-vehicle-$ID" iptables -S | grep -q NFQUEUE || fail "NFQUEUE rule left after unimpair"
+  ! ip netns exec "ut-vehicle-$ID" iptables -S | grep NFQUEUE >/dev/null || fail "NFQUEUE rule left after unimpair"
   start_echo
   OUT=$(client --count 50 --interval-ms 2 --linger-s 0.3)
   stop_echo
@@ -191,14 +191,14 @@ pass "teardown: no namespace, veth, rule or process left"
 # --- a failing `up` / `impair` removes what it created (ERR trap)
 if UT_NETNS_TEST_FAIL_AT=veth "$NETNS" up "$ID" 2>/dev/null; then fail "up did not fail at the test seam"; fi
 [ "$(host_state)" = "$BEFORE" ] || fail "a failed up left state behind"
-! ip netns list | grep -q "ut-.*-$ID" || fail "a failed up left a namespace"
+! ip netns list | grep "ut-.*-$ID" >/dev/null || fail "a failed up left a namespace"
 if [ -n "$TETHER" ] && [ -x "$TETHER" ]; then
   "$NETNS" up "$ID" >/dev/null
   if UT_NETNS_TEST_FAIL_AT=impair-topside "$NETNS" impair "$ID" --loss 5 --tether "$TETHER" 2>/dev/null; then
     fail "impair did not fail at the test seam"
   fi
   for side in vehicle topside; do
-    ! ip netns exec "ut-$side-$ID" iptables -S | grep -q NFQUEUE || fail "failed impair left a rule in $side"
+    ! ip netns exec "ut-$side-$ID" iptables -S | grep NFQUEUE >/dev/null || fail "failed impair left a rule in $side"
     [ ! -f "$RUN/tether-$side.pid" ] || fail "failed impair left the $side tether running"
   done
   "$NETNS" down "$ID"

@@ -337,12 +337,12 @@ gwrestart)
     sleep 0.01
   done
   after() { sed -n '/msg="service restarted" service=gateway/,$p' "$WORK/vehicle.log"; }
-  until after | grep -q 'msg="trial started"'; do
+  until after | grep 'msg="trial started"' >/dev/null; do
     [ $SECONDS -lt $deadline ] || fail "no trial reached the restarted gateway within 60 s"
     sleep 0.01
   done
   resent_ns=$(date +%s%N)
-  first=$(after | grep 'msg="trial started"' | head -n 1 | sed -E 's/.*trial_id=([0-9]+).*/\1/')
+  first=$(after | awk '/msg="trial started"/ && !n { n = 1; print }' | sed -E 's/.*trial_id=([0-9]+).*/\1/')
   [ "$first" = "$pending" ] || fail "the restarted gateway's first trial is $first, not the pending $pending"
   echo "figure: gateway kill -9 -> the pending trial $pending re-sent and started on the restarted gateway: $(( (resent_ns - kill_ns) / 1000000 )) ms"
   wait_topside 300

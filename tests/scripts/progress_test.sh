@@ -25,9 +25,9 @@ ts() { echo "ts=2026-01-01T10:00:0$1.000Z"; }
 } > "$tmp/supervisor.log"
 out=$(python3 "$SRC/scripts/progress.py" "$tmp" 999999999)
 echo "$out"
-echo "$out" | grep -q "starting " || fail "no starting line"
-echo "$out" | grep -q "learning   4/6 ILC trials, 1/2 motions learned, .*ETA 1.0 s" || fail "learning progress or ETA wrong"
-echo "$out" | grep -q "campaign did not finish" || fail "an unfinished campaign not said"
+echo "$out" | grep "starting " >/dev/null || fail "no starting line"
+echo "$out" | grep "learning   4/6 ILC trials, 1/2 motions learned, .*ETA 1.0 s" >/dev/null || fail "learning progress or ETA wrong"
+echo "$out" | grep "campaign did not finish" >/dev/null || fail "an unfinished campaign not said"
 {
   echo "$(ts 3) service=supervisor level=info msg=\"campaign state\" state=signature detail=\"\" campaign=7"
   echo "$(ts 3) service=supervisor level=info msg=\"campaign state\" state=plan detail=\"\" campaign=7"
@@ -40,12 +40,12 @@ out=$(python3 "$SRC/scripts/progress.py" "$tmp" 999999999)
 echo "$out"
 stages=$(echo "$out" | sed -n 's/^  \[ *[0-9.]* s\] \([a-z]*\) .*/\1/p' | tr '\n' ' ')
 [ "$stages" = "starting learning signature plan execute " ] || fail "stages '$stages', expected starting learning signature plan execute"
-echo "$out" | grep -q "execute    1/2 executions (FF+FB, FB only), T_opt 0.500 s" || fail "execute progress wrong"
+echo "$out" | grep "execute    1/2 executions (FF+FB, FB only), T_opt 0.500 s" >/dev/null || fail "execute progress wrong"
 echo "$(ts 5) service=supervisor level=info msg=\"campaign finished\" ok=true t_opt_s=0.5 wall_s=5 trials=8 out_dir=out failure=\"\"" >> "$tmp/supervisor.log"
-python3 "$SRC/scripts/progress.py" "$tmp" 999999999 | grep -q "campaign finished: 8 trials, T_opt 0.5 s, campaign wall time 5 s" ||
+python3 "$SRC/scripts/progress.py" "$tmp" 999999999 | grep "campaign finished: 8 trials, T_opt 0.5 s, campaign wall time 5 s" >/dev/null ||
   fail "finished campaign not said"
 cp "$tmp/supervisor.running" "$tmp/supervisor.log"
 echo "$(ts 5) service=supervisor level=error msg=\"campaign failed\" state=execute reason=\"gateway lost\"" >> "$tmp/supervisor.log"
-python3 "$SRC/scripts/progress.py" "$tmp" 999999999 | grep -q "campaign FAILED in stage execute: gateway lost" ||
+python3 "$SRC/scripts/progress.py" "$tmp" 999999999 | grep "campaign FAILED in stage execute: gateway lost" >/dev/null ||
   fail "failed campaign not said"
 echo "ok: progress lines, ETA, stages in order, finished and failed"

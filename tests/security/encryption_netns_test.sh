@@ -47,8 +47,8 @@ timeout 30 "$NETNS" up "$ID" >/dev/null
 mkdir -p "$RUN"
 # Fast DDS drops a whitelisted address whose interface is not up yet: wait for both ends.
 for _ in $(seq 1 100); do
-  ip -n "ut-vehicle-$ID" -o link show "utv-$ID" | grep -q LOWER_UP &&
-    ip -n "ut-topside-$ID" -o link show "utt-$ID" | grep -q LOWER_UP && break
+  ip -n "ut-vehicle-$ID" -o link show "utv-$ID" | grep LOWER_UP >/dev/null &&
+    ip -n "ut-topside-$ID" -o link show "utt-$ID" | grep LOWER_UP >/dev/null && break
   sleep 0.05
 done
 "$NETNS" profile "$ID" > "$RUN/tether.xml"
