@@ -52,6 +52,8 @@ campaign:
     rest_model: {model_fraction: 0.15, fit_fraction: 0.15, approach_model_fraction: 0.45, approach_fit_fraction: 0.45,
                  rank_tolerance: 0.01, friction_onset: immediate}
     viscous: joint
+    feedforward_delay_s: 0.0015  # the gateway's 1-period command delay + half a period of hold
+                                 # (polyline.yaml): true peak 1.067 / 1.081 / 1.120 -> 1.054 / 1.069 / 1.104 x, seeds 1-3
 
   planner:
     current_limit_A: [1.0, 1.0, 1.0, 1.0]

@@ -224,6 +224,49 @@ TEST(TruthOptimum, IsWithinTheLimitOnThePlantWithItsCoulombFrictionAtItsOwnSpeed
   EXPECT_LT(peakRatio(true), 1.002);
 }
 
+// synthesis.feedforward_delay_s: read, bounded, refused with refinement rounds
+// (whose copies are not delayed), and the optimum's feedforward commanded that
+// much early: sample m holds what the undelayed one holds at m + lead / period.
+TEST(PaperCampaign, FeedforwardDelayIsReadCheckedAndLeadsTheOptimum) {
+  const std::string key = "    viscous: joint\n";
+  EXPECT_EQ(paperWith({}).feedforward_delay_s, 0.0);
+  EXPECT_DOUBLE_EQ(paperWith({{key, key + "    feedforward_delay_s: 0.0015\n"}}).feedforward_delay_s, 0.0015);
+  for (const std::string bad : {"-0.001", "0.2", ".nan"}) {
+    try {
+      paperWith({{key, key + "    feedforward_delay_s: " + bad + "\n"}});
+      ADD_FAILURE() << "accepted feedforward_delay_s: " << bad;
+    } catch (const config::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("'campaign.synthesis.feedforward_delay_s'"), std::string::npos) << e.what();
+      if (bad != ".nan") {
+        EXPECT_NE(std::string(e.what()).find("[0, 0.05] s"), std::string::npos) << e.what();
+      }
+    }
+  }
+  try {
+    paperWith({{key, key + "    feedforward_delay_s: 0.001\n"},
+               {"  planner:\n", "  refinement:\n    slowdowns: [[2.0, 1.6]]\n  planner:\n"}});
+    ADD_FAILURE() << "accepted a feedforward delay with refinement rounds";
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("feedforward_delay_s"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("refinement"), std::string::npos) << e.what();
+  }
+
+  Plan plan;
+  plan.grid = paperGrid(0.0025, 1.8);
+  plan.lambda = Eigen::VectorXd::Constant(plan.grid.samples, 0.5);
+  plan.u.resize(2, plan.grid.samples);
+  for (int k = 0; k < plan.grid.samples; ++k) plan.u.col(k) << std::sin(3.0 * plan.grid.time(k)), 0.1 * k;
+  const double period = 0.001;
+  const Eigen::MatrixXd now = campaign::optimumFeedforward(plan, period);
+  const Eigen::MatrixXd early = campaign::optimumFeedforward(plan, period, 3 * period);
+  ASSERT_EQ(early.cols(), now.cols());
+  for (Eigen::Index m = 0; m + 3 < now.cols(); ++m) {
+    ASSERT_NEAR((early.col(m) - now.col(m + 3)).cwiseAbs().maxCoeff(), 0.0, 1e-12) << m;
+  }
+  EXPECT_EQ(early.col(now.cols() - 1), now.col(now.cols() - 1));
+  EXPECT_EQ(early.col(now.cols() - 2), now.col(now.cols() - 1));
+}
+
 TEST(PaperCampaign, ViscousStructureIsReadAndChecked) {
   const std::string key = "    viscous: joint\n";
   EXPECT_TRUE(paperWith({{key, key}}).joint_viscous);

@@ -1,4 +1,5 @@
 // Structure (S), signature recovery and synthesis on the analytic plant.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -291,6 +292,51 @@ TEST_F(SignatureTest, JointViscousRecoveryIsExactAndExtrapolatesBetter) {
 
   base.qd.conservativeResize(3, 10);
   EXPECT_THROW(recoverSignatureJointViscous(exact, base), std::invalid_argument);
+}
+
+// An arm that acts on a command `d` after it is written: the feedforward that
+// makes it follow motion i is u_i(s + d). Taken as the current (the paper),
+// those patterns give an input for a motion three times faster than the base
+// that is off by the lead, amplified; delayed back first (delayedPattern),
+// the recovery is the model's own again except next to the start, where the
+// pattern holds its first sample.
+TEST_F(SignatureTest, DelayedPatternsRecoverTheSignatureOfADelayedArm) {
+  ReferenceArmParameters p;
+  p.coulomb.setZero();
+  const ReferenceArmDynamics smooth(p);
+  const double period = 0.001, d = 2 * period;
+  std::vector<LearnedPattern> leading, back;
+  for (const auto& s : paper_scales) {
+    const Eigen::MatrixXd u = modelPatternInMotionTime(smooth, base, s, period);
+    LearnedPattern ff{s, period, u};
+    for (Eigen::Index m = 0; m < u.cols(); ++m) ff.u.col(m) = u.col(std::min<Eigen::Index>(m + 2, u.cols() - 1));
+    leading.push_back(ff);
+    back.push_back(delayedPattern(ff, d));
+    for (Eigen::Index m = 2; m < u.cols(); ++m) ASSERT_EQ(back.back().u.col(m), u.col(m)) << m;
+    ASSERT_EQ(back.back().u.col(0), u.col(2));
+  }
+  const TimeScale fast = TimeScale::uniform(1.0 / 3.0);
+  const Eigen::MatrixXd truth = modelPatternInMotionTime(smooth, base, fast, period);
+  const Eigen::Index from = truth.cols() / 20;  // past the start, where `back` holds its first sample
+  auto worst = [&](const std::vector<LearnedPattern>& ps) {
+    const Eigen::MatrixXd u = synthesize(recoverSignatureJointViscous(ps, base), fast, period);
+    return (u - truth).middleCols(from, truth.cols() - 2 * from).cwiseAbs().maxCoeff();
+  };
+  const double err_leading = worst(leading), err_back = worst(back);
+  EXPECT_LT(err_back, 0.05 * err_leading) << err_back << " vs " << err_leading;
+  std::printf("a = 3, arm acting 2 ms late: worst input error %.5f (patterns delayed back) vs %.5f (taken as the current) N m\n",
+              err_back, err_leading);
+
+  // a fractional delay interpolates linearly: a ramp moves by exactly delay / period samples
+  LearnedPattern ramp{TimeScale::uniform(1.0), period, Eigen::RowVectorXd::LinSpaced(50, 0.0, 49.0)};
+  const LearnedPattern r = delayedPattern(ramp, 1.5 * period);
+  for (Eigen::Index m = 2; m < 50; ++m) EXPECT_NEAR(r.u(0, m), static_cast<double>(m) - 1.5, 1e-12) << m;
+  EXPECT_EQ(r.u(0, 0), 0.0);
+  EXPECT_EQ(delayedPattern(ramp, 0.0).u, ramp.u);
+  EXPECT_THROW(delayedPattern(ramp, -1e-3), std::invalid_argument);
+  EXPECT_THROW(delayedPattern(ramp, std::nan("")), std::invalid_argument);
+  ramp.period = 0.0;
+  EXPECT_THROW(delayedPattern(ramp, 1e-3), std::invalid_argument);
 }
 
 }  // namespace

@@ -238,7 +238,11 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
   }
   if (c.has("synthesis")) {
     const config::Node synthesis = c.child("synthesis");
-    synthesis.rejectUnknownKeys({"rest_model", "viscous"});
+    synthesis.rejectUnknownKeys({"rest_model", "viscous", "feedforward_delay_s"});
+    s.feedforward_delay_s = synthesis.get<double>("feedforward_delay_s", 0.0);
+    if (!(s.feedforward_delay_s >= 0.0 && s.feedforward_delay_s <= 0.05)) {
+      synthesis.fail("feedforward_delay_s", "a delay in [0, 0.05] s");
+    }
     const std::string viscous = synthesis.get<std::string>("viscous", "per_sample");
     if (viscous != "per_sample" && viscous != "joint") synthesis.fail("viscous", "per_sample or joint");
     s.joint_viscous = viscous == "joint";
@@ -273,6 +277,10 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
     s.refinement = RefinementSettings::fromConfig(c.child("refinement"));
     if (s.refinement.rounds() > 0 && s.learning.dwell_s <= 0.0) {
       c.child("refinement").fail("slowdowns", "learning.dwell_s > 0 (copies start from a non-zero current at rest)");
+    }
+    if (s.refinement.rounds() > 0 && s.feedforward_delay_s > 0.0) {
+      c.child("synthesis").fail("feedforward_delay_s", "0 with refinement rounds (the copies' patterns are not "
+                                                       "delayed: not built)");
     }
   }
   return s;
@@ -326,20 +334,24 @@ Plan planWith(const CampaignSettings& settings, const DynamicsSignature& signatu
 
 DynamicsSignature recoverCampaignSignature(const std::vector<LearnedPattern>& patterns, const JointPath& base,
                                            const CampaignSettings& settings) {
+  std::vector<LearnedPattern> at_arm;
+  at_arm.reserve(patterns.size());
+  for (const LearnedPattern& p : patterns) at_arm.push_back(delayedPattern(p, settings.feedforward_delay_s));
   DynamicsSignature s = settings.joint_viscous
-                            ? recoverSignatureJointViscous(patterns, base, settings.max_condition)
-                            : recoverSignature(patterns, base.grid, settings.max_condition);
+                            ? recoverSignatureJointViscous(at_arm, base, settings.max_condition)
+                            : recoverSignature(at_arm, base.grid, settings.max_condition);
   if (settings.rest_model) s = withRestModel(s, base, *settings.rest_model);
   return s;
 }
 
-Eigen::MatrixXd optimumFeedforward(const Plan& plan, double period) {
+Eigen::MatrixXd optimumFeedforward(const Plan& plan, double period, double lead_s) {
   const TimeScale scale = planTimeScale(plan);
   const BaseGrid& grid = plan.grid;
   const int m_count = motionSampleCount(scale, grid.duration(), period);
+  const double motion_end = period * (m_count - 1);
   Eigen::MatrixXd out(plan.u.rows(), m_count);
   for (int m = 0; m < m_count; ++m) {
-    const double t = std::min(scale.baseTime(period * m), grid.duration());
+    const double t = std::min(scale.baseTime(std::min(period * m + lead_s, motion_end)), grid.duration());
     const double x = t / grid.dt;
     const int k = std::min(static_cast<int>(x), grid.samples - 2);
     const double w = std::clamp(x - k, 0.0, 1.0);
@@ -484,7 +496,7 @@ void applyTruth(CampaignReport& report, const CampaignSettings& settings, const 
   if (report.truth_plan && report.truth_plan->status == PlanStatus::Optimal) {
     report.u_true_star_motion = truth.current(
         referenceInMotionTime(report.base, planTimeScale(*report.truth_plan), settings.trial.period_s));
-    report.u_star_motion = optimumFeedforward(*report.truth_plan, settings.trial.period_s);
+    report.u_star_motion = optimumFeedforward(*report.truth_plan, settings.trial.period_s, settings.feedforward_delay_s);
   }
 }
 
@@ -561,7 +573,7 @@ CampaignReport runCampaign(TrialExecutor& executor, const CampaignSettings& sett
   }
 
   const TimeScale opt = planTimeScale(report.plan);
-  report.u_opt_motion = optimumFeedforward(report.plan, settings.trial.period_s);
+  report.u_opt_motion = optimumFeedforward(report.plan, settings.trial.period_s, settings.feedforward_delay_s);
   for (const char* id : {"ff_fb", "fb_only"}) {
     const bool ff = std::string(id) == "ff_fb";
     ExecutionOutcome e = executeMotion(executor, report.base, arm, opt, ff ? report.u_opt_motion : Eigen::MatrixXd(),

@@ -1,5 +1,6 @@
 #include "undertow/math/signature.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -233,6 +234,26 @@ DynamicsSignature recoverSignatureJointViscous(const std::vector<LearnedPattern>
     }
   }
   return sig;
+}
+
+LearnedPattern delayedPattern(const LearnedPattern& pattern, double delay_s) {
+  if (!(delay_s >= 0.0) || !std::isfinite(delay_s) || !(pattern.period > 0.0) || pattern.u.cols() < 2) {
+    std::ostringstream os;
+    os << "delayedPattern: delay " << delay_s << " s on a pattern of period " << pattern.period << " s and "
+       << pattern.u.cols() << " samples: need a finite delay >= 0, a period > 0 and >= 2 samples";
+    invalid(os.str());
+  }
+  if (delay_s == 0.0) return pattern;
+  LearnedPattern out = pattern;
+  const Eigen::Index M = pattern.u.cols();
+  const double shift = delay_s / pattern.period;
+  for (Eigen::Index m = 0; m < M; ++m) {
+    const double x = std::clamp(static_cast<double>(m) - shift, 0.0, static_cast<double>(M - 1));
+    const Eigen::Index k = std::min<Eigen::Index>(static_cast<Eigen::Index>(x), M - 2);
+    const double w = x - static_cast<double>(k);
+    out.u.col(m) = (1.0 - w) * pattern.u.col(k) + w * pattern.u.col(k + 1);
+  }
+  return out;
 }
 
 Eigen::MatrixXd synthesizeOnBaseGrid(const DynamicsSignature& sig, const Eigen::VectorXd& lambda,

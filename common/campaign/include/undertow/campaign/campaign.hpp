@@ -77,6 +77,14 @@ struct CampaignSettings {
   /// sample) or "joint" (f2 = B q1' with one B per joint:
   /// recoverSignatureJointViscous, math/signature.hpp).
   bool joint_viscous = false;
+  /// `synthesis.feedforward_delay_s` [s]: the arm acts on a current command
+  /// this long after it is written (command delay + half a period of hold).
+  /// The learned patterns are referred back by it before the recovery
+  /// (delayedPattern, math/signature.hpp) and the executed optimum's
+  /// feedforward is commanded this much early (optimumFeedforward). 0 = the
+  /// paper (patterns taken as the arm's current). 0 .. 0.05 s; refused
+  /// together with refinement rounds.
+  double feedforward_delay_s = 0.0;
   RefinementSettings refinement;     ///< `refinement:` (absent = rounds: 0, the paper's method)
   std::string gateway_config;        ///< gateway YAML for in-process runs (resolved path)
   /// campaign.seed: the simulated arm's noise seed for this campaign, given to
@@ -103,6 +111,7 @@ Eigen::MatrixXd basePathPoints(const CampaignSettings& settings);
 
 /// The signature of the basic motions' patterns: recoverSignature (the
 /// settings' max_condition; recoverSignatureJointViscous when joint_viscous), then withRestModel when `rest_model` is set.
+/// The patterns are first delayed by feedforward_delay_s (delayedPattern).
 /// The in-process campaign and the synthesis service both use it.
 DynamicsSignature recoverCampaignSignature(const std::vector<LearnedPattern>& patterns, const JointPath& base,
                                            const CampaignSettings& settings);
@@ -213,6 +222,9 @@ TimeScale planTimeScale(const Plan& plan);
 /// convex combination of samples inside the limits cannot leave them; a cubic
 /// overshoots a bang-bang switch by ~1/8 of the jump). Every caller (in
 /// process or the supervisor service) uses this, so results agree.
-Eigen::MatrixXd optimumFeedforward(const Plan& plan, double period);
+/// `lead_s` >= 0 (CampaignSettings::feedforward_delay_s): sample m holds the
+/// plan's current at s = m * period + lead_s (the last sample past the end),
+/// so that the arm, acting lead_s after the command, gets it at s.
+Eigen::MatrixXd optimumFeedforward(const Plan& plan, double period, double lead_s = 0.0);
 
 }  // namespace undertow::campaign

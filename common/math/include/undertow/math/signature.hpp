@@ -63,6 +63,19 @@ DynamicsSignature recoverSignatureOnBaseGrid(const std::vector<TimeScale>& scale
 DynamicsSignature recoverSignatureJointViscous(const std::vector<LearnedPattern>& patterns, const JointPath& base,
                                                double max_condition = 1e6);
 
+/// A learned pattern referred to the arm's own timeline. The arm's drive acts
+/// on a current command `delay_s` after it is written (the command delay of the
+/// bus and drive plus half a period of zero-order hold), so the feedforward
+/// the ILC converges to leads the current the motion needs by that delay:
+/// u_ff(s) = u(s + delay). The signature is of u, so the patterns are delayed
+/// back, u(s) = u_ff(s - delay), linearly interpolated between samples; before
+/// the first sample + delay it holds the first column (the arm rests there,
+/// at its holding current). delay_s = 0 returns the pattern unchanged, bit for
+/// bit. Whoever executes a synthesised input then commands it `delay_s` early
+/// (docs/maths.md 5f). Throws std::invalid_argument unless 0 <= delay_s is
+/// finite and the pattern has a positive period and at least two samples.
+LearnedPattern delayedPattern(const LearnedPattern& pattern, double delay_s);
+
 /// Input on the base grid for a new scale r0 given lambda = r0' and
 /// dlambda = r0'' at the grid's samples (note, section 4):
 ///     u0(r0(t_k)) = f1 + f2/lambda + f3/lambda^2 - (lambda'/lambda^3) f4.
