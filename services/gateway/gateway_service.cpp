@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <csignal>
 #include <cstdlib>
+#include <sstream>
 
 #include "undertow/config/environment.hpp"
 #include "undertow/dds_runtime/campaign_conversions.hpp"
@@ -21,7 +22,7 @@ struct CoreParts {
   gateway::GatewayConfig config;
   std::unique_ptr<gateway::HardwareBackend> backend;
   std::optional<kinematics::SerialChain> arm;
-  double arm_check_deviation_m = -1.0;  ///< backend tip vs campaign path [m]; -1 = not checked
+  gateway::ArmModelCheck arm_check;  ///< backend tip vs campaign path; negative = not checked
   std::string campaign_file;
 };
 namespace cat = metrics::catalog;
@@ -147,7 +148,8 @@ CoreParts loadCore(const dds::ServiceContext& ctx, int& joint_state_period_ms, d
     }
     const JointPath base = campaign::makeBasePath(settings);
     try {
-      parts.arm_check_deviation_m = parts.backend->checkArmModel(base.q, campaign::basePathPoints(settings), base.grid.dt);
+      parts.arm_check = parts.backend->checkArmModel(base.q, campaign::basePathPoints(settings),
+                                                     campaign::basePathOrientations(settings), base.grid.dt);
     } catch (const std::exception& e) {
       svc.fail(key, "a backend whose arm is the campaign's (" + settings.source_file + "): " + e.what());
     }
@@ -201,9 +203,18 @@ GatewayService::GatewayService(dds::ServiceContext& ctx)
                                         std::lock_guard<std::mutex> lock(claim_mutex_);
                                         claim_.renew(h.campaign_id(), now);
                                       });
-  if (core.arm_check_deviation_m >= 0.0) {
-    ctx.log.info("arm model checked: the simulated tip follows the campaign path",
-                 {{"campaign", core.campaign_file}, {"max_deviation_m", std::to_string(core.arm_check_deviation_m)}});
+  if (core.arm_check.position_m >= 0.0) {
+    std::ostringstream dev_m, dev_rad;
+    dev_m << core.arm_check.position_m;
+    dev_rad << core.arm_check.orientation_rad;
+    if (core.arm_check.orientation_rad >= 0.0) {
+      ctx.log.info("arm model checked: the simulated tip follows the campaign path (position and orientation)",
+                   {{"campaign", core.campaign_file}, {"max_deviation_m", dev_m.str()},
+                    {"max_orientation_deviation_rad", dev_rad.str()}});
+    } else {
+      ctx.log.info("arm model checked: the simulated tip follows the campaign path",
+                   {{"campaign", core.campaign_file}, {"max_deviation_m", dev_m.str()}});
+    }
   }
   backend_ = std::move(core.backend);
   arm_ = std::move(core.arm);

@@ -85,7 +85,8 @@
 // Start-up arm check: with a campaign (campaign_config or the environment),
 // the backend's arm must be the campaign's: the same joint count, and a
 // backend that simulates a model (MuJoCo) must put its tip on the campaign's
-// path at the path's joint configurations to 1e-6 m
+// path at the path's joint configurations to 1e-6 m, and on a position +
+// orientation path its tip frame on the path's orientation to 1e-6 rad
 // (HardwareBackend::checkArmModel, plant/tip_path_check.hpp). Otherwise the
 // service does not start: a config::ConfigError naming core_config and
 // "arm model mismatch" with the worst sample (exit code 2). The check's

@@ -10,6 +10,6 @@ undertow_add_gtest(plant_math_test
   TIMEOUT 120)
 undertow_add_gtest(tip_path_check_test
   SOURCES tip_path_check_test.cpp
-  LIBS undertow::plant undertow::math
+  LIBS undertow::plant undertow::math undertow::campaign undertow::config
   LABELS plant
   TIMEOUT 60)

@@ -10,6 +10,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <regex>
 #include <string>
 
@@ -91,12 +92,26 @@ TEST(AnyArmOverDds, FourJointArmGivesTheInProcessResults) { runArmOverDds("compa
 
 TEST(AnyArmOverDds, SixJointArmOnAPosePathGivesTheInProcessResults) { runArmOverDds("six_joint", 229); }
 
-TEST(AnyArmOverDds, TheGatewayRefusesAPlantThatIsNotTheCampaignsArm) {
-  const std::string dir = workDir("mismatch");
+// The gateway with a six_joint plant edited (a 2 mm base error; the wrist roll
+// axis flipped, which only the orientation shows) against the six_joint
+// campaign: it must not start, naming the key and the model.
+void expectGatewayRefuses(const std::string& name, const std::string& yaml_from, const std::string& yaml_to,
+                          const std::string& mjcf_from, const std::string& mjcf_to,
+                          std::initializer_list<const char*> needles) {
+  const std::string dir = workDir(name);
   const std::string arm_dir = sourceDir() + "/config/arm";
+  std::string mjcf = readFile(arm_dir + "/six_joint.xml");
+  if (!mjcf_from.empty()) {
+    ASSERT_NE(mjcf.find(mjcf_from), std::string::npos) << mjcf_from;
+    mjcf.replace(mjcf.find(mjcf_from), mjcf_from.size(), mjcf_to);
+  }
+  std::ofstream(dir + "/six_joint.xml") << mjcf;
   std::string plant = readFile(arm_dir + "/six_joint.yaml");
-  plant = std::regex_replace(plant, std::regex("mjcf: six_joint.xml"), "mjcf: " + arm_dir + "/six_joint.xml");
-  plant = std::regex_replace(plant, std::regex("base_position_m: \\[0.0, 0.0, 0.4\\]"), "base_position_m: [0.002, 0.0, 0.4]");
+  plant = std::regex_replace(plant, std::regex("mjcf: six_joint.xml"), "mjcf: " + dir + "/six_joint.xml");
+  if (!yaml_from.empty()) {
+    ASSERT_NE(plant.find(yaml_from), std::string::npos) << yaml_from;
+    plant.replace(plant.find(yaml_from), yaml_from.size(), yaml_to);
+  }
   std::ofstream(dir + "/plant.yaml") << plant;
   std::string core = readFile(sourceDir() + "/config/gateway/six_joint.yaml");
   core = std::regex_replace(core, std::regex("plant_config: [^ ]+"), "plant_config: " + dir + "/plant.yaml");
@@ -106,9 +121,19 @@ TEST(AnyArmOverDds, TheGatewayRefusesAPlantThatIsNotTheCampaignsArm) {
   test::ChildProcess gw(kBin + "/gateway/undertow_gateway", {"--config", svc, "--domain", "230"}, dir + "/gateway.log");
   EXPECT_EQ(gw.wait(60s), 2);
   const std::string out = gw.output();
-  for (const char* needle : {"gateway_service.core_config", "arm model mismatch", "by 0.002", "six_joint.xml"}) {
+  for (const char* needle : needles) {
     EXPECT_NE(out.find(needle), std::string::npos) << "'" << needle << "' not in: " << tail(out);
   }
+}
+
+TEST(AnyArmOverDds, TheGatewayRefusesAPlantThatIsNotTheCampaignsArm) {
+  expectGatewayRefuses("mismatch", "base_position_m: [0.0, 0.0, 0.4]", "base_position_m: [0.002, 0.0, 0.4]", "", "",
+                       {"gateway_service.core_config", "arm model mismatch", "by 0.002", "six_joint.xml"});
+  // Domain 230 again: the first gateway has exited.
+  expectGatewayRefuses("mismatch_roll", "", "", "<joint name=\"j6\" axis=\"1 0 0\"/>",
+                       "<joint name=\"j6\" axis=\"-1 0 0\"/>",
+                       {"gateway_service.core_config", "arm model mismatch", "the simulated tip's orientation",
+                        "six_joint.xml", "tip_site 'tip'"});
 }
 
 }  // namespace

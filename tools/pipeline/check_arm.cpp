@@ -5,6 +5,7 @@
 #include <iomanip>
 #include <limits>
 #include <stdexcept>
+#include <vector>
 
 #include <Eigen/SVD>
 
@@ -69,11 +70,29 @@ int runCheckArm(const CheckArmOptions& options, std::ostream& out) {
   out << "  singularity margin: sigma_min / sigma_max of the task Jacobian >= " << worst_ratio << " (worst at t = "
       << base.grid.time(worst_k) << " s)" << (worst_ratio < 0.01 ? "  LOW" : "") << "\n";
   if (worst_ratio < 0.01) ok = false;
+  const Eigen::MatrixXd points = campaign::basePathPoints(s);
+  const std::vector<Eigen::Matrix3d> orientations = campaign::basePathOrientations(s);
+  {
+    double worst_p = 0.0, worst_r = 0.0;
+    for (int k = 0; k < base.grid.samples; ++k) {
+      worst_p = std::max(worst_p, (s.arm.tipPosition(base.q.col(k)) - points.col(k)).norm());
+      if (!orientations.empty()) {
+        const Eigen::Matrix3d r = chain.tipPose(base.q.col(k)).linear();
+        worst_r = std::max(worst_r, kinematics::orientationError(orientations[static_cast<std::size_t>(k)], r).norm());
+      }
+    }
+    out << "  IK/FK round trip along the path (the campaign's kinematics): " << std::scientific << std::setprecision(1)
+        << worst_p << " m";
+    if (!orientations.empty()) out << ", " << worst_r << " rad";
+    out << std::fixed << std::setprecision(3) << (worst_p <= 1e-9 && worst_r <= 1e-9 ? "" : "  ABOVE 1e-9") << "\n";
+    if (!(worst_p <= 1e-9 && worst_r <= 1e-9)) ok = false;
+  }
   try {
-    const plant::TipPathCheck c =
-        plant::checkTipFollowsPath(plant, base.q, campaign::basePathPoints(s), base.grid.dt);
+    const plant::TipPathCheck c = plant::checkTipFollowsPath(plant, base.q, points, orientations, base.grid.dt);
     out << "  plant tip on the campaign path to " << std::scientific << std::setprecision(1) << c.max_deviation_m
-        << std::fixed << std::setprecision(3) << " m\n";
+        << " m";
+    if (c.orientation_checked) out << ", its orientation to " << c.max_orientation_deviation_rad << " rad";
+    out << std::fixed << std::setprecision(3) << "\n";
   } catch (const std::exception& e) {
     out << "  plant tip: FAILS: " << e.what() << "\n";
     return 1;

@@ -18,8 +18,11 @@
 //     against trial.q_min / q_max.
 // And for the whole path: reachability (IK along it, kinematics/arm.hpp),
 // the singularity margin sigma_min / sigma_max of the task Jacobian (worst
-// sample), the joint-limit margin to the model's limits, and the plant tip on
-// the path (plant/tip_path_check.hpp). Returns 0 when everything passes, 1
+// sample), the joint-limit margin to the model's limits, the IK/FK round trip
+// (the campaign kinematics' tip at the IK solutions against the path: position
+// [m], and orientation [rad] on a pose path; above 1e-9 fails), and the plant
+// tip on the path, position and (pose path) orientation
+// (plant/tip_path_check.hpp). Returns 0 when everything passes, 1
 // when something does not (each failing line says which), 2 for errors.
 
 #include <ostream>

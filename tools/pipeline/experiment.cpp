@@ -19,12 +19,14 @@ void checkArmModels(const campaign::CampaignSettings& settings, gateway::Hardwar
                     const plant::UnderwaterArmPlant* truth_plant, std::ostream& out) {
   const JointPath base = campaign::makeBasePath(settings);
   const Eigen::MatrixXd points = campaign::basePathPoints(settings);
+  const std::vector<Eigen::Matrix3d> orientations = campaign::basePathOrientations(settings);
   auto check = [&](const plant::UnderwaterArmPlant& plant, const char* role) {
     for (const std::string& line : plant.overrides()) out << "  plant YAML overrides the MJCF (" << role << "): " << line << "\n";
-    const plant::TipPathCheck c = plant::checkTipFollowsPath(plant, base.q, points, base.grid.dt);
+    const plant::TipPathCheck c = plant::checkTipFollowsPath(plant, base.q, points, orientations, base.grid.dt);
     std::ostringstream os;
-    os << std::scientific << std::setprecision(1) << c.max_deviation_m;
-    out << "  arm model (" << role << " plant): tip on the campaign path to " << os.str() << " m\n";
+    os << std::scientific << std::setprecision(1) << c.max_deviation_m << " m";
+    if (c.orientation_checked) os << ", its orientation to " << c.max_orientation_deviation_rad << " rad";
+    out << "  arm model (" << role << " plant): tip on the campaign path to " << os.str() << "\n";
   };
   if (const auto* mujoco = dynamic_cast<const gateway::MujocoBackend*>(&backend)) check(mujoco->plant(), "trial");
   if (truth_plant != nullptr) check(*truth_plant, "truth");

@@ -30,7 +30,8 @@ struct ExperimentOptions {
 
 /// Before the first trial: logs each plant YAML override of an MJCF value and
 /// checks that the trial plant (MuJoCo backend) and the truth plant put the tip
-/// on the campaign path (plant/tip_path_check.hpp); throws
+/// on the campaign path, and on a pose path give it the path's orientation
+/// (plant/tip_path_check.hpp); throws
 /// plant::ArmModelMismatch otherwise. Other backends are not checked (no model).
 void checkArmModels(const campaign::CampaignSettings& settings, gateway::HardwareBackend& backend,
                     const plant::UnderwaterArmPlant* truth_plant, std::ostream& out);

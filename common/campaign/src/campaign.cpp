@@ -319,6 +319,16 @@ Eigen::MatrixXd basePathPoints(const CampaignSettings& s) {
   return p;
 }
 
+std::vector<Eigen::Matrix3d> basePathOrientations(const CampaignSettings& s) {
+  const auto pose = makePosePath(s);
+  if (!pose) return {};
+  const BaseGrid grid = paperGrid(s.base_dt_s, s.path_duration_s);
+  std::vector<Eigen::Matrix3d> r;
+  r.reserve(static_cast<std::size_t>(grid.samples));
+  for (int k = 0; k < grid.samples; ++k) r.push_back(pose->pose(std::min(grid.time(k), s.path_duration_s)).linear());
+  return r;
+}
+
 Plan planWith(const CampaignSettings& settings, const DynamicsSignature& signature, const JointPath& base) {
   return planWith(settings, signature, base, Eigen::VectorXd());
 }

@@ -73,8 +73,10 @@ bool MujocoBackend::onNoiseSeed(std::uint64_t seed) {
   return true;
 }
 
-double MujocoBackend::checkArmModel(const Eigen::MatrixXd& q, const Eigen::MatrixXd& p, double dt) const {
-  return plant::checkTipFollowsPath(plant(), q, p, dt).max_deviation_m;
+ArmModelCheck MujocoBackend::checkArmModel(const Eigen::MatrixXd& q, const Eigen::MatrixXd& p,
+                                           const std::vector<Eigen::Matrix3d>& orientations, double dt) const {
+  const plant::TipPathCheck c = plant::checkTipFollowsPath(plant(), q, p, orientations, dt);
+  return {c.max_deviation_m, c.orientation_checked ? c.max_orientation_deviation_rad : -1.0};
 }
 
 void MujocoBackend::setUp(const MujocoBackendOptions& options) {

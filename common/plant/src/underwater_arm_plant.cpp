@@ -503,14 +503,22 @@ Eigen::Vector3d UnderwaterArmPlant::tipPosition() const {
 }
 
 Eigen::Vector3d UnderwaterArmPlant::tipPositionAt(const Eigen::VectorXd& q) const {
+  return tipPoseAt(q).translation();
+}
+
+Eigen::Isometry3d UnderwaterArmPlant::tipPoseAt(const Eigen::VectorXd& q) const {
   const int n = joints();
-  if (q.size() != n) throw std::invalid_argument("UnderwaterArmPlant::tipPositionAt: q needs " + std::to_string(n) + " entries");
+  if (q.size() != n) throw std::invalid_argument("UnderwaterArmPlant::tipPoseAt: q needs " + std::to_string(n) + " entries");
   Impl& s = *impl_;
   mjData* d = s.truth_data.get();
   for (int i = 0; i < n; ++i) d->qpos[s.qpos_adr[static_cast<std::size_t>(i)]] = q[i];
   mj_kinematics(s.truth_model.get(), d);
   const mjtNum* p = d->site_xpos + 3 * s.tip_site;
-  return {p[0], p[1], p[2]};
+  const mjtNum* r = d->site_xmat + 9 * s.tip_site;  // row-major
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
+  pose.linear() << r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8];
+  return pose;
 }
 
 Eigen::VectorXd UnderwaterArmPlant::inverseDynamicsTorque(const Eigen::VectorXd& q, const Eigen::VectorXd& qd,

@@ -108,6 +108,9 @@ JointPath makeBasePath(const CampaignSettings& settings);
 /// The Cartesian path's points p(t_k) on the base grid, 3 x samples [m, world]
 /// (what the plant's tip must follow: plant/tip_path_check.hpp).
 Eigen::MatrixXd basePathPoints(const CampaignSettings& settings);
+/// The pose path's orientations R(t_k) on the base grid [world frame], one per
+/// sample (what the plant's tip frame must carry); empty for a position path.
+std::vector<Eigen::Matrix3d> basePathOrientations(const CampaignSettings& settings);
 
 /// The signature of the basic motions' patterns: recoverSignature (the
 /// settings' max_condition; recoverSignatureJointViscous when joint_viscous), then withRestModel when `rest_model` is set.

@@ -48,6 +48,12 @@ enum class BackendState { Unconfigured, Inactive, Active, Error };
 
 const char* toString(BackendState state);
 
+/// What HardwareBackend::checkArmModel measured; negative = not checked.
+struct ArmModelCheck {
+  double position_m = -1.0;       ///< max |tip - p| along the path [m]
+  double orientation_rad = -1.0;  ///< max rotation angle tip -> path [rad] (pose paths only)
+};
+
 class HardwareBackend {
  public:
   virtual ~HardwareBackend();
@@ -58,13 +64,17 @@ class HardwareBackend {
   virtual int joints() const = 0;
   /// A backend that simulates a model of the arm (MuJoCo) checks at start-up
   /// that its tip at the configurations q (joints x samples [rad]) lies on the
-  /// path points p (3 x samples [m, world]; base-grid step dt [s]) to 1e-6 m,
-  /// and returns the largest deviation [m]; it throws (an error whose message
-  /// starts "arm model mismatch", naming its model file and the worst sample)
-  /// when it does not, or std::invalid_argument for a joint-count mismatch.
-  /// A real arm has no model to check: the default returns -1.
-  virtual double checkArmModel(const Eigen::MatrixXd& /*q*/, const Eigen::MatrixXd& /*p*/, double /*dt*/) const {
-    return -1.0;
+  /// path points p (3 x samples [m, world]; base-grid step dt [s]) to 1e-6 m
+  /// and, for a position + orientation path, that its tip frame carries the
+  /// path's orientations (one world-frame rotation per sample; empty for a
+  /// position path) to 1e-6 rad; it returns the largest deviations. It throws
+  /// (an error whose message starts "arm model mismatch", naming its model file
+  /// and the worst sample) when they do not, or std::invalid_argument for a
+  /// joint-count mismatch. A real arm has no model to check: the default
+  /// returns ArmModelCheck{} (not checked).
+  virtual ArmModelCheck checkArmModel(const Eigen::MatrixXd& /*q*/, const Eigen::MatrixXd& /*p*/,
+                                      const std::vector<Eigen::Matrix3d>& /*orientations*/, double /*dt*/) const {
+    return {};
   }
 
   /// Reads the backend's own config section (e.g. `gateway.mujoco`).

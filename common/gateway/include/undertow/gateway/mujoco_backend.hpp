@@ -77,7 +77,8 @@ class MujocoBackend final : public HardwareBackend {
   std::string kind() const override { return "mujoco"; }
   int joints() const override;
   /// plant::checkTipFollowsPath on the simulated plant (plant/tip_path_check.hpp).
-  double checkArmModel(const Eigen::MatrixXd& q, const Eigen::MatrixXd& p, double dt) const override;
+  ArmModelCheck checkArmModel(const Eigen::MatrixXd& q, const Eigen::MatrixXd& p,
+                              const std::vector<Eigen::Matrix3d>& orientations, double dt) const override;
   /// Restarts the noise streams (deterministic runs from the same seed).
   void reseed(std::uint64_t seed);
   const MujocoBackendOptions& options() const { return options_; }

@@ -56,6 +56,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 struct mjModel_;
 struct mjData_;
@@ -152,6 +153,10 @@ class UnderwaterArmPlant {
   Eigen::Vector3d tipPosition() const;
   /// Tip site position [m, world] at configuration q (MuJoCo kinematics).
   Eigen::Vector3d tipPositionAt(const Eigen::VectorXd& q) const;
+  /// Tip site pose at configuration q (MuJoCo kinematics): translation = the
+  /// site position [m, world], linear() = the site frame's axes in the world
+  /// (MuJoCo site_xmat). Throws std::invalid_argument on a wrong size.
+  Eigen::Isometry3d tipPoseAt(const Eigen::VectorXd& q) const;
 
   // ---- Ground truth, for validation only (tests, reports). Nothing in
   // learning, synthesis or planning may call these.
