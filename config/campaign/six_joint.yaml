@@ -44,8 +44,22 @@ campaign:
       phi: [30.0, 30.0, 30.0, 15.0, 15.0, 15.0]    # half the feedback gains, as paper.yaml
       gamma: [3.0, 2.5, 2.5, 1.0, 1.0, 1.0]
       shift_samples: 3
-      q_cutoff_hz: 10
+      q_cutoff_hz: 5              # 10 Hz (paper.yaml) left the yaw joint's learned f3 ringing +-1.5 % after the start:
+                                  # the plant's peak current along the plan 1.036 -> 1.030 x (seed 1, synthesis below)
       q_order: 2
+
+  synthesis:                 # docs/maths.md 5d-5f; seed 1 (README "Other arms"): T_opt / T* 1.034 -> 1.006, the
+                             # plant's peak current along the plan 1.113 -> 1.020 x the limit (yaw joint)
+    # Symmetric windows: paper.yaml's approach side (0.45) fitted M0 where the wrist roll's current
+    # is its coupling to the other joints, not M0 q1'' (its learned f3 2.4 x the plant's coming to
+    # rest: T_opt / T* 1.044); 0.15 on both sides: 1.007.
+    rest_model: {model_fraction: 0.15, fit_fraction: 0.15, approach_model_fraction: 0.15, approach_fit_fraction: 0.15,
+                 rank_tolerance: 0.003}
+    viscous: joint
+    # The learned patterns lead the arm's current: the yaw joint's B came out 6 % above the
+    # plant's, 0.5 % with a 2 ms delay; peak current along the plan 1.030 (0) -> 1.023 (1.5 ms,
+    # the gateway's 1-period delay + half a period of hold) -> 1.020 (2 ms) x the limit.
+    feedforward_delay_s: 0.002
 
   planner:
     current_limit_A: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
