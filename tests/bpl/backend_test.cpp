@@ -320,7 +320,10 @@ TEST(BplBackend, RealTimeTrialRunsAtOneKilohertzAgainstTheRealTimeEmulator) {
   gateway::GatewayConfig cfg = gw;
   cfg.clock = gateway::ClockMode::RealTime;
   auto bpl = std::make_unique<BplBackend>();
-  BplBackendOptions o = optionsFor(emulator, SyncMode::Latest, StateSource::Request, 0.1);
+  // A generous silence timeout: this test is about the 1 kHz loop, not silence
+  // (SilentArmIsAnErrorWithinTheTimeoutAndGetsTheSafeStop); with 0.1 s the
+  // emulator, starved for 100 ms on 2 loaded cores, aborted the trial.
+  BplBackendOptions o = optionsFor(emulator, SyncMode::Latest, StateSource::Request, 0.5);
   ASSERT_TRUE(bpl->configure(o)) << bpl->lastError();
   ASSERT_TRUE(bpl->activate()) << bpl->lastError();
   gateway::TrialRunner runner(*bpl, cfg);
