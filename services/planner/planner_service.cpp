@@ -18,6 +18,8 @@
 // status other than optimal, or an error).
 
 #include <algorithm>
+#include <stdexcept>
+#include <string>
 
 #include "undertow/dds_runtime/campaign_conversions.hpp"
 #include "undertow/dds_runtime/conversions.hpp"
@@ -37,6 +39,11 @@ int serve(ud::ServiceContext& ctx) {
   const undertow::config::Node svc = ctx.config.child("planner_service");
   svc.rejectUnknownKeys({"campaign_config"});
   auto settings = ud::loadCampaignSettings(svc);
+  if (settings.planner_options.bend_passes > 0) {  // idl::Plan has no bends (conversions.cpp)
+    throw std::invalid_argument("planner service: campaign config planner.bend_passes = " +
+                                std::to_string(settings.planner_options.bend_passes) +
+                                ": bent plans are in-process only (idl::Plan carries x at the samples); use 0");
+  }
   const undertow::JointPath base = undertow::campaign::makeBasePath(settings);
 
   ctx.arm = settings.arm_name;  // samples of other arms are not seen (runtime.hpp)

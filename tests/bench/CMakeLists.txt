@@ -13,7 +13,7 @@ target_link_libraries(bench_plant PRIVATE undertow::mujoco_backend undertow::pla
 # --- planner: reachability vs grid reference, 3 joints (owner: planner)
 add_executable(bench_planner bench_planner.cpp)
 undertow_project_options(bench_planner)
-target_link_libraries(bench_planner PRIVATE undertow::planner undertow::math benchmark::benchmark benchmark::benchmark_main)
+target_link_libraries(bench_planner PRIVATE undertow::planner undertow::math benchmark::benchmark)  # own main (--figures)
 
 # --- DDS: round trip of the largest trial request/result across processes (owner: services)
 if(TARGET undertow::dds_runtime)

@@ -5,11 +5,20 @@
 // T_opt and the worst excess over the limits on the 8x check grid.
 // BM_ReachabilityNewLimits re-solves a stored signature with limits that
 // change every iteration (the service's PlanRequest case).
+// `bench_planner --figures` prints instead T on the paper path against its
+// converged optimum (Richardson extrapolation of the plain first-order hold
+// on 32x and 64x finer model signatures), with and without the bend pass,
+// the worst excess on the 8x check and the median solve time.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "undertow/math/cartesian_path.hpp"
 #include "undertow/math/reference_arm_dynamics.hpp"
@@ -189,4 +198,70 @@ void BM_GridReference(benchmark::State& state) {
 }
 BENCHMARK(BM_GridReference)->Arg(100)->Arg(720)->Arg(2000)->Unit(benchmark::kMillisecond);
 
+// Median wall time of `runs` solves [us].
+double medianSolveUs(ReachabilityPlanner& planner, const Problem& p, const PlannerLimits& lim, Plan& plan, int runs) {
+  std::vector<double> us;
+  for (int i = 0; i < runs; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    planner.solve(p.sig, lim, plan);
+    us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::nth_element(us.begin(), us.begin() + runs / 2, us.end());
+  return us[static_cast<std::size_t>(runs / 2)];
+}
+
+int printFigures() {
+  const PlannerLimits lim721 = paperProblem(721).lim;
+  PlannerOptions plain;
+  plain.bend_passes = 0;
+  auto solveAt = [&](int N, const PlannerOptions& o) {
+    Problem p = paperProblem(N);
+    p.lim.u_max = lim721.u_max;
+    p.lim.u_min = lim721.u_min;
+    return planTimeOptimal(p.sig, p.lim, o).duration_s;
+  };
+  const double T32 = solveAt(32 * 720 + 1, plain), T64 = solveAt(64 * 720 + 1, plain);
+  const double converged = 2.0 * T64 - T32;
+  std::printf("paper path, limits of N = 721: converged T = %.7f s (2 T(64x) - T(32x), plain hold: %.7f / %.7f s)\n",
+              converged, T32, T64);
+  std::printf("%6s %-10s %12s %10s %12s %10s\n", "N", "method", "T [s]", "T/conv-1", "excess [A]", "us/point");
+  for (int N : {201, 721, 2001}) {
+    Problem p = paperProblem(N);
+    p.lim.u_max = lim721.u_max;
+    p.lim.u_min = lim721.u_min;
+    for (int passes : {0, 1}) {
+      PlannerOptions o;
+      o.bend_passes = passes;
+      ReachabilityPlanner planner(o);
+      Plan plan;
+      const double us = medianSolveUs(planner, p, p.lim, plan, 51);
+      std::printf("%6d %-10s %12.7f %9.4f%% %12.2e %10.3f\n", N, passes ? "bend" : "plain", plan.duration_s,
+                  100.0 * (plan.duration_s / converged - 1.0), plan.worst_excess_fine.maxCoeff(), us / N);
+    }
+  }
+  Problem p = paperProblem(721);
+  for (int m : {2, 4, 6}) {
+    PlannerOptions o = plain;
+    o.subdivision = m;
+    ReachabilityPlanner planner(o);
+    Plan plan;
+    const double us = medianSolveUs(planner, p, p.lim, plan, 21);
+    std::printf("%6d %-10s %12.7f %9.4f%% %12.2e %10.3f\n", 721, ("plain m=" + std::to_string(m)).c_str(),
+                plan.duration_s, 100.0 * (plan.duration_s / converged - 1.0), plan.worst_excess_fine.maxCoeff(),
+                us / 721);
+  }
+  return 0;
+}
+
 }  // namespace
+
+int main(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--figures") == 0) return printFigures();
+  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

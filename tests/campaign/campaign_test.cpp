@@ -143,6 +143,9 @@ TEST(PaperCampaign, PlannerLimitsAreCheckedAtLoad) {
   EXPECT_NE(message("    current_limit_A: [1.0, 1.0, 1.0]\n    subdivision: 0").find("'campaign.planner.subdivision'"),
             std::string::npos);
   EXPECT_EQ(message("    current_limit_A: [1.0, 1.0, 1.0]\n    subdivision: 4"), "accepted");
+  EXPECT_NE(message("    current_limit_A: [1.0, 1.0, 1.0]\n    bend_passes: -1").find("'campaign.planner.bend_passes'"),
+            std::string::npos);
+  EXPECT_EQ(message("    current_limit_A: [1.0, 1.0, 1.0]\n    bend_passes: 1"), "accepted");
   // The optional current-rate limit (PlannerOptions::current_rate_max): > 0 A/s.
   EXPECT_NE(message("    current_limit_A: [1.0, 1.0, 1.0]\n    current_rate_max_A_s: 0")
                 .find("'campaign.planner.current_rate_max_A_s'"),

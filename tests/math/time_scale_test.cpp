@@ -1,5 +1,6 @@
 // Time scales (validation, exact integrals, inverse map) and resampling
 // between base time and motion time.
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -65,6 +66,41 @@ TEST(TimeScale, SquaredSpeedIsExactForLinearX) {
   for (double t : {0.0, 0.05, 0.3, 0.55, 0.999, 1.0}) EXPECT_NEAR(s.baseTime(s.r(t)), t, 1e-12) << t;
   expectThrowsWith([&] { TimeScale::fromSquaredSpeedSamples(g, Eigen::VectorXd::Zero(g.samples)); }, "x[0]");
   expectThrowsWith([&] { TimeScale::fromSquaredSpeedSamples(g, Eigen::VectorXd::Ones(3)); }, "3 samples");
+}
+
+// The same with a bend per interval (the planner's Plan::bend): x = linear +
+// b tau (1 - tau); r against the dense integral, lambda, lambda' and the
+// inverse (Newton) against their definitions; no bend = the linear scale.
+TEST(TimeScale, SquaredSpeedWithBends) {
+  BaseGrid g;
+  g.dt = 0.1;
+  g.samples = 11;
+  Eigen::VectorXd x(g.samples), bend(g.samples - 1);
+  // As the planner bends: x within a factor 2 on an interval, |bend| <= x / 4.
+  for (int k = 0; k < g.samples; ++k) x[k] = 4.0 + 3.0 * std::sin(0.7 * k) * std::sin(0.7 * k);
+  for (int k = 0; k + 1 < g.samples; ++k) bend[k] = 0.25 * std::cos(1.3 * k) * std::min(x[k], x[k + 1]);
+  const TimeScale s = TimeScale::fromSquaredSpeedSamples(g, x, bend);
+  auto xAt = [&](double t) {
+    const int k = std::min(g.samples - 2, static_cast<int>(t / g.dt));
+    const double tau = (t - g.time(k)) / g.dt;
+    return x[k] + (x[k + 1] - x[k]) * tau + bend[k] * tau * (1 - tau);
+  };
+  double r = 0.0;
+  const int steps = 200000;
+  const double h = g.duration() / steps;
+  for (int i = 0; i < steps; ++i) r += h / std::sqrt(xAt((i + 0.5) * h));
+  EXPECT_NEAR(s.r(g.duration()), r, 1e-9);
+  EXPECT_NEAR(s.lambda(0.37), 1.0 / std::sqrt(xAt(0.37)), 1e-14);
+  const double e = 1e-6;
+  EXPECT_NEAR(s.dlambda(0.37), (s.lambda(0.37 + e) - s.lambda(0.37 - e)) / (2 * e), 1e-6);
+  EXPECT_NEAR(s.lambda(0.37), (s.r(0.37 + e) - s.r(0.37 - e)) / (2 * e), 1e-7);
+  for (double t : {0.0, 0.05, 0.3, 0.37, 0.55, 0.999, 1.0}) EXPECT_NEAR(s.baseTime(s.r(t)), t, 1e-12) << t;
+  const TimeScale flat = TimeScale::fromSquaredSpeedSamples(g, x, Eigen::VectorXd::Zero(g.samples - 1));
+  EXPECT_EQ(flat.r(0.55), TimeScale::fromSquaredSpeedSamples(g, x).r(0.55));
+  expectThrowsWith([&] { TimeScale::fromSquaredSpeedSamples(g, x, Eigen::VectorXd::Zero(3)); }, "bend has 3");
+  Eigen::VectorXd bad = bend;
+  bad[4] = -4.0 * std::min(x[4], x[5]) - 1.0;  // x <= 0 inside the interval
+  expectThrowsWith([&] { TimeScale::fromSquaredSpeedSamples(g, x, bad); }, "bend[4]");
 }
 
 TEST(TimeScale, ValidationErrorsNameTheProblem) {

@@ -50,20 +50,41 @@ PlannerLimits symmetric(double a, double b) {
   return l;
 }
 
-// The exact duration of x linear per interval with lambda = 1/sqrt(x).
-double linearXDuration(const Eigen::VectorXd& lambda, double dt) {
+// T of the plan's own model by quadrature: x linear per interval (exact rule)
+// plus Plan::bend's b tau (1 - tau), 1/sqrt(x) by composite Simpson (64
+// panels) where an interval is bent.
+double modelDuration(const Plan& p) {
   double T = 0.0;
-  for (int k = 0; k + 1 < lambda.size(); ++k) T += 2.0 * dt / (1.0 / lambda(k) + 1.0 / lambda(k + 1));
+  const double dt = p.grid.dt;
+  for (int k = 0; k + 1 < p.lambda.size(); ++k) {
+    const double x0 = 1.0 / (p.lambda(k) * p.lambda(k)), x1 = 1.0 / (p.lambda(k + 1) * p.lambda(k + 1));
+    const double b = p.bend.size() == 0 ? 0.0 : p.bend(k);
+    if (b == 0.0) {
+      T += 2.0 * dt / (std::sqrt(x0) + std::sqrt(x1));
+      continue;
+    }
+    const int panels = 64;
+    double sum = 0.0;
+    for (int i = 0; i <= panels; ++i) {
+      const double tau = static_cast<double>(i) / panels;
+      const double w = i == 0 || i == panels ? 1.0 : (i % 2 == 1 ? 4.0 : 2.0);
+      sum += w / std::sqrt((1 - tau) * x0 + tau * x1 + b * tau * (1 - tau));
+    }
+    T += dt * sum / (3.0 * panels);
+  }
   return T;
 }
 
 // Current of joint j at fraction tau of interval k, x linear with the
-// interval's slope, f1..f4 linear (the first-order-hold model).
+// interval's slope plus Plan::bend's b tau (1 - tau), f1..f4 linear (the
+// planner's model of the interval).
 double intervalCurrent(const DynamicsSignature& s, const Plan& p, int j, int k, double tau) {
   const double x0 = 1.0 / (p.lambda(k) * p.lambda(k)), x1 = 1.0 / (p.lambda(k + 1) * p.lambda(k + 1));
-  const double x = (1 - tau) * x0 + tau * x1;
+  const double b = p.bend.size() == 0 ? 0.0 : p.bend(k);  // x = linear + b tau (1 - tau)
+  const double x = (1 - tau) * x0 + tau * x1 + b * tau * (1 - tau);
+  const double dx = x1 - x0 + b * (1 - 2 * tau);
   auto at = [&](const Eigen::MatrixXd& f) { return (1 - tau) * f(j, k) + tau * f(j, k + 1); };
-  return at(s.f1) + at(s.f2) * std::sqrt(x) + at(s.f3) * x + at(s.f4) * 0.5 * (x1 - x0) / s.grid.dt;
+  return at(s.f1) + at(s.f2) * std::sqrt(x) + at(s.f3) * x + at(s.f4) * 0.5 * dx / s.grid.dt;
 }
 
 // Worst margin over both ends of every interval (the imposed conditions).
@@ -162,7 +183,8 @@ TEST(ReachabilityPlanner, PlanInputMatchesInverseDynamicsAndStaysInsideLimits) {
       ASSERT_EQ(p.status, PlanStatus::Optimal) << p.message;
       ASSERT_EQ(p.lambda.size(), g.samples);
       EXPECT_GT(p.lambda.minCoeff(), 0.0);
-      EXPECT_NEAR(p.duration_s, linearXDuration(p.lambda, g.dt), 1e-12);
+      EXPECT_NEAR(p.duration_s, modelDuration(p), 1e-10);
+      ASSERT_EQ(p.bend.size(), g.samples - 1);
       for (int k = 0; k + 1 < g.samples; ++k) EXPECT_GE(endMargin(sig, p, lim, k), -1e-9) << k;
       EXPECT_GE(sampleMargin(p, lim), -1e-9);
       EXPECT_NEAR(p.worst_margin, sampleMargin(p, lim), 1e-12);
@@ -288,8 +310,13 @@ TEST(ReachabilityPlanner, MatchesExhaustiveSearchOnTinyProblems) {
                                  : movingThrough(g, kQ0, kDelta * (variant == 1 ? 0.3 : 0.2)));
     PlannerLimits lim = variant == 2 ? symmetric(0.6, 0.4) : symmetric(1.0, 0.5);
     lim.lambda_max = 40.0;
-    const Plan p = planTimeOptimal(sig, lim);
+    // The passes solve the first-order-hold problem (x linear per interval)
+    // exactly: without bend passes that is the plan.
+    PlannerOptions plain;
+    plain.bend_passes = 0;
+    const Plan p = planTimeOptimal(sig, lim, plain);
     ASSERT_EQ(p.status, PlanStatus::Optimal) << p.message;
+    ASSERT_EQ(p.bend.size(), 0);
     ASSERT_EQ(p.skipped_island_stages, 0);
     const double x_max = 1.0 / std::pow(p.lambda.minCoeff(), 2) * 1.5;
     const double coarse = bruteForceDuration(sig, lim, x_max, 300);
@@ -446,8 +473,10 @@ TEST(ReachabilityPlanner, EveryLimitMatchesExhaustiveSearch) {
     l.lambda_min_samples(3) = 1.0 / std::sqrt(0.25 * x_free_max);
     cases.emplace_back("lambda_min", l);
   }
+  PlannerOptions plain;  // the passes' own problem (x linear per interval)
+  plain.bend_passes = 0;
   for (const auto& [name, lim] : cases) {
-    const Plan p = planTimeOptimal(sig, lim);
+    const Plan p = planTimeOptimal(sig, lim, plain);
     ASSERT_EQ(p.status, PlanStatus::Optimal) << name << ": " << p.message;
     EXPECT_GT(p.duration_s, free.duration_s * (1 + 1e-3)) << name << ": the limit must bind";
     const double x_max = 1.5 * x_free_max;
@@ -588,8 +617,10 @@ TEST(GridReference, ConvergesToTheFastSolverWithItsLambdaStep) {
   // the first-order grid step converges; compare at refined d lambda.
   const BaseGrid g = gridOf(91);
   const DynamicsSignature sig = signatureOf(fullModel(), g, movingThrough(g, kQ0, kDelta));
+  PlannerOptions plain;  // the first-order hold without bend passes
+  plain.bend_passes = 0;
   for (const PlannerLimits& lim : {symmetric(1.0, 0.5), symmetric(0.8, 0.8), symmetric(1.5, 0.35)}) {
-    const Plan fast = planTimeOptimal(sig, lim);
+    const Plan fast = planTimeOptimal(sig, lim, plain);
     ASSERT_EQ(fast.status, PlanStatus::Optimal) << fast.message;
     std::vector<double> T;
     for (double dl : {0.002, 0.001, 0.0005, 0.00025}) {
@@ -908,6 +939,58 @@ TEST(ReachabilityPlanner, SubdivisionSolvesTheInterpolatedProblemAndConvergesFas
   EXPECT_THROW(planTimeOptimal(sig, lim, o), std::invalid_argument);
 }
 
+TEST(ReachabilityPlanner, BendPassReachesTheConvergedOptimum) {
+  // The converged optimum (limit of ever finer grids of the exact signature)
+  // by Richardson extrapolation of the plain first-order hold, first order
+  // in dt: T_inf = 2 T(2N') - T(N') at N' = 2881, 5761. The bend pass at
+  // N = 361 lands within 0.05 % of it, 10x closer than the plain hold (0.08 -
+  // 1.3 % above);
+  // both plans meet the limits on the 8x check (independently re-evaluated
+  // with the bent x here), and the bent plan is faster than the plain one.
+  const Eigen::Vector2d q0(-0.4, 0.3), delta(1.6, 1.2);
+  PlannerOptions plain;
+  plain.bend_passes = 0;
+  struct Case {
+    const char* name;
+    PlannerLimits lim;
+    bool through;
+  };
+  for (const Case& c : {Case{"through 1.0/0.5", symmetric(1.0, 0.5), true},
+                        Case{"through 0.8/0.8", symmetric(0.8, 0.8), true},
+                        Case{"cosine rest-to-rest", symmetric(1.0, 0.5), false}}) {
+    auto sigAt = [&](int N) {
+      const BaseGrid g = gridOf(N);
+      return signatureOf(fullModel(), g, c.through ? movingThrough(g, q0, delta) : motionOf(g, Profile::Cosine));
+    };
+    const Plan r1 = planTimeOptimal(sigAt(2881), c.lim, plain), r2 = planTimeOptimal(sigAt(5761), c.lim, plain);
+    ASSERT_EQ(r1.status, PlanStatus::Optimal) << r1.message;
+    ASSERT_EQ(r2.status, PlanStatus::Optimal) << r2.message;
+    const double converged = 2.0 * r2.duration_s - r1.duration_s;
+    const DynamicsSignature sig = sigAt(361);
+    const Plan p = planTimeOptimal(sig, c.lim), q = planTimeOptimal(sig, c.lim, plain);
+    ASSERT_EQ(p.status, PlanStatus::Optimal) << p.message;
+    ASSERT_EQ(q.status, PlanStatus::Optimal) << q.message;
+    const std::string info = std::string(c.name) + " T " + std::to_string(p.duration_s) + " plain " +
+                             std::to_string(q.duration_s) + " converged " + std::to_string(converged);
+    EXPECT_LT(std::abs(p.duration_s / converged - 1.0), 5e-4) << info;
+    EXPECT_GT(q.duration_s / converged - 1.0, 5e-4) << info;
+    EXPECT_LT(std::abs(p.duration_s / converged - 1.0), 0.1 * (q.duration_s / converged - 1.0)) << info;
+    EXPECT_LT(p.duration_s, q.duration_s) << info;
+    double excess = 0.0;
+    for (int k = 0; k + 1 < sig.grid.samples; ++k) {
+      for (int m = 0; m <= 8; ++m) {
+        for (int j = 0; j < 2; ++j) {
+          const double u = intervalCurrent(sig, p, j, k, m / 8.0);
+          excess = std::max({excess, u - c.lim.u_max(j), c.lim.u_min(j) - u});
+        }
+      }
+    }
+    EXPECT_LE(excess, 1e-4) << info;
+    EXPECT_NEAR(excess, p.worst_excess_fine.maxCoeff(), 1e-9) << info;
+    EXPECT_NEAR(p.duration_s, modelDuration(p), 1e-10) << info;
+  }
+}
+
 // ------------------------------------------------------------------ reuse, arm
 
 TEST(ReachabilityPlanner, ReusedWorkspaceGivesIdenticalResults) {
@@ -1045,18 +1128,23 @@ TEST(ReachabilityPlanner, CurrentRateLimitMatchesTheJerkLimitedDoubleIntegrator)
 }
 
 TEST(ReachabilityPlanner, CurrentRateLimitOnTheTwoLinkArm) {
-  // The arm with viscous terms: R = infinity and an R far above every rate
-  // reproduce the plan bit for bit; finite R meets R on the samples (dense
+  // The arm with viscous terms: R = infinity reproduces the plan bit for bit,
+  // an R far above every rate the plan without bend passes (the rate
+  // iteration runs without them); finite R meets R on the samples (dense
   // recomputation from lambda, dlambda), keeps the limits and costs T.
   const BaseGrid g = gridOf(361);
   const DynamicsSignature sig = signatureOf(fullModel(), g, motionOf(g, Profile::Cosine));
   const PlannerLimits lim = symmetric(1.0, 0.5);
-  const Plan base = planTimeOptimal(sig, lim);
-  ASSERT_EQ(base.status, PlanStatus::Optimal) << base.message;
-  const double free_rate = sampleRate(sig, base);
+  PlannerOptions plain;
+  plain.bend_passes = 0;
+  const Plan bent = planTimeOptimal(sig, lim), unbent = planTimeOptimal(sig, lim, plain);
+  ASSERT_EQ(bent.status, PlanStatus::Optimal) << bent.message;
+  ASSERT_EQ(unbent.status, PlanStatus::Optimal) << unbent.message;
+  const double free_rate = sampleRate(sig, unbent);
   for (double R : {std::numeric_limits<double>::infinity(), 1e3 * free_rate}) {
     PlannerOptions o;
     o.current_rate_max = R;
+    const Plan& base = std::isinf(R) ? bent : unbent;
     const Plan p = planTimeOptimal(sig, lim, o);
     ASSERT_EQ(p.status, PlanStatus::Optimal) << p.message;
     ASSERT_EQ(p.lambda.size(), base.lambda.size());
@@ -1067,7 +1155,7 @@ TEST(ReachabilityPlanner, CurrentRateLimitOnTheTwoLinkArm) {
     EXPECT_EQ(p.duration_s, base.duration_s);
     EXPECT_EQ(p.rate_iterations, std::isinf(R) ? 0 : 1);
   }
-  double previous_T = base.duration_s;
+  double previous_T = unbent.duration_s;
   for (double fraction : {0.3, 0.1}) {
     PlannerOptions o;
     o.current_rate_max = fraction * free_rate;

@@ -95,6 +95,18 @@ TEST(DdsConversions, PlanRoundTripAndLimits) {
   EXPECT_EQ(back.u, p.u);
   EXPECT_EQ(back.duration_s, 1.28);
   EXPECT_EQ(back.status, PlanStatus::Optimal);
+  // A bent plan (planner.bend_passes > 0) would execute as another motion:
+  // idl::Plan has no bends, so it is refused; zero bends are the plain plan.
+  Plan bent = p;
+  bent.bend = Eigen::VectorXd::Zero(10);
+  EXPECT_EQ(toCore(toIdl(bent, 9)).lambda, p.lambda);
+  bent.bend(3) = 1e-3;
+  try {
+    (void)toIdl(bent, 9);
+    ADD_FAILURE() << "a bent plan crossed DDS";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("bend_passes"), std::string::npos) << e.what();
+  }
 
   Plan inf;
   inf.status = PlanStatus::Infeasible;

@@ -173,7 +173,7 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
   const config::Node planner = c.child("planner");
   planner.rejectUnknownKeys({"current_limit_A", "current_min_A", "solver", "joint_velocity_max",
                              "max_condition", "fine_grid_tightening", "x_start", "x_end", "lambda_min",
-                             "current_limit_path_csv", "subdivision", "current_rate_max_A_s"});
+                             "current_limit_path_csv", "subdivision", "current_rate_max_A_s", "bend_passes"});
   // fine_grid_tightening: accepted for old files, unnecessary (planner.hpp).
   if (planner.get<int>("fine_grid_tightening", 0) < 0) planner.fail("fine_grid_tightening", "an integer >= 0");
   s.planner_limits.u_max = toVector(planner.getVector("current_limit_A", n));
@@ -199,6 +199,13 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
   s.planner_options.subdivision = planner.get<int>("subdivision", 1);
   if (s.planner_options.subdivision < 1 || s.planner_options.subdivision > 64) {
     planner.fail("subdivision", "an integer 1..64 (knots of x per base interval; 1 = the base grid)");
+  }
+  // Bend passes (PlannerOptions::bend_passes, planner.hpp): 0 here unless
+  // asked for, because the plan's bends do not yet cross DDS (idl::Plan,
+  // idl::TimeScale carry x at the samples only; conversions refuse a bent plan).
+  s.planner_options.bend_passes = planner.get<int>("bend_passes", 0);
+  if (s.planner_options.bend_passes < 0 || s.planner_options.bend_passes > 4) {
+    planner.fail("bend_passes", "an integer 0..4 (0 = the plain first-order hold; the in-process pipeline only)");
   }
   // Optional |du/dt| <= R [A/s] (PlannerOptions::current_rate_max, planner.hpp); absent = none.
   if (planner.has("current_rate_max_A_s")) {
@@ -371,7 +378,7 @@ Eigen::MatrixXd optimumFeedforward(const Plan& plan, double period, double lead_
 }
 
 TimeScale planTimeScale(const Plan& plan) {
-  return TimeScale::fromSquaredSpeedSamples(plan.grid, plan.lambda.array().square().inverse().matrix());
+  return TimeScale::fromSquaredSpeedSamples(plan.grid, plan.lambda.array().square().inverse().matrix(), plan.bend);
 }
 
 ExecutionOutcome executeMotion(TrialExecutor& executor, const JointPath& base, const kinematics::Arm& arm,

@@ -46,6 +46,7 @@ std::uint64_t campaignFingerprint(const CampaignSettings& s) {
   if (p.u_max_path.size() > 0) h.matrix(p.u_max_path);
   h.str(s.solver).f64(s.max_condition);
   if (s.planner_options.subdivision > 1) h.str("subdivision").i64(s.planner_options.subdivision);  // absent: as before
+  if (s.planner_options.bend_passes > 0) h.str("bend_passes").i64(s.planner_options.bend_passes);  // absent: as before
   if (s.joint_viscous) h.str("joint_viscous");  // absent: as before
   if (s.feedforward_delay_s > 0.0) h.str("feedforward_delay").f64(s.feedforward_delay_s);  // absent: as before
   if (!std::isinf(s.planner_options.current_rate_max)) h.str("current_rate_max").f64(s.planner_options.current_rate_max);

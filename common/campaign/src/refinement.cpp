@@ -60,7 +60,9 @@ std::string refinementMotionId(int round, int index) {
 BasicMotion slowedCopy(const Plan& plan, double c, const std::string& id) {
   if (!(c >= 1.0) || !std::isfinite(c)) throw std::invalid_argument("slowedCopy: factor c must be finite and >= 1");
   if (plan.status != PlanStatus::Optimal) throw std::invalid_argument("slowedCopy: the plan is not optimal");
-  return {id, TimeScale::fromSquaredSpeedSamples(plan.grid, (c * plan.lambda).array().square().inverse().matrix())};
+  // x and its bend scale by 1 / c^2.
+  const Eigen::VectorXd bend = plan.bend / (c * c);
+  return {id, TimeScale::fromSquaredSpeedSamples(plan.grid, (c * plan.lambda).array().square().inverse().matrix(), bend)};
 }
 
 Eigen::MatrixXd copyInitialFeedforward(const DynamicsSignature& signature, const TimeScale& scale,

@@ -200,6 +200,50 @@ TimeScale TimeScale::fromSquaredSpeedSamples(const BaseGrid& grid, const Eigen::
   return s;
 }
 
+TimeScale TimeScale::fromSquaredSpeedSamples(const BaseGrid& grid, const Eigen::VectorXd& x,
+                                             const Eigen::VectorXd& bend) {
+  TimeScale s = fromSquaredSpeedSamples(grid, x);
+  if (bend.size() == 0) return s;
+  if (bend.size() != grid.samples - 1) {
+    std::ostringstream os;
+    os << "TimeScale::fromSquaredSpeedSamples: bend has " << bend.size() << " entries, expected "
+       << grid.samples - 1 << " (one per interval)";
+    fail(os.str());
+  }
+  for (int k = 0; k < bend.size(); ++k) {
+    // x(tau) >= min(x_k, x_k+1) + min(bend, 0) / 4 on the interval.
+    if (!std::isfinite(bend[k]) || !(std::min(x[k], x[k + 1]) + 0.25 * std::min(bend[k], 0.0) > 0.0)) {
+      std::ostringstream os;
+      os << "TimeScale::fromSquaredSpeedSamples: bend[" << k << "] = " << bend[k] << " at t = " << grid.time(k)
+         << " s: needs a finite bend that keeps x > 0 on the interval";
+      fail(os.str());
+    }
+  }
+  s.bend_ = bend;
+  for (int k = 0; k + 1 < grid.samples; ++k) {
+    s.r_nodes_[k + 1] = s.r_nodes_[k] + 2.0 * grid.dt / (std::sqrt(x[k + 1]) + std::sqrt(x[k])) +
+                        s.bendShare(k, grid.dt);
+  }
+  return s;
+}
+
+double TimeScale::bendShare(int k, double u) const {
+  const double b = bendAt(k);
+  if (b == 0.0 || u <= 0.0) return 0.0;
+  static constexpr double kNode[5] = {0.04691007703066800, 0.2307653449471585, 0.5, 0.7692346550528415,
+                                      0.9530899229693320};
+  static constexpr double kWeight[5] = {0.1184634425280945, 0.2393143352496832, 0.2844444444444444,
+                                        0.2393143352496832, 0.1184634425280945};
+  double sum = 0.0;
+  for (int i = 0; i < 5; ++i) {
+    const double tau = kNode[i] * u / grid_.dt;
+    const double xl = x_[k] + (x_[k + 1] - x_[k]) * tau, xb = xl + b * tau * (1.0 - tau);
+    const double rl = std::sqrt(xl), rb = std::sqrt(xb);
+    sum += kWeight[i] * (xl - xb) / (rl * rb * (rl + rb));
+  }
+  return sum * u;
+}
+
 std::string TimeScale::describe() const {
   std::ostringstream os;
   switch (kind_) {
@@ -245,7 +289,8 @@ double TimeScale::r(double t) const {
     case Kind::SquaredSpeed: {
       const int k = interval(t, "r");
       const double u = t - grid_.time(k);
-      return r_nodes_[k] + 2.0 * u / (std::sqrt(squaredSpeedAt(k, u)) + std::sqrt(x_[k]));
+      const double xl = x_[k] + (x_[k + 1] - x_[k]) * (u / grid_.dt);
+      return r_nodes_[k] + 2.0 * u / (std::sqrt(xl) + std::sqrt(x_[k])) + bendShare(k, u);
     }
     case Kind::Sampled: {
       const int k = interval(t, "r");
@@ -291,8 +336,10 @@ double TimeScale::dlambda(double t) const {
     }
     case Kind::SquaredSpeed: {
       const int k = interval(t, "dlambda");
-      const double x = squaredSpeedAt(k, t - grid_.time(k));
-      return -0.5 * ((x_[k + 1] - x_[k]) / grid_.dt) / (x * std::sqrt(x));
+      const double u = t - grid_.time(k);
+      const double x = squaredSpeedAt(k, u);
+      const double dx = (x_[k + 1] - x_[k] + bendAt(k) * (1.0 - 2.0 * u / grid_.dt)) / grid_.dt;
+      return -0.5 * dx / (x * std::sqrt(x));
     }
     case Kind::Sampled: {
       const int k = interval(t, "dlambda");
@@ -411,7 +458,7 @@ double TimeScale::baseTime(double s) const {
       if (s >= end) return grid_.duration();
       const auto it = std::upper_bound(r_nodes_.data(), r_nodes_.data() + r_nodes_.size(), s);
       const int k = std::min(grid_.samples - 2, std::max(0, static_cast<int>(it - r_nodes_.data()) - 1));
-      if (kind_ == Kind::SquaredSpeed) {
+      if (kind_ == Kind::SquaredSpeed && bendAt(k) == 0.0) {
         // r - r_k = 2u/(sqrt(x) + sqrt(x_k)) with x = x_k + slope u  =>  u = dr sqrt(x_k) + slope dr^2 / 4
         const double dr = s - r_nodes_[k];
         const double slope = (x_[k + 1] - x_[k]) / grid_.dt;

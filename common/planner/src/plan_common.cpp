@@ -171,6 +171,7 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
   auto loAt = [&](int j, int k) { return lo_path ? std::max(u_min[j], lo_path[j + k * n]) : u_min[j]; };
   auto hiAt = [&](int j, int k) { return hi_path ? std::min(u_max[j], hi_path[j + k * n]) : u_max[j]; };
   auto xAt = [&](int k) { return 1.0 / (lambda[k] * lambda[k]); };
+  const double* bend = plan.bend.size() == N - 1 && N > 1 ? plan.bend.data() : nullptr;
   double x_prev = 0.0, x = N > 0 ? xAt(0) : 0.0;
   for (int k = 0; k < N; ++k) {
     const double l = lambda[k];
@@ -178,8 +179,8 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
     const double acc = -dlambda[k] * x * inv;  // -lambda'/lambda^3 = x'/2
     const double x_next = k + 1 < N ? xAt(k + 1) : 0.0;
     // The one-sided x'/2 of the intervals meeting at t_k.
-    const double half_left = k > 0 ? 0.5 * (x - x_prev) / dt : 0.0;
-    const double half_right = k + 1 < N ? 0.5 * (x_next - x) / dt : 0.0;
+    const double half_left = k > 0 ? 0.5 * (x - x_prev - (bend ? bend[k - 1] : 0.0)) / dt : 0.0;
+    const double half_right = k + 1 < N ? 0.5 * (x_next - x + (bend ? bend[k] : 0.0)) / dt : 0.0;
     for (int j = 0; j < n; ++j) {
       const int c = j + k * n;
       const double base = f1[c] + f2[c] * inv + f3[c] * x;
@@ -221,8 +222,12 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
     const double x0 = x1;
     x1 = xAt(k + 1);
     const double half_dx = 0.5 * (x1 - x0) / dt;
+    // Bent interval: x(tau) = linear + b tau (1 - tau), x'/2 = half_dx + hb (1 - 2 tau).
+    const double b = bend ? bend[k] : 0.0, hb = 0.5 * b / dt;
     ws[0] = std::sqrt(x0);
     ws[R] = std::sqrt(x1);
+    const double w_lo = b < 0.0 ? std::sqrt(std::max(std::min(x0, x1) + 0.25 * b, 0.0)) : std::min(ws[0], ws[R]);
+    const double w_hi = b > 0.0 ? std::sqrt(std::max(x0, x1) + 0.25 * b) : std::max(ws[0], ws[R]);
     bool filled = false;
     for (int j = 0; j < n; ++j) {
       const int c = j + k * n, d = c + n;
@@ -235,21 +240,25 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
       // quadratic part, corner bounds of the sqrt part): where it is above
       // what the check grid could change (the worst so far and 0, with a
       // slack far above rounding) the points are not evaluated.
+      // With a bend the part without the sqrt is a cubic: its inner
+      // Bernstein coefficients are blends of the ends and c1 + d1, c1 + d2.
       {
-        const double c0 = a1 + a4 + a3 * x0, c2 = b1 + b4 + b3 * x1;
+        const double e0 = f4[c] * hb, e1 = f4[d] * hb;
+        const double c0 = a1 + a4 + a3 * x0 + e0, c2 = b1 + b4 + b3 * x1 - e1;
         const double c1 = 0.5 * (a1 + a4 + a3 * x1 + b1 + b4 + b3 * x0);
-        const double wa = ws[0], wb = ws[R];
-        const double p1 = a2 * wa, p2 = a2 * wb, p3 = b2 * wa, p4 = b2 * wb;
+        const double d1 = 0.5 * ((e1 - e0) + b * a3), d2 = 0.5 * ((e1 - e0) + b * b3);
+        const double c1lo = c1 + std::min(d1, d2), c1hi = c1 + std::max(d1, d2);
+        const double p1 = a2 * w_lo, p2 = a2 * w_hi, p3 = b2 * w_lo, p4 = b2 * w_hi;
         const double smin = std::min({p1, p2, p3, p4}), smax = std::max({p1, p2, p3, p4});
-        const double bound = std::min({c0 - lo0, c1 - 0.5 * (lo0 + lo1), c2 - lo1}) + smin;
-        const double bound_hi = std::min({hi0 - c0, 0.5 * (hi0 + hi1) - c1, hi1 - c2}) - smax;
+        const double bound = std::min({c0 - lo0, c1lo - 0.5 * (lo0 + lo1), c2 - lo1}) + smin;
+        const double bound_hi = std::min({hi0 - c0, 0.5 * (hi0 + hi1) - c1hi, hi1 - c2}) - smax;
         const double slack = 1e-9 * (1.0 + std::abs(lo0) + std::abs(lo1) + std::abs(hi0) + std::abs(hi1));
         if (std::min(bound, bound_hi) > std::max(worst_fine, 0.0) + slack) continue;
       }
       if (!filled) {
         for (int m = 0; m <= R; ++m) {
           const double tau = m * inv_R;
-          xs[m] = (1.0 - tau) * x0 + tau * x1;
+          xs[m] = (1.0 - tau) * x0 + tau * x1 + b * tau * (1.0 - tau);
           ws[m] = std::sqrt(xs[m]);
         }
         filled = true;
@@ -258,7 +267,8 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
       for (int m = 0; m <= R; ++m) {
         const double tau = m * inv_R, rest = 1.0 - tau;
         const double xm = xs[m], w = ws[m];
-        const double u = rest * (a1 + a2 * w + a3 * xm + a4) + tau * (b1 + b2 * w + b3 * xm + b4);
+        const double g = hb * (1.0 - 2.0 * tau);
+        const double u = rest * (a1 + a2 * w + a3 * xm + a4 + f4[c] * g) + tau * (b1 + b2 * w + b3 * xm + b4 + f4[d] * g);
         low = std::min({low, u - (rest * lo0 + tau * lo1), (rest * hi0 + tau * hi1) - u});
       }
       if (low < worst_fine) worst_fine = low;

@@ -452,13 +452,35 @@ void StageWorkspace::reserve(int joints) {
   sets.resize(bounds * bounds + static_cast<std::size_t>(6 * joints));
 }
 
+void bendLimits(const DynamicsSignature& sig, int k, int j, const IntervalBend& b, double& A1,
+                double& B1, double& A2, double& B2, double& Am, double& Bm) {
+  if (b.beta == 0.0) return;
+  const double inv2dt = 0.5 / sig.grid.dt;
+  const double c1 = sig.f4(j, k) * inv2dt, c2 = sig.f4(j, k + 1) * inv2dt;
+  A1 -= c1 * b.beta;
+  B1 -= c1 * b.beta;
+  A2 += c2 * b.beta;
+  B2 += c2 * b.beta;
+  const double d1 = 0.5 * b.beta * ((c2 - c1) + sig.f3(j, k));
+  const double d2 = 0.5 * b.beta * ((c2 - c1) + sig.f3(j, k + 1));
+  const double df2 = b.xm > 0.0 ? 0.5 * (sig.f2(j, k) + sig.f2(j, k + 1)) *
+                                      (std::sqrt(std::max(b.xm + 0.25 * b.beta, 0.0)) - std::sqrt(b.xm))
+                                : 0.0;
+  Am -= std::min(d1, d2) + df2;
+  Bm -= std::max(d1, d2) + df2;
+}
+
 double intervalMargin(const DynamicsSignature& sig, const PlannerLimits& lim, int k, double s,
-                      double y, int joint) {
+                      double y, int joint, const IntervalBend& bend) {
   const double half_dx = 0.5 * (y - s) / sig.grid.dt;
   const double ws = std::sqrt(s), wy = std::sqrt(y);
   double worst = kInf;
   for (int j = 0; j < sig.joints(); ++j) {
     if (joint >= 0 && j != joint) continue;
+    double A1 = uMinAt(lim, j, k), B1 = uMaxAt(lim, j, k), A2 = uMinAt(lim, j, k + 1),
+           B2 = uMaxAt(lim, j, k + 1);
+    double am = 0.5 * (A1 + A2), bm = 0.5 * (B1 + B2);
+    bendLimits(sig, k, j, bend, A1, B1, A2, B2, am, bm);
     const double u0 = sig.f4(j, k) * half_dx + sig.f3(j, k) * s + sig.f2(j, k) * ws + sig.f1(j, k);
     const double u1 = sig.f4(j, k + 1) * half_dx + sig.f3(j, k + 1) * y + sig.f2(j, k + 1) * wy +
                       sig.f1(j, k + 1);
@@ -467,17 +489,14 @@ double intervalMargin(const DynamicsSignature& sig, const PlannerLimits& lim, in
                              sig.f3(j, k + 1) * s +
                              (sig.f2(j, k) + sig.f2(j, k + 1)) * std::sqrt(xm) + sig.f1(j, k) +
                              sig.f1(j, k + 1));
-    const double am = 0.5 * (uMinAt(lim, j, k) + uMinAt(lim, j, k + 1));
-    const double bm = 0.5 * (uMaxAt(lim, j, k) + uMaxAt(lim, j, k + 1));
-    worst = std::min({worst, u0 - uMinAt(lim, j, k), uMaxAt(lim, j, k) - u0,
-                      u1 - uMinAt(lim, j, k + 1), uMaxAt(lim, j, k + 1) - u1, um - am, bm - um});
+    worst = std::min({worst, u0 - A1, B1 - u0, u1 - A2, B2 - u1, um - am, bm - um});
   }
   return worst;
 }
 
 bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, int k, double L,
                        double H, double s_lo, double s_hi, StageWorkspace& ws, double& lo,
-                       double& hi, int only_joint, bool* island) {
+                       double& hi, int only_joint, bool* island, const IntervalBend& bend) {
   const int n = sig.joints();
   const double inv2dt = 0.5 / sig.grid.dt;
   const double wlo = std::sqrt(s_lo), whi = std::sqrt(s_hi);
@@ -512,7 +531,10 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     if (only_joint >= 0 && j != only_joint) continue;
     const double c1 = sig.f4(j, k) * inv2dt;
     const double f3a = sig.f3(j, k), f2a = sig.f2(j, k), f1a = sig.f1(j, k);
-    const double A1 = uMinAt(lim, j, k), B1 = uMaxAt(lim, j, k);
+    double A1 = uMinAt(lim, j, k), B1 = uMaxAt(lim, j, k), A2 = uMinAt(lim, j, k + 1),
+           B2 = uMaxAt(lim, j, k + 1);
+    double Am = 0.5 * (A1 + A2), Bm = 0.5 * (B1 + B2);
+    bendLimits(sig, k, j, bend, A1, B1, A2, B2, Am, Bm);
     if (c1 != 0.0) {
       const double ic = 1.0 / c1;
       const double p = 1.0 - f3a * ic, q = -f2a * ic;
@@ -529,14 +551,14 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     c.f3b = sig.f3(j, k + 1);
     c.f2b = sig.f2(j, k + 1);
     c.f1b = sig.f1(j, k + 1);
-    c.A2 = uMinAt(lim, j, k + 1);
-    c.B2 = uMaxAt(lim, j, k + 1);
+    c.A2 = A2;
+    c.B2 = B2;
     c.cm = 0.5 * (c1 + c.c2);
     c.f3a = f3a;
     c.f2m = 0.5 * (f2a + c.f2b);
     c.f1m = 0.5 * (f1a + c.f1b);
-    c.Am = 0.5 * (A1 + c.A2);
-    c.Bm = 0.5 * (B1 + c.B2);
+    c.Am = Am;
+    c.Bm = Bm;
     c.c1 = c1;
     c.f2a = f2a;
     c.f1a = f1a;
@@ -714,7 +736,7 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
 }
 
 void reachCoefficients(const DynamicsSignature& sig, const PlannerLimits& lim, int k,
-                       ReachJoint* out) {
+                       ReachJoint* out, const IntervalBend& bend) {
   const double inv2dt = 0.5 / sig.grid.dt;
   for (int j = 0; j < sig.joints(); ++j) {
     ReachJoint& c = out[j];
@@ -737,21 +759,22 @@ void reachCoefficients(const DynamicsSignature& sig, const PlannerLimits& lim, i
     c.f3d = 0.5 * (sig.f3(j, k + 1) - sig.f3(j, k));
     c.Am = 0.5 * (c.A1 + c.A2);
     c.Bm = 0.5 * (c.B1 + c.B2);
+    bendLimits(sig, k, j, bend, c.A1, c.B1, c.A2, c.B2, c.Am, c.Bm);
   }
 }
 
 bool reachHighest(const DynamicsSignature& sig, const PlannerLimits& lim, int k, double s,
-                  double L, double H, StageWorkspace& ws, double& y, double* y_low) {
+                  double L, double H, StageWorkspace& ws, double& y, double* y_low,
+                  const IntervalBend& bend) {
   if (ws.reach.size() < static_cast<std::size_t>(sig.joints())) ws.reach.resize(static_cast<std::size_t>(sig.joints()));
-  reachCoefficients(sig, lim, k, ws.reach.data());
-  return reachHighestFrom(ws.reach.data(), sig, lim, k, s, L, H, ws, y, y_low);
+  reachCoefficients(sig, lim, k, ws.reach.data(), bend);
+  return reachHighestFrom(ws.reach.data(), sig, lim, k, s, L, H, ws, y, y_low, bend);
 }
 
 bool reachHighestFrom(const ReachJoint* rc, const DynamicsSignature& sig, const PlannerLimits& lim,
                       int k, double s, double L, double H, StageWorkspace& ws, double& y,
-                      double* y_low) {
+                      double* y_low, const IntervalBend& bend) {
   const int n = sig.joints();
-  const double inv2dt = 0.5 / sig.grid.dt;
   const double w = std::sqrt(s);
   double ylo = L, yhi = H;
   for (int j = 0; j < n; ++j) {
@@ -819,23 +842,19 @@ bool reachHighestFrom(const ReachJoint* rc, const DynamicsSignature& sig, const 
   int count = 0;
   if (ylo <= yhi) {
     for (int j = 0; j < n; ++j) {
-      const double c2 = sig.f4(j, k + 1) * inv2dt;
-      const double al = c2 + sig.f3(j, k + 1), be = sig.f2(j, k + 1);
-      const double ga = sig.f1(j, k + 1) - c2 * s;
+      const ReachJoint& c = rc[j];
+      const double al = c.al, be = c.be;
+      const double ga = c.f1b - c.c2 * s;
       // A set that is all of the range constrains nothing: not stored.
       auto keep = [&](const IntervalPair& e, double lo, double hi) { return !(e.n == 1 && e.a0 == lo && e.b0 == hi); };
-      for (const IntervalPair& e : {quadraticSet(al, be, ga - uMinAt(lim, j, k + 1), olo, ohi),
-                                    quadraticSet(-al, -be, uMaxAt(lim, j, k + 1) - ga, olo, ohi)}) {
+      for (const IntervalPair& e : {quadraticSet(al, be, ga - c.A2, olo, ohi),
+                                    quadraticSet(-al, -be, c.B2 - ga, olo, ohi)}) {
         if (keep(e, olo, ohi)) ws.sets[static_cast<std::size_t>(count++)] = e;
       }
       // Midpoint in nu = sqrt((s + y)/2), mapped to omega = sqrt(2 nu^2 - s).
-      const double cm = 0.5 * (sig.f4(j, k) + sig.f4(j, k + 1)) * inv2dt;
-      const double am = 2.0 * cm + sig.f3(j, k);
-      const double bm = 0.5 * (sig.f2(j, k) + sig.f2(j, k + 1));
-      const double gm = 0.5 * (sig.f1(j, k) + sig.f1(j, k + 1)) - 2.0 * cm * s +
-                        0.5 * (sig.f3(j, k + 1) - sig.f3(j, k)) * s;
-      const double Am = 0.5 * (uMinAt(lim, j, k) + uMinAt(lim, j, k + 1));
-      const double Bm = 0.5 * (uMaxAt(lim, j, k) + uMaxAt(lim, j, k + 1));
+      const double am = c.am, bm = c.bm;
+      const double gm = c.f1m - 2.0 * c.cm * s + c.f3d * s;
+      const double Am = c.Am, Bm = c.Bm;
       const double nlo = std::sqrt(0.5 * (s + std::max(ylo, 0.0))), nhi = std::sqrt(0.5 * (s + std::max(yhi, 0.0)));
       for (const IntervalPair& e : {quadraticSet(am, bm, gm - Am, nlo, nhi), quadraticSet(-am, -bm, Bm - gm, nlo, nhi)}) {
         if (!keep(e, nlo, nhi)) continue;
@@ -864,7 +883,7 @@ bool reachHighestFrom(const ReachJoint* rc, const DynamicsSignature& sig, const 
   y = std::clamp(ylo, L, Hc);
   auto consider = [&](double c) {
     c = std::clamp(c, L, Hc);
-    const double m = intervalMargin(sig, lim, k, s, c);
+    const double m = intervalMargin(sig, lim, k, s, c, -1, bend);
     if (m > best) {
       best = m;
       y = c;
@@ -874,11 +893,11 @@ bool reachHighestFrom(const ReachJoint* rc, const DynamicsSignature& sig, const 
   consider(yhi);
   const double oL = std::sqrt(L), oH = std::sqrt(Hc);
   for (int j = 0; j < n; ++j) {
-    const double c2 = sig.f4(j, k + 1) * inv2dt;
-    const double al = c2 + sig.f3(j, k + 1), be = sig.f2(j, k + 1);
-    const double ga = sig.f1(j, k + 1) - c2 * s;
-    for (const IntervalPair& e : {quadraticSet(al, be, ga - uMinAt(lim, j, k + 1), oL, oH),
-                                  quadraticSet(-al, -be, uMaxAt(lim, j, k + 1) - ga, oL, oH)}) {
+    const ReachJoint& c = rc[j];
+    const double al = c.al, be = c.be;
+    const double ga = c.f1b - c.c2 * s;
+    for (const IntervalPair& e : {quadraticSet(al, be, ga - c.A2, oL, oH),
+                                  quadraticSet(-al, -be, c.B2 - ga, oL, oH)}) {
       if (e.n > 0) {
         consider(e.a0 * e.a0);
         consider(e.b0 * e.b0);
@@ -903,9 +922,28 @@ bool singularStage(const DynamicsSignature& sig, int k) {
   return false;
 }
 
-double exactDuration(const Eigen::VectorXd& x, double dt) {
+double exactDuration(const Eigen::VectorXd& x, double dt, const Eigen::VectorXd* bend) {
+  // 5-point Gauss-Legendre on [0, 1] for a bent interval's share (smooth:
+  // estimateBends bends only where x stays within a factor 2 on the interval).
+  static constexpr double kNode[5] = {0.04691007703066800, 0.2307653449471585, 0.5,
+                                      0.7692346550528415, 0.9530899229693320};
+  static constexpr double kWeight[5] = {0.1184634425280945, 0.2393143352496832, 0.2844444444444444,
+                                        0.2393143352496832, 0.1184634425280945};
+  const bool bent = bend != nullptr && bend->size() + 1 == x.size();
   double sum = 0.0;
-  for (int k = 0; k + 1 < x.size(); ++k) sum += 2.0 / (std::sqrt(x(k)) + std::sqrt(x(k + 1)));
+  for (int k = 0; k + 1 < x.size(); ++k) {
+    sum += 2.0 / (std::sqrt(x(k)) + std::sqrt(x(k + 1)));
+    const double b = bent ? (*bend)(k) : 0.0;
+    if (b == 0.0) continue;
+    for (int i = 0; i < 5; ++i) {
+      const double tau = kNode[i];
+      const double xl = (1.0 - tau) * x(k) + tau * x(k + 1);
+      const double xb = xl + b * tau * (1.0 - tau);
+      // 1/sqrt(xb) - 1/sqrt(xl) without cancellation.
+      const double rl = std::sqrt(xl), rb = std::sqrt(xb);
+      sum += kWeight[i] * (xl - xb) / (rl * rb * (rl + rb));
+    }
+  }
   return sum * dt;
 }
 
@@ -1009,11 +1047,11 @@ bool ReachabilityPlanner::controllableSets(const DynamicsSignature& sig, const P
     bool island = false;
     double lo = 0.0, hi = 0.0;
     if (!detail::controllableStage(sig, lim, k, x_lo_(k + 1), x_hi_(k + 1), x_floor_(k), x_cap_(k),
-                                   ws_, lo, hi, -1, &island)) {
+                                   ws_, lo, hi, -1, &island, bendAt(k))) {
       int joint = -1;
       for (int j = 0; j < sig.joints() && joint < 0; ++j) {
         if (!detail::controllableStage(sig, lim, k, x_lo_(k + 1), x_hi_(k + 1), x_floor_(k),
-                                       x_cap_(k), ws_, lo, hi, j, nullptr)) {
+                                       x_cap_(k), ws_, lo, hi, j, nullptr, bendAt(k))) {
           joint = j;
         }
       }
@@ -1047,17 +1085,20 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
   // Cost of intervals i-1 .. i+1 with x_i = v and the greedy continuation;
   // infinite where the step from v fails (K_i is exact at its top only, the
   // chords of the sqrt terms, so an interior v may have no exact successor).
-  detail::reachCoefficients(sig, lim, i, ws_.reach_a.data());
-  if (i + 2 < N) detail::reachCoefficients(sig, lim, i + 1, ws_.reach_b.data());
+  const detail::IntervalBend bend_a = bendAt(i), bend_b = i + 2 < N ? bendAt(i + 1) : detail::IntervalBend{};
+  detail::reachCoefficients(sig, lim, i, ws_.reach_a.data(), bend_a);
+  if (i + 2 < N) detail::reachCoefficients(sig, lim, i + 1, ws_.reach_b.data(), bend_b);
   auto cost = [&](double v) {
     double y1 = 0.0, y2 = 0.0;
-    if (!detail::reachHighestFrom(ws_.reach_a.data(), sig, lim, i, v, x_lo_(i + 1), x_hi_(i + 1), ws_, y1)) {
+    if (!detail::reachHighestFrom(ws_.reach_a.data(), sig, lim, i, v, x_lo_(i + 1), x_hi_(i + 1), ws_, y1,
+                                  nullptr, bend_a)) {
       return kInf;
     }
     double c = (std::isnan(prev) ? 0.0 : 2.0 * dt / (std::sqrt(prev) + std::sqrt(v))) +
                2.0 * dt / (std::sqrt(v) + std::sqrt(y1));
     if (i + 2 < N) {
-      if (!detail::reachHighestFrom(ws_.reach_b.data(), sig, lim, i + 1, y1, x_lo_(i + 2), x_hi_(i + 2), ws_, y2)) {
+      if (!detail::reachHighestFrom(ws_.reach_b.data(), sig, lim, i + 1, y1, x_lo_(i + 2), x_hi_(i + 2), ws_, y2,
+                                    nullptr, bend_b)) {
         return kInf;
       }
       c += 2.0 * dt / (std::sqrt(y1) + std::sqrt(y2));
@@ -1117,7 +1158,7 @@ void ReachabilityPlanner::greedyForward(const DynamicsSignature& sig, const Plan
     double y = 0.0, y_low = 0.0;
     const bool singular = k + 2 < N && detail::singularStage(sig, k + 1);
     detail::reachHighest(sig, lim, k, x_(k), x_lo_(k + 1), x_hi_(k + 1), ws_, y,
-                         singular ? &y_low : nullptr);
+                         singular ? &y_low : nullptr, bendAt(k));
     if (singular) {
       y = chooseState(sig, lim, k + 1, y_low, y, x_(k), plan.lookahead_stages);
     }
@@ -1265,8 +1306,35 @@ void ReachabilityPlanner::solveOnGrid(const DynamicsSignature& sig, const Planne
   plan.lookahead_stages = 0;
   plan.tightening_iterations = 0;
 
+  bend_.resize(0);
   if (!sampleBoxes(sig, lim, plan) || !controllableSets(sig, lim, plan)) return;
   greedyForward(sig, lim, plan);
+  // Bend passes: the same passes with each interval's bend estimated from the
+  // previous plan; kept only where they give a feasible, faster plan.
+  const bool bends = options_.bend_passes > 0 && std::isinf(options_.current_rate_max);
+  for (int pass = 0; bends && pass < options_.bend_passes; ++pass) {
+    const Eigen::VectorXd bend_prev = bend_;
+    const double T_prev = detail::exactDuration(x_, sig.grid.dt, &bend_);
+    x_first_ = x_;
+    const int islands = plan.skipped_island_stages, lookahead = plan.lookahead_stages;
+    if (!estimateBends(sig)) break;
+    plan.skipped_island_stages = plan.lookahead_stages = 0;
+    bool ok = controllableSets(sig, lim, plan);
+    if (ok) greedyForward(sig, lim, plan);
+    if (!ok || !(detail::exactDuration(x_, sig.grid.dt, &bend_) < T_prev)) {
+      bend_ = bend_prev;
+      x_ = x_first_;
+      plan.status = PlanStatus::Optimal;
+      plan.message.clear();
+      plan.infeasible_joint = -1;
+      plan.infeasible_time_s = 0.0;
+      plan.skipped_island_stages = islands;
+      plan.lookahead_stages = lookahead;
+      break;
+    }
+  }
+  plan.grid = sig.grid;
+  plan.bend = bend_;
   planFromStates(sig, x_, plan);
   const double x_floor = 1.0 / (lim.lambda_max * lim.lambda_max);
   for (int k = 0; k < N; ++k) {
@@ -1465,14 +1533,49 @@ void planFromStates(const DynamicsSignature& sig, const Eigen::VectorXd& x, Plan
     plan.lambda.resize(N);
     plan.dlambda.resize(N);
   }
+  const bool bent = plan.bend.size() == N - 1;
+  auto bendOf = [&](int k) { return bent ? plan.bend(k) : 0.0; };
   for (int k = 0; k < N; ++k) plan.lambda(k) = 1.0 / std::sqrt(x(k));
   for (int k = 0; k < N; ++k) {
-    const double left = k > 0 ? (x(k) - x(k - 1)) / dt : (x(1) - x(0)) / dt;
-    const double right = k + 1 < N ? (x(k + 1) - x(k)) / dt : left;
+    // x' at the far end of interval k - 1 and at the start of interval k.
+    const double left = k > 0 ? (x(k) - x(k - 1) - bendOf(k - 1)) / dt : (x(1) - x(0) + bendOf(0)) / dt;
+    const double right = k + 1 < N ? (x(k + 1) - x(k) + bendOf(k)) / dt : left;
     const double l = plan.lambda(k);
     plan.dlambda(k) = -l * l * l * 0.25 * (left + right);
   }
-  plan.duration_s = detail::exactDuration(x, dt);
+  plan.duration_s = detail::exactDuration(x, dt, bent ? &plan.bend : nullptr);
+}
+
+bool ReachabilityPlanner::estimateBends(const DynamicsSignature& sig) {
+  const int N = sig.grid.samples;
+  if (N < 4) return false;
+  const Eigen::VectorXd& x = x_;
+  if (bend_.size() != N - 1) {
+    bend_.setZero(N - 1);
+    bend_xm_.setZero(N - 1);
+  }
+  const double dt = sig.grid.dt;
+  // The previous plan's slopes x'(t) at both ends of each interval.
+  auto startSlope = [&](int k) { return (x(k + 1) - x(k) + bend_(k)) / dt; };
+  auto endSlope = [&](int k) { return (x(k + 1) - x(k) - bend_(k)) / dt; };
+  bool any = false;
+  Eigen::VectorXd next = Eigen::VectorXd::Zero(N - 1);
+  auto chord = [&](int k) { return 0.5 * (startSlope(k) + endSlope(k)); };
+  for (int k = 0; k + 1 < N; ++k) {
+    // Change of x' across interval k from the neighbours' chord slopes:
+    // minmod of the one-sided differences (at the ends: the next two), 0 at
+    // a switch.
+    const int c = std::clamp(k, 1, N - 3);
+    const double dl = chord(c) - chord(c - 1), dr = chord(c + 1) - chord(c);
+    const double d = dl * dr > 0.0 ? (std::abs(dl) < std::abs(dr) ? dl : dr) : 0.0;
+    const double xmin = std::min(x(k), x(k + 1)), xmax = std::max(x(k), x(k + 1));
+    if (d == 0.0 || !(xmin >= 0.5 * xmax)) continue;
+    next(k) = std::clamp(-0.5 * d * dt, -0.25 * xmin, 0.25 * xmin);
+    any = true;
+  }
+  bend_ = next;
+  for (int k = 0; k + 1 < N; ++k) bend_xm_(k) = 0.5 * (x(k) + x(k + 1));
+  return any;
 }
 
 Plan planTimeOptimal(const DynamicsSignature& signature, const PlannerLimits& limits,

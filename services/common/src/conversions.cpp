@@ -336,6 +336,12 @@ PlannerLimits toCore(const idl::PlanRequest& r) {
 }
 
 idl::Plan toIdl(const Plan& p, unsigned long long request_id) {
+  // idl::Plan carries x at the samples only: a bent plan would execute as
+  // another motion (planner.hpp, "Bend correction").
+  if (p.bend.size() != 0 && p.bend.cwiseAbs().maxCoeff() > 0.0) {
+    throw std::invalid_argument("toIdl(Plan): the plan has bends (planner.bend_passes > 0), which idl::Plan "
+                                "does not carry; plan with planner.bend_passes: 0 for the services");
+  }
   idl::Plan out;
   out.request_id(request_id);
   out.status(toIdl(p.status));

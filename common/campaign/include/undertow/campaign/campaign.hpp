@@ -67,7 +67,13 @@ struct CampaignSettings {
   TrialSettings trial;               ///< gains and limits of every trial
   LearningSettings learning;
   PlannerLimits planner_limits;      ///< u_min/u_max [A] (+ optional velocity limits)
-  PlannerOptions planner_options;    ///< reachability solver options (check grid, binding tolerance)
+  /// Reachability solver options (check grid, binding tolerance). Without
+  /// bend passes unless planner.bend_passes asks (idl::Plan carries no bends).
+  PlannerOptions planner_options = [] {
+    PlannerOptions o;
+    o.bend_passes = 0;
+    return o;
+  }();
   std::string solver = "reachability";  ///< "reachability" or "grid"
   double max_condition = 1e6;        ///< refuse worse-conditioned signature designs
   /// `synthesis.rest_model` (math/rest_model.hpp): f2..f4 next to the base

@@ -64,6 +64,17 @@ class TimeScale {
   /// is used (the last one's left). Throws std::invalid_argument (naming the
   /// sample) for a size that differs from grid.samples, or x not finite > 0.
   static TimeScale fromSquaredSpeedSamples(const BaseGrid& grid, const Eigen::VectorXd& x);
+  /// As above with a bend per interval (the planner's Plan::bend, samples - 1
+  /// entries, or empty = none): x(t_k + tau dt) = (1 - tau) x_k + tau x_{k+1}
+  /// + bend_k tau (1 - tau), lambda' = -x'/(2 x^(3/2)) with that x'; on a bent
+  /// interval r is the linear rule plus the bend's share by 5-point Gauss-
+  /// Legendre (as the planner's duration; to better than 1e-9 relative where
+  /// x stays within a factor 2 on the interval and |bend| <= x / 4, which is
+  /// where the planner bends) and t(s) is found by Newton steps.
+  /// Throws std::invalid_argument for a bend of another size, not finite, or
+  /// one that makes x <= 0 inside an interval.
+  static TimeScale fromSquaredSpeedSamples(const BaseGrid& grid, const Eigen::VectorXd& x,
+                                           const Eigen::VectorXd& bend);
 
   Kind kind() const { return kind_; }
   /// Sampled and SquaredSpeed kinds: the base grid of the samples (else the
@@ -96,7 +107,13 @@ class TimeScale {
   static TimeScale fromCubicPieces(const BaseGrid& grid, Eigen::MatrixXd pieces);
   int interval(double t, const char* who) const;
   double solveInInterval(double s, double lo, double hi) const;
-  double squaredSpeedAt(int k, double u) const { return x_[k] + (x_[k + 1] - x_[k]) * (u / grid_.dt); }
+  double squaredSpeedAt(int k, double u) const {
+    const double tau = u / grid_.dt;
+    return x_[k] + (x_[k + 1] - x_[k]) * tau + (bend_.size() == 0 ? 0.0 : bend_[k] * tau * (1.0 - tau));
+  }
+  double bendAt(int k) const { return bend_.size() == 0 ? 0.0 : bend_[k]; }
+  // The bend's share of r over [t_k, t_k + u] (5-point Gauss-Legendre).
+  double bendShare(int k, double u) const;
 
   Kind kind_ = Kind::Uniform;
   double k_ = 1.0;
@@ -105,6 +122,7 @@ class TimeScale {
   Eigen::MatrixXd pieces_;      // sampled: 4 x (samples-1), lambda = c0 + c1 u + c2 u^2 + c3 u^3, u = t - t_k
   Eigen::VectorXd r_nodes_;     // sampled, squared speed: r(t_k)
   Eigen::VectorXd x_;           // squared speed: x(t_k)
+  Eigen::VectorXd bend_;        // squared speed: bend per interval (empty = none)
 };
 
 }  // namespace undertow

@@ -74,7 +74,31 @@
 //     the two end currents plus the bend: both end conditions are
 //     necessary); PlannerOptions::subdivision = m puts m knots of x in every
 //     interval: +0.12 / +0.053 / +0.027 % at m = 2 / 4 / 6 against the 32x
-//     grid, m times the cost. The passes:
+//     grid, m times the cost. The bend pass below removes the first-order
+//     term at twice the cost (the default).
+//
+//     Bend correction (PlannerOptions::bend_passes, ReachabilityPlanner::
+//     estimateBends): x gets a fixed bend b_k per interval,
+//         x(t_k + tau dt) = (1 - tau) x_k + tau x_{k+1} + b_k tau (1 - tau),
+//     so x' at the start and at the end of the interval differ by 2 b_k / dt.
+//     With b_k fixed every condition above keeps its form with moved limits
+//     (detail::bendLimits: the start current gains c_k b_k, the far one
+//     loses c_{k+1} b_k, c = f4 / (2 dt); the cubic u(tau) keeps the hull
+//     through the middle condition with its limits moved by the inner
+//     Bernstein shares), so the same passes solve it exactly. After the
+//     first solve, b_k = -d_k dt / 2 with d_k the change of chord slope
+//     between neighbouring intervals (minmod of the one-sided differences:
+//     0 at a switch; the next two at the path's ends; 0 where x varies by
+//     more than 2x on the interval, |b_k| <= x / 4), i.e. -x'' dt^2 / 2 of
+//     the plan: an arc that rides a limit meets it with the right slope at
+//     both ends (trapezoid instead of explicit Euler), and the passes run
+//     again with these bends (kept if T is lower, else the first plan). The
+//     plan stays feasible between samples on its own model (Plan::bend, the
+//     check grid and campaign::planTimeScale use it). Paper path: T +0.22 /
+//     +0.030 / +0.006 % above the converged optimum at N = 201 / 721 / 2001
+//     (plain hold +0.90 / +0.27 / +0.10 %), worst excess on the 8x check
+//     <= 2e-6 A at N >= 721 (`bench_planner --figures`; docs/maths.md,
+//     section 5). Off with current_rate_max finite. The passes:
 //       sampleBoxes       per-sample bounds [x_floor_k, x_cap_k] from
 //                         lambda_max, lambda_min, velocity limits and the
 //                         start / end bounds (x_start_*, x_end_*);
@@ -126,6 +150,8 @@
 //                         the next two under the greedy continuation (scan
 //                         and golden section, chooseState; counted in
 //                         Plan::lookahead_stages);
+//       estimateBends     the bends of the next pass from the plan (above);
+//                         controllableSets and greedyForward run again;
 //       planFromStates    lambda, dlambda and the exact duration (below);
 //       evaluatePlan      validation on the samples and the check grid
 //                         (an interval's points are skipped where a lower
@@ -139,17 +165,18 @@
 //     Duration: with x linear in t on an interval, lambda = 1/sqrt(x) and
 //         T = sum_k 2 dt / (sqrt(x_k) + sqrt(x_{k+1}))   (detail::exactDuration)
 //     exactly; finite where x = 0 at one end (a stop), no lambda_max needed.
+//     A bent interval adds the integral of 1/sqrt(x) - 1/sqrt(x_linear) by
+//     5-point Gauss-Legendre (smooth there: x within 2x, |b| <= x / 4).
 //
 //     Plan::lambda_k = 1/sqrt(x_k); Plan::dlambda_k = -lambda_k^3 x'_k / 2 with
-//     x'_k the mean of the slopes of the two intervals meeting at t_k (one-
-//     sided at the ends). synthesizeOnBaseGrid(sig, lambda, dlambda) therefore
-//     gives u_k = (u_k^- + u_k^+)/2 at interior samples (u_0^+, u_{N-1}^- at the
-//     ends): a convex combination of two currents inside the limits, so inside
-//     them too, and exactly the Plan::u that evaluatePlan reports. campaign::
-//     planTimeScale passes the same (lambda, dlambda) to TimeScale::
-//     fromLambdaSamples (cubic Hermite lambda): its lambda and lambda' agree at
-//     the samples, so the executed current at the samples is Plan::u; its
-//     duration differs from Plan::duration_s by the interpolation (O(dt^2)).
+//     x'_k the mean of the slopes x' of the two intervals meeting at t_k, at
+//     t_k (with their bends; one-sided at the ends). synthesizeOnBaseGrid(sig,
+//     lambda, dlambda) therefore gives u_k = (u_k^- + u_k^+)/2 at interior
+//     samples (u_0^+, u_{N-1}^- at the ends): a convex combination of two
+//     currents inside the limits, so inside them too, and exactly the Plan::u
+//     that evaluatePlan reports. campaign::planTimeScale executes the plan's
+//     own model (TimeScale::fromSquaredSpeedSamples with x_k and Plan::bend;
+//     docs/maths.md 5a), whose r(T1) is Plan::duration_s.
 //
 // (a) planGridReference: the paper's "iterative counting" on the (t, lambda)
 //     plane (d lambda = 0.002, dt = 0.0025), implemented as a minimum-integral
@@ -280,6 +307,11 @@ struct PlannerOptions {
   /// cannot be met or the rounds run out (rate_iterations_max).
   double current_rate_max = std::numeric_limits<double>::infinity();
   int rate_iterations_max = 400;  ///< rounds of the rate limit at most (>= 1)
+  /// Bend passes (header comment, "Bend correction"): after the first-order-
+  /// hold solve, x gets a fixed bend per interval estimated from that plan's
+  /// slopes and the passes run again with it (>= 0; 0 = the plain first-
+  /// order hold, Plan::bend empty). Ignored with current_rate_max finite.
+  int bend_passes = 1;
 };
 
 struct GridSearchOptions {
@@ -310,6 +342,11 @@ struct Plan {
   /// T_opt = integral lambda dt [s]: for (b) exact for x linear per interval
   /// (header comment, "Duration"); for (a) the trapezoid rule on its grid.
   double duration_s = 0.0;
+  /// Bend of x on each interval (x units, samples - 1 entries, or empty =
+  /// none): x(t_k + tau dt) = (1 - tau) x_k + tau x_{k+1} + bend_k tau (1 - tau)
+  /// (header comment, "Bend correction"); every figure of the plan (duration,
+  /// dlambda, u, the check grid) uses it.
+  Eigen::VectorXd bend;
   /// Synthesised u_opt(r0(t_k)) = f1 + f2/l + f3/l^2 - (l'/l^3) f4, joints x samples.
   Eigen::MatrixXd u;
   PlanStatus status = PlanStatus::Infeasible;
@@ -362,7 +399,8 @@ void evaluatePlan(const DynamicsSignature& signature, const PlannerLimits& limit
                   int validation_refinement, double binding_tolerance, Plan& plan);
 
 /// Fills lambda, dlambda and duration_s of `plan` from states x_k (size =
-/// grid samples, > 0), by the conventions of the header comment.
+/// grid samples, > 0) and plan.bend (if it has samples - 1 entries), by the
+/// conventions of the header comment.
 void planFromStates(const DynamicsSignature& signature, const Eigen::VectorXd& x, Plan& plan);
 
 namespace detail {
@@ -425,6 +463,20 @@ struct StageWorkspace {
   } structure;
   void reserve(int joints);
 };
+/// The fixed bend of one interval (Plan::bend) and the x at its middle the
+/// viscous term's share is evaluated at (the previous pass's); 0 = none.
+struct IntervalBend {
+  double beta = 0.0, xm = 0.0;
+};
+/// Interval k's limits for its linear-x currents with bend b, from the
+/// limits themselves: start end [A1, B1], far end [A2, B2], middle control
+/// point [Am, Bm] (the average of the two). The bend adds c_k b (c = f4 /
+/// (2 dt)) to the start current and -c_{k+1} b to the far one, and to the
+/// inner Bernstein coefficients of the cubic u(tau) the shares
+/// delta_1,2 = b ((c_{k+1} - c_k) + f3_{k,k+1}) / 2 (+ the viscous term's
+/// f2_m (sqrt(xm + b/4) - sqrt(xm))): the limits move by minus these.
+void bendLimits(const DynamicsSignature& signature, int k, int j, const IntervalBend& b, double& A1,
+                double& B1, double& A2, double& B2, double& Am, double& Bm);
 /// Effective limits of joint j at sample k (PlannerLimits::u_*_path).
 inline double uMinAt(const PlannerLimits& limits, int j, int k) {
   return limits.u_min_path.size() == 0 ? limits.u_min(j) : std::max(limits.u_min(j), limits.u_min_path(j, k));
@@ -435,31 +487,36 @@ inline double uMaxAt(const PlannerLimits& limits, int j, int k) {
 /// Worst margin of interval k's conditions (both ends) for x_k = s,
 /// x_{k+1} = y; one joint or all (joint < 0).
 double intervalMargin(const DynamicsSignature& signature, const PlannerLimits& limits, int k,
-                      double s, double y, int joint = -1);
+                      double s, double y, int joint = -1, const IntervalBend& bend = {});
 /// One backward stage: [lo, hi] = the lowest component of {x_k in [s_lo,
 /// s_hi] : some x_{k+1} in [L, H] (H may be infinite) meets interval k}.
 /// only_joint >= 0 keeps that joint's conditions only (diagnosis). island:
 /// set if a disjoint faster component exists. False if empty.
 bool controllableStage(const DynamicsSignature& signature, const PlannerLimits& limits, int k,
                        double L, double H, double s_lo, double s_hi, StageWorkspace& ws,
-                       double& lo, double& hi, int only_joint = -1, bool* island = nullptr);
+                       double& lo, double& hi, int only_joint = -1, bool* island = nullptr,
+                       const IntervalBend& bend = {});
 /// One forward step: y = the largest x_{k+1} in [L, H] reachable from x_k = s
 /// (exact). False (y = the nearest bound) if none is, e.g. by rounding.
 bool reachHighest(const DynamicsSignature& signature, const PlannerLimits& limits, int k, double s,
-                  double L, double H, StageWorkspace& ws, double& y, double* y_low = nullptr);
+                  double L, double H, StageWorkspace& ws, double& y, double* y_low = nullptr,
+                  const IntervalBend& bend = {});
 /// ReachJoint of interval k for every joint (out: joints entries).
 void reachCoefficients(const DynamicsSignature& signature, const PlannerLimits& limits, int k,
-                       ReachJoint* out);
-/// reachHighest with the coefficients of interval k given (reachCoefficients).
+                       ReachJoint* out, const IntervalBend& bend = {});
+/// reachHighest with the coefficients of interval k given (reachCoefficients
+/// with the same bend).
 bool reachHighestFrom(const ReachJoint* coef, const DynamicsSignature& signature,
                       const PlannerLimits& limits, int k, double s, double L, double H,
-                      StageWorkspace& ws, double& y, double* y_low = nullptr);
+                      StageWorkspace& ws, double& y, double* y_low = nullptr,
+                      const IntervalBend& bend = {});
 /// Stage k may be singular: for some joint at t_k or t_{k+1} the inertia
 /// coefficient |f4|/(2 dt) is below |f3|, so a larger x_k can lower the
 /// largest reachable x_{k+1} (near rest points with zero acceleration).
 bool singularStage(const DynamicsSignature& signature, int k);
-/// T = sum_k 2 dt / (sqrt(x_k) + sqrt(x_{k+1})) [s].
-double exactDuration(const Eigen::VectorXd& x, double dt);
+/// T = sum_k 2 dt / (sqrt(x_k) + sqrt(x_{k+1})) [s]; with bends (samples - 1
+/// entries) plus each bent interval's share (header comment, "Duration").
+double exactDuration(const Eigen::VectorXd& x, double dt, const Eigen::VectorXd* bend = nullptr);
 }  // namespace detail
 
 /// Solver (b) with a reusable, preallocated workspace: repeated solves of the
@@ -495,6 +552,12 @@ class ReachabilityPlanner {
   // PlannerOptions::current_rate_max: the tightened problem, x caps
   PlannerLimits rate_lim_;
   Eigen::VectorXd rate_cap_;
+  // PlannerOptions::bend_passes: per interval bend and middle x (empty = none)
+  Eigen::VectorXd bend_, bend_xm_, x_first_;
+  detail::IntervalBend bendAt(int k) const {
+    return bend_.size() == 0 ? detail::IntervalBend{} : detail::IntervalBend{bend_(k), bend_xm_(k)};
+  }
+  bool estimateBends(const DynamicsSignature& sig);
   // per sample: K_k, box, speed cap (lambda_min / velocity), forward states
   Eigen::VectorXd x_lo_, x_hi_, x_cap_, x_floor_, x_speed_cap_, x_;
   detail::StageWorkspace ws_;
