@@ -73,7 +73,7 @@ campaign:
     #                                    # linear in t, tighter of these and the above (planner/current_limit_table.hpp)
     solver: reachability               # reachability (default) | grid (the paper's search)
     # subdivision: 6                    # knots of x per base interval: T error / m, cost x m (planner.hpp)
-    # bend_passes: 1                    # bent x per interval: T 0.26 -> 0.03 % above the converged optimum, cost x 2 (planner.hpp; in-process only)
+    # bend_passes: 1                    # bent x per interval: T 0.26 -> 0.03 % above the converged optimum, cost x 2 (planner.hpp; in-process, no refinement: DDS and the journal carry no bends)
     # current_rate_max_A_s: 300         # |du/dt| <= R [A/s] on the plan's samples: no bang-bang jumps, T cost (planner.hpp)
     joint_velocity_max: [5.0, 5.0, 5.0]  # [rad/s] below the trial abort limit qd_max
     max_condition: 1.0e6

@@ -65,10 +65,10 @@ void perPoint(benchmark::State& state, int N) {
       static_cast<double>(N), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
-void BM_Reachability(benchmark::State& state) {
+void runReachability(benchmark::State& state, const PlannerOptions& options) {
   const int N = static_cast<int>(state.range(0));
   const Problem p = makeProblem(N);
-  ReachabilityPlanner planner;
+  ReachabilityPlanner planner(options);
   Plan plan;
   planner.solve(p.sig, p.lim, plan);
   if (plan.status != PlanStatus::Optimal) {
@@ -83,7 +83,15 @@ void BM_Reachability(benchmark::State& state) {
                  std::to_string(plan.worst_excess_fine.maxCoeff()));
   perPoint(state, N);
 }
+// The default (one bend pass) and the plain first-order hold (bend_passes 0).
+void BM_Reachability(benchmark::State& state) { runReachability(state, {}); }
 BENCHMARK(BM_Reachability)->Arg(100)->Arg(720)->Arg(2000)->Unit(benchmark::kMicrosecond);
+void BM_ReachabilityPlain(benchmark::State& state) {
+  PlannerOptions o;
+  o.bend_passes = 0;
+  runReachability(state, o);
+}
+BENCHMARK(BM_ReachabilityPlain)->Arg(100)->Arg(720)->Arg(2000)->Unit(benchmark::kMicrosecond);
 
 void BM_ReachabilityNewLimits(benchmark::State& state) {
   const int N = static_cast<int>(state.range(0));

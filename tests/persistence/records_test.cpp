@@ -212,6 +212,11 @@ TEST(Records, SquaredSpeedTimeScaleRoundTripsBitExactly) {
   ASSERT_EQ(d.scale.kind(), TimeScale::Kind::SquaredSpeed);
   EXPECT_TRUE(sameBits(d.scale.squaredSpeedSamples(), x));
   EXPECT_TRUE(sameBits(d.scale.r(0.33), scale.r(0.33)));
+  // A bent scale (planner.bend_passes) is refused: the record holds x only.
+  Eigen::VectorXd bend = Eigen::VectorXd::Zero(g.samples - 1);
+  bend(2) = 0.01;
+  const LearnedPattern bent{TimeScale::fromSquaredSpeedSamples(g, x, bend), 0.001, randomMatrix(3, 20, 43)};
+  EXPECT_THROW((void)up::encodeLearnedPattern(bent), std::invalid_argument);
 }
 
 TEST(Records, SampledTimeScaleRoundTripsToRounding) {

@@ -48,7 +48,7 @@ int runAnalyticDemo(const AnalyticDemoOptions& options, std::ostream& out) {
   row("T_opt grid search (paper)", grid);
   out << "  ratio T_opt/T_base                " << fast.duration_s / base.grid.duration() << "\n";
   out << "  (margins: distance to the nearest limit at the plan's samples; 'fine grid' re-evaluates (11)\n"
-         "   on an 8x finer grid with x linear per interval, the first-order-hold model, see planner.hpp)\n";
+         "   on an 8x finer grid with the plan's own interval model, x linear plus its bend, see planner.hpp)\n";
   return fast.status == PlanStatus::Optimal ? 0 : 1;
 }
 

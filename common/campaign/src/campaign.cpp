@@ -201,8 +201,9 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
     planner.fail("subdivision", "an integer 1..64 (knots of x per base interval; 1 = the base grid)");
   }
   // Bend passes (PlannerOptions::bend_passes, planner.hpp): 0 here unless
-  // asked for, because the plan's bends do not yet cross DDS (idl::Plan,
-  // idl::TimeScale carry x at the samples only; conversions refuse a bent plan).
+  // asked for, because the plan's bends do not yet cross DDS or the journal
+  // (idl::Plan, idl::TimeScale and the records carry x at the samples only;
+  // they refuse a bent plan or scale).
   s.planner_options.bend_passes = planner.get<int>("bend_passes", 0);
   if (s.planner_options.bend_passes < 0 || s.planner_options.bend_passes > 4) {
     planner.fail("bend_passes", "an integer 0..4 (0 = the plain first-order hold; the in-process pipeline only)");

@@ -132,6 +132,12 @@ void encodeTimeScale(BinaryWriter& out, const TimeScale& scale) {
       return;
     }
     case TimeScale::Kind::SquaredSpeed:
+      // The record holds x at the samples: a bent scale (planner.bend_passes)
+      // would resume as another motion.
+      if (scale.squaredSpeedBend().size() != 0 && scale.squaredSpeedBend().cwiseAbs().maxCoeff() > 0.0) {
+        throw std::invalid_argument("encodeTimeScale: " + scale.describe() +
+                                    " has bends, which the journal record does not hold (planner.bend_passes: 0)");
+      }
       out.u32(3);
       out.f64(scale.grid().dt);
       out.u32(static_cast<std::uint32_t>(scale.grid().samples));

@@ -115,6 +115,10 @@ idl::TimeScale squaredSpeedTimeScale(const TimeScale& scale) {
   if (scale.kind() != TimeScale::Kind::SquaredSpeed) {
     throw std::invalid_argument("squaredSpeedTimeScale: " + scale.describe() + " is not a squared-speed scale");
   }
+  if (scale.squaredSpeedBend().size() != 0 && scale.squaredSpeedBend().cwiseAbs().maxCoeff() > 0.0) {
+    throw std::invalid_argument("squaredSpeedTimeScale: " + scale.describe() +
+                                " has bends, which idl::TimeScale does not carry (planner.bend_passes: 0)");
+  }
   idl::TimeScale ts;
   ts.kind(idl::TIME_SCALE_SQUARED_SPEED);
   ts.grid(toIdl(scale.grid()));

@@ -82,6 +82,8 @@ class TimeScale {
   const BaseGrid& grid() const { return grid_; }
   /// SquaredSpeed kind: the x samples (else empty).
   const Eigen::VectorXd& squaredSpeedSamples() const { return x_; }
+  /// SquaredSpeed kind: the bends per interval (empty = none, x linear).
+  const Eigen::VectorXd& squaredSpeedBend() const { return bend_; }
   /// Short text for messages, e.g. "uniform(k=3)".
   std::string describe() const;
   /// r as polynomial coefficients {c0 = 0, c1, ...}: {0, k} for a uniform

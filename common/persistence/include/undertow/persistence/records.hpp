@@ -79,6 +79,8 @@ struct CampaignRecord {
 /// grid is read from the scale itself (sample count from describe(), its
 /// domain end by bisection at the domain check), so the decoded sampled scale
 /// agrees with the original to rounding (~1e-15 relative), not bit-exactly.
+/// A squared-speed scale with bends (TimeScale::squaredSpeedBend, planner.
+/// bend_passes) is refused with std::invalid_argument: the record holds x only.
 void encodeTimeScale(BinaryWriter& out, const TimeScale& scale);
 TimeScale decodeTimeScale(BinaryReader& in);
 
