@@ -55,19 +55,6 @@ Options readOptions(const config::Node& svc, std::uint32_t interface_version) {
   return o;
 }
 
-const char* toString(Failure failure) {
-  switch (failure) {
-    case Failure::None: return "none";
-    case Failure::StageTimeout: return "stage_timeout";
-    case Failure::CampaignTimeout: return "campaign_timeout";
-    case Failure::Startup: return "startup";
-    case Failure::Service: return "service";
-    case Failure::Result: return "result";
-    case Failure::Stopped: return "stopped";
-  }
-  return "?";
-}
-
 SupervisorCore::SupervisorCore(Options options, campaign::CampaignSettings settings, SupervisorPorts& ports,
                                dds::Logger& log)
     : options_(std::move(options)), settings_(std::move(settings)), ports_(ports), log_(log),
@@ -270,6 +257,8 @@ int SupervisorCore::run() {
     }
     if (e.result.status != gateway::TrialStatus::Completed && report.failure.empty()) {
       report.failure = std::string("execution ") + id + ": " + e.result.reason;
+      report.failure_kind = campaign::CampaignFailure::Result;
+      report.failed_stage = Stage::Execute;
     }
     report.executions.push_back(std::move(e));
   }
@@ -302,6 +291,8 @@ int SupervisorCore::run() {
   out.detail = report.failure;
   out.finished = true;
   out.report = &report;
+  out.failure = report.failure_kind;
+  out.failed_stage = report.failed_stage.value_or(Stage::Init);
   std::ifstream json(options_.out_dir + "/report.json");
   std::stringstream js;
   js << json.rdbuf();
@@ -309,7 +300,11 @@ int SupervisorCore::run() {
   ports_.publishProgress(out);
   stage_ = out.stage;
   ports_.onStage(out.stage);
-  if (!report.ok) failure_ = report.failure;
+  if (!report.ok) {
+    failure_ = report.failure;
+    failure_kind_ = report.failure_kind;
+    failed_stage_ = out.failed_stage;
+  }
   if (started_) ports_.sendCommand(Command::Release, campaignId(), report.ok ? "done" : "failed");
   if (journal_) {  // the report is written: nothing left to resume but the fact
     journal_->clear();
@@ -547,6 +542,17 @@ int SupervisorCore::fail(const std::string& why, Failure kind) {
   r.finished = true;
   r.failure = failure_kind_;
   r.failed_stage = was;
+  // The report file says it too (a failure before the report has no figures).
+  campaign::FailedCampaign record{campaignId(), why, failure_kind_, was, settings_.source_file, elapsedS()};
+  try {
+    if (!options_.out_dir.empty()) campaign::writeFailureReport(record, options_.out_dir);
+    std::ifstream json(options_.out_dir + "/report.json");
+    std::stringstream js;
+    js << json.rdbuf();
+    r.json = js.str();
+  } catch (const std::exception& e) {
+    log_.warn("cannot write the failure report", {{"out_dir", options_.out_dir}, {"error", e.what()}});
+  }
   ports_.publishProgress(r);
   // A failed campaign is not resumed; one stopped by a signal is.
   if (!stopped && started_) ports_.sendCommand(Command::Release, campaignId(), "failed");

@@ -67,20 +67,6 @@ std::vector<std::string> stageNames() {
   return names;
 }
 
-/// The core's ports over DDS, and this service's heartbeat and metrics.
-idl::CampaignFailure toIdl(sv::Failure f) {
-  switch (f) {
-    case sv::Failure::None: return idl::CAMPAIGN_FAILURE_NONE;
-    case sv::Failure::StageTimeout: return idl::CAMPAIGN_FAILURE_STAGE_TIMEOUT;
-    case sv::Failure::CampaignTimeout: return idl::CAMPAIGN_FAILURE_CAMPAIGN_TIMEOUT;
-    case sv::Failure::Startup: return idl::CAMPAIGN_FAILURE_STARTUP;
-    case sv::Failure::Service: return idl::CAMPAIGN_FAILURE_SERVICE;
-    case sv::Failure::Result: return idl::CAMPAIGN_FAILURE_RESULT;
-    case sv::Failure::Stopped: return idl::CAMPAIGN_FAILURE_STOPPED;
-  }
-  return idl::CAMPAIGN_FAILURE_NONE;
-}
-
 /// The executions' executor: a result is awaited at most stage_timeouts.execution_s
 /// beyond the trial (default 30 s), so that the core sees the stage's bound pass.
 ud::DdsTrialExecutorOptions executorOptions(const sv::Options& options) {
@@ -90,6 +76,7 @@ ud::DdsTrialExecutorOptions executorOptions(const sv::Options& options) {
   return o;
 }
 
+/// The core's ports over DDS, and this service's heartbeat and metrics.
 class DdsPorts final : public sv::SupervisorPorts {
  public:
   DdsPorts(ud::ServiceContext& ctx, const sv::Options& options, const campaign::CampaignSettings& settings)
@@ -230,7 +217,7 @@ class DdsPorts final : public sv::SupervisorPorts {
     r.stage(ud::toIdl(p.stage));
     r.detail(p.detail);
     r.finished(p.finished);
-    r.failure(toIdl(p.failure));
+    r.failure(ud::toIdl(p.failure));
     r.failed_stage(ud::toIdl(p.failed_stage));
     if (const campaign::CampaignReport* report = p.report) {
       r.t_base_s(report->T_base_s);

@@ -65,6 +65,7 @@ TEST(MetricsDds, CountersBecomeCatalogMetricsPerTopic) {
   EXPECT_DOUBLE_EQ(valueOf(registry, "undertow_dds_samples_rejected_total", with(plan, "invalid")), 2.0);
   EXPECT_DOUBLE_EQ(valueOf(registry, "undertow_dds_samples_rejected_total", with(plan, "send_failed")), 1.0);
   EXPECT_DOUBLE_EQ(valueOf(registry, "undertow_dds_matched_peers", plan), 3.0);
+  EXPECT_DOUBLE_EQ(valueOf(registry, "undertow_dds_samples_other_arm_total", plan), 0.0);
   EXPECT_DOUBLE_EQ(valueOf(registry, "undertow_dds_samples_sent_total",
                            {{"service", "planner"}, {"topic", "ut/heartbeat"}}),
                    30.0);
@@ -73,8 +74,11 @@ TEST(MetricsDds, CountersBecomeCatalogMetricsPerTopic) {
     std::lock_guard<std::mutex> lock(source.mutex);
     source.endpoints[0].sent = 9;
     source.endpoints[1].matched = 0;
+    source.endpoints[1].other_arm = 4;  // another arm's plans, dropped by the arm filter
   }
   EXPECT_DOUBLE_EQ(valueOf(registry, "undertow_dds_samples_sent_total", plan), 9.0);
+  EXPECT_DOUBLE_EQ(valueOf(registry, "undertow_dds_samples_other_arm_total", plan), 4.0);
+  EXPECT_DOUBLE_EQ(valueOf(registry, "undertow_dds_samples_received_total", plan), 7.0);  // not counted as received
   EXPECT_DOUBLE_EQ(valueOf(registry, "undertow_dds_matched_peers", plan), 1.0);
 
   // A counter going back (endpoint re-created) never makes the export go back.

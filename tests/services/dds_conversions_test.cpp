@@ -452,6 +452,8 @@ TEST(DdsConversions, EnumsWithACoreTwinConvertOneToOneInTheSameOrder) {
                                                             static_cast<int>(idl::SERVICE_ERROR_PEERS_SILENT) + 1);
   expectOneToOne<campaign::CampaignStage, idl::CampaignStage>(static_cast<int>(campaign::CampaignStage::Refused) + 1,
                                                               static_cast<int>(idl::STAGE_REFUSED) + 1);
+  expectOneToOne<campaign::CampaignFailure, idl::CampaignFailure>(
+      static_cast<int>(campaign::CampaignFailure::Stopped) + 1, static_cast<int>(idl::CAMPAIGN_FAILURE_STOPPED) + 1);
   // The core TrialStatus values are persisted (records.cpp) and fixed.
   EXPECT_EQ(static_cast<int>(gateway::TrialStatus::Completed), 0);
   EXPECT_EQ(static_cast<int>(gateway::TrialStatus::Failed), 3);

@@ -116,6 +116,45 @@ TEST(DdsRuntime, SampleOfWrongSizeIsCountedAndDropped) {
   EXPECT_EQ(snap[1].rejected, 1u);
 }
 
+// Several arms on one domain: a reader of arm "left" drops arm "right"'s
+// samples before its validator and queue and counts them as other_arm (the
+// metric undertow_dds_samples_other_arm_total); a sample without an arm
+// and its own arm's are read.
+TEST(DdsRuntime, AnotherArmsSampleIsCountedAsOtherArmAndNeverRead) {
+  RuntimeOptions left = opts("left", 119);
+  left.arm = "left";
+  Runtime a(opts("writer", 119)), b(left);
+  auto& writer = a.makeWriter<idl::TrialResult>(topics::kTrialResult, topics::kProfileTrial);
+  auto& reader = b.makeReader<idl::TrialResult>(topics::kTrialResult, topics::kProfileTrial, checkResult);
+  ASSERT_TRUE(writer.waitForReaders(1, 10s));
+  for (unsigned long long id = 1; id <= 3; ++id) {
+    idl::TrialResult r;
+    r.trial_id(id);
+    r.arm("right");
+    ASSERT_TRUE(writer.write(r));
+  }
+  idl::TrialResult own;
+  own.trial_id(4);
+  own.arm("left");
+  ASSERT_TRUE(writer.write(own));
+  idl::TrialResult any;
+  any.trial_id(5);
+  ASSERT_TRUE(writer.write(any));
+  auto first = reader.take(10s);
+  ASSERT_TRUE(first.has_value());
+  EXPECT_EQ(first->trial_id(), 4u);
+  auto second = reader.take(10s);
+  ASSERT_TRUE(second.has_value());
+  EXPECT_EQ(second->trial_id(), 5u);
+  EXPECT_FALSE(reader.take(200ms).has_value());
+  EXPECT_EQ(reader.counters().other_arm, 3u);
+  EXPECT_EQ(reader.counters().received, 2u);
+  EXPECT_EQ(reader.counters().rejected, 0u);
+  const auto snap = b.counterSnapshot();
+  ASSERT_EQ(snap.size(), 1u);
+  EXPECT_EQ(snap[0].other_arm, 3u);
+}
+
 TEST(DdsRuntime, LateJoiningReaderGetsLatchedSignatureAndPlan) {
   Runtime a(opts("publisher", 112));
   auto& sig_writer = a.makeWriter<idl::DynamicsSignature>(topics::kSignature, topics::kProfileLatched);

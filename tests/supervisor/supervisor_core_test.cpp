@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <sstream>
 #include <thread>
 #include <limits>
 
@@ -278,6 +279,7 @@ TEST(SupervisorCore, BasicMotionsThenSignaturePlanExecutionsAndReport) {
   EXPECT_TRUE(last.finished);
   EXPECT_EQ(last.campaign_id, core.campaignId());
   EXPECT_NE(last.json.find("\"ok\": true"), std::string::npos) << last.json.substr(0, 400);
+  EXPECT_NE(last.json.find("\"failure_kind\": \"none\",\n  \"failed_stage\": null"), std::string::npos) << last.json.substr(0, 400);
   EXPECT_TRUE(std::filesystem::exists(h.dir.path() + "/out/report.json"));
   EXPECT_EQ(h.world.own_state, HealthState::Ok);
 }
@@ -313,6 +315,16 @@ void expectStageTimeout(Harness& h, SupervisorCore& core, CampaignStage stage, c
   EXPECT_TRUE(last.finished);
   EXPECT_EQ(last.failure, Failure::StageTimeout);
   EXPECT_EQ(last.failed_stage, stage);
+  // The report file carries the typed reason too (and the sample its text).
+  std::ifstream in(h.dir.path() + "/out/report.json");
+  std::stringstream json;
+  json << in.rdbuf();
+  EXPECT_NE(json.str().find("\"ok\": false"), std::string::npos) << json.str();
+  EXPECT_NE(json.str().find("\"failure_kind\": \"stage_timeout\""), std::string::npos) << json.str();
+  EXPECT_NE(json.str().find(std::string("\"failed_stage\": \"") + toString(stage) + "\""), std::string::npos) << json.str();
+  EXPECT_NE(json.str().find("\"campaign_id\": " + std::to_string(core.campaignId())), std::string::npos) << json.str();
+  EXPECT_NE(json.str().find("stage_timeouts." + key), std::string::npos) << json.str();
+  EXPECT_EQ(last.json, json.str());
   ASSERT_GE(h.world.commands.size(), 2u);
   EXPECT_EQ(h.world.commands[h.world.commands.size() - 2].command, Command::Stop);
   EXPECT_EQ(h.world.commands.back().command, Command::Release);
@@ -376,6 +388,12 @@ TEST(SupervisorCore, AFailedBasicMotionFailsTheCampaignWithItsReason) {
   SupervisorCore core(h.options(), h.s, h.world, h.log);
   EXPECT_EQ(core.run(), 1);
   EXPECT_EQ(core.failure(), "learning r3: trial 3 aborted: position limit");
+  EXPECT_EQ(core.failureKind(), Failure::Result);
+  EXPECT_EQ(core.failedStage(), CampaignStage::Learning);
+  std::ifstream in(h.dir.path() + "/out/report.json");
+  std::stringstream json;
+  json << in.rdbuf();
+  EXPECT_NE(json.str().find("\"failure_kind\": \"result\",\n  \"failed_stage\": \"learning\""), std::string::npos) << json.str();
 }
 
 TEST(SupervisorCore, AServiceOfAnotherInterfaceVersionIsRefusedBeforeTheStart) {

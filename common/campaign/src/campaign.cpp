@@ -538,6 +538,8 @@ CampaignReport runCampaign(TrialExecutor& executor, const CampaignSettings& sett
     report.learning.push_back(std::move(o));
     if (!failure.empty()) {
       report.failure = failure;
+      report.failure_kind = CampaignFailure::Result;
+      report.failed_stage = CampaignStage::Learning;
       report.campaign_wall_s = seconds(start);
       return report;
     }
@@ -547,6 +549,8 @@ CampaignReport runCampaign(TrialExecutor& executor, const CampaignSettings& sett
     report.signature = recoverCampaignSignature(patterns, report.base, settings);
   } catch (const std::exception& e) {
     report.failure = std::string("signature: ") + e.what();
+    report.failure_kind = CampaignFailure::Result;
+    report.failed_stage = CampaignStage::Signature;
     report.campaign_wall_s = seconds(start);
     return report;
   }
@@ -555,6 +559,8 @@ CampaignReport runCampaign(TrialExecutor& executor, const CampaignSettings& sett
   report.plan = planWith(settings, report.signature, report.base);
   if (report.plan.status != PlanStatus::Optimal) {
     report.failure = "plan: " + report.plan.message;
+    report.failure_kind = CampaignFailure::Result;
+    report.failed_stage = CampaignStage::Plan;
     report.campaign_wall_s = seconds(start);
     return report;
   }
@@ -607,6 +613,8 @@ CampaignReport runCampaign(TrialExecutor& executor, const CampaignSettings& sett
     if (progress) progress(Progress{"execute", id, 1, e.rms_mm, gateway::toString(e.result.status)});
     if (e.result.status != gateway::TrialStatus::Completed && report.failure.empty()) {
       report.failure = std::string("execution ") + id + ": " + e.result.reason;
+      report.failure_kind = CampaignFailure::Result;
+      report.failed_stage = CampaignStage::Execute;
     }
     report.executions.push_back(std::move(e));
   }

@@ -125,6 +125,21 @@ Eigen::VectorXd roughness(const Eigen::MatrixXd& u, const Eigen::MatrixXd& refer
   return out;
 }
 
+void writeFailureReport(const FailedCampaign& failed, const std::string& directory) {
+  std::filesystem::create_directories(directory);
+  std::ofstream f = openFile(directory, "report.json");
+  f << "{\n";
+  f << "  \"ok\": false,\n";
+  f << "  \"campaign_id\": " << failed.campaign_id << ",\n";
+  f << "  \"failure\": " << str(failed.reason) << ",\n";
+  f << "  \"failure_kind\": " << str(toString(failed.kind)) << ",\n";
+  f << "  \"failed_stage\": " << str(toString(failed.stage)) << ",\n";
+  f << "  \"config_file\": " << str(failed.config_file) << ",\n";
+  f << "  \"campaign_wall_s\": " << num(failed.campaign_wall_s) << "\n";
+  f << "}\n";
+  if (!f) throw std::runtime_error("cannot write " + (std::filesystem::path(directory) / "report.json").string());
+}
+
 void writeReport(const CampaignReport& r, const CampaignSettings& settings, const ReportContext& context,
                  const std::string& directory) {
   std::filesystem::create_directories(directory);
@@ -138,6 +153,8 @@ void writeReport(const CampaignReport& r, const CampaignSettings& settings, cons
     f << "{\n";
     f << "  \"ok\": " << (r.ok ? "true" : "false") << ",\n";
     f << "  \"failure\": " << str(r.failure) << ",\n";
+    f << "  \"failure_kind\": " << str(toString(r.failure_kind)) << ",\n";
+    f << "  \"failed_stage\": " << (r.failed_stage ? str(toString(*r.failed_stage)) : "null") << ",\n";
     f << "  \"config_file\": " << str(settings.source_file) << ",\n";
     f << "  \"model_file\": " << str(context.model_file) << ",\n";
     f << "  \"current_to_torque\": " << list(context.current_to_torque) << ",\n";

@@ -50,6 +50,19 @@ const char* toString(CampaignStage stage) {
   return "unknown";
 }
 
+const char* toString(CampaignFailure failure) {
+  switch (failure) {
+    case CampaignFailure::None: return "none";
+    case CampaignFailure::StageTimeout: return "stage_timeout";
+    case CampaignFailure::CampaignTimeout: return "campaign_timeout";
+    case CampaignFailure::Startup: return "startup";
+    case CampaignFailure::Service: return "service";
+    case CampaignFailure::Result: return "result";
+    case CampaignFailure::Stopped: return "stopped";
+  }
+  return "?";
+}
+
 bool endsCampaign(ServiceError error) { return error == ServiceError::Signature; }
 
 }  // namespace undertow::campaign

@@ -56,6 +56,9 @@ UNDERTOW_METRIC(ddsSamplesReceived, "undertow_dds_samples_received_total",
 UNDERTOW_METRIC(ddsSamplesRejected, "undertow_dds_samples_rejected_total",
                 "DDS samples received but dropped as invalid, per topic and reason", C, "",
                 {kLabelService, kLabelTopic, kLabelReason})
+UNDERTOW_METRIC(ddsSamplesOtherArm, "undertow_dds_samples_other_arm_total",
+                "DDS samples of another arm dropped unseen (several arms on one domain), per topic", C, "",
+                {kLabelService, kLabelTopic})
 UNDERTOW_METRIC(ddsMatchedPeers, "undertow_dds_matched_peers",
                 "Matched remote DDS endpoints (readers for a writer, writers for a reader), per topic", G, "",
                 {kLabelService, kLabelTopic})
@@ -165,7 +168,7 @@ const std::vector<const MetricSpec*>& all() {
   static const std::vector<const MetricSpec*> specs = [] {
     std::vector<const MetricSpec*> v = {
         &processUp(),          &processStartTime(),        &processCpuSeconds(),       &ddsSamplesSent(),
-        &ddsSamplesReceived(), &ddsSamplesRejected(),      &ddsMatchedPeers(),         &gatewayTrialsStarted(),
+        &ddsSamplesReceived(), &ddsSamplesRejected(),      &ddsSamplesOtherArm(),      &ddsMatchedPeers(),         &gatewayTrialsStarted(),
         &gatewayTrialsCompleted(), &gatewayTrialsAborted(), &gatewayRequestsRejected(), &gatewayControlPeriod(),
         &gatewaySaturatedSamples(), &gatewayPeakCurrentRatio(), &gatewayTrackingError(), &gatewayBackendState(), &gatewayBackendRejected(),
         &gatewayJointPosition(), &gatewayJointCurrent(),

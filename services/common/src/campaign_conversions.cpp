@@ -262,6 +262,34 @@ campaign::CampaignStage toCore(idl::CampaignStage stage) {
   return S::Failed;
 }
 
+idl::CampaignFailure toIdl(campaign::CampaignFailure failure) {
+  using F = campaign::CampaignFailure;
+  switch (failure) {
+    case F::None: return idl::CAMPAIGN_FAILURE_NONE;
+    case F::StageTimeout: return idl::CAMPAIGN_FAILURE_STAGE_TIMEOUT;
+    case F::CampaignTimeout: return idl::CAMPAIGN_FAILURE_CAMPAIGN_TIMEOUT;
+    case F::Startup: return idl::CAMPAIGN_FAILURE_STARTUP;
+    case F::Service: return idl::CAMPAIGN_FAILURE_SERVICE;
+    case F::Result: return idl::CAMPAIGN_FAILURE_RESULT;
+    case F::Stopped: return idl::CAMPAIGN_FAILURE_STOPPED;
+  }
+  return idl::CAMPAIGN_FAILURE_NONE;
+}
+
+campaign::CampaignFailure toCore(idl::CampaignFailure failure) {
+  using F = campaign::CampaignFailure;
+  switch (failure) {
+    case idl::CAMPAIGN_FAILURE_NONE: return F::None;
+    case idl::CAMPAIGN_FAILURE_STAGE_TIMEOUT: return F::StageTimeout;
+    case idl::CAMPAIGN_FAILURE_CAMPAIGN_TIMEOUT: return F::CampaignTimeout;
+    case idl::CAMPAIGN_FAILURE_STARTUP: return F::Startup;
+    case idl::CAMPAIGN_FAILURE_SERVICE: return F::Service;
+    case idl::CAMPAIGN_FAILURE_RESULT: return F::Result;
+    case idl::CAMPAIGN_FAILURE_STOPPED: return F::Stopped;
+  }
+  return F::Result;
+}
+
 campaign::ServiceStatus toCore(const ServiceHealth& health) {
   campaign::ServiceStatus s;
   s.service = health.service;

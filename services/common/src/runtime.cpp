@@ -225,6 +225,7 @@ std::vector<TopicCounterSnapshot> Runtime::counterSnapshot() const {
     s.send_failed = e.counters->send_failed;
     s.received = e.counters->received;
     s.rejected = e.counters->rejected;
+    s.other_arm = e.counters->other_arm;
     s.deadline_missed = e.counters->deadline_missed;
     s.liveliness_lost = e.counters->liveliness_lost;
     s.matched = e.counters->matched;

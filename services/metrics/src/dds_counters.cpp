@@ -9,7 +9,7 @@ namespace undertow::metrics_dds {
 namespace {
 
 struct TopicTotals {
-  double sent = 0, send_failed = 0, received = 0, rejected = 0, matched = 0;
+  double sent = 0, send_failed = 0, received = 0, rejected = 0, other_arm = 0, matched = 0;
 };
 
 }  // namespace
@@ -26,6 +26,7 @@ void exportDdsCounters(metrics::AtomicRegistry& registry, const dds::CounterSour
       t.send_failed += static_cast<double>(e.send_failed);
       t.received += static_cast<double>(e.received);
       t.rejected += static_cast<double>(e.rejected);
+      t.other_arm += static_cast<double>(e.other_arm);
       t.matched += static_cast<double>(e.matched);
     }
     // Registration runs without the registry's lock (see AtomicRegistry::addCollectHook)
@@ -36,6 +37,7 @@ void exportDdsCounters(metrics::AtomicRegistry& registry, const dds::CounterSour
       reg->counter(cat::ddsSamplesReceived(), topic_label).raiseTo(t.received);
       reg->counter(cat::ddsSamplesRejected(), {{cat::kLabelTopic, topic}, {cat::kLabelReason, "invalid"}}).raiseTo(t.rejected);
       reg->counter(cat::ddsSamplesRejected(), {{cat::kLabelTopic, topic}, {cat::kLabelReason, "send_failed"}}).raiseTo(t.send_failed);
+      reg->counter(cat::ddsSamplesOtherArm(), topic_label).raiseTo(t.other_arm);
       reg->gauge(cat::ddsMatchedPeers(), topic_label).set(t.matched);
     }
   });

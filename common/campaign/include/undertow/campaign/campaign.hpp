@@ -27,6 +27,7 @@
 
 #include "undertow/campaign/learning.hpp"
 #include "undertow/campaign/refinement.hpp"
+#include "undertow/campaign/service_status.hpp"
 #include "undertow/kinematics/arm.hpp"
 #include "undertow/math/dynamics_signature.hpp"
 #include "undertow/campaign/truth_coulomb.hpp"
@@ -166,6 +167,8 @@ struct CampaignReport {
   int trials = 0;
   bool ok = false;
   std::string failure;              ///< the first thing that stopped the campaign
+  CampaignFailure failure_kind = CampaignFailure::None;  ///< its kind (Result: a stage's result failed)
+  std::optional<CampaignStage> failed_stage;             ///< the stage it failed in (none when ok)
 };
 
 /// The model-based signature at the base motion's speed and its Coulomb term.

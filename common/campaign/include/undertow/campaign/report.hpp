@@ -68,6 +68,24 @@ Eigen::VectorXd roughness(const Eigen::MatrixXd& u, const Eigen::MatrixXd& refer
 void writeReport(const CampaignReport& report, const CampaignSettings& settings, const ReportContext& context,
                  const std::string& directory);
 
+/// A campaign that failed or was stopped before its report
+/// (the supervisor's SupervisorCore::fail).
+struct FailedCampaign {
+  std::uint64_t campaign_id = 0;
+  std::string reason;                                 ///< what stopped it (the log's reason)
+  CampaignFailure kind = CampaignFailure::Result;
+  CampaignStage stage = CampaignStage::Init;          ///< the stage it failed in
+  std::string config_file;
+  double campaign_wall_s = 0.0;
+};
+/// report.json of such a campaign in `directory` (created if missing):
+/// "ok": false, "campaign_id", "failure" (the reason), "failure_kind"
+/// (toString(CampaignFailure): "stage_timeout", "stopped", ...), "failed_stage"
+/// (toString(CampaignStage)), "config_file", "campaign_wall_s"; no figures.
+/// A full report (writeReport) has the same first keys ("failure_kind"
+/// "none" and "failed_stage" null when ok). Throws std::runtime_error naming the file.
+void writeFailureReport(const FailedCampaign& failed, const std::string& directory);
+
 /// The human table next to the paper's numbers.
 void printSummary(const CampaignReport& report, const CampaignSettings& settings, std::ostream& out);
 

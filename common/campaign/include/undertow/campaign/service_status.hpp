@@ -33,12 +33,21 @@ enum class ServiceError { None, Estop, Plan, Signature, PeersSilent };
 /// Refused: never started, another campaign owns the arm (supervisor exit 4).
 enum class CampaignStage { Init, WaitServices, Learning, Signature, Plan, Refine, Execute, Report, Done, Failed, Stopped, Refused };
 
+/// Why a campaign failed (idl::CampaignFailure, same order): a stage beyond its
+/// timeout (with the stage), the whole campaign beyond campaign_timeout_s,
+/// start-up (services not alive in time), a service's error or interface
+/// version, a stage's result (learning, signature, plan, execution), stopped
+/// by a signal (resumable). In the report file as "failure_kind".
+enum class CampaignFailure { None, StageTimeout, CampaignTimeout, Startup, Service, Result, Stopped };
+
 const char* toString(HealthState state);
 const char* toString(ServiceActivity activity);
 const char* toString(ServiceError error);
 /// "init", "wait_services", "learning", "signature", "plan", "refine",
 /// "execute", "report", "done", "failed", "stopped", "refused" (metrics labels, journal stages).
 const char* toString(CampaignStage stage);
+/// "none", "stage_timeout", "campaign_timeout", "startup", "service", "result", "stopped".
+const char* toString(CampaignFailure failure);
 
 /// True for the errors a service cannot recover from by itself and that end
 /// a running campaign (Signature); an e-stop, a non-optimal plan or silent

@@ -88,6 +88,10 @@ const MetricSpec& ddsSamplesReceived();
 /// undertow_dds_samples_rejected_total{service,topic,reason}: received but
 /// dropped (wrong size, NaN, unknown id, ...).
 const MetricSpec& ddsSamplesRejected();
+/// undertow_dds_samples_other_arm_total{service,topic}: samples of another
+/// arm (several arms on one domain) that a reader dropped before anything read
+/// them (dds::Runtime's arm filter); not an error.
+const MetricSpec& ddsSamplesOtherArm();
 /// undertow_dds_matched_peers{service,topic}: matched remote readers+writers.
 const MetricSpec& ddsMatchedPeers();
 

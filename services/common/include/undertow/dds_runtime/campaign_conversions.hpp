@@ -71,6 +71,8 @@ idl::ServiceError toIdl(campaign::ServiceError error);
 campaign::ServiceError toCore(idl::ServiceError error);
 idl::CampaignStage toIdl(campaign::CampaignStage stage);
 campaign::CampaignStage toCore(idl::CampaignStage stage);
+idl::CampaignFailure toIdl(campaign::CampaignFailure failure);
+campaign::CampaignFailure toCore(idl::CampaignFailure failure);
 /// A HealthMonitor entry as the supervisor core sees it.
 campaign::ServiceStatus toCore(const ServiceHealth& health);
 

@@ -30,6 +30,7 @@ struct TopicCounterSnapshot {
   std::uint64_t send_failed = 0;
   std::uint64_t received = 0;
   std::uint64_t rejected = 0;
+  std::uint64_t other_arm = 0;
   std::uint64_t deadline_missed = 0;
   std::uint64_t liveliness_lost = 0;
   std::int32_t matched = 0;

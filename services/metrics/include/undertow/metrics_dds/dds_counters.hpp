@@ -12,6 +12,7 @@
 //   writers' send_failed           -> undertow_dds_samples_rejected_total{topic, reason="send_failed"}
 //   readers' received              -> undertow_dds_samples_received_total{topic}
 //   readers' rejected (validator)  -> undertow_dds_samples_rejected_total{topic, reason="invalid"}
+//   readers' other_arm (arm filter) -> undertow_dds_samples_other_arm_total{topic}
 //   matched (writers and readers)  -> undertow_dds_matched_peers{topic}
 // summed over the endpoints of a topic. Series exist from the first scrape
 // on, with both reasons, for every topic the source lists. A counter that

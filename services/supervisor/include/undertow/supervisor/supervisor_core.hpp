@@ -99,9 +99,8 @@ struct StageTimeouts {
   double execution_s = 120;        ///< one execution (ff_fb or fb_only) with its repeats
 };
 
-/// Why a campaign failed (idl::CampaignFailure, same order).
-enum class Failure { None, StageTimeout, CampaignTimeout, Startup, Service, Result, Stopped };
-const char* toString(Failure failure);
+/// Why a campaign failed (campaign::CampaignFailure, service_status.hpp).
+using Failure = campaign::CampaignFailure;
 
 /// supervisor_service.{watch, startup_timeout_s, campaign_timeout_s,
 /// stage_timeouts, out_dir, truth, state_dir, start_resend_s,
