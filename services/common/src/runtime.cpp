@@ -3,11 +3,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 #include <set>
 #include <sstream>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantFactoryQos.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -104,6 +106,85 @@ void refuseTemplatePlaceholders(const std::string& file) {
 
 }  // namespace
 
+/// RuntimeOptions::announce_to_newcomers (runtime.hpp, "Discovery").
+class NewcomerAnnouncer final : public fdds::DomainParticipantListener {
+ public:
+  NewcomerAnnouncer() : thread_([this] { run(); }) {}
+  ~NewcomerAnnouncer() override {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+  void attach(fdds::DomainParticipant* p) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    participant_ = p;
+  }
+  /// After this, no announcement runs or starts (waits for a running one).
+  void detach() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    participant_ = nullptr;
+    pending_ = false;
+    cv_.wait(lock, [this] { return !busy_; });
+  }
+  void on_participant_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    if (info.status != eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT) return;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      pending_ = true;
+    }
+    cv_.notify_all();
+  }
+
+ private:
+  void run() {
+    static constexpr std::chrono::milliseconds kRepeats[] = {std::chrono::milliseconds(10), std::chrono::milliseconds(20),
+                                                             std::chrono::milliseconds(40), std::chrono::milliseconds(80)};
+    std::unique_lock<std::mutex> lock(mutex_);
+    int left = 0;
+    while (true) {
+      if (left > 0) {
+        cv_.wait_for(lock, kRepeats[sizeof kRepeats / sizeof kRepeats[0] - static_cast<std::size_t>(left)],
+                     [this] { return stop_ || pending_; });
+      } else {
+        cv_.wait(lock, [this] { return stop_ || pending_; });
+      }
+      if (stop_) return;
+      if (pending_) {
+        left = static_cast<int>(sizeof kRepeats / sizeof kRepeats[0]);
+      } else if (left > 0) {
+        --left;
+      }
+      pending_ = false;
+      fdds::DomainParticipant* p = participant_;
+      if (p == nullptr) {
+        left = 0;
+        continue;
+      }
+      busy_ = true;
+      const unsigned generation = ++generation_;
+      lock.unlock();
+      fdds::DomainParticipantQos qos;
+      if (p->get_qos(qos) == ReturnCode_t::RETCODE_OK) {
+        std::vector<eprosima::fastrtps::rtps::octet> data(1, static_cast<eprosima::fastrtps::rtps::octet>(generation));
+        qos.user_data().setValue(data);
+        p->set_qos(qos);
+      }
+      lock.lock();
+      busy_ = false;
+      cv_.notify_all();
+    }
+  }
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  bool pending_ = false, stop_ = false, busy_ = false;
+  unsigned generation_ = 0;
+  fdds::DomainParticipant* participant_ = nullptr;
+  std::thread thread_;
+};
+
 void Runtime::loadQosFile(const std::string& file) {
   static std::mutex loaded_mutex;
   static std::set<std::string> loaded;
@@ -160,7 +241,10 @@ Runtime::Runtime(RuntimeOptions options) : options_(std::move(options)) {
     factory->get_qos(fq);
     fq.entity_factory().autoenable_created_entities = false;
     factory->set_qos(fq);
-    participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options_.domain_id), pqos);
+    if (options_.announce_to_newcomers) announcer_ = std::make_unique<NewcomerAnnouncer>();
+    participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options_.domain_id), pqos, announcer_.get(),
+                                               fdds::StatusMask::none());
+    if (announcer_ && participant_) announcer_->attach(participant_);
     fq.entity_factory().autoenable_created_entities = true;
     factory->set_qos(fq);
   }
@@ -194,6 +278,7 @@ void Runtime::shutdown() {
   for (auto it = endpoints_.rbegin(); it != endpoints_.rend(); ++it) (*it)->destroy();
   endpoints_.clear();
   if (participant_ == nullptr) return;
+  if (announcer_) announcer_->detach();
   for (auto& t : topics_) participant_->delete_topic(t.second);
   topics_.clear();
   if (publisher_) participant_->delete_publisher(publisher_);

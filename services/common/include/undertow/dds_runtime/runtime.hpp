@@ -18,6 +18,19 @@
 // Types: every IDL type is registered on the participant while it is still
 // disabled; the participant is enabled (discovery starts) afterwards.
 //
+// Discovery: Fast DDS 2.9.1 announces a participant (SPDP DATA(p)) 5 times at
+// start, then every 3 s; it does not answer a newcomer it has discovered, so
+// the newcomer (a fresh `undertow estop`) learnt of this participant only at
+// its next periodic announcement: 0-3 s (measured 7 ms .. 3.0 s, bimodal).
+// With RuntimeOptions::announce_to_newcomers (default) each participant
+// announces itself again when it discovers another one, at once and 30 and
+// 130 ms later (a DATA(p) that reaches a participant still enabling is
+// sometimes lost; the repeats measured: none lost in 40 fresh CLI runs), by
+// changing one byte of its user_data (Fast DDS sends a changed DATA(p) at
+// once), on a thread of its own. Cost: 3 extra DATA(p) per participant and
+// newcomer. Measured: a fresh CLI's command writer matched the gateway's reader
+// 10-160 ms after its participant was enabled (before: up to 3 s).
+//
 // Arms (idl/undertow_types.idl, "Several arms on one domain"): with
 // RuntimeOptions::arm set, every writer of a type with an `arm` field stamps
 // that arm into a sample whose arm is empty, and every reader of such a type
@@ -110,6 +123,9 @@ struct RuntimeOptions {
   /// service sometimes never receives a latched sample), so a one-host
   /// deployment that restarts and resumes services should turn it off.
   bool shared_memory = true;
+  /// Announce this participant again when another one is discovered (see
+  /// "Discovery" above); false = Fast DDS's own schedule only.
+  bool announce_to_newcomers = true;
   /// DDS-Security (security.hpp): validated, then set on the participant QoS
   /// built from the profile or the localhost default. Throws SecurityError.
   SecurityOptions security;
@@ -166,6 +182,15 @@ class Writer : public EndpointBase, private eprosima::fastdds::dds::DataWriterLi
     return match_cv_.wait_for(lock, timeout, [&] { return counters_->matched.load() >= readers; });
   }
   int matchedReaders() const { return counters_->matched.load(); }
+  /// Reliable writers: waits until every matched reader acknowledged every
+  /// sample written so far (true), or `timeout` passed (false).
+  bool waitForAcknowledgments(std::chrono::milliseconds timeout) {
+    if (writer_ == nullptr) return false;
+    const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count();
+    return writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(static_cast<std::int32_t>(ns / 1000000000),
+                                                                            static_cast<std::uint32_t>(ns % 1000000000))) ==
+           eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+  }
   /// Readers ever matched: grows when a (restarted) reader appears.
   std::uint64_t readerMatches() const { return counters_->matches_total.load(); }
 
@@ -403,6 +428,8 @@ class Runtime : public CounterSource {
                                                    eprosima::fastdds::dds::DataReaderListener* listener);
 
   RuntimeOptions options_;
+  /// Re-announces this participant when a new one appears (see the file header).
+  std::unique_ptr<class NewcomerAnnouncer> announcer_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
