@@ -9,3 +9,6 @@ dds:
   qos_file: ../dds/undertow_qos.xml   # relative to this file
   participant_profile: ""             # "" = localhost-only participant
   heartbeat_period_ms: 200
+  # UDP on 127.0.0.1 only: setting up the shared-memory transport costs a fresh
+  # CLI 50-150 ms before its first packet (measured), an e-stop's budget is 250.
+  shared_memory: false

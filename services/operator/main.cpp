@@ -1,7 +1,8 @@
 // undertow: the operator's command line (in the style of the ros2 CLI), thin
 // over operator_core.hpp.
 //
-//   undertow [--config FILE] [--domain N] [--timeout S] COMMAND
+//   undertow [--config FILE] [--domain N] [--timeout S] [--arm NAME]
+//            [--security-dir DIR] [--identity NAME] COMMAND
 //     status                     services, campaign, stage, progress, last trial
 //     list                       services seen and the topics
 //     estop [NOTE]               e-stop: the arm to the safe hold, trials refused
@@ -12,7 +13,10 @@
 // DDS settings: the `dds:` section of FILE (default config/services/operator.yaml,
 // installed: <prefix>/share/undertow/config/services/operator.yaml), with the
 // services' overrides: --domain, env UNDERTOW_DDS_DOMAIN, the participant and
-// security variables (UNDERTOW_DDS_SECURITY_DIR: identity "operator").
+// security variables (UNDERTOW_DDS_SECURITY_DIR: identity "operator");
+// --security-dir DIR turns DDS-Security on with that PKI directory, --identity
+// NAME picks another identity of it (make_pki.sh's "viewer" may watch, not command).
+// --arm NAME: only that arm (operator_core.hpp "Arms"); without it every arm.
 // Exit codes: 0 done (estop: confirmed by the gateway; stop/resume: matched by
 // the command reader of every gateway, learning and supervisor seen), 1 not done (no reader,
 // no campaign, e-stop not confirmed), 2 bad command line or configuration.
@@ -27,15 +31,17 @@
 #include "undertow/dds_runtime/exit_codes.hpp"
 #include "undertow/dds_runtime/install_layout.hpp"
 #include "undertow/dds_runtime/service.hpp"
+#include "undertow/gateway/arm_claim.hpp"
 
 namespace {
 
 int usage(int rc) {
   (rc == 0 ? std::cout : std::cerr)
-      << "usage: undertow [--config FILE] [--domain N] [--timeout S] COMMAND\n"
+      << "usage: undertow [--config FILE] [--domain N] [--timeout S] [--arm NAME] [--security-dir DIR] [--identity NAME] COMMAND\n"
          "  status | list | estop [NOTE] | stop [NOTE] | resume | echo TOPIC [--count N]\n"
          "  TOPIC: joint_state | trial_result | plan | report\n"
-         "Exit codes: 0 done, 1 not done (nothing matched, not confirmed), 2 bad command line or config.\n";
+         "  --arm NAME: that arm only (commands, status, echo; resume: its newest campaign); default every arm\n"
+         "Exit codes: 0 done, 1 not done (nothing matched, not confirmed, refused by the permissions), 2 bad command line or config.\n";
   return rc;
 }
 
@@ -56,16 +62,26 @@ std::string issuer() {
 
 int main(int argc, char** argv) {
   namespace ud = undertow::dds;
+  const auto process_start = std::chrono::steady_clock::now();
   std::string config_path = defaultConfig();
   ud::CommandLine cli;
   double timeout_s = 0;
   int count = 0;
+  std::string arm, security_dir, identity;
   std::vector<std::string> words;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> const char* { return i + 1 < argc ? argv[++i] : nullptr; };
     if (a == "--help" || a == "-h") return usage(0);
-    if (a == "--config" || a == "--domain" || a == "--timeout" || a == "--count") {
+    if (a == "--arm" || a == "--security-dir" || a == "--identity") {
+      const char* v = value();
+      if (v == nullptr || *v == '\0') return usage(2);
+      (a == "--arm" ? arm : a == "--security-dir" ? security_dir : identity) = v;
+      if (a == "--arm" && !undertow::gateway::isArmName(arm)) {
+        std::cerr << "undertow: --arm '" << arm << "': " << undertow::gateway::kArmNameExpectation << "\n";
+        return 2;
+      }
+    } else if (a == "--config" || a == "--domain" || a == "--timeout" || a == "--count") {
       const char* v = value();
       if (v == nullptr) return usage(2);
       char* end = nullptr;
@@ -91,9 +107,18 @@ int main(int argc, char** argv) {
   try {
     const auto root = undertow::config::Node::loadFile(config_path);
     root.rejectUnknownKeys({"log_level", "dds"});
-    const ud::DdsSettings dds = ud::readDdsSettings(root, cli);
+    ud::DdsSettings dds = ud::readDdsSettings(root, cli);
+    if (!security_dir.empty()) {
+      dds.security.enabled = true;
+      dds.security.dir = security_dir;
+    }
+    if (!identity.empty()) dds.security.identity = identity;
     ud::ShutdownSignals signals;
-    ud::Runtime rt(ud::runtimeOptions("operator", dds));
+    ud::RuntimeOptions options = ud::runtimeOptions("operator", dds);
+    options.arm = arm;
+    ud::Runtime rt(options);
+    const double participant_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - process_start).count();
     using std::chrono::milliseconds;
     const auto ms = [&](double dflt) { return milliseconds(static_cast<long long>((timeout_s > 0 ? timeout_s : dflt) * 1000)); };
     if (cmd == "status" || cmd == "list") {
@@ -114,7 +139,11 @@ int main(int argc, char** argv) {
                                         : undertow::ops::CommandKind::Resume;
       const auto o = undertow::ops::sendCommand(rt, kind, issuer(), words.size() > 1 ? words[1] : "", ms(5.0));
       std::cout << cmd << ": " << o.message;
-      if (o.sent) std::cout << " (first_write_unix_ns=" << o.first_write_unix_ns << ")";
+      if (o.sent) {
+        std::cout << " (first_write_unix_ns=" << o.first_write_unix_ns << " participant_ms=" << participant_ms
+                  << " matched_ms=" << o.matched_ms << " acknowledged_ms=" << o.acknowledged_ms
+                  << " confirmed_ms=" << o.confirmed_ms << ")";
+      }
       std::cout << "\n";
       return (kind == undertow::ops::CommandKind::Estop ? o.confirmed : o.reached) ? 0 : 1;
     }

@@ -233,9 +233,23 @@ void printTopics(std::ostream& out) {
 CommandOutcome sendCommand(dds::Runtime& rt, CommandKind kind, const std::string& issuer, const std::string& note,
                            std::chrono::milliseconds timeout) {
   CommandOutcome o;
-  const auto end = Clock::now() + timeout;
-  auto& commands = rt.makeWriter<idl::CampaignCommand>(topics::kCampaignCommand, topics::kProfileCommand,
-                                                      [](const idl::CampaignCommand& c) { return dds::check(c); });
+  const auto called = Clock::now();
+  const auto end = called + timeout;
+  const auto since = [&called]() { return std::chrono::duration<double, std::milli>(Clock::now() - called).count(); };
+  // The writer first: its matching is what an e-stop waits for. With
+  // DDS-Security, an identity whose permissions do not grant publishing
+  // ut/campaign_command gets no writer (its own access control refuses it).
+  dds::Writer<idl::CampaignCommand>* writer = nullptr;
+  try {
+    writer = &rt.makeWriter<idl::CampaignCommand>(topics::kCampaignCommand, topics::kProfileCommand,
+                                                   [](const idl::CampaignCommand& c) { return dds::check(c); });
+  } catch (const std::runtime_error& e) {
+    o.refused = true;
+    o.message = std::string("refused: this participant may not publish ") + topics::kCampaignCommand +
+                (rt.options().security.enabled ? " (its DDS-Security permissions do not grant it)" : "") + ": " + e.what();
+    return o;
+  }
+  auto& commands = *writer;
   auto& beats = rt.makeReader<idl::Heartbeat>(topics::kHeartbeat, topics::kProfileHeartbeat,
                                               [](const idl::Heartbeat& h) { return dds::check(h); });
   idl::CampaignCommand c;
@@ -248,7 +262,7 @@ CommandOutcome sendCommand(dds::Runtime& rt, CommandKind kind, const std::string
                                                        [](const idl::CampaignReport& r) { return dds::check(r); });
     const auto campaign = newestCampaign(reports, timeout / 2);
     if (!campaign) {
-      o.message = "no campaign seen on ut/campaign_report";
+      o.message = "no campaign seen on ut/campaign_report" + (rt.options().arm.empty() ? std::string() : " for arm " + rt.options().arm);
       return o;
     }
     o.campaign_id = campaign->campaign_id;
@@ -263,12 +277,15 @@ CommandOutcome sendCommand(dds::Runtime& rt, CommandKind kind, const std::string
   // before the gateway's, and a stop that only the supervisor saw paused the
   // campaign while the gateway ran its trial to the end.
   std::set<std::string> readers_seen;
-  bool gateway_seen = false;
+  std::map<std::string, bool> gateways;  // gateway@arm -> its latest heartbeat says e-stop active
   Clock::time_point first{}, all_matched{};
   std::size_t matched = 0;
   while (Clock::now() < end) {
-    matched = commands.matchedReaders();
+    matched = static_cast<std::size_t>(std::max(0, commands.matchedReaders()));
+    if (matched > 0 && o.matched_ms < 0) o.matched_ms = since();
+    bool wrote = false;
     if (matched > 0 && commands.write(c)) {
+      wrote = true;
       if (!o.sent) {
         o.sent = true;
         first = Clock::now();
@@ -277,26 +294,45 @@ CommandOutcome sendCommand(dds::Runtime& rt, CommandKind kind, const std::string
     }
     for (auto h = beats.take(0ms); h; h = beats.take(0ms)) {
       const std::string svc = h->arm().empty() ? h->service() : h->service() + "@" + h->arm();
-      if (kind == CommandKind::Estop && svc.rfind("gateway", 0) == 0 && h->error() == idl::SERVICE_ERROR_ESTOP) o.confirmed = true;
-      if (svc.rfind("gateway", 0) == 0 || svc.rfind("learning", 0) == 0 || svc.rfind("supervisor", 0) == 0) {
-        readers_seen.insert(svc);
-        gateway_seen = gateway_seen || svc.rfind("gateway", 0) == 0;
-      }
+      const bool gateway = svc.rfind("gateway", 0) == 0;
+      if (gateway) gateways[svc] = h->error() == idl::SERVICE_ERROR_ESTOP;
+      if (gateway || svc.rfind("learning", 0) == 0 || svc.rfind("supervisor", 0) == 0) readers_seen.insert(svc);
     }
-    if (o.confirmed) break;
+    if (kind == CommandKind::Estop && o.sent && !gateways.empty() &&
+        std::all_of(gateways.begin(), gateways.end(), [](const auto& g) { return g.second; })) {
+      o.confirmed = true;
+      o.confirmed_ms = since();
+      break;
+    }
     if (kind != CommandKind::Estop && o.sent) {
-      const bool complete = gateway_seen && matched >= readers_seen.size();
+      const bool complete = !gateways.empty() && matched >= readers_seen.size();
       if (!complete) all_matched = Clock::time_point{};
       else if (all_matched == Clock::time_point{}) all_matched = Clock::now();
       if (complete && Clock::now() - all_matched > 300ms && Clock::now() - first > 300ms) break;
     }
-    std::this_thread::sleep_for(20ms);
+    // Reliable: the readers matched so far acknowledged the command (an
+    // e-stop's delivery; the gateway's heartbeat then confirms the hold).
+    if (wrote && !o.acknowledged && commands.waitForAcknowledgments(20ms)) {
+      o.acknowledged = true;
+      o.acknowledged_ms = since();
+    } else {
+      std::this_thread::sleep_for(wrote ? 5ms : 2ms);
+    }
   }
   o.readers_matched = matched;
   o.readers_expected = readers_seen.size();
+  o.gateways_seen = gateways.size();
+  const bool gateway_seen = !gateways.empty();
   o.reached = o.sent && gateway_seen && matched >= readers_seen.size();
+  std::string names;
+  for (const auto& g : gateways) names += (names.empty() ? "" : ", ") + g.first;
   if (!o.sent) o.message = "no reader of ut/campaign_command matched within the timeout (no service on this domain?)";
-  else if (kind == CommandKind::Estop) o.message = o.confirmed ? "e-stop active on the gateway" : "e-stop sent, not confirmed by a gateway";
+  else if (kind == CommandKind::Estop && o.confirmed)
+    o.message = gateways.size() == 1 ? "e-stop active on the gateway (" + names + ")"
+                                     : "e-stop active on " + std::to_string(gateways.size()) + " gateways (" + names + ")";
+  else if (kind == CommandKind::Estop)
+    o.message = gateway_seen ? "e-stop sent, not confirmed by every gateway seen (" + names + ")"
+                             : "e-stop sent, not confirmed by a gateway (none seen)";
   else if (!gateway_seen) o.message = std::string(kind == CommandKind::Stop ? "stop" : "resume") + " sent for campaign " + o.campaign_id + ", but no gateway was seen";
   else if (matched < readers_seen.size())
     o.message = std::string(kind == CommandKind::Stop ? "stop" : "resume") + " sent for campaign " + o.campaign_id + " to " +

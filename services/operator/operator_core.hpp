@@ -14,8 +14,11 @@
 //   list     services seen and every topic with its QoS profile and type
 //   estop    CAMPAIGN_ESTOP: the gateway aborts a running trial into the safe
 //            hold and refuses trials until a START; learning stops; the
-//            supervisor pauses. Re-sent every 20 ms until the gateway's
-//            heartbeat reports SERVICE_ERROR_ESTOP (confirmed) or the timeout.
+//            supervisor pauses. Written as soon as a command reader matched
+//            (the gateways announce themselves to a newcomer at once:
+//            runtime.hpp "Discovery"), waited for its acknowledgement, re-sent
+//            every ~25 ms until every gateway seen in heartbeats reports
+//            SERVICE_ERROR_ESTOP (confirmed) or the timeout.
 //   stop     CAMPAIGN_STOP of the newest campaign: the same hold, not latched
 //            on the gateway beyond the campaign; the supervisor pauses
 //            ("stopped") until a resume
@@ -24,6 +27,12 @@
 //            same campaign
 //   echo T   prints every sample of T (joint_state, trial_result, plan,
 //            report) as one line, live, until SIGINT/SIGTERM or --count/--timeout
+// Arms: the Runtime's arm (the CLI's --arm NAME, RuntimeOptions::arm) stamps
+// every command with that arm, so that only that arm's gateway and services
+// take it, and drops every other arm's heartbeats, reports and samples: status,
+// echo and resume (that arm's newest campaign) see that arm only. Without an
+// arm a command reaches every arm, an e-stop is confirmed when every gateway
+// seen reports it, and resume continues the newest campaign of any arm.
 // Commands are volatile (topics.hpp "command" profile): a command is written
 // only after a reader matched, and re-sent until confirmed where a
 // confirmation exists (estop), else until the command readers of every
@@ -78,11 +87,17 @@ void printTopics(std::ostream& out);
 
 struct CommandOutcome {
   bool sent = false;       ///< written to at least one matched reader
-  bool confirmed = false;  ///< estop: the gateway's heartbeat says e-stop active
+  bool refused = false;    ///< no writer: this identity may not publish ut/campaign_command (DDS-Security)
+  bool acknowledged = false;  ///< the readers matched at a write acknowledged it (reliable)
+  bool confirmed = false;  ///< estop: every gateway seen says e-stop active in its heartbeat
   bool reached = false;    ///< stop/resume: a gateway seen, every command reader seen matched
   std::string campaign_id; ///< stop/resume: the campaign addressed
   std::string message;     ///< what happened, for the operator
   long long first_write_unix_ns = 0;
+  double matched_ms = -1;    ///< from the call to the first matched ut/campaign_command reader [ms]
+  double acknowledged_ms = -1;  ///< from the call to the first acknowledgement [ms]
+  double confirmed_ms = -1;  ///< estop: from the call to the gateway's confirmation [ms]
+  std::size_t gateways_seen = 0;     ///< gateways (one per arm) seen in heartbeats
   std::size_t readers_matched = 0;   ///< ut/campaign_command readers matched at the end
   std::size_t readers_expected = 0;  ///< gateway/learning/supervisor services seen in heartbeats
 };

@@ -6,7 +6,7 @@ add_test(NAME security_pki_test
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/make_test_pki.sh ${PROJECT_SOURCE_DIR} ${UNDERTOW_TEST_PKI})
 set_tests_properties(security_pki_test PROPERTIES LABELS security TIMEOUT 120 FIXTURES_SETUP security_pki)
 
-if(TARGET undertow_supervisor_service AND TARGET undertow_gateway_service)
+if(TARGET undertow_supervisor_service AND TARGET undertow_gateway_service AND TARGET undertow_operator)
   undertow_add_gtest(security_test
     SOURCES security_test.cpp
     LIBS undertow::dds_runtime
@@ -16,7 +16,8 @@ if(TARGET undertow_supervisor_service AND TARGET undertow_gateway_service)
     UNDERTOW_TEST_TETHER_FILE="${UNDERTOW_TEST_TETHER_FILE}"
     UNDERTOW_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     UNDERTOW_SERVICES_BIN_DIR="${PROJECT_BINARY_DIR}/services"
-    UNDERTOW_TEST_PKI="${UNDERTOW_TEST_PKI}")
+    UNDERTOW_TEST_PKI="${UNDERTOW_TEST_PKI}"
+    UNDERTOW_OPERATOR_EXE="$<TARGET_FILE:undertow_operator>")
   # Two ctest entries from one executable: files and start-up (in-process
   # validation, no secure participant here) and access/campaign (secure
   # participants in this process).
@@ -33,7 +34,7 @@ if(TARGET undertow_supervisor_service AND TARGET undertow_gateway_service)
     set_property(TEST security_access_test APPEND PROPERTY ENVIRONMENT
       "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_fastdds_pkidh.supp")
   endif()
-  add_dependencies(security_test undertow_launch undertow_gateway_service undertow_learning_service
+  add_dependencies(security_test undertow_operator undertow_launch undertow_gateway_service undertow_learning_service
     undertow_synthesis_service undertow_planner_service undertow_supervisor_service)
 endif()
 

@@ -11,19 +11,25 @@
 //     ut/trial_request is refused by its own access control, and with a
 //     governance that switches that check off the gateway still never matches
 //     it (nor runs its request)
+//   - operator: the CLI's e-stop with the "operator" identity holds a trial;
+//     the "monitor" identity may watch, its e-stop is refused by its permissions
 //   - campaign: security on gives bit-identical learned patterns and plan
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <regex>
 #include <sstream>
 
 #include "child_process.hpp"
 #include "dds_test_support.hpp"
+#include "launch_run.hpp"
+#include "undertow/dds_runtime/heartbeat.hpp"
 #include "trial_samples.hpp"
 #include "undertow/config/node.hpp"
 #include "undertow/dds_runtime/runtime.hpp"
@@ -352,6 +358,77 @@ TEST(SecurityAccess, AuthenticatedParticipantWithoutPublishPermissionIsDenied) {
   gw->signal(SIGTERM);
   EXPECT_EQ(gw->wait(15s), 0) << gw->output();
   EXPECT_NE(gw->output().find("msg=\"gateway stopping\" trials=1"), std::string::npos) << gw->output();
+}
+
+// The operator CLI with DDS-Security (domain 156): `undertow estop` with the
+// PKI's "operator" identity stops a real-time trial into the safe hold and the
+// gateway confirms it (a "[ figure ]" line: CLI start -> first hold command);
+// the read-only "monitor" identity sees the gateway (`status`) but its
+// permissions refuse it the ut/campaign_command writer: its e-stop is refused
+// and the trial runs on.
+TEST(SecurityAccess, OperatorIdentityEstopsATrialAndAMonitorIdentityIsRefused) {
+  ScopedEnv metrics("UNDERTOW_METRICS_PORT_BASE", "0");
+  const int domain = 156;
+  const std::string dir = ::testing::TempDir() + "/sec_operator_156";
+  fs::create_directories(dir);
+  std::unique_ptr<test::ChildProcess> gw;
+  {
+    ScopedEnv env("UNDERTOW_DDS_SECURITY_DIR", pki());
+    gw = std::make_unique<test::ChildProcess>(exe("gateway"),
+                                              std::vector<std::string>{"--config", test::realtimeGateway(dir), "--domain",
+                                                                       std::to_string(domain)},
+                                              dir + "/gateway.log");
+  }
+  Runtime learning(opts("learning", domain, securityFromDir(pki(), "learning")));
+  auto& requests = learning.makeWriter<idl::TrialRequest>(topics::kTrialRequest, topics::kProfileTrial);
+  auto& results = learning.makeReader<idl::TrialResult>(topics::kTrialResult, topics::kProfileTrial);
+  HeartbeatPublisher beats(learning, "learning", 50ms);
+  beats.setState(idl::HEALTH_OK, idl::ACTIVITY_IDLE, "security test");
+  ASSERT_TRUE(requests.waitForReaders(1, 30s)) << gw->output();
+  std::this_thread::sleep_for(300ms);
+  auto cli = [&](const std::vector<std::string>& args, const std::string& name) {
+    std::vector<std::string> all{"--domain", std::to_string(domain), "--security-dir", pki()};
+    all.insert(all.end(), args.begin(), args.end());
+    test::ChildProcess p(UNDERTOW_OPERATOR_EXE, all, dir + "/" + name + ".log");
+    const int rc = p.wait(30s);
+    return std::make_pair(rc, p.output());
+  };
+  const auto [status_rc, status] = cli({"--identity", "monitor", "status"}, "monitor_status");
+  EXPECT_EQ(status_rc, 0) << status;
+  EXPECT_NE(status.find("\ngateway "), std::string::npos) << "the monitor is authenticated and reads heartbeats\n" << status;
+
+  idl::TrialRequest hold = holdRequest(601);
+  hold.reference_q_rad(constant(3, 10000, {0.0, 0.3, -0.5}));
+  hold.reference_qd_rad_s(constant(3, 10000, {0, 0, 0}));
+  hold.feedforward_A(constant(3, 10000, {0, 0, 0}));
+  ASSERT_TRUE(requests.write(hold));
+  ASSERT_TRUE(waitForText(*gw, "trial_id=601", 10s)) << gw->output();
+  const auto [refused_rc, refused] = cli({"--identity", "monitor", "--timeout", "2", "estop", "not allowed"}, "monitor_estop");
+  EXPECT_EQ(refused_rc, 1) << refused;
+  EXPECT_NE(refused.find("refused: this participant may not publish ut/campaign_command (its DDS-Security permissions"),
+            std::string::npos) << refused;
+  EXPECT_EQ(gw->output().find("abort requested: e-stop"), std::string::npos) << gw->output();
+
+  const long long started = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                std::chrono::system_clock::now().time_since_epoch()).count();
+  const auto [estop_rc, estop] = cli({"estop", "operator e-stop"}, "operator_estop");
+  EXPECT_EQ(estop_rc, 0) << estop;
+  EXPECT_NE(estop.find("e-stop active on the gateway"), std::string::npos) << estop;
+  auto stopped = results.takeIf([](const idl::TrialResult& r) { return r.trial_id() == 601; }, 20s);
+  ASSERT_TRUE(stopped.has_value()) << gw->output();
+  EXPECT_EQ(stopped->status(), idl::TRIAL_ABORTED);
+  EXPECT_EQ(stopped->operator_hold(), idl::OPERATOR_HOLD_ESTOP);
+  EXPECT_LT(stopped->samples_completed(), 9000u);
+  std::smatch m;
+  const std::string log = gw->output();
+  ASSERT_TRUE(std::regex_search(log, m, std::regex("hold_start_unix_ns=([0-9]+)"))) << log;
+  const double from_start_ms = static_cast<double>(std::stoll(m[1]) - started) * 1e-6;
+  const std::size_t at = estop.find("participant_ms");
+  std::printf("[ figure ] secure undertow estop (identity operator): CLI start -> first hold command %.1f ms (%s)\n",
+              from_start_ms, at == std::string::npos ? "" : estop.substr(at, estop.find(')', at) - at).c_str());
+  EXPECT_LT(from_start_ms, 4000.0) << "a fresh secure CLI's discovery and handshake regressed";
+  gw->signal(SIGTERM);
+  EXPECT_EQ(gw->wait(15s), 0) << gw->output();
 }
 
 // ---------------------------------------------------------------- campaign

@@ -247,8 +247,9 @@ struct LaunchRun {
   std::string report() const { return readFile(work + "/out/report.json"); }
 };
 
-/// A real-time gateway process alone on `domain`, and a test client that
-/// sends it trials and beats as "learning" (its watchdog sees a live topside).
+/// A real-time gateway process alone on `domain` (serving `arm`, "" = the
+/// configured one), and a test client that sends it trials (for any arm) and
+/// beats as "learning" (its watchdog sees a live topside).
 struct RealtimeGatewayBench {
   undertow::test::TempDir dir{"undertow-rt-gateway"};
   ChildProcess gw;
@@ -264,9 +265,17 @@ struct RealtimeGatewayBench {
     o.qos_file = qosFile();
     return o;
   }
-  explicit RealtimeGatewayBench(int domain)
+  static std::string config(const std::string& dir, const std::string& arm) {
+    const std::string path = realtimeGateway(dir);
+    if (arm.empty()) return path;
+    const std::string text =
+        std::regex_replace(readFile(path), std::regex("  arm_name: [a-z0-9_-]+"), "  arm_name: " + arm);
+    std::ofstream(path) << text;
+    return path;
+  }
+  explicit RealtimeGatewayBench(int domain, const std::string& arm = "")
       : gw(launch_detail::kServicesBin + "/gateway/undertow_gateway",
-           {"--config", realtimeGateway(dir.path()), "--domain", std::to_string(domain)}, dir.path() + "/gateway.log"),
+           {"--config", config(dir.path(), arm), "--domain", std::to_string(domain)}, dir.path() + "/gateway.log"),
         client(clientOptions(domain)),
         requests(client.makeWriter<idl::TrialRequest>(topics::kTrialRequest, topics::kProfileTrial)),
         results(client.makeReader<idl::TrialResult>(topics::kTrialResult, topics::kProfileTrial)),
