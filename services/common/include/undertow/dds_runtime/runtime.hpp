@@ -23,13 +23,14 @@
 // the newcomer (a fresh `undertow estop`) learnt of this participant only at
 // its next periodic announcement: 0-3 s (measured 7 ms .. 3.0 s, bimodal).
 // With RuntimeOptions::announce_to_newcomers (default) each participant
-// announces itself again when it discovers another one, at once and 30 and
-// 130 ms later (a DATA(p) that reaches a participant still enabling is
-// sometimes lost; the repeats measured: none lost in 40 fresh CLI runs), by
-// changing one byte of its user_data (Fast DDS sends a changed DATA(p) at
-// once), on a thread of its own. Cost: 3 extra DATA(p) per participant and
-// newcomer. Measured: a fresh CLI's command writer matched the gateway's reader
-// 10-160 ms after its participant was enabled (before: up to 3 s).
+// announces itself again when it discovers another one, at once and 10, 30,
+// 70 and 150 ms later (the first reaches the newcomer before its endpoint
+// discovery is ready often enough that one announcement alone left 2 of 6
+// fresh CLIs waiting 2-3 s), by changing one byte of its user_data (Fast DDS
+// sends a changed DATA(p) at once), on a thread of its own. Cost: 5 extra
+// DATA(p) per participant and newcomer. Measured (loaded host): a fresh
+// CLI's command writer matched the gateway's reader 7-160 ms after its
+// participant was enabled, once 515 ms (before: 7 ms .. 3 s, bimodal).
 //
 // Arms (idl/undertow_types.idl, "Several arms on one domain"): with
 // RuntimeOptions::arm set, every writer of a type with an `arm` field stamps
