@@ -3,7 +3,8 @@
 // runs puts the arm in the safe hold (the gateway's own timestamps: the first
 // hold command against the time the signal was sent; target 250 ms), no
 // service needs SIGKILL, and the exit codes say what happened
-// (exit_codes.hpp: 3 stopped, 1 failed). Domains 220..223.
+// (exit_codes.hpp: 3 stopped, 1 failed; a failed campaign's report.json
+// names its typed reason). Domains 220..223 and 104 (SIGINT to the gateway).
 
 #include <gtest/gtest.h>
 
@@ -99,8 +100,7 @@ TEST(SafeStop, SigtermToTheSupervisorMidTrialHoldsTheArmAndTheLaunchEndsStopped)
   EXPECT_EQ(log.find("service did not stop, killing"), std::string::npos) << test::tail(log);
 }
 
-TEST(SafeStop, SigtermToTheGatewayMidTrialHoldsTheArmAndExitsStopped) {
-  const int domain = 222;
+void signalToTheGatewayMidTrial(int domain, int sig, const std::string& name) {
   test::RealtimeGatewayBench bench(domain);
   test::ChildProcess& gw = bench.gw;
   ASSERT_TRUE(bench.ready()) << gw.output();
@@ -111,17 +111,21 @@ TEST(SafeStop, SigtermToTheGatewayMidTrialHoldsTheArmAndExitsStopped) {
   ASSERT_NE(gw.output().find("msg=\"trial started\" trial_id=301"), std::string::npos) << gw.output();
   std::this_thread::sleep_for(500ms);
   const long long sent = unixNowNs();
-  gw.signal(SIGTERM);
+  gw.signal(sig);
   auto stopped = bench.results.takeIf([](const idl::TrialResult& x) { return x.trial_id() == 301; }, 20s);
   ASSERT_TRUE(stopped.has_value()) << gw.output();
   EXPECT_EQ(stopped->status(), idl::TRIAL_ABORTED);
-  EXPECT_NE(stopped->reason().find("abort requested: shutdown (SIGTERM)"), std::string::npos) << stopped->reason();
+  EXPECT_NE(stopped->reason().find("abort requested: shutdown (" + name + ")"), std::string::npos) << stopped->reason();
   EXPECT_LT(stopped->samples_completed(), 2000u);
   EXPECT_EQ(gw.wait(20s), exit_code::kStopped) << gw.output();  // a trial was interrupted
-  const double ms = reportLatency("SIGTERM to the gateway", gw.output(), sent);
+  const double ms = reportLatency(name + " to the gateway", gw.output(), sent);
   ASSERT_GE(ms, 0) << gw.output();
   EXPECT_LE(ms, 250.0);
 }
+
+TEST(SafeStop, SigtermToTheGatewayMidTrialHoldsTheArmAndExitsStopped) { signalToTheGatewayMidTrial(222, SIGTERM, "SIGTERM"); }
+
+TEST(SafeStop, SigintToTheGatewayMidTrialHoldsTheArmAndExitsStopped) { signalToTheGatewayMidTrial(104, SIGINT, "SIGINT"); }
 
 TEST(SafeStop, AFailedCampaignEndsTheLaunchWithExitCode1) {
   // The supervisor alone: the services it watches never appear, so the
@@ -142,6 +146,11 @@ TEST(SafeStop, AFailedCampaignEndsTheLaunchWithExitCode1) {
   EXPECT_EQ(launch.wait(60s), exit_code::kFailed) << launch.output();
   EXPECT_NE(launch.output().find("services not alive within startup_timeout_s"), std::string::npos) << launch.output();
   EXPECT_EQ(launch.output().find("service restarted"), std::string::npos) << "a failed campaign is final";
+  // The report file names the typed reason too.
+  const std::string report = test::readFile(dir.path() + "/out/report.json");
+  EXPECT_NE(report.find("\"ok\": false"), std::string::npos) << report;
+  EXPECT_NE(report.find("\"failure_kind\": \"startup\""), std::string::npos) << report;
+  EXPECT_NE(report.find("\"failed_stage\": \"wait_services\""), std::string::npos) << report;
 }
 
 }  // namespace

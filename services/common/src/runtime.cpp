@@ -106,6 +106,12 @@ void refuseTemplatePlaceholders(const std::string& file) {
 
 }  // namespace
 
+class NewcomerAnnouncer;
+namespace {
+/// The announcer's entity lock (no lock without an announcer).
+std::unique_lock<std::mutex> entityLock(NewcomerAnnouncer* announcer);
+}  // namespace
+
 /// RuntimeOptions::announce_to_newcomers (runtime.hpp, "Discovery").
 class NewcomerAnnouncer final : public fdds::DomainParticipantListener {
  public:
@@ -118,10 +124,21 @@ class NewcomerAnnouncer final : public fdds::DomainParticipantListener {
     cv_.notify_all();
     thread_.join();
   }
+  /// From here on (the participant enabled) announcements run, a discovery
+  /// made before included.
   void attach(fdds::DomainParticipant* p) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    participant_ = p;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      participant_ = p;
+    }
+    cv_.notify_all();
   }
+  /// Held around every entity creation and around the announcement: Fast DDS
+  /// 2.9.1's set_qos (RTPSParticipantImpl::update_attributes) reads the
+  /// participant's locators while a new endpoint may add to them; run
+  /// concurrently, it asserted on a garbage locator ("Unexpected locator kind")
+  /// in a gateway starting its endpoints while it discovered a peer.
+  std::mutex& entities() { return entities_; }
   /// After this, no announcement runs or starts (waits for a running one).
   void detach() {
     std::unique_lock<std::mutex> lock(mutex_);
@@ -145,11 +162,11 @@ class NewcomerAnnouncer final : public fdds::DomainParticipantListener {
     std::unique_lock<std::mutex> lock(mutex_);
     int left = 0;
     while (true) {
+      const auto ready = [this] { return stop_ || (pending_ && participant_ != nullptr); };
       if (left > 0) {
-        cv_.wait_for(lock, kRepeats[sizeof kRepeats / sizeof kRepeats[0] - static_cast<std::size_t>(left)],
-                     [this] { return stop_ || pending_; });
+        cv_.wait_for(lock, kRepeats[sizeof kRepeats / sizeof kRepeats[0] - static_cast<std::size_t>(left)], ready);
       } else {
-        cv_.wait(lock, [this] { return stop_ || pending_; });
+        cv_.wait(lock, ready);
       }
       if (stop_) return;
       if (pending_) {
@@ -166,11 +183,14 @@ class NewcomerAnnouncer final : public fdds::DomainParticipantListener {
       busy_ = true;
       const unsigned generation = ++generation_;
       lock.unlock();
-      fdds::DomainParticipantQos qos;
-      if (p->get_qos(qos) == ReturnCode_t::RETCODE_OK) {
-        std::vector<eprosima::fastrtps::rtps::octet> data(1, static_cast<eprosima::fastrtps::rtps::octet>(generation));
-        qos.user_data().setValue(data);
-        p->set_qos(qos);
+      {
+        std::lock_guard<std::mutex> entities(entities_);
+        fdds::DomainParticipantQos qos;
+        if (p->get_qos(qos) == ReturnCode_t::RETCODE_OK) {
+          std::vector<eprosima::fastrtps::rtps::octet> data(1, static_cast<eprosima::fastrtps::rtps::octet>(generation));
+          qos.user_data().setValue(data);
+          p->set_qos(qos);
+        }
       }
       lock.lock();
       busy_ = false;
@@ -178,12 +198,19 @@ class NewcomerAnnouncer final : public fdds::DomainParticipantListener {
     }
   }
   std::mutex mutex_;
+  std::mutex entities_;
   std::condition_variable cv_;
   bool pending_ = false, stop_ = false, busy_ = false;
   unsigned generation_ = 0;
   fdds::DomainParticipant* participant_ = nullptr;
   std::thread thread_;
 };
+
+namespace {
+std::unique_lock<std::mutex> entityLock(NewcomerAnnouncer* announcer) {
+  return announcer != nullptr ? std::unique_lock<std::mutex>(announcer->entities()) : std::unique_lock<std::mutex>();
+}
+}  // namespace
 
 void Runtime::loadQosFile(const std::string& file) {
   static std::mutex loaded_mutex;
@@ -244,7 +271,6 @@ Runtime::Runtime(RuntimeOptions options) : options_(std::move(options)) {
     if (options_.announce_to_newcomers) announcer_ = std::make_unique<NewcomerAnnouncer>();
     participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options_.domain_id), pqos, announcer_.get(),
                                                fdds::StatusMask::none());
-    if (announcer_ && participant_) announcer_->attach(participant_);
     fq.entity_factory().autoenable_created_entities = true;
     factory->set_qos(fq);
   }
@@ -266,6 +292,7 @@ Runtime::Runtime(RuntimeOptions options) : options_(std::move(options)) {
       }
       throw std::runtime_error("DDS: cannot enable participant");
     }
+    if (announcer_) announcer_->attach(participant_);
   } catch (...) {
     shutdown();
     throw;
@@ -275,10 +302,10 @@ Runtime::Runtime(RuntimeOptions options) : options_(std::move(options)) {
 Runtime::~Runtime() { shutdown(); }
 
 void Runtime::shutdown() {
+  if (announcer_) announcer_->detach();
   for (auto it = endpoints_.rbegin(); it != endpoints_.rend(); ++it) (*it)->destroy();
   endpoints_.clear();
   if (participant_ == nullptr) return;
-  if (announcer_) announcer_->detach();
   for (auto& t : topics_) participant_->delete_topic(t.second);
   topics_.clear();
   if (publisher_) participant_->delete_publisher(publisher_);
@@ -322,6 +349,7 @@ std::vector<TopicCounterSnapshot> Runtime::counterSnapshot() const {
 fdds::Publisher* Runtime::publisher() {
   if (participant_ == nullptr) throw std::runtime_error("DDS runtime is shut down");
   if (publisher_ == nullptr) {
+    auto lock = entityLock(announcer_.get());
     publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
     if (publisher_ == nullptr) throw std::runtime_error("DDS: cannot create publisher");
   }
@@ -331,6 +359,7 @@ fdds::Publisher* Runtime::publisher() {
 fdds::Subscriber* Runtime::subscriber() {
   if (participant_ == nullptr) throw std::runtime_error("DDS runtime is shut down");
   if (subscriber_ == nullptr) {
+    auto lock = entityLock(announcer_.get());
     subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
     if (subscriber_ == nullptr) throw std::runtime_error("DDS: cannot create subscriber");
   }
@@ -346,7 +375,11 @@ fdds::Topic* Runtime::topic(const std::string& name, const std::string& type_nam
       return t.second;
     }
   }
-  fdds::Topic* t = participant_->create_topic(name, type_name, fdds::TOPIC_QOS_DEFAULT);
+  fdds::Topic* t = nullptr;
+  {
+    auto lock = entityLock(announcer_.get());
+    t = participant_->create_topic(name, type_name, fdds::TOPIC_QOS_DEFAULT);
+  }
   if (t == nullptr) throw std::runtime_error("DDS: cannot create topic '" + name + "' of type " + type_name);
   topics_.emplace_back(name, t);
   return t;
@@ -361,7 +394,12 @@ fdds::DataWriter* Runtime::createWriter(const std::string& topic_name, const std
     throw QosError("DDS QoS profile file '" + options_.qos_file + "': data_writer profile '" + full +
                    "' not found (topic " + topic_name + ")");
   }
-  fdds::DataWriter* w = pub->create_datawriter(topic(topic_name, type_name), qos, listener);
+  fdds::Topic* t = topic(topic_name, type_name);
+  fdds::DataWriter* w = nullptr;
+  {
+    auto lock = entityLock(announcer_.get());
+    w = pub->create_datawriter(t, qos, listener);
+  }
   if (w == nullptr) {
     throw std::runtime_error("DDS: cannot create writer on '" + topic_name + "' with profile '" + full +
                              "' (inconsistent QoS?)");
@@ -378,7 +416,12 @@ fdds::DataReader* Runtime::createReader(const std::string& topic_name, const std
     throw QosError("DDS QoS profile file '" + options_.qos_file + "': data_reader profile '" + full +
                    "' not found (topic " + topic_name + ")");
   }
-  fdds::DataReader* r = sub->create_datareader(topic(topic_name, type_name), qos, listener);
+  fdds::Topic* t = topic(topic_name, type_name);
+  fdds::DataReader* r = nullptr;
+  {
+    auto lock = entityLock(announcer_.get());
+    r = sub->create_datareader(t, qos, listener);
+  }
   if (r == nullptr) {
     throw std::runtime_error("DDS: cannot create reader on '" + topic_name + "' with profile '" + full +
                              "' (inconsistent QoS?)");
