@@ -258,13 +258,6 @@ struct RealtimeGatewayBench {
   Reader<idl::TrialResult>& results;
   HeartbeatPublisher beats;
 
-  static RuntimeOptions clientOptions(int domain) {
-    RuntimeOptions o;
-    o.service = "test_client";
-    o.domain_id = domain;
-    o.qos_file = qosFile();
-    return o;
-  }
   static std::string config(const std::string& dir, const std::string& arm) {
     const std::string path = realtimeGateway(dir);
     if (arm.empty()) return path;

@@ -352,9 +352,12 @@ Plan planWith(const CampaignSettings& settings, const DynamicsSignature& signatu
 
 DynamicsSignature recoverCampaignSignature(const std::vector<LearnedPattern>& patterns, const JointPath& base,
                                            const CampaignSettings& settings) {
-  std::vector<LearnedPattern> at_arm;
-  at_arm.reserve(patterns.size());
-  for (const LearnedPattern& p : patterns) at_arm.push_back(delayedPattern(p, settings.feedforward_delay_s));
+  std::vector<LearnedPattern> delayed;
+  if (settings.feedforward_delay_s > 0.0) {
+    delayed.reserve(patterns.size());
+    for (const LearnedPattern& p : patterns) delayed.push_back(delayedPattern(p, settings.feedforward_delay_s));
+  }
+  const std::vector<LearnedPattern>& at_arm = delayed.empty() ? patterns : delayed;
   DynamicsSignature s = settings.joint_viscous
                             ? recoverSignatureJointViscous(at_arm, base, settings.max_condition)
                             : recoverSignature(at_arm, base.grid, settings.max_condition);
