@@ -8,6 +8,7 @@ add_library(undertow_math
   src/ilc.cpp
   src/signature.cpp
   src/rest_model.cpp
+  src/inertia_term_smoothing.cpp
   src/reference_arm_dynamics.cpp
 )
 add_library(undertow::math ALIAS undertow_math)

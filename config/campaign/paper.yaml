@@ -64,6 +64,11 @@ campaign:
     # paper's) leaves the f2/f3 split to the basic motions (a <= 1), which
     # hardly separate them, and the optimum runs at a ~ 3 (math/signature.hpp).
     viscous: joint
+    # f4 = M q1' is smooth between rests, but only r4 carries it (divided by its small
+    # lambda'), so the learned f4 rings about the plant's by +/-5-10 % at ~8 Hz of base
+    # time. A local cubic over +/-0.15 s of base time averages that out
+    # (math/inertia_term_smoothing.hpp; README "The inertia term"). 0 = off.
+    f4_smoothing_s: 0.15
 
   planner:
     current_limit_A: [1.0, 1.0, 1.0]   # the paper's (19): upper limit, > 0 [A]

@@ -227,6 +227,25 @@ TEST(TruthOptimum, IsWithinTheLimitOnThePlantWithItsCoulombFrictionAtItsOwnSpeed
   EXPECT_LT(peakRatio(true), 1.002);
 }
 
+// synthesis.f4_smoothing_s: read (paper.yaml smooths over +/-0.15 s), 0 = off,
+// refused below three base grid steps with the key and the bound named.
+TEST(PaperCampaign, InertiaTermSmoothingIsReadAndChecked) {
+  const std::string key = "    f4_smoothing_s: 0.15\n";
+  EXPECT_DOUBLE_EQ(paperWith({}).f4_smoothing_s, 0.15);
+  EXPECT_EQ(paperWith({{key, "    f4_smoothing_s: 0\n"}}).f4_smoothing_s, 0.0);
+  for (const std::string bad : {"0.005", "-0.1", ".nan", ".inf"}) {
+    try {
+      paperWith({{key, "    f4_smoothing_s: " + bad + "\n"}});
+      ADD_FAILURE() << "accepted f4_smoothing_s: " << bad;
+    } catch (const config::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("'campaign.synthesis.f4_smoothing_s'"), std::string::npos) << e.what();
+      if (bad[0] != '.') {  // .nan, .inf: config::Node refuses them as "a number"
+        EXPECT_NE(std::string(e.what()).find("three base grid steps (0.0075"), std::string::npos) << e.what();
+      }
+    }
+  }
+}
+
 // synthesis.feedforward_delay_s: read, bounded, refused with refinement rounds
 // (whose copies are not delayed), and the optimum's feedforward commanded that
 // much early: sample m holds what the undelayed one holds at m + lead / period.

@@ -1,9 +1,11 @@
-// The signature next to the base motion's rests (math/rest_model.hpp).
+// The signature next to the base motion's rests (math/rest_model.hpp) and the
+// smoothing of the learned f4 between them (math/inertia_term_smoothing.hpp).
 #include <cmath>
 #include <cstdio>
 
 #include <gtest/gtest.h>
 
+#include "undertow/math/inertia_term_smoothing.hpp"
 #include "undertow/math/rest_model.hpp"
 
 namespace undertow {
@@ -247,6 +249,80 @@ TEST(RestModel, RefusesWindowsThatDoNotFit) {
   JointPath other = path;
   other.grid.samples = 100;
   EXPECT_THROW(withRestModel(s, other, RestModelSettings{}), std::invalid_argument);
+}
+
+// Between two rests a cubic in s passes the smoothing unchanged, whatever it
+// is on the other side of a stop (the window never reaches across a rest:
+// the cubics meet at the stop with a kink).
+TEST(InertiaTermSmoothing, KeepsCubicsBetweenRestsAndNeverSmoothsAcrossAStop) {
+  const JointPath path = quinticPath(2);
+  DynamicsSignature s = structuredSignature(path);
+  for (int k = 0; k < path.grid.samples; ++k) {
+    const double t = path.grid.time(k);
+    const double u = t - 0.9;  // 0 at the stop
+    s.f4(0, k) = k <= 360 ? 0.3 - 0.5 * u + 0.9 * u * u - 0.7 * u * u * u : 0.3 + 2.0 * u - 0.4 * u * u * u;
+    s.f4(1, k) = k <= 360 ? 0.05 * u : -u * u;
+  }
+  const DynamicsSignature out = smoothInertiaTerm(s, path, 0.15);
+  for (int k = 0; k < path.grid.samples; ++k) {
+    for (int j = 0; j < 2; ++j) EXPECT_NEAR(out.f4(j, k), s.f4(j, k), 1e-9) << j << " " << k;
+  }
+  EXPECT_EQ(out.f1, s.f1);
+  EXPECT_EQ(out.f2, s.f2);
+  EXPECT_EQ(out.f3, s.f3);
+}
+
+// The learned f4 rings about the plant's M q1' (8 Hz of base time, 8 % of its
+// peak, as measured on the paper arm's polyline): the smoothed f4 is within
+// 2 % of the peak of the truth beyond 0.15 s from a rest, where the window
+// is whole, and no worse than the learned one closer to it; the truth itself
+// moves by < 0.6 %.
+TEST(InertiaTermSmoothing, AveragesOutTheRingingAndFollowsTheInertiaTerm) {
+  for (int segments : {1, 2}) {
+    const JointPath path = quinticPath(segments);
+    const DynamicsSignature truth = structuredSignature(path);
+    DynamicsSignature learned = truth;
+    const Eigen::VectorXd peak = truth.f4.cwiseAbs().rowwise().maxCoeff();
+    for (int k = 0; k < path.grid.samples; ++k) {
+      const double t = path.grid.time(k);
+      learned.f4.col(k) += 0.08 * peak * std::sin(2.0 * M_PI * 8.0 * t + 0.3);
+    }
+    const DynamicsSignature clean = smoothInertiaTerm(truth, path, 0.15);
+    const DynamicsSignature out = smoothInertiaTerm(learned, path, 0.15);
+    const std::vector<int> rests = restSamples(path);
+    for (int j = 0; j < 2; ++j) {
+      const double bias = (clean.f4.row(j) - truth.f4.row(j)).cwiseAbs().maxCoeff() / peak[j];
+      double after = 0.0, before = 0.0;
+      for (int k = 0; k < path.grid.samples; ++k) {
+        int to_rest = path.grid.samples;
+        for (int r : rests) to_rest = std::min(to_rest, std::abs(k - r));
+        const double e_out = std::abs(out.f4(j, k) - truth.f4(j, k)) / peak[j];
+        const double e_in = std::abs(learned.f4(j, k) - truth.f4(j, k)) / peak[j];
+        if (to_rest >= 60) {
+          after = std::max(after, e_out);
+          before = std::max(before, e_in);
+        } else {
+          EXPECT_LE(e_out, 0.081) << segments << " " << j << " " << k;
+        }
+      }
+      std::printf("segments %d joint %d: f4 error / peak %.4f -> %.4f (bias on the truth %.4f)\n", segments, j, before,
+                  after, bias);
+      EXPECT_LT(bias, 0.006) << segments << " " << j;
+      EXPECT_LT(after, 0.02) << segments << " " << j;
+      EXPECT_GT(before, 0.07) << segments << " " << j;
+    }
+  }
+}
+
+TEST(InertiaTermSmoothing, RefusesAWindowShorterThanThreeStepsAndOtherGrids) {
+  const JointPath path = quinticPath(1);
+  const DynamicsSignature s = structuredSignature(path);
+  EXPECT_THROW(smoothInertiaTerm(s, path, 0.005), std::invalid_argument);
+  EXPECT_THROW(smoothInertiaTerm(s, path, std::nan("")), std::invalid_argument);
+  EXPECT_NO_THROW(smoothInertiaTerm(s, path, 0.0075));
+  JointPath other = path;
+  other.grid.samples = 100;
+  EXPECT_THROW(smoothInertiaTerm(s, other, 0.15), std::invalid_argument);
 }
 
 }  // namespace

@@ -246,7 +246,12 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
   }
   if (c.has("synthesis")) {
     const config::Node synthesis = c.child("synthesis");
-    synthesis.rejectUnknownKeys({"rest_model", "viscous", "feedforward_delay_s"});
+    synthesis.rejectUnknownKeys({"rest_model", "viscous", "feedforward_delay_s", "f4_smoothing_s"});
+    s.f4_smoothing_s = synthesis.get<double>("f4_smoothing_s", 0.0);
+    if (!(s.f4_smoothing_s == 0.0 || (s.f4_smoothing_s >= 3.0 * s.base_dt_s && std::isfinite(s.f4_smoothing_s)))) {
+      synthesis.fail("f4_smoothing_s", "0 (off) or a half-width of at least three base grid steps (" +
+                                           std::to_string(3.0 * s.base_dt_s) + " s)");
+    }
     s.feedforward_delay_s = synthesis.get<double>("feedforward_delay_s", 0.0);
     if (!(s.feedforward_delay_s >= 0.0 && s.feedforward_delay_s <= 0.05)) {
       synthesis.fail("feedforward_delay_s", "a delay in [0, 0.05] s");
@@ -361,6 +366,7 @@ DynamicsSignature recoverCampaignSignature(const std::vector<LearnedPattern>& pa
   DynamicsSignature s = settings.joint_viscous
                             ? recoverSignatureJointViscous(at_arm, base, settings.max_condition)
                             : recoverSignature(at_arm, base.grid, settings.max_condition);
+  if (settings.f4_smoothing_s > 0.0) s = smoothInertiaTerm(s, base, settings.f4_smoothing_s);
   if (settings.rest_model) s = withRestModel(s, base, *settings.rest_model);
   return s;
 }

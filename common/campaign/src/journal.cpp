@@ -49,6 +49,7 @@ std::uint64_t campaignFingerprint(const CampaignSettings& s) {
   if (s.planner_options.bend_passes > 0) h.str("bend_passes").i64(s.planner_options.bend_passes);  // absent: as before
   if (s.joint_viscous) h.str("joint_viscous");  // absent: as before
   if (s.feedforward_delay_s > 0.0) h.str("feedforward_delay").f64(s.feedforward_delay_s);  // absent: as before
+  if (s.f4_smoothing_s > 0.0) h.str("f4_smoothing").f64(s.f4_smoothing_s);  // absent: as before
   if (!std::isinf(s.planner_options.current_rate_max)) h.str("current_rate_max").f64(s.planner_options.current_rate_max);
   if (s.rest_model) h.str("rest_model").f64(s.rest_model->model_fraction).f64(s.rest_model->fit_fraction);
   if (s.rest_model && s.rest_model->friction_onset_immediate) h.str("friction_onset_immediate");

@@ -31,6 +31,7 @@
 #include "undertow/kinematics/arm.hpp"
 #include "undertow/math/dynamics_signature.hpp"
 #include "undertow/campaign/truth_coulomb.hpp"
+#include "undertow/math/inertia_term_smoothing.hpp"
 #include "undertow/math/rest_model.hpp"
 #include "undertow/planner/planner.hpp"
 
@@ -92,6 +93,11 @@ struct CampaignSettings {
   /// paper (patterns taken as the arm's current). 0 .. 0.05 s; refused
   /// together with refinement rounds.
   double feedforward_delay_s = 0.0;
+  /// `synthesis.f4_smoothing_s` [s]: half-width of the local cubic that
+  /// smooths the learned f4 along the base time between rests
+  /// (smoothInertiaTerm, math/inertia_term_smoothing.hpp). 0 = off (the
+  /// paper); else at least three base grid steps.
+  double f4_smoothing_s = 0.0;
   RefinementSettings refinement;     ///< `refinement:` (absent = rounds: 0, the paper's method)
   std::string gateway_config;        ///< gateway YAML for in-process runs (resolved path)
   /// campaign.seed: the simulated arm's noise seed for this campaign, given to
@@ -120,7 +126,8 @@ Eigen::MatrixXd basePathPoints(const CampaignSettings& settings);
 std::vector<Eigen::Matrix3d> basePathOrientations(const CampaignSettings& settings);
 
 /// The signature of the basic motions' patterns: recoverSignature (the
-/// settings' max_condition; recoverSignatureJointViscous when joint_viscous), then withRestModel when `rest_model` is set.
+/// settings' max_condition; recoverSignatureJointViscous when joint_viscous), then smoothInertiaTerm when
+/// f4_smoothing_s > 0, then withRestModel when `rest_model` is set.
 /// The patterns are first delayed by feedforward_delay_s (delayedPattern).
 /// The in-process campaign and the synthesis service both use it.
 DynamicsSignature recoverCampaignSignature(const std::vector<LearnedPattern>& patterns, const JointPath& base,
