@@ -7,6 +7,7 @@ add_executable(undertow_pipeline
 target_link_libraries(undertow_pipeline PRIVATE
   undertow::campaign undertow::in_process_executor undertow::plant undertow::planner undertow::math undertow::config
   undertow::mujoco_autoregister  # gateway.backend: mujoco (the simulated arm)
+  undertow::analytic_autoregister  # gateway.backend: analytic (the noise-free reference arm)
   undertow::bpl_autoregister)  # gateway.backend: bpl (a real Reach arm or the emulator)
 undertow_project_options(undertow_pipeline)
 

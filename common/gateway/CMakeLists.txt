@@ -43,3 +43,19 @@ add_library(undertow_mujoco_autoregister OBJECT src/mujoco_autoregister.cpp)
 add_library(undertow::mujoco_autoregister ALIAS undertow_mujoco_autoregister)
 target_link_libraries(undertow_mujoco_autoregister PUBLIC undertow::mujoco_backend)
 undertow_project_options(undertow_mujoco_autoregister)
+
+# The analytic reference arm (math/reference_arm_dynamics.hpp) by its own forward
+# dynamics: a noise-free simulated backend without MuJoCo.
+add_library(undertow_analytic_backend
+  src/analytic_backend.cpp
+)
+add_library(undertow::analytic_backend ALIAS undertow_analytic_backend)
+target_link_libraries(undertow_analytic_backend
+  PUBLIC undertow::gateway_core undertow::math
+  PRIVATE undertow::config)
+undertow_project_options(undertow_analytic_backend)
+
+add_library(undertow_analytic_autoregister OBJECT src/analytic_autoregister.cpp)
+add_library(undertow::analytic_autoregister ALIAS undertow_analytic_autoregister)
+target_link_libraries(undertow_analytic_autoregister PUBLIC undertow::analytic_backend)
+undertow_project_options(undertow_analytic_autoregister)

@@ -1,6 +1,6 @@
 # Gateway core (undertow::gateway::GatewayConfig + the backend's own section).
 gateway:
-  backend: mujoco          # hardware backend by name: mujoco (simulated) or bpl (gateway_bpl.yaml)
+  backend: mujoco          # hardware backend by name: mujoco (simulated), analytic (analytic.yaml) or bpl (gateway_bpl.yaml)
   clock: fast              # fast (deterministic, as fast as possible) | realtime (wall clock)
   hold_time_s: 0.5         # safe hold after an abort: FF off, PD to the abort position, current limited
   realtime_priority: 0     # realtime clock only: SCHED_FIFO priority 1..99 of the loop (0 = normal scheduler)

@@ -7,7 +7,7 @@ if(TARGET undertow::gateway_core)
   set_target_properties(undertow_gateway_service PROPERTIES OUTPUT_NAME undertow_gateway)
   # backend: mujoco (the simulated arm) or bpl (a Reach arm, common/bpl) in the gateway YAML
   target_link_libraries(undertow_gateway_service PRIVATE undertow_gateway_adapter
-    undertow::mujoco_autoregister undertow::bpl_autoregister)
+    undertow::mujoco_autoregister undertow::analytic_autoregister undertow::bpl_autoregister)
   undertow_project_options(undertow_gateway_service)
   # The vehicle's gateway for a real arm: the BPL backend only, no MuJoCo
   # (tests/structure checks it with ldd).

@@ -10,3 +10,10 @@ undertow_add_gtest(arm_claim_test
   LIBS undertow::gateway_core
   LABELS unit
   TIMEOUT 30)
+
+# The analytic reference arm's backend (analytic_backend.hpp) against its own inverse dynamics.
+undertow_add_gtest(analytic_backend_test
+  SOURCES analytic_backend_test.cpp
+  LIBS undertow::analytic_autoregister undertow::gateway_core undertow::math undertow::config
+  LABELS unit
+  TIMEOUT 60)

@@ -8,6 +8,7 @@
 #include "undertow/campaign/campaign.hpp"
 #include "undertow/campaign/report.hpp"
 #include "undertow/config/node.hpp"
+#include "undertow/gateway/analytic_backend.hpp"
 #include "undertow/gateway/mujoco_backend.hpp"
 #include "undertow/plant/ground_truth.hpp"
 #include "undertow/plant/tip_path_check.hpp"
@@ -68,6 +69,15 @@ int runExperiment(const ExperimentOptions& options, std::ostream& out) {
           plant::groundTruthSignature(*truth_plant, base.grid, base.q, base.qd, base.qdd), {amplitude, smoothing}};
     };
     truth.current = [&](const MotionReference& ref) { return plant::groundTruthCurrent(*truth_plant, ref); };
+  } else if (const auto* analytic = dynamic_cast<const gateway::AnalyticBackend*>(&executor->backend())) {
+    const gateway::AnalyticBackendOptions arm = analytic->options();
+    truth.signature = [arm](const JointPath& base) {
+      return campaign::TruthSignature{gateway::analyticArmSignature(arm, base),
+                                      {arm.arm.coulomb.cwiseQuotient(arm.current_to_torque),
+                                       Eigen::VectorXd::Constant(3, arm.coulomb_smoothing_rad_s)}};
+    };
+    truth.current = [arm](const MotionReference& ref) { return gateway::analyticArmCurrent(arm, ref.q, ref.qd, ref.qdd); };
+    out << "  truth: the analytic arm's own inverse dynamics\n";
   }
   const campaign::CampaignReport report = campaign::runCampaign(*executor, settings, progress, truth);
   campaign::printSummary(report, settings, out);
