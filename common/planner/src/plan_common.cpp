@@ -36,7 +36,8 @@ void checkMatrix(const Eigen::MatrixXd& m, const char* name, int joints, int sam
        << samples << " (joints x samples)";
     fail(os.str());
   }
-  if (m.allFinite()) return;
+  // x * 0 is 0 for finite x, NaN otherwise: one vectorised pass.
+  if ((m.array() * 0.0).sum() == 0.0) return;
   for (int k = 0; k < samples; ++k) {
     for (int j = 0; j < joints; ++j) {
       if (!std::isfinite(m(j, k))) {
@@ -93,7 +94,9 @@ void validatePlannerInput(const DynamicsSignature& signature, const PlannerLimit
                                 {&limits.u_max_path, "limits.u_max_path"}}) {
     if (m->size() != 0) checkMatrix(*m, name, n, grid.samples);
   }
-  for (int k = 0; k < grid.samples; ++k) {
+  // Without per-sample limits the per-joint check above is the same check.
+  const bool path_limits = limits.u_min_path.size() != 0 || limits.u_max_path.size() != 0;
+  for (int k = 0; path_limits && k < grid.samples; ++k) {
     for (int j = 0; j < n; ++j) {
       if (!(detail::uMinAt(limits, j, k) < detail::uMaxAt(limits, j, k))) {
         std::ostringstream os;
@@ -208,15 +211,24 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
   double worst_fine = worst;
   const int R = validation_refinement < 1 ? 1 : validation_refinement;
   const double inv_R = 1.0 / R;
+  // Per-point constants of the check grid (tau, 1 - tau, 1 - 2 tau) and the
+  // per-point margins of one joint (reduced after the loop, which vectorises).
   constexpr int kStack = 64;
-  double xs_small[kStack + 1], ws_small[kStack + 1];
-  std::vector<double> xs_big, ws_big;
-  if (R > kStack) {
-    xs_big.resize(static_cast<std::size_t>(R + 1));
-    ws_big.resize(static_cast<std::size_t>(R + 1));
+  double small[6][kStack + 1];
+  std::vector<double> big;
+  if (R > kStack) big.resize(static_cast<std::size_t>(6 * (R + 1)));
+  auto row = [&](int i) { return R > kStack ? big.data() + i * (R + 1) : small[i]; };
+  double* xs = row(0);
+  double* ws = row(1);
+  double* taus = row(2);
+  double* rests = row(3);
+  double* slopes = row(4);
+  double* mg = row(5);
+  for (int m = 0; m <= R; ++m) {
+    taus[m] = m * inv_R;
+    rests[m] = 1.0 - taus[m];
+    slopes[m] = 1.0 - 2.0 * taus[m];
   }
-  double* xs = R > kStack ? xs_big.data() : xs_small;
-  double* ws = R > kStack ? ws_big.data() : ws_small;
   double x1 = N > 0 ? xAt(0) : 0.0;
   for (int k = 0; k + 1 < N && R > 1; ++k) {
     const double x0 = x1;
@@ -257,20 +269,30 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
       }
       if (!filled) {
         for (int m = 0; m <= R; ++m) {
-          const double tau = m * inv_R;
-          xs[m] = (1.0 - tau) * x0 + tau * x1 + b * tau * (1.0 - tau);
+          xs[m] = rests[m] * x0 + taus[m] * x1 + b * taus[m] * rests[m];
           ws[m] = std::sqrt(xs[m]);
         }
         filled = true;
       }
-      double low = std::numeric_limits<double>::infinity();
-      for (int m = 0; m <= R; ++m) {
-        const double tau = m * inv_R, rest = 1.0 - tau;
-        const double xm = xs[m], w = ws[m];
-        const double g = hb * (1.0 - 2.0 * tau);
-        const double u = rest * (a1 + a2 * w + a3 * xm + a4 + f4[c] * g) + tau * (b1 + b2 * w + b3 * xm + b4 + f4[d] * g);
-        low = std::min({low, u - (rest * lo0 + tau * lo1), (rest * hi0 + tau * hi1) - u});
+      if (b == 0.0) {
+        for (int m = 0; m <= R; ++m) {
+          const double tau = taus[m], rest = rests[m], xm = xs[m], w = ws[m];
+          const double u = rest * (a1 + a2 * w + a3 * xm + a4) + tau * (b1 + b2 * w + b3 * xm + b4);
+          const double l = u - (rest * lo0 + tau * lo1), h = (rest * hi0 + tau * hi1) - u;
+          mg[m] = h < l ? h : l;
+        }
+      } else {
+        const double fc = f4[c], fd = f4[d];
+        for (int m = 0; m <= R; ++m) {
+          const double tau = taus[m], rest = rests[m], xm = xs[m], w = ws[m];
+          const double g = hb * slopes[m];
+          const double u = rest * (a1 + a2 * w + a3 * xm + a4 + fc * g) + tau * (b1 + b2 * w + b3 * xm + b4 + fd * g);
+          const double l = u - (rest * lo0 + tau * lo1), h = (rest * hi0 + tau * hi1) - u;
+          mg[m] = h < l ? h : l;
+        }
       }
+      double low = std::numeric_limits<double>::infinity();
+      for (int m = 0; m <= R; ++m) low = mg[m] < low ? mg[m] : low;
       if (low < worst_fine) worst_fine = low;
       if (-low > excess[j]) excess[j] = -low;
     }

@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
 #include <limits>
 #include <sstream>
@@ -76,21 +77,40 @@ bool highestComponent(const IntervalPair* sets, int count, double lo, double hi,
 inline double boundAt(const YBound& v, double w) { return (v.p * w + v.q) * w + v.r; }
 
 // min over upper bounds - max over lower bounds at w, and the extreme ones.
+// controllableStage stores the bounds as lower[0] = L, upper[0] = H (if
+// finite), then one lower / upper pair per condition with the same p and q
+// (lower[i] and upper[i - 1 + nu - nl + 1]): the pair shares (p w + q) w.
 inline double gapAt(const StageWorkspace& ws, int nl, int nu, double w, int& im, int& ip) {
+  const YBound* lower = ws.lower.data();
+  const YBound* upper = ws.upper.data();
+  const int off = nu - nl + 1;  // 1 with the H bound, else 0
   double lo = -kInf, hi = kInf;
   im = ip = -1;
-  for (int m = 0; m < nl; ++m) {
-    const double v = boundAt(ws.lower[static_cast<std::size_t>(m)], w);
+  if (nl > 0) {
+    const double v = boundAt(lower[0], w);
     if (v > lo) {
       lo = v;
-      im = m;
+      im = 0;
     }
   }
-  for (int p = 0; p < nu; ++p) {
-    const double v = boundAt(ws.upper[static_cast<std::size_t>(p)], w);
+  if (off == 1) {
+    const double v = boundAt(upper[0], w);
     if (v < hi) {
       hi = v;
-      ip = p;
+      ip = 0;
+    }
+  }
+  for (int m = 1; m < nl; ++m) {
+    const YBound& l = lower[m];
+    const double t = (l.p * w + l.q) * w;
+    const double vl = t + l.r, vu = t + upper[m - 1 + off].r;
+    if (vl > lo) {
+      lo = vl;
+      im = m;
+    }
+    if (vu < hi) {
+      hi = vu;
+      ip = m - 1 + off;
     }
   }
   return hi - lo;
@@ -480,7 +500,7 @@ double intervalMargin(const DynamicsSignature& sig, const PlannerLimits& lim, in
     double A1 = uMinAt(lim, j, k), B1 = uMaxAt(lim, j, k), A2 = uMinAt(lim, j, k + 1),
            B2 = uMaxAt(lim, j, k + 1);
     double am = 0.5 * (A1 + A2), bm = 0.5 * (B1 + B2);
-    bendLimits(sig, k, j, bend, A1, B1, A2, B2, am, bm);
+    if (bend.beta != 0.0) bendLimits(sig, k, j, bend, A1, B1, A2, B2, am, bm);
     const double u0 = sig.f4(j, k) * half_dx + sig.f3(j, k) * s + sig.f2(j, k) * ws + sig.f1(j, k);
     const double u1 = sig.f4(j, k + 1) * half_dx + sig.f3(j, k + 1) * y + sig.f2(j, k + 1) * wy +
                       sig.f1(j, k + 1);
@@ -500,8 +520,17 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
   const int n = sig.joints();
   const double inv2dt = 0.5 / sig.grid.dt;
   const double wlo = std::sqrt(s_lo), whi = std::sqrt(s_hi);
+  // Columns k and k + 1 (joints x samples, column-major).
+  const double* F1 = sig.f1.data() + static_cast<std::ptrdiff_t>(k) * n;
+  const double* F2 = sig.f2.data() + static_cast<std::ptrdiff_t>(k) * n;
+  const double* F3 = sig.f3.data() + static_cast<std::ptrdiff_t>(k) * n;
+  const double* F4 = sig.f4.data() + static_cast<std::ptrdiff_t>(k) * n;
+  const double* Pmin = lim.u_min_path.size() == 0 ? nullptr : lim.u_min_path.data() + static_cast<std::ptrdiff_t>(k) * n;
+  const double* Pmax = lim.u_max_path.size() == 0 ? nullptr : lim.u_max_path.data() + static_cast<std::ptrdiff_t>(k) * n;
+  const double* Umin = lim.u_min.data();
+  const double* Umax = lim.u_max.data();
   bool viscous = false;
-  for (int j = 0; j < n; ++j) viscous = viscous || sig.f2(j, k) != 0.0 || sig.f2(j, k + 1) != 0.0;
+  for (int j = 0; j < n; ++j) viscous = viscous || F2[j] != 0.0 || F2[j + n] != 0.0;
   // Chords of sqrt(y) (far end) from y = L to omega^2 and of sqrt((x_k + y)/2)
   // (midpoint) from the bottom to nu^2: exact at the bottom and, after the
   // later rounds, at the optimum's y (planner.hpp).
@@ -529,12 +558,12 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
   int active = 0;
   for (int j = 0; j < n; ++j) {
     if (only_joint >= 0 && j != only_joint) continue;
-    const double c1 = sig.f4(j, k) * inv2dt;
-    const double f3a = sig.f3(j, k), f2a = sig.f2(j, k), f1a = sig.f1(j, k);
-    double A1 = uMinAt(lim, j, k), B1 = uMaxAt(lim, j, k), A2 = uMinAt(lim, j, k + 1),
-           B2 = uMaxAt(lim, j, k + 1);
+    const double c1 = F4[j] * inv2dt;
+    const double f3a = F3[j], f2a = F2[j], f1a = F1[j];
+    double A1 = Pmin ? std::max(Umin[j], Pmin[j]) : Umin[j], B1 = Pmax ? std::min(Umax[j], Pmax[j]) : Umax[j];
+    double A2 = Pmin ? std::max(Umin[j], Pmin[j + n]) : Umin[j], B2 = Pmax ? std::min(Umax[j], Pmax[j + n]) : Umax[j];
     double Am = 0.5 * (A1 + A2), Bm = 0.5 * (B1 + B2);
-    bendLimits(sig, k, j, bend, A1, B1, A2, B2, Am, Bm);
+    if (bend.beta != 0.0) bendLimits(sig, k, j, bend, A1, B1, A2, B2, Am, Bm);
     if (c1 != 0.0) {
       const double ic = 1.0 / c1;
       const double p = 1.0 - f3a * ic, q = -f2a * ic;
@@ -547,10 +576,10 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     }
     StageJoint& c = ws.joint[static_cast<std::size_t>(active++)];
     c.j = j;
-    c.c2 = sig.f4(j, k + 1) * inv2dt;
-    c.f3b = sig.f3(j, k + 1);
-    c.f2b = sig.f2(j, k + 1);
-    c.f1b = sig.f1(j, k + 1);
+    c.c2 = F4[j + n] * inv2dt;
+    c.f3b = F3[j + n];
+    c.f2b = F2[j + n];
+    c.f1b = F1[j + n];
     c.A2 = A2;
     c.B2 = B2;
     c.cm = 0.5 * (c1 + c.c2);
@@ -738,28 +767,37 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
 void reachCoefficients(const DynamicsSignature& sig, const PlannerLimits& lim, int k,
                        ReachJoint* out, const IntervalBend& bend) {
   const double inv2dt = 0.5 / sig.grid.dt;
-  for (int j = 0; j < sig.joints(); ++j) {
+  const int n = sig.joints();
+  const double* F1 = sig.f1.data() + static_cast<std::ptrdiff_t>(k) * n;
+  const double* F2 = sig.f2.data() + static_cast<std::ptrdiff_t>(k) * n;
+  const double* F3 = sig.f3.data() + static_cast<std::ptrdiff_t>(k) * n;
+  const double* F4 = sig.f4.data() + static_cast<std::ptrdiff_t>(k) * n;
+  const double* Pmin = lim.u_min_path.size() == 0 ? nullptr : lim.u_min_path.data() + static_cast<std::ptrdiff_t>(k) * n;
+  const double* Pmax = lim.u_max_path.size() == 0 ? nullptr : lim.u_max_path.data() + static_cast<std::ptrdiff_t>(k) * n;
+  const double* Umin = lim.u_min.data();
+  const double* Umax = lim.u_max.data();
+  for (int j = 0; j < n; ++j) {
     ReachJoint& c = out[j];
-    c.c1 = sig.f4(j, k) * inv2dt;
-    c.f3a = sig.f3(j, k);
-    c.f2a = sig.f2(j, k);
-    c.f1a = sig.f1(j, k);
-    c.A1 = uMinAt(lim, j, k);
-    c.B1 = uMaxAt(lim, j, k);
-    c.c2 = sig.f4(j, k + 1) * inv2dt;
-    c.al = c.c2 + sig.f3(j, k + 1);
-    c.be = sig.f2(j, k + 1);
-    c.f1b = sig.f1(j, k + 1);
-    c.A2 = uMinAt(lim, j, k + 1);
-    c.B2 = uMaxAt(lim, j, k + 1);
-    c.cm = 0.5 * (sig.f4(j, k) + sig.f4(j, k + 1)) * inv2dt;
-    c.am = 2.0 * c.cm + sig.f3(j, k);
-    c.bm = 0.5 * (sig.f2(j, k) + sig.f2(j, k + 1));
-    c.f1m = 0.5 * (sig.f1(j, k) + sig.f1(j, k + 1));
-    c.f3d = 0.5 * (sig.f3(j, k + 1) - sig.f3(j, k));
+    c.c1 = F4[j] * inv2dt;
+    c.f3a = F3[j];
+    c.f2a = F2[j];
+    c.f1a = F1[j];
+    c.A1 = Pmin ? std::max(Umin[j], Pmin[j]) : Umin[j];
+    c.B1 = Pmax ? std::min(Umax[j], Pmax[j]) : Umax[j];
+    c.c2 = F4[j + n] * inv2dt;
+    c.al = c.c2 + F3[j + n];
+    c.be = F2[j + n];
+    c.f1b = F1[j + n];
+    c.A2 = Pmin ? std::max(Umin[j], Pmin[j + n]) : Umin[j];
+    c.B2 = Pmax ? std::min(Umax[j], Pmax[j + n]) : Umax[j];
+    c.cm = 0.5 * (F4[j] + F4[j + n]) * inv2dt;
+    c.am = 2.0 * c.cm + F3[j];
+    c.bm = 0.5 * (F2[j] + F2[j + n]);
+    c.f1m = 0.5 * (F1[j] + F1[j + n]);
+    c.f3d = 0.5 * (F3[j + n] - F3[j]);
     c.Am = 0.5 * (c.A1 + c.A2);
     c.Bm = 0.5 * (c.B1 + c.B2);
-    bendLimits(sig, k, j, bend, c.A1, c.B1, c.A2, c.B2, c.Am, c.Bm);
+    if (bend.beta != 0.0) bendLimits(sig, k, j, bend, c.A1, c.B1, c.A2, c.B2, c.Am, c.Bm);
   }
 }
 
@@ -914,9 +952,12 @@ bool reachHighestFrom(const ReachJoint* rc, const DynamicsSignature& sig, const 
 
 bool singularStage(const DynamicsSignature& sig, int k) {
   const double two_dt = 2.0 * sig.grid.dt;
-  for (int j = 0; j < sig.joints(); ++j) {
-    for (int i = k; i <= k + 1; ++i) {
-      if (std::abs(sig.f4(j, i)) < two_dt * std::abs(sig.f3(j, i))) return true;
+  const int n = sig.joints();
+  const double* F3 = sig.f3.data() + static_cast<std::ptrdiff_t>(k) * n;
+  const double* F4 = sig.f4.data() + static_cast<std::ptrdiff_t>(k) * n;
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i <= 1; ++i) {
+      if (std::abs(F4[j + i * n]) < two_dt * std::abs(F3[j + i * n])) return true;
     }
   }
   return false;
