@@ -425,6 +425,55 @@ IntervalPair quadraticSet(double al, double be, double ga, double lo, double hi)
   return s;
 }
 
+namespace {
+
+// The top of the highest interval of quadraticSet(al, be, ga, lo, hi) (the
+// same arithmetic); false if the set is empty.
+bool quadraticTop(double al, double be, double ga, double lo, double hi, double& top) {
+  // quadraticSet's cases, keeping only the top of the highest interval.
+  if (al == 0.0) {
+    if (be == 0.0) {
+      top = hi;
+      return ga >= 0.0 && lo <= hi;
+    }
+    const double r = -ga / be;
+    if (be > 0.0) {
+      top = hi;
+      return std::max(r, lo) <= hi;
+    }
+    top = std::min(r, hi);
+    return lo <= top;
+  }
+  if (!std::isinf(hi)) {
+    const double vlo = (al * lo + be) * lo + ga, vhi = (al * hi + be) * hi + ga;
+    if (vlo >= 0.0 && vhi >= 0.0 && (al < 0.0 || 2.0 * al * lo + be >= 0.0 || 2.0 * al * hi + be <= 0.0)) {
+      top = hi;
+      return lo <= hi;
+    }
+  }
+  const double disc = be * be - 4.0 * al * ga;
+  if (!(disc > 0.0)) {
+    top = hi;
+    return al > 0.0 && lo <= hi;
+  }
+  const double sq = std::sqrt(disc);
+  const double q = -0.5 * (be >= 0.0 ? be + sq : be - sq);
+  double ra = q / al;
+  double rb = ga / q;
+  if (ra > rb) std::swap(ra, rb);
+  if (al > 0.0) {
+    if (std::max(rb, lo) <= hi) {
+      top = hi;
+      return true;
+    }
+    top = std::min(ra, hi);
+    return lo <= top;
+  }
+  top = std::min(rb, hi);
+  return std::max(ra, lo) <= top;
+}
+}  // namespace
+
 bool lowestComponent(const IntervalPair* sets, int count, double lo, double hi, double& a,
                      double& b) {
   double cur = lo;
@@ -484,7 +533,9 @@ void bendLimits(const DynamicsSignature& sig, int k, int j, const IntervalBend& 
   const double d1 = 0.5 * b.beta * ((c2 - c1) + sig.f3(j, k));
   const double d2 = 0.5 * b.beta * ((c2 - c1) + sig.f3(j, k + 1));
   const double df2 = b.xm > 0.0 ? 0.5 * (sig.f2(j, k) + sig.f2(j, k + 1)) *
-                                      (std::sqrt(std::max(b.xm + 0.25 * b.beta, 0.0)) - std::sqrt(b.xm))
+                                      (std::isnan(b.root_shift)
+                                           ? std::sqrt(std::max(b.xm + 0.25 * b.beta, 0.0)) - std::sqrt(b.xm)
+                                           : b.root_shift)
                                 : 0.0;
   Am -= std::min(d1, d2) + df2;
   Bm -= std::max(d1, d2) + df2;
@@ -828,47 +879,52 @@ bool reachHighestFrom(const ReachJoint* rc, const DynamicsSignature& sig, const 
   // it violates until all hold (the sets are built only for those).
   if (ylo <= yhi && y_low == nullptr && !std::isinf(ohi)) {
     double cur = ohi, nc = std::sqrt(0.5 * (s + cur * cur));
+    double nlo = -1.0;  // sqrt((s + max(ylo, 0))/2), when first needed
     bool empty = false;
     for (int pass = 0; pass <= 4 * n + 1 && !empty; ++pass) {
       bool moved = false;
-      for (int j = 0; j < n && !empty; ++j) {
+      for (int j = 0; j < n; ++j) {
         const ReachJoint& c = rc[j];
         const double al = c.al, be = c.be, A2 = c.A2, B2 = c.B2;
         const double ga = c.f1b - c.c2 * s;
         const double v = (al * cur + be) * cur + ga;
+        bool step = false;
         if (v < A2 || v > B2) {
-          const IntervalPair e = v < A2 ? quadraticSet(al, be, ga - A2, olo, cur)
-                                        : quadraticSet(-al, -be, B2 - ga, olo, cur);
-          const double top = e.n == 2 ? e.b1 : e.b0;
-          if (e.n == 0) {
+          double top = 0.0;
+          const bool any = v < A2 ? quadraticTop(al, be, ga - A2, olo, cur, top)
+                                  : quadraticTop(-al, -be, B2 - ga, olo, cur, top);
+          if (!any) {
             empty = true;
-          } else if (top < cur) {
+            break;
+          }
+          if (top < cur) {
             cur = top;
             nc = std::sqrt(0.5 * (s + cur * cur));
-            moved = true;
+            step = true;
           }
         }
-        if (empty) break;
+        moved = moved || step;
         const double am = c.am, bm = c.bm, Am = c.Am, Bm = c.Bm;
         const double gm = c.f1m - 2.0 * c.cm * s + c.f3d * s;
         const double vm = (am * nc + bm) * nc + gm;
+        step = false;
         if (vm < Am || vm > Bm) {
-          const double nlo = std::sqrt(0.5 * (s + std::max(ylo, 0.0)));
-          const IntervalPair e = vm < Am ? quadraticSet(am, bm, gm - Am, nlo, nc)
-                                         : quadraticSet(-am, -bm, Bm - gm, nlo, nc);
-          if (e.n == 0) {
+          if (nlo < 0.0) nlo = std::sqrt(0.5 * (s + std::max(ylo, 0.0)));
+          double t = 0.0;
+          const bool any = vm < Am ? quadraticTop(am, bm, gm - Am, nlo, nc, t)
+                                   : quadraticTop(-am, -bm, Bm - gm, nlo, nc, t);
+          if (!any) {
             empty = true;
-          } else {
-            const double top = std::clamp(std::sqrt(std::max(2.0 * (e.n == 2 ? e.b1 : e.b0) *
-                                                                (e.n == 2 ? e.b1 : e.b0) - s, 0.0)),
-                                          olo, ohi);
-            if (top < cur) {
-              cur = top;
-              nc = std::sqrt(0.5 * (s + cur * cur));
-              moved = true;
-            }
+            break;
+          }
+          const double top = std::clamp(std::sqrt(std::max(2.0 * t * t - s, 0.0)), olo, ohi);
+          if (top < cur) {
+            cur = top;
+            nc = std::sqrt(0.5 * (s + cur * cur));
+            step = true;
           }
         }
+        moved = moved || step;
       }
       if (!moved) break;
     }
@@ -1353,17 +1409,22 @@ void ReachabilityPlanner::solveOnGrid(const DynamicsSignature& sig, const Planne
   // Bend passes: the same passes with each interval's bend estimated from the
   // previous plan; kept only where they give a feasible, faster plan.
   const bool bends = options_.bend_passes > 0 && std::isinf(options_.current_rate_max);
+  // T of the current x_ and bend_ once a bend pass has computed it (NaN: not yet).
+  double T_known = std::numeric_limits<double>::quiet_NaN();
   for (int pass = 0; bends && pass < options_.bend_passes; ++pass) {
-    const Eigen::VectorXd bend_prev = bend_;
-    const double T_prev = detail::exactDuration(x_, sig.grid.dt, &bend_);
+    bend_prev_ = bend_;
+    const double T_prev = std::isnan(T_known) ? detail::exactDuration(x_, sig.grid.dt, &bend_) : T_known;
+    T_known = T_prev;
     x_first_ = x_;
     const int islands = plan.skipped_island_stages, lookahead = plan.lookahead_stages;
     if (!estimateBends(sig)) break;
     plan.skipped_island_stages = plan.lookahead_stages = 0;
     bool ok = controllableSets(sig, lim, plan);
     if (ok) greedyForward(sig, lim, plan);
-    if (!ok || !(detail::exactDuration(x_, sig.grid.dt, &bend_) < T_prev)) {
-      bend_ = bend_prev;
+    const double T_new = ok ? detail::exactDuration(x_, sig.grid.dt, &bend_) : T_prev;
+    if (ok && T_new < T_prev) T_known = T_new;
+    if (!ok || !(T_new < T_prev)) {
+      bend_ = bend_prev_;
       x_ = x_first_;
       plan.status = PlanStatus::Optimal;
       plan.message.clear();
@@ -1376,7 +1437,7 @@ void ReachabilityPlanner::solveOnGrid(const DynamicsSignature& sig, const Planne
   }
   plan.grid = sig.grid;
   plan.bend = bend_;
-  planFromStates(sig, x_, plan);
+  planFromStates(sig, x_, plan, T_known);
   const double x_floor = 1.0 / (lim.lambda_max * lim.lambda_max);
   for (int k = 0; k < N; ++k) {
     if (!std::isinf(x_speed_cap_(k)) && x_(k) >= x_speed_cap_(k) * (1.0 - 1e-9)) {
@@ -1567,7 +1628,7 @@ void ReachabilityPlanner::solveRateLimited(const DynamicsSignature& sig, const P
   }
 }
 
-void planFromStates(const DynamicsSignature& sig, const Eigen::VectorXd& x, Plan& plan) {
+void planFromStates(const DynamicsSignature& sig, const Eigen::VectorXd& x, Plan& plan, double duration_s) {
   const int N = sig.grid.samples;
   const double dt = sig.grid.dt;
   if (plan.lambda.size() != N) {
@@ -1584,7 +1645,7 @@ void planFromStates(const DynamicsSignature& sig, const Eigen::VectorXd& x, Plan
     const double l = plan.lambda(k);
     plan.dlambda(k) = -l * l * l * 0.25 * (left + right);
   }
-  plan.duration_s = detail::exactDuration(x, dt, bent ? &plan.bend : nullptr);
+  plan.duration_s = std::isnan(duration_s) ? detail::exactDuration(x, dt, bent ? &plan.bend : nullptr) : duration_s;
 }
 
 bool ReachabilityPlanner::estimateBends(const DynamicsSignature& sig) {
@@ -1600,7 +1661,8 @@ bool ReachabilityPlanner::estimateBends(const DynamicsSignature& sig) {
   auto startSlope = [&](int k) { return (x(k + 1) - x(k) + bend_(k)) / dt; };
   auto endSlope = [&](int k) { return (x(k + 1) - x(k) - bend_(k)) / dt; };
   bool any = false;
-  Eigen::VectorXd next = Eigen::VectorXd::Zero(N - 1);
+  Eigen::VectorXd& next = bend_next_;
+  next.setZero(N - 1);
   auto chord = [&](int k) { return 0.5 * (startSlope(k) + endSlope(k)); };
   for (int k = 0; k + 1 < N; ++k) {
     // Change of x' across interval k from the neighbours' chord slopes:
@@ -1614,8 +1676,13 @@ bool ReachabilityPlanner::estimateBends(const DynamicsSignature& sig) {
     next(k) = std::clamp(-0.5 * d * dt, -0.25 * xmin, 0.25 * xmin);
     any = true;
   }
-  bend_ = next;
-  for (int k = 0; k + 1 < N; ++k) bend_xm_(k) = 0.5 * (x(k) + x(k + 1));
+  bend_.swap(next);
+  if (bend_root_.size() != N - 1) bend_root_.resize(N - 1);
+  for (int k = 0; k + 1 < N; ++k) {
+    bend_xm_(k) = 0.5 * (x(k) + x(k + 1));
+    const double xm = bend_xm_(k);
+    bend_root_(k) = xm > 0.0 ? std::sqrt(std::max(xm + 0.25 * bend_(k), 0.0)) - std::sqrt(xm) : 0.0;
+  }
   return any;
 }
 

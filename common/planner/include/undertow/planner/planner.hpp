@@ -400,8 +400,10 @@ void evaluatePlan(const DynamicsSignature& signature, const PlannerLimits& limit
 
 /// Fills lambda, dlambda and duration_s of `plan` from states x_k (size =
 /// grid samples, > 0) and plan.bend (if it has samples - 1 entries), by the
-/// conventions of the header comment.
-void planFromStates(const DynamicsSignature& signature, const Eigen::VectorXd& x, Plan& plan);
+/// conventions of the header comment. duration_s: detail::exactDuration of
+/// these states and bends if the caller has it already (NaN = computed here).
+void planFromStates(const DynamicsSignature& signature, const Eigen::VectorXd& x, Plan& plan,
+                    double duration_s = std::numeric_limits<double>::quiet_NaN());
 
 namespace detail {
 /// Up to two disjoint closed intervals [a0, b0] u [a1, b1] (a0 <= b0 < a1 <= b1).
@@ -467,6 +469,9 @@ struct StageWorkspace {
 /// viscous term's share is evaluated at (the previous pass's); 0 = none.
 struct IntervalBend {
   double beta = 0.0, xm = 0.0;
+  /// sqrt(max(xm + beta/4, 0)) - sqrt(xm) (the viscous share per unit f2;
+  /// ReachabilityPlanner keeps it per interval), NaN = bendLimits computes it.
+  double root_shift = std::numeric_limits<double>::quiet_NaN();
 };
 /// Interval k's limits for its linear-x currents with bend b, from the
 /// limits themselves: start end [A1, B1], far end [A2, B2], middle control
@@ -553,9 +558,9 @@ class ReachabilityPlanner {
   PlannerLimits rate_lim_;
   Eigen::VectorXd rate_cap_;
   // PlannerOptions::bend_passes: per interval bend and middle x (empty = none)
-  Eigen::VectorXd bend_, bend_xm_, x_first_;
+  Eigen::VectorXd bend_, bend_xm_, bend_root_, bend_prev_, bend_next_, x_first_;
   detail::IntervalBend bendAt(int k) const {
-    return bend_.size() == 0 ? detail::IntervalBend{} : detail::IntervalBend{bend_(k), bend_xm_(k)};
+    return bend_.size() == 0 ? detail::IntervalBend{} : detail::IntervalBend{bend_(k), bend_xm_(k), bend_root_(k)};
   }
   bool estimateBends(const DynamicsSignature& sig);
   // per sample: K_k, box, speed cap (lambda_min / velocity), forward states
