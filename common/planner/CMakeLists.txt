@@ -11,3 +11,8 @@ target_include_directories(undertow_planner PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(undertow_planner PUBLIC undertow::math Eigen3::Eigen)
 undertow_project_options(undertow_planner)
+# The solver and the validation never read errno: without it std::sqrt is one
+# instruction (no negative-argument branch to the library call) and
+# vectorises; same results. (current_limit_table.cpp reads strtod's errno.)
+set_source_files_properties(src/reachability_planner.cpp src/plan_common.cpp PROPERTIES
+  COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-fno-math-errno>")
