@@ -662,10 +662,17 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
   for (int round = 0; round < kRounds; ++round) {
     int nl = nl0, nu_count = nu0;
     count = count0;
+    YBound* lower_out = ws.lower.data();
+    YBound* upper_out = ws.upper.data();
     auto add = [&](double alpha, double p, double rA, double rB, int source) {
-      const YBound ba{p, 0.0, rA, source}, bb{p, 0.0, rB, source};
-      ws.lower[static_cast<std::size_t>(nl++)] = alpha > 0.0 ? ba : bb;
-      ws.upper[static_cast<std::size_t>(nu_count++)] = alpha > 0.0 ? bb : ba;
+      const bool pos = alpha > 0.0;
+      YBound& l = lower_out[nl++];
+      YBound& u = upper_out[nu_count++];
+      l.p = u.p = p;
+      l.q = u.q = 0.0;
+      l.r = pos ? rA : rB;
+      u.r = pos ? rB : rA;
+      l.source = u.source = source;
     };
     const double sigma2 = 1.0 / (root_L + omega), iota2 = root_L * omega * sigma2;
     const double sigma3 = 1.0 / (root_m + nu), iota3 = root_m * nu * sigma3;
