@@ -298,8 +298,9 @@ bool exactCondition(const StageWorkspace& ws, int source, bool lower, double roo
 // (w, o) from the previous stage's top; omega = o, nu = sqrt((w^2 + o^2)/2)
 // are then the converged chord points. False if it does not converge.
 bool pairTop(const StageWorkspace& ws, const StageWorkspace::Structure& st, double root_L,
-             double root_m, double L, double H, double& omega, double& nu, double& w_top) {
-  double w = st.w, o = st.omega;
+             double root_m, double L, double H, double w0, double o0, double& omega, double& nu,
+             double& w_top) {
+  double w = w0, o = o0;
   if (!(w > 0.0) || !(o > 0.0)) return false;
   for (int it = 0; it < 10; ++it) {
     double E1 = 0, a1 = 0, b1 = 0, E2 = 0, a2 = 0, b2 = 0;
@@ -650,8 +651,13 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
   StageWorkspace::Structure& st = ws.structure;
   const bool predict = viscous && only_joint < 0 && active == n;
   double w_pred = 0.0;  // the predicted top (0: none)
+  // Newton starts from the previous top, extrapolated linearly where the two
+  // previous stages converged in turn (one iteration fewer).
+  const bool extrapolate = st.k_last == k + 1 && st.k_older == k + 2 && st.w_last == st.w && st.omega_last == st.omega;
   if (predict && st.valid && st.pair && st.ymax == st.lower &&
-      pairTop(ws, st, root_L, root_m, L, H, omega, nu, w_pred)) {
+      ((extrapolate && pairTop(ws, st, root_L, root_m, L, H, 2.0 * st.w - st.w_older,
+                               2.0 * st.omega - st.omega_older, omega, nu, w_pred)) ||
+       pairTop(ws, st, root_L, root_m, L, H, st.w, st.omega, omega, nu, w_pred))) {
   } else if (predict && st.valid) {
     double sa0 = wlo, sb0 = whi;
     if (count0 == 0 || lowestComponent(ws.sets.data(), count0, wlo, whi, sa0, sb0)) {
@@ -764,6 +770,14 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
         ws.chord_hint_omega = omega / root_H;
         ws.chord_hint_nu = nu / root_H;
       }
+      if (predict && st.valid) {
+        st.k_older = st.k_last;
+        st.w_older = st.w_last;
+        st.omega_older = st.omega_last;
+        st.k_last = k;
+        st.w_last = st.w;
+        st.omega_last = st.omega;
+      }
       break;
     }
     // Next chord points: secant steps on the fixed point (plain iteration
@@ -786,7 +800,7 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     if (predict && st.valid) {
       const ChordMap map{ws, st, nl0, nu0, root_L, root_m, L, H, sa, whi, b};
       double o = omega, n_ = nu;
-      if ((st.pair && st.ymax == st.lower && pairTop(ws, st, root_L, root_m, L, H, o, n_, w_pred)) ||
+      if ((st.pair && st.ymax == st.lower && pairTop(ws, st, root_L, root_m, L, H, st.w, st.omega, o, n_, w_pred)) ||
           chordFixedPoint(map, st, o, n_)) {
         b_prev = b;
         omega_prev = omega;

@@ -462,6 +462,10 @@ struct StageWorkspace {
     double jac[4] = {0, 0, 0, 0};
     bool jac_valid = false;
     double w = 0.0, omega = 0.0;  ///< its top sqrt(x_k) and sqrt(x_{k+1})
+    /// The converged tops (w, omega) of the last two stages and their k (-1 =
+    /// none): the next prediction extrapolates them.
+    int k_last = -1, k_older = -1;
+    double w_last = 0.0, omega_last = 0.0, w_older = 0.0, omega_older = 0.0;
   } structure;
   void reserve(int joints);
 };
