@@ -23,6 +23,36 @@ constexpr int kRounds = 12;        // most chord rounds of controllableStage wit
 constexpr double kChordTol = 1e-10; // relative: the chord point has converged
 constexpr double kShrink = 1e-12;  // relative lowering of the top of K_k in w (rounding)
 
+// Columns k and k + 1 of the signature (joints x samples, column-major) and
+// the effective limits there (uMinAt / uMaxAt): i = 0 for t_k, 1 for t_{k+1}.
+struct IntervalColumns {
+  const double *f1, *f2, *f3, *f4, *p_min, *p_max, *u_min, *u_max;
+  int n;
+  IntervalColumns(const DynamicsSignature& sig, const PlannerLimits& lim, int k) : n(sig.joints()) {
+    const std::ptrdiff_t at = static_cast<std::ptrdiff_t>(k) * n;
+    f1 = sig.f1.data() + at;
+    f2 = sig.f2.data() + at;
+    f3 = sig.f3.data() + at;
+    f4 = sig.f4.data() + at;
+    p_min = lim.u_min_path.size() == 0 ? nullptr : lim.u_min_path.data() + at;
+    p_max = lim.u_max_path.size() == 0 ? nullptr : lim.u_max_path.data() + at;
+    u_min = lim.u_min.data();
+    u_max = lim.u_max.data();
+  }
+  double lo(int j, int i) const { return p_min ? std::max(u_min[j], p_min[j + i * n]) : u_min[j]; }
+  double hi(int j, int i) const { return p_max ? std::min(u_max[j], p_max[j + i * n]) : u_max[j]; }
+};
+
+// The roots ra <= rb of al w^2 + be w + ga (al != 0, disc = be^2 - 4 al ga > 0),
+// without cancellation.
+inline void orderedRoots(double al, double be, double ga, double disc, double& ra, double& rb) {
+  const double sq = std::sqrt(disc);
+  const double q = -0.5 * (be >= 0.0 ? be + sq : be - sq);
+  ra = q / al;
+  rb = ga / q;
+  if (ra > rb) std::swap(ra, rb);
+}
+
 void pushInterval(IntervalPair& s, double a, double b, double lo, double hi) {
   a = std::max(a, lo);
   b = std::min(b, hi);
@@ -412,11 +442,8 @@ IntervalPair quadraticSet(double al, double be, double ga, double lo, double hi)
     if (al > 0.0) pushInterval(s, lo, hi, lo, hi);
     return s;
   }
-  const double sq = std::sqrt(disc);
-  const double q = -0.5 * (be >= 0.0 ? be + sq : be - sq);
-  double ra = q / al;
-  double rb = ga / q;
-  if (ra > rb) std::swap(ra, rb);
+  double ra = 0.0, rb = 0.0;
+  orderedRoots(al, be, ga, disc, ra, rb);
   if (al > 0.0) {
     pushInterval(s, lo, ra, lo, hi);
     pushInterval(s, rb, hi, lo, hi);
@@ -457,11 +484,8 @@ bool quadraticTop(double al, double be, double ga, double lo, double hi, double&
     top = hi;
     return al > 0.0 && lo <= hi;
   }
-  const double sq = std::sqrt(disc);
-  const double q = -0.5 * (be >= 0.0 ? be + sq : be - sq);
-  double ra = q / al;
-  double rb = ga / q;
-  if (ra > rb) std::swap(ra, rb);
+  double ra = 0.0, rb = 0.0;
+  orderedRoots(al, be, ga, disc, ra, rb);
   if (al > 0.0) {
     if (std::max(rb, lo) <= hi) {
       top = hi;
@@ -572,15 +596,8 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
   const int n = sig.joints();
   const double inv2dt = 0.5 / sig.grid.dt;
   const double wlo = std::sqrt(s_lo), whi = std::sqrt(s_hi);
-  // Columns k and k + 1 (joints x samples, column-major).
-  const double* F1 = sig.f1.data() + static_cast<std::ptrdiff_t>(k) * n;
-  const double* F2 = sig.f2.data() + static_cast<std::ptrdiff_t>(k) * n;
-  const double* F3 = sig.f3.data() + static_cast<std::ptrdiff_t>(k) * n;
-  const double* F4 = sig.f4.data() + static_cast<std::ptrdiff_t>(k) * n;
-  const double* Pmin = lim.u_min_path.size() == 0 ? nullptr : lim.u_min_path.data() + static_cast<std::ptrdiff_t>(k) * n;
-  const double* Pmax = lim.u_max_path.size() == 0 ? nullptr : lim.u_max_path.data() + static_cast<std::ptrdiff_t>(k) * n;
-  const double* Umin = lim.u_min.data();
-  const double* Umax = lim.u_max.data();
+  const IntervalColumns col(sig, lim, k);
+  const double *F1 = col.f1, *F2 = col.f2, *F3 = col.f3, *F4 = col.f4;
   bool viscous = false;
   for (int j = 0; j < n; ++j) viscous = viscous || F2[j] != 0.0 || F2[j + n] != 0.0;
   // Chords of sqrt(y) (far end) from y = L to omega^2 and of sqrt((x_k + y)/2)
@@ -612,8 +629,7 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     if (only_joint >= 0 && j != only_joint) continue;
     const double c1 = F4[j] * inv2dt;
     const double f3a = F3[j], f2a = F2[j], f1a = F1[j];
-    double A1 = Pmin ? std::max(Umin[j], Pmin[j]) : Umin[j], B1 = Pmax ? std::min(Umax[j], Pmax[j]) : Umax[j];
-    double A2 = Pmin ? std::max(Umin[j], Pmin[j + n]) : Umin[j], B2 = Pmax ? std::min(Umax[j], Pmax[j + n]) : Umax[j];
+    double A1 = col.lo(j, 0), B1 = col.hi(j, 0), A2 = col.lo(j, 1), B2 = col.hi(j, 1);
     double Am = 0.5 * (A1 + A2), Bm = 0.5 * (B1 + B2);
     if (bend.beta != 0.0) bendLimits(sig, k, j, bend, A1, B1, A2, B2, Am, Bm);
     if (c1 != 0.0) {
@@ -840,28 +856,22 @@ void reachCoefficients(const DynamicsSignature& sig, const PlannerLimits& lim, i
                        ReachJoint* out, const IntervalBend& bend) {
   const double inv2dt = 0.5 / sig.grid.dt;
   const int n = sig.joints();
-  const double* F1 = sig.f1.data() + static_cast<std::ptrdiff_t>(k) * n;
-  const double* F2 = sig.f2.data() + static_cast<std::ptrdiff_t>(k) * n;
-  const double* F3 = sig.f3.data() + static_cast<std::ptrdiff_t>(k) * n;
-  const double* F4 = sig.f4.data() + static_cast<std::ptrdiff_t>(k) * n;
-  const double* Pmin = lim.u_min_path.size() == 0 ? nullptr : lim.u_min_path.data() + static_cast<std::ptrdiff_t>(k) * n;
-  const double* Pmax = lim.u_max_path.size() == 0 ? nullptr : lim.u_max_path.data() + static_cast<std::ptrdiff_t>(k) * n;
-  const double* Umin = lim.u_min.data();
-  const double* Umax = lim.u_max.data();
+  const IntervalColumns col(sig, lim, k);
+  const double *F1 = col.f1, *F2 = col.f2, *F3 = col.f3, *F4 = col.f4;
   for (int j = 0; j < n; ++j) {
     ReachJoint& c = out[j];
     c.c1 = F4[j] * inv2dt;
     c.f3a = F3[j];
     c.f2a = F2[j];
     c.f1a = F1[j];
-    c.A1 = Pmin ? std::max(Umin[j], Pmin[j]) : Umin[j];
-    c.B1 = Pmax ? std::min(Umax[j], Pmax[j]) : Umax[j];
+    c.A1 = col.lo(j, 0);
+    c.B1 = col.hi(j, 0);
     c.c2 = F4[j + n] * inv2dt;
     c.al = c.c2 + F3[j + n];
     c.be = F2[j + n];
     c.f1b = F1[j + n];
-    c.A2 = Pmin ? std::max(Umin[j], Pmin[j + n]) : Umin[j];
-    c.B2 = Pmax ? std::min(Umax[j], Pmax[j + n]) : Umax[j];
+    c.A2 = col.lo(j, 1);
+    c.B2 = col.hi(j, 1);
     c.cm = 0.5 * (F4[j] + F4[j + n]) * inv2dt;
     c.am = 2.0 * c.cm + F3[j];
     c.bm = 0.5 * (F2[j] + F2[j + n]);
