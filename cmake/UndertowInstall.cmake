@@ -5,7 +5,8 @@
 # install_layout.hpp finds these directories from the running executable:
 #   P/bin/                       undertow_launch, undertow (operator CLI), undertow_pipeline, undertow_bpl_emulator
 #   P/libexec/undertow/<dir>/    the services, as in the build tree (gateway/undertow_gateway, ...):
-#                                the installed launcher's default --bin-dir
+#                                the installed launcher's default --bin-dir; operator/undertow_operator:
+#                                the CLI's body that bin/undertow runs (services/operator/CMakeLists.txt)
 #   P/share/undertow/config/     config/ (arm, campaign, dds, gateway, services, bpl)
 #   P/share/undertow/deploy/     local.yaml, vehicle.yaml, topside.yaml (../config/... from there),
 #                                tether/ (participant template), security/ (make_pki.sh),
@@ -20,6 +21,8 @@ set(UNDERTOW_INSTALL_UNIT_DIR "lib/systemd/system")
 # From bin/ to the services and to the data (compiled into undertow::dds_runtime).
 file(RELATIVE_PATH UNDERTOW_INSTALL_SERVICES_REL "/p/${CMAKE_INSTALL_BINDIR}" "/p/${UNDERTOW_INSTALL_SERVICES_DIR}")
 file(RELATIVE_PATH UNDERTOW_INSTALL_DATA_REL "/p/${CMAKE_INSTALL_BINDIR}" "/p/${UNDERTOW_INSTALL_DATA_DIR}")
+# From libexec/undertow/<dir>/ (the operator CLI's body) to the data.
+file(RELATIVE_PATH UNDERTOW_INSTALL_DATA_FROM_SERVICE_REL "/p/${UNDERTOW_INSTALL_SERVICES_DIR}/dir" "/p/${UNDERTOW_INSTALL_DATA_DIR}")
 
 # undertow_install(): the rules, once every target exists (end of the top-level CMakeLists).
 function(undertow_install)
@@ -33,6 +36,7 @@ function(undertow_install)
     return()
   endif()
   install(TARGETS undertow_launch undertow_operator RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  install(TARGETS undertow_operator_body RUNTIME DESTINATION ${UNDERTOW_INSTALL_SERVICES_DIR}/operator)
   # <target> <directory under libexec/undertow> (the launcher runs <dir>/undertow_<name>)
   set(_services
     undertow_gateway_service gateway  undertow_gateway_bpl_service gateway

@@ -23,6 +23,12 @@ metrics_bind_address: 0.0.0.0
 env:                     # the tether's timing: 40 ms heartbeats, the gateway's watchdog holds after 150 ms of topside silence
   UNDERTOW_DDS_HEARTBEAT_PERIOD_MS: "40"
   UNDERTOW_GATEWAY_WATCHDOG_TIMEOUT_MS: "150"
+  # The gateway's DDS threads (discovery, the security handshake, the e-stop's
+  # reader) at SCHED_FIFO 10, above every normal process and below the control
+  # loop's realtime_priority (the unit's LimitRTPRIO=60 permits it; elsewhere a
+  # warning and the normal scheduler): a fresh `undertow estop` is discovered and
+  # authenticated on a busy vehicle computer too (docs/operations.md 1b).
+  UNDERTOW_DDS_THREAD_PRIORITY: "10"
 # DDS-Security on by default (deploy/security/README.md): this side's
 # certificate, key, CA and signed governance/permissions from this directory
 # (deploy/security/make_pki.sh makes a test PKI; a real vehicle uses its own

@@ -119,6 +119,7 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
+      <times><initialAcknackDelay><sec>0</sec><nanosec>1000000</nanosec></initialAcknackDelay><heartbeatResponseDelay><sec>0</sec><nanosec>1000000</nanosec></heartbeatResponseDelay></times>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
     <!-- Heartbeats: best effort keep last 1 per service, deadline 1 s per instance

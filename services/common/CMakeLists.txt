@@ -19,7 +19,8 @@ add_library(undertow::dds_runtime ALIAS undertow_dds_runtime)
 target_include_directories(undertow_dds_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(undertow_dds_runtime PUBLIC undertow::idl undertow::config undertow::service_log fastrtps fastcdr PRIVATE tinyxml2::tinyxml2 OpenSSL::Crypto)
 target_compile_definitions(undertow_dds_runtime PRIVATE
-  UNDERTOW_INSTALL_SERVICES_REL="${UNDERTOW_INSTALL_SERVICES_REL}" UNDERTOW_INSTALL_DATA_REL="${UNDERTOW_INSTALL_DATA_REL}")
+  UNDERTOW_INSTALL_SERVICES_REL="${UNDERTOW_INSTALL_SERVICES_REL}" UNDERTOW_INSTALL_DATA_REL="${UNDERTOW_INSTALL_DATA_REL}"
+  UNDERTOW_INSTALL_DATA_FROM_SERVICE_REL="${UNDERTOW_INSTALL_DATA_FROM_SERVICE_REL}")
 undertow_project_options(undertow_dds_runtime)
 
 # IDL <-> core conversions (needs the cores; parts skipped until they exist).

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "undertow/config/environment.hpp"
+#include "undertow/config/realtime_priority.hpp"
 #include "undertow/dds_runtime/campaign_conversions.hpp"
 #include "undertow/dds_runtime/conversions_gateway.hpp"
 #include "undertow/dds_runtime/exit_codes.hpp"
@@ -172,6 +173,14 @@ CoreParts loadCore(const dds::ServiceContext& ctx, int& joint_state_period_ms, d
   }
   return parts;
 }
+/// "" when a thread may switch to SCHED_FIFO `priority`, else why not (tried
+/// on a thread of its own, so no thread of the service changes).
+std::string fifoRefusal(int priority) {
+  std::string why;
+  std::thread probe([&why, priority] { why = config::ScopedRealtimePriority(priority, "the control loop").error(); });
+  probe.join();
+  return why;
+}
 }  // namespace
 
 GatewayService::GatewayService(dds::ServiceContext& ctx)
@@ -214,6 +223,20 @@ GatewayService::GatewayService(dds::ServiceContext& ctx)
     } else {
       ctx.log.info("arm model checked: the simulated tip follows the campaign path",
                    {{"campaign", core.campaign_file}, {"max_deviation_m", dev_m.str()}});
+    }
+  }
+  if (!runtime_.threadPriorityProblem().empty()) {
+    ctx.log.warn("dds.thread_priority not permitted: the DDS threads run on the normal scheduler",
+                 {{"thread_priority", static_cast<long>(ctx.dds.thread_priority)}, {"error", runtime_.threadPriorityProblem()}});
+  }
+  // A loop that may not have its SCHED_FIFO runs on the normal scheduler (a
+  // warning naming the key, not a refused trial): more jitter, the same limits.
+  if (core.config.clock == gateway::ClockMode::RealTime && core.config.realtime_priority > 0) {
+    if (const std::string why = fifoRefusal(core.config.realtime_priority); !why.empty()) {
+      ctx.log.warn("realtime_priority not permitted: the control loop runs on the normal scheduler",
+                   {{"realtime_priority", static_cast<long>(core.config.realtime_priority)}, {"error", why},
+                    {"hint", "root, CAP_SYS_NICE or RLIMIT_RTPRIO >= realtime_priority (systemd LimitRTPRIO)"}});
+      core.config.realtime_priority = 0;
     }
   }
   backend_ = std::move(core.backend);

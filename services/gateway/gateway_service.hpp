@@ -95,6 +95,16 @@
 //   vehicle profile's tether setting)
 //   metrics: {enabled: true, bind_address: 127.0.0.1, port: 9464}   # service_metrics.hpp
 //
+// Priorities: the core's realtime_priority (SCHED_FIFO of the control loop,
+// real-time clock) is tried at start-up on a thread of its own; where it is
+// not permitted the service warns ("realtime_priority not permitted: the
+// control loop runs on the normal scheduler", with the error and what grants
+// it) and runs its loops on the normal scheduler instead of refusing every
+// trial. dds.thread_priority / UNDERTOW_DDS_THREAD_PRIORITY (runtime.hpp;
+// 10 in deploy/vehicle.yaml: the e-stop's discovery, handshake and delivery on
+// a busy vehicle computer) warns the same way ("dds.thread_priority not
+// permitted: ...") and the participant runs on the normal scheduler.
+//
 // Metrics (catalog gateway*), all updated between trials, never inside the
 // runner's control loop: trials started/completed/aborted{reason}, requests
 // rejected{reason}, control period (three observations per trial: period +

@@ -27,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "estop_priority.hpp"
 #include "operator_core.hpp"
 #include "undertow/dds_runtime/exit_codes.hpp"
 #include "undertow/dds_runtime/install_layout.hpp"
@@ -63,6 +64,11 @@ std::string issuer() {
 int main(int argc, char** argv) {
   namespace ud = undertow::dds;
   const auto process_start = std::chrono::steady_clock::now();
+  const long long main_unix_ns =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  const auto since_start = [&process_start](std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double, std::milli>(t - process_start).count();
+  };
   std::string config_path = defaultConfig();
   ud::CommandLine cli;
   double timeout_s = 0;
@@ -117,8 +123,7 @@ int main(int argc, char** argv) {
     ud::RuntimeOptions options = ud::runtimeOptions("operator", dds);
     options.arm = arm;
     ud::Runtime rt(options);
-    const double participant_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - process_start).count();
+    const double participant_ms = since_start(std::chrono::steady_clock::now());
     using std::chrono::milliseconds;
     const auto ms = [&](double dflt) { return milliseconds(static_cast<long long>((timeout_s > 0 ? timeout_s : dflt) * 1000)); };
     if (cmd == "status" || cmd == "list") {
@@ -137,12 +142,19 @@ int main(int argc, char** argv) {
       const auto kind = cmd == "estop" ? undertow::ops::CommandKind::Estop
                         : cmd == "stop" ? undertow::ops::CommandKind::Stop
                                         : undertow::ops::CommandKind::Resume;
+      const double send_ms = since_start(std::chrono::steady_clock::now());
       const auto o = undertow::ops::sendCommand(rt, kind, issuer(), words.size() > 1 ? words[1] : "", ms(5.0));
       std::cout << cmd << ": " << o.message;
       if (o.sent) {
-        std::cout << " (first_write_unix_ns=" << o.first_write_unix_ns << " participant_ms=" << participant_ms
-                  << " matched_ms=" << o.matched_ms << " acknowledged_ms=" << o.acknowledged_ms
-                  << " confirmed_ms=" << o.confirmed_ms << ")";
+        // Every *_ms from main()'s start (the figures of docs/operations.md 1b).
+        const auto peer = rt.firstParticipantDiscovered();
+        const auto at = [send_ms](double t) { return t < 0 ? -1.0 : send_ms + t; };
+        char priority[32];
+        undertow::ops::describePriority(priority, sizeof priority);  // the entry's (front.cpp) for an e-stop
+        std::cout << " (first_write_unix_ns=" << o.first_write_unix_ns << " main_unix_ns=" << main_unix_ns
+                  << " participant_ms=" << participant_ms << " peer_ms=" << (peer ? since_start(*peer) : -1.0)
+                  << " matched_ms=" << at(o.matched_ms) << " acknowledged_ms=" << at(o.acknowledged_ms)
+                  << " confirmed_ms=" << at(o.confirmed_ms) << " priority=" << priority << ")";
       }
       std::cout << "\n";
       return (kind == undertow::ops::CommandKind::Estop ? o.confirmed : o.reached) ? 0 : 1;

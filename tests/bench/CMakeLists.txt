@@ -53,3 +53,15 @@ undertow_test_uses_bpl_emulator(bench_bpl)
 add_executable(bench_persistence bench_persistence.cpp)
 undertow_project_options(bench_persistence)
 target_link_libraries(bench_persistence PRIVATE undertow::persistence benchmark::benchmark benchmark::benchmark_main)
+
+# --- operations: a fresh `undertow estop` against a real-time gateway, phase by phase; the loop's
+# lateness with joint state during trials on and off (own main, prints figures; owner: services)
+if(TARGET undertow_operator AND TARGET undertow_gateway_service)
+  add_executable(bench_ops bench_ops.cpp)
+  undertow_project_options(bench_ops)
+  target_include_directories(bench_ops PRIVATE ${PROJECT_SOURCE_DIR}/tests/services)
+  target_link_libraries(bench_ops PRIVATE undertow::dds_runtime undertow_test_support GTest::gtest)
+  target_compile_definitions(bench_ops PRIVATE UNDERTOW_SERVICES_BIN_DIR="${PROJECT_BINARY_DIR}/services"
+    UNDERTOW_OPERATOR_EXE="$<TARGET_FILE:undertow_operator>")
+  add_dependencies(bench_ops undertow_operator undertow_gateway_service)
+endif()

@@ -26,7 +26,8 @@ for f in bin/undertow_launch bin/undertow bin/undertow_pipeline \
          libexec/undertow/gateway/undertow_gateway libexec/undertow/gateway/undertow_gateway_bpl \
          libexec/undertow/learning/undertow_learning libexec/undertow/synthesis/undertow_synthesis \
          libexec/undertow/planner/undertow_planner libexec/undertow/supervisor/undertow_supervisor \
-         libexec/undertow/supervisor/undertow_supervisor_truth share/undertow/deploy/security/make_pki.sh; do
+         libexec/undertow/supervisor/undertow_supervisor_truth libexec/undertow/operator/undertow_operator \
+         share/undertow/deploy/security/make_pki.sh; do
   [ -x "$P/$f" ] || fail "not installed (executable): $f"
 done
 for f in share/undertow/deploy/local.yaml share/undertow/deploy/vehicle.yaml share/undertow/deploy/topside.yaml \
@@ -37,6 +38,10 @@ done
 grep -qx "Environment=UNDERTOW_PREFIX=$P" "$P/lib/systemd/system/undertow@.service" ||
   fail "the installed unit does not name the prefix $P"
 echo "ok: installed into $P"
+# The CLI's entry runs its body from libexec, which finds the installed operator.yaml.
+out=$(cd "$tmp" && "$P/bin/undertow" --domain "$DOMAIN" --timeout 0.3 status 2>&1) ||
+  fail "the installed undertow status failed: $out"
+grep -q "^domain $DOMAIN: " <<<"$out" || fail "the installed undertow status printed: $out"
 
 # campaign <prefix> <ILC trials per motion> <name>: a short campaign from the
 # tree under <prefix> alone (a variant of its paper.yaml next to it: extends:
@@ -74,7 +79,7 @@ deb=$(ls "$tmp"/pkg/undertow_*.deb 2>/dev/null | head -1)
 [ -n "$deb" ] || fail "cpack made no undertow_*.deb"
 echo "figure: cpack -G DEB $(awk -v a="$start" -v b="$(date +%s.%N)" 'BEGIN{printf "%.1f", b - a}') s"
 dpkg-deb -c "$deb" | awk '{print $NF}' | sed 's|^\./|/|' > "$tmp/files"
-for f in /usr/bin/undertow_launch /usr/bin/undertow /usr/libexec/undertow/gateway/undertow_gateway \
+for f in /usr/bin/undertow_launch /usr/bin/undertow /usr/libexec/undertow/operator/undertow_operator /usr/libexec/undertow/gateway/undertow_gateway \
          /usr/libexec/undertow/supervisor/undertow_supervisor /usr/libexec/undertow/supervisor/undertow_supervisor_truth \
          /usr/lib/systemd/system/undertow@.service /usr/share/undertow/deploy/vehicle.yaml \
          /usr/share/undertow/deploy/security/make_pki.sh /usr/share/undertow/config/dds/undertow_qos.xml; do

@@ -18,6 +18,7 @@ const EnvironmentOverride kEnvironmentOverrides[] = {
     {"UNDERTOW_DDS_DOMAIN", "every service", "dds.domain_id (0..232)"},
     {"UNDERTOW_DDS_HEARTBEAT_PERIOD_MS", "every service", "dds.heartbeat_period_ms (1..10000)"},
     {"UNDERTOW_DDS_SHARED_MEMORY", "every service", "dds.shared_memory (0 or 1)"},
+    {"UNDERTOW_DDS_THREAD_PRIORITY", "every service", "dds.thread_priority (0..99, SCHED_FIFO of the DDS threads)"},
     {"UNDERTOW_DDS_PARTICIPANT_FILE", "every service", "dds.participant_file (with _PROFILE)"},
     {"UNDERTOW_DDS_PARTICIPANT_PROFILE", "every service", "dds.participant_profile"},
     {"UNDERTOW_DDS_SECURITY", "every service", "dds.security.enabled (on / off)"},

@@ -15,6 +15,8 @@
 #include <limits>
 #include <sstream>
 
+#include "undertow/config/realtime_priority.hpp"
+
 namespace undertow::gateway {
 namespace {
 
@@ -37,36 +39,6 @@ void sleepUntilNs(std::int64_t deadline) {
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) != 0) {
   }
 }
-
-// SCHED_FIFO for the calling thread while alive; restores the previous policy.
-class ScopedRealtimePriority {
- public:
-  explicit ScopedRealtimePriority(int priority) {
-    if (priority <= 0) return;
-    pthread_getschedparam(pthread_self(), &old_policy_, &old_param_);
-    sched_param p{};
-    p.sched_priority = priority;
-    const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p);
-    if (rc != 0) {
-      error_ = "cannot switch the control loop to SCHED_FIFO priority " + std::to_string(priority) + ": " +
-               std::strerror(rc);
-      return;
-    }
-    active_ = true;
-  }
-  ~ScopedRealtimePriority() {
-    if (active_) pthread_setschedparam(pthread_self(), old_policy_, &old_param_);
-  }
-  ScopedRealtimePriority(const ScopedRealtimePriority&) = delete;
-  ScopedRealtimePriority& operator=(const ScopedRealtimePriority&) = delete;
-  const std::string& error() const { return error_; }
-
- private:
-  bool active_ = false;
-  int old_policy_ = SCHED_OTHER;
-  sched_param old_param_{};
-  std::string error_;
-};
 
 std::string describeLimit(const char* what, int joint, int sample, double value, double lo, double hi) {
   std::ostringstream s;
@@ -161,7 +133,7 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
     r.reason = std::string("cannot lock memory (mlockall): ") + std::strerror(errno);
     return;
   }
-  const ScopedRealtimePriority priority(realtime ? config_.realtime_priority : 0);
+  const config::ScopedRealtimePriority priority(realtime ? config_.realtime_priority : 0, "the control loop");
   if (!priority.error().empty()) {
     r.status = TrialStatus::Failed;
     r.reason = priority.error();

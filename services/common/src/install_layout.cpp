@@ -19,6 +19,9 @@ std::string besideExecutable(const char* relative) {
 
 std::string installedServicesDir() { return besideExecutable(UNDERTOW_INSTALL_SERVICES_REL); }
 
-std::string installedDataDir() { return besideExecutable(UNDERTOW_INSTALL_DATA_REL); }
+std::string installedDataDir() {
+  const std::string from_bin = besideExecutable(UNDERTOW_INSTALL_DATA_REL);
+  return from_bin.empty() ? besideExecutable(UNDERTOW_INSTALL_DATA_FROM_SERVICE_REL) : from_bin;
+}
 
 }  // namespace undertow::dds

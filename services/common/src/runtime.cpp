@@ -21,6 +21,8 @@
 #include <fastrtps/utils/IPLocator.h>
 #include <tinyxml2.h>
 
+#include "undertow/config/realtime_priority.hpp"
+
 namespace undertow::dds {
 
 namespace fdds = eprosima::fastdds::dds;
@@ -139,6 +141,10 @@ class NewcomerAnnouncer final : public fdds::DomainParticipantListener {
   /// concurrently, it asserted on a garbage locator ("Unexpected locator kind")
   /// in a gateway starting its endpoints while it discovered a peer.
   std::mutex& entities() { return entities_; }
+  std::optional<std::chrono::steady_clock::time_point> firstDiscovery() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return first_discovery_;
+  }
   /// After this, no announcement runs or starts (waits for a running one).
   void detach() {
     std::unique_lock<std::mutex> lock(mutex_);
@@ -150,6 +156,7 @@ class NewcomerAnnouncer final : public fdds::DomainParticipantListener {
     if (info.status != eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT) return;
     {
       std::lock_guard<std::mutex> lock(mutex_);
+      if (!first_discovery_) first_discovery_ = std::chrono::steady_clock::now();
       pending_ = true;
     }
     cv_.notify_all();
@@ -202,6 +209,7 @@ class NewcomerAnnouncer final : public fdds::DomainParticipantListener {
   std::condition_variable cv_;
   bool pending_ = false, stop_ = false, busy_ = false;
   unsigned generation_ = 0;
+  std::optional<std::chrono::steady_clock::time_point> first_discovery_;
   fdds::DomainParticipant* participant_ = nullptr;
   std::thread thread_;
 };
@@ -261,6 +269,12 @@ Runtime::Runtime(RuntimeOptions options) : options_(std::move(options)) {
   applySecurity(pqos, options_.security);
   checkHandshakeFits(pqos, options_.security,
                      options_.participant_file.empty() ? options_.qos_file : options_.participant_file);
+  // Every thread the participant (and the announcer) starts inherits it.
+  const config::ScopedRealtimePriority fifo(options_.thread_priority, "the DDS threads");
+  if (!fifo.error().empty()) {
+    thread_priority_problem_ = fifo.error() + " (needs root, CAP_SYS_NICE or RLIMIT_RTPRIO >= " +
+                               std::to_string(options_.thread_priority) + ")";
+  }
   {
     // Create disabled, register every type, then enable (discovery starts).
     std::lock_guard<std::mutex> lock(factoryMutex());
@@ -300,6 +314,10 @@ Runtime::Runtime(RuntimeOptions options) : options_(std::move(options)) {
 }
 
 Runtime::~Runtime() { shutdown(); }
+
+std::optional<std::chrono::steady_clock::time_point> Runtime::firstParticipantDiscovered() const {
+  return announcer_ ? announcer_->firstDiscovery() : std::nullopt;
+}
 
 void Runtime::shutdown() {
   if (announcer_) announcer_->detach();

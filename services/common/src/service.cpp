@@ -101,7 +101,7 @@ DdsSettings readDdsSettings(const config::Node& root, const CommandLine& cli) {
   DdsSettings s;
   const config::Node dds = root.child("dds");
   dds.rejectUnknownKeys({"domain_id", "qos_file", "participant_profile", "participant_file", "shared_memory", "heartbeat_period_ms",
-                          "max_initial_peers", "security"});
+                          "max_initial_peers", "thread_priority", "security"});
   s.domain_id = dds.get<int>("domain_id", 0);
   if (s.domain_id < 0 || s.domain_id > 232) dds.fail("domain_id", "an integer in [0, 232]");
   s.qos_file = dds.resolvePath(dds.get<std::string>("qos_file"));
@@ -123,6 +123,9 @@ DdsSettings readDdsSettings(const config::Node& root, const CommandLine& cli) {
   if (const auto d = config::envInteger("UNDERTOW_DDS_DOMAIN", 0, 232)) s.domain_id = static_cast<int>(*d);
   if (cli.domain_id) s.domain_id = *cli.domain_id;
   if (const auto v = config::envInteger("UNDERTOW_DDS_HEARTBEAT_PERIOD_MS", 1, 10000)) s.heartbeat_period_ms = static_cast<int>(*v);
+  s.thread_priority = dds.get<int>("thread_priority", 0);
+  if (s.thread_priority < 0 || s.thread_priority > 99) dds.fail("thread_priority", "0 (inherit) or a SCHED_FIFO priority 1 .. 99");
+  if (const auto v = config::envInteger("UNDERTOW_DDS_THREAD_PRIORITY", 0, 99)) s.thread_priority = static_cast<int>(*v);
   s.shared_memory = dds.get<bool>("shared_memory", true);
   if (const auto v = config::envInteger("UNDERTOW_DDS_SHARED_MEMORY", 0, 1)) s.shared_memory = *v == 1;
   readSecuritySettings(dds, s.security);
@@ -138,6 +141,7 @@ RuntimeOptions runtimeOptions(const std::string& service, const DdsSettings& dds
   o.participant_file = dds.participant_file;
   o.shared_memory = dds.shared_memory;
   o.max_initial_peers = dds.max_initial_peers;
+  o.thread_priority = dds.thread_priority;
   if (dds.security.enabled) {
     const auto& sec = dds.security;
     SecurityOptions derived;

@@ -4,7 +4,8 @@
 // (`cmake --install build --prefix P`, the Debian package's /usr):
 //
 //   P/bin/                      undertow_launch, undertow, undertow_pipeline, undertow_bpl_emulator
-//   P/libexec/undertow/<dir>/   the services (gateway/undertow_gateway, ..., supervisor/undertow_supervisor_truth)
+//   P/libexec/undertow/<dir>/   the services (gateway/undertow_gateway, ..., supervisor/undertow_supervisor_truth),
+//                               operator/undertow_operator (the CLI's body that bin/undertow runs)
 //   P/share/undertow/config/    the source tree's config/ (paths inside are relative to each file)
 //   P/share/undertow/deploy/    the deployment profiles (../config/... from there), tether template, PKI helper
 //   P/lib/systemd/system/       undertow@.service
@@ -20,8 +21,8 @@ namespace undertow::dds {
 /// directory exists, else "".
 std::string installedServicesDir();
 
-/// `P/share/undertow` when the running executable is `P/bin/<exe>` and that
-/// directory exists, else "".
+/// `P/share/undertow` when the running executable is `P/bin/<exe>` or
+/// `P/libexec/undertow/<dir>/<exe>` and that directory exists, else "".
 std::string installedDataDir();
 
 }  // namespace undertow::dds

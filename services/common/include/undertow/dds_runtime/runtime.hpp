@@ -127,6 +127,18 @@ struct RuntimeOptions {
   /// Announce this participant again when another one is discovered (see
   /// "Discovery" above); false = Fast DDS's own schedule only.
   bool announce_to_newcomers = true;
+  /// SCHED_FIFO priority (1..99) of the threads the participant starts
+  /// (receive, timed events, discovery and the security handshake, reader
+  /// listeners such as the gateway's e-stop) and of the announcer: the
+  /// calling thread switches to it while it creates and enables the
+  /// participant, and back afterwards (threads it starts later keep its own
+  /// policy). 0 = inherit. Not permitted (no CAP_SYS_NICE, RLIMIT_RTPRIO
+  /// lower): the participant is made anyway on the caller's policy and
+  /// threadPriorityProblem() says why. Measured (tests/bench/bench_ops
+  /// estop, DDS-Security, load ~9): a fresh CLI's command writer matched the
+  /// gateway's reader 13-17 ms after the CLI discovered it with the gateway at
+  /// SCHED_FIFO 10, 30-225 ms without.
+  int thread_priority = 0;
   /// DDS-Security (security.hpp): validated, then set on the participant QoS
   /// built from the profile or the localhost default. Throws SecurityError.
   SecurityOptions security;
@@ -410,6 +422,11 @@ class Runtime : public CounterSource {
 
   std::vector<TopicCounterSnapshot> counterSnapshot() const override;
   const RuntimeOptions& options() const { return options_; }
+  /// When this participant first discovered another one (nullopt: none yet,
+  /// or announce_to_newcomers off: no listener). For latency figures.
+  std::optional<std::chrono::steady_clock::time_point> firstParticipantDiscovered() const;
+  /// "" when RuntimeOptions::thread_priority was applied (or is 0), else why not.
+  const std::string& threadPriorityProblem() const { return thread_priority_problem_; }
 
   /// Checks that `file` exists and parses as XML and that Fast DDS accepts it;
   /// throws QosError naming the file otherwise. Idempotent per file.
@@ -429,6 +446,7 @@ class Runtime : public CounterSource {
                                                    eprosima::fastdds::dds::DataReaderListener* listener);
 
   RuntimeOptions options_;
+  std::string thread_priority_problem_;
   /// Re-announces this participant when a new one appears (see the file header).
   std::unique_ptr<class NewcomerAnnouncer> announcer_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;

@@ -19,6 +19,8 @@
 //                                  # (env UNDERTOW_DDS_SHARED_MEMORY=0|1 overrides; see runtime.hpp)
 //     heartbeat_period_ms: 200
 //     max_initial_peers: 32
+//     thread_priority: 0           # SCHED_FIFO 1..99 of the participant's threads, 0 = inherit
+//                                  # (env UNDERTOW_DDS_THREAD_PRIORITY overrides; runtime.hpp)
 //     security:                    # DDS-Security (security.hpp); off unless enabled
 //       enabled: false             # env UNDERTOW_DDS_SECURITY=on|off overrides
 //       dir: ""                    # PKI dir (deploy/security/make_pki.sh), relative to the YAML;
@@ -81,6 +83,7 @@ struct DdsSettings {
   bool shared_memory = true;
   int heartbeat_period_ms = 200;
   int max_initial_peers = 32;
+  int thread_priority = 0;  ///< RuntimeOptions::thread_priority
   /// dds.security with env overrides; files still relative-resolved, identity
   /// derivation (dir + service name) done in runtimeOptions().
   struct Security {

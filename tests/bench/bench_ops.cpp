@@ -1,0 +1,314 @@
+// Operations figures against a real-time gateway process (not a test: prints
+// figures, asserts nothing; docs/operations.md 1b and the README's benchmark
+// table quote them).
+//
+//   bench_ops estop  [--runs N] [--security-dir PKI] [--domain D] [--cli PATH] [--cli-wrapper "chrt -f 80"]
+//                    [--dds-priority P] [--chrt P]
+//     N times: a 10 s hold trial, 0.7 s later a fresh `undertow estop`; per
+//     run the phases on one clock (CLOCK_REALTIME, both processes on this
+//     host): spawn -> the CLI's main() -> its participant ready -> first
+//     remote participant discovered -> the gateway's command reader matched
+//     -> first write -> the gateway's first hold command (hold_start_unix_ns
+//     of its log) -> acknowledged -> confirmed; then the medians. A START
+//     clears the e-stop before the next run. --cli PATH: another CLI executable
+//     (the body services/operator/undertow_operator alone: no e-stop priority).
+//     --dds-priority P: the gateway's DDS threads at SCHED_FIFO P
+//     (dds.thread_priority, as deploy/vehicle.yaml sets it); --chrt P as below.
+//   bench_ops jitter [--trials N] [--rates 0,50] [--hold-s S] [--priority P] [--chrt P] [--domain D]
+//     For each rate of joint state during trials [Hz] (gateway_service.
+//     joint_state_rate_hz), a gateway process (domains D, D + 1, ...) and N
+//     holds of S seconds, interleaved rate by rate (trial k of every rate
+//     before trial k+1, one trial at a time), the
+//     wake-up lateness of its 1 ms loop per trial (TrialResult p99 / max);
+//     then per rate the median and range of the p99s. --priority P: the
+//     gateway core's realtime_priority (SCHED_FIFO of the loop thread only);
+//     --chrt P: the whole gateway process under `chrt -f P` (every thread).
+//
+// With --security-dir both the gateway (identity gateway) and this client
+// (identity supervisor: trial requests, the START) run DDS-Security; the CLI
+// uses its default identity `operator`. Domain 201 by default (jitter: 201, 202).
+
+#include <signal.h>
+#include <time.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <memory>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "child_process.hpp"
+#include "dds_test_support.hpp"
+#include "launch_run.hpp"
+#include "trial_samples.hpp"
+#include "undertow/dds_runtime/heartbeat.hpp"
+#include "undertow/dds_runtime/runtime.hpp"
+#include "undertow/dds_runtime/topics.hpp"
+
+namespace {
+
+namespace ud = undertow::dds;
+namespace idl = undertow::idl;
+namespace topics = ud::topics;
+using namespace std::chrono_literals;
+
+long long unixNowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+double field(const std::string& text, const std::string& key) {
+  std::smatch m;
+  if (!std::regex_search(text, m, std::regex("[ (]" + key + "=(-?[0-9.e+]+)"))) return -1;
+  return std::stod(m[1]);
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return -1;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::vector<std::string> words(const std::string& s) {
+  std::istringstream in(s);
+  std::vector<std::string> out;
+  for (std::string w; in >> w;) out.push_back(w);
+  return out;
+}
+
+struct Options {
+  std::string mode;
+  int runs = 8;
+  int domain = 201;
+  std::string security_dir, cli_wrapper;
+  std::string cli = UNDERTOW_OPERATOR_EXE;  ///< --cli PATH: e.g. the body undertow_operator alone (no e-stop priority)
+  std::vector<double> rates{0, 50};
+  double hold_s = 3;
+  int priority = 0, chrt = 0;
+  int dds_priority = 0;  ///< --dds-priority P: the gateway's dds.thread_priority (env UNDERTOW_DDS_THREAD_PRIORITY)
+};
+
+/// A real-time gateway process (core config: realtime clock, `priority`;
+/// joint state during trials at `rate_hz`) and this process's client.
+struct Gateway {
+  std::unique_ptr<ud::test::ChildProcess> process;
+  std::unique_ptr<ud::Runtime> client;
+  ud::Writer<idl::TrialRequest>* requests = nullptr;
+  ud::Writer<idl::CampaignCommand>* commands = nullptr;
+  ud::Reader<idl::TrialResult>* results = nullptr;
+  std::unique_ptr<ud::HeartbeatPublisher> beats;
+
+  Gateway(const Options& o, int domain, const std::string& dir, double rate_hz, const std::string& tag) {
+    std::vector<std::pair<std::string, std::string>> core{{"clock: fast", "clock: realtime"}};
+    if (o.priority > 0) core.emplace_back("realtime_priority: 0", "realtime_priority: " + std::to_string(o.priority));
+    std::ostringstream rate;
+    rate << rate_hz;
+    const std::string config = ud::test::gatewayVariant(dir, "gateway_" + tag, core, rate.str());
+    std::vector<std::string> argv{"--config", config, "--domain", std::to_string(domain)};
+    std::string exe = ud::test::launch_detail::kServicesBin + "/gateway/undertow_gateway";
+    if (o.chrt > 0) {
+      argv.insert(argv.begin(), {"-f", std::to_string(o.chrt), exe});
+      exe = "/usr/bin/chrt";
+    }
+    if (!o.security_dir.empty()) ::setenv("UNDERTOW_DDS_SECURITY_DIR", o.security_dir.c_str(), 1);
+    if (o.dds_priority > 0) ::setenv("UNDERTOW_DDS_THREAD_PRIORITY", std::to_string(o.dds_priority).c_str(), 1);
+    process = std::make_unique<ud::test::ChildProcess>(exe, argv, dir + "/gateway_" + tag + ".log");
+    ::unsetenv("UNDERTOW_DDS_SECURITY_DIR");
+    ::unsetenv("UNDERTOW_DDS_THREAD_PRIORITY");
+    ud::RuntimeOptions c = ud::test::clientOptions(domain, "bench_client");
+    if (!o.security_dir.empty()) c.security = ud::securityFromDir(o.security_dir, "supervisor");
+    client = std::make_unique<ud::Runtime>(c);
+    requests = &client->makeWriter<idl::TrialRequest>(topics::kTrialRequest, topics::kProfileTrial);
+    commands = &client->makeWriter<idl::CampaignCommand>(topics::kCampaignCommand, topics::kProfileCommand);
+    results = &client->makeReader<idl::TrialResult>(topics::kTrialResult, topics::kProfileTrial);
+    beats = std::make_unique<ud::HeartbeatPublisher>(*client, "supervisor", 50ms);
+    beats->setState(idl::HEALTH_OK, idl::ACTIVITY_IDLE, "bench");
+  }
+  ~Gateway() {
+    beats.reset();
+    if (client) client->shutdown();
+    if (process) {
+      process->signal(SIGTERM);
+      process->wait(15s);
+    }
+  }
+  bool ready() { return requests->waitForReaders(1, 30s) && commands->waitForReaders(1, 30s); }
+  bool hold(unsigned long long id, double seconds) {
+    const auto samples = static_cast<uint32_t>(seconds * 1000);
+    idl::TrialRequest r = ud::test::holdRequest(id, "bench");
+    r.reference_q_rad(ud::test::constant(3, samples, {0.0, 0.3, -0.5}));
+    r.reference_qd_rad_s(ud::test::constant(3, samples, {0, 0, 0}));
+    r.feedforward_A(ud::test::constant(3, samples, {0, 0, 0}));
+    return requests->write(r);
+  }
+  std::optional<idl::TrialResult> result(unsigned long long id, std::chrono::milliseconds timeout) {
+    return results->takeIf([id](const idl::TrialResult& x) { return x.trial_id() == id; }, timeout);
+  }
+  void start() {
+    idl::CampaignCommand c;
+    c.kind(idl::CAMPAIGN_START);
+    c.issuer("bench_ops");
+    commands->write(c);
+  }
+};
+
+int estop(const Options& o) {
+  undertow::test::TempDir dir("undertow-bench-estop");
+  Gateway gw(o, o.domain, dir.path(), 0, "estop");
+  if (!gw.ready()) {
+    std::fprintf(stderr, "gateway not matched:\n%s\n", gw.process->output().c_str());
+    return 1;
+  }
+  std::this_thread::sleep_for(500ms);
+  std::printf("run  spawn->main  ->participant  ->peer  ->matched  ->written  ->hold  ->acked  ->confirmed  [ms from spawn]\n");
+  std::map<std::string, std::vector<double>> all;
+  for (int run = 1; run <= o.runs; ++run) {
+    const unsigned long long id = 9000 + static_cast<unsigned long long>(run);
+    if (!gw.hold(id, 10.0)) return 1;
+    std::this_thread::sleep_for(700ms);
+    std::vector<std::string> argv = words(o.cli_wrapper);
+    std::string exe = o.cli;
+    if (!argv.empty()) {
+      exe = argv.front().find('/') == std::string::npos ? "/usr/bin/" + argv.front() : argv.front();
+      argv.erase(argv.begin());
+      argv.push_back(o.cli);
+    }
+    for (const std::string& a : {std::string("--domain"), std::to_string(o.domain)}) argv.push_back(a);
+    if (!o.security_dir.empty()) argv.insert(argv.end(), {"--security-dir", o.security_dir});
+    argv.insert(argv.end(), {"estop", "bench"});
+    const long long spawned = unixNowNs();
+    ud::test::ChildProcess cli(exe, argv, dir.path() + "/cli_" + std::to_string(run) + ".log");
+    const int rc = cli.wait(30s);
+    const std::string out = cli.output();
+    auto stopped = gw.result(id, 20s);
+    const std::string log = gw.process->output();
+    std::smatch m;
+    const std::regex hold_re("trial_id=" + std::to_string(id) + " [^\n]*hold_start_unix_ns=([0-9]+)");
+    const long long hold = std::regex_search(log, m, hold_re) ? std::stoll(m[1]) : -1;
+    const double main_ms = (field(out, "main_unix_ns") - static_cast<double>(spawned)) * 1e-6;
+    const double written_ms = (field(out, "first_write_unix_ns") - static_cast<double>(spawned)) * 1e-6;
+    const double hold_ms = hold > 0 ? static_cast<double>(hold - spawned) * 1e-6 : -1;
+    const auto phase = [&](const char* key) { const double v = field(out, key); return v < 0 ? -1 : main_ms + v; };
+    const std::vector<std::pair<std::string, double>> row{
+        {"main", main_ms}, {"participant", phase("participant_ms")}, {"peer", phase("peer_ms")},
+        {"matched", phase("matched_ms")}, {"written", written_ms}, {"hold", hold_ms},
+        {"acked", phase("acknowledged_ms")}, {"confirmed", phase("confirmed_ms")}};
+    std::printf("%3d", run);
+    for (const auto& [k, v] : row) {
+      std::printf(" %9.1f", v);
+      if (v >= 0) all[k].push_back(v);
+    }
+    const bool ok = rc == 0 && stopped && stopped->status() == idl::TRIAL_ABORTED && hold > 0;
+    std::printf("%s\n", ok ? "" : ("  FAILED rc=" + std::to_string(rc) + ": " + out).c_str());
+    std::fflush(stdout);
+    gw.start();
+    std::this_thread::sleep_for(1500ms);
+  }
+  std::printf("[ figure ] estop%s, %s%s, gateway DDS threads %s, n=%d, medians [ms from spawn]:",
+              o.security_dir.empty() ? "" : " secure", o.cli.substr(o.cli.rfind('/') + 1).c_str(),
+              o.cli_wrapper.empty() ? "" : (" via '" + o.cli_wrapper + "'").c_str(),
+              o.dds_priority > 0 ? ("fifo:" + std::to_string(o.dds_priority)).c_str()
+              : o.chrt > 0       ? ("fifo:" + std::to_string(o.chrt) + " (chrt)").c_str()
+                                 : "normal",
+              o.runs);
+  for (const char* k : {"main", "participant", "peer", "matched", "written", "hold", "confirmed"})
+    std::printf(" %s %.1f", k, median(all[k]));
+  const auto& holds = all["hold"];
+  if (!holds.empty())
+    std::printf("; hold range %.1f-%.1f", *std::min_element(holds.begin(), holds.end()), *std::max_element(holds.begin(), holds.end()));
+  std::printf("\n");
+  return 0;
+}
+
+int jitter(const Options& o) {
+  undertow::test::TempDir dir("undertow-bench-jitter");
+  std::map<double, std::vector<double>> p99, worst;
+  // One gateway per rate, each on its own domain (domain, domain + 1, ...),
+  // all alive; one trial at a time, the rates interleaved.
+  std::vector<std::unique_ptr<Gateway>> gateways;
+  for (std::size_t k = 0; k < o.rates.size(); ++k) {
+    gateways.push_back(std::make_unique<Gateway>(o, o.domain + static_cast<int>(k), dir.path(), o.rates[k],
+                                                 "rate" + std::to_string(k)));
+    if (!gateways.back()->ready()) {
+      std::fprintf(stderr, "gateway not matched:\n%s\n", gateways.back()->process->output().c_str());
+      return 1;
+    }
+  }
+  std::this_thread::sleep_for(500ms);
+  for (int trial = 1; trial <= o.runs; ++trial) {
+    for (std::size_t k = 0; k < o.rates.size(); ++k) {
+      Gateway& gw = *gateways[k];
+      const double rate = o.rates[k];
+      const unsigned long long id = 7000 + static_cast<unsigned long long>(trial);
+      if (!gw.hold(id, o.hold_s)) return 1;
+      auto r = gw.result(id, std::chrono::milliseconds(static_cast<long long>(o.hold_s * 1000) + 20000));
+      if (!r || r->status() != idl::TRIAL_COMPLETED) {
+        std::fprintf(stderr, "trial %llu at %g Hz: %s\n", id, rate, r ? r->reason().c_str() : "no result");
+        return 1;
+      }
+      p99[rate].push_back(r->p99_period_jitter_s() * 1e3);
+      worst[rate].push_back(r->max_period_jitter_s() * 1e3);
+      std::printf("trial %d  joint state %g Hz: p99 lateness %.3f ms, max %.3f ms\n", trial, rate, r->p99_period_jitter_s() * 1e3,
+                  r->max_period_jitter_s() * 1e3);
+      std::fflush(stdout);
+      std::this_thread::sleep_for(200ms);
+    }
+  }
+  for (double rate : o.rates) {
+    const auto& v = p99[rate];
+    std::printf("[ figure ] jitter, joint state %g Hz, %zu x %.1f s holds, %s: p99 lateness median %.3f ms (%.3f-%.3f), max median %.3f ms\n",
+                rate, v.size(), o.hold_s,
+                o.chrt > 0 ? ("gateway under chrt -f " + std::to_string(o.chrt)).c_str()
+                : o.priority > 0 ? ("loop SCHED_FIFO " + std::to_string(o.priority)).c_str()
+                                 : "normal scheduler",
+                median(v), *std::min_element(v.begin(), v.end()), *std::max_element(v.begin(), v.end()), median(worst[rate]));
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: bench_ops estop|jitter [options] (see the file header)\n");
+    return 2;
+  }
+  o.mode = argv[1];
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    const char* v = i + 1 < argc ? argv[i + 1] : nullptr;
+    if (v == nullptr) return 2;
+    ++i;
+    if (a == "--runs" || a == "--trials") o.runs = std::atoi(v);
+    else if (a == "--domain") o.domain = std::atoi(v);
+    else if (a == "--security-dir") o.security_dir = v;
+    else if (a == "--cli-wrapper") o.cli_wrapper = v;
+    else if (a == "--cli") o.cli = v;
+    else if (a == "--hold-s") o.hold_s = std::atof(v);
+    else if (a == "--priority") o.priority = std::atoi(v);
+    else if (a == "--chrt") o.chrt = std::atoi(v);
+    else if (a == "--dds-priority") o.dds_priority = std::atoi(v);
+    else if (a == "--rates") {
+      o.rates.clear();
+      for (std::string s = v; !s.empty();) {
+        const auto comma = s.find(',');
+        o.rates.push_back(std::atof(s.substr(0, comma).c_str()));
+        s = comma == std::string::npos ? "" : s.substr(comma + 1);
+      }
+    } else {
+      std::fprintf(stderr, "bench_ops: unknown option %s\n", a.c_str());
+      return 2;
+    }
+  }
+  if (o.mode == "estop") return estop(o);
+  if (o.mode == "jitter") return jitter(o);
+  std::fprintf(stderr, "bench_ops: unknown mode %s\n", o.mode.c_str());
+  return 2;
+}
