@@ -26,8 +26,14 @@ campaign:
 
   trial:
     period_s: 0.001
-    kp: [60.0, 60.0, 60.0, 15.0]   # [A/rad] stiff for these small drives (yaw ~7 Hz, damping ~1); the roll as paper.yaml
-    kd: [3.0, 3.0, 3.0, 0.75]      # [A/(rad/s)] (15 / 0.75 gave ILC 0.25 mm, T_opt / T* 1.23, true peak 9.4 x)
+    kp: [60.0, 60.0, 60.0, 15.0]   # [A/rad] stiff for these small drives (yaw ~7 Hz); the roll as paper.yaml
+    kd: [2.0, 3.0, 3.0, 0.75]      # [A/(rad/s)] (15 / 0.75 gave ILC 0.25 mm, T_opt / T* 1.23, true peak 9.4 x).
+                                   # Yaw 2.0, not 3.0: its PD's answer to the encoder's quantisation and noise
+                                   # (+-0.2 A sample to sample at 3.0) clamped the FF+FB at the 1.2 A drive limit
+                                   # for 0-3 samples per seed with the plan at 1 A; 2.0: 0 samples on seeds 1-5. The
+                                   # price: the learned f4 comes out ~0.0013 A (1.5 %) above the plant's mid-path
+                                   # (noise off), on the safe side before the plan's switch: T_opt / T* 1.0065
+                                   # against 1.001 with 3.0 (README "Other arms")
     current_limit_A: [1.2, 1.2, 1.2, 1.2]
     q_min: [-3.0, -1.55, -2.6, -3.0]
     q_max: [3.0, 1.55, 0.15, 3.0]
@@ -44,16 +50,24 @@ campaign:
       phi: [30.0, 30.0, 30.0, 7.5]   # half the feedback gains, as paper.yaml
       gamma: [1.5, 1.5, 1.5, 0.375]
       shift_samples: 3
-      q_cutoff_hz: 10
+      q_cutoff_hz: 5                 # as six_joint.yaml; with the yaw's kd 2.0, 10 Hz left the learned f4 rippling
+                                     # along the path (noise off, base time 0.45-1.2 s: 0.0055 A rms, 0.014 A peak
+                                     # against 0.0018 / 0.0048 at 5 Hz), x ~24 at the plan's switch (a^3 lambda')
       q_order: 2
 
-  synthesis:                 # as paper.yaml (docs/maths.md 5d, 5e): seed 1 T_opt/T* 1.027 -> 1.002,
-                             # the plant's peak current along the plan 1.29 -> 1.07 x the limit
-    rest_model: {model_fraction: 0.15, fit_fraction: 0.15, approach_model_fraction: 0.45, approach_fit_fraction: 0.45,
+  synthesis:                 # docs/maths.md 5d-5f; README "Other arms" has the figures and what was tried
+    # Rest-model windows (fractions of the 0.9 s from a rest to the middle): departure 0.2 / 0.25,
+    # approach 0.3 / 0.3. paper.yaml's approach 0.45 / 0.45 fitted M0 over base time 0.99-1.40 s,
+    # far from the rest, where the constant-M0 structure does not hold for the yaw's f3: the
+    # model's f3 came out 2-5 % above the plant's from there to the end (the learned f3, noise
+    # off, is within 0.0016 A of it up to 1.6 s) and the plan's acceleration-to-braking switch (~1.26 s)
+    # sat in the blend. Seeds 1-3 true peak with the 5 Hz Q filter (yaw kd 3.0): 1.050-1.055 (0.15 / 0.15,
+    # 0.45 / 0.45) -> 1.023 (approach 0.3 / 0.3) -> 1.007-1.018 (departure 0.2 / 0.25 too).
+    rest_model: {model_fraction: 0.2, fit_fraction: 0.25, approach_model_fraction: 0.3, approach_fit_fraction: 0.3,
                  rank_tolerance: 0.01, friction_onset: immediate}
     viscous: joint
     feedforward_delay_s: 0.0015  # the gateway's 1-period command delay + half a period of hold
-                                 # (polyline.yaml): true peak 1.067 / 1.081 / 1.120 -> 1.054 / 1.069 / 1.104 x, seeds 1-3
+                                 # (polyline.yaml); 0.002 / 0.0025 moved the true peak by < 1 % (earlier windows)
 
   planner:
     current_limit_A: [1.0, 1.0, 1.0, 1.0]

@@ -27,7 +27,12 @@ campaign:
   trial:
     period_s: 0.001
     kp: [60.0, 60.0, 60.0, 30.0, 30.0, 30.0]   # [A/rad] joints 1-3 ~2-3.5 Hz (30 / 15: T_opt / T* 1.059)
-    kd: [6.0, 5.0, 5.0, 2.0, 2.0, 2.0]          # [A/(rad/s)] damping ~0.7-0.9 with the rotors' armature
+    kd: [5.0, 5.0, 5.0, 2.0, 2.0, 2.0]          # [A/(rad/s)] damping ~0.6-0.9 with the rotors' armature. Yaw 5.0,
+                                                # not 6.0: its PD's answer to the encoder's quantisation and noise
+                                                # (FF+FB minus plan: 0.12 A rms, +-0.36 A peak at 6.0 with the gateway's
+                                                # 100 Hz velocity filter) clamped the FF+FB at the 1.2 A drive limit for
+                                                # 47-59 samples per seed; 5.0 with 50 Hz (gateway/six_joint.yaml):
+                                                # 0.064 A rms, +0.23 A peak
     current_limit_A: [1.2, 1.2, 1.2, 1.2, 1.2, 1.2]
     q_min: [-3.0, -1.55, -2.75, -3.0, -1.95, -3.0]
     q_max: [3.0, 1.55, 0.25, 3.0, 1.95, 3.0]
@@ -48,21 +53,28 @@ campaign:
                                   # the plant's peak current along the plan 1.036 -> 1.030 x (seed 1, synthesis below)
       q_order: 2
 
-  synthesis:                 # docs/maths.md 5d-5f; seed 1 (README "Other arms"): T_opt / T* 1.034 -> 1.006, the
-                             # plant's peak current along the plan 1.113 -> 1.020 x the limit (yaw joint)
-    # Symmetric windows: paper.yaml's approach side (0.45) fitted M0 where the wrist roll's current
-    # is its coupling to the other joints, not M0 q1'' (its learned f3 2.4 x the plant's coming to
-    # rest: T_opt / T* 1.044); 0.15 on both sides: 1.007.
-    rest_model: {model_fraction: 0.15, fit_fraction: 0.15, approach_model_fraction: 0.15, approach_fit_fraction: 0.15,
+  synthesis:                 # docs/maths.md 5d-5f; README "Other arms" has the figures and what was tried
+    # Windows: paper.yaml's approach side (0.45) fitted M0 where the wrist roll's current is its
+    # coupling to the other joints, not M0 q1'' (its learned f3 2.4 x the plant's coming to rest:
+    # T_opt / T* 1.044); 0.15 on both sides: 1.007, the yaw at 1.020-1.029 x its limit along the
+    # plan (seeds 1-5; seed 3: the learned f4 0.005 A off in the approach blend, ~1.58 s of base
+    # time, x 5 there). Approach 0.2 / 0.2: 1.018-1.021 (seeds 1-3); with the yaw's kd 5.0 and
+    # 50 Hz 1.009-1.018 but T_opt / T* 1.011; departure 0.2 / 0.25 (as compact4.yaml): 1.008-1.009.
+    rest_model: {model_fraction: 0.2, fit_fraction: 0.25, approach_model_fraction: 0.2, approach_fit_fraction: 0.2,
                  rank_tolerance: 0.003}
     viscous: joint
     # The learned patterns lead the arm's current: the yaw joint's B came out 6 % above the
     # plant's, 0.5 % with a 2 ms delay; peak current along the plan 1.030 (0) -> 1.023 (1.5 ms,
-    # the gateway's 1-period delay + half a period of hold) -> 1.020 (2 ms) x the limit.
+    # the gateway's 1-period delay + half a period of hold) -> 1.020 (2 ms) x the limit
+    # (0.15 windows, kd 6.0, 100 Hz; with kd 5.0, 50 Hz, approach 0.2 / 0.2, 1.5 / 2.5 ms moved
+    # it by <= 0.3 %).
     feedforward_delay_s: 0.002
 
   planner:
-    current_limit_A: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+    # The yaw's plan limit leaves 0.22 A of its 1.2 A drive for the feedback (the other joints
+    # 0.2 A and below 0.9 x their limit along the plan): with 1.0 A its FF+FB still met the clamp
+    # for 0-1 samples per seed (kd 5.0, 50 Hz). T* is planned with the same limits.
+    current_limit_A: [0.98, 1.0, 1.0, 1.0, 1.0, 1.0]
     solver: reachability
     joint_velocity_max: [5.0, 5.0, 5.0, 5.0, 5.0, 5.0]
     max_condition: 1.0e6

@@ -13,7 +13,9 @@ gateway:
       enabled: true
       counts_per_rev: 65536              # at the joint (2^16)
       noise_counts: 0.3                  # std dev before rounding
-    velocity_cutoff_hz: 100              # low-pass on the encoder difference
+    velocity_cutoff_hz: 50               # low-pass on the encoder difference; 50 Hz, not 100: the yaw's PD
+                                         # answered the 2^16-count encoder's steps with +-0.2-0.36 A sample to
+                                         # sample, at the drive limit with a plan at its limit (campaign/six_joint.yaml)
     current_noise:
       enabled: true
       stddev_A: 0.002
