@@ -27,13 +27,13 @@ campaign:
   trial:
     period_s: 0.001
     kp: [60.0, 60.0, 60.0, 15.0]   # [A/rad] stiff for these small drives (yaw ~7 Hz); the roll as paper.yaml
-    kd: [2.0, 3.0, 3.0, 0.75]      # [A/(rad/s)] (15 / 0.75 gave ILC 0.25 mm, T_opt / T* 1.23, true peak 9.4 x).
-                                   # Yaw 2.0, not 3.0: its PD's answer to the encoder's quantisation and noise
-                                   # (+-0.2 A sample to sample at 3.0) clamped the FF+FB at the 1.2 A drive limit
-                                   # for 0-3 samples per seed with the plan at 1 A; 2.0: 0 samples on seeds 1-5. The
-                                   # price: the learned f4 comes out ~0.0013 A (1.5 %) above the plant's mid-path
-                                   # (noise off), on the safe side before the plan's switch: T_opt / T* 1.0065
-                                   # against 1.001 with 3.0 (README "Other arms")
+    kd: [2.5, 3.0, 3.0, 0.75]      # [A/(rad/s)] (15 / 0.75 gave ILC 0.25 mm, T_opt / T* 1.23, true peak 9.4 x).
+                                   # Yaw 2.5, not 3.0: its PD's answer to the encoder's quantisation and noise
+                                   # (FF+FB minus plan 0.068 A rms, +-0.2-0.28 A peaks at 3.0) clamped the FF+FB at
+                                   # the 1.2 A drive limit for 0-3 samples per seed with the plan at 1 A; 2.5:
+                                   # 0.058 A rms, +0.17 A peak, 0 samples on seeds 1-5. The price: the learned
+                                   # signature errs a little on the safe side, T_opt / T* 1.004 against 1.001 with
+                                   # 3.0 (2.0: 1.0065; README "Other arms")
     current_limit_A: [1.2, 1.2, 1.2, 1.2]
     q_min: [-3.0, -1.55, -2.6, -3.0]
     q_max: [3.0, 1.55, 0.15, 3.0]
@@ -50,7 +50,7 @@ campaign:
       phi: [30.0, 30.0, 30.0, 7.5]   # half the feedback gains, as paper.yaml
       gamma: [1.5, 1.5, 1.5, 0.375]
       shift_samples: 3
-      q_cutoff_hz: 5                 # as six_joint.yaml; with the yaw's kd 2.0, 10 Hz left the learned f4 rippling
+      q_cutoff_hz: 5                 # as six_joint.yaml; with a yaw kd of 2.0, 10 Hz left the learned f4 rippling
                                      # along the path (noise off, base time 0.45-1.2 s: 0.0055 A rms, 0.014 A peak
                                      # against 0.0018 / 0.0048 at 5 Hz), x ~24 at the plan's switch (a^3 lambda')
       q_order: 2
@@ -68,6 +68,10 @@ campaign:
     viscous: joint
     feedforward_delay_s: 0.0015  # the gateway's 1-period command delay + half a period of hold
                                  # (polyline.yaml); 0.002 / 0.0025 moved the true peak by < 1 % (earlier windows)
+    # As paper.yaml: a local cubic over +/-0.15 s of base time through the learned f4 (only r4
+    # carries it). Seeds 1-5 true peak 1.003-1.006 with it; yaw kd 2.5 without it: 1.007 / 1.025
+    # / 1.009 (seeds 1-3); with the earlier windows and gains it alone gave 1.052-1.054.
+    f4_smoothing_s: 0.15
 
   planner:
     current_limit_A: [1.0, 1.0, 1.0, 1.0]

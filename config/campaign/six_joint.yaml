@@ -69,6 +69,10 @@ campaign:
     # (0.15 windows, kd 6.0, 100 Hz; with kd 5.0, 50 Hz, approach 0.2 / 0.2, 1.5 / 2.5 ms moved
     # it by <= 0.3 %).
     feedforward_delay_s: 0.002
+    # As paper.yaml: a local cubic over +/-0.15 s of base time through the learned f4 (only r4
+    # carries it): the yaw's true peak 1.008-1.012 -> 1.002-1.006 x (seeds 1-5, with all of the
+    # above); with the earlier windows, gains and filter it alone gave 1.018-1.021, 45-57 samples.
+    f4_smoothing_s: 0.15
 
   planner:
     # The yaw's plan limit leaves 0.22 A of its 1.2 A drive for the feedback (the other joints
