@@ -393,7 +393,9 @@ TEST(SecurityAccess, OperatorIdentityEstopsATrialAndAMonitorIdentityIsRefused) {
     const int rc = p.wait(30s);
     return std::make_pair(rc, p.output());
   };
-  const auto [status_rc, status] = cli({"--identity", "monitor", "status"}, "monitor_status");
+  // --timeout 3: status listens until no new service appeared for 3 s (default 1 s); on a
+  // loaded host the gateway's secure handshake finished > 1 s after learning's (CI, load ~6).
+  const auto [status_rc, status] = cli({"--identity", "monitor", "--timeout", "3", "status"}, "monitor_status");
   EXPECT_EQ(status_rc, 0) << status;
   EXPECT_NE(status.find("\ngateway "), std::string::npos) << "the monitor is authenticated and reads heartbeats\n" << status;
 
