@@ -12,7 +12,7 @@ campaign:
     elbow_up: true           # closed-form IK branch (arm_kinematics.hpp)
 
   path:
-    kind: paper              # paper: (16) | polyline: waypoints with a smooth rest-to-rest timing
+    kind: paper              # paper: (16) | polyline: waypoints with a smooth rest-to-rest timing | pose_line | joint_waypoints (README "Paths")
     duration_s: 1.8          # T1
 
   base_dt_s: 0.0025          # base grid step (the paper's dt): 721 samples

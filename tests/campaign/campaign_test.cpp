@@ -388,6 +388,52 @@ TEST(ShippedCampaigns, BasePathsRoundTripThroughTheArmModelAndThePlant) {
   }
 }
 
+// A joint-space path (compact4_joints.yaml): the base motion is the waypoints'
+// joint-space line (no IK), the tip path their FK, which the plant's MuJoCo tip
+// follows; waypoints of the wrong size or outside the trial's joint limits are
+// refused before anything runs, naming the key.
+TEST(ShippedCampaigns, AJointSpacePathIsSampledInJointSpaceAndChecked) {
+  const auto s = campaign::CampaignSettings::loadFile(sourceDir() + "/config/campaign/compact4_joints.yaml");
+  EXPECT_EQ(s.path_kind, "joint_waypoints");
+  ASSERT_EQ(s.joint_waypoints.size(), 2u);
+  EXPECT_EQ(campaign::makeCartesianPath(s), nullptr);
+  const JointPath base = campaign::makeBasePath(s);
+  EXPECT_LT((base.q.col(0) - s.joint_waypoints[0]).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((base.q.col(base.grid.samples - 1) - s.joint_waypoints[1]).cwiseAbs().maxCoeff(), 1e-12);
+  const Eigen::MatrixXd p = campaign::basePathPoints(s);
+  const auto gw = config::Node::loadFile(s.gateway_config).child("gateway").child("mujoco");
+  const auto plant = plant::UnderwaterArmPlant::fromConfig(gw.resolvePath(gw.get<std::string>("plant_config")));
+  double worst = 0.0;
+  for (int k = 0; k < base.grid.samples; ++k) {
+    EXPECT_LT((s.arm.tipPosition(base.q.col(k)) - p.col(k)).norm(), 1e-15) << k;
+    worst = std::max(worst, (plant.tipPositionAt(base.q.col(k)) - p.col(k)).norm());
+  }
+  EXPECT_LE(worst, 1e-9);
+
+  // compact4.yaml (no `extends`) with its line replaced by a joint-space path
+  std::ifstream in(sourceDir() + "/config/campaign/compact4.yaml");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string kind = "kind: polyline", points = "waypoints: [[0.27, -0.08, 0.48], [0.27, 0.08, 0.48]]";
+  ASSERT_NE(text.find(kind), std::string::npos);
+  ASSERT_NE(text.find(points), std::string::npos);
+  for (const auto& [bad, expect] : std::vector<std::pair<std::string, std::string>>{
+           {"[0.4, -0.5, -0.8]", "joint vectors of 4 angles"},
+           {"[0.4, -0.5, 0.3, 0.4]", "inside trial.q_min .. q_max (waypoint 1, joint 3"},
+           {"[-0.3, -0.7, -0.5, 0.0]", "repeats the one before"}}) {
+    std::string edited = text;
+    edited.replace(edited.find(kind), kind.size(), "kind: joint_waypoints");
+    edited.replace(edited.find(points), points.size(), "waypoints: [[-0.3, -0.7, -0.5, 0.0], " + bad + "]");
+    try {
+      campaign::CampaignSettings::fromConfig(
+          config::Node::loadString(edited, sourceDir() + "/config/campaign/j.yaml").child("campaign"));
+      ADD_FAILURE() << "accepted " << bad;
+    } catch (const config::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("'campaign.path.waypoints'"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(expect), std::string::npos) << e.what();
+    }
+  }
+}
+
 // The campaign file's seed is the simulated arm's noise: it replaces the
 // gateway file's (gateway.yaml, mujoco.seed 1), so paper.yaml's seed 1 gives
 // the very trial the gateway file alone gives, another seed other noise; a

@@ -185,6 +185,42 @@ TEST(PolylinePath, VisitsWaypointsAtRestWithConsistentDerivatives) {
   EXPECT_THROW(PolylinePath(w, 0.0), std::invalid_argument);
 }
 
+// Joint-space waypoints: at rest on each waypoint at the times the largest
+// joint displacement gives, derivatives consistent with q (differences of the
+// samples), and bad input refused.
+TEST(JointWaypointPath, VisitsWaypointsAtRestWithConsistentDerivatives) {
+  const std::vector<Eigen::VectorXd> w{Eigen::Vector4d(-0.3, -0.7, -0.5, 0.0), Eigen::Vector4d(0.1, -0.5, -0.8, 0.4),
+                                       Eigen::Vector4d(0.4, -0.75, -0.45, 0.2)};
+  const BaseGrid grid = paperGrid(0.0025, 1.8);
+  const JointPath p = sampleJointWaypointPath(w, 1.8, grid);
+  ASSERT_EQ(p.joints(), 4);
+  // segment durations proportional to the largest displacement: 0.4 and 0.35 rad -> 0.96 s, 0.84 s
+  const int stop = 384;
+  for (const auto& [k, i] : std::vector<std::pair<int, int>>{{0, 0}, {stop, 1}, {grid.samples - 1, 2}}) {
+    EXPECT_LT((p.q.col(k) - w[static_cast<std::size_t>(i)]).cwiseAbs().maxCoeff(), 1e-12) << k;
+    EXPECT_LT(p.qd.col(k).cwiseAbs().maxCoeff(), 1e-9) << k;
+    EXPECT_LT(p.qdd.col(k).cwiseAbs().maxCoeff(), 1e-6) << k;
+  }
+  // central differences of the samples (O(dt^2) ~ 1e-4 relative)
+  for (int k = 1; k + 1 < grid.samples; ++k) {
+    if (std::abs(k - stop) <= 1) continue;
+    const Eigen::VectorXd v = (p.q.col(k + 1) - p.q.col(k - 1)) / (2 * grid.dt);
+    const Eigen::VectorXd a = (p.qd.col(k + 1) - p.qd.col(k - 1)) / (2 * grid.dt);
+    EXPECT_LT((v - p.qd.col(k)).cwiseAbs().maxCoeff(), 2e-4) << k;
+    EXPECT_LT((a - p.qdd.col(k)).cwiseAbs().maxCoeff(), 2e-2) << k;
+  }
+  // a straight line in joint space: every sample is on the segment of its time
+  for (int k = 0; k <= stop; ++k) {
+    const Eigen::VectorXd d = p.q.col(k) - w[0], seg = w[1] - w[0];
+    EXPECT_LT((d - seg * (d.dot(seg) / seg.squaredNorm())).norm(), 1e-12) << k;
+  }
+  EXPECT_THROW(sampleJointWaypointPath({w[0]}, 1.8, grid), std::invalid_argument);
+  EXPECT_THROW(sampleJointWaypointPath({w[0], w[0]}, 1.8, grid), std::invalid_argument);
+  EXPECT_THROW(sampleJointWaypointPath({w[0], Eigen::Vector3d(0, 0, 0)}, 1.8, grid), std::invalid_argument);
+  EXPECT_THROW(sampleJointWaypointPath(w, 1.0, grid), std::invalid_argument);
+  EXPECT_THROW(sampleJointWaypointPath(w, 0.0, grid), std::invalid_argument);
+}
+
 TEST(PaperGrid, HasThePapersSamples) {
   const BaseGrid g = paperGrid();
   EXPECT_EQ(g.samples, 721);

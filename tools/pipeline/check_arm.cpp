@@ -65,8 +65,12 @@ int runCheckArm(const CheckArmOptions& options, std::ostream& out) {
       limit_margin[j] = std::min({limit_margin[j], base.q(j, k) - lo[j], hi[j] - base.q(j, k)});
     }
   }
-  out << "  reachability: IK along the path at all " << base.grid.samples << " samples ("
-      << (task_rows == 6 ? "position + orientation" : "position") << ")\n";
+  if (s.path_kind == "joint_waypoints") {
+    out << "  reachability: a joint-space path (no IK), " << base.grid.samples << " samples\n";
+  } else {
+    out << "  reachability: IK along the path at all " << base.grid.samples << " samples ("
+        << (task_rows == 6 ? "position + orientation" : "position") << ")\n";
+  }
   out << "  singularity margin: sigma_min / sigma_max of the task Jacobian >= " << worst_ratio << " (worst at t = "
       << base.grid.time(worst_k) << " s)" << (worst_ratio < 0.01 ? "  LOW" : "") << "\n";
   if (worst_ratio < 0.01) ok = false;

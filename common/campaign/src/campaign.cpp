@@ -82,7 +82,7 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
 
   const config::Node path = c.child("path");
   path.rejectUnknownKeys({"kind", "duration_s", "waypoints", "from", "to"});
-  s.path_kind = path.getEnum("kind", {"paper", "polyline", "pose_line"});
+  s.path_kind = path.getEnum("kind", {"paper", "polyline", "pose_line", "joint_waypoints"});
   s.path_duration_s = path.getPositive("duration_s");
   if (s.path_kind == "polyline") {
     const config::Node wp = path.child("waypoints");
@@ -91,6 +91,27 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
       const config::Node p = wp.at(i);
       if (!p.isSequence() || p.size() != 3) path.fail("waypoints", "[x, y, z] points of 3 numbers each");
       s.waypoints.emplace_back(p.at(0).as<double>(), p.at(1).as<double>(), p.at(2).as<double>());
+    }
+  }
+  if (s.path_kind == "joint_waypoints") {
+    const config::Node wp = path.child("waypoints");
+    const std::size_t n = static_cast<std::size_t>(s.arm.joints());
+    if (!wp.isSequence() || wp.size() < 2) {
+      path.fail("waypoints", "a sequence of at least 2 joint vectors of " + std::to_string(n) + " angles [rad]");
+    }
+    for (std::size_t i = 0; i < wp.size(); ++i) {
+      const config::Node q = wp.at(i);
+      if (!q.isSequence() || q.size() != n) {
+        path.fail("waypoints", "joint vectors of " + std::to_string(n) + " angles [rad] each (the arm's joints)");
+      }
+      Eigen::VectorXd v(static_cast<Eigen::Index>(n));
+      for (std::size_t j = 0; j < n; ++j) v[static_cast<Eigen::Index>(j)] = q.at(j).as<double>();
+      if (!v.allFinite()) path.fail("waypoints", "finite joint angles [rad]");
+      if (i > 0 && !((v - s.joint_waypoints.back()).cwiseAbs().maxCoeff() > 1e-12)) {
+        path.fail("waypoints", "consecutive waypoints that move at least one joint (waypoint " + std::to_string(i) +
+                                   " repeats the one before)");
+      }
+      s.joint_waypoints.push_back(v);
     }
   }
   if (s.path_kind == "pose_line") {
@@ -142,6 +163,15 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
                                                                              : gateway::SaturationPolicy::Abort;
   for (std::size_t j = 0; j < n; ++j) {
     if (s.trial.u_max(static_cast<Eigen::Index>(j)) <= 0) trial.fail("current_limit_A", "positive limits [A]");
+  }
+  for (std::size_t i = 0; i < s.joint_waypoints.size(); ++i) {
+    const Eigen::VectorXd& q = s.joint_waypoints[i];
+    for (Eigen::Index j = 0; j < q.size(); ++j) {
+      if (!(q[j] > s.trial.q_min[j] && q[j] < s.trial.q_max[j])) {
+        c.child("path").fail("waypoints", "joint angles inside trial.q_min .. q_max (waypoint " + std::to_string(i) +
+                                              ", joint " + std::to_string(j + 1) + ": " + std::to_string(q[j]) + " rad)");
+      }
+    }
   }
 
   const config::Node learning = c.child("learning");
@@ -304,7 +334,7 @@ CampaignSettings CampaignSettings::loadFile(const std::string& path) {
 }
 
 std::unique_ptr<CartesianPath> makeCartesianPath(const CampaignSettings& s) {
-  if (s.path_kind == "pose_line") return nullptr;
+  if (s.path_kind == "pose_line" || s.path_kind == "joint_waypoints") return nullptr;
   if (s.path_kind == "polyline") return std::make_unique<PolylinePath>(s.waypoints, s.path_duration_s);
   return std::make_unique<PaperPath>(s.path_duration_s);
 }
@@ -316,6 +346,7 @@ std::unique_ptr<kinematics::PosePath> makePosePath(const CampaignSettings& s) {
 
 JointPath makeBasePath(const CampaignSettings& s) {
   const BaseGrid grid = paperGrid(s.base_dt_s, s.path_duration_s);
+  if (s.path_kind == "joint_waypoints") return sampleJointWaypointPath(s.joint_waypoints, s.path_duration_s, grid);
   if (const auto pose = makePosePath(s)) return s.arm.sample(*pose, grid);
   return s.arm.sample(*makeCartesianPath(s), grid);
 }
@@ -325,6 +356,11 @@ Eigen::MatrixXd basePathPoints(const CampaignSettings& s) {
   const auto path = makeCartesianPath(s);
   const auto pose = makePosePath(s);
   Eigen::MatrixXd p(3, grid.samples);
+  if (!path && !pose) {  // joint_waypoints: the tip path is the base motion's forward kinematics
+    const JointPath base = makeBasePath(s);
+    for (int k = 0; k < grid.samples; ++k) p.col(k) = s.arm.tipPosition(base.q.col(k));
+    return p;
+  }
   for (int k = 0; k < grid.samples; ++k) {
     const double t = std::min(grid.time(k), s.path_duration_s);
     p.col(k) = path ? path->position(t) : pose->pose(t).translation();

@@ -1,5 +1,6 @@
 #include "undertow/math/cartesian_path.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -174,6 +175,52 @@ BaseGrid paperGrid(double dt, double T1) {
   g.dt = dt;
   g.samples = static_cast<int>(rounded) + 1;
   return g;
+}
+
+JointPath sampleJointWaypointPath(const std::vector<Eigen::VectorXd>& waypoints, double duration, BaseGrid grid) {
+  if (waypoints.size() < 2) throw std::invalid_argument("sampleJointWaypointPath: needs at least 2 waypoints");
+  if (!(std::isfinite(duration) && duration > 0.0)) {
+    throw std::invalid_argument("sampleJointWaypointPath: duration must be finite and > 0");
+  }
+  if (std::abs(grid.duration() - duration) > 1e-9) {
+    throw std::invalid_argument("sampleJointWaypointPath: the grid does not span the duration");
+  }
+  const Eigen::Index n = waypoints.front().size();
+  std::vector<double> times{0.0}, reach;
+  double total = 0.0;
+  for (std::size_t i = 0; i < waypoints.size(); ++i) {
+    if (waypoints[i].size() != n || n < 1 || !waypoints[i].allFinite()) {
+      throw std::invalid_argument("sampleJointWaypointPath: waypoint " + std::to_string(i) + " is not " +
+                                  std::to_string(n) + " finite joint angles");
+    }
+    if (i == 0) continue;
+    const double d = (waypoints[i] - waypoints[i - 1]).cwiseAbs().maxCoeff();
+    if (!(d > 1e-12)) {
+      throw std::invalid_argument("sampleJointWaypointPath: segment " + std::to_string(i - 1) + " moves no joint");
+    }
+    reach.push_back(d);
+    total += d;
+  }
+  for (double d : reach) times.push_back(times.back() + duration * d / total);
+  times.back() = duration;
+  JointPath out;
+  out.grid = grid;
+  out.q.resize(n, grid.samples);
+  out.qd.resize(n, grid.samples);
+  out.qdd.resize(n, grid.samples);
+  std::size_t seg = 0;
+  for (int k = 0; k < grid.samples; ++k) {
+    const double t = std::min(grid.time(k), duration);
+    while (seg + 2 < times.size() && t >= times[seg + 1]) ++seg;
+    const double T = times[seg + 1] - times[seg];
+    const double tau = std::clamp((t - times[seg]) / T, 0.0, 1.0);
+    const Eigen::VectorXd d = waypoints[seg + 1] - waypoints[seg];
+    const QuinticBlend b = quinticBlend(tau);
+    out.q.col(k) = waypoints[seg] + d * b.s;
+    out.qd.col(k) = d * (b.d1 / T);
+    out.qdd.col(k) = d * (b.d2 / (T * T));
+  }
+  return out;
 }
 
 }  // namespace undertow

@@ -56,9 +56,13 @@ struct CampaignSettings {
   /// l1, l2, l3, base (the yaw-pitch-pitch arm).
   kinematics::Arm arm;
   std::string arm_model;             ///< resolved path of `arm.model` ("" if typed)
-  std::string path_kind = "paper";   ///< "paper" (16), "polyline" or "pose_line"
+  std::string path_kind = "paper";   ///< "paper" (16), "polyline", "pose_line" or "joint_waypoints"
   double path_duration_s = 1.8;      ///< T1 [s]
   std::vector<Eigen::Vector3d> waypoints;  ///< polyline only [m]
+  /// joint_waypoints only: the waypoints' joint angles [rad], one per joint of
+  /// the arm, inside trial.q_min .. q_max (sampleJointWaypointPath,
+  /// math/cartesian_path.hpp: no IK; the tip path is their forward kinematics).
+  std::vector<Eigen::VectorXd> joint_waypoints;
   /// pose_line only: tip pose at the start and the end (kinematics::LinePosePath),
   /// from `from` / `to` = {position_m: [x, y, z], rpy_rad: [roll, pitch, yaw]}
   /// (R = Rz(yaw) Ry(pitch) Rx(roll), world frame). Needs an arm of >= 6 joints.
@@ -112,14 +116,16 @@ struct CampaignSettings {
 };
 
 /// The campaign's Cartesian path (16) or polyline, from `path` (nullptr for a
-/// pose_line path).
+/// pose_line or joint_waypoints path).
 std::unique_ptr<CartesianPath> makeCartesianPath(const CampaignSettings& settings);
 /// The campaign's pose path (pose_line; nullptr for the position paths).
 std::unique_ptr<kinematics::PosePath> makePosePath(const CampaignSettings& settings);
-/// The base path: the Cartesian path sampled through IK on the base grid.
+/// The base path: the Cartesian path sampled through IK on the base grid (a
+/// joint_waypoints path: sampled in joint space, sampleJointWaypointPath).
 JointPath makeBasePath(const CampaignSettings& settings);
 /// The Cartesian path's points p(t_k) on the base grid, 3 x samples [m, world]
-/// (what the plant's tip must follow: plant/tip_path_check.hpp).
+/// (what the plant's tip must follow: plant/tip_path_check.hpp); for a
+/// joint_waypoints path the forward kinematics of the base motion.
 Eigen::MatrixXd basePathPoints(const CampaignSettings& settings);
 /// The pose path's orientations R(t_k) on the base grid [world frame], one per
 /// sample (what the plant's tip frame must carry); empty for a position path.

@@ -90,6 +90,19 @@ struct JointPath {
   int joints() const { return static_cast<int>(q.rows()); }
 };
 
+/// A base motion through joint-space waypoints q_0 .. q_n (n >= 1 segments,
+/// each a vector of the arm's joint angles [rad]), straight in joint space
+/// between them: no inverse kinematics, the path is the joints' own. Timing as
+/// PolylinePath: each segment rest-to-rest with the quintic blend over its own
+/// duration, durations proportional to the segment's largest joint
+/// displacement |q_{i+1} - q_i|_inf (equal peak joint speeds, 1.875 d / T),
+/// total = `duration`; the arm stops at every interior waypoint. Sampled
+/// exactly (analytic derivatives) at t_k = k grid.dt. Throws
+/// std::invalid_argument for < 2 waypoints, waypoints of different sizes or
+/// not finite, a segment that moves no joint (< 1e-12 rad), duration <= 0,
+/// or a grid that does not span the duration (|grid.duration() - duration| > 1e-9 s).
+JointPath sampleJointWaypointPath(const std::vector<Eigen::VectorXd>& waypoints, double duration, BaseGrid grid);
+
 /// Samples the path at t_k = k grid.dt with the arm's closed-form inverse:
 ///     q = IK(p(t)),  qd = J^-1 p'(t),  qdd = J^-1 (p''(t) - Jdot(q, qd) qd)
 /// (exact derivatives, no finite differences). The grid must span the path:
