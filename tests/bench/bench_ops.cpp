@@ -14,7 +14,7 @@
 //     (the body services/operator/undertow_operator alone: no e-stop priority).
 //     --dds-priority P: the gateway's DDS threads at SCHED_FIFO P
 //     (dds.thread_priority, as deploy/vehicle.yaml sets it); --chrt P as below.
-//   bench_ops jitter [--trials N] [--rates 0,50] [--hold-s S] [--priority P] [--chrt P] [--domain D]
+//   bench_ops jitter [--trials N] [--rates 0,50] [--hold-s S] [--priority P] [--chrt P] [--lock-memory 1] [--domain D]
 //     For each rate of joint state during trials [Hz] (gateway_service.
 //     joint_state_rate_hz), a gateway process (domains D, D + 1, ...) and N
 //     holds of S seconds, interleaved rate by rate (trial k of every rate
@@ -91,7 +91,8 @@ struct Options {
   std::vector<double> rates{0, 50};
   double hold_s = 3;
   int priority = 0, chrt = 0;
-  int dds_priority = 0;  ///< --dds-priority P: the gateway's dds.thread_priority (env UNDERTOW_DDS_THREAD_PRIORITY)
+  int dds_priority = 0;
+  bool lock_memory = false;  ///< --lock-memory 1: the gateway core's lock_memory (mlockall before the loop)  ///< --dds-priority P: the gateway's dds.thread_priority (env UNDERTOW_DDS_THREAD_PRIORITY)
 };
 
 /// A real-time gateway process (core config: realtime clock, `priority`;
@@ -107,6 +108,7 @@ struct Gateway {
   Gateway(const Options& o, int domain, const std::string& dir, double rate_hz, const std::string& tag) {
     std::vector<std::pair<std::string, std::string>> core{{"clock: fast", "clock: realtime"}};
     if (o.priority > 0) core.emplace_back("realtime_priority: 0", "realtime_priority: " + std::to_string(o.priority));
+    if (o.lock_memory) core.emplace_back("lock_memory: false", "lock_memory: true");
     std::ostringstream rate;
     rate << rate_hz;
     const std::string config = ud::test::gatewayVariant(dir, "gateway_" + tag, core, rate.str());
@@ -264,9 +266,11 @@ int jitter(const Options& o) {
     const auto& v = p99[rate];
     std::printf("[ figure ] jitter, joint state %g Hz, %zu x %.1f s holds, %s: p99 lateness median %.3f ms (%.3f-%.3f), max median %.3f ms\n",
                 rate, v.size(), o.hold_s,
-                o.chrt > 0 ? ("gateway under chrt -f " + std::to_string(o.chrt)).c_str()
-                : o.priority > 0 ? ("loop SCHED_FIFO " + std::to_string(o.priority)).c_str()
-                                 : "normal scheduler",
+                (o.chrt > 0       ? "gateway under chrt -f " + std::to_string(o.chrt)
+                 : o.priority > 0 ? "loop SCHED_FIFO " + std::to_string(o.priority)
+                                  : std::string("normal scheduler"))
+                    .append(o.lock_memory ? ", mlockall" : "")
+                    .c_str(),
                 median(v), *std::min_element(v.begin(), v.end()), *std::max_element(v.begin(), v.end()), median(worst[rate]));
   }
   return 0;
@@ -295,6 +299,7 @@ int main(int argc, char** argv) {
     else if (a == "--priority") o.priority = std::atoi(v);
     else if (a == "--chrt") o.chrt = std::atoi(v);
     else if (a == "--dds-priority") o.dds_priority = std::atoi(v);
+    else if (a == "--lock-memory") o.lock_memory = std::atoi(v) != 0;
     else if (a == "--rates") {
       o.rates.clear();
       for (std::string s = v; !s.empty();) {
