@@ -21,16 +21,23 @@ void checkArmModels(const campaign::CampaignSettings& settings, gateway::Hardwar
   const JointPath base = campaign::makeBasePath(settings);
   const Eigen::MatrixXd points = campaign::basePathPoints(settings);
   const std::vector<Eigen::Matrix3d> orientations = campaign::basePathOrientations(settings);
-  auto check = [&](const plant::UnderwaterArmPlant& plant, const char* role) {
-    for (const std::string& line : plant.overrides()) out << "  plant YAML overrides the MJCF (" << role << "): " << line << "\n";
-    const plant::TipPathCheck c = plant::checkTipFollowsPath(plant, base.q, points, orientations, base.grid.dt);
+  const auto say = [&](double position_m, double orientation_rad, const char* role) {
     std::ostringstream os;
-    os << std::scientific << std::setprecision(1) << c.max_deviation_m << " m";
-    if (c.orientation_checked) os << ", its orientation to " << c.max_orientation_deviation_rad << " rad";
+    os << std::scientific << std::setprecision(1) << position_m << " m";
+    if (orientation_rad >= 0.0) os << ", its orientation to " << orientation_rad << " rad";
     out << "  arm model (" << role << " plant): tip on the campaign path to " << os.str() << "\n";
   };
-  if (const auto* mujoco = dynamic_cast<const gateway::MujocoBackend*>(&backend)) check(mujoco->plant(), "trial");
-  if (truth_plant != nullptr) check(*truth_plant, "truth");
+  if (const auto* mujoco = dynamic_cast<const gateway::MujocoBackend*>(&backend)) {
+    for (const std::string& line : mujoco->plant().overrides()) out << "  plant YAML overrides the MJCF (trial): " << line << "\n";
+  }
+  // The backend's own check, as the gateway service runs it (a real arm: not checked).
+  const gateway::ArmModelCheck trial = backend.checkArmModel(base.q, points, orientations, base.grid.dt);
+  if (trial.position_m >= 0.0) say(trial.position_m, trial.orientation_rad, "trial");
+  if (truth_plant != nullptr) {
+    for (const std::string& line : truth_plant->overrides()) out << "  plant YAML overrides the MJCF (truth): " << line << "\n";
+    const plant::TipPathCheck c = plant::checkTipFollowsPath(*truth_plant, base.q, points, orientations, base.grid.dt);
+    say(c.max_deviation_m, c.orientation_checked ? c.max_orientation_deviation_rad : -1.0, "truth");
+  }
 }
 
 int runExperiment(const ExperimentOptions& options, std::ostream& out) {

@@ -29,10 +29,11 @@ struct ExperimentOptions {
 };
 
 /// Before the first trial: logs each plant YAML override of an MJCF value and
-/// checks that the trial plant (MuJoCo backend) and the truth plant put the tip
-/// on the campaign path, and on a pose path give it the path's orientation
-/// (plant/tip_path_check.hpp); throws
-/// plant::ArmModelMismatch otherwise. Other backends are not checked (no model).
+/// checks that the trial backend (HardwareBackend::checkArmModel, as the
+/// gateway service does: MuJoCo and the analytic arm; a real arm is not
+/// checked) and the truth plant put the tip on the campaign path, and on a
+/// pose path give it the path's orientation (plant/tip_path_check.hpp);
+/// throws their "arm model mismatch" error otherwise.
 void checkArmModels(const campaign::CampaignSettings& settings, gateway::HardwareBackend& backend,
                     const plant::UnderwaterArmPlant* truth_plant, std::ostream& out);
 

@@ -31,12 +31,14 @@ AnalyticBackendOptions AnalyticBackendOptions::fromConfig(const config::Node& n)
 
 namespace {
 
-Eigen::Vector3d jointFriction(const AnalyticBackendOptions& o, const Eigen::Vector3d& qd) {
+Eigen::Vector3d coulombFriction(const AnalyticBackendOptions& o, const Eigen::Vector3d& qd) {
   Eigen::Vector3d f;
-  for (int j = 0; j < 3; ++j) {
-    f[j] = o.arm.viscous[j] * qd[j] + o.arm.coulomb[j] * std::tanh(qd[j] / o.coulomb_smoothing_rad_s);
-  }
+  for (int j = 0; j < 3; ++j) f[j] = o.arm.coulomb[j] * std::tanh(qd[j] / o.coulomb_smoothing_rad_s);
   return f;
+}
+
+Eigen::Vector3d jointFriction(const AnalyticBackendOptions& o, const Eigen::Vector3d& qd) {
+  return o.arm.viscous.cwiseProduct(qd) + coulombFriction(o, qd);
 }
 
 }  // namespace
@@ -64,9 +66,7 @@ DynamicsSignature analyticArmSignature(const AnalyticBackendOptions& options, co
   for (Eigen::MatrixXd* f : {&s.f1, &s.f2, &s.f3, &s.f4}) f->resize(3, base.grid.samples);
   for (int k = 0; k < base.grid.samples; ++k) {
     const Eigen::Vector3d q = base.q.col(k), v = base.qd.col(k), a = base.qdd.col(k);
-    Eigen::Vector3d coulomb;
-    for (int j = 0; j < 3; ++j) coulomb[j] = options.arm.coulomb[j] * std::tanh(v[j] / options.coulomb_smoothing_rad_s);
-    s.f1.col(k) = (model.staticLoad(q) + coulomb).cwiseQuotient(options.current_to_torque);
+    s.f1.col(k) = (model.staticLoad(q) + coulombFriction(options, v)).cwiseQuotient(options.current_to_torque);
     s.f2.col(k) = options.arm.viscous.cwiseProduct(v).cwiseQuotient(options.current_to_torque);
     s.f3.col(k) = model.bodyForces(q, v, a).cwiseQuotient(options.current_to_torque);
     s.f4.col(k) = (model.massMatrix(q) * v).cwiseQuotient(options.current_to_torque);
