@@ -8,7 +8,9 @@
 // or plan request arrives; the plan carries the signature's campaign and
 // refinement round (0 = the basic motions), and is planned no faster than the
 // signature's lambda_min_samples (a round's trust region, refinement.hpp;
-// empty = none). A signature whose recovery failed (failure set) is not
+// empty = none). The plan's bends (planner.bend_passes) go out in
+// Plan.x_bend, so the supervisor executes the plan the in-process pipeline
+// would. A signature whose recovery failed (failure set) is not
 // planned on: the supervisor rolls that round back. A replacement planner started mid-campaign
 // receives the latched signature and publishes the same plan.
 // Config: planner_service.campaign_config; metrics: (service_metrics.hpp).
@@ -39,11 +41,6 @@ int serve(ud::ServiceContext& ctx) {
   const undertow::config::Node svc = ctx.config.child("planner_service");
   svc.rejectUnknownKeys({"campaign_config"});
   auto settings = ud::loadCampaignSettings(svc);
-  if (settings.planner_options.bend_passes > 0) {  // idl::Plan has no bends (conversions.cpp)
-    throw std::invalid_argument("planner service: campaign config planner.bend_passes = " +
-                                std::to_string(settings.planner_options.bend_passes) +
-                                ": bent plans are in-process only (idl::Plan carries x at the samples); use 0");
-  }
   const undertow::JointPath base = undertow::campaign::makeBasePath(settings);
 
   ctx.arm = settings.arm_name;  // samples of other arms are not seen (runtime.hpp)
@@ -98,7 +95,7 @@ int serve(ud::ServiceContext& ctx) {
       settings.planner_limits.x_end_min = limits.x_end_min;
       settings.planner_limits.x_end_max = limits.x_end_max;
       if (limits.joint_velocity_max) settings.planner_limits.joint_velocity_max = limits.joint_velocity_max;
-      // subdivision 0 keeps the campaign config's; the rate limit is the request's (0 = none).
+      // subdivision 0 and bend_passes -1 keep the campaign config's; the rate limit is the request's (0 = none).
       settings.planner_options = ud::toCore(*r, config_options);
       request_id = r->request_id();
       replan = true;

@@ -146,6 +146,19 @@ TEST(PaperCampaign, PlannerLimitsAreCheckedAtLoad) {
   EXPECT_NE(message("    current_limit_A: [1.0, 1.0, 1.0]\n    bend_passes: -1").find("'campaign.planner.bend_passes'"),
             std::string::npos);
   EXPECT_EQ(message("    current_limit_A: [1.0, 1.0, 1.0]\n    bend_passes: 1"), "accepted");
+  // Bends need the reachability solver and are not combined with the rate limit.
+  EXPECT_NE(message("    current_limit_A: [1.0, 1.0, 1.0]\n    bend_passes: 1\n    current_rate_max_A_s: 200")
+                .find("'campaign.planner.bend_passes'"),
+            std::string::npos);
+  EXPECT_EQ(message("    current_limit_A: [1.0, 1.0, 1.0]\n    bend_passes: 0\n    current_rate_max_A_s: 200"),
+            "accepted");
+  try {
+    paperWith({{key, "    current_limit_A: [1.0, 1.0, 1.0]\n    bend_passes: 1"},
+               {"    solver: reachability", "    solver: grid"}});
+    ADD_FAILURE() << "bend passes accepted with the grid search";
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("'campaign.planner.bend_passes'"), std::string::npos) << e.what();
+  }
   // The optional current-rate limit (PlannerOptions::current_rate_max): > 0 A/s.
   EXPECT_NE(message("    current_limit_A: [1.0, 1.0, 1.0]\n    current_rate_max_A_s: 0")
                 .find("'campaign.planner.current_rate_max_A_s'"),

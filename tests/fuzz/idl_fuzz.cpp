@@ -74,6 +74,7 @@ idl::TimeScale timeScale(FuzzedDataProvider& f, std::size_t samples) {
   t.lambda_samples(vec(f, samples));
   t.dlambda_samples(vec(f, f.ConsumeBool() ? samples : 0));
   t.squared_speed_samples(vec(f, samples));
+  t.squared_speed_bend(vec(f, f.ConsumeBool() && samples > 0 ? samples - 1 : 0));
   return t;
 }
 
@@ -127,10 +128,12 @@ void planRequest(FuzzedDataProvider& f, std::size_t n, std::size_t k) {
   r.x_end_max(number(f));
   r.subdivision(f.ConsumeIntegralInRange<std::uint32_t>(0, 80));
   r.current_rate_max_A_s(number(f));
+  r.bend_passes(f.ConsumeIntegralInRange<std::int32_t>(-3, 6));
   if (dds::check(r).empty()) {
     (void)dds::toCore(r);
     const PlannerOptions o = dds::toCore(r, PlannerOptions{});
     require(o.subdivision >= 1 && o.subdivision <= 64 && o.current_rate_max > 0.0);
+    require(o.bend_passes >= 0 && o.bend_passes <= 4);
   }
 }
 

@@ -212,11 +212,23 @@ TEST(Records, SquaredSpeedTimeScaleRoundTripsBitExactly) {
   ASSERT_EQ(d.scale.kind(), TimeScale::Kind::SquaredSpeed);
   EXPECT_TRUE(sameBits(d.scale.squaredSpeedSamples(), x));
   EXPECT_TRUE(sameBits(d.scale.r(0.33), scale.r(0.33)));
-  // A bent scale (planner.bend_passes) is refused: the record holds x only.
+  // A bent scale (planner.bend_passes) keeps its bends (kind 4), so that it
+  // resumes as the same motion; without bends the record is as before.
   Eigen::VectorXd bend = Eigen::VectorXd::Zero(g.samples - 1);
   bend(2) = 0.01;
+  bend(7) = -0.02;
   const LearnedPattern bent{TimeScale::fromSquaredSpeedSamples(g, x, bend), 0.001, randomMatrix(3, 20, 43)};
-  EXPECT_THROW((void)up::encodeLearnedPattern(bent), std::invalid_argument);
+  const up::Bytes plain_bytes = up::encodeLearnedPattern(p), bent_bytes = up::encodeLearnedPattern(bent);
+  EXPECT_EQ(bent_bytes.size(), plain_bytes.size() + 8 + 8 * bend.size()) << "x, then the bends (u32 rows, u32 cols, values)";
+  const LearnedPattern db = up::decodeLearnedPattern(bent_bytes);
+  ASSERT_EQ(db.scale.kind(), TimeScale::Kind::SquaredSpeed);
+  EXPECT_TRUE(sameBits(db.scale.squaredSpeedSamples(), x));
+  EXPECT_TRUE(sameBits(db.scale.squaredSpeedBend(), bend));
+  for (double t : {0.11, 0.125, 0.37, 0.69}) {  // inside the bent intervals 2 and 7, and elsewhere
+    EXPECT_TRUE(sameBits(db.scale.r(t), bent.scale.r(t))) << t;
+    EXPECT_TRUE(sameBits(db.scale.lambda(t), bent.scale.lambda(t))) << t;
+  }
+  EXPECT_NE(db.scale.r(0.37), scale.r(0.37)) << "the bend moves r";
 }
 
 TEST(Records, SampledTimeScaleRoundTripsToRounding) {

@@ -95,18 +95,32 @@ TEST(DdsConversions, PlanRoundTripAndLimits) {
   EXPECT_EQ(back.u, p.u);
   EXPECT_EQ(back.duration_s, 1.28);
   EXPECT_EQ(back.status, PlanStatus::Optimal);
-  // A bent plan (planner.bend_passes > 0) would execute as another motion:
-  // idl::Plan has no bends, so it is refused; zero bends are the plain plan.
+  EXPECT_EQ(back.bend.size(), 0);
+  EXPECT_TRUE(ip.x_bend().empty());
+  // A bent plan (planner.bend_passes > 0) keeps its bends (Plan.x_bend), so
+  // the supervisor executes the planner's model (campaign::planTimeScale).
   Plan bent = p;
   bent.bend = Eigen::VectorXd::Zero(10);
-  EXPECT_EQ(toCore(toIdl(bent, 9)).lambda, p.lambda);
   bent.bend(3) = 1e-3;
-  try {
-    (void)toIdl(bent, 9);
-    ADD_FAILURE() << "a bent plan crossed DDS";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("bend_passes"), std::string::npos) << e.what();
-  }
+  bent.bend(7) = -2e-3;
+  const idl::Plan ib = toIdl(bent, 9);
+  EXPECT_EQ(check(ib), "");
+  const Plan bent_back = toCore(ib);
+  EXPECT_EQ(bent_back.bend, bent.bend);
+  auto scaleOf = [](const Plan& q) {  // as campaign::planTimeScale executes it
+    return TimeScale::fromSquaredSpeedSamples(q.grid, q.lambda.array().square().inverse().matrix(), q.bend);
+  };
+  const TimeScale sent = scaleOf(bent), received = scaleOf(bent_back);
+  for (double t : {0.0081, 0.0188, 0.0249}) EXPECT_EQ(received.r(t), sent.r(t)) << t;
+  EXPECT_NE(received.r(0.0188), scaleOf(p).r(0.0188)) << "the bend of interval 7 moves r";
+  idl::Plan wrong = ib;
+  wrong.x_bend({1e-3, 2e-3});
+  EXPECT_EQ(check(wrong), "Plan.x_bend (one per interval): expected 10 values, got 2");
+  wrong.x_bend(std::vector<double>(10, 0.0));
+  wrong.x_bend()[4] = -40.0;  // x = 1/lambda^2 ~ 2.5 there: bent below 0
+  EXPECT_NE(check(wrong).find("Plan.x_bend: bend"), std::string::npos) << check(wrong);
+  EXPECT_NE(check(wrong).find("interval 4"), std::string::npos) << check(wrong);
+  EXPECT_THROW((void)toCore(wrong), std::invalid_argument);
 
   Plan inf;
   inf.status = PlanStatus::Infeasible;
@@ -166,6 +180,19 @@ TEST(DdsConversions, PlanRoundTripAndLimits) {
   EXPECT_NE(check(opts).find("PlanRequest.current_rate_max_A_s"), std::string::npos) << check(opts);
   opts.current_rate_max_A_s(std::numeric_limits<double>::quiet_NaN());
   EXPECT_NE(check(opts).find("PlanRequest.current_rate_max_A_s"), std::string::npos) << check(opts);
+  // Bend passes: -1 keeps the config's, 0..4 are the request's.
+  opts.current_rate_max_A_s(0.0);
+  base.bend_passes = 2;
+  opts.bend_passes(-1);
+  EXPECT_EQ(toCore(opts, base).bend_passes, 2);
+  opts.bend_passes(0);
+  EXPECT_EQ(toCore(opts, base).bend_passes, 0);
+  opts.bend_passes(1);
+  EXPECT_EQ(toCore(opts, base).bend_passes, 1);
+  for (int bad : {-2, 5}) {
+    opts.bend_passes(bad);
+    EXPECT_NE(check(opts).find("PlanRequest.bend_passes: expected 0..4"), std::string::npos) << check(opts);
+  }
   req.current_max_A({1, -2, 1});
   EXPECT_EQ(check(req), "PlanRequest: joint 1 needs current_min_A < current_max_A");
 }
@@ -206,6 +233,42 @@ TEST(DdsConversions, UniformAndPolynomialScalesAreReadBackBitForBit) {
   idl::TimeScale bad = toIdl(TimeScale::uniform(2.0), g);
   bad.r_coefficients({0.0, -1.0});
   EXPECT_THROW(toCore(bad, "ts"), std::invalid_argument);
+}
+
+// A squared-speed scale (a plan, a slowed copy) crosses exactly, with its
+// bends (planner.bend_passes) when it has them; a bend list of the wrong
+// size or one that makes x <= 0 is refused, naming the field.
+TEST(DdsConversions, SquaredSpeedScalesCrossWithTheirBends) {
+  BaseGrid g;
+  g.dt = 0.01;
+  g.samples = 21;
+  const Eigen::VectorXd x = Eigen::VectorXd::LinSpaced(g.samples, 0.8, 3.0);
+  Eigen::VectorXd bend = Eigen::VectorXd::Zero(g.samples - 1);
+  bend(5) = 0.1;
+  bend(12) = -0.2;
+  for (bool bent : {false, true}) {
+    const TimeScale ts = bent ? TimeScale::fromSquaredSpeedSamples(g, x, bend) : TimeScale::fromSquaredSpeedSamples(g, x);
+    const idl::TimeScale sent = squaredSpeedTimeScale(ts);
+    EXPECT_EQ(sent.squared_speed_bend().size(), bent ? bend.size() : 0u);
+    const TimeScale back = toCore(sent, "ts");
+    EXPECT_EQ(back.squaredSpeedSamples(), x);
+    EXPECT_EQ(back.squaredSpeedBend().size(), bent ? bend.size() : 0);
+    for (double t : {0.023, 0.055, 0.124, 0.2}) {
+      EXPECT_EQ(back.r(t), ts.r(t)) << t;
+      EXPECT_EQ(back.lambda(t), ts.lambda(t)) << t;
+    }
+  }
+  idl::LearnedPattern p;
+  p.motion_id("q1_1");
+  p.period_s(0.001);
+  p.pattern_A(toIdl(sampleMatrix(3, 10, 1.0)));
+  p.time_scale(squaredSpeedTimeScale(TimeScale::fromSquaredSpeedSamples(g, x, bend)));
+  EXPECT_EQ(check(p), "");
+  p.time_scale().squared_speed_bend({0.1});
+  EXPECT_EQ(check(p), "LearnedPattern.time_scale.squared_speed_bend (one per interval): expected 20 values, got 1");
+  p.time_scale().squared_speed_bend(std::vector<double>(20, 0.0));
+  p.time_scale().squared_speed_bend()[3] = -10.0;
+  EXPECT_NE(check(p).find("bend[3]"), std::string::npos) << check(p);
 }
 
 TEST(DdsConversions, FailedSignatureIsAcceptedEmptyAndRefusedAsACoreSignature) {

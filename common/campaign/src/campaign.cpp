@@ -230,13 +230,19 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
   if (s.planner_options.subdivision < 1 || s.planner_options.subdivision > 64) {
     planner.fail("subdivision", "an integer 1..64 (knots of x per base interval; 1 = the base grid)");
   }
-  // Bend passes (PlannerOptions::bend_passes, planner.hpp): 0 here unless
-  // asked for, because the plan's bends do not yet cross DDS or the journal
-  // (idl::Plan, idl::TimeScale and the records carry x at the samples only;
-  // they refuse a bent plan or scale).
+  // Bend passes (PlannerOptions::bend_passes, planner.hpp): 0 (the plain
+  // first-order hold) unless asked for. The bends cross DDS (idl::Plan.x_bend,
+  // TimeScale.squared_speed_bend) and the journal (records.hpp), so the
+  // planner service and the in-process pipeline plan the same.
   s.planner_options.bend_passes = planner.get<int>("bend_passes", 0);
   if (s.planner_options.bend_passes < 0 || s.planner_options.bend_passes > 4) {
-    planner.fail("bend_passes", "an integer 0..4 (0 = the plain first-order hold; the in-process pipeline only)");
+    planner.fail("bend_passes", "an integer 0..4 (bend passes; 0 = the plain first-order hold)");
+  }
+  if (s.planner_options.bend_passes > 0 && s.solver != "reachability") {
+    planner.fail("bend_passes", "solver: reachability (the grid search has no bend passes), or 0");
+  }
+  if (s.planner_options.bend_passes > 0 && planner.has("current_rate_max_A_s")) {
+    planner.fail("bend_passes", "0 with current_rate_max_A_s (the rate limit's rounds plan without bends, planner.hpp)");
   }
   // Optional |du/dt| <= R [A/s] (PlannerOptions::current_rate_max, planner.hpp); absent = none.
   if (planner.has("current_rate_max_A_s")) {

@@ -131,18 +131,18 @@ void encodeTimeScale(BinaryWriter& out, const TimeScale& scale) {
       out.vector(dlambda);
       return;
     }
-    case TimeScale::Kind::SquaredSpeed:
-      // The record holds x at the samples: a bent scale (planner.bend_passes)
-      // would resume as another motion.
-      if (scale.squaredSpeedBend().size() != 0 && scale.squaredSpeedBend().cwiseAbs().maxCoeff() > 0.0) {
-        throw std::invalid_argument("encodeTimeScale: " + scale.describe() +
-                                    " has bends, which the journal record does not hold (planner.bend_passes: 0)");
-      }
-      out.u32(3);
+    case TimeScale::Kind::SquaredSpeed: {
+      // Kind 3: x at the samples (x linear per interval, the records as they
+      // always were); kind 4: the same followed by the bends per interval
+      // (planner.bend_passes), so that a bent scale resumes as the same motion.
+      const bool bent = scale.squaredSpeedBend().size() != 0;
+      out.u32(bent ? 4 : 3);
       out.f64(scale.grid().dt);
       out.u32(static_cast<std::uint32_t>(scale.grid().samples));
       out.vector(scale.squaredSpeedSamples());
+      if (bent) out.vector(scale.squaredSpeedBend());
       return;
+    }
   }
   throw std::logic_error("encodeTimeScale: unknown kind");
 }
@@ -167,14 +167,15 @@ TimeScale decodeTimeScale(BinaryReader& in) {
         throw DecodeError("decode: sampled scale with a bad grid");
       return TimeScale::fromLambdaSamples(grid, lambda, dlambda);
     }
-    if (kind == 3) {
+    if (kind == 3 || kind == 4) {
       BaseGrid grid;
       grid.dt = in.f64("squared speed dt");
       grid.samples = static_cast<int>(in.u32("squared speed samples"));
       const Eigen::VectorXd x = in.vector("squared speed x");
       if (!(std::isfinite(grid.dt) && grid.dt > 0.0) || grid.samples < 2)
         throw DecodeError("decode: squared-speed scale with a bad grid");
-      return TimeScale::fromSquaredSpeedSamples(grid, x);
+      if (kind == 3) return TimeScale::fromSquaredSpeedSamples(grid, x);
+      return TimeScale::fromSquaredSpeedSamples(grid, x, in.vector("squared speed bend"));
     }
   } catch (const std::invalid_argument& e) {
     std::ostringstream os;

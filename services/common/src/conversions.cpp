@@ -1,5 +1,6 @@
 #include "undertow/dds_runtime/conversions.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <tuple>
@@ -115,14 +116,11 @@ idl::TimeScale squaredSpeedTimeScale(const TimeScale& scale) {
   if (scale.kind() != TimeScale::Kind::SquaredSpeed) {
     throw std::invalid_argument("squaredSpeedTimeScale: " + scale.describe() + " is not a squared-speed scale");
   }
-  if (scale.squaredSpeedBend().size() != 0 && scale.squaredSpeedBend().cwiseAbs().maxCoeff() > 0.0) {
-    throw std::invalid_argument("squaredSpeedTimeScale: " + scale.describe() +
-                                " has bends, which idl::TimeScale does not carry (planner.bend_passes: 0)");
-  }
   idl::TimeScale ts;
   ts.kind(idl::TIME_SCALE_SQUARED_SPEED);
   ts.grid(toIdl(scale.grid()));
   ts.squared_speed_samples(toStd(scale.squaredSpeedSamples()));
+  ts.squared_speed_bend(toStd(scale.squaredSpeedBend()));  // empty = x linear
   return ts;
 }
 
@@ -161,7 +159,11 @@ std::string checkTimeScaleShape(const idl::TimeScale& ts, const std::string& fie
   if (ts.kind() == idl::TIME_SCALE_SQUARED_SPEED) {
     return firstNonEmpty({checkGrid(ts.grid(), field + ".grid"),
                           checkVector(ts.squared_speed_samples(), field + ".squared_speed_samples",
-                                      ts.grid().samples())});
+                                      ts.grid().samples()),
+                          ts.squared_speed_bend().empty()
+                              ? std::string()
+                              : checkVector(ts.squared_speed_bend(), field + ".squared_speed_bend (one per interval)",
+                                            static_cast<long>(ts.grid().samples()) - 1)});
   }
   if (ts.kind() != idl::TIME_SCALE_SAMPLED) return field + ".kind: unknown";
   return firstNonEmpty({checkGrid(ts.grid(), field + ".grid"),
@@ -178,7 +180,9 @@ TimeScale buildTimeScale(const idl::TimeScale& ts, const std::string& field) {
   if (ts.kind() == idl::TIME_SCALE_POLYNOMIAL) return TimeScale::polynomial(ts.r_coefficients());
   const BaseGrid grid = toCore(ts.grid(), field + ".grid");
   if (ts.kind() == idl::TIME_SCALE_SQUARED_SPEED) {
-    return TimeScale::fromSquaredSpeedSamples(grid, toEigen(ts.squared_speed_samples(), field + ".squared_speed_samples"));
+    const Eigen::VectorXd x = toEigen(ts.squared_speed_samples(), field + ".squared_speed_samples");
+    if (ts.squared_speed_bend().empty()) return TimeScale::fromSquaredSpeedSamples(grid, x);
+    return TimeScale::fromSquaredSpeedSamples(grid, x, toEigen(ts.squared_speed_bend(), field + ".squared_speed_bend"));
   }
   const Eigen::VectorXd lambda = toEigen(ts.lambda_samples(), field + ".lambda_samples");
   if (ts.dlambda_samples().empty()) return TimeScale::fromLambdaSamples(grid, lambda);
@@ -310,6 +314,10 @@ std::string check(const idl::PlanRequest& r) {
   if (!(std::isfinite(r.current_rate_max_A_s()) && r.current_rate_max_A_s() >= 0.0)) {
     return "PlanRequest.current_rate_max_A_s: expected a current-rate limit > 0 [A/s] or 0 (none)";
   }
+  if (r.bend_passes() < -1 || r.bend_passes() > 4) {
+    return "PlanRequest.bend_passes: expected 0..4 bend passes (0 = the plain first-order hold) or -1 (the "
+           "campaign config's), got " + std::to_string(r.bend_passes());
+  }
   return {};
 }
 
@@ -318,6 +326,7 @@ PlannerOptions toCore(const idl::PlanRequest& r, PlannerOptions base) {
   if (r.subdivision() != 0) base.subdivision = static_cast<int>(r.subdivision());
   base.current_rate_max = r.current_rate_max_A_s() > 0.0 ? r.current_rate_max_A_s()
                                                          : std::numeric_limits<double>::infinity();
+  if (r.bend_passes() >= 0) base.bend_passes = static_cast<int>(r.bend_passes());
   return base;
 }
 
@@ -340,12 +349,6 @@ PlannerLimits toCore(const idl::PlanRequest& r) {
 }
 
 idl::Plan toIdl(const Plan& p, unsigned long long request_id) {
-  // idl::Plan carries x at the samples only: a bent plan would execute as
-  // another motion (planner.hpp, "Bend correction").
-  if (p.bend.size() != 0 && p.bend.cwiseAbs().maxCoeff() > 0.0) {
-    throw std::invalid_argument("toIdl(Plan): the plan has bends (planner.bend_passes > 0), which idl::Plan "
-                                "does not carry; plan with planner.bend_passes: 0 for the services");
-  }
   idl::Plan out;
   out.request_id(request_id);
   out.status(toIdl(p.status));
@@ -354,6 +357,7 @@ idl::Plan toIdl(const Plan& p, unsigned long long request_id) {
   out.lambda_opt(toStd(p.lambda));
   out.dlambda_opt_per_s(toStd(p.dlambda));
   out.t_opt_s(std::isfinite(p.duration_s) ? p.duration_s : -1.0);
+  out.x_bend(toStd(p.bend));  // empty = none (planner.hpp "Bend correction")
   out.u_opt_A(toIdl(p.u));
   out.infeasible_joint(p.infeasible_joint);
   out.infeasible_time_s(p.status == PlanStatus::Optimal ? -1.0 : p.infeasible_time_s);
@@ -389,11 +393,27 @@ std::string check(const idl::Plan& p) {
     return checkMatrix(p.u_opt_A(), "Plan.u_opt_A");  // failed plans carry no pattern
   }
   const long n = p.grid().samples();
-  return firstNonEmpty({checkGrid(p.grid(), "Plan.grid"), checkVector(p.lambda_opt(), "Plan.lambda_opt", n),
-                        checkVector(p.dlambda_opt_per_s(), "Plan.dlambda_opt_per_s", n),
-                        checkMatrix(p.u_opt_A(), "Plan.u_opt_A", -1, n),
-                        std::isfinite(p.t_opt_s()) && p.t_opt_s() > 0 ? std::string()
-                                                                       : std::string("Plan.t_opt_s: expected > 0")});
+  std::string why = firstNonEmpty(
+      {checkGrid(p.grid(), "Plan.grid"), checkVector(p.lambda_opt(), "Plan.lambda_opt", n),
+       checkVector(p.dlambda_opt_per_s(), "Plan.dlambda_opt_per_s", n), checkMatrix(p.u_opt_A(), "Plan.u_opt_A", -1, n),
+       p.x_bend().empty() ? std::string() : checkVector(p.x_bend(), "Plan.x_bend (one per interval)", n - 1),
+       std::isfinite(p.t_opt_s()) && p.t_opt_s() > 0 ? std::string() : std::string("Plan.t_opt_s: expected > 0")});
+  if (!why.empty()) return why;
+  for (long k = 0; k < n; ++k) {
+    if (!(p.lambda_opt()[static_cast<std::size_t>(k)] > 0.0)) {
+      return "Plan.lambda_opt: expected > 0, got " + std::to_string(p.lambda_opt()[static_cast<std::size_t>(k)]) +
+             " at sample " + std::to_string(k);
+    }
+  }
+  // The executed time scale's model (TimeScale::fromSquaredSpeedSamples): x > 0 on every bent interval.
+  for (std::size_t k = 0; k < p.x_bend().size(); ++k) {
+    const double l0 = p.lambda_opt()[k], l1 = p.lambda_opt()[k + 1];
+    if (!(std::min(1.0 / (l0 * l0), 1.0 / (l1 * l1)) + 0.25 * std::min(p.x_bend()[k], 0.0) > 0.0)) {
+      return "Plan.x_bend: bend " + std::to_string(p.x_bend()[k]) + " of interval " + std::to_string(k) +
+             " makes x = 1/lambda^2 <= 0 inside it";
+    }
+  }
+  return {};
 }
 
 Plan toCore(const idl::Plan& p) {
@@ -405,6 +425,7 @@ Plan toCore(const idl::Plan& p) {
   out.lambda = toEigen(p.lambda_opt(), "Plan.lambda_opt");
   out.dlambda = toEigen(p.dlambda_opt_per_s(), "Plan.dlambda_opt_per_s");
   out.duration_s = p.status() == idl::PLAN_OPTIMAL ? p.t_opt_s() : std::nan("");
+  if (!p.x_bend().empty()) out.bend = toEigen(p.x_bend(), "Plan.x_bend");
   out.u = toEigen(p.u_opt_A(), "Plan.u_opt_A");
   out.infeasible_joint = p.infeasible_joint();
   out.infeasible_time_s = p.infeasible_time_s();

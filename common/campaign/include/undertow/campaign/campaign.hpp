@@ -74,7 +74,8 @@ struct CampaignSettings {
   LearningSettings learning;
   PlannerLimits planner_limits;      ///< u_min/u_max [A] (+ optional velocity limits)
   /// Reachability solver options (check grid, binding tolerance). Without
-  /// bend passes unless planner.bend_passes asks (idl::Plan carries no bends).
+  /// bend passes unless planner.bend_passes asks (the campaign default is
+  /// the plain first-order hold; the planner library's is one pass).
   PlannerOptions planner_options = [] {
     PlannerOptions o;
     o.bend_passes = 0;

@@ -71,7 +71,8 @@ struct CampaignRecord {
   std::string stage;                ///< last stage reached, free text (e.g. "learning", "execute")
 };
 
-/// Time scale: u32 kind (0 uniform, 1 polynomial, 2 sampled), then for uniform
+/// Time scale: u32 kind (0 uniform, 1 polynomial, 2 sampled, 3 squared speed,
+/// 4 squared speed with bends), then for uniform
 /// and polynomial the coefficients {c0 = 0, c1, ...} (polynomialCoefficients(),
 /// exact); for sampled f64 dt, u32 samples, lambda and lambda' at the grid
 /// nodes t_k = k dt (these determine every cubic piece, so the decoded
@@ -79,8 +80,10 @@ struct CampaignRecord {
 /// grid is read from the scale itself (sample count from describe(), its
 /// domain end by bisection at the domain check), so the decoded sampled scale
 /// agrees with the original to rounding (~1e-15 relative), not bit-exactly.
-/// A squared-speed scale with bends (TimeScale::squaredSpeedBend, planner.
-/// bend_passes) is refused with std::invalid_argument: the record holds x only.
+/// For squared speed f64 dt, u32 samples and x at the samples (exact); a
+/// scale with bends (TimeScale::squaredSpeedBend, planner.bend_passes) is
+/// kind 4 with its bends per interval after x (exact), so that it resumes as
+/// the same motion; records without bends are as they always were (kind 3).
 void encodeTimeScale(BinaryWriter& out, const TimeScale& scale);
 TimeScale decodeTimeScale(BinaryReader& in);
 

@@ -40,7 +40,8 @@ idl::BaseGrid toIdl(const BaseGrid& g);
 BaseGrid toCore(const idl::BaseGrid& g, const std::string& field);
 /// r(t) = sum c_i t^i (basic motions: {0, k} uniform, {0, 1, 0.2} for r4).
 idl::TimeScale polynomialTimeScale(const std::vector<double>& r_coefficients);
-/// A SQUARED_SPEED sample of a TimeScale::Kind::SquaredSpeed scale (exact: the x samples).
+/// A SQUARED_SPEED sample of a TimeScale::Kind::SquaredSpeed scale (exact: the x
+/// samples and, for a bent scale, its bends per interval).
 idl::TimeScale squaredSpeedTimeScale(const TimeScale& scale);
 idl::TimeScale sampledTimeScale(const BaseGrid& grid, const Eigen::VectorXd& lambda,
                                 const Eigen::VectorXd& dlambda = Eigen::VectorXd());
@@ -66,9 +67,12 @@ std::string check(const idl::LearnedPattern& p);
 // ---- planner
 PlannerLimits toCore(const idl::PlanRequest& r);
 /// The request's planner options over `base` (the campaign config's):
-/// subdivision 0 keeps base's, current_rate_max_A_s 0 = no rate limit.
+/// subdivision 0 keeps base's, current_rate_max_A_s 0 = no rate limit,
+/// bend_passes -1 keeps base's.
 PlannerOptions toCore(const idl::PlanRequest& r, PlannerOptions base);
 std::string check(const idl::PlanRequest& r);
+/// Plan::bend crosses as Plan.x_bend (empty = none), so the executed time
+/// scale (campaign::planTimeScale) is the planner's model on both sides.
 idl::Plan toIdl(const Plan& p, unsigned long long request_id);
 Plan toCore(const idl::Plan& p);
 /// Explicit conversions (no cast on the order): PLAN_ERROR (bad input, the
