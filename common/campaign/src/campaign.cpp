@@ -241,9 +241,6 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
   if (s.planner_options.bend_passes > 0 && s.solver != "reachability") {
     planner.fail("bend_passes", "solver: reachability (the grid search has no bend passes), or 0");
   }
-  if (s.planner_options.bend_passes > 0 && planner.has("current_rate_max_A_s")) {
-    planner.fail("bend_passes", "0 with current_rate_max_A_s (the rate limit's rounds plan without bends, planner.hpp)");
-  }
   // Optional |du/dt| <= R [A/s] (PlannerOptions::current_rate_max, planner.hpp); absent = none.
   if (planner.has("current_rate_max_A_s")) {
     const double rate = planner.get<double>("current_rate_max_A_s");
@@ -252,6 +249,9 @@ CampaignSettings CampaignSettings::fromConfig(const config::Node& c) {
     }
     if (s.solver != "reachability") planner.fail("current_rate_max_A_s", "solver: reachability (the grid search has no rate limit)");
     s.planner_options.current_rate_max = rate;
+    if (s.planner_options.bend_passes > 0) {
+      planner.fail("bend_passes", "0 with current_rate_max_A_s (the rate limit's rounds plan without bends, planner.hpp)");
+    }
   }
   if (planner.has("joint_velocity_max")) {
     s.planner_limits.joint_velocity_max = toVector(planner.getVector("joint_velocity_max", n));
