@@ -27,3 +27,8 @@ campaign:
     # recovery; the optimum is commanded 1.5 ms early (math/signature.hpp
     # delayedPattern). Measured in README ("Feedforward delay").
     feedforward_delay_s: 0.0015
+  planner:
+    # The plain first-order hold here (paper.yaml bends): with one bend pass T* 0.6216 ->
+    # 0.6199 s but joint 1's true peak 1.013-1.016 -> 1.014-1.019 x the limit on seeds
+    # 1-5 (target 1.02; README "bend pass").
+    bend_passes: 0

@@ -143,30 +143,35 @@ TEST(PaperCampaign, PlannerLimitsAreCheckedAtLoad) {
   EXPECT_NE(message("    current_limit_A: [1.0, 1.0, 1.0]\n    subdivision: 0").find("'campaign.planner.subdivision'"),
             std::string::npos);
   EXPECT_EQ(message("    current_limit_A: [1.0, 1.0, 1.0]\n    subdivision: 4"), "accepted");
-  EXPECT_NE(message("    current_limit_A: [1.0, 1.0, 1.0]\n    bend_passes: -1").find("'campaign.planner.bend_passes'"),
-            std::string::npos);
-  EXPECT_EQ(message("    current_limit_A: [1.0, 1.0, 1.0]\n    bend_passes: 1"), "accepted");
-  // Bends need the reachability solver and are not combined with the rate limit.
-  EXPECT_NE(message("    current_limit_A: [1.0, 1.0, 1.0]\n    bend_passes: 1\n    current_rate_max_A_s: 200")
-                .find("'campaign.planner.bend_passes'"),
-            std::string::npos);
-  EXPECT_EQ(message("    current_limit_A: [1.0, 1.0, 1.0]\n    bend_passes: 0\n    current_rate_max_A_s: 200"),
-            "accepted");
+  // Bend passes (paper.yaml: 1): 0..4, with the reachability solver and
+  // without the rate limit.
+  const std::string bends = "    bend_passes: 1\n";
+  auto bent = [&](const std::string& replacement, const std::string& more = "") {
+    try {
+      paperWith({{bends, replacement}, {key, "    current_limit_A: [1.0, 1.0, 1.0]" + more}});
+    } catch (const config::ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(paperWith({}).planner_options.bend_passes, 1);
+  EXPECT_NE(bent("    bend_passes: -1\n").find("'campaign.planner.bend_passes'"), std::string::npos);
+  EXPECT_NE(bent("    bend_passes: 5\n").find("an integer 0..4"), std::string::npos);
+  EXPECT_EQ(bent("    bend_passes: 0\n"), "accepted");
+  EXPECT_EQ(bent(""), "accepted");  // absent: 0
   try {
-    paperWith({{key, "    current_limit_A: [1.0, 1.0, 1.0]\n    bend_passes: 1"},
-               {"    solver: reachability", "    solver: grid"}});
+    paperWith({{"    solver: reachability", "    solver: grid"}});
     ADD_FAILURE() << "bend passes accepted with the grid search";
   } catch (const config::ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("'campaign.planner.bend_passes'"), std::string::npos) << e.what();
   }
   // The optional current-rate limit (PlannerOptions::current_rate_max): > 0 A/s.
-  EXPECT_NE(message("    current_limit_A: [1.0, 1.0, 1.0]\n    current_rate_max_A_s: 0")
-                .find("'campaign.planner.current_rate_max_A_s'"),
+  EXPECT_NE(bent("", "\n    current_rate_max_A_s: 0").find("'campaign.planner.current_rate_max_A_s'"), std::string::npos);
+  EXPECT_NE(bent("", "\n    current_rate_max_A_s: -5").find("> 0 [A/s]"), std::string::npos);
+  EXPECT_EQ(bent("", "\n    current_rate_max_A_s: 200"), "accepted");
+  EXPECT_NE(message("    current_limit_A: [1.0, 1.0, 1.0]\n    current_rate_max_A_s: 200")
+                .find("'campaign.planner.bend_passes': expected 0 with current_rate_max_A_s"),
             std::string::npos);
-  EXPECT_NE(message("    current_limit_A: [1.0, 1.0, 1.0]\n    current_rate_max_A_s: -5")
-                .find("> 0 [A/s]"),
-            std::string::npos);
-  EXPECT_EQ(message("    current_limit_A: [1.0, 1.0, 1.0]\n    current_rate_max_A_s: 200"), "accepted");
   // Per-sample limits from a table file (planner/current_limit_table.hpp),
   // checked at load: file and line of a bad row, coverage of the path.
   const std::string table = ::testing::TempDir() + "/undertow_current_limits.csv";
