@@ -229,7 +229,7 @@ int SupervisorCore::run() {
   replaying_ = false;
   const kinematics::Arm& arm = settings_.arm;
   const TimeScale opt = campaign::planTimeScale(report.plan);
-  report.u_opt_motion = campaign::optimumFeedforward(report.plan, settings_.trial.period_s, settings_.feedforward_delay_s);
+  report.u_opt_motion = campaign::optimumFeedforward(report.plan, settings_);
   for (const char* id : {"ff_fb", "fb_only"}) {
     if (auto why = interrupted()) return fail(*why);
     enter(Stage::Execute, id);

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <iterator>
 
+#include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
@@ -16,6 +17,8 @@
 #include "undertow/campaign/in_process_executor.hpp"
 #include "undertow/campaign/campaign.hpp"
 #include "undertow/config/node.hpp"
+#include "undertow/math/cartesian_path.hpp"
+#include "undertow/math/reference_arm_dynamics.hpp"
 #include "undertow/plant/ground_truth.hpp"
 #include "undertow/plant/underwater_arm_plant.hpp"
 #include "../support/test_support.hpp"
@@ -305,6 +308,53 @@ TEST(PaperCampaign, FeedforwardDelayIsReadCheckedAndLeadsTheOptimum) {
   }
   EXPECT_EQ(early.col(now.cols() - 1), now.col(now.cols() - 1));
   EXPECT_EQ(early.col(now.cols() - 2), now.col(now.cols() - 1));
+}
+
+// A plan under a current-rate limit R meets it on its samples (planner.hpp);
+// the executed feedforward at the 1 ms control period, interpolated in the
+// motion's own time, meets it at every period (a dense check of every
+// command), while the base-time rule exceeds it next to the rest ends, where
+// x varies by orders of magnitude within one interval. The campaign uses the
+// motion-time rule exactly when planner.current_rate_max_A_s is set.
+TEST(PaperCampaign, RateLimitedOptimumMeetsTheRateAtEveryControlPeriod) {
+  const ReferenceArmDynamics model;
+  const PaperPath path;
+  const JointPath base = sampleJointPath(path, model.arm(), paperGrid(0.005, path.duration()));
+  const DynamicsSignature sig = signatureFromModel(model, base);
+  PlannerLimits lim;
+  lim.u_max = (0.8 * (sig.f1 + sig.f2 + sig.f3).cwiseAbs().rowwise().maxCoeff())
+                  .cwiseMax((sig.f1.cwiseAbs().rowwise().maxCoeff().array() + 0.2).matrix());
+  lim.u_min = -lim.u_max;
+  const double period = 0.001;
+  auto worstRate = [&](const Eigen::MatrixXd& u) {
+    double worst = 0.0;
+    for (Eigen::Index m = 0; m + 1 < u.cols(); ++m) worst = std::max(worst, (u.col(m + 1) - u.col(m)).cwiseAbs().maxCoeff() / period);
+    return worst;
+  };
+  for (double R : {100.0, 60.0}) {
+    PlannerOptions o;
+    o.current_rate_max = R;
+    const Plan plan = planTimeOptimal(sig, lim, o);
+    ASSERT_EQ(plan.status, PlanStatus::Optimal) << plan.message;
+    ASSERT_LE(plan.worst_rate, R * (1.0 + 1e-3));
+    const double in_motion = worstRate(campaign::optimumFeedforward(plan, period, 0.0, true));
+    const double in_base = worstRate(campaign::optimumFeedforward(plan, period, 0.0, false));
+    EXPECT_LE(in_motion, plan.worst_rate * (1.0 + 1e-9)) << R << ": never faster than the samples";
+    EXPECT_LE(in_motion, R * (1.0 + 1e-3)) << R;
+    EXPECT_GT(in_motion, 0.9 * R) << R << ": the plan rides the rate somewhere";
+    EXPECT_GT(in_base, 1.05 * R) << R << ": the base-time rule exceeds the rate (measured " << in_base / R << " x)";
+    // Only the weights between neighbouring samples change: the first command is the first sample.
+    EXPECT_EQ(campaign::optimumFeedforward(plan, period, 0.0, true).col(0), plan.u.col(0));
+    std::printf("R = %g A/s: executed rate %.4g x R in motion time, %.4g x R in base time\n", R, in_motion / R, in_base / R);
+  }
+  PlannerOptions plain;
+  plain.bend_passes = 0;
+  const Plan unlimited = planTimeOptimal(sig, lim, plain);
+  ASSERT_EQ(unlimited.status, PlanStatus::Optimal) << unlimited.message;
+  const campaign::CampaignSettings rate =
+      paperWith({{"    bend_passes: 1\n", "    bend_passes: 0\n    current_rate_max_A_s: 300\n"}});
+  EXPECT_EQ(campaign::optimumFeedforward(unlimited, rate), campaign::optimumFeedforward(unlimited, period, 0.0, true));
+  EXPECT_EQ(campaign::optimumFeedforward(unlimited, paperWith({})), campaign::optimumFeedforward(unlimited, period, 0.0));
 }
 
 TEST(PaperCampaign, ViscousStructureIsReadAndChecked) {

@@ -413,20 +413,32 @@ DynamicsSignature recoverCampaignSignature(const std::vector<LearnedPattern>& pa
   return s;
 }
 
-Eigen::MatrixXd optimumFeedforward(const Plan& plan, double period, double lead_s) {
+Eigen::MatrixXd optimumFeedforward(const Plan& plan, double period, double lead_s, bool in_motion_time) {
   const TimeScale scale = planTimeScale(plan);
   const BaseGrid& grid = plan.grid;
   const int m_count = motionSampleCount(scale, grid.duration(), period);
   const double motion_end = period * (m_count - 1);
+  Eigen::VectorXd r_nodes;  // in_motion_time: the samples' instants r(t_k) in the motion's time
+  if (in_motion_time) {
+    r_nodes.resize(grid.samples);
+    for (int k = 0; k < grid.samples; ++k) r_nodes(k) = scale.r(std::min(grid.time(k), grid.duration()));
+  }
   Eigen::MatrixXd out(plan.u.rows(), m_count);
   for (int m = 0; m < m_count; ++m) {
-    const double t = std::min(scale.baseTime(std::min(period * m + lead_s, motion_end)), grid.duration());
+    const double s = std::min(period * m + lead_s, motion_end);
+    const double t = std::min(scale.baseTime(s), grid.duration());
     const double x = t / grid.dt;
     const int k = std::min(static_cast<int>(x), grid.samples - 2);
-    const double w = std::clamp(x - k, 0.0, 1.0);
+    const double w = in_motion_time ? std::clamp((s - r_nodes(k)) / (r_nodes(k + 1) - r_nodes(k)), 0.0, 1.0)
+                                    : std::clamp(x - k, 0.0, 1.0);
     out.col(m) = (1.0 - w) * plan.u.col(k) + w * plan.u.col(k + 1);
   }
   return out;
+}
+
+Eigen::MatrixXd optimumFeedforward(const Plan& plan, const CampaignSettings& settings) {
+  return optimumFeedforward(plan, settings.trial.period_s, settings.feedforward_delay_s,
+                            std::isfinite(settings.planner_options.current_rate_max));
 }
 
 TimeScale planTimeScale(const Plan& plan) {
@@ -565,7 +577,7 @@ void applyTruth(CampaignReport& report, const CampaignSettings& settings, const 
   if (report.truth_plan && report.truth_plan->status == PlanStatus::Optimal) {
     report.u_true_star_motion = truth.current(
         referenceInMotionTime(report.base, planTimeScale(*report.truth_plan), settings.trial.period_s));
-    report.u_star_motion = optimumFeedforward(*report.truth_plan, settings.trial.period_s, settings.feedforward_delay_s);
+    report.u_star_motion = optimumFeedforward(*report.truth_plan, settings);
   }
 }
 
@@ -648,7 +660,7 @@ CampaignReport runCampaign(TrialExecutor& executor, const CampaignSettings& sett
   }
 
   const TimeScale opt = planTimeScale(report.plan);
-  report.u_opt_motion = optimumFeedforward(report.plan, settings.trial.period_s, settings.feedforward_delay_s);
+  report.u_opt_motion = optimumFeedforward(report.plan, settings);
   for (const char* id : {"ff_fb", "fb_only"}) {
     const bool ff = std::string(id) == "ff_fb";
     ExecutionOutcome e = executeMotion(executor, report.base, arm, opt, ff ? report.u_opt_motion : Eigen::MatrixXd(),

@@ -251,6 +251,22 @@ TimeScale planTimeScale(const Plan& plan);
 /// `lead_s` >= 0 (CampaignSettings::feedforward_delay_s): sample m holds the
 /// plan's current at s = m * period + lead_s (the last sample past the end),
 /// so that the arm, acting lead_s after the command, gets it at s.
-Eigen::MatrixXd optimumFeedforward(const Plan& plan, double period, double lead_s = 0.0);
+/// Between two samples the weight is linear in base time t (the default), or
+/// with `in_motion_time` linear in the motion's own time between the samples'
+/// instants r(t_k): then the executed current changes exactly as fast as the
+/// plan's samples, |u_{k+1} - u_k| / (r(t_{k+1}) - r(t_k)), everywhere, so a
+/// plan meeting a current-rate limit R on its samples (PlannerOptions::
+/// current_rate_max) meets it at every control period too. In base time the
+/// rate inside interval k reaches |u_{k+1} - u_k| / dt * max sqrt(x), which
+/// next to a rest end (x varying by orders of magnitude within an interval)
+/// exceeds R: 1.33 / 1.40 x R at the 1 ms period for R = 100 / 60 A/s on the
+/// analytic arm's paper path at a 5 ms grid (campaign_test); the paper
+/// campaign at 2.5 ms stays within R either way (0.96-0.98 x R, R = 300 / 100).
+Eigen::MatrixXd optimumFeedforward(const Plan& plan, double period, double lead_s = 0.0, bool in_motion_time = false);
+/// The campaign's: period, CampaignSettings::feedforward_delay_s, and in the
+/// motion's time exactly when planner.current_rate_max_A_s is set (so every
+/// campaign without it is executed as before, bit for bit). Every caller (in
+/// process, the supervisor service) uses this.
+Eigen::MatrixXd optimumFeedforward(const Plan& plan, const CampaignSettings& settings);
 
 }  // namespace undertow::campaign
