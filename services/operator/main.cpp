@@ -9,6 +9,10 @@
 //     stop [NOTE]                stop the newest campaign (the arm holds; resumable)
 //     resume                     resume the newest campaign (clears stop and e-stop)
 //     echo TOPIC [--count N]     joint_state | trial_result | plan | report, live
+//     agent [--socket PATH]      the e-stop agent (operator_core.hpp "E-stop agent"): keeps
+//                                an authenticated participant matched to the gateways and
+//                                takes e-stops on PATH (default estop_agent_protocol.hpp's
+//                                kEstopAgentSocket, env UNDERTOW_ESTOP_AGENT), until SIGINT/SIGTERM
 //
 // DDS settings: the `dds:` section of FILE (default config/services/operator.yaml,
 // installed: <prefix>/share/undertow/config/services/operator.yaml), with the
@@ -27,6 +31,7 @@
 #include <string>
 #include <vector>
 
+#include "estop_agent_protocol.hpp"
 #include "estop_priority.hpp"
 #include "operator_core.hpp"
 #include "undertow/dds_runtime/exit_codes.hpp"
@@ -39,7 +44,7 @@ namespace {
 int usage(int rc) {
   (rc == 0 ? std::cout : std::cerr)
       << "usage: undertow [--config FILE] [--domain N] [--timeout S] [--arm NAME] [--security-dir DIR] [--identity NAME] COMMAND\n"
-         "  status | list | estop [NOTE] | stop [NOTE] | resume | echo TOPIC [--count N]\n"
+         "  status | list | estop [NOTE] | stop [NOTE] | resume | echo TOPIC [--count N] | agent [--socket PATH]\n"
          "  TOPIC: joint_state | trial_result | plan | report\n"
          "  --arm NAME: that arm only (commands, status, echo; resume: its newest campaign); default every arm\n"
          "Exit codes: 0 done, 1 not done (nothing matched, not confirmed, refused by the permissions), 2 bad command line or config.\n";
@@ -74,15 +79,16 @@ int main(int argc, char** argv) {
   double timeout_s = 0;
   int count = 0;
   std::string arm, security_dir, identity;
+  std::string agent_socket = ::getenv("UNDERTOW_ESTOP_AGENT") ? ::getenv("UNDERTOW_ESTOP_AGENT") : undertow::ops::kEstopAgentSocket;
   std::vector<std::string> words;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> const char* { return i + 1 < argc ? argv[++i] : nullptr; };
     if (a == "--help" || a == "-h") return usage(0);
-    if (a == "--arm" || a == "--security-dir" || a == "--identity") {
+    if (a == "--arm" || a == "--security-dir" || a == "--identity" || a == "--socket") {
       const char* v = value();
       if (v == nullptr || *v == '\0') return usage(2);
-      (a == "--arm" ? arm : a == "--security-dir" ? security_dir : identity) = v;
+      (a == "--arm" ? arm : a == "--security-dir" ? security_dir : a == "--socket" ? agent_socket : identity) = v;
       if (a == "--arm" && !undertow::gateway::isArmName(arm)) {
         std::cerr << "undertow: --arm '" << arm << "': " << undertow::gateway::kArmNameExpectation << "\n";
         return 2;
@@ -148,16 +154,22 @@ int main(int argc, char** argv) {
       if (o.sent) {
         // Every *_ms from main()'s start (the figures of docs/operations.md 1b).
         const auto peer = rt.firstParticipantDiscovered();
+        const auto authenticated = rt.firstParticipantAuthenticated();
         const auto at = [send_ms](double t) { return t < 0 ? -1.0 : send_ms + t; };
         char priority[32];
         undertow::ops::describePriority(priority, sizeof priority);  // the entry's (front.cpp) for an e-stop
         std::cout << " (first_write_unix_ns=" << o.first_write_unix_ns << " main_unix_ns=" << main_unix_ns
                   << " participant_ms=" << participant_ms << " peer_ms=" << (peer ? since_start(*peer) : -1.0)
+                  << " authenticated_ms=" << (authenticated ? since_start(*authenticated) : -1.0)
                   << " matched_ms=" << at(o.matched_ms) << " acknowledged_ms=" << at(o.acknowledged_ms)
-                  << " confirmed_ms=" << at(o.confirmed_ms) << " priority=" << priority << ")";
+                  << " confirmed_ms=" << at(o.confirmed_ms) << " priority=" << priority << " guid=" << rt.guidPrefix() << ")";
       }
       std::cout << "\n";
       return (kind == undertow::ops::CommandKind::Estop ? o.confirmed : o.reached) ? 0 : 1;
+    }
+    if (cmd == "agent") {
+      if (words.size() != 1 || !arm.empty()) return usage(2);
+      return undertow::ops::runEstopAgent(rt, agent_socket, dds.domain_id, std::cerr, [&]() { return !signals.requested(); });
     }
     if (cmd == "echo") {
       if (words.size() != 2) return usage(2);

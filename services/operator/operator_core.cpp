@@ -1,6 +1,15 @@
 #include "operator_core.hpp"
 
+#include <poll.h>
+#include <pwd.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <iomanip>
 #include <map>
 #include <ostream>
@@ -8,6 +17,7 @@
 #include <sstream>
 #include <thread>
 
+#include "estop_agent_protocol.hpp"
 #include "undertow/dds_runtime/conversions.hpp"
 #include "undertow/dds_runtime/topics.hpp"
 
@@ -234,8 +244,6 @@ CommandOutcome sendCommand(dds::Runtime& rt, CommandKind kind, const std::string
                            std::chrono::milliseconds timeout) {
   CommandOutcome o;
   const auto called = Clock::now();
-  const auto end = called + timeout;
-  const auto since = [&called]() { return std::chrono::duration<double, std::milli>(Clock::now() - called).count(); };
   // The writer first: its matching is what an e-stop waits for. With
   // DDS-Security, an identity whose permissions do not grant publishing
   // ut/campaign_command gets no writer (its own access control refuses it).
@@ -249,7 +257,6 @@ CommandOutcome sendCommand(dds::Runtime& rt, CommandKind kind, const std::string
                 (rt.options().security.enabled ? " (its DDS-Security permissions do not grant it)" : "") + ": " + e.what();
     return o;
   }
-  auto& commands = *writer;
   auto& beats = rt.makeReader<idl::Heartbeat>(topics::kHeartbeat, topics::kProfileHeartbeat,
                                               [](const idl::Heartbeat& h) { return dds::check(h); });
   idl::CampaignCommand c;
@@ -269,6 +276,26 @@ CommandOutcome sendCommand(dds::Runtime& rt, CommandKind kind, const std::string
     const unsigned long long id = std::strtoull(campaign->campaign_id.c_str(), nullptr, 10);
     c.kind(kind == CommandKind::Stop ? idl::CAMPAIGN_STOP : idl::CAMPAIGN_START);
     c.command_id(kind == CommandKind::Stop ? id + 1 : id);  // a START carries the campaign id
+  }
+  const auto spent = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - called);
+  CommandOutcome sent = sendOn(*writer, beats, kind, c, "", timeout - spent, {});
+  sent.campaign_id = o.campaign_id;
+  const auto shift = [&spent](double& t) { if (t >= 0) t += static_cast<double>(spent.count()); };
+  shift(sent.matched_ms);
+  shift(sent.acknowledged_ms);
+  shift(sent.confirmed_ms);
+  return sent;
+}
+
+CommandOutcome sendOn(dds::Writer<idl::CampaignCommand>& commands, dds::Reader<idl::Heartbeat>& beats, CommandKind kind,
+                      const idl::CampaignCommand& c, const std::string& arm, std::chrono::milliseconds timeout,
+                      const std::function<void(const CommandOutcome&)>& on_first_write) {
+  CommandOutcome o;
+  const auto called = Clock::now();
+  const auto end = called + timeout;
+  const auto since = [&called]() { return std::chrono::duration<double, std::milli>(Clock::now() - called).count(); };
+  if (kind != CommandKind::Estop) {
+    o.campaign_id = std::to_string(kind == CommandKind::Stop ? c.command_id() - 1 : c.command_id());
   }
   // Volatile: written whenever a reader is matched, every 20 ms, until confirmed
   // (estop) or, for stop/resume, until every command reader of the services
@@ -290,9 +317,11 @@ CommandOutcome sendCommand(dds::Runtime& rt, CommandKind kind, const std::string
         o.sent = true;
         first = Clock::now();
         o.first_write_unix_ns = unixNowNs();
+        if (on_first_write) on_first_write(o);
       }
     }
     for (auto h = beats.take(0ms); h; h = beats.take(0ms)) {
+      if (!arm.empty() && h->arm() != arm) continue;
       const std::string svc = h->arm().empty() ? h->service() : h->service() + "@" + h->arm();
       const bool gateway = svc.rfind("gateway", 0) == 0;
       if (gateway) gateways[svc] = h->error() == idl::SERVICE_ERROR_ESTOP;
@@ -302,6 +331,7 @@ CommandOutcome sendCommand(dds::Runtime& rt, CommandKind kind, const std::string
         std::all_of(gateways.begin(), gateways.end(), [](const auto& g) { return g.second; })) {
       o.confirmed = true;
       o.confirmed_ms = since();
+      o.confirmed_unix_ns = unixNowNs();
       break;
     }
     if (kind != CommandKind::Estop && o.sent) {
@@ -339,6 +369,140 @@ CommandOutcome sendCommand(dds::Runtime& rt, CommandKind kind, const std::string
                 std::to_string(matched) + " of " + std::to_string(readers_seen.size()) + " command readers";
   else o.message = std::string(kind == CommandKind::Stop ? "stop" : "resume") + " sent for campaign " + o.campaign_id;
   return o;
+}
+
+std::string outcomeFigures(const CommandOutcome& o) {
+  std::ostringstream out;
+  out << " (first_write_unix_ns=" << o.first_write_unix_ns << " matched_ms=" << o.matched_ms
+      << " acknowledged_ms=" << o.acknowledged_ms << " confirmed_ms=" << o.confirmed_ms
+      << " confirmed_unix_ns=" << o.confirmed_unix_ns << ")";
+  return out.str();
+}
+
+namespace {
+
+/// Reads one LF-terminated line from `fd` within `timeout` (false: none, too long or closed).
+bool readLine(int fd, std::string& line, std::chrono::milliseconds timeout) {
+  line.clear();
+  const auto end = Clock::now() + timeout;
+  char c = 0;
+  while (line.size() < kEstopAgentLineMax) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now()).count();
+    pollfd p{fd, POLLIN, 0};
+    if (left <= 0 || ::poll(&p, 1, static_cast<int>(left)) <= 0) return false;
+    if (::read(fd, &c, 1) != 1) return false;
+    if (c == '\n') return true;
+    line.push_back(c);
+  }
+  return false;
+}
+
+void writeLine(int fd, const std::string& line) {
+  const std::string out = line + "\n";
+  std::size_t done = 0;
+  while (done < out.size()) {
+    const ssize_t n = ::send(fd, out.data() + done, out.size() - done, MSG_NOSIGNAL);
+    if (n <= 0) return;  // the CLI went away: the e-stop goes on regardless
+    done += static_cast<std::size_t>(n);
+  }
+}
+
+std::vector<std::string> tabFields(const std::string& line) {
+  std::vector<std::string> f(1);
+  for (char c : line) {
+    if (c == '\t') f.emplace_back();
+    else f.back().push_back(c);
+  }
+  return f;
+}
+
+/// "operator:USER@HOST via agent" for the peer of a Unix socket.
+std::string peerIssuer(int fd) {
+  ucred cred{};
+  socklen_t len = sizeof cred;
+  std::string user = "?";
+  if (::getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cred, &len) == 0) {
+    passwd pw{};
+    passwd* found = nullptr;
+    char buf[1024];
+    user = ::getpwuid_r(cred.uid, &pw, buf, sizeof buf, &found) == 0 && found ? found->pw_name : "uid" + std::to_string(cred.uid);
+  }
+  char host[256] = {};
+  ::gethostname(host, sizeof host - 1);
+  return "operator:" + user + "@" + host + " via agent";
+}
+
+}  // namespace
+
+int runEstopAgent(dds::Runtime& rt, const std::string& socket_path, int domain, std::ostream& log,
+                  const std::function<bool()>& keep_going) {
+  sockaddr_un addr{};
+  if (socket_path.empty() || socket_path.size() >= sizeof addr.sun_path) {
+    log << "undertow agent: socket path '" << socket_path << "': empty or longer than " << sizeof addr.sun_path - 1 << " bytes\n";
+    return 1;
+  }
+  // The endpoints first, so that they are matched long before an e-stop.
+  dds::Writer<idl::CampaignCommand>* writer = nullptr;
+  try {
+    writer = &rt.makeWriter<idl::CampaignCommand>(topics::kCampaignCommand, topics::kProfileCommand,
+                                                   [](const idl::CampaignCommand& c) { return dds::check(c); });
+  } catch (const std::runtime_error& e) {
+    log << "undertow agent: this participant may not publish " << topics::kCampaignCommand << ": " << e.what() << "\n";
+    return 1;
+  }
+  auto& beats = rt.makeReader<idl::Heartbeat>(topics::kHeartbeat, topics::kProfileHeartbeat,
+                                              [](const idl::Heartbeat& h) { return dds::check(h); });
+  std::memcpy(addr.sun_path, socket_path.c_str(), socket_path.size() + 1);
+  addr.sun_family = AF_UNIX;
+  const int listener = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  ::unlink(socket_path.c_str());  // a stale socket of an agent that died
+  if (listener < 0 || ::bind(listener, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 || ::listen(listener, 8) != 0 ||
+      ::chmod(socket_path.c_str(), 0660) != 0) {
+    log << "undertow agent: cannot listen on '" << socket_path << "': " << std::strerror(errno) << "\n";
+    if (listener >= 0) ::close(listener);
+    return 1;
+  }
+  log << "undertow agent: e-stops on '" << socket_path << "' (domain " << domain << ")" << std::endl;
+  int matched = 0;
+  while (keep_going()) {
+    if (writer->matchedReaders() != matched) {
+      matched = writer->matchedReaders();
+      log << "undertow agent: " << topics::kCampaignCommand << " readers matched: " << matched << std::endl;
+    }
+    pollfd p{listener, POLLIN, 0};
+    if (::poll(&p, 1, 100) <= 0) {
+      beats.take(0ms);  // keep the queue short: only heartbeats after a write count
+      continue;
+    }
+    const int fd = ::accept4(listener, nullptr, nullptr, SOCK_CLOEXEC);
+    if (fd < 0) continue;
+    std::string line;
+    const auto f = readLine(fd, line, 1000ms) ? tabFields(line) : std::vector<std::string>{};
+    if (f.size() != 4 || f[0] != "estop") {
+      writeLine(fd, "refused\tbad request");
+    } else if (f[1] != "-" && f[1] != std::to_string(domain)) {
+      writeLine(fd, "refused\tthis agent serves domain " + std::to_string(domain) + ", not " + f[1]);
+    } else {
+      while (beats.take(0ms)) {
+      }
+      const std::string arm = f[2] == "-" ? std::string() : f[2];
+      idl::CampaignCommand c;
+      c.kind(idl::CAMPAIGN_ESTOP);
+      c.issuer(peerIssuer(fd));
+      c.note(f[3]);
+      c.arm(arm);
+      const auto o = sendOn(*writer, beats, CommandKind::Estop, c, arm, 5000ms, [fd](const CommandOutcome& first) {
+        writeLine(fd, "sent\tfirst_write_unix_ns=" + std::to_string(first.first_write_unix_ns));
+      });
+      writeLine(fd, std::string("done\t") + (o.confirmed ? "0" : "1") + "\t" + o.message + " via agent" + outcomeFigures(o));
+      log << "undertow agent: e-stop from " << c.issuer() << (arm.empty() ? "" : " for arm " + arm) << ": " << o.message
+          << outcomeFigures(o) << std::endl;
+    }
+    ::close(fd);
+  }
+  ::close(listener);
+  ::unlink(socket_path.c_str());
+  return 0;
 }
 
 int echo(dds::Runtime& rt, const std::string& topic, std::ostream& out, int count, std::chrono::milliseconds timeout,

@@ -94,6 +94,7 @@ struct CommandOutcome {
   std::string campaign_id; ///< stop/resume: the campaign addressed
   std::string message;     ///< what happened, for the operator
   long long first_write_unix_ns = 0;
+  long long confirmed_unix_ns = 0;  ///< estop: when the gateway's confirmation was seen (CLOCK_REALTIME) [ns]
   double matched_ms = -1;    ///< from the call to the first matched ut/campaign_command reader [ms]
   double acknowledged_ms = -1;  ///< from the call to the first acknowledgement [ms]
   double confirmed_ms = -1;  ///< estop: from the call to the gateway's confirmation [ms]
@@ -106,6 +107,33 @@ enum class CommandKind { Estop, Stop, Resume };
 /// Sends the command (see the header); `timeout` bounds discovery + confirmation.
 CommandOutcome sendCommand(dds::Runtime& rt, CommandKind kind, const std::string& issuer, const std::string& note,
                            std::chrono::milliseconds timeout);
+/// sendCommand's write-and-confirm loop on endpoints made before (the
+/// agent's, matched long ago): writes `c` whenever a reader is matched until
+/// confirmed (see the header) or `timeout`; only heartbeats of `arm` count
+/// ("" = every arm). `on_first_write` runs right after the first write.
+CommandOutcome sendOn(dds::Writer<idl::CampaignCommand>& commands, dds::Reader<idl::Heartbeat>& beats, CommandKind kind,
+                      const idl::CampaignCommand& c, const std::string& arm, std::chrono::milliseconds timeout,
+                      const std::function<void(const CommandOutcome&)>& on_first_write);
+
+/// The figures of an e-stop's line, " (first_write_unix_ns=... confirmed_ms=...)"
+/// without the CLI's own phases.
+std::string outcomeFigures(const CommandOutcome& o);
+
+/// E-stop agent (`undertow agent`, docs/operations.md 1b "E-stop agent"):
+/// the DDS part of an e-stop done before it is needed. A fresh `undertow
+/// estop` must discover the gateway, authenticate with it (DDS-Security) and
+/// match its command reader before it can write; with Fast DDS 2.9.1 one lost
+/// or early authentication message costs a fixed 1 s (its handshake resend
+/// timer), whatever the QoS. The agent keeps one participant (identity
+/// operator) with its ut/campaign_command writer matched to every gateway, and
+/// listens on a Unix socket (estop_agent_protocol.hpp, mode 0660: the socket's
+/// group says who may e-stop through it; the issuer is the peer's uid); the
+/// CLI's entry sends it the e-stop before loading anything of DDS, and runs
+/// the direct path itself when no agent answers within
+/// kEstopAgentSentBudgetMs. One request at a time; runs until `keep_going()`
+/// is false. Returns 0, or 1 when the socket cannot be bound (logged to `log`).
+int runEstopAgent(dds::Runtime& rt, const std::string& socket_path, int domain, std::ostream& log,
+                  const std::function<bool()>& keep_going);
 
 /// Prints samples of `topic` (joint_state | trial_result | plan | report)
 /// until `keep_going()` is false, `count` samples (0 = no limit) or `timeout`

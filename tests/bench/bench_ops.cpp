@@ -29,6 +29,8 @@
 // uses its default identity `operator`. Domain 201 by default (jitter: 201, 202).
 
 #include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <time.h>
 
 #include <algorithm>
@@ -92,6 +94,8 @@ struct Options {
   double hold_s = 3;
   int priority = 0, chrt = 0;
   int dds_priority = 0;
+  bool agent = false;  ///< --agent 1: e-stops through an `undertow agent` started before the runs
+  int busy = 0;  ///< --busy N: N spinning child processes while it measures (own load)
   bool lock_memory = false;  ///< --lock-memory 1: the gateway core's lock_memory (mlockall before the loop)  ///< --dds-priority P: the gateway's dds.thread_priority (env UNDERTOW_DDS_THREAD_PRIORITY)
 };
 
@@ -120,9 +124,11 @@ struct Gateway {
     }
     if (!o.security_dir.empty()) ::setenv("UNDERTOW_DDS_SECURITY_DIR", o.security_dir.c_str(), 1);
     if (o.dds_priority > 0) ::setenv("UNDERTOW_DDS_THREAD_PRIORITY", std::to_string(o.dds_priority).c_str(), 1);
+    if (o.mode == "estop") ::setenv("UNDERTOW_DDS_TRACE", "1", 1);  // the gateway's discovery trace (runtime.hpp)
     process = std::make_unique<ud::test::ChildProcess>(exe, argv, dir + "/gateway_" + tag + ".log");
     ::unsetenv("UNDERTOW_DDS_SECURITY_DIR");
     ::unsetenv("UNDERTOW_DDS_THREAD_PRIORITY");
+    ::unsetenv("UNDERTOW_DDS_TRACE");
     ud::RuntimeOptions c = ud::test::clientOptions(domain, "bench_client");
     if (!o.security_dir.empty()) c.security = ud::securityFromDir(o.security_dir, "supervisor");
     client = std::make_unique<ud::Runtime>(c);
@@ -160,6 +166,54 @@ struct Gateway {
   }
 };
 
+/// CLOCK_REALTIME ns of the first trace line `event` with self `self` (""
+/// = any) and remote `remote` (and `topic` when not empty), -1 if none.
+long long traceNs(const std::string& text, const std::string& event, const std::string& self, const std::string& remote,
+                  const std::string& topic = "") {
+  std::istringstream in(text);
+  const std::string head = "dds-trace: " + event + " self=";
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind(head, 0) != 0) continue;
+    const std::string rest = line.substr(head.size());
+    if (!self.empty() && rest.rfind(self + " ", 0) != 0) continue;
+    if (rest.find(" remote=" + remote) == std::string::npos) continue;
+    if (!topic.empty() && rest.find(" topic=" + topic + " ") == std::string::npos) continue;
+    const auto at = rest.find("unix_ns=");
+    if (at != std::string::npos) return std::stoll(rest.substr(at + 8));
+  }
+  return -1;
+}
+
+/// The `self` prefix of the first trace line `event` whose remote is `remote`.
+std::string traceSelf(const std::string& text, const std::string& event, const std::string& remote) {
+  std::smatch m;
+  return std::regex_search(text, m, std::regex("dds-trace: " + event + " self=([0-9a-f]+) remote=" + remote)) ? m[1].str() : "";
+}
+
+/// --busy N: N spinning child processes (own load) for the bench's lifetime.
+struct BusyLoops {
+  std::vector<pid_t> pids;
+  explicit BusyLoops(int n) {
+    for (int i = 0; i < n; ++i) {
+      const pid_t pid = ::fork();
+      if (pid == 0) {
+        for (volatile unsigned long x = 0;; x = x + 1) {
+        }
+      }
+      if (pid > 0) pids.push_back(pid);
+    }
+  }
+  ~BusyLoops() {
+    for (pid_t pid : pids) ::kill(pid, SIGKILL);
+    for (pid_t pid : pids) ::waitpid(pid, nullptr, 0);
+  }
+};
+
+double loadAverage() {
+  double l[1] = {-1};
+  return ::getloadavg(l, 1) == 1 ? l[0] : -1;
+}
+
 int estop(const Options& o) {
   undertow::test::TempDir dir("undertow-bench-estop");
   Gateway gw(o, o.domain, dir.path(), 0, "estop");
@@ -167,9 +221,36 @@ int estop(const Options& o) {
     std::fprintf(stderr, "gateway not matched:\n%s\n", gw.process->output().c_str());
     return 1;
   }
+  // --agent: the e-stop agent (operator_core.hpp), the CLI's body beside the entry.
+  const std::string socket = dir.path() + "/estop.sock";
+  std::unique_ptr<ud::test::ChildProcess> agent;
+  if (o.agent) {
+    std::vector<std::string> argv{"--domain", std::to_string(o.domain)};
+    if (!o.security_dir.empty()) argv.insert(argv.end(), {"--security-dir", o.security_dir});
+    argv.insert(argv.end(), {"agent", "--socket", socket});
+    agent = std::make_unique<ud::test::ChildProcess>(o.cli.substr(0, o.cli.rfind('/')) + "/undertow_operator", argv,
+                                                     dir.path() + "/agent.log");
+    for (int i = 0; i < 100 && ::access(socket.c_str(), F_OK) != 0; ++i) std::this_thread::sleep_for(50ms);
+    std::this_thread::sleep_for(2s);  // discovery, authentication, the writer matched
+    if (::access(socket.c_str(), F_OK) != 0) {
+      std::fprintf(stderr, "the agent did not listen:\n%s\n", agent->output().c_str());
+      return 1;
+    }
+  }
+  BusyLoops busy(o.busy);
   std::this_thread::sleep_for(500ms);
-  std::printf("run  spawn->main  ->participant  ->peer  ->matched  ->written  ->hold  ->acked  ->confirmed  [ms from spawn]\n");
+  const double load_before = loadAverage();
+  // Phases [ms from spawn], CLOCK_REALTIME of both processes (one host):
+  //   main    the CLI's main()          part    its participant enabled
+  //   c:disc  the CLI discovered the gateway      g:disc  the gateway discovered the CLI
+  //   g:auth / c:auth  each side's authentication of the other (DDS-Security)
+  //   g:rmat  the gateway's command reader matched the CLI's writer   c:wmat  the CLI's writer matched it
+  //   written the CLI's first write     recvd  the gateway took the e-stop (abort signal)
+  //   hold    the first hold command    confirmed  the CLI saw the gateway's e-stop heartbeat
+  // req: who sends the authentication request (PKI-DH: the smaller GUID prefix).
+  std::printf("run    main    part  c:disc  g:disc  g:auth  c:auth  g:rmat  c:wmat written   recvd    hold confirmed  req  [ms from spawn]\n");
   std::map<std::string, std::vector<double>> all;
+  int requester_gateway = 0, requester_cli = 0;
   for (int run = 1; run <= o.runs; ++run) {
     const unsigned long long id = 9000 + static_cast<unsigned long long>(run);
     if (!gw.hold(id, 10.0)) return 1;
@@ -182,48 +263,77 @@ int estop(const Options& o) {
       argv.push_back(o.cli);
     }
     for (const std::string& a : {std::string("--domain"), std::to_string(o.domain)}) argv.push_back(a);
-    if (!o.security_dir.empty()) argv.insert(argv.end(), {"--security-dir", o.security_dir});
+    // Through the agent, the PKI by environment: --security-dir would make the
+    // entry bypass the agent (front.cpp); the direct fallback still uses it.
+    if (!o.security_dir.empty() && !o.agent) argv.insert(argv.end(), {"--security-dir", o.security_dir});
+    if (!o.security_dir.empty() && o.agent) ::setenv("UNDERTOW_DDS_SECURITY_DIR", o.security_dir.c_str(), 1);
     argv.insert(argv.end(), {"estop", "bench"});
+    ::setenv("UNDERTOW_DDS_TRACE", "1", 1);
+    ::setenv("UNDERTOW_ESTOP_AGENT", o.agent ? socket.c_str() : "off", 1);
     const long long spawned = unixNowNs();
     ud::test::ChildProcess cli(exe, argv, dir.path() + "/cli_" + std::to_string(run) + ".log");
+    ::unsetenv("UNDERTOW_DDS_TRACE");
+    ::unsetenv("UNDERTOW_ESTOP_AGENT");
+    ::unsetenv("UNDERTOW_DDS_SECURITY_DIR");
     const int rc = cli.wait(30s);
     const std::string out = cli.output();
     auto stopped = gw.result(id, 20s);
     const std::string log = gw.process->output();
     std::smatch m;
-    const std::regex hold_re("trial_id=" + std::to_string(id) + " [^\n]*hold_start_unix_ns=([0-9]+)");
-    const long long hold = std::regex_search(log, m, hold_re) ? std::stoll(m[1]) : -1;
+    const std::regex hold_re("trial_id=" + std::to_string(id) + " [^\n]*signal_unix_ns=([0-9]+)[^\n]*hold_start_unix_ns=([0-9]+)");
+    const bool held = std::regex_search(log, m, hold_re);
+    const long long signal = held ? std::stoll(m[1]) : -1, hold = held ? std::stoll(m[2]) : -1;
+    const std::string cli_guid = std::regex_search(out, m, std::regex(" guid=([0-9a-f]+)")) ? m[1].str() : "?";
+    const std::string gw_guid = traceSelf(log, "discovered", cli_guid);
+    const auto rel = [spawned](long long ns) { return ns > 0 ? static_cast<double>(ns - spawned) * 1e-6 : -1.0; };
     const double main_ms = (field(out, "main_unix_ns") - static_cast<double>(spawned)) * 1e-6;
-    const double written_ms = (field(out, "first_write_unix_ns") - static_cast<double>(spawned)) * 1e-6;
-    const double hold_ms = hold > 0 ? static_cast<double>(hold - spawned) * 1e-6 : -1;
     const auto phase = [&](const char* key) { const double v = field(out, key); return v < 0 ? -1 : main_ms + v; };
+    const char* requester = gw_guid.empty() || cli_guid == "?" ? "?" : gw_guid < cli_guid ? "gw" : "cli";
+    if (requester[0] == 'g') ++requester_gateway;
+    else if (requester[0] == 'c') ++requester_cli;
     const std::vector<std::pair<std::string, double>> row{
-        {"main", main_ms}, {"participant", phase("participant_ms")}, {"peer", phase("peer_ms")},
-        {"matched", phase("matched_ms")}, {"written", written_ms}, {"hold", hold_ms},
-        {"acked", phase("acknowledged_ms")}, {"confirmed", phase("confirmed_ms")}};
+        {"main", main_ms},
+        {"participant", phase("participant_ms")},
+        {"cli discovered", rel(traceNs(out, "discovered", cli_guid, gw_guid))},
+        {"gateway discovered", rel(traceNs(log, "discovered", gw_guid, cli_guid))},
+        {"gateway authenticated", rel(traceNs(log, "authenticated", gw_guid, cli_guid))},
+        {"cli authenticated", rel(traceNs(out, "authenticated", cli_guid, gw_guid))},
+        {"gateway reader matched", rel(traceNs(log, "reader matched", "-", cli_guid, "ut/campaign_command"))},
+        {"cli writer matched", rel(traceNs(out, "writer matched", "-", gw_guid, "ut/campaign_command"))},
+        {"written", rel(static_cast<long long>(field(out, "first_write_unix_ns")))},
+        {"received", rel(signal)},
+        {"hold", rel(hold)},
+        {"confirmed", field(out, "confirmed_unix_ns") > 0 ? rel(static_cast<long long>(field(out, "confirmed_unix_ns"))) : phase("confirmed_ms")}};
     std::printf("%3d", run);
     for (const auto& [k, v] : row) {
-      std::printf(" %9.1f", v);
+      std::printf(" %7.1f", v);
       if (v >= 0) all[k].push_back(v);
     }
+    std::printf("   %s", requester);
     const bool ok = rc == 0 && stopped && stopped->status() == idl::TRIAL_ABORTED && hold > 0;
     std::printf("%s\n", ok ? "" : ("  FAILED rc=" + std::to_string(rc) + ": " + out).c_str());
     std::fflush(stdout);
     gw.start();
     std::this_thread::sleep_for(1500ms);
   }
-  std::printf("[ figure ] estop%s, %s%s, gateway DDS threads %s, n=%d, medians [ms from spawn]:",
-              o.security_dir.empty() ? "" : " secure", o.cli.substr(o.cli.rfind('/') + 1).c_str(),
+  std::printf("[ figure ] estop%s%s, %s%s, gateway DDS threads %s, own busy loops %d, load %.1f -> %.1f, n=%d, medians [ms from spawn]:",
+              o.security_dir.empty() ? "" : " secure", o.agent ? " via the agent" : "", o.cli.substr(o.cli.rfind('/') + 1).c_str(),
               o.cli_wrapper.empty() ? "" : (" via '" + o.cli_wrapper + "'").c_str(),
               o.dds_priority > 0 ? ("fifo:" + std::to_string(o.dds_priority)).c_str()
               : o.chrt > 0       ? ("fifo:" + std::to_string(o.chrt) + " (chrt)").c_str()
                                  : "normal",
-              o.runs);
-  for (const char* k : {"main", "participant", "peer", "matched", "written", "hold", "confirmed"})
-    std::printf(" %s %.1f", k, median(all[k]));
+              o.busy, load_before, loadAverage(), o.runs);
+  for (const char* k : {"main", "participant", "cli discovered", "gateway authenticated", "cli writer matched", "written",
+                        "received", "hold", "confirmed"})
+    if (!all[k].empty()) std::printf(" %s %.1f", k, median(all[k]));
   const auto& holds = all["hold"];
-  if (!holds.empty())
-    std::printf("; hold range %.1f-%.1f", *std::min_element(holds.begin(), holds.end()), *std::max_element(holds.begin(), holds.end()));
+  if (!holds.empty()) {
+    const auto worst = *std::max_element(holds.begin(), holds.end());
+    const auto over = std::count_if(holds.begin(), holds.end(), [](double h) { return h > 250; });
+    std::printf("; hold range %.1f-%.1f, %ld of %zu over 250 ms", *std::min_element(holds.begin(), holds.end()), worst,
+                static_cast<long>(over), holds.size());
+  }
+  if (!o.security_dir.empty()) std::printf("; authentication requested by the gateway %d, by the CLI %d", requester_gateway, requester_cli);
   std::printf("\n");
   return 0;
 }
@@ -300,6 +410,8 @@ int main(int argc, char** argv) {
     else if (a == "--chrt") o.chrt = std::atoi(v);
     else if (a == "--dds-priority") o.dds_priority = std::atoi(v);
     else if (a == "--lock-memory") o.lock_memory = std::atoi(v) != 0;
+    else if (a == "--busy") o.busy = std::atoi(v);
+    else if (a == "--agent") o.agent = std::atoi(v) != 0;
     else if (a == "--rates") {
       o.rates.clear();
       for (std::string s = v; !s.empty();) {

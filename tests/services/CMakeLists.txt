@@ -1,7 +1,7 @@
 # DDS layer tests (label dds). Each test uses its own DDS domain ids:
 #   dds_runtime_test 110-129, dds_conversions_test (none), gateway_service_test 130-139,
 #   campaign_dds_test 140-149, resume_dds_test 170-179, any_arm_dds_test 228-230, bench_dds 200, refinement_dds_test 210-214,
-#   safe_stop_test 220-223 and 104, operator_cli_test 224-225 and 103, ownership_test 226-227, rejection_metrics_test 231, arms_dds_test 100-101, stage_timeout_dds_test 102. Shared-memory checks look only at the
+#   safe_stop_test 220-223 and 104, operator_cli_test 224-225, 103, 105 and 106, ownership_test 226-227, rejection_metrics_test 231, arms_dds_test 100-101, stage_timeout_dds_test 102. Shared-memory checks look only at the
 #   /dev/shm files the process under test had mapped (tests run in parallel).
 # undertow_add_campaign_test(<name> SOURCES ... LIBS ... LABELS ... TIMEOUT s
 #                            [DEFINITIONS ...] [DEPENDS ...])
@@ -100,7 +100,7 @@ undertow_add_campaign_test(safe_stop_test
   LIBS undertow::dds_runtime
   LABELS dds integration TIMEOUT 240)
 
-# The operator CLI (`undertow`) against real services. Domains 224-225.
+# The operator CLI (`undertow`) and its e-stop agent against real services. Domains 224-225, 103, 105, 106.
 if(TARGET undertow_operator)
   undertow_add_campaign_test(operator_cli_test
     SOURCES operator_cli_test.cpp

@@ -60,6 +60,15 @@ class ChildProcess {
     }
     return -1;
   }
+  /// Waits up to `timeout` until the output holds `text`.
+  bool waitForOutput(const std::string& text, std::chrono::milliseconds timeout) const {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < end) {
+      if (output().find(text) != std::string::npos) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return false;
+  }
   std::string output() const {
     std::ifstream in(log_file_);
     std::stringstream ss;

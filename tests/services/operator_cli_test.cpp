@@ -5,8 +5,9 @@
 // regression guard: before the participants announced themselves to a newcomer,
 // discovery alone took up to 3 s); `status`, `list`, `echo`
 // show a running campaign; `stop` pauses it with the arm in hold and
-// `resume` continues it; `--arm` selects the arm. Domains 224..225 and 103
-// (DDS domain ids end at 232).
+// `resume` continues it; `--arm` selects the arm; an e-stop goes through the
+// e-stop agent when one listens and directly when the agent refuses it.
+// Domains 224..225, 103, 105 and 106 (DDS domain ids end at 232).
 
 #include <gtest/gtest.h>
 
@@ -97,6 +98,66 @@ TEST(OperatorCli, EstopStopsARealTimeTrialIntoTheSafeHold) {
   EXPECT_EQ(refused->status(), idl::TRIAL_REJECTED);
   EXPECT_NE(refused->reason().find("e-stop active"), std::string::npos) << refused->reason();
   EXPECT_EQ(refused->operator_hold(), idl::OPERATOR_HOLD_ESTOP);
+}
+
+/// `cli` with the entry pointed at the e-stop agent on `socket`.
+CliRun cliWithAgent(const std::string& socket, int domain, const std::vector<std::string>& args, const std::string& dir) {
+  ::setenv("UNDERTOW_ESTOP_AGENT", socket.c_str(), 1);
+  CliRun r = cli(domain, args, dir);
+  ::unsetenv("UNDERTOW_ESTOP_AGENT");
+  return r;
+}
+
+// The e-stop agent (`undertow agent`): with its writer matched, `undertow
+// estop` hands the e-stop to it (the line says "via agent", the gateway logs
+// the agent's issuer) and the trial stops into the safe hold; an agent of
+// another domain refuses, and the entry runs the direct path itself.
+TEST(OperatorCli, EstopThroughTheAgentAndDirectWhenTheAgentRefuses) {
+  const int domain = 105;
+  test::RealtimeGatewayBench bench(domain);
+  const std::string dir = bench.dir.path();
+  ASSERT_TRUE(bench.ready()) << bench.gw.output();
+  const std::string body = kCli.substr(0, kCli.rfind('/')) + "/undertow_operator";
+  const std::string socket = dir + "/estop.sock", other = dir + "/other.sock";
+  test::ChildProcess agent(body, {"--domain", std::to_string(domain), "agent", "--socket", socket}, dir + "/agent.log");
+  test::ChildProcess wrong(body, {"--domain", "106", "agent", "--socket", other}, dir + "/other_agent.log");
+  ASSERT_TRUE(agent.waitForOutput("readers matched: 1", 20s)) << agent.output();
+  ASSERT_TRUE(wrong.waitForOutput("e-stops on", 20s)) << wrong.output();
+
+  ASSERT_TRUE(bench.sendHold(601, 10000));
+  std::this_thread::sleep_for(500ms);
+  const CliRun via = cliWithAgent(socket, domain, {"estop", "through the agent"}, dir);
+  EXPECT_EQ(via.rc, 0) << via.out;
+  EXPECT_NE(via.out.find("e-stop active on the gateway (gateway@arm) via agent (first_write"), std::string::npos) << via.out;
+  auto stopped = bench.results.takeIf([](const idl::TrialResult& x) { return x.trial_id() == 601; }, 20s);
+  ASSERT_TRUE(stopped.has_value()) << bench.gw.output();
+  EXPECT_EQ(stopped->status(), idl::TRIAL_ABORTED);
+  EXPECT_EQ(stopped->operator_hold(), idl::OPERATOR_HOLD_ESTOP);
+  EXPECT_NE(bench.gw.output().find("via agent"), std::string::npos) << bench.gw.output();
+  const long long hold = field(bench.gw.output(), "hold_start_unix_ns"), written = field(via.out, "first_write_unix_ns");
+  ASSERT_GT(hold, 0);
+  ASSERT_GT(written, 0) << via.out;
+  std::printf("[ figure ] undertow estop via the agent: first write -> hold %.1f ms\n", static_cast<double>(hold - written) * 1e-6);
+
+  auto& commands = bench.client.makeWriter<idl::CampaignCommand>(topics::kCampaignCommand, topics::kProfileCommand);
+  ASSERT_TRUE(commands.waitForReaders(1, 20s));
+  idl::CampaignCommand start;
+  start.kind(idl::CAMPAIGN_START);
+  start.issuer("test");
+  ASSERT_TRUE(commands.write(start));
+  ASSERT_TRUE(bench.gw.waitForOutput("e-stop cleared", 10s)) << bench.gw.output();
+  ASSERT_TRUE(bench.sendHold(602, 10000));
+  std::this_thread::sleep_for(500ms);
+  const CliRun direct = cliWithAgent(other, domain, {"estop", "agent refuses"}, dir);
+  EXPECT_EQ(direct.rc, 0) << direct.out;
+  EXPECT_NE(direct.out.find("this agent serves domain 106, not 105: the direct path"), std::string::npos) << direct.out;
+  EXPECT_NE(direct.out.find("e-stop active on the gateway (gateway@arm) (first_write"), std::string::npos) << direct.out;
+  auto again = bench.results.takeIf([](const idl::TrialResult& x) { return x.trial_id() == 602; }, 20s);
+  ASSERT_TRUE(again.has_value()) << bench.gw.output();
+  EXPECT_EQ(again->status(), idl::TRIAL_ABORTED);
+  EXPECT_EQ(again->operator_hold(), idl::OPERATOR_HOLD_ESTOP);
+  agent.signal(SIGTERM);
+  EXPECT_EQ(agent.wait(10s), 0) << agent.output();
 }
 
 // --arm NAME: a command for another arm never reaches this arm's gateway (its

@@ -1,5 +1,6 @@
 #include "undertow/dds_runtime/runtime.hpp"
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -29,6 +30,13 @@ namespace fdds = eprosima::fastdds::dds;
 using eprosima::fastrtps::types::ReturnCode_t;
 
 namespace {
+
+std::string prefixHex(const eprosima::fastrtps::rtps::GuidPrefix_t& p) {
+  char out[2 * eprosima::fastrtps::rtps::GuidPrefix_t::size + 1] = {};
+  for (std::size_t i = 0; i < eprosima::fastrtps::rtps::GuidPrefix_t::size; ++i)
+    std::snprintf(out + 2 * i, 3, "%02x", static_cast<unsigned>(p.value[i]));
+  return out;
+}
 
 std::mutex& factoryMutex() {
   static std::mutex m;
@@ -152,7 +160,16 @@ class NewcomerAnnouncer final : public fdds::DomainParticipantListener {
     pending_ = false;
     cv_.wait(lock, [this] { return !busy_; });
   }
-  void on_participant_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+  std::optional<std::chrono::steady_clock::time_point> firstAuthentication() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return first_authentication_;
+  }
+  void on_participant_discovery(fdds::DomainParticipant* p, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    if (traceEnabled()) {
+      static const char* const kStatus[] = {"discovered", "changed", "removed", "dropped", "ignored"};
+      const auto s = static_cast<std::size_t>(info.status);
+      trace(p, s < sizeof kStatus / sizeof kStatus[0] ? kStatus[s] : "?", info.info.m_guid.guidPrefix);
+    }
     if (info.status != eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT) return;
     {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -161,8 +178,18 @@ class NewcomerAnnouncer final : public fdds::DomainParticipantListener {
     }
     cv_.notify_all();
   }
+  void onParticipantAuthentication(fdds::DomainParticipant* p, eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {
+    const bool ok = info.status == eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHORIZED_PARTICIPANT;
+    if (traceEnabled()) trace(p, ok ? "authenticated" : "unauthorized", info.guid.guidPrefix);
+    if (!ok) return;
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!first_authentication_) first_authentication_ = std::chrono::steady_clock::now();
+  }
 
  private:
+  static void trace(fdds::DomainParticipant* p, const char* event, const eprosima::fastrtps::rtps::GuidPrefix_t& remote) {
+    traceLine(event, p != nullptr ? prefixHex(p->guid().guidPrefix) : std::string("?"), prefixHex(remote), "");
+  }
   void run() {
     static constexpr std::chrono::milliseconds kRepeats[] = {std::chrono::milliseconds(10), std::chrono::milliseconds(20),
                                                              std::chrono::milliseconds(40), std::chrono::milliseconds(80)};
@@ -209,7 +236,7 @@ class NewcomerAnnouncer final : public fdds::DomainParticipantListener {
   std::condition_variable cv_;
   bool pending_ = false, stop_ = false, busy_ = false;
   unsigned generation_ = 0;
-  std::optional<std::chrono::steady_clock::time_point> first_discovery_;
+  std::optional<std::chrono::steady_clock::time_point> first_discovery_, first_authentication_;
   fdds::DomainParticipant* participant_ = nullptr;
   std::thread thread_;
 };
@@ -317,6 +344,32 @@ Runtime::~Runtime() { shutdown(); }
 
 std::optional<std::chrono::steady_clock::time_point> Runtime::firstParticipantDiscovered() const {
   return announcer_ ? announcer_->firstDiscovery() : std::nullopt;
+}
+
+std::optional<std::chrono::steady_clock::time_point> Runtime::firstParticipantAuthenticated() const {
+  return announcer_ ? announcer_->firstAuthentication() : std::nullopt;
+}
+
+std::string Runtime::guidPrefix() const { return participant_ != nullptr ? prefixHex(participant_->guid().guidPrefix) : std::string(); }
+
+bool traceEnabled() {
+  static const bool on = [] {
+    const char* v = std::getenv("UNDERTOW_DDS_TRACE");
+    return v != nullptr && *v != '\0' && std::string(v) != "0";
+  }();
+  return on;
+}
+
+void traceLine(const char* event, const std::string& self, const std::string& remote, const std::string& topic) {
+  const long long ns = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  std::fprintf(stderr, "dds-trace: %s self=%s remote=%s%s%s unix_ns=%lld\n", event, self.c_str(), remote.c_str(),
+               topic.empty() ? "" : " topic=", topic.c_str(), ns);
+}
+
+void traceMatch(const char* event, const eprosima::fastrtps::rtps::InstanceHandle_t& remote, const std::string& topic) {
+  eprosima::fastrtps::rtps::GuidPrefix_t prefix;
+  for (std::size_t i = 0; i < eprosima::fastrtps::rtps::GuidPrefix_t::size; ++i) prefix.value[i] = remote.value[i];
+  traceLine(event, "-", prefixHex(prefix), topic);
 }
 
 void Runtime::shutdown() {

@@ -39,6 +39,15 @@
 // queue (counted in TopicCounters::other_arm, nowhere else). With arm empty
 // (the operator CLI, tests) samples are written as given and every arm's are read.
 //
+// Discovery trace (env UNDERTOW_DDS_TRACE=1, for latency figures such as
+// tests/bench/bench_ops estop): one line on stderr per event, "dds-trace:
+// EVENT self=PREFIX remote=PREFIX [topic=T] unix_ns=NS" (CLOCK_REALTIME):
+// a remote participant discovered / changed / removed, authenticated or
+// refused (DDS-Security), and every endpoint match ("writer matched",
+// "reader matched", "writer unmatched", "reader unmatched"; self "-").
+// PREFIX: the GUID prefix in hex (with DDS-Security its first 6 bytes come
+// from the certificate subject's hash, so they name the identity).
+//
 // Lifetime: the Runtime owns every endpoint it makes. Call shutdown() (or
 // destroy the Runtime) BEFORE destroying objects that reader callbacks touch;
 // shutdown() deletes all readers, writers, topics, publisher, subscriber and
@@ -87,6 +96,13 @@ struct HasArm : std::false_type {};
 template <typename T>
 struct HasArm<T, std::void_t<decltype(std::declval<const T&>().arm())>> : std::true_type {};
 }  // namespace detail
+
+/// UNDERTOW_DDS_TRACE set (see the file header); read once.
+bool traceEnabled();
+/// One trace line on stderr (see the file header).
+void traceLine(const char* event, const std::string& self, const std::string& remote, const std::string& topic);
+/// A match event of a local endpoint on `topic` with the remote endpoint `remote`.
+void traceMatch(const char* event, const eprosima::fastrtps::rtps::InstanceHandle_t& remote, const std::string& topic);
 
 /// True for the IDL types that carry an `arm` field.
 template <typename T>
@@ -235,6 +251,7 @@ class Writer : public EndpointBase, private eprosima::fastdds::dds::DataWriterLi
   void destroy() override;
   void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
                               const eprosima::fastdds::dds::PublicationMatchedStatus& info) override {
+    if (traceEnabled()) traceMatch(info.current_count_change > 0 ? "writer matched" : "writer unmatched", info.last_subscription_handle, topic_);
     {
       std::lock_guard<std::mutex> lock(match_mutex_);
       counters_->matched = info.current_count;
@@ -348,6 +365,7 @@ class Reader : public EndpointBase, private eprosima::fastdds::dds::DataReaderLi
   }
   void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
                                const eprosima::fastdds::dds::SubscriptionMatchedStatus& info) override {
+    if (traceEnabled()) traceMatch(info.current_count_change > 0 ? "reader matched" : "reader unmatched", info.last_publication_handle, topic_);
     {
       std::lock_guard<std::mutex> lock(match_mutex_);
       counters_->matched = info.current_count;
@@ -425,6 +443,11 @@ class Runtime : public CounterSource {
   /// When this participant first discovered another one (nullopt: none yet,
   /// or announce_to_newcomers off: no listener). For latency figures.
   std::optional<std::chrono::steady_clock::time_point> firstParticipantDiscovered() const;
+  /// When another participant was first authenticated (DDS-Security; nullopt:
+  /// none yet, security off, or announce_to_newcomers off). For latency figures.
+  std::optional<std::chrono::steady_clock::time_point> firstParticipantAuthenticated() const;
+  /// This participant's GUID prefix in hex (the trace's PREFIX); "" once shut down.
+  std::string guidPrefix() const;
   /// "" when RuntimeOptions::thread_priority was applied (or is 0), else why not.
   const std::string& threadPriorityProblem() const { return thread_priority_problem_; }
 
