@@ -580,7 +580,14 @@ idl::TrialResult GatewayService::handle(const idl::TrialRequest& request) {
                                {"purpose", request.purpose()}, {"status", gateway::toString(result_.status)},
                                {"samples", done}, {"rms_rad", result_.rms_joint_error_rad},
                                {"wall_s", result_.wall_time_s}, {"reason", result_.reason},
-                               {"peak_current_ratio", peakRatio(result_.u, done, core.u_min, core.u_max)}});
+                               {"peak_current_ratio", peakRatio(result_.u, done, core.u_min, core.u_max)},
+                               {"late_median_us", result_.median_period_jitter_s * 1e6},
+                               {"late_p99_us", result_.p99_period_jitter_s * 1e6},
+                               {"late_max_us", result_.max_period_jitter_s * 1e6},
+                               {"work_median_us", result_.median_tick_work_s * 1e6},
+                               {"work_p99_us", result_.p99_tick_work_s * 1e6},
+                               {"handoff_median_ns", result_.median_handoff_s * 1e9},
+                               {"handoff_p99_ns", result_.p99_handoff_s * 1e9}});
   return out;
 }
 

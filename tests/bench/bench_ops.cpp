@@ -3,30 +3,49 @@
 // table quote them).
 //
 //   bench_ops estop  [--runs N] [--security-dir PKI] [--domain D] [--cli PATH] [--cli-wrapper "chrt -f 80"]
-//                    [--dds-priority P] [--chrt P]
+//                    [--dds-priority P] [--chrt P] [--agent 1] [--busy N]
 //     N times: a 10 s hold trial, 0.7 s later a fresh `undertow estop`; per
 //     run the phases on one clock (CLOCK_REALTIME, both processes on this
-//     host): spawn -> the CLI's main() -> its participant ready -> first
-//     remote participant discovered -> the gateway's command reader matched
-//     -> first write -> the gateway's first hold command (hold_start_unix_ns
-//     of its log) -> acknowledged -> confirmed; then the medians. A START
-//     clears the e-stop before the next run. --cli PATH: another CLI executable
-//     (the body services/operator/undertow_operator alone: no e-stop priority).
+//     host; the discovery, authentication and match events from both sides'
+//     UNDERTOW_DDS_TRACE lines, runtime.hpp): spawn -> the CLI's main() -> its
+//     participant ready -> each side discovered the other -> each side
+//     authenticated the other (DDS-Security) -> the gateway's command reader
+//     matched the CLI's writer, and the CLI's writer it -> first write -> the
+//     gateway took the e-stop (its abort signal) -> its first hold command
+//     (hold_start_unix_ns) -> the CLI saw it confirmed; which side sent the
+//     authentication request (PKI-DH: the smaller GUID prefix); then the
+//     medians and the worst. A START clears the e-stop before the next run.
+//     --cli PATH: another CLI executable (the body
+//     services/operator/undertow_operator alone: no e-stop priority).
 //     --dds-priority P: the gateway's DDS threads at SCHED_FIFO P
 //     (dds.thread_priority, as deploy/vehicle.yaml sets it); --chrt P as below.
-//   bench_ops jitter [--trials N] [--rates 0,50] [--hold-s S] [--priority P] [--chrt P] [--lock-memory 1] [--domain D]
-//     For each rate of joint state during trials [Hz] (gateway_service.
-//     joint_state_rate_hz), a gateway process (domains D, D + 1, ...) and N
-//     holds of S seconds, interleaved rate by rate (trial k of every rate
-//     before trial k+1, one trial at a time), the
-//     wake-up lateness of its 1 ms loop per trial (TrialResult p99 / max);
-//     then per rate the median and range of the p99s. --priority P: the
-//     gateway core's realtime_priority (SCHED_FIFO of the loop thread only);
-//     --chrt P: the whole gateway process under `chrt -f P` (every thread).
+//     --agent 1: through an e-stop agent (`undertow agent`, operator_core.hpp)
+//     started before the runs (the CLI's PKI by environment, so that the entry
+//     uses the agent). --busy N: N spinning processes of this bench's own
+//     while it measures (load in the same session as the gateway and the CLI).
+//   bench_ops jitter [--trials N] [--rates 0,0,50] [--hold-s S] [--priority P] [--chrt P] [--lock-memory 1]
+//                    [--domain D] [--busy N]
+//     For each entry of --rates (joint state during trials [Hz],
+//     gateway_service.joint_state_rate_hz) a gateway process (domains D, D + 1,
+//     ...), N rounds of one S-second hold on every gateway, one trial at a
+//     time, round k starting with gateway k mod G. Per trial (the gateway's
+//     "trial done" line): the 1 ms loop's wake-up lateness median / p99 / max,
+//     the control thread's work per period (median / p99: wake-up to the end
+//     of the hand-off) and the hand-off itself (the progress store the
+//     joint-state thread reads; TrialResult::median_handoff_s). Then per
+//     gateway the medians, and for every gateway against gateway 0 the
+//     geometric mean of the paired per-round ratios with a 95 % bootstrap
+//     interval and the verdict for "within 5 %" (met: the interval inside
+//     0.95..1.05; missed: wholly above 1.05; else not resolved). A repeated
+//     rate (0,0,50) is the null comparison: the interval the method gives
+//     between two identical gateways is its resolution on this host.
+//     --priority P: the gateway core's realtime_priority (SCHED_FIFO of the
+//     loop thread only); --chrt P: the whole gateway process under `chrt -f P`
+//     (every thread).
 //
 // With --security-dir both the gateway (identity gateway) and this client
 // (identity supervisor: trial requests, the START) run DDS-Security; the CLI
-// uses its default identity `operator`. Domain 201 by default (jitter: 201, 202).
+// uses its default identity `operator`. Domain 201 by default (jitter: 201, 202, ...).
 
 #include <signal.h>
 #include <sys/wait.h>
@@ -35,10 +54,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <memory>
+#include <random>
 #include <regex>
 #include <sstream>
 #include <string>
@@ -86,12 +107,12 @@ std::vector<std::string> words(const std::string& s) {
 
 struct Options {
   std::string mode;
-  int runs = 8;
+  int runs = 20;
   int domain = 201;
   std::string security_dir, cli_wrapper;
   std::string cli = UNDERTOW_OPERATOR_EXE;  ///< --cli PATH: e.g. the body undertow_operator alone (no e-stop priority)
-  std::vector<double> rates{0, 50};
-  double hold_s = 3;
+  std::vector<double> rates{0, 0, 50};
+  double hold_s = 1;
   int priority = 0, chrt = 0;
   int dds_priority = 0;
   bool agent = false;  ///< --agent 1: e-stops through an `undertow agent` started before the runs
@@ -338,11 +359,53 @@ int estop(const Options& o) {
   return 0;
 }
 
+/// Geometric mean of paired ratios b/a and its 95 % percentile-bootstrap
+/// interval (2000 resamples of the pairs, fixed seed: the same figures for
+/// the same data). Pairs with a non-positive side are left out.
+struct RatioCi {
+  double mean = -1, lo = -1, hi = -1;
+  std::size_t n = 0;
+};
+RatioCi pairedRatio(const std::vector<double>& a, const std::vector<double>& b) {
+  std::vector<double> logs;
+  for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i)
+    if (a[i] > 0 && b[i] > 0) logs.push_back(std::log(b[i] / a[i]));
+  RatioCi r;
+  r.n = logs.size();
+  if (logs.size() < 2) return r;
+  const auto mean = [](const std::vector<double>& v) {
+    double sum = 0;
+    for (double x : v) sum += x;
+    return sum / static_cast<double>(v.size());
+  };
+  r.mean = std::exp(mean(logs));
+  std::mt19937 rng(12345);
+  std::uniform_int_distribution<std::size_t> pick(0, logs.size() - 1);
+  std::vector<double> means, resample(logs.size());
+  for (int round = 0; round < 2000; ++round) {
+    for (double& x : resample) x = logs[pick(rng)];
+    means.push_back(mean(resample));
+  }
+  std::sort(means.begin(), means.end());
+  r.lo = std::exp(means[50]);
+  r.hi = std::exp(means[1949]);
+  return r;
+}
+
+/// "met" when the interval lies within [1 - tol, 1 + tol], "missed" when it
+/// lies wholly above 1 + tol, else "not resolved".
+const char* verdict(const RatioCi& r, double tol) {
+  if (r.n < 2) return "no data";
+  if (r.lo >= 1 - tol && r.hi <= 1 + tol) return "met";
+  if (r.lo > 1 + tol) return "missed";
+  return "not resolved";
+}
+
 int jitter(const Options& o) {
   undertow::test::TempDir dir("undertow-bench-jitter");
-  std::map<double, std::vector<double>> p99, worst;
-  // One gateway per rate, each on its own domain (domain, domain + 1, ...),
-  // all alive; one trial at a time, the rates interleaved.
+  // One gateway per entry of --rates, each on its own domain (domain, domain
+  // + 1, ...), all alive; one trial at a time; trial k starts with gateway
+  // k mod G (rotated: drift of the host's load falls on every gateway alike).
   std::vector<std::unique_ptr<Gateway>> gateways;
   for (std::size_t k = 0; k < o.rates.size(); ++k) {
     gateways.push_back(std::make_unique<Gateway>(o, o.domain + static_cast<int>(k), dir.path(), o.rates[k],
@@ -352,36 +415,61 @@ int jitter(const Options& o) {
       return 1;
     }
   }
+  BusyLoops busy(o.busy);
   std::this_thread::sleep_for(500ms);
+  const double load_before = loadAverage();
+  static const char* const kKeys[] = {"late_median_us", "late_p99_us", "late_max_us", "work_median_us", "work_p99_us",
+                                      "handoff_median_ns", "handoff_p99_ns"};
+  // figures[gateway][key][trial]
+  std::vector<std::map<std::string, std::vector<double>>> figures(gateways.size());
+  const std::size_t G = gateways.size();
   for (int trial = 1; trial <= o.runs; ++trial) {
-    for (std::size_t k = 0; k < o.rates.size(); ++k) {
-      Gateway& gw = *gateways[k];
-      const double rate = o.rates[k];
+    for (std::size_t i = 0; i < G; ++i) {
+      const std::size_t g = (static_cast<std::size_t>(trial) + i) % G;
+      Gateway& gw = *gateways[g];
       const unsigned long long id = 7000 + static_cast<unsigned long long>(trial);
       if (!gw.hold(id, o.hold_s)) return 1;
       auto r = gw.result(id, std::chrono::milliseconds(static_cast<long long>(o.hold_s * 1000) + 20000));
       if (!r || r->status() != idl::TRIAL_COMPLETED) {
-        std::fprintf(stderr, "trial %llu at %g Hz: %s\n", id, rate, r ? r->reason().c_str() : "no result");
+        std::fprintf(stderr, "trial %llu on gateway %zu: %s\n", id, g, r ? r->reason().c_str() : "no result");
         return 1;
       }
-      p99[rate].push_back(r->p99_period_jitter_s() * 1e3);
-      worst[rate].push_back(r->max_period_jitter_s() * 1e3);
-      std::printf("trial %d  joint state %g Hz: p99 lateness %.3f ms, max %.3f ms\n", trial, rate, r->p99_period_jitter_s() * 1e3,
-                  r->max_period_jitter_s() * 1e3);
+      std::string line;
+      for (int wait = 0; wait < 100 && line.empty(); ++wait) {
+        const std::string log = gw.process->output();
+        std::smatch m;
+        if (std::regex_search(log, m, std::regex("trial done[^\n]*trial_id=" + std::to_string(id) + " [^\n]*"))) line = m.str();
+        else std::this_thread::sleep_for(10ms);
+      }
+      std::printf("trial %2d  gateway %zu (%g Hz):", trial, g, o.rates[g]);
+      for (const char* key : kKeys) {
+        const double v = field(line, key);
+        figures[g][key].push_back(v);
+        std::printf(" %s %.1f", key, v);
+      }
+      std::printf("\n");
       std::fflush(stdout);
-      std::this_thread::sleep_for(200ms);
+      std::this_thread::sleep_for(100ms);
     }
   }
-  for (double rate : o.rates) {
-    const auto& v = p99[rate];
-    std::printf("[ figure ] jitter, joint state %g Hz, %zu x %.1f s holds, %s: p99 lateness median %.3f ms (%.3f-%.3f), max median %.3f ms\n",
-                rate, v.size(), o.hold_s,
-                (o.chrt > 0       ? "gateway under chrt -f " + std::to_string(o.chrt)
-                 : o.priority > 0 ? "loop SCHED_FIFO " + std::to_string(o.priority)
-                                  : std::string("normal scheduler"))
-                    .append(o.lock_memory ? ", mlockall" : "")
-                    .c_str(),
-                median(v), *std::min_element(v.begin(), v.end()), *std::max_element(v.begin(), v.end()), median(worst[rate]));
+  const std::string setting = (o.chrt > 0       ? "gateway under chrt -f " + std::to_string(o.chrt)
+                               : o.priority > 0 ? "loop SCHED_FIFO " + std::to_string(o.priority)
+                                                : std::string("normal scheduler"))
+                                  .append(o.lock_memory ? ", mlockall" : "");
+  for (std::size_t g = 0; g < G; ++g) {
+    std::printf("[ figure ] jitter, gateway %zu, joint state %g Hz, %d x %.1f s holds, %s, own busy loops %d: medians", g, o.rates[g],
+                o.runs, o.hold_s, setting.c_str(), o.busy);
+    for (const char* key : kKeys) std::printf(" %s %.2f", key, median(figures[g][key]));
+    std::printf("\n");
+  }
+  for (std::size_t g = 1; g < G; ++g) {
+    std::printf("[ figure ] jitter, gateway %zu (%g Hz) / gateway 0 (%g Hz), %d pairs, %s, load %.1f -> %.1f: geometric mean of the paired ratios [95 %% bootstrap interval]:",
+                g, o.rates[g], o.rates[0], o.runs, setting.c_str(), load_before, loadAverage());
+    for (const char* key : {"late_median_us", "late_p99_us", "work_median_us", "handoff_median_ns"}) {
+      const RatioCi r = pairedRatio(figures[0][key], figures[g][key]);
+      std::printf(" %s %.3f [%.3f, %.3f] (within 5 %%: %s);", key, r.mean, r.lo, r.hi, verdict(r, 0.05));
+    }
+    std::printf("\n");
   }
   return 0;
 }

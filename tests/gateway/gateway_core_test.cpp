@@ -447,9 +447,23 @@ TEST(RealTime, PacesTheLoopByTheWallClock) {
   EXPECT_GE(res.median_period_jitter_s, 0.0);
   EXPECT_GE(res.p99_period_jitter_s, res.median_period_jitter_s);
   EXPECT_GE(res.max_period_jitter_s, res.p99_period_jitter_s);
-  std::printf("real-time 100 ms: jitter median %.1f us, p99 %.1f us, max %.1f us, overruns %d\n",
+  // The control thread's own time per period holds its hand-off (both are
+  // measured, so positive: each includes a clock read).
+  EXPECT_GT(res.median_handoff_s, 0.0);
+  EXPECT_GE(res.p99_handoff_s, res.median_handoff_s);
+  EXPECT_GT(res.median_tick_work_s, res.median_handoff_s);
+  EXPECT_GE(res.p99_tick_work_s, res.median_tick_work_s);
+  std::printf("real-time 100 ms: jitter median %.1f us, p99 %.1f us, max %.1f us, overruns %d; work median %.2f us, "
+              "hand-off median %.0f ns\n",
               res.median_period_jitter_s * 1e6, res.p99_period_jitter_s * 1e6, res.max_period_jitter_s * 1e6,
-              res.overruns);
+              res.overruns, res.median_tick_work_s * 1e6, res.median_handoff_s * 1e9);
+  // Fast mode measures nothing.
+  GatewayConfig fast;
+  TrialRunner fast_runner(*backend, fast);
+  const TrialResult quick = fast_runner.run(holdRequest(100));
+  ASSERT_EQ(quick.status, TrialStatus::Completed) << quick.reason;
+  EXPECT_EQ(quick.median_tick_work_s, 0.0);
+  EXPECT_EQ(quick.median_handoff_s, 0.0);
 }
 
 TEST(RealTime, FifoPriorityIsAppliedOrRefusedWithAReason) {

@@ -65,6 +65,7 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
   r.period_s = req.period_s;
   r.rms_joint_error_rad = r.max_abs_joint_error_rad = 0.0;
   r.max_period_jitter_s = r.median_period_jitter_s = r.p99_period_jitter_s = 0.0;
+  r.median_tick_work_s = r.p99_tick_work_s = r.median_handoff_s = r.p99_handoff_s = 0.0;
   r.overruns = 0;
   r.wall_time_s = 0.0;
   r.abort_ns = r.hold_start_ns = r.abort_signal_ns = 0;
@@ -117,6 +118,10 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
   }
   if (lateness_.size() != static_cast<std::size_t>(N + H)) lateness_.resize(static_cast<std::size_t>(N + H));
   std::fill(lateness_.begin(), lateness_.end(), 0.0);
+  if (work_.size() != static_cast<std::size_t>(N)) {
+    work_.resize(static_cast<std::size_t>(N));
+    handoff_.resize(static_cast<std::size_t>(N));
+  }
 
   start_ = req.q_ref.col(0);
   backend_.setTrialKey(trialContentKey(req));
@@ -142,13 +147,15 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
   const std::int64_t period_ns = static_cast<std::int64_t>(std::llround(req.period_s * 1e9));
   const auto wall_start = std::chrono::steady_clock::now();
   const std::int64_t t0 = nowNs() + (realtime ? period_ns : 0);
-  int timed = 0;
+  int timed = 0, worked = 0;
+  std::int64_t woke = 0;
 
   auto pace = [&](int tick) {
     if (!realtime) return;
     const std::int64_t deadline = t0 + tick * period_ns;
     sleepUntilNs(deadline);
-    const double late = static_cast<double>(nowNs() - deadline) * 1e-9;
+    woke = nowNs();
+    const double late = static_cast<double>(woke - deadline) * 1e-9;
     lateness_[static_cast<std::size_t>(timed++)] = late;
     if (late > req.period_s) ++r.overruns;
   };
@@ -220,7 +227,15 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
       aborted = backend_failed = true;
       break;
     }
-    if (progress_ != nullptr) progress_->store(k + 1, std::memory_order_release);
+    if (realtime) {
+      const std::int64_t before = nowNs();
+      if (progress_ != nullptr) progress_->store(k + 1, std::memory_order_release);
+      const std::int64_t after = nowNs();
+      handoff_[static_cast<std::size_t>(worked)] = static_cast<double>(after - before) * 1e-9;
+      work_[static_cast<std::size_t>(worked++)] = static_cast<double>(after - woke) * 1e-9;
+    } else if (progress_ != nullptr) {
+      progress_->store(k + 1, std::memory_order_release);
+    }
   }
   r.samples_completed = k;
   if (aborted) r.abort_ns = nowNs();
@@ -298,6 +313,20 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
     std::nth_element(first, p99, last);
     r.p99_period_jitter_s = *p99;
   }
+  // Median and p99 of the first `count` values of `v` (reordered in place).
+  const auto medianP99 = [](std::vector<double>& v, int count, double& median, double& p99) {
+    median = p99 = 0.0;
+    if (count <= 0) return;
+    auto first = v.begin(), last = v.begin() + count;
+    auto mid = first + count / 2;
+    std::nth_element(first, mid, last);
+    median = *mid;
+    auto at = first + std::min(count - 1, static_cast<int>(std::ceil(0.99 * count)) - 1);
+    std::nth_element(first, at, last);
+    p99 = *at;
+  };
+  medianP99(work_, worked, r.median_tick_work_s, r.p99_tick_work_s);
+  medianP99(handoff_, worked, r.median_handoff_s, r.p99_handoff_s);
 }
 
 }  // namespace undertow::gateway

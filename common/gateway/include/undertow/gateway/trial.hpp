@@ -113,6 +113,15 @@ struct TrialResult {
   double max_period_jitter_s = 0.0;
   double median_period_jitter_s = 0.0;
   double p99_period_jitter_s = 0.0;
+  /// The control thread's own time per executed period (real-time mode):
+  /// from its wake-up to the end of the period's work (read, limits, PD + FF,
+  /// write, the hand-off), and the hand-off alone (the one atomic store of
+  /// the progress that the joint-state thread reads, TrialRunner::setProgress;
+  /// both include one clock read, ~20-30 ns). Median and p99 over the periods.
+  double median_tick_work_s = 0.0;
+  double p99_tick_work_s = 0.0;
+  double median_handoff_s = 0.0;
+  double p99_handoff_s = 0.0;
   int overruns = 0;                   ///< periods that woke more than one period late
   double wall_time_s = 0.0;           ///< wall-clock duration of the loop
 

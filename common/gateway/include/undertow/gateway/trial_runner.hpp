@@ -97,6 +97,7 @@ class TrialRunner {
   JointMeasurement measurement_;
   Eigen::VectorXd command_, error_, derror_, hold_target_, start_;
   std::vector<double> lateness_;
+  std::vector<double> work_, handoff_;  ///< per period [s]: TrialResult::median_tick_work_s, median_handoff_s
 };
 
 }  // namespace undertow::gateway
