@@ -36,7 +36,8 @@
 //     gateway the medians, and for every gateway against gateway 0 the
 //     geometric mean of the paired per-round ratios with a 95 % bootstrap
 //     interval and the verdict for "within 5 %" (met: the interval inside
-//     0.95..1.05; missed: wholly above 1.05; else not resolved). A repeated
+//     0.95..1.05; missed: wholly above 1.05; lower: wholly below 0.95; else
+//     not resolved). A repeated
 //     rate (0,0,50) is the null comparison: the interval the method gives
 //     between two identical gateways is its resolution on this host.
 //     --priority P: the gateway core's realtime_priority (SCHED_FIFO of the
@@ -393,11 +394,13 @@ RatioCi pairedRatio(const std::vector<double>& a, const std::vector<double>& b) 
 }
 
 /// "met" when the interval lies within [1 - tol, 1 + tol], "missed" when it
-/// lies wholly above 1 + tol, else "not resolved".
+/// lies wholly above 1 + tol, "lower" when wholly below 1 - tol (a difference
+/// between the processes, not a cost), else "not resolved".
 const char* verdict(const RatioCi& r, double tol) {
   if (r.n < 2) return "no data";
   if (r.lo >= 1 - tol && r.hi <= 1 + tol) return "met";
   if (r.lo > 1 + tol) return "missed";
+  if (r.hi < 1 - tol) return "lower";
   return "not resolved";
 }
 
