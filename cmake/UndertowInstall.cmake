@@ -11,7 +11,7 @@
 #   P/share/undertow/deploy/     local.yaml, vehicle.yaml, topside.yaml (../config/... from there),
 #                                tether/ (participant template), security/ (make_pki.sh),
 #                                prometheus/, grafana/ (not netns/: the test bench's)
-#   P/lib/systemd/system/        undertow@.service, its UNDERTOW_PREFIX set to P
+#   P/lib/systemd/system/        undertow@.service and undertow-estop-agent.service, their UNDERTOW_PREFIX set to P
 # Config files name each other by paths relative to themselves, so the
 # installed tree works from any prefix just as the source tree does.
 include(GNUInstallDirs)
@@ -56,16 +56,18 @@ function(undertow_install)
               USE_SOURCE_PERMISSIONS)
     endif()
   endforeach()
-  # The unit with this install's prefix (CMAKE_INSTALL_PREFIX as `cmake --install
+  # The units with this install's prefix (CMAKE_INSTALL_PREFIX as `cmake --install
   # --prefix` or CPack sets it; DESTDIR honoured).
-  install(CODE "
-    file(READ \"${PROJECT_SOURCE_DIR}/deploy/systemd/undertow@.service\" _unit)
-    string(REGEX REPLACE \"Environment=UNDERTOW_PREFIX=[^\\n]*\" \"Environment=UNDERTOW_PREFIX=\${CMAKE_INSTALL_PREFIX}\" _unit \"\${_unit}\")
-    set(_to \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/${UNDERTOW_INSTALL_UNIT_DIR}\")
-    message(STATUS \"Installing: \${_to}/undertow@.service\")
-    file(MAKE_DIRECTORY \"\${_to}\")
-    file(WRITE \"\${_to}/undertow@.service\" \"\${_unit}\")
-    list(APPEND CMAKE_INSTALL_MANIFEST_FILES \"\${_to}/undertow@.service\")")
+  foreach(_unit_name undertow@.service undertow-estop-agent.service)
+    install(CODE "
+      file(READ \"${PROJECT_SOURCE_DIR}/deploy/systemd/${_unit_name}\" _unit)
+      string(REGEX REPLACE \"Environment=UNDERTOW_PREFIX=[^\\n]*\" \"Environment=UNDERTOW_PREFIX=\${CMAKE_INSTALL_PREFIX}\" _unit \"\${_unit}\")
+      set(_to \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/${UNDERTOW_INSTALL_UNIT_DIR}\")
+      message(STATUS \"Installing: \${_to}/${_unit_name}\")
+      file(MAKE_DIRECTORY \"\${_to}\")
+      file(WRITE \"\${_to}/${_unit_name}\" \"\${_unit}\")
+      list(APPEND CMAKE_INSTALL_MANIFEST_FILES \"\${_to}/${_unit_name}\")")
+  endforeach()
 
   # Debian package: `cpack -G DEB` in the build directory -> undertow_<version>_<arch>.deb.
   # Its dependencies are the Debian packages of the shared libraries the

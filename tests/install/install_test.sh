@@ -32,11 +32,14 @@ for f in bin/undertow_launch bin/undertow bin/undertow_pipeline \
 done
 for f in share/undertow/deploy/local.yaml share/undertow/deploy/vehicle.yaml share/undertow/deploy/topside.yaml \
          share/undertow/config/dds/undertow_qos.xml share/undertow/config/services/operator.yaml \
-         share/undertow/config/campaign/paper.yaml lib/systemd/system/undertow@.service; do
+         share/undertow/config/campaign/paper.yaml lib/systemd/system/undertow@.service \
+         lib/systemd/system/undertow-estop-agent.service; do
   [ -f "$P/$f" ] || fail "not installed: $f"
 done
-grep -qx "Environment=UNDERTOW_PREFIX=$P" "$P/lib/systemd/system/undertow@.service" ||
-  fail "the installed unit does not name the prefix $P"
+for unit in undertow@.service undertow-estop-agent.service; do
+  grep -qx "Environment=UNDERTOW_PREFIX=$P" "$P/lib/systemd/system/$unit" ||
+    fail "the installed $unit does not name the prefix $P"
+done
 echo "ok: installed into $P"
 # The CLI's entry runs its body from libexec, which finds the installed operator.yaml.
 out=$(cd "$tmp" && "$P/bin/undertow" --domain "$DOMAIN" --timeout 0.3 status 2>&1) ||
@@ -81,7 +84,8 @@ echo "figure: cpack -G DEB $(awk -v a="$start" -v b="$(date +%s.%N)" 'BEGIN{prin
 dpkg-deb -c "$deb" | awk '{print $NF}' | sed 's|^\./|/|' > "$tmp/files"
 for f in /usr/bin/undertow_launch /usr/bin/undertow /usr/libexec/undertow/operator/undertow_operator /usr/libexec/undertow/gateway/undertow_gateway \
          /usr/libexec/undertow/supervisor/undertow_supervisor /usr/libexec/undertow/supervisor/undertow_supervisor_truth \
-         /usr/lib/systemd/system/undertow@.service /usr/share/undertow/deploy/vehicle.yaml \
+         /usr/lib/systemd/system/undertow@.service /usr/lib/systemd/system/undertow-estop-agent.service \
+         /usr/share/undertow/deploy/vehicle.yaml \
          /usr/share/undertow/deploy/security/make_pki.sh /usr/share/undertow/config/dds/undertow_qos.xml; do
   grep -qx "$f" "$tmp/files" || fail "the package does not hold $f"
 done
