@@ -132,7 +132,8 @@ int serve(ud::ServiceContext& ctx) {
       undertow::DynamicsSignature s =
           wanted->round() == 0
               ? undertow::campaign::recoverCampaignSignature(core, base, settings)
-              : undertow::campaign::refinedSignature(ud::toCore(wanted->previous()), core, wanted->slowdowns());
+              : undertow::campaign::refinedSignature(ud::toCore(wanted->previous()), core, wanted->slowdowns(),
+                                                       settings.refinement);
       m_duration.observe(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       if (std::isfinite(s.condition_number)) m_condition.set(s.condition_number);
       out = ud::toIdl(s, path_id);

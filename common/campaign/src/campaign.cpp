@@ -494,7 +494,7 @@ void refinementRound(TrialExecutor& executor, const CampaignSettings& settings, 
   }
   DynamicsSignature sig;
   try {
-    sig = refinedSignature(report.signature, learned, round.slowdowns);
+    sig = refinedSignature(report.signature, learned, round.slowdowns, rs);
   } catch (const std::exception& e) {
     failRefinementRound(round, e.what());
     return;

@@ -58,6 +58,11 @@ std::uint64_t campaignFingerprint(const CampaignSettings& s) {
                        s.rest_model->approach_fit_fraction != s.rest_model->fit_fraction)) {
     h.str("approach").f64(s.rest_model->approach_model_fraction).f64(s.rest_model->approach_fit_fraction);
   }
+  const RefinementSettings& r = s.refinement;
+  if (r.correction == RefinementSettings::Correction::Static) {  // absent: as before
+    h.str("refinement_static").f64(r.edge_start_s).f64(r.edge_end_s).i64(r.switch_guard_periods).f64(r.switch_jump_A);
+  }
+  if (r.q_filter_correction_only) h.str("refinement_q_filter_correction");  // absent: as before
   return h.value();
 }
 

@@ -90,6 +90,7 @@ MotionLearner::MotionLearner(const JointPath& base, const kinematics::Arm& arm, 
   }
   if (learning_.q_segments_at_rest && dwell_ > 0) learning_.gains.q_segments = {dwell_, dwell_ + m};
   request_ = makeTrialRequest(trial_reference_, u0, trial);
+  if (learning_.q_filter_correction_only) u0_ = u0;
   outcome_.motion_id = motion_.id;
   outcome_.pattern.scale = motion_.scale;
   outcome_.pattern.period = trial.period_s;
@@ -101,6 +102,7 @@ MotionLearner::MotionLearner(const JointPath& base, const kinematics::Arm& arm, 
   h.i64(learning_.average_last).vector(learning_.gains.phi).vector(learning_.gains.gamma);
   h.i64(learning_.gains.shift).f64(learning_.gains.q_cutoff_hz).i64(learning_.gains.q_order);
   if (learning_.q_segments_at_rest) h.str("q_segments_at_rest");  // absent: fingerprints as before
+  if (u0_.size() != 0) h.str("q_filter_correction_only");
   hashArm(h, arm_);
   fingerprint_ = h.value();
 }
@@ -177,7 +179,9 @@ bool MotionLearner::absorb(const gateway::TrialResult& result) {
 
   const Eigen::MatrixXd e = trial_reference_.q - result.q;
   const Eigen::MatrixXd de = trial_reference_.qd - result.qd;
-  Eigen::MatrixXd next = ilcUpdate(request_.u_ff, e, de, reference_.period, learning_.gains);
+  Eigen::MatrixXd next = ilcUpdate(u0_.size() ? (request_.u_ff - u0_).eval() : request_.u_ff, e, de, reference_.period,
+                                   learning_.gains);
+  if (u0_.size() != 0) next += u0_;
   for (Eigen::Index j = 0; j < next.rows(); ++j) {
     for (Eigen::Index k = 0; k < next.cols(); ++k) {
       double& v = next(j, k);

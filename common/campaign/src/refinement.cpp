@@ -2,10 +2,12 @@
 
 #include "undertow/campaign/campaign.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 #include <Eigen/QR>
 
@@ -17,7 +19,8 @@ namespace undertow::campaign {
 
 RefinementSettings RefinementSettings::fromConfig(const config::Node& r) {
   r.rejectUnknownKeys({"slowdowns", "time_tolerance", "iterations", "average_last", "q_cutoff_hz", "max_rms_mm",
-                       "trust_region"});
+                       "trust_region", "correction", "q_filter",
+                       "copy_edges_s", "switch_guard_periods", "switch_jump_A"});
   RefinementSettings s;
   if (r.has("slowdowns")) {
     const config::Node rounds = r.child("slowdowns");
@@ -49,6 +52,40 @@ RefinementSettings RefinementSettings::fromConfig(const config::Node& r) {
   s.trust_region = r.get<double>("trust_region", s.trust_region);
   if (!(s.trust_region == 0.0 || s.trust_region > 1.0) || !std::isfinite(s.trust_region)) {
     r.fail("trust_region", "0 (none) or a factor > 1");
+  }
+  const std::string correction = r.get<std::string>("correction", "f3");
+  if (correction == "f3") {
+    s.correction = RefinementSettings::Correction::F3;
+  } else if (correction == "static") {
+    s.correction = RefinementSettings::Correction::Static;
+    for (const std::vector<double>& round : s.slowdowns) {
+      if (round.size() != 1 || round[0] != 1.0) {
+        r.fail("slowdowns", "one copy per round at c = 1.0 ([[1.0], [1.0], ...]) with correction: static");
+      }
+    }
+  } else {
+    r.fail("correction", "f3 or static");
+  }
+  const std::string q_filter = r.get<std::string>("q_filter", "pattern");
+  if (q_filter != "pattern" && q_filter != "correction") r.fail("q_filter", "pattern or correction");
+  s.q_filter_correction_only = q_filter == "correction";
+  if (r.has("copy_edges_s")) {
+    const std::vector<double> edges = r.getVector("copy_edges_s", 2);
+    if (edges.size() != 2 || !(edges[0] >= 0.0) || !(edges[1] >= 0.0) || !std::isfinite(edges[0]) ||
+        !std::isfinite(edges[1])) {
+      r.fail("copy_edges_s", "[start, end]: two durations >= 0 [s]");
+    }
+    s.edge_start_s = edges[0];
+    s.edge_end_s = edges[1];
+  }
+  s.switch_guard_periods = r.get<int>("switch_guard_periods", s.switch_guard_periods);
+  if (s.switch_guard_periods < 0) r.fail("switch_guard_periods", "an integer >= 0 (control periods)");
+  s.switch_jump_A = r.get<double>("switch_jump_A", s.switch_jump_A);
+  if (!(s.switch_jump_A > 0.0) || !std::isfinite(s.switch_jump_A)) r.fail("switch_jump_A", "a current > 0 [A]");
+  const bool static_only = r.has("copy_edges_s") || r.has("switch_guard_periods") || r.has("switch_jump_A");
+  if (static_only && s.correction != RefinementSettings::Correction::Static) {
+    r.fail(r.has("copy_edges_s") ? "copy_edges_s" : r.has("switch_guard_periods") ? "switch_guard_periods" : "switch_jump_A",
+           "only with correction: static");
   }
   return s;
 }
@@ -88,6 +125,7 @@ LearningSettings copyLearningSettings(const LearningSettings& learning, const Re
   s.average_last = refinement.average_last;
   s.tolerance_mm = 0.0;
   if (refinement.q_cutoff_hz > 0.0) s.gains.q_cutoff_hz = refinement.q_cutoff_hz;
+  s.q_filter_correction_only = refinement.q_filter_correction_only;
   return s;
 }
 
@@ -111,11 +149,86 @@ std::string copyRejection(const LearningOutcome& copy, const RefinementSettings&
   return "";
 }
 
+Eigen::MatrixXd predictedCopyPattern(const DynamicsSignature& signature, const TimeScale& scale, double period,
+                                     Eigen::Index columns) {
+  constexpr int kSub = 8;
+  if (!(period > 0.0) || columns < 1) throw std::invalid_argument("predictedCopyPattern: period > 0 and columns >= 1");
+  const Eigen::MatrixXd fine = synthesize(signature, scale, period / kSub);
+  const Eigen::Index last = fine.cols() - 1;
+  Eigen::MatrixXd out(fine.rows(), columns);
+  for (Eigen::Index k = 0; k < columns; ++k) {
+    Eigen::VectorXd sum = Eigen::VectorXd::Zero(fine.rows());
+    for (int i = 0; i <= kSub; ++i) {
+      sum += (i == 0 || i == kSub ? 0.5 : 1.0) * fine.col(std::min<Eigen::Index>(k * kSub + i, last));
+    }
+    out.col(k) = sum / kSub;
+  }
+  return out;
+}
+
+namespace {
+
+// Step 3' of the file header in the copy's own time: the error of the
+// prediction, without the copy's edges and its switches.
+Eigen::MatrixXd staticCopyError(const DynamicsSignature& previous, const LearnedPattern& copy,
+                                const RefinementSettings& refinement) {
+  const Eigen::MatrixXd predicted = predictedCopyPattern(previous, copy.scale, copy.period, copy.u.cols());
+  Eigen::MatrixXd e = copy.u - predicted;
+  const Eigen::Index M = e.cols();
+  const double T = static_cast<double>(M - 1) * copy.period;
+  const auto ramp = [](double from_edge, double edge) {
+    return edge > 0.0 ? std::clamp((from_edge - edge) / edge, 0.0, 1.0) : 1.0;
+  };
+  for (Eigen::Index k = 0; k < M; ++k) {
+    const double t = static_cast<double>(k) * copy.period;
+    e.col(k) *= std::min(ramp(t, refinement.edge_start_s), ramp(T - t, refinement.edge_end_s));
+  }
+  const int w = refinement.switch_guard_periods;
+  if (w == 0) return e;
+  for (Eigen::Index j = 0; j < e.rows(); ++j) {
+    std::vector<char> guarded(static_cast<std::size_t>(M), 0);
+    for (Eigen::Index k = 0; k + 1 < M; ++k) {
+      if (std::abs(predicted(j, k + 1) - predicted(j, k)) > refinement.switch_jump_A) {
+        for (Eigen::Index q = std::max<Eigen::Index>(0, k - w); q <= std::min<Eigen::Index>(M - 1, k + 1 + w); ++q) {
+          guarded[static_cast<std::size_t>(q)] = 1;
+        }
+      }
+    }
+    for (Eigen::Index k = 0; k < M;) {
+      if (!guarded[static_cast<std::size_t>(k)]) {
+        ++k;
+        continue;
+      }
+      Eigen::Index end = k;
+      while (end < M && guarded[static_cast<std::size_t>(end)]) ++end;
+      const double a = k > 0 ? e(j, k - 1) : (end < M ? e(j, end) : 0.0);
+      const double b = end < M ? e(j, end) : a;
+      for (Eigen::Index q = k; q < end; ++q) {
+        e(j, q) = a + (b - a) * static_cast<double>(q - k + 1) / static_cast<double>(end - k + 1);
+      }
+      k = end;
+    }
+  }
+  return e;
+}
+
+}  // namespace
+
 DynamicsSignature refinedSignature(const DynamicsSignature& previous, const std::vector<LearnedPattern>& copies,
-                                   const std::vector<double>& slowdowns) {
+                                   const std::vector<double>& slowdowns, const RefinementSettings& refinement) {
   const int P = static_cast<int>(copies.size());
   if (P < 1 || static_cast<int>(slowdowns.size()) != P) {
     throw std::invalid_argument("refinedSignature: needs one slow-down factor per copy and at least one copy");
+  }
+  if (refinement.correction == RefinementSettings::Correction::Static) {
+    if (P != 1 || slowdowns[0] != 1.0) {
+      throw std::invalid_argument("refinedSignature: a static correction needs exactly one copy at c = 1");
+    }
+    const LearnedPattern& p = copies[0];
+    if (p.u.rows() != previous.joints()) throw std::invalid_argument("refinedSignature: the copy has another joint count");
+    DynamicsSignature out = previous;
+    out.f1 += resampleToBaseGrid(staticCopyError(previous, p, refinement), p.period, p.scale, previous.grid);
+    return out;
   }
   const BaseGrid& grid = previous.grid;
   const int n = previous.joints();

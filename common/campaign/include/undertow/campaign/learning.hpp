@@ -80,6 +80,12 @@ struct LearningSettings {
   /// so the kinks of the current where the arm leaves and reaches rest are
   /// learned, not smeared (needs dwell_s > 0).
   bool q_segments_at_rest = false;
+  /// With an initial feedforward u_0 (refinement copies), the Q filter acts
+  /// on the correction only: u_{k+1} = u_0 + Q[u_k - u_0 + Phi e_k + Gamma de_k].
+  /// The steps of a bang-bang u_0 (a plan switching between its limits) are
+  /// kept; only what the trials teach about u_0's error is filtered. Without
+  /// u_0 it is the classic law.
+  bool q_filter_correction_only = false;
 };
 
 /// The result of learning one basic motion.
@@ -149,6 +155,7 @@ class MotionLearner {
   MotionReference reference_;  // the motion
   MotionReference trial_reference_;  // dwell + motion + dwell
   int dwell_ = 0;
+  Eigen::MatrixXd u0_;  // u_0 over the trial, kept when the Q filter acts on its correction only
   gateway::TrialRequest request_;
   LearningOutcome outcome_;
   Eigen::MatrixXd pattern_sum_;  // sum of the last feedforwards (motion samples)

@@ -34,6 +34,25 @@
 //      every sample (the copies say nothing about faster motion: without this
 //      the re-plan ran 3-5x faster than P where the correction was noise and
 //      needed 4-20 A on the plant).
+// correction: static (RefinementSettings::Correction::Static) replaces step 3
+// for rounds of one copy at c = 1, the plan itself:
+//   3'. e(s) = the copy's learned pattern minus what the present signature
+//       predicts for it at every control sample (predictedCopyPattern: the
+//       mean of the synthesised current over the period, the zero-order hold
+//       a trial applies), in the copy's own time; e is not used within
+//       copy_edges_s of the copy's start and end (blended in linearly over
+//       the next as long), nor within switch_guard_periods of a jump of the
+//       prediction by more than switch_jump_A in one period (a bang-bang
+//       switch; e is interpolated linearly across), then brought onto the
+//       base grid and added to f1: a current offset per sample, independent
+//       of the speed. A time-optimal plan rides its limits, so once the
+//       plan's predicted current equals the plant's along the plan, the plan
+//       is the plant's optimum (zeroth-order modifier adaptation), and a
+//       re-plan that changes the speed near a rest (a ~ 10-100) does not
+//       rescale the correction by (a_new / a_old)^2 as delta_f3 does.
+//   Measured on the analytic arm (README "Refinement"): with the plant's exact
+//   current as the copy the rounds converge to T* within 0.03 %; the f3 form
+//   wandered between 1.2 and 1.7 x the limit with the same data.
 // Rounds stop when T changes by less than time_tolerance (relative), or after
 // the configured rounds. A round whose copies the arm cannot follow (a failed
 // trial, a feedforward the drive limit would clamp, or a last-trial error (18)
@@ -78,6 +97,25 @@ struct RefinementSettings {
   /// trust_region; the copies, c >= 1, say nothing about faster motion).
   /// 0 = none. Slowing down is never limited.
   double trust_region = 1.05;
+  /// Where a round's correction goes: F3 (step 3 of the file header) or
+  /// Static (3': one copy at c = 1 per round, its error added to f1).
+  enum class Correction { F3, Static };
+  Correction correction = Correction::F3;
+  /// The copies' ILC filters only its correction of u_0 (`q_filter:
+  /// correction`, LearningSettings::q_filter_correction_only): the plan's
+  /// bang-bang steps stay in the learned pattern instead of being smoothed a
+  /// little more by every trial. `q_filter: pattern` (false) is the classic law.
+  bool q_filter_correction_only = false;
+  /// Static: the copy's first / last seconds of its own time that correct
+  /// nothing (3'), [start, end] [s], >= 0.
+  double edge_start_s = 0.0;
+  double edge_end_s = 0.0;
+  /// Static: control periods on each side of a jump of the prediction whose
+  /// error is interpolated instead of used (3'); 0 = none.
+  int switch_guard_periods = 0;
+  /// Static: a jump of the prediction by more than this in one control
+  /// period is a switch [A], > 0.
+  double switch_jump_A = 0.05;
 
   int rounds() const { return static_cast<int>(slowdowns.size()); }
   /// Reads `refinement` (absent = no rounds). Throws config::ConfigError.
@@ -129,11 +167,23 @@ LearningSettings copyLearningSettings(const LearningSettings& learning, const Re
 std::string copyRejection(const LearningOutcome& copy, const RefinementSettings& refinement);
 
 /// `previous` corrected by one round's learned copies and their factors
-/// (step 3 of the file header). Throws std::invalid_argument for no copies,
-/// sizes that differ, or factors that do not separate delta_f2 from delta_f3
-/// (two copies with the same c).
+/// (step 3 of the file header, or 3' when refinement.correction is Static;
+/// its edges and switch guard are read from `refinement`, the rest of it is
+/// not used). Throws std::invalid_argument for no copies, sizes that differ,
+/// factors that do not separate delta_f2 from delta_f3 (two copies with the
+/// same c), or, for Static, anything but one copy at c = 1.
 DynamicsSignature refinedSignature(const DynamicsSignature& previous, const std::vector<LearnedPattern>& copies,
-                                   const std::vector<double>& slowdowns);
+                                   const std::vector<double>& slowdowns,
+                                   const RefinementSettings& refinement = RefinementSettings());
+
+/// What `signature` predicts a copy's learned pattern to be (3'): at every
+/// control sample k of the copy's own time, the mean of the current it
+/// synthesises over [k, k+1) periods (trapezoid rule on 8 sub-steps), the
+/// zero-order hold that moves the arm as the continuous current does. Next
+/// to a rest one period of a fast plan spans up to ~8 base samples, and the
+/// current changes within it. `columns` samples (the learned pattern's).
+Eigen::MatrixXd predictedCopyPattern(const DynamicsSignature& signature, const TimeScale& scale, double period,
+                                     Eigen::Index columns);
 
 /// A copy of a round, ready to learn.
 struct RefinementCopy {
