@@ -16,3 +16,9 @@ undertow_add_gtest(refinement_test SOURCES refinement_test.cpp
 # The supervisor's decisions on typed service status (hermetic, no DDS).
 undertow_add_gtest(supervisor_test SOURCES supervisor_test.cpp
   LIBS undertow::campaign)
+
+# Whole campaigns with refinement rounds on the analytic reference arm
+# (in process, ~20 s): the refined optimum against the arm's exact inverse dynamics.
+undertow_add_gtest(analytic_refinement_test SOURCES analytic_refinement_test.cpp
+  LIBS undertow::campaign undertow::in_process_executor undertow::analytic_autoregister undertow::config
+  LABELS integration TIMEOUT 300)

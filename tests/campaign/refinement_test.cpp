@@ -5,11 +5,15 @@
 #include <cmath>
 #include <string>
 
+#include "undertow/campaign/campaign.hpp"
+#include "undertow/campaign/learning.hpp"
 #include "undertow/campaign/refinement.hpp"
 #include "undertow/campaign/report.hpp"
 #include "undertow/config/node.hpp"
+#include "undertow/math/reference_arm_dynamics.hpp"
 #include "undertow/math/resampling.hpp"
 #include "undertow/math/signature.hpp"
+#include "../support/test_support.hpp"
 
 namespace {
 
@@ -94,6 +98,168 @@ TEST(Refinement, CorrectionReproducesThePlantAlongThePlan) {
   EXPECT_THROW(campaign::refinedSignature(previous, {}, {}), std::invalid_argument);
 }
 
+// The peak over the limit of `truth`'s current along `plan`, at the control
+// period (the figure the report's plan_true_peak_current_ratio is).
+double truePeakRatio(const DynamicsSignature& truth, const Plan& plan, const PlannerLimits& limits) {
+  const Eigen::MatrixXd u = synthesize(truth, campaign::planTimeScale(plan), 0.001);
+  double worst = 0.0;
+  for (Eigen::Index j = 0; j < u.rows(); ++j) {
+    worst = std::max({worst, u.row(j).maxCoeff() / limits.u_max(j), u.row(j).minCoeff() / limits.u_min(j)});
+  }
+  return worst;
+}
+
+// The static correction (step 3') as a fixed-point iteration with exact copies:
+// on the paper's path and arm (Table I in water, signatureFromModel, 5.85 N m/A), a
+// learned signature with the errors extrapolation leaves (f2 -5 %, f3 +4 %,
+// f4 -3 %, f1 +0.01 A) plans 1-2 % slow and above the limit on the plant;
+// copies learned exactly (the plant's current held over each period,
+// predictedCopyPattern of the truth) bring T to the plant's optimum and its
+// current to the limit within a few rounds. The delta_f3 form (step 3) with
+// the same exact copies is the comparison: its re-plans rescale the
+// correction by (a_new / a_old)^2 and end 1.24 x above the limit (measured).
+TEST(Refinement, StaticCorrectionWithExactCopiesConvergesToThePlantsOptimum) {
+  campaign::CampaignSettings settings =
+      campaign::CampaignSettings::loadFile(undertow::test::sourceDir() + "/config/campaign/paper.yaml");
+  const JointPath base = campaign::makeBasePath(settings);
+  DynamicsSignature truth = signatureFromModel(ReferenceArmDynamics(), base);  // [N m]
+  for (Eigen::MatrixXd* f : {&truth.f1, &truth.f2, &truth.f3, &truth.f4}) *f /= 5.85;  // [A], paper_arm.yaml's motors
+  DynamicsSignature learned = truth;
+  learned.f1.array() += 0.01;
+  learned.f2 *= 0.95;
+  learned.f3 *= 1.04;
+  learned.f4 *= 0.97;
+  const Plan star = campaign::planWith(settings, truth, base);
+  ASSERT_EQ(star.status, PlanStatus::Optimal) << star.message;
+
+  campaign::RefinementSettings rs;
+  rs.slowdowns = std::vector<std::vector<double>>(6, {1.0});
+  rs.correction = campaign::RefinementSettings::Correction::Static;
+  const auto rounds = [&](const campaign::RefinementSettings& how, std::vector<double>* T) {
+    DynamicsSignature sig = learned;
+    Plan plan = campaign::planWith(settings, sig, base);
+    T->push_back(plan.duration_s);
+    for (int r = 1; r <= 6; ++r) {
+      const campaign::BasicMotion copy = campaign::slowedCopy(plan, 1.0, campaign::refinementMotionId(r, 0));
+      const Eigen::Index M = motionSampleCount(copy.scale, base.grid.duration(), 0.001);
+      const LearnedPattern exact{copy.scale, 0.001, campaign::predictedCopyPattern(truth, copy.scale, 0.001, M)};
+      sig = campaign::refinedSignature(sig, {exact}, {1.0}, how);
+      plan = campaign::planWith(settings, sig, base, campaign::refinementLambdaMin(plan, how));
+      EXPECT_EQ(plan.status, PlanStatus::Optimal) << "round " << r << ": " << plan.message;
+      if (plan.status != PlanStatus::Optimal) break;
+      T->push_back(plan.duration_s);
+    }
+    return plan;
+  };
+  std::vector<double> T;
+  const Plan refined = rounds(rs, &T);
+  const double first = T.front() / star.duration_s, last = T.back() / star.duration_s;
+  const double first_peak = truePeakRatio(truth, campaign::planWith(settings, learned, base), settings.planner_limits);
+  const double peak = truePeakRatio(truth, refined, settings.planner_limits);
+  EXPECT_GT(first, 1.01);           // the learned signature: slow ...
+  EXPECT_GT(first_peak, 1.01);      // ... and above the limit on the plant
+  EXPECT_LT(std::abs(last - 1.0), 1e-4) << "T_opt / T* " << first << " -> " << last;   // measured 0.99997
+  // The copies match the current's mean over each period, the figure is its
+  // value at the samples: they differ a little at the switches.
+  EXPECT_LT(peak, 1.01) << "true peak " << first_peak << " -> " << peak;   // measured 1.0059
+  EXPECT_LT(std::abs(T[T.size() - 1] - T[T.size() - 2]) / T.back(), 1e-3);  // settled: the 0.1 % rule stops
+
+  campaign::RefinementSettings f3 = rs;
+  f3.correction = campaign::RefinementSettings::Correction::F3;
+  std::vector<double> T3;
+  const Plan by_f3 = rounds(f3, &T3);
+  const double f3_peak = truePeakRatio(truth, by_f3, settings.planner_limits);
+  EXPECT_GT(f3_peak, 1.1) << "the delta_f3 form with exact copies: T_opt / T* " << T3.back() / star.duration_s;
+}
+
+// Step 3' leaves out the copy's edges and its switches: an error that is a
+// constant 0.02 A becomes f1 + 0.02 where the copy is away from both, and
+// nothing within the first edge; a spike next to a bang-bang switch of the
+// prediction is interpolated away.
+TEST(Refinement, StaticCorrectionSkipsTheCopysEdgesAndSwitches) {
+  const DynamicsSignature previous = smoothSignature(1.0, 0.0);
+  const campaign::BasicMotion copy = campaign::slowedCopy(fastPlan(), 1.0, "q1_1");
+  const double period = 0.001;
+  const Eigen::Index M = motionSampleCount(copy.scale, 1.8, period);
+  const Eigen::MatrixXd predicted = campaign::predictedCopyPattern(previous, copy.scale, period, M);
+  // The mean of the current over [k, k+1) periods (against 64 sub-steps).
+  const Eigen::MatrixXd fine = synthesize(previous, copy.scale, period / 64);
+  for (Eigen::Index k : {Eigen::Index(0), M / 3, M - 2}) {
+    const Eigen::VectorXd mean = fine.middleCols(64 * k, 65).rowwise().sum() / 65.0;
+    EXPECT_LT((predicted.col(k) - mean).cwiseAbs().maxCoeff(), 2e-4) << "sample " << k;
+  }
+  campaign::RefinementSettings rs;
+  rs.correction = campaign::RefinementSettings::Correction::Static;
+  rs.edge_start_s = 0.02;
+  rs.edge_end_s = 0.02;
+  LearnedPattern p{copy.scale, period, (predicted.array() + 0.02).matrix()};
+  const DynamicsSignature c = campaign::refinedSignature(previous, {p}, {1.0}, rs);
+  const Eigen::MatrixXd df1 = c.f1 - previous.f1;
+  EXPECT_NEAR(df1(0, 90), 0.02, 1e-9);
+  EXPECT_NEAR(df1(1, 90), 0.02, 1e-9);
+  EXPECT_NEAR(df1(0, 0), 0.0, 1e-12);
+  EXPECT_TRUE(c.f2 == previous.f2 && c.f3 == previous.f3 && c.f4 == previous.f4);
+
+  // A prediction with a step (a switch) and a learned pattern that rings
+  // around it: within the guard the error is interpolated from its sides.
+  DynamicsSignature stepped = previous;
+  for (int k = 100; k < stepped.grid.samples; ++k) stepped.f1(0, k) += 0.3;
+  const Eigen::MatrixXd ps = campaign::predictedCopyPattern(stepped, copy.scale, period, M);
+  Eigen::Index jump = 0;
+  for (Eigen::Index k = 0; k + 1 < M; ++k) {
+    if (ps(0, k + 1) - ps(0, k) > 0.1) jump = k;
+  }
+  ASSERT_GT(jump, 10);
+  LearnedPattern ringing{copy.scale, period, ps};
+  ringing.u(0, jump) -= 0.2;
+  ringing.u(0, jump + 1) += 0.2;
+  rs.edge_start_s = rs.edge_end_s = 0.0;
+  rs.switch_guard_periods = 0;
+  const double raw = (campaign::refinedSignature(stepped, {ringing}, {1.0}, rs).f1 - stepped.f1).cwiseAbs().maxCoeff();
+  rs.switch_guard_periods = 2;
+  const double guarded = (campaign::refinedSignature(stepped, {ringing}, {1.0}, rs).f1 - stepped.f1).cwiseAbs().maxCoeff();
+  EXPECT_GT(raw, 0.005);  // measured 0.013 (the base grid averages the 2 ms spike)
+  EXPECT_LT(guarded, 1e-12);
+  EXPECT_THROW(campaign::refinedSignature(previous, {p}, {1.2}, rs), std::invalid_argument);
+  EXPECT_THROW(campaign::refinedSignature(previous, {p, p}, {1.0, 1.1}, rs), std::invalid_argument);
+}
+
+// q_filter: correction. A trial that followed its reference exactly (e = 0)
+// teaches nothing: with the Q filter on the correction only the next
+// feedforward is u_0 itself, steps included; the classic law filters u_0 and
+// rounds its step (the bang-bang switch a copy of a plan has).
+TEST(Refinement, TheCopiesQFilterKeepsTheStepsOfU0) {
+  campaign::CampaignSettings settings =
+      campaign::CampaignSettings::loadFile(undertow::test::sourceDir() + "/config/campaign/paper.yaml");
+  const JointPath base = campaign::makeBasePath(settings);
+  const campaign::BasicMotion motion{"q1_1", TimeScale::uniform(0.3)};
+  const int m = motionSampleCount(motion.scale, base.grid.duration(), settings.trial.period_s);
+  Eigen::MatrixXd u0 = Eigen::MatrixXd::Constant(3, m, 0.4);
+  u0.rightCols(m / 2).setConstant(-0.6);  // a switch mid-motion
+  const auto next = [&](bool correction_only) {
+    campaign::LearningSettings l = settings.learning;
+    l.q_filter_correction_only = correction_only;
+    campaign::MotionLearner learner(base, settings.arm, motion, settings.trial, l, u0);
+    const gateway::TrialRequest& r = learner.nextRequest();
+    gateway::TrialResult result;
+    result.status = gateway::TrialStatus::Completed;
+    result.period_s = r.period_s;
+    result.samples_completed = static_cast<int>(r.q_ref.cols());
+    result.q = r.q_ref;
+    result.qd = r.qd_ref;
+    result.u = r.u_ff;
+    result.saturation_count = Eigen::VectorXi::Zero(3);
+    EXPECT_TRUE(learner.absorb(result));
+    return std::make_pair(Eigen::MatrixXd(learner.nextRequest().u_ff.middleCols(learner.dwellSamples(), m)),
+                          learner.fingerprint());
+  };
+  const auto [kept, fingerprint_kept] = next(true);
+  const auto [filtered, fingerprint_classic] = next(false);
+  EXPECT_EQ((kept - u0).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_GT((filtered - u0).cwiseAbs().maxCoeff(), 0.3);  // the 1 A step rounded by the 10 Hz filter
+  EXPECT_NE(fingerprint_kept, fingerprint_classic);
+}
+
 TEST(Refinement, ACopyBeyondTheDriveLimitIsRefusedWithJointAndTime) {
   const DynamicsSignature s = smoothSignature(1.0, 0.0);
   campaign::TrialSettings trial;
@@ -139,9 +305,26 @@ TEST(Refinement, ConfigurationErrorsNameTheKey) {
   };
   EXPECT_EQ(load("refinement: {slowdowns: [[2.0, 1.5], [1.1]]}").rounds(), 2);
   EXPECT_EQ(load("refinement: {}").rounds(), 0);
+  const campaign::RefinementSettings st = load(
+      "refinement: {slowdowns: [[1.0], [1.0]], correction: static, q_filter: correction, copy_edges_s: [0.001, 0.002],"
+      " switch_guard_periods: 4, switch_jump_A: 0.04}");
+  EXPECT_EQ(st.correction, campaign::RefinementSettings::Correction::Static);
+  EXPECT_TRUE(st.q_filter_correction_only);
+  EXPECT_DOUBLE_EQ(st.edge_start_s, 0.001);
+  EXPECT_DOUBLE_EQ(st.edge_end_s, 0.002);
+  EXPECT_EQ(st.switch_guard_periods, 4);
+  EXPECT_DOUBLE_EQ(st.switch_jump_A, 0.04);
   for (const char* bad : {"refinement: {slowdowns: [[0.9]]}", "refinement: {slowdowns: [[]]}",
                           "refinement: {trust_region: 0.5}", "refinement: {iterations: 0}",
-                          "refinement: {slowdownz: [[2.0]]}"}) {
+                          "refinement: {slowdownz: [[2.0]]}",
+                          "refinement: {slowdowns: [[1.2]], correction: static}",
+                          "refinement: {slowdowns: [[1.0, 1.0]], correction: static}",
+                          "refinement: {correction: inertial}", "refinement: {q_filter: both}",
+                          "refinement: {slowdowns: [[1.0]], correction: static, copy_edges_s: [0.001]}",
+                          "refinement: {slowdowns: [[1.0]], correction: static, copy_edges_s: [0.001, -1]}",
+                          "refinement: {slowdowns: [[1.0]], correction: static, switch_guard_periods: -1}",
+                          "refinement: {slowdowns: [[1.0]], correction: static, switch_jump_A: 0}",
+                          "refinement: {slowdowns: [[2.0]], switch_guard_periods: 4}"}) {
     try {
       load(bad);
       ADD_FAILURE() << bad;

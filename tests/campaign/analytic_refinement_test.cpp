@@ -1,0 +1,77 @@
+// Refinement rounds on the analytic reference arm (gateway.backend: analytic:
+// the paper's arm in water by its own forward dynamics, no noise, no delay),
+// whole campaigns in process, checked against the arm's exact inverse
+// dynamics: config/campaign/analytic_refined.yaml reaches the true optimum to
+// 0.1 % within the current limits, where the paper's method alone
+// (analytic.yaml) stays 0.3 % slow.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "undertow/campaign/campaign.hpp"
+#include "undertow/campaign/in_process_executor.hpp"
+#include "undertow/campaign/report.hpp"
+#include "undertow/gateway/analytic_backend.hpp"
+#include "../support/test_support.hpp"
+
+namespace {
+
+using namespace undertow;
+
+struct Outcome {
+  campaign::CampaignReport report;
+  campaign::CampaignSettings settings;
+};
+
+Outcome run(const std::string& name) {
+  Outcome o{{}, campaign::CampaignSettings::loadFile(undertow::test::sourceDir() + "/config/campaign/" + name)};
+  auto executor = campaign::InProcessTrialExecutor::fromCampaign(o.settings);
+  const auto* analytic = dynamic_cast<const gateway::AnalyticBackend*>(&executor->backend());
+  if (analytic == nullptr) throw std::logic_error(name + " does not run on the analytic backend");
+  const gateway::AnalyticBackendOptions arm = analytic->options();
+  campaign::TruthModel truth;
+  truth.signature = [arm](const JointPath& base) {
+    return campaign::TruthSignature{gateway::analyticArmSignature(arm, base),
+                                    {arm.arm.coulomb.cwiseQuotient(arm.current_to_torque),
+                                     Eigen::VectorXd::Constant(3, arm.coulomb_smoothing_rad_s)}};
+  };
+  truth.current = [arm](const MotionReference& ref) { return gateway::analyticArmCurrent(arm, ref.q, ref.qd, ref.qdd); };
+  o.report = campaign::runCampaign(*executor, o.settings, {}, truth);
+  return o;
+}
+
+double ratio(const Outcome& o) { return o.report.plan.duration_s / o.report.truth_plan->duration_s; }
+
+TEST(AnalyticRefinement, ReachesTheTrueOptimumWithinTheLimits) {
+  const Outcome paper = run("analytic.yaml");
+  ASSERT_TRUE(paper.report.failure.empty()) << paper.report.failure;
+  ASSERT_TRUE(paper.report.truth_plan.has_value());
+  EXPECT_GT(ratio(paper), 1.002);  // measured 1.0031: the paper's method alone
+
+  const Outcome refined = run("analytic_refined.yaml");
+  const campaign::CampaignReport& r = refined.report;
+  ASSERT_TRUE(r.failure.empty()) << r.failure;
+  ASSERT_TRUE(r.truth_plan.has_value());
+  EXPECT_TRUE(r.refinement_converged);
+  ASSERT_FALSE(r.refinement.empty());
+  for (const campaign::RefinementRound& round : r.refinement) EXPECT_TRUE(round.accepted) << round.reason;
+  EXPECT_LE(ratio(refined), 1.001);  // measured 1.0009
+  EXPECT_GE(ratio(refined), 0.999);
+  EXPECT_LE(r.trials, 62 + 45);
+  // The arm's exact current along the executed plan, and what the drive applied.
+  const campaign::CurrentFigures truth = campaign::currentFigures(
+      r.u_true_motion, refined.settings.planner_limits.u_min, refined.settings.planner_limits.u_max,
+      refined.settings.trial.period_s, 0.0);
+  for (Eigen::Index j = 0; j < truth.peak_ratio.size(); ++j) EXPECT_LE(truth.peak_ratio(j), 1.02) << "joint " << j + 1;
+  const campaign::CurrentFigures first = campaign::currentFigures(
+      r.u_true_first_motion, refined.settings.planner_limits.u_min, refined.settings.planner_limits.u_max,
+      refined.settings.trial.period_s, 0.0);
+  EXPECT_LT(truth.peak_ratio.maxCoeff(), first.peak_ratio.maxCoeff());  // measured 1.011 against 1.012
+  for (const campaign::ExecutionOutcome& e : r.executions) {
+    if (e.id == "ff_fb") {
+      EXPECT_EQ(e.result.saturation_count.sum(), 0);
+    }
+  }
+}
+
+}  // namespace
