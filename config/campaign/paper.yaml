@@ -98,3 +98,10 @@ campaign:
   #   q_cutoff_hz: 0           # Q filter of the copies' ILC; 0 = learning.ilc.q_cutoff_hz
   #   max_rms_mm: 2.0          # a copy tracked worse was not followed: the round is rolled back
   #   trust_region: 1.05       # a re-plan is at most 5 % faster than the plan at any sample
+  #   correction: f3           # f3: delta_f2/delta_f3 along the plan's ray | static: one copy at c = 1
+  #                            #   per round ([[1.0], [1.0]]), its current error added to f1
+  #                            #   (config/campaign/analytic_refined.yaml, docs/maths.md 5c)
+  #   q_filter: pattern        # pattern: Q[u_k + ...] | correction: u_0 + Q[u_k - u_0 + ...] (keeps u_0's steps)
+  #   copy_edges_s: [0.001, 0.002]  # static: the copy's first / last seconds not used
+  #   switch_guard_periods: 4  # static: periods around a switch of the prediction interpolated
+  #   switch_jump_A: 0.05      # static: a jump of the prediction above this in one period is a switch
