@@ -1,8 +1,9 @@
 // Refinement rounds on the analytic reference arm (gateway.backend: analytic:
 // the paper's arm in water by its own forward dynamics, no noise, no delay),
 // whole campaigns in process, checked against the arm's exact inverse
-// dynamics: config/campaign/analytic_refined.yaml reaches the true optimum to
-// 0.1 % within the current limits, where the paper's method alone
+// dynamics: config/campaign/analytic_refined.yaml comes within 0.2 % of the
+// true optimum (0.16 % with paper.yaml's bend pass, 0.09 % with the plain
+// hold) within the current limits, where the paper's method alone
 // (analytic.yaml) stays 0.3 % slow.
 #include <gtest/gtest.h>
 
@@ -46,7 +47,7 @@ TEST(AnalyticRefinement, ReachesTheTrueOptimumWithinTheLimits) {
   const Outcome paper = run("analytic.yaml");
   ASSERT_TRUE(paper.report.failure.empty()) << paper.report.failure;
   ASSERT_TRUE(paper.report.truth_plan.has_value());
-  EXPECT_GT(ratio(paper), 1.002);  // measured 1.0031: the paper's method alone
+  EXPECT_GT(ratio(paper), 1.0025);  // measured 1.0032: the paper's method alone
 
   const Outcome refined = run("analytic_refined.yaml");
   const campaign::CampaignReport& r = refined.report;
@@ -55,7 +56,8 @@ TEST(AnalyticRefinement, ReachesTheTrueOptimumWithinTheLimits) {
   EXPECT_TRUE(r.refinement_converged);
   ASSERT_FALSE(r.refinement.empty());
   for (const campaign::RefinementRound& round : r.refinement) EXPECT_TRUE(round.accepted) << round.reason;
-  EXPECT_LE(ratio(refined), 1.001);  // measured 1.0009
+  EXPECT_LE(ratio(refined), 1.002);  // measured 1.0016 (bend_passes: 1; 1.0009 with 0)
+  EXPECT_LT(ratio(refined), ratio(paper) - 0.001);
   EXPECT_GE(ratio(refined), 0.999);
   EXPECT_LE(r.trials, 62 + 45);
   // The arm's exact current along the executed plan, and what the drive applied.
@@ -66,7 +68,7 @@ TEST(AnalyticRefinement, ReachesTheTrueOptimumWithinTheLimits) {
   const campaign::CurrentFigures first = campaign::currentFigures(
       r.u_true_first_motion, refined.settings.planner_limits.u_min, refined.settings.planner_limits.u_max,
       refined.settings.trial.period_s, 0.0);
-  EXPECT_LT(truth.peak_ratio.maxCoeff(), first.peak_ratio.maxCoeff());  // measured 1.011 against 1.012
+  EXPECT_LT(truth.peak_ratio.maxCoeff(), first.peak_ratio.maxCoeff());  // measured 1.005 against 1.012
   for (const campaign::ExecutionOutcome& e : r.executions) {
     if (e.id == "ff_fb") {
       EXPECT_EQ(e.result.saturation_count.sum(), 0);
