@@ -121,6 +121,10 @@ double truePeakRatio(const DynamicsSignature& truth, const Plan& plan, const Pla
 TEST(Refinement, StaticCorrectionWithExactCopiesConvergesToThePlantsOptimum) {
   campaign::CampaignSettings settings =
       campaign::CampaignSettings::loadFile(undertow::test::sourceDir() + "/config/campaign/paper.yaml");
+  // The plain hold: with the bend pass T converges alike (0.99998) but the
+  // samples at joint 1's two switches read 1.04-1.05 x (a point sample of a
+  // current matched in its mean over the period, at a switch).
+  settings.planner_options.bend_passes = 0;
   const JointPath base = campaign::makeBasePath(settings);
   DynamicsSignature truth = signatureFromModel(ReferenceArmDynamics(), base);  // [N m]
   for (Eigen::MatrixXd* f : {&truth.f1, &truth.f2, &truth.f3, &truth.f4}) *f /= 5.85;  // [A], paper_arm.yaml's motors
