@@ -9,10 +9,10 @@
 
 #include <string>
 
+#include "undertow/campaign/analytic_truth.hpp"
 #include "undertow/campaign/campaign.hpp"
 #include "undertow/campaign/in_process_executor.hpp"
 #include "undertow/campaign/report.hpp"
-#include "undertow/gateway/analytic_backend.hpp"
 #include "../support/test_support.hpp"
 
 namespace {
@@ -29,15 +29,7 @@ Outcome run(const std::string& name) {
   auto executor = campaign::InProcessTrialExecutor::fromCampaign(o.settings);
   const auto* analytic = dynamic_cast<const gateway::AnalyticBackend*>(&executor->backend());
   if (analytic == nullptr) throw std::logic_error(name + " does not run on the analytic backend");
-  const gateway::AnalyticBackendOptions arm = analytic->options();
-  campaign::TruthModel truth;
-  truth.signature = [arm](const JointPath& base) {
-    return campaign::TruthSignature{gateway::analyticArmSignature(arm, base),
-                                    {arm.arm.coulomb.cwiseQuotient(arm.current_to_torque),
-                                     Eigen::VectorXd::Constant(3, arm.coulomb_smoothing_rad_s)}};
-  };
-  truth.current = [arm](const MotionReference& ref) { return gateway::analyticArmCurrent(arm, ref.q, ref.qd, ref.qdd); };
-  o.report = campaign::runCampaign(*executor, o.settings, {}, truth);
+  o.report = campaign::runCampaign(*executor, o.settings, {}, campaign::analyticTruthModel(analytic->options()));
   return o;
 }
 

@@ -4,6 +4,7 @@
 #include <optional>
 #include <sstream>
 
+#include "undertow/campaign/analytic_truth.hpp"
 #include "undertow/campaign/in_process_executor.hpp"
 #include "undertow/campaign/campaign.hpp"
 #include "undertow/campaign/report.hpp"
@@ -77,13 +78,7 @@ int runExperiment(const ExperimentOptions& options, std::ostream& out) {
     };
     truth.current = [&](const MotionReference& ref) { return plant::groundTruthCurrent(*truth_plant, ref); };
   } else if (const auto* analytic = dynamic_cast<const gateway::AnalyticBackend*>(&executor->backend())) {
-    const gateway::AnalyticBackendOptions arm = analytic->options();
-    truth.signature = [arm](const JointPath& base) {
-      return campaign::TruthSignature{gateway::analyticArmSignature(arm, base),
-                                      {arm.arm.coulomb.cwiseQuotient(arm.current_to_torque),
-                                       Eigen::VectorXd::Constant(3, arm.coulomb_smoothing_rad_s)}};
-    };
-    truth.current = [arm](const MotionReference& ref) { return gateway::analyticArmCurrent(arm, ref.q, ref.qd, ref.qdd); };
+    truth = campaign::analyticTruthModel(analytic->options());
     out << "  truth: the analytic arm's own inverse dynamics\n";
   }
   const campaign::CampaignReport report = campaign::runCampaign(*executor, settings, progress, truth);

@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <limits>
 #include <sstream>
+#include <vector>
 
 #include "undertow/config/realtime_priority.hpp"
 
@@ -38,6 +39,20 @@ void sleepUntilNs(std::int64_t deadline) {
   ts.tv_nsec = static_cast<long>(deadline % 1000000000LL);
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) != 0) {
   }
+}
+
+// Median and p99 of the first `count` values of `v`, by in-place selection
+// (no allocation); 0 when count <= 0.
+void medianAndP99(std::vector<double>& v, int count, double& median, double& p99) {
+  median = p99 = 0.0;
+  if (count <= 0) return;
+  const auto first = v.begin(), last = v.begin() + count;
+  const auto mid = first + count / 2;
+  std::nth_element(first, mid, last);
+  median = *mid;
+  const auto at = first + std::min(count - 1, static_cast<int>(std::ceil(0.99 * count)) - 1);
+  std::nth_element(first, at, last);
+  p99 = *at;
 }
 
 std::string describeLimit(const char* what, int joint, int sample, double value, double lo, double hi) {
@@ -303,30 +318,10 @@ void TrialRunner::run(const TrialRequest& req, TrialResult& r) {
   }
   if (r.samples_completed > 0) r.rms_joint_error_rad = std::sqrt(sum / (static_cast<double>(n) * r.samples_completed));
   r.max_abs_joint_error_rad = worst;
-  if (timed > 0) {
-    auto first = lateness_.begin(), last = lateness_.begin() + timed;
-    r.max_period_jitter_s = *std::max_element(first, last);
-    auto mid = first + timed / 2;
-    std::nth_element(first, mid, last);
-    r.median_period_jitter_s = *mid;
-    auto p99 = first + std::min(timed - 1, static_cast<int>(std::ceil(0.99 * timed)) - 1);
-    std::nth_element(first, p99, last);
-    r.p99_period_jitter_s = *p99;
-  }
-  // Median and p99 of the first `count` values of `v` (reordered in place).
-  const auto medianP99 = [](std::vector<double>& v, int count, double& median, double& p99) {
-    median = p99 = 0.0;
-    if (count <= 0) return;
-    auto first = v.begin(), last = v.begin() + count;
-    auto mid = first + count / 2;
-    std::nth_element(first, mid, last);
-    median = *mid;
-    auto at = first + std::min(count - 1, static_cast<int>(std::ceil(0.99 * count)) - 1);
-    std::nth_element(first, at, last);
-    p99 = *at;
-  };
-  medianP99(work_, worked, r.median_tick_work_s, r.p99_tick_work_s);
-  medianP99(handoff_, worked, r.median_handoff_s, r.p99_handoff_s);
+  if (timed > 0) r.max_period_jitter_s = *std::max_element(lateness_.begin(), lateness_.begin() + timed);
+  medianAndP99(lateness_, timed, r.median_period_jitter_s, r.p99_period_jitter_s);
+  medianAndP99(work_, worked, r.median_tick_work_s, r.p99_tick_work_s);
+  medianAndP99(handoff_, worked, r.median_handoff_s, r.p99_handoff_s);
 }
 
 }  // namespace undertow::gateway
