@@ -539,8 +539,6 @@ void StageWorkspace::reserve(int joints) {
   const std::size_t bounds = static_cast<std::size_t>(3 * joints + 1);
   joint.resize(static_cast<std::size_t>(joints));
   reach.resize(static_cast<std::size_t>(joints));
-  reach_a.resize(static_cast<std::size_t>(joints));
-  reach_b.resize(static_cast<std::size_t>(joints));
   lower.resize(bounds);
   upper.resize(bounds);
   sets.resize(bounds * bounds + static_cast<std::size_t>(6 * joints));
@@ -592,14 +590,14 @@ double intervalMargin(const DynamicsSignature& sig, const PlannerLimits& lim, in
 
 bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, int k, double L,
                        double H, double s_lo, double s_hi, StageWorkspace& ws, double& lo,
-                       double& hi, int only_joint, bool* island, const IntervalBend& bend) {
+                       double& hi, int only_joint, bool* island, const IntervalBend& bend,
+                       ReachJoint* reach_out) {
   const int n = sig.joints();
   const double inv2dt = 0.5 / sig.grid.dt;
   const double wlo = std::sqrt(s_lo), whi = std::sqrt(s_hi);
   const IntervalColumns col(sig, lim, k);
   const double *F1 = col.f1, *F2 = col.f2, *F3 = col.f3, *F4 = col.f4;
-  bool viscous = false;
-  for (int j = 0; j < n; ++j) viscous = viscous || F2[j] != 0.0 || F2[j + n] != 0.0;
+  bool viscous = false;  // some f2 != 0 (all joints, also with only_joint)
   // Chords of sqrt(y) (far end) from y = L to omega^2 and of sqrt((x_k + y)/2)
   // (midpoint) from the bottom to nu^2: exact at the bottom and, after the
   // later rounds, at the optimum's y (planner.hpp).
@@ -626,6 +624,7 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
   if (!std::isinf(H)) ws.upper[static_cast<std::size_t>(nu0++)] = {0.0, 0.0, H, -1};
   int active = 0;
   for (int j = 0; j < n; ++j) {
+    viscous = viscous || F2[j] != 0.0 || F2[j + n] != 0.0;
     if (only_joint >= 0 && j != only_joint) continue;
     const double c1 = F4[j] * inv2dt;
     const double f3a = F3[j], f2a = F2[j], f1a = F1[j];
@@ -661,6 +660,28 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     c.f1a = f1a;
     c.A1 = A1;
     c.B1 = B1;
+    if (reach_out != nullptr && only_joint < 0) {
+      ReachJoint& r = reach_out[j];
+      r.c1 = c1;
+      r.f3a = f3a;
+      r.f2a = f2a;
+      r.f1a = f1a;
+      r.A1 = A1;
+      r.B1 = B1;
+      r.c2 = c.c2;
+      r.al = c.c2 + c.f3b;
+      r.be = c.f2b;
+      r.f1b = c.f1b;
+      r.A2 = A2;
+      r.B2 = B2;
+      r.cm = 0.5 * (F4[j] + F4[j + n]) * inv2dt;
+      r.am = 2.0 * r.cm + f3a;
+      r.bm = c.f2m;
+      r.f1m = c.f1m;
+      r.f3d = 0.5 * (c.f3b - f3a);
+      r.Am = Am;
+      r.Bm = Bm;
+    }
   }
   // Chord points from the previous stage's active structure, solved for this
   // stage's coefficients; the first round then only confirms them.
@@ -1175,7 +1196,8 @@ bool ReachabilityPlanner::controllableSets(const DynamicsSignature& sig, const P
     bool island = false;
     double lo = 0.0, hi = 0.0;
     if (!detail::controllableStage(sig, lim, k, x_lo_(k + 1), x_hi_(k + 1), x_floor_(k), x_cap_(k),
-                                   ws_, lo, hi, -1, &island, bendAt(k))) {
+                                   ws_, lo, hi, -1, &island, bendAt(k),
+                                   reach_rows_.data() + static_cast<std::ptrdiff_t>(k) * sig.joints())) {
       int joint = -1;
       for (int j = 0; j < sig.joints() && joint < 0; ++j) {
         if (!detail::controllableStage(sig, lim, k, x_lo_(k + 1), x_hi_(k + 1), x_floor_(k),
@@ -1214,18 +1236,18 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
   // infinite where the step from v fails (K_i is exact at its top only, the
   // chords of the sqrt terms, so an interior v may have no exact successor).
   const detail::IntervalBend bend_a = bendAt(i), bend_b = i + 2 < N ? bendAt(i + 1) : detail::IntervalBend{};
-  detail::reachCoefficients(sig, lim, i, ws_.reach_a.data(), bend_a);
-  if (i + 2 < N) detail::reachCoefficients(sig, lim, i + 1, ws_.reach_b.data(), bend_b);
+  const detail::ReachJoint* reach_a = reachRow(sig, i);
+  const detail::ReachJoint* reach_b = i + 2 < N ? reachRow(sig, i + 1) : nullptr;
   auto cost = [&](double v) {
     double y1 = 0.0, y2 = 0.0;
-    if (!detail::reachHighestFrom(ws_.reach_a.data(), sig, lim, i, v, x_lo_(i + 1), x_hi_(i + 1), ws_, y1,
+    if (!detail::reachHighestFrom(reach_a, sig, lim, i, v, x_lo_(i + 1), x_hi_(i + 1), ws_, y1,
                                   nullptr, bend_a)) {
       return kInf;
     }
     double c = (std::isnan(prev) ? 0.0 : 2.0 * dt / (std::sqrt(prev) + std::sqrt(v))) +
                2.0 * dt / (std::sqrt(v) + std::sqrt(y1));
     if (i + 2 < N) {
-      if (!detail::reachHighestFrom(ws_.reach_b.data(), sig, lim, i + 1, y1, x_lo_(i + 2), x_hi_(i + 2), ws_, y2,
+      if (!detail::reachHighestFrom(reach_b, sig, lim, i + 1, y1, x_lo_(i + 2), x_hi_(i + 2), ws_, y2,
                                     nullptr, bend_b)) {
         return kInf;
       }
@@ -1285,8 +1307,8 @@ void ReachabilityPlanner::greedyForward(const DynamicsSignature& sig, const Plan
   for (int k = 0; k + 1 < N; ++k) {
     double y = 0.0, y_low = 0.0;
     const bool singular = k + 2 < N && detail::singularStage(sig, k + 1);
-    detail::reachHighest(sig, lim, k, x_(k), x_lo_(k + 1), x_hi_(k + 1), ws_, y,
-                         singular ? &y_low : nullptr, bendAt(k));
+    detail::reachHighestFrom(reachRow(sig, k), sig, lim, k, x_(k), x_lo_(k + 1), x_hi_(k + 1), ws_, y,
+                             singular ? &y_low : nullptr, bendAt(k));
     if (singular) {
       y = chooseState(sig, lim, k + 1, y_low, y, x_(k), plan.lookahead_stages);
     }
@@ -1305,6 +1327,8 @@ void ReachabilityPlanner::prepare(const DynamicsSignature& sig) {
     x_.resize(N);
   }
   ws_.reserve(sig.joints());
+  const std::size_t rows = static_cast<std::size_t>(std::max(N - 1, 0)) * static_cast<std::size_t>(sig.joints());
+  if (reach_rows_.size() != rows) reach_rows_.resize(rows);
 }
 
 void ReachabilityPlanner::fail(Plan& plan, const DynamicsSignature& sig, PlanStatus status, int k,

@@ -438,9 +438,8 @@ struct ReachJoint {
 };
 struct StageWorkspace {
   std::vector<StageJoint> joint;
-  /// reachHighest's coefficients: scratch, and two stages kept by
-  /// ReachabilityPlanner::chooseState (reach_k: their k, -1 = none).
-  std::vector<ReachJoint> reach, reach_a, reach_b;
+  /// reachHighest's coefficients (scratch).
+  std::vector<ReachJoint> reach;
   std::vector<YBound> lower, upper;
   std::vector<IntervalPair> sets;
   /// controllableStage's last converged chord points / sqrt(top of K_{k+1})
@@ -500,11 +499,14 @@ double intervalMargin(const DynamicsSignature& signature, const PlannerLimits& l
 /// One backward stage: [lo, hi] = the lowest component of {x_k in [s_lo,
 /// s_hi] : some x_{k+1} in [L, H] (H may be infinite) meets interval k}.
 /// only_joint >= 0 keeps that joint's conditions only (diagnosis). island:
-/// set if a disjoint faster component exists. False if empty.
+/// set if a disjoint faster component exists. False if empty. reach_out
+/// (joints entries, or null; only_joint < 0): interval k's ReachJoint, as
+/// reachCoefficients with the same bend gives it (a by-product: the forward
+/// pass reuses the backward pass's coefficients).
 bool controllableStage(const DynamicsSignature& signature, const PlannerLimits& limits, int k,
                        double L, double H, double s_lo, double s_hi, StageWorkspace& ws,
                        double& lo, double& hi, int only_joint = -1, bool* island = nullptr,
-                       const IntervalBend& bend = {});
+                       const IntervalBend& bend = {}, ReachJoint* reach_out = nullptr);
 /// One forward step: y = the largest x_{k+1} in [L, H] reachable from x_k = s
 /// (exact). False (y = the nearest bound) if none is, e.g. by rounding.
 bool reachHighest(const DynamicsSignature& signature, const PlannerLimits& limits, int k, double s,
@@ -569,6 +571,12 @@ class ReachabilityPlanner {
   bool estimateBends(const DynamicsSignature& sig);
   // per sample: K_k, box, speed cap (lambda_min / velocity), forward states
   Eigen::VectorXd x_lo_, x_hi_, x_cap_, x_floor_, x_speed_cap_, x_;
+  // per interval and joint (k n + j): reachCoefficients, written by
+  // controllableSets, read by greedyForward and chooseState
+  std::vector<detail::ReachJoint> reach_rows_;
+  const detail::ReachJoint* reachRow(const DynamicsSignature& sig, int k) const {
+    return reach_rows_.data() + static_cast<std::ptrdiff_t>(k) * sig.joints();
+  }
   detail::StageWorkspace ws_;
 };
 
