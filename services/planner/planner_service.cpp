@@ -8,7 +8,10 @@
 // or plan request arrives; the plan carries the signature's campaign and
 // refinement round (0 = the basic motions), and is planned no faster than the
 // signature's lambda_min_samples (a round's trust region, refinement.hpp;
-// empty = none). The plan's bends (planner.bend_passes) go out in
+// empty = none). A PlanRequest is checked against the campaign config it
+// falls back on (conversions.hpp): a current-rate limit with bend passes
+// (asked for, or the config's through bend_passes -1) is rejected, since the
+// rate limit plans without bends. The plan's bends (planner.bend_passes) go out in
 // Plan.x_bend, so the supervisor executes the plan the in-process pipeline
 // would. A signature whose recovery failed (failure set) is not
 // planned on: the supervisor rolls that round back. A replacement planner started mid-campaign
@@ -56,8 +59,12 @@ int serve(ud::ServiceContext& ctx) {
   }
   auto& signatures = rt.makeReader<idl::DynamicsSignature>(ud::topics::kSignature, ud::topics::kProfileLatched,
                                                            [](const idl::DynamicsSignature& s) { return ud::check(s); });
-  auto& requests = rt.makeReader<idl::PlanRequest>(ud::topics::kPlanRequest, ud::topics::kProfileLatched,
-                                                   [](const idl::PlanRequest& r) { return ud::check(r); });
+  const undertow::PlannerOptions config_options = settings.planner_options;  // what a request's 0s mean
+  // A request is checked with the config's options it falls back on (a rate
+  // limit with the config's bend passes is refused, conversions.hpp).
+  auto& requests = rt.makeReader<idl::PlanRequest>(
+      ud::topics::kPlanRequest, ud::topics::kProfileLatched,
+      [&config_options](const idl::PlanRequest& r) { return ud::check(r, config_options); });
   auto& plans = rt.makeWriter<idl::Plan>(ud::topics::kPlan, ud::topics::kProfileLatched);
   signatures.onRejected([&ctx](const std::string& why) {
     ctx.log.warn("sample rejected", {{"topic", ud::topics::kSignature}, {"reason", why}});
@@ -69,7 +76,6 @@ int serve(ud::ServiceContext& ctx) {
   heartbeat.setState(idl::HEALTH_OK, idl::ACTIVITY_WAITING, "waiting for a signature");
 
   std::optional<idl::DynamicsSignature> signature;
-  const undertow::PlannerOptions config_options = settings.planner_options;  // what a request's 0s mean
   unsigned long long request_id = 0;
   while (!ctx.shutdown.requested()) {
     bool replan = false;

@@ -131,9 +131,13 @@ void planRequest(FuzzedDataProvider& f, std::size_t n, std::size_t k) {
   r.bend_passes(f.ConsumeIntegralInRange<std::int32_t>(-3, 6));
   if (dds::check(r).empty()) {
     (void)dds::toCore(r);
-    const PlannerOptions o = dds::toCore(r, PlannerOptions{});
-    require(o.subdivision >= 1 && o.subdivision <= 64 && o.current_rate_max > 0.0);
-    require(o.bend_passes >= 0 && o.bend_passes <= 4);
+    const PlannerOptions base;  // bend passes 1: a rate limit with -1 is refused
+    if (dds::check(r, base).empty()) {
+      const PlannerOptions o = dds::toCore(r, base);
+      require(o.subdivision >= 1 && o.subdivision <= 64 && o.current_rate_max > 0.0);
+      require(o.bend_passes >= 0 && o.bend_passes <= 4);
+      require(std::isinf(o.current_rate_max) || o.bend_passes == 0);
+    }
   }
 }
 

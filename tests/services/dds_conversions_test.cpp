@@ -193,6 +193,26 @@ TEST(DdsConversions, PlanRoundTripAndLimits) {
     opts.bend_passes(bad);
     EXPECT_NE(check(opts).find("PlanRequest.bend_passes: expected 0..4"), std::string::npos) << check(opts);
   }
+  // A rate limit plans without bends: with bend passes, asked for or the
+  // config's (-1), the request is refused, not planned without them.
+  opts.current_rate_max_A_s(250.0);
+  opts.bend_passes(1);
+  EXPECT_NE(check(opts).find("PlanRequest.bend_passes: expected 0 with current_rate_max_A_s"), std::string::npos)
+      << check(opts);
+  EXPECT_THROW(toCore(opts, base), std::invalid_argument);
+  opts.bend_passes(-1);
+  EXPECT_EQ(check(opts), "");  // the config's passes are not known here
+  EXPECT_NE(check(opts, base).find("campaign config's planner.bend_passes = 2"), std::string::npos)
+      << check(opts, base);
+  EXPECT_THROW(toCore(opts, base), std::invalid_argument);
+  base.bend_passes = 0;
+  EXPECT_EQ(check(opts, base), "");
+  EXPECT_EQ(toCore(opts, base).current_rate_max, 250.0);
+  EXPECT_EQ(toCore(opts, base).bend_passes, 0);
+  opts.bend_passes(0);
+  base.bend_passes = 2;
+  EXPECT_EQ(check(opts, base), "");
+  EXPECT_EQ(toCore(opts, base).bend_passes, 0);
   req.current_max_A({1, -2, 1});
   EXPECT_EQ(check(req), "PlanRequest: joint 1 needs current_min_A < current_max_A");
 }

@@ -318,16 +318,41 @@ std::string check(const idl::PlanRequest& r) {
     return "PlanRequest.bend_passes: expected 0..4 bend passes (0 = the plain first-order hold) or -1 (the "
            "campaign config's), got " + std::to_string(r.bend_passes());
   }
+  // The rate limit's rounds plan without bends (PlannerOptions::bend_passes,
+  // planner.hpp): refused rather than ignored, as the campaign config does.
+  if (r.current_rate_max_A_s() > 0.0 && r.bend_passes() > 0) {
+    return "PlanRequest.bend_passes: expected 0 with current_rate_max_A_s > 0 (the rate limit plans without "
+           "bends, planner.hpp), got " + std::to_string(r.bend_passes());
+  }
   return {};
 }
 
-PlannerOptions toCore(const idl::PlanRequest& r, PlannerOptions base) {
-  throwIf(check(r));
+namespace {
+// The request's options over base, unchecked.
+PlannerOptions mergeOptions(const idl::PlanRequest& r, PlannerOptions base) {
   if (r.subdivision() != 0) base.subdivision = static_cast<int>(r.subdivision());
   base.current_rate_max = r.current_rate_max_A_s() > 0.0 ? r.current_rate_max_A_s()
                                                          : std::numeric_limits<double>::infinity();
   if (r.bend_passes() >= 0) base.bend_passes = static_cast<int>(r.bend_passes());
   return base;
+}
+}  // namespace
+
+std::string check(const idl::PlanRequest& r, const PlannerOptions& base) {
+  std::string why = check(r);
+  if (!why.empty()) return why;
+  const PlannerOptions o = mergeOptions(r, base);
+  if (!std::isinf(o.current_rate_max) && o.bend_passes > 0) {
+    return "PlanRequest.bend_passes: -1 keeps the campaign config's planner.bend_passes = " +
+           std::to_string(o.bend_passes) + ", but current_rate_max_A_s > 0 plans without bends (planner.hpp): "
+           "send bend_passes 0";
+  }
+  return {};
+}
+
+PlannerOptions toCore(const idl::PlanRequest& r, PlannerOptions base) {
+  throwIf(check(r, base));
+  return mergeOptions(r, base);
 }
 
 PlannerLimits toCore(const idl::PlanRequest& r) {

@@ -68,9 +68,17 @@ std::string check(const idl::LearnedPattern& p);
 PlannerLimits toCore(const idl::PlanRequest& r);
 /// The request's planner options over `base` (the campaign config's):
 /// subdivision 0 keeps base's, current_rate_max_A_s 0 = no rate limit,
-/// bend_passes -1 keeps base's.
+/// bend_passes -1 keeps base's. Throws std::invalid_argument with
+/// check(r, base)'s reason.
 PlannerOptions toCore(const idl::PlanRequest& r, PlannerOptions base);
+/// "" or why the request is refused. A current-rate limit (> 0) needs
+/// bend_passes 0: the rate limit's rounds plan without bends
+/// (PlannerOptions::bend_passes), so the combination is refused instead of
+/// silently planning without them.
 std::string check(const idl::PlanRequest& r);
+/// check(r), and the same for the options over base: bend_passes -1 with a
+/// rate limit is refused when base (the campaign config) has bend passes.
+std::string check(const idl::PlanRequest& r, const PlannerOptions& base);
 /// Plan::bend crosses as Plan.x_bend (empty = none), so the executed time
 /// scale (campaign::planTimeScale) is the planner's model on both sides.
 idl::Plan toIdl(const Plan& p, unsigned long long request_id);
