@@ -660,27 +660,11 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     c.f1a = f1a;
     c.A1 = A1;
     c.B1 = B1;
-    if (reach_out != nullptr && only_joint < 0) {
-      ReachJoint& r = reach_out[j];
-      r.c1 = c1;
-      r.f3a = f3a;
-      r.f2a = f2a;
-      r.f1a = f1a;
-      r.A1 = A1;
-      r.B1 = B1;
-      r.c2 = c.c2;
-      r.al = c.c2 + c.f3b;
-      r.be = c.f2b;
-      r.f1b = c.f1b;
-      r.A2 = A2;
-      r.B2 = B2;
-      r.cm = 0.5 * (F4[j] + F4[j + n]) * inv2dt;
-      r.am = 2.0 * r.cm + f3a;
-      r.bm = c.f2m;
-      r.f1m = c.f1m;
-      r.f3d = 0.5 * (c.f3b - f3a);
-      r.Am = Am;
-      r.Bm = Bm;
+    if (reach_out != nullptr && only_joint < 0) {  // reachCoefficients' values, in its order
+      const double cm = 0.5 * (F4[j] + F4[j + n]) * inv2dt;
+      reach_out[j] = ReachJoint{c1, f3a, f2a, f1a, A1, B1,
+                                c.c2, c.c2 + c.f3b, c.f2b, c.f1b, A2, B2,
+                                cm, 2.0 * cm + f3a, c.f2m, c.f1m, 0.5 * (c.f3b - f3a), Am, Bm};
     }
   }
   // Chord points from the previous stage's active structure, solved for this
