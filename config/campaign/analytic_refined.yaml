@@ -12,7 +12,7 @@ campaign:
     q_cutoff_hz: 250             # no noise to filter; the plan's rest ends pass in ~10 ms
     iterations: 20
     average_last: 5
-    copy_edges_s: [0.001, 0.002] # the copy's first / last ms where the ILC does not learn the jump
+    copy_edges_s: [0.002, 0.002] # the copy's first / last 2 ms, where its ILC does not settle on the step of the current
     switch_guard_periods: 4      # +/- 4 ms around the plan's bang-bang switches
     switch_jump_A: 0.05
     time_tolerance: 1.0e-3

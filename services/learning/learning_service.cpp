@@ -277,7 +277,7 @@ int serve(ud::ServiceContext& ctx) {
     for (std::size_t c = 0; c < wanted.size(); ++c) {
       const std::string& id = wanted[c].motion.id;
       auto learner = std::make_unique<campaign::MotionLearner>(base, arm, wanted[c].motion, settings.trial, copy_learning,
-                                                               wanted[c].u0);
+                                                               wanted[c].u0, wanted[c].u0_rest);
       auto known = copies.find(id);
       if (known != copies.end() && known->second->fingerprint() == learner->fingerprint()) {
         learner = std::move(known->second);

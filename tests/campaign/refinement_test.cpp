@@ -2,6 +2,7 @@
 // hermetic: signatures and patterns are synthesised, no plant.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -283,6 +284,60 @@ TEST(Refinement, ACopyBeyondTheDriveLimitIsRefusedWithJointAndTime) {
   trial.u_min = -trial.u_max;
   const Eigen::MatrixXd u0 = campaign::copyInitialFeedforward(s, copy.scale, trial);
   EXPECT_EQ(u0.cols(), motionSampleCount(copy.scale, 1.8, 0.001));
+}
+
+// A copy's u_0 is the zero-order hold of the synthesised current (its mean
+// over each period), and its rests hold the current at the copy's first and
+// last instant. The paper arm's plan leaves rest at its limit: the current
+// steps inside the first period, where the instant's value is the holding
+// current. The learner's first trial applies exactly these.
+TEST(Refinement, ACopyStartsFromThePeriodMeanAndHoldsTheRestCurrents) {
+  campaign::CampaignSettings settings =
+      campaign::CampaignSettings::loadFile(undertow::test::sourceDir() + "/config/campaign/paper.yaml");
+  const JointPath base = campaign::makeBasePath(settings);
+  DynamicsSignature s = signatureFromModel(ReferenceArmDynamics(), base);  // [N m]
+  for (Eigen::MatrixXd* f : {&s.f1, &s.f2, &s.f3, &s.f4}) *f /= 5.85;  // [A], paper_arm.yaml's motors
+  const Plan plan = campaign::planWith(settings, s, base);
+  ASSERT_EQ(plan.status, PlanStatus::Optimal) << plan.message;
+  const campaign::BasicMotion copy = campaign::slowedCopy(plan, 1.0, "q1_1");
+  const campaign::TrialSettings& trial = settings.trial;
+  const Eigen::MatrixXd u0 = campaign::copyInitialFeedforward(s, copy.scale, trial);
+  const Eigen::MatrixXd instants = synthesize(s, copy.scale, trial.period_s);
+  ASSERT_EQ(u0.cols(), instants.cols());
+  EXPECT_EQ(u0, campaign::predictedCopyPattern(s, copy.scale, trial.period_s, instants.cols()));
+  // against 64 sub-steps per period, by the rectangle rule
+  const Eigen::MatrixXd fine = synthesize(s, copy.scale, trial.period_s / 64);
+  double worst = 0.0;
+  for (Eigen::Index k = 0; k + 1 < u0.cols(); ++k) {
+    worst = std::max(worst, (u0.col(k) - fine.middleCols(64 * k, 64).rowwise().mean()).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(worst, 0.02);
+  // the first period: the plan leaves the holding current for its limit at once
+  EXPECT_GT((u0.col(0) - instants.col(0)).cwiseAbs().maxCoeff(), 0.3);
+  const Eigen::MatrixXd rest = campaign::copyRestFeedforward(s, copy.scale, trial);
+  ASSERT_EQ(rest.rows(), 3);
+  ASSERT_EQ(rest.cols(), 2);
+  // the static current at the path's ends: at the start the first instant's,
+  EXPECT_EQ(rest.col(0), s.f1.col(0));
+  EXPECT_LT((rest.col(0) - instants.col(0)).cwiseAbs().maxCoeff(), 1e-9);
+  // at the end not the last sample's: it falls before the end, still braking
+  EXPECT_EQ(rest.col(1), s.f1.col(s.f1.cols() - 1));
+  EXPECT_GT((rest.col(1) - instants.col(instants.cols() - 1)).cwiseAbs().maxCoeff(), 0.3);
+
+  campaign::LearningSettings learning = settings.learning;
+  learning.dwell_s = 0.01;
+  const kinematics::Arm& arm = settings.arm;
+  const campaign::MotionLearner learner(base, arm, copy, trial, learning, u0, rest);
+  const Eigen::MatrixXd& u_ff = learner.nextRequest().u_ff;
+  ASSERT_EQ(u_ff.cols(), u0.cols() + 20);
+  for (int k = 0; k < 10; ++k) {
+    EXPECT_EQ(u_ff.col(k), rest.col(0));
+    EXPECT_EQ(u_ff.col(u_ff.cols() - 1 - k), rest.col(1));
+  }
+  EXPECT_EQ(u_ff.middleCols(10, u0.cols()), u0);
+  EXPECT_THROW(campaign::MotionLearner(base, arm, copy, trial, learning, u0, rest.leftCols(1)), std::invalid_argument);
+  EXPECT_THROW(campaign::MotionLearner(base, arm, copy, trial, learning, Eigen::MatrixXd(), rest),
+               std::invalid_argument);
 }
 
 TEST(Refinement, CopiesTheArmDidNotFollowAreNamed) {

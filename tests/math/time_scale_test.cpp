@@ -283,5 +283,26 @@ TEST(Resampling, BaseAndMotionTimeRoundTrips) {
   EXPECT_THROW(resampleToMotionTime(y.leftCols(100), r4, g, period), std::invalid_argument);
 }
 
+// A zero-order hold's current: the trapezoid mean over each period is exact
+// for a signal linear within the period, puts a step inside a period at its
+// share of the period, and reads the last sample past the end.
+TEST(PeriodMeans, ExactForRampsStepsWeightedAndEndHeld) {
+  constexpr int sub = 8;
+  Eigen::MatrixXd fine(2, 8 * 3 + 1);
+  for (Eigen::Index i = 0; i < fine.cols(); ++i) {
+    const double t = static_cast<double>(i) / sub;  // in periods
+    fine(0, i) = 2.0 * t + 1.0;
+    fine(1, i) = i >= 2 ? 1.0 : 0.0;                  // a step 2/8 into period 0
+  }
+  const Eigen::MatrixXd m = periodMeans(fine, sub, 4);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(m(0, k), 2.0 * (k + 0.5) + 1.0, 1e-12) << k;
+  EXPECT_NEAR(m(0, 3), fine(0, fine.cols() - 1), 1e-12);  // past the end: the last sample held
+  EXPECT_NEAR(m(1, 0), (6.0 + 0.5) / sub, 1e-12);            // samples 2..7 whole, 8 half (trapezoid)
+  EXPECT_NEAR(m(1, 1), 1.0, 1e-12);
+  EXPECT_THROW(periodMeans(fine, 0, 2), std::invalid_argument);
+  EXPECT_THROW(periodMeans(fine, sub, 0), std::invalid_argument);
+  EXPECT_THROW(periodMeans(Eigen::MatrixXd(2, 0), sub, 1), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace undertow

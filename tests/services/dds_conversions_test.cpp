@@ -398,6 +398,7 @@ TEST(DdsConversions, RefinementRequestRoundTripsAndBadFieldsAreNamed) {
   copy.slowdown = 1.25;
   copy.motion = campaign::slowedCopy(plan, copy.slowdown, campaign::refinementMotionId(1, 0));
   copy.u0 = sampleMatrix(3, 626, 0.3);
+  copy.u0_rest = sampleMatrix(3, 2, 0.1);
   campaign::RefinementSettings rs;
   rs.iterations = 5;
   rs.average_last = 2;
@@ -410,6 +411,7 @@ TEST(DdsConversions, RefinementRequestRoundTripsAndBadFieldsAreNamed) {
   EXPECT_EQ(back[0].motion.id, "q1_1");
   EXPECT_EQ(back[0].slowdown, 1.25);
   EXPECT_EQ(back[0].u0, copy.u0);
+  EXPECT_EQ(back[0].u0_rest, copy.u0_rest);
   for (int m = 0; m <= 20; ++m) EXPECT_EQ(back[0].motion.scale.r(0.05 * m), copy.motion.scale.r(0.05 * m));
   const campaign::RefinementSettings rs_back = toCore(r, campaign::RefinementSettings{});
   EXPECT_EQ(rs_back.iterations, 5);
@@ -422,6 +424,12 @@ TEST(DdsConversions, RefinementRequestRoundTripsAndBadFieldsAreNamed) {
   bad = r;
   bad.motions()[0].initial_feedforward_A().data()[7] = std::nan("");
   EXPECT_NE(check(bad).find("motions[0].initial_feedforward_A"), std::string::npos) << check(bad);
+  bad = r;
+  bad.motions()[0].rest_feedforward_A(idl::Matrix{});
+  EXPECT_NE(check(bad).find("motions[0].rest_feedforward_A: expected 3 rows"), std::string::npos) << check(bad);
+  bad = r;
+  bad.motions()[0].rest_feedforward_A().data()[5] = std::nan("");
+  EXPECT_NE(check(bad).find("motions[0].rest_feedforward_A: non-finite"), std::string::npos) << check(bad);
   bad = r;
   bad.average_last(6);
   EXPECT_NE(check(bad).find("average_last"), std::string::npos) << check(bad);

@@ -480,7 +480,7 @@ void refinementRound(TrialExecutor& executor, const CampaignSettings& settings, 
   const LearningSettings copy_learning = copyLearningSettings(settings.learning, rs);
   std::vector<LearnedPattern> learned;
   for (const RefinementCopy& copy : copies) {
-    MotionLearner learner(report.base, arm, copy.motion, settings.trial, copy_learning, copy.u0);
+    MotionLearner learner(report.base, arm, copy.motion, settings.trial, copy_learning, copy.u0, copy.u0_rest);
     while (!learner.done()) {
       const gateway::TrialResult result = executor.execute(learner.nextRequest());
       const bool ok = learner.absorb(result);
@@ -512,7 +512,10 @@ bool applyRoundTruth(RefinementRound& round, const CampaignReport& report, const
                      const TruthModel& truth) {
   if (!truth.current) return false;
   for (const LearningOutcome& o : round.learning) {
-    const Eigen::MatrixXd u_true = truth.current(referenceInMotionTime(report.base, o.pattern.scale, settings.trial.period_s));
+    constexpr int kSub = 8;  // the pattern is a zero-order hold: compare it with the truth's mean over each period
+    const Eigen::MatrixXd u_true =
+        periodMeans(truth.current(referenceInMotionTime(report.base, o.pattern.scale, settings.trial.period_s / kSub)),
+                    kSub, o.pattern.u.cols());
     const Eigen::Index m = std::min(u_true.cols(), o.pattern.u.cols());
     round.copy_true_error_A.push_back((o.pattern.u.leftCols(m) - u_true.leftCols(m)).cwiseAbs().maxCoeff());
   }

@@ -60,7 +60,8 @@ gateway::TrialRequest makeTrialRequest(const MotionReference& reference, const E
 }
 
 MotionLearner::MotionLearner(const JointPath& base, const kinematics::Arm& arm, BasicMotion motion,
-                             TrialSettings trial, LearningSettings learning, const Eigen::MatrixXd& initial_feedforward)
+                             TrialSettings trial, LearningSettings learning, const Eigen::MatrixXd& initial_feedforward,
+                             const Eigen::MatrixXd& initial_rest_feedforward)
     : arm_(arm), motion_(std::move(motion)), learning_(std::move(learning)) {
   if (learning_.iterations < 1) throw std::invalid_argument("learning.iterations must be >= 1");
   if (!(learning_.dwell_s >= 0.0)) throw std::invalid_argument("learning.dwell_s must be >= 0");
@@ -78,15 +79,28 @@ MotionLearner::MotionLearner(const JointPath& base, const kinematics::Arm& arm, 
   trial_reference_.qd.middleCols(dwell_, m) = reference_.qd;
   trial_reference_.qdd.middleCols(dwell_, m) = reference_.qdd;
   Eigen::MatrixXd u0;
+  if (initial_rest_feedforward.size() != 0 && initial_feedforward.size() == 0) {
+    throw std::invalid_argument("MotionLearner(" + motion_.id + "): initial rest feedforward without u_0");
+  }
   if (initial_feedforward.size() != 0) {
     if (initial_feedforward.rows() != n || initial_feedforward.cols() != m || !initial_feedforward.allFinite()) {
       throw std::invalid_argument("MotionLearner(" + motion_.id + "): initial feedforward must be finite and " +
                                   std::to_string(n) + "x" + std::to_string(m));
     }
+    Eigen::MatrixXd rest(n, 2);
+    rest << initial_feedforward.col(0), initial_feedforward.col(m - 1);
+    if (initial_rest_feedforward.size() != 0) {
+      if (initial_rest_feedforward.rows() != n || initial_rest_feedforward.cols() != 2 ||
+          !initial_rest_feedforward.allFinite()) {
+        throw std::invalid_argument("MotionLearner(" + motion_.id + "): initial rest feedforward must be finite and " +
+                                    std::to_string(n) + "x2");
+      }
+      rest = initial_rest_feedforward;
+    }
     u0.resize(n, m + 2 * dwell_);
-    u0.leftCols(dwell_) = initial_feedforward.col(0).replicate(1, dwell_);
+    u0.leftCols(dwell_) = rest.col(0).replicate(1, dwell_);
     u0.middleCols(dwell_, m) = initial_feedforward;
-    u0.rightCols(dwell_) = initial_feedforward.col(m - 1).replicate(1, dwell_);
+    u0.rightCols(dwell_) = rest.col(1).replicate(1, dwell_);
   }
   if (learning_.q_segments_at_rest && dwell_ > 0) learning_.gains.q_segments = {dwell_, dwell_ + m};
   request_ = makeTrialRequest(trial_reference_, u0, trial);

@@ -102,21 +102,39 @@ BasicMotion slowedCopy(const Plan& plan, double c, const std::string& id) {
   return {id, TimeScale::fromSquaredSpeedSamples(plan.grid, (c * plan.lambda).array().square().inverse().matrix(), bend)};
 }
 
-Eigen::MatrixXd copyInitialFeedforward(const DynamicsSignature& signature, const TimeScale& scale,
-                                       const TrialSettings& trial) {
-  const Eigen::MatrixXd u = synthesize(signature, scale, trial.period_s);
+namespace {
+
+Eigen::MatrixXd withinDriveLimits(Eigen::MatrixXd u, const TimeScale& scale, const TrialSettings& trial,
+                                  const std::vector<double>& times) {
   for (Eigen::Index k = 0; k < u.cols(); ++k) {
     for (Eigen::Index j = 0; j < u.rows(); ++j) {
       if (!(u(j, k) >= trial.u_min(j) && u(j, k) <= trial.u_max(j))) {
         std::ostringstream os;
         os << "the copy " << scale.describe() << " needs " << u(j, k) << " A on joint " << j + 1 << " at s = "
-           << static_cast<double>(k) * trial.period_s << " s, outside the drive limits [" << trial.u_min(j) << ", "
+           << times[static_cast<std::size_t>(k)] << " s, outside the drive limits [" << trial.u_min(j) << ", "
            << trial.u_max(j) << "] A (slow it down: larger refinement.slowdowns)";
         throw std::invalid_argument(os.str());
       }
     }
   }
   return u;
+}
+
+}  // namespace
+
+Eigen::MatrixXd copyInitialFeedforward(const DynamicsSignature& signature, const TimeScale& scale,
+                                       const TrialSettings& trial) {
+  const Eigen::Index columns = synthesize(signature, scale, trial.period_s).cols();
+  std::vector<double> times(static_cast<std::size_t>(columns));
+  for (Eigen::Index k = 0; k < columns; ++k) times[static_cast<std::size_t>(k)] = static_cast<double>(k) * trial.period_s;
+  return withinDriveLimits(predictedCopyPattern(signature, scale, trial.period_s, columns), scale, trial, times);
+}
+
+Eigen::MatrixXd copyRestFeedforward(const DynamicsSignature& signature, const TimeScale& scale,
+                                    const TrialSettings& trial) {
+  Eigen::MatrixXd rest(signature.f1.rows(), 2);
+  rest << signature.f1.col(0), signature.f1.col(signature.f1.cols() - 1);
+  return withinDriveLimits(rest, scale, trial, {0.0, scale.r(signature.grid.duration())});
 }
 
 LearningSettings copyLearningSettings(const LearningSettings& learning, const RefinementSettings& refinement) {
@@ -153,17 +171,7 @@ Eigen::MatrixXd predictedCopyPattern(const DynamicsSignature& signature, const T
                                      Eigen::Index columns) {
   constexpr int kSub = 8;
   if (!(period > 0.0) || columns < 1) throw std::invalid_argument("predictedCopyPattern: period > 0 and columns >= 1");
-  const Eigen::MatrixXd fine = synthesize(signature, scale, period / kSub);
-  const Eigen::Index last = fine.cols() - 1;
-  Eigen::MatrixXd out(fine.rows(), columns);
-  for (Eigen::Index k = 0; k < columns; ++k) {
-    Eigen::VectorXd sum = Eigen::VectorXd::Zero(fine.rows());
-    for (int i = 0; i <= kSub; ++i) {
-      sum += (i == 0 || i == kSub ? 0.5 : 1.0) * fine.col(std::min<Eigen::Index>(k * kSub + i, last));
-    }
-    out.col(k) = sum / kSub;
-  }
-  return out;
+  return periodMeans(synthesize(signature, scale, period / kSub), kSub, columns);
 }
 
 namespace {
@@ -287,6 +295,7 @@ std::vector<RefinementCopy> beginRefinementRound(RefinementRound& round, const P
     copy.motion = slowedCopy(plan, copy.slowdown, refinementMotionId(round.round, static_cast<int>(i)));
     try {
       copy.u0 = copyInitialFeedforward(signature, copy.motion.scale, trial);
+      copy.u0_rest = copyRestFeedforward(signature, copy.motion.scale, trial);
     } catch (const std::invalid_argument& e) {
       round.reason = e.what();
       return {};

@@ -1,5 +1,6 @@
 #include "undertow/math/resampling.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -167,6 +168,22 @@ Eigen::MatrixXd resampleToMotionTime(const Eigen::MatrixXd& u_base, const TimeSc
     interpolateUniform(u_base, grid.dt, t, u.col(m));
   }
   return u;
+}
+
+Eigen::MatrixXd periodMeans(const Eigen::MatrixXd& fine, int sub_steps, Eigen::Index columns) {
+  if (sub_steps < 1 || columns < 1 || fine.cols() < 1) {
+    throw std::invalid_argument("periodMeans: sub_steps >= 1, columns >= 1 and a sampled signal");
+  }
+  const Eigen::Index last = fine.cols() - 1;
+  Eigen::MatrixXd out(fine.rows(), columns);
+  for (Eigen::Index k = 0; k < columns; ++k) {
+    Eigen::VectorXd sum = Eigen::VectorXd::Zero(fine.rows());
+    for (int i = 0; i <= sub_steps; ++i) {
+      sum += (i == 0 || i == sub_steps ? 0.5 : 1.0) * fine.col(std::min<Eigen::Index>(k * sub_steps + i, last));
+    }
+    out.col(k) = sum / sub_steps;
+  }
+  return out;
 }
 
 }  // namespace undertow

@@ -52,6 +52,7 @@ idl::RefinementRequest toIdl(const std::vector<campaign::RefinementCopy>& copies
     m.slowdown(copies[i].slowdown);
     m.time_scale(toIdl(copies[i].motion.scale, grid));
     m.initial_feedforward_A(toIdl(copies[i].u0));
+    m.rest_feedforward_A(toIdl(copies[i].u0_rest));
     r.motions().push_back(std::move(m));
   }
   r.iterations(static_cast<uint32_t>(refinement.iterations));
@@ -77,6 +78,7 @@ std::string check(const idl::RefinementRequest& r) {
     const idl::Matrix& u0 = m.initial_feedforward_A();
     if (u0.rows() < 1 || u0.cols() < 2) return field + ".initial_feedforward_A: expected joints x (>= 2) samples";
     std::string why = checkMatrix(u0, field + ".initial_feedforward_A");
+    if (why.empty()) why = checkMatrix(m.rest_feedforward_A(), field + ".rest_feedforward_A", u0.rows(), 2);
     if (why.empty()) {
       try {
         toCore(m.time_scale(), field + ".time_scale");
@@ -99,6 +101,7 @@ std::vector<campaign::RefinementCopy> toCore(const idl::RefinementRequest& r) {
     c.motion = {m.motion_id(), toCore(m.time_scale(), field + ".time_scale")};
     c.slowdown = m.slowdown();
     c.u0 = toEigen(m.initial_feedforward_A(), field + ".initial_feedforward_A");
+    c.u0_rest = toEigen(m.rest_feedforward_A(), field + ".rest_feedforward_A");
     copies.push_back(std::move(c));
   }
   return copies;

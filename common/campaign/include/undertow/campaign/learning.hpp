@@ -111,9 +111,12 @@ class MotionLearner {
   /// `initial_feedforward` (joints x reference samples, motion time) is u_0,
   /// e.g. the current a signature synthesises for the motion (refinement
   /// rounds, refinement.hpp); empty = u_0 = 0 (the paper). Inside the dwell
-  /// u_0 holds the motion's first / last column (the static holding current).
+  /// u_0 holds `initial_rest_feedforward`'s column 0 before the motion and
+  /// column 1 after it (joints x 2: the static holding currents); empty = the
+  /// motion's first / last column of u_0.
   MotionLearner(const JointPath& base, const kinematics::Arm& arm, BasicMotion motion, TrialSettings trial,
-                LearningSettings learning, const Eigen::MatrixXd& initial_feedforward = Eigen::MatrixXd());
+                LearningSettings learning, const Eigen::MatrixXd& initial_feedforward = Eigen::MatrixXd(),
+                const Eigen::MatrixXd& initial_rest_feedforward = Eigen::MatrixXd());
 
   /// The request of the current iteration (valid until absorb()).
   const gateway::TrialRequest& nextRequest() const { return request_; }

@@ -137,8 +137,9 @@ struct RefinementRound {
   /// over the plan limit along the re-plan, per joint (empty otherwise).
   Eigen::VectorXd true_peak_ratio;
   /// Comparison only: per copy, the largest |learned pattern - the plant's
-  /// exact current along the copy| over joints and samples [A] (how well the
-  /// ILC learned what the arm needs; empty without a truth model).
+  /// exact current along the copy, its mean over each control period (the
+  /// zero-order hold, as predictedCopyPattern)| over joints and samples [A]
+  /// (how well the ILC learned what the arm needs; empty without a truth model).
   std::vector<double> copy_true_error_A;
 };
 
@@ -150,12 +151,29 @@ std::string refinementMotionId(int round, int index);
 /// std::invalid_argument unless c >= 1 is finite and the plan is optimal.
 BasicMotion slowedCopy(const Plan& plan, double c, const std::string& id);
 
-/// u_0 of a copy: the current `signature` synthesises for it, in its own time
-/// at the control period. Throws std::invalid_argument (naming the joint, the
-/// time and the value) if it leaves the drive limits of `trial`: the learner
+/// u_0 of a copy: what `signature` predicts its learned pattern to be
+/// (predictedCopyPattern: the mean of the synthesised current over each
+/// control period, the zero-order hold that moves the arm as the continuous
+/// current does), in its own time at the control period. Not the current at
+/// the sample instants: a fast plan leaves rest with a step of the current
+/// inside its first period, and the instant's value there is the holding
+/// current (on the analytic arm 0.5 A below the period's mean on joint 1, a
+/// lag the copy's PD-type ILC then spent its trials on, README
+/// "Refinement"). Throws std::invalid_argument (naming the joint, the time
+/// and the value) if it leaves the drive limits of `trial`: the learner
 /// would clamp it, and a clamped pattern is not the current the arm needs.
 Eigen::MatrixXd copyInitialFeedforward(const DynamicsSignature& signature, const TimeScale& scale,
                                        const TrialSettings& trial);
+
+/// The current a copy's trial holds in its rests before and after the motion
+/// (LearningSettings::dwell_s), joints x 2: the static current f1 of
+/// `signature` at the path's two ends, where the base motion rests. Not u_0's
+/// first / last column: the last control sample falls up to one period
+/// before the motion's end, where a fast plan still brakes at its limit
+/// (0.79 A off the static current on the paper arm). Same refusal as
+/// copyInitialFeedforward (time: the start and the end of the copy).
+Eigen::MatrixXd copyRestFeedforward(const DynamicsSignature& signature, const TimeScale& scale,
+                                    const TrialSettings& trial);
 
 /// The learning settings of the copies: `learning` with the refinement's
 /// iterations, average_last and Q-filter cutoff.
@@ -190,6 +208,7 @@ struct RefinementCopy {
   BasicMotion motion;  ///< refinementMotionId, the scale of slowedCopy
   double slowdown = 1.0;  ///< its factor c
   Eigen::MatrixXd u0;  ///< copyInitialFeedforward [A], joints x samples of the copy's own time
+  Eigen::MatrixXd u0_rest;  ///< copyRestFeedforward [A], joints x 2 (before, after the motion)
 };
 
 /// Starts round `round.round` (1-based) of `plan` (the kept plan, on

@@ -67,6 +67,14 @@ Eigen::MatrixXd resampleToBaseGrid(const Eigen::MatrixXd& u_motion, double perio
 Eigen::MatrixXd resampleToMotionTime(const Eigen::MatrixXd& u_base, const TimeScale& scale, const BaseGrid& grid,
                                      double period);
 
+/// The mean of a signal over each of `columns` periods by the trapezoid rule:
+/// `fine` (rows x samples) samples it `sub_steps` times per period, column
+/// k * sub_steps at the start of period k; samples past its end read its last
+/// column. The current a zero-order hold must apply over a period to move a
+/// plant as the continuous current does (to first order). Throws
+/// std::invalid_argument unless sub_steps >= 1, columns >= 1 and fine has a column.
+Eigen::MatrixXd periodMeans(const Eigen::MatrixXd& fine, int sub_steps, Eigen::Index columns);
+
 /// Cubic Hermite (Catmull-Rom) value of a uniformly sampled signal
 /// (joints x n, column m at m * step) at time x in [0, n * step]
 /// (up to one step past the last sample, see the file header); outside
