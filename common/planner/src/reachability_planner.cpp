@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstddef>
@@ -7,6 +8,8 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <system_error>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -146,6 +149,51 @@ inline double gapAt(const StageWorkspace& ws, int nl, int nu, double w, int& im,
   return hi - lo;
 }
 
+// gapAt at two points in one sweep over the bounds (the same comparisons per
+// point): the gap at w0 in g0, and the gap and extreme bounds at w1.
+inline double gapAt2(const StageWorkspace& ws, int nl, int nu, double w0, double w1, double& g0, int& im,
+                     int& ip) {
+  const YBound* lower = ws.lower.data();
+  const YBound* upper = ws.upper.data();
+  const int off = nu - nl + 1;
+  double lo0 = -kInf, hi0 = kInf, lo = -kInf, hi = kInf;
+  im = ip = -1;
+  if (nl > 0) {
+    const double v0 = boundAt(lower[0], w0), v = boundAt(lower[0], w1);
+    if (v0 > lo0) lo0 = v0;
+    if (v > lo) {
+      lo = v;
+      im = 0;
+    }
+  }
+  if (off == 1) {
+    const double v0 = boundAt(upper[0], w0), v = boundAt(upper[0], w1);
+    if (v0 < hi0) hi0 = v0;
+    if (v < hi) {
+      hi = v;
+      ip = 0;
+    }
+  }
+  for (int m = 1; m < nl; ++m) {
+    const YBound& l = lower[m];
+    const double ur = upper[m - 1 + off].r;
+    const double t0 = (l.p * w0 + l.q) * w0, t = (l.p * w1 + l.q) * w1;
+    const double vl0 = t0 + l.r, vu0 = t0 + ur, vl = t + l.r, vu = t + ur;
+    if (vl0 > lo0) lo0 = vl0;
+    if (vu0 < hi0) hi0 = vu0;
+    if (vl > lo) {
+      lo = vl;
+      im = m;
+    }
+    if (vu < hi) {
+      hi = vu;
+      ip = m - 1 + off;
+    }
+  }
+  g0 = hi0 - lo0;
+  return hi - lo;
+}
+
 }  // namespace
 
 IntervalPair quadraticSet(double al, double be, double ga, double lo, double hi);
@@ -165,11 +213,16 @@ bool activeSetComponent(const StageWorkspace& ws, int nl, int nu, int single_set
   if (single_sets > 0 && !lowestComponent(ws.sets.data(), single_sets, wlo, whi, sa, sb)) return false;
   sa_out = sa;
   int im = -1, ip = -1;
-  if (nu == 0 || !(gapAt(ws, nl, nu, sa, im, ip) >= 0.0)) return false;
+  if (nu == 0) return false;
   // A violated point above sa (just above the previous round's top w_warm,
-  // else from the hint, growing), or all of [sa, sb].
+  // else from the hint, growing), or all of [sa, sb]; sa and w_warm in one sweep.
+  const bool warm = w_warm > sa && w_warm < sb;
+  double g_sa = 0.0;
+  const double g_warm = warm ? gapAt2(ws, nl, nu, sa, w_warm, g_sa, im, ip) : 0.0;
+  if (!warm) g_sa = gapAt(ws, nl, nu, sa, im, ip);
+  if (!(g_sa >= 0.0)) return false;
   double top = sb;
-  if (w_warm > sa && w_warm < sb && gapAt(ws, nl, nu, w_warm, im, ip) < 0.0) {
+  if (warm && g_warm < 0.0) {
     top = w_warm;
   } else if (!std::isinf(top) && gapAt(ws, nl, nu, top, im, ip) >= 0.0) {
     a = sa;
@@ -1098,6 +1151,26 @@ void clearPlan(Plan& plan) {
   plan.binding_fraction = 0.0;
 }
 
+// A short message in a fixed buffer: text, %g doubles and %d ints as
+// snprintf writes them (std::to_chars' printf-style general format).
+struct MessageText {
+  char buf[512];
+  std::size_t len = 0;
+  MessageText& operator<<(const char* s) {
+    while (*s != '\0' && len + 1 < sizeof buf) buf[len++] = *s++;
+    return *this;
+  }
+  template <class T>
+  MessageText& operator<<(T v) {
+    const std::to_chars_result r = std::is_floating_point_v<T>
+                                       ? std::to_chars(buf + len, buf + sizeof buf - 1, static_cast<double>(v),
+                                                       std::chars_format::general, 6)
+                                       : std::to_chars(buf + len, buf + sizeof buf - 1, static_cast<long long>(v));
+    if (r.ec == std::errc()) len = static_cast<std::size_t>(r.ptr - buf);
+    return *this;
+  }
+};
+
 std::string lambdaRange(const PlannerLimits& lim) {
   std::ostringstream os;
   os << "lambda in [" << lim.lambda_min << ", " << lim.lambda_max << "]";
@@ -1486,24 +1559,18 @@ void ReachabilityPlanner::solveOnGrid(const DynamicsSignature& sig, const Planne
   }
   plan.speed_bound_active = plan.speed_bound_samples > 0;
   evaluatePlan(sig, lim, options_.validation_refinement, options_.binding_tolerance, plan);
-  // snprintf's %g is the stream's default format (no locale set-up per solve).
-  char buf[512];
-  int len = std::snprintf(buf, sizeof buf,
-                          "Optimal: T = %g s over base T1 = %g s, worst margin %g (fine grid %g), joint %d "
-                          "at its limit on %g%% of the samples",
-                          plan.duration_s, sig.grid.duration(), plan.worst_margin, plan.worst_margin_fine,
-                          plan.binding_joint, 100.0 * plan.binding_fraction);
-  auto append = [&](const char* fmt, int value) {
-    if (len >= 0 && len < static_cast<int>(sizeof buf)) {
-      len += std::snprintf(buf + len, sizeof buf - static_cast<std::size_t>(len), fmt, value);
-    }
-  };
-  if (plan.speed_bound_active) append("; speed bound active at %d samples", plan.speed_bound_samples);
-  if (plan.slow_bound_active) append("; lambda_max active", 0);  // no conversion: the value is unused
+  // %g (the stream's default format) by std::to_chars: printf's text
+  // without its locale and multi-precision conversion per solve.
+  MessageText m;
+  m << "Optimal: T = " << plan.duration_s << " s over base T1 = " << sig.grid.duration() << " s, worst margin "
+    << plan.worst_margin << " (fine grid " << plan.worst_margin_fine << "), joint " << plan.binding_joint
+    << " at its limit on " << 100.0 * plan.binding_fraction << "% of the samples";
+  if (plan.speed_bound_active) m << "; speed bound active at " << plan.speed_bound_samples << " samples";
+  if (plan.slow_bound_active) m << "; lambda_max active";
   if (plan.skipped_island_stages > 0) {
-    append("; %d stages had faster disconnected islands (not explored)", plan.skipped_island_stages);
+    m << "; " << plan.skipped_island_stages << " stages had faster disconnected islands (not explored)";
   }
-  plan.message.assign(buf, static_cast<std::size_t>(std::clamp(len, 0, static_cast<int>(sizeof buf) - 1)));
+  plan.message.assign(m.buf, m.len);
 }
 
 void ReachabilityPlanner::solveRateLimited(const DynamicsSignature& sig, const PlannerLimits& lim,
