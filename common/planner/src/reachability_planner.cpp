@@ -1095,18 +1095,18 @@ bool reachHighestFrom(const ReachJoint* rc, const DynamicsSignature& sig, const 
   return false;
 }
 
-bool singularStage(const DynamicsSignature& sig, int k) {
+bool singularSample(const DynamicsSignature& sig, int k) {
   const double two_dt = 2.0 * sig.grid.dt;
   const int n = sig.joints();
   const double* F3 = sig.f3.data() + static_cast<std::ptrdiff_t>(k) * n;
   const double* F4 = sig.f4.data() + static_cast<std::ptrdiff_t>(k) * n;
   for (int j = 0; j < n; ++j) {
-    for (int i = 0; i <= 1; ++i) {
-      if (std::abs(F4[j + i * n]) < two_dt * std::abs(F3[j + i * n])) return true;
-    }
+    if (std::abs(F4[j]) < two_dt * std::abs(F3[j])) return true;
   }
   return false;
 }
+
+bool singularStage(const DynamicsSignature& sig, int k) { return singularSample(sig, k) || singularSample(sig, k + 1); }
 
 double exactDuration(const Eigen::VectorXd& x, double dt, const Eigen::VectorXd* bend) {
   // 5-point Gauss-Legendre on [0, 1] for a bent interval's share (smooth:
@@ -1194,6 +1194,7 @@ bool ReachabilityPlanner::sampleBoxes(const DynamicsSignature& sig, const Planne
   const double floor_all = 1.0 / (lim.lambda_max * lim.lambda_max);
   const double cap_all = lim.lambda_min > 0.0 ? 1.0 / (lim.lambda_min * lim.lambda_min) : kInf;
   for (int k = 0; k < N; ++k) {
+    singular_[static_cast<std::size_t>(k)] = detail::singularSample(sig, k);
     double cap = cap_all, flo = floor_all;
     if (lim.lambda_min_samples.size() != 0) {
       cap = std::min(cap, 1.0 / (lim.lambda_min_samples(k) * lim.lambda_min_samples(k)));
@@ -1358,12 +1359,13 @@ void ReachabilityPlanner::greedyForward(const DynamicsSignature& sig, const Plan
   const int N = sig.grid.samples;
   const double none = std::numeric_limits<double>::quiet_NaN();
   x_(0) = x_hi_(0);
-  if (N > 2 && detail::singularStage(sig, 0)) {
+  auto singularStage = [&](int k) { return singular_[static_cast<std::size_t>(k)] || singular_[static_cast<std::size_t>(k) + 1]; };
+  if (N > 2 && singularStage(0)) {
     x_(0) = chooseState(sig, lim, 0, x_lo_(0), x_hi_(0), none, plan.lookahead_stages);
   }
   for (int k = 0; k + 1 < N; ++k) {
     double y = 0.0, y_low = 0.0;
-    const bool singular = k + 2 < N && detail::singularStage(sig, k + 1);
+    const bool singular = k + 2 < N && singularStage(k + 1);
     detail::reachHighestFrom(reachRow(sig, k), sig, lim, k, x_(k), x_lo_(k + 1), x_hi_(k + 1), ws_, y,
                              singular ? &y_low : nullptr, bendAt(k));
     if (singular) {
@@ -1386,6 +1388,7 @@ void ReachabilityPlanner::prepare(const DynamicsSignature& sig) {
   ws_.reserve(sig.joints());
   const std::size_t rows = static_cast<std::size_t>(std::max(N - 1, 0)) * static_cast<std::size_t>(sig.joints());
   if (reach_rows_.size() != rows) reach_rows_.resize(rows);
+  if (singular_.size() != static_cast<std::size_t>(N)) singular_.resize(static_cast<std::size_t>(N));
 }
 
 void ReachabilityPlanner::fail(Plan& plan, const DynamicsSignature& sig, PlanStatus status, int k,

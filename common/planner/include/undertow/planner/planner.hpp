@@ -136,7 +136,10 @@
 //                         where a faster disconnected island existed are
 //                         counted in Plan::skipped_island_stages;
 //       greedyForward     x_0 = max K_0, then the largest x_{k+1} in K_{k+1}
-//                         reachable from x_k, exactly (detail::reachHighest:
+//                         reachable from x_k, exactly (detail::reachHighestFrom
+//                         with interval k's coefficients, which
+//                         controllableSets wrote as a by-product of its stage:
+//                         detail::controllableStage's reach_out;
 //                         the far end is a quadratic in sqrt(x_{k+1}), the
 //                         middle one in sqrt((x_k + x_{k+1})/2); from the top
 //                         of the start end's range it moves down to the
@@ -160,7 +163,7 @@
 //                         cannot change the worst margin or excess: same
 //                         figures, fewer evaluations).
 //     Cost O(N n^2), no allocation in the passes (ReachabilityPlanner keeps
-//     the workspace).
+//     the workspace, with one ReachJoint per interval and joint).
 //
 //     Duration: with x linear in t on an interval, lambda = 1/sqrt(x) and
 //         T = sum_k 2 dt / (sqrt(x_k) + sqrt(x_{k+1}))   (detail::exactDuration)
@@ -525,6 +528,9 @@ bool reachHighestFrom(const ReachJoint* coef, const DynamicsSignature& signature
 /// coefficient |f4|/(2 dt) is below |f3|, so a larger x_k can lower the
 /// largest reachable x_{k+1} (near rest points with zero acceleration).
 bool singularStage(const DynamicsSignature& signature, int k);
+/// Some joint at t_k has |f4|/(2 dt) < |f3| (stage k is singular iff sample
+/// k or k + 1 is).
+bool singularSample(const DynamicsSignature& signature, int k);
 /// T = sum_k 2 dt / (sqrt(x_k) + sqrt(x_{k+1})) [s]; with bends (samples - 1
 /// entries) plus each bent interval's share (header comment, "Duration").
 double exactDuration(const Eigen::VectorXd& x, double dt, const Eigen::VectorXd* bend = nullptr);
@@ -574,6 +580,8 @@ class ReachabilityPlanner {
   // per interval and joint (k n + j): reachCoefficients, written by
   // controllableSets, read by greedyForward and chooseState
   std::vector<detail::ReachJoint> reach_rows_;
+  // per sample: detail::singularSample (sampleBoxes), read by greedyForward
+  std::vector<char> singular_;
   const detail::ReachJoint* reachRow(const DynamicsSignature& sig, int k) const {
     return reach_rows_.data() + static_cast<std::ptrdiff_t>(k) * sig.joints();
   }
