@@ -109,17 +109,25 @@ bool highestComponent(const IntervalPair* sets, int count, double lo, double hi,
 
 inline double boundAt(const YBound& v, double w) { return (v.p * w + v.q) * w + v.r; }
 
-// min over upper bounds - max over lower bounds at w, and the extreme ones.
-// controllableStage stores the bounds as lower[0] = L, upper[0] = H (if
-// finite), then one lower / upper pair per condition with the same p and q
-// (lower[i] and upper[i - 1 + nu - nl + 1]): the pair shares (p w + q) w.
-inline double gapAt(const StageWorkspace& ws, int nl, int nu, double w, int& im, int& ip) {
+// min over upper bounds - max over lower bounds at w, and the extreme ones;
+// with kTwo also the gap alone at w0 in g0, in the same sweep (the same
+// comparisons per point). controllableStage stores the bounds as lower[0] =
+// L, upper[0] = H (if finite), then one lower / upper pair per condition with
+// the same p and q (lower[i] and upper[i - 1 + nu - nl + 1]): the pair shares
+// (p w + q) w.
+template <bool kTwo>
+inline double gapSweep(const StageWorkspace& ws, int nl, int nu, double w0, double w, double& g0, int& im,
+                       int& ip) {
   const YBound* lower = ws.lower.data();
   const YBound* upper = ws.upper.data();
   const int off = nu - nl + 1;  // 1 with the H bound, else 0
-  double lo = -kInf, hi = kInf;
+  double lo0 = -kInf, hi0 = kInf, lo = -kInf, hi = kInf;
   im = ip = -1;
   if (nl > 0) {
+    if constexpr (kTwo) {
+      const double v0 = boundAt(lower[0], w0);
+      if (v0 > lo0) lo0 = v0;
+    }
     const double v = boundAt(lower[0], w);
     if (v > lo) {
       lo = v;
@@ -127,6 +135,10 @@ inline double gapAt(const StageWorkspace& ws, int nl, int nu, double w, int& im,
     }
   }
   if (off == 1) {
+    if constexpr (kTwo) {
+      const double v0 = boundAt(upper[0], w0);
+      if (v0 < hi0) hi0 = v0;
+    }
     const double v = boundAt(upper[0], w);
     if (v < hi) {
       hi = v;
@@ -135,8 +147,15 @@ inline double gapAt(const StageWorkspace& ws, int nl, int nu, double w, int& im,
   }
   for (int m = 1; m < nl; ++m) {
     const YBound& l = lower[m];
+    const double ur = upper[m - 1 + off].r;
+    if constexpr (kTwo) {
+      const double t0 = (l.p * w0 + l.q) * w0;
+      const double vl0 = t0 + l.r, vu0 = t0 + ur;
+      if (vl0 > lo0) lo0 = vl0;
+      if (vu0 < hi0) hi0 = vu0;
+    }
     const double t = (l.p * w + l.q) * w;
-    const double vl = t + l.r, vu = t + upper[m - 1 + off].r;
+    const double vl = t + l.r, vu = t + ur;
     if (vl > lo) {
       lo = vl;
       im = m;
@@ -146,52 +165,13 @@ inline double gapAt(const StageWorkspace& ws, int nl, int nu, double w, int& im,
       ip = m - 1 + off;
     }
   }
+  if constexpr (kTwo) g0 = hi0 - lo0;
   return hi - lo;
 }
 
-// gapAt at two points in one sweep over the bounds (the same comparisons per
-// point): the gap at w0 in g0, and the gap and extreme bounds at w1.
-inline double gapAt2(const StageWorkspace& ws, int nl, int nu, double w0, double w1, double& g0, int& im,
-                     int& ip) {
-  const YBound* lower = ws.lower.data();
-  const YBound* upper = ws.upper.data();
-  const int off = nu - nl + 1;
-  double lo0 = -kInf, hi0 = kInf, lo = -kInf, hi = kInf;
-  im = ip = -1;
-  if (nl > 0) {
-    const double v0 = boundAt(lower[0], w0), v = boundAt(lower[0], w1);
-    if (v0 > lo0) lo0 = v0;
-    if (v > lo) {
-      lo = v;
-      im = 0;
-    }
-  }
-  if (off == 1) {
-    const double v0 = boundAt(upper[0], w0), v = boundAt(upper[0], w1);
-    if (v0 < hi0) hi0 = v0;
-    if (v < hi) {
-      hi = v;
-      ip = 0;
-    }
-  }
-  for (int m = 1; m < nl; ++m) {
-    const YBound& l = lower[m];
-    const double ur = upper[m - 1 + off].r;
-    const double t0 = (l.p * w0 + l.q) * w0, t = (l.p * w1 + l.q) * w1;
-    const double vl0 = t0 + l.r, vu0 = t0 + ur, vl = t + l.r, vu = t + ur;
-    if (vl0 > lo0) lo0 = vl0;
-    if (vu0 < hi0) hi0 = vu0;
-    if (vl > lo) {
-      lo = vl;
-      im = m;
-    }
-    if (vu < hi) {
-      hi = vu;
-      ip = m - 1 + off;
-    }
-  }
-  g0 = hi0 - lo0;
-  return hi - lo;
+inline double gapAt(const StageWorkspace& ws, int nl, int nu, double w, int& im, int& ip) {
+  double unused = 0.0;
+  return gapSweep<false>(ws, nl, nu, 0.0, w, unused, im, ip);
 }
 
 }  // namespace
@@ -218,7 +198,7 @@ bool activeSetComponent(const StageWorkspace& ws, int nl, int nu, int single_set
   // else from the hint, growing), or all of [sa, sb]; sa and w_warm in one sweep.
   const bool warm = w_warm > sa && w_warm < sb;
   double g_sa = 0.0;
-  const double g_warm = warm ? gapAt2(ws, nl, nu, sa, w_warm, g_sa, im, ip) : 0.0;
+  const double g_warm = warm ? gapSweep<true>(ws, nl, nu, sa, w_warm, g_sa, im, ip) : 0.0;
   if (!warm) g_sa = gapAt(ws, nl, nu, sa, im, ip);
   if (!(g_sa >= 0.0)) return false;
   double top = sb;
