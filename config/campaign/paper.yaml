@@ -97,6 +97,8 @@ campaign:
   #   average_last: 3
   #   q_cutoff_hz: 0           # Q filter of the copies' ILC; 0 = learning.ilc.q_cutoff_hz
   #   max_rms_mm: 2.0          # a copy tracked worse was not followed: the round is rolled back
+  #   max_rms_ratio: 0.8       # a copy whose last trial tracked worse than 0.8 x its first did not
+  #                            #   learn (u_0 already at the noise floor): the round is rolled back
   #   trust_region: 1.05       # a re-plan is at most 5 % faster than the plan at any sample
   #   correction: f3           # f3: delta_f2/delta_f3 along the plan's ray | static: one copy at c = 1
   #                            #   per round ([[1.0], [1.0]]), its current error added to f1

@@ -354,6 +354,15 @@ TEST(Refinement, CopiesTheArmDidNotFollowAreNamed) {
   o.last_trial_saturation_samples = 0;
   o.rms_mm = {0.4, 3.0};
   EXPECT_NE(campaign::copyRejection(o, rs).find("max_rms_mm"), std::string::npos);
+  // the MuJoCo plant's copy with the static correction (README): the ILC
+  // learned the noise, the round goes back
+  o.rms_mm = {0.593, 0.628, 0.645, 0.638};
+  const std::string noise = campaign::copyRejection(o, rs);
+  EXPECT_NE(noise.find("max_rms_ratio 0.8 x the first trial's 0.593 mm"), std::string::npos) << noise;
+  o.rms_mm = {0.593, 0.47};  // 0.79 x
+  EXPECT_EQ(campaign::copyRejection(o, rs), "");
+  o.rms_mm = {0.593};        // one trial: nothing to compare
+  EXPECT_EQ(campaign::copyRejection(o, rs), "");
   o.failure = "motion q2_1 trial 2 aborted: e-stop";
   EXPECT_EQ(campaign::copyRejection(o, rs), o.failure);
 }
@@ -383,7 +392,8 @@ TEST(Refinement, ConfigurationErrorsNameTheKey) {
                           "refinement: {slowdowns: [[1.0]], correction: static, copy_edges_s: [0.001, -1]}",
                           "refinement: {slowdowns: [[1.0]], correction: static, switch_guard_periods: -1}",
                           "refinement: {slowdowns: [[1.0]], correction: static, switch_jump_A: 0}",
-                          "refinement: {slowdowns: [[2.0]], switch_guard_periods: 4}"}) {
+                          "refinement: {slowdowns: [[2.0]], switch_guard_periods: 4}",
+                          "refinement: {max_rms_ratio: 0}", "refinement: {max_rms_ratio: .nan}"}) {
     try {
       load(bad);
       ADD_FAILURE() << bad;

@@ -19,7 +19,7 @@ namespace undertow::campaign {
 
 RefinementSettings RefinementSettings::fromConfig(const config::Node& r) {
   r.rejectUnknownKeys({"slowdowns", "time_tolerance", "iterations", "average_last", "q_cutoff_hz", "max_rms_mm",
-                       "trust_region", "correction", "q_filter",
+                       "max_rms_ratio", "trust_region", "correction", "q_filter",
                        "copy_edges_s", "switch_guard_periods", "switch_jump_A"});
   RefinementSettings s;
   if (r.has("slowdowns")) {
@@ -49,6 +49,8 @@ RefinementSettings RefinementSettings::fromConfig(const config::Node& r) {
   if (!(s.q_cutoff_hz >= 0.0) || !std::isfinite(s.q_cutoff_hz)) r.fail("q_cutoff_hz", "a frequency >= 0 [Hz]");
   s.max_rms_mm = r.get<double>("max_rms_mm", s.max_rms_mm);
   if (!(s.max_rms_mm > 0.0) || !std::isfinite(s.max_rms_mm)) r.fail("max_rms_mm", "an error > 0 [mm]");
+  s.max_rms_ratio = r.get<double>("max_rms_ratio", s.max_rms_ratio);
+  if (!(s.max_rms_ratio > 0.0) || !std::isfinite(s.max_rms_ratio)) r.fail("max_rms_ratio", "a ratio > 0");
   s.trust_region = r.get<double>("trust_region", s.trust_region);
   if (!(s.trust_region == 0.0 || s.trust_region > 1.0) || !std::isfinite(s.trust_region)) {
     r.fail("trust_region", "0 (none) or a factor > 1");
@@ -162,6 +164,13 @@ std::string copyRejection(const LearningOutcome& copy, const RefinementSettings&
     os << "copy " << copy.motion_id << ": last trial's error (18) "
        << (copy.rms_mm.empty() ? NAN : copy.rms_mm.back()) << " mm > refinement.max_rms_mm "
        << refinement.max_rms_mm << " mm (the arm did not follow it)";
+    return os.str();
+  }
+  if (copy.rms_mm.size() >= 2 && !(copy.rms_mm.back() <= refinement.max_rms_ratio * copy.rms_mm.front())) {
+    std::ostringstream os;
+    os << "copy " << copy.motion_id << ": its ILC did not learn: last trial's error (18) " << copy.rms_mm.back()
+       << " mm > refinement.max_rms_ratio " << refinement.max_rms_ratio << " x the first trial's "
+       << copy.rms_mm.front() << " mm (the signature's prediction already tracked at the noise floor)";
     return os.str();
   }
   return "";

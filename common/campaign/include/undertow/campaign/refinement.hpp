@@ -56,7 +56,9 @@
 // Rounds stop when T changes by less than time_tolerance (relative), or after
 // the configured rounds. A round whose copies the arm cannot follow (a failed
 // trial, a feedforward the drive limit would clamp, or a last-trial error (18)
-// above max_rms_mm) or whose re-plan fails is rolled back: the previous plan
+// above max_rms_mm), whose copies did not learn (a last trial's error above
+// max_rms_ratio x the first's: the signature's prediction was already at the
+// noise floor) or whose re-plan fails is rolled back: the previous plan
 // stays, and the reason is reported. rounds: 0 is the paper's method.
 //
 // Plain C++ on the core types: the in-process campaign (campaign.hpp) and the
@@ -92,6 +94,14 @@ struct RefinementSettings {
   int average_last = 3;          ///< learned pattern = mean of the last taught feedforwards
   double q_cutoff_hz = 0.0;      ///< Q-filter cutoff of the copies' ILC [Hz]; 0 = learning's
   double max_rms_mm = 2.0;       ///< a copy whose last trial's (18) is above was not followed [mm]
+  /// A copy whose last trial's (18) is above max_rms_ratio x its first
+  /// trial's taught nothing the signature did not predict: its first trial,
+  /// on u_0, already tracked at the arm's noise floor, and the ILC's later
+  /// trials learn the sensor noise (MuJoCo plant, README "Refinement":
+  /// 0.59 -> 0.64 mm, the copy 0.048 A RMS off the plant where u_0 was
+  /// 0.010 A off; the analytic arm: 0.30 -> 0.008 mm). The round is rolled
+  /// back. Checked with at least 2 trials.
+  double max_rms_ratio = 0.8;
   /// Trust region of a re-plan: at every sample at most this many times
   /// faster than the plan whose copies were learned (lambda >= lambda_P /
   /// trust_region; the copies, c >= 1, say nothing about faster motion).
@@ -180,8 +190,9 @@ Eigen::MatrixXd copyRestFeedforward(const DynamicsSignature& signature, const Ti
 LearningSettings copyLearningSettings(const LearningSettings& learning, const RefinementSettings& refinement);
 
 /// Why a learned copy cannot enter the synthesis ("" = it can): a failed
-/// trial, clamped feedforward samples, a last trial the drive clamped, or a
-/// last-trial error above max_rms_mm.
+/// trial, clamped feedforward samples, a last trial the drive clamped, a
+/// last-trial error above max_rms_mm, or one above max_rms_ratio x the
+/// first trial's.
 std::string copyRejection(const LearningOutcome& copy, const RefinementSettings& refinement);
 
 /// `previous` corrected by one round's learned copies and their factors
