@@ -31,9 +31,12 @@ using test::tail;
 
 constexpr int kIterations = 6;  // 4 x 6 ILC trials
 // One round of two copies (4 trials each), then a second round of one copy;
-// then FF+FB and FB-only.
+// then FF+FB and FB-only. Copies of 4 trials improve on their first by less
+// than refinement.max_rms_ratio's 0.8 (0.71 -> 0.59 mm): the ratio is opened
+// here, what is under test is the rounds' way over DDS.
 const std::string kRefinement =
-    "\n  refinement:\n    slowdowns: [[1.15, 1.4], [1.1]]\n    iterations: 4\n    average_last: 2\n";
+    "\n  refinement:\n    slowdowns: [[1.15, 1.4], [1.1]]\n    iterations: 4\n    average_last: 2\n"
+    "    max_rms_ratio: 1.5\n";
 
 /// report.json of the in-process experiment on `campaign` (run once).
 const std::string& inProcessReport(const std::string& campaign) {
