@@ -101,7 +101,9 @@
 //     section 5). Off with current_rate_max finite. The passes:
 //       sampleBoxes       per-sample bounds [x_floor_k, x_cap_k] from
 //                         lambda_max, lambda_min, velocity limits and the
-//                         start / end bounds (x_start_*, x_end_*);
+//                         start / end bounds (x_start_*, x_end_*), and
+//                         which samples are singular for greedyForward
+//                         (detail::singularSample, below);
 //       controllableSets  backward pass, K_{N-1} = its box, K_k = {x_k : some
 //                         x_{k+1} in K_{k+1} satisfies interval k's
 //                         conditions} (detail::controllableStage: in w =
