@@ -61,10 +61,11 @@ int serve(ud::ServiceContext& ctx) {
                                                            [](const idl::DynamicsSignature& s) { return ud::check(s); });
   const undertow::PlannerOptions config_options = settings.planner_options;  // what a request's 0s mean
   // A request is checked with the config's options it falls back on (a rate
-  // limit with the config's bend passes is refused, conversions.hpp).
+  // limit with the config's bend passes is refused, conversions.hpp); the
+  // validator holds a copy: the reader is destroyed after config_options.
   auto& requests = rt.makeReader<idl::PlanRequest>(
       ud::topics::kPlanRequest, ud::topics::kProfileLatched,
-      [&config_options](const idl::PlanRequest& r) { return ud::check(r, config_options); });
+      [config_options](const idl::PlanRequest& r) { return ud::check(r, config_options); });
   auto& plans = rt.makeWriter<idl::Plan>(ud::topics::kPlan, ud::topics::kProfileLatched);
   signatures.onRejected([&ctx](const std::string& why) {
     ctx.log.warn("sample rejected", {{"topic", ud::topics::kSignature}, {"reason", why}});
