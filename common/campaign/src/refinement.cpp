@@ -126,7 +126,7 @@ Eigen::MatrixXd withinDriveLimits(Eigen::MatrixXd u, const TimeScale& scale, con
 
 Eigen::MatrixXd copyInitialFeedforward(const DynamicsSignature& signature, const TimeScale& scale,
                                        const TrialSettings& trial) {
-  const Eigen::Index columns = synthesize(signature, scale, trial.period_s).cols();
+  const Eigen::Index columns = motionSampleCount(scale, signature.grid.duration(), trial.period_s);
   std::vector<double> times(static_cast<std::size_t>(columns));
   for (Eigen::Index k = 0; k < columns; ++k) times[static_cast<std::size_t>(k)] = static_cast<double>(k) * trial.period_s;
   return withinDriveLimits(predictedCopyPattern(signature, scale, trial.period_s, columns), scale, trial, times);
