@@ -551,6 +551,61 @@ TEST(ReachabilityPlanner, EachPassMatchesItsReference) {
   EXPECT_LT(T_brute, T * (1 + 1e-2));
 }
 
+// chooseState's search (detail::minimizeKinked) against a dense brute-force
+// grid: a kink between curved sides, a smooth minimum, a minimum at the
+// range's end, an infeasible (+inf) part and a second, deeper basin that
+// the scan sees.
+TEST(ReachabilityPlanner, LookAheadSearchMatchesBruteForce) {
+  const double kink = 0.3137, vertex = 0.61;
+  auto v_shape = [&](double w) {
+    const double d = w - kink;
+    return std::max(1.0 - 2.0 * d + 0.3 * d * d, 1.0 + 0.5 * d + 0.8 * d * d);
+  };
+  auto smooth = [&](double w) {
+    const double d = w - vertex;
+    return 1.0 + d * d + 0.4 * d * d * d;
+  };
+  auto rising = [](double w) { return 2.0 + w + 0.2 * w * w; };
+  auto partly_infeasible = [&](double w) {
+    return w < 0.25 ? std::numeric_limits<double>::infinity() : v_shape(w);
+  };
+  auto two_basins = [&](double w) {
+    return std::min(v_shape(w), 0.9 + 3.0 * std::abs(w - 0.83) + (w - 0.83) * (w - 0.83));
+  };
+  struct Case {
+    const char* name;
+    detail::FunctionRef f;
+    double lo, hi;
+  };
+  const Case cases[] = {{"kink", v_shape, 0.0, 1.0},
+                        {"smooth", smooth, 0.0, 1.0},
+                        {"end", rising, 0.2, 1.0},
+                        {"infeasible part", partly_infeasible, 0.0, 1.0},
+                        {"two basins", two_basins, 0.0, 1.0}};
+  for (const Case& c : cases) {
+    double brute = std::numeric_limits<double>::infinity(), at = 0.0;
+    for (int m = 0; m <= 200000; ++m) {
+      const double w = c.lo + (c.hi - c.lo) * m / 200000.0;
+      if (c.f(w) < brute) {
+        brute = c.f(w);
+        at = w;
+      }
+    }
+    double f_best = 0.0;
+    int evals = 0;
+    const double w = detail::minimizeKinked(c.f, c.lo, c.hi, c.f(c.hi), 12, 1e-7, 1e-9, f_best, &evals);
+    const std::string info = std::string(c.name) + ": w - w_grid " + std::to_string(w - at) + ", f - f_grid " +
+                             std::to_string(f_best - brute) + ", " + std::to_string(evals) + " evaluations";
+    EXPECT_EQ(f_best, c.f(w)) << info;
+    // As good as the grid up to the stopping rule (bracket 1e-7 wide, slopes
+    // <= 2), and no better than the grid's own resolution allows.
+    EXPECT_LE(f_best, brute + 2e-7) << info;
+    EXPECT_GE(f_best, brute - 2.0 * 5e-6) << info;
+    EXPECT_NEAR(w, at, 1e-4) << info;
+    EXPECT_LE(evals, 30) << info;
+  }
+}
+
 // ------------------------------------------------ per-sample limits from a table
 
 TEST(CurrentLimitTable, ParsesSamplesAndRefusesBadTables) {

@@ -1266,6 +1266,153 @@ bool ReachabilityPlanner::controllableSets(const DynamicsSignature& sig, const P
   return true;
 }
 
+namespace detail {
+
+double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan, double tol,
+                      double gap, double& f_best, int* evaluations) {
+  constexpr int kCap = 64, kMaxEvals = 48;
+  constexpr double kGold = 0.3819660112501051;  // 2 - golden ratio
+  double P[kCap], F[kCap];
+  int n = 0, evals = 0;
+  auto insert = [&](double w, double c) {
+    int i = n++;
+    for (; i > 0 && P[i - 1] > w; --i) {
+      P[i] = P[i - 1];
+      F[i] = F[i - 1];
+    }
+    P[i] = w;
+    F[i] = c;
+  };
+  auto evaluate = [&](double w) {
+    insert(w, f(w));
+    ++evals;
+  };
+  auto bestIndex = [&] {
+    int ib = 0;
+    for (int i = 1; i < n; ++i) {
+      if (F[i] < F[ib]) ib = i;
+    }
+    return ib;
+  };
+  scan = std::clamp(scan, 1, kCap / 2);
+  if (hi - lo > tol) {
+    for (int m = 0; m < scan; ++m) evaluate(lo + (hi - lo) * m / scan);
+  } else {
+    evaluate(lo);
+  }
+  insert(hi, f_hi);
+  auto slope = [&](int i, int j) { return (F[j] - F[i]) / (P[j] - P[i]); };
+  auto secant = [&](int i, int j, double w) { return F[i] + slope(i, j) * (w - P[i]); };
+  // Lower bound of a convex f on [P[i], P[i+1]]: the larger of the secants of
+  // the neighbouring pairs extended into it (where a side has one); the
+  // bound and where it is attained.
+  auto segmentBound = [&](int i, double& at) {
+    const bool left = i >= 1, right = i + 2 < n;
+    auto model = [&](double w) {
+      double v = -kInf;
+      if (left) v = std::max(v, secant(i - 1, i, w));
+      if (right) v = std::max(v, secant(i + 1, i + 2, w));
+      return v;
+    };
+    double bound = model(P[i]);
+    at = P[i];
+    auto consider = [&](double w) {
+      const double v = model(w);
+      if (v < bound) {
+        bound = v;
+        at = w;
+      }
+    };
+    consider(P[i + 1]);
+    if (left && right) {
+      const double sl = slope(i - 1, i), sr = slope(i + 1, i + 2);
+      const double x = (F[i + 1] - F[i] + sl * P[i] - sr * P[i + 1]) / (sl - sr);
+      if (x > P[i] && x < P[i + 1]) consider(x);
+    }
+    return bound;
+  };
+  double width_1 = kInf, width_2 = kInf;  // the bracket one and two steps ago
+  bool probe_moved = false;               // the last step was a probe that became the best
+  while (evals < kMaxEvals && n < kCap) {
+    const int ib = bestIndex();
+    const double m = P[ib];
+    const double a = ib > 0 ? P[ib - 1] : m, b = ib + 1 < n ? P[ib + 1] : m;
+    const double width = b - a;
+    if (width <= tol) break;
+    double at_l = m, at_r = m;
+    const double lb_l = ib > 0 ? segmentBound(ib - 1, at_l) : kInf;
+    const double lb_r = ib + 1 < n ? segmentBound(ib, at_r) : kInf;
+    if (F[ib] - std::min(lb_l, lb_r) <= gap * std::abs(F[ib])) break;
+    // Two models of f near the best point m: a kink (the crossing of the
+    // secants through the two nearest points on either side) and a smooth
+    // minimum (the vertex of the parabola through the three best points).
+    // The step follows the one that predicts f(m) better from the points
+    // around it without m (the V; the parabola through m's neighbours and the
+    // nearer next one).
+    const double none = std::numeric_limits<double>::quiet_NaN();
+    double kink = none, err_v = kInf, vertex = none, err_p = kInf;
+    if (ib >= 2 && ib + 2 < n) {
+      const double sl = slope(ib - 2, ib - 1), sr = slope(ib + 1, ib + 2);
+      const double k = (F[ib + 1] - F[ib - 1] + sl * P[ib - 1] - sr * P[ib + 1]) / (sl - sr);
+      if (sl < 0.0 && sr > 0.0 && std::isfinite(sl) && std::isfinite(sr) && k > a && k < b) {
+        kink = k;
+        err_v = std::abs(std::max(secant(ib - 2, ib - 1, m), secant(ib + 1, ib + 2, m)) - F[ib]);
+      }
+    }
+    // Parabola through points u0 < u1 < u2: value at w, vertex (NaN unless convex).
+    auto parabola = [&](int u0, int u1, int u2, double w, double& v) {
+      const double d01 = slope(u0, u1), c2 = (slope(u1, u2) - d01) / (P[u2] - P[u0]);
+      v = c2 > 0.0 && std::isfinite(c2) ? 0.5 * (P[u0] + P[u1]) - d01 / (2.0 * c2) : none;
+      return F[u0] + d01 * (w - P[u0]) + c2 * (w - P[u0]) * (w - P[u1]);
+    };
+    if (ib >= 1 && ib + 1 < n && (ib >= 2 || ib + 2 < n)) {
+      const bool use_left = ib >= 2 && (ib + 2 >= n || m - P[ib - 2] <= P[ib + 2] - m);
+      double unused = 0.0;
+      const double q = use_left ? parabola(ib - 2, ib - 1, ib + 1, m, unused) : parabola(ib - 1, ib + 1, ib + 2, m, unused);
+      if (std::isfinite(q)) err_p = std::abs(q - F[ib]);
+      int i2 = -1, i3 = -1;  // the second and third best points
+      for (int i = 0; i < n; ++i) {
+        if (i == ib) continue;
+        if (i2 < 0 || F[i] < F[i2]) {
+          i3 = i2;
+          i2 = i;
+        } else if (i3 < 0 || F[i] < F[i3]) {
+          i3 = i;
+        }
+      }
+      if (std::isfinite(F[i3])) {
+        const int u0 = std::min({ib, i2, i3}), u2 = std::max({ib, i2, i3});
+        double v = none;
+        parabola(u0, ib + i2 + i3 - u0 - u2, u2, m, v);
+        if (v > a && v < b) vertex = v;
+      }
+    }
+    double p = !std::isnan(kink) && (err_v <= err_p || std::isnan(vertex)) ? kink : vertex;
+    if (std::isnan(p)) p = lb_l <= lb_r ? at_l : at_r;  // the lower bound's own minimum
+    const double side = b - m >= m - a ? 1.0 : -1.0;    // towards the larger side
+    const bool progress = !(width > 0.5 * width_2);
+    const bool crowded = std::abs(p - m) < 0.25 * tol || p - a < 0.25 * tol || b - p < 0.25 * tol;
+    if (crowded && !probe_moved) {
+      p = m + side * 0.45 * tol;  // converged model: close the bracket's far side
+    } else if (crowded || !progress) {
+      p = m + side * kGold * std::max(b - m, m - a);
+    }
+    const bool probe = std::abs(p - m) < 0.5 * tol;
+    const double f_p = f(p);
+    probe_moved = probe && f_p < F[ib];
+    insert(p, f_p);
+    ++evals;
+    width_2 = width_1;
+    width_1 = width;
+  }
+  const int ib = bestIndex();
+  if (evaluations != nullptr) *evaluations = evals;
+  f_best = F[ib];
+  return P[ib];
+}
+
+}  // namespace detail
+
 double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const PlannerLimits& lim,
                                         int i, double lo, double hi, double prev, int& lookahead) {
   const int N = sig.grid.samples;
@@ -1298,40 +1445,13 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
   if (std::isinf(c_hi)) return hi;
   // Monotone here (a slightly smaller x_i is not better): keep the greedy choice.
   if (!(cost(hi * (1.0 - 1e-4)) < c_hi)) return hi;
-  constexpr int kScan = 12;
-  const double wlo = std::sqrt(lo), whi = std::sqrt(hi);
-  double best_w = whi, best_c = c_hi;
-  for (int m = 0; m < kScan; ++m) {
-    const double w = wlo + (whi - wlo) * m / kScan;
-    const double c = cost(w * w);
-    if (c < best_c) {
-      best_c = c;
-      best_w = w;
-    }
-  }
-  const double step = (whi - wlo) / kScan;
-  double a = std::max(wlo, best_w - step), b = std::min(whi, best_w + step);
-  constexpr double gr = 0.6180339887498949;
-  double c1 = b - gr * (b - a), c2 = a + gr * (b - a);
-  double v1 = cost(c1 * c1), v2 = cost(c2 * c2);
-  for (int it = 0; it < 20; ++it) {
-    if (v1 < v2) {
-      b = c2;
-      c2 = c1;
-      v2 = v1;
-      c1 = b - gr * (b - a);
-      v1 = cost(c1 * c1);
-    } else {
-      a = c1;
-      c1 = c2;
-      v1 = v2;
-      c2 = a + gr * (b - a);
-      v2 = cost(c2 * c2);
-    }
-  }
-  if (std::min(v1, v2) < best_c) best_w = v1 < v2 ? c1 : c2;
+  // In w = sqrt(x_i): a 12-point scan, then the kink or vertex around its best.
+  auto cost_w = [&](double w) { return cost(w * w); };
+  const double whi = std::sqrt(hi);
+  double c_best = 0.0;
+  const double w = detail::minimizeKinked(cost_w, std::sqrt(lo), whi, c_hi, 12, 1e-7 * whi, 1e-9, c_best);
   ++lookahead;
-  return best_w * best_w;
+  return w * w;
 }
 
 void ReachabilityPlanner::greedyForward(const DynamicsSignature& sig, const PlannerLimits& lim,

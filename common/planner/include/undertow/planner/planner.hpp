@@ -152,8 +152,12 @@
 //                         |f3|, a larger x_k can lower the reachable x_{k+1})
 //                         and only if a slightly smaller x_k is really better
 //                         there, x_k minimises the cost of its interval and
-//                         the next two under the greedy continuation (scan
-//                         and golden section, chooseState; counted in
+//                         the next two under the greedy continuation
+//                         (chooseState: in sqrt(x_k) a 12-point scan, then
+//                         steps to the kink of the secants or the parabola's
+//                         vertex until the bracket is 1e-7 sqrt(x_k) wide or
+//                         the cost is within a relative 1e-9 of its convex
+//                         lower bound, detail::minimizeKinked; counted in
 //                         Plan::lookahead_stages);
 //       estimateBends     the bends of the next pass from the plan (above);
 //                         controllableSets and greedyForward run again;
@@ -214,6 +218,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "undertow/math/dynamics_signature.hpp"
@@ -533,6 +538,37 @@ bool singularStage(const DynamicsSignature& signature, int k);
 /// Some joint at t_k has |f4|/(2 dt) < |f3| (stage k is singular iff sample
 /// k or k + 1 is).
 bool singularSample(const DynamicsSignature& signature, int k);
+/// A non-owning reference to a callable double(double) (no allocation; the
+/// callable must outlive the reference).
+class FunctionRef {
+ public:
+  template <class F, class = std::enable_if_t<!std::is_same_v<std::decay_t<F>, FunctionRef>>>
+  FunctionRef(F& f) : object_(&f), call_([](void* o, double w) { return (*static_cast<F*>(o))(w); }) {}
+  double operator()(double w) const { return call_(object_, w); }
+
+ private:
+  void* object_;
+  double (*call_)(void*, double);
+};
+/// The minimum of f on [lo, hi] for an f that is piecewise smooth with its
+/// minimum at a kink or smooth (ReachabilityPlanner::chooseState's look-ahead
+/// cost; f(hi) = f_hi given, f may be +inf). f at lo + (hi - lo) m / scan,
+/// m = 0 .. scan - 1 (only lo if hi - lo <= tol); then, around the best point
+/// m so far (the bracket: its two neighbours), each step evaluates one point:
+/// the crossing of the secants through the two nearest points on either side
+/// (a kink) or the vertex of the parabola through the three best points (a
+/// smooth minimum), whichever model predicts f(m) better without m (the
+/// secants; the parabola through m's neighbours and the nearer next point);
+/// a golden-section step into the bracket's larger side where the bracket is
+/// not half as wide as two steps before; a point 0.45 tol beside m, on the
+/// larger side, where the model's point is within tol/4 of a known one.
+/// Stops when the bracket is at most tol wide, when f(m) is within gap |f(m)|
+/// of the lower bound a convex f has from those secants extended into the
+/// bracket, or after 48 evaluations. Returns the best point, f_best its value;
+/// evaluations: the calls of f. On the planner's singular stages 7-12 steps
+/// after the scan where 20 golden-section steps left a 100x wider bracket.
+double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan, double tol,
+                      double gap, double& f_best, int* evaluations = nullptr);
 /// T = sum_k 2 dt / (sqrt(x_k) + sqrt(x_{k+1})) [s]; with bends (samples - 1
 /// entries) plus each bent interval's share (header comment, "Duration").
 double exactDuration(const Eigen::VectorXd& x, double dt, const Eigen::VectorXd* bend = nullptr);
