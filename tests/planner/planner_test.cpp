@@ -9,6 +9,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "analytic_two_link.hpp"
@@ -1153,33 +1154,92 @@ TEST(ReachabilityPlanner, CurrentRateLimitMatchesTheJerkLimitedDoubleIntegrator)
   // 1 joint, u = m q'' with |u| <= U and |du/dt| <= R over a distance D: the
   // minimum time has a trapezoidal current (ramps of U/R, holds of t1):
   //   D = (U/m) (tr + t1) (2 tr + t1), tr = U/R, T = 2 (2 tr + t1).
-  // The planner's rounds give an upper bound on it (planner.hpp); it must
-  // meet R on its samples, stay within +/-U and come within 1 % of T (ramps
-  // up to 0.2 s, 7 % of the motion; measured +0.25 / +0.28 / +0.7 %).
+  // The interior point (the default) must meet R on its samples, stay within
+  // +/-U and come within 0.2 % of T for switch ramps 2 U / R from 1.7 % to
+  // half of the motion (measured at N = 1001 +0.09 % .. -0.02 %, the grid's share); the
+  // rounds alone (rate_nlp_iterations_max 0) within 1 % up to ramps of 7 %
+  // (measured +0.24 / +0.27 / +0.71 %), and not beyond (at R = 2, 16 %: no
+  // plan within lambda_max).
   const double m = 0.8, D = 1.3, U = 0.5;
-  const DynamicsSignature sig = doubleIntegrator(gridOf(1001), m, D, Profile::Quintic);
+  const DynamicsSignature sig = doubleIntegrator(gridOf(501), m, D, Profile::Quintic);
   const PlannerLimits lim = oneJointLimits(U);
   const Plan free_plan = planTimeOptimal(sig, lim);
   ASSERT_EQ(free_plan.status, PlanStatus::Optimal) << free_plan.message;
   EXPECT_GT(sampleRate(sig, free_plan), 50.0);  // bang-bang: a jump of 2U within one interval
-  for (double R : {20.0, 10.0, 5.0}) {
-    PlannerOptions o;
-    o.current_rate_max = R;
-    const Plan p = planTimeOptimal(sig, lim, o);
-    ASSERT_EQ(p.status, PlanStatus::Optimal) << p.message;
+  auto exactT = [&](double R) {
     const double tr = U / R, a = U / m;
     const double t1 = 0.5 * (-3.0 * tr + std::sqrt(tr * tr + 4.0 * D / a));
-    ASSERT_GT(t1, 0.0);
-    const double T_exact = 2.0 * (2.0 * tr + t1);
+    EXPECT_GT(t1, 0.0) << R;
+    return 2.0 * (2.0 * tr + t1);
+  };
+  auto meetsTheLimits = [&](const Plan& p, double R) {
     EXPECT_LE(sampleRate(sig, p), R * (1.0 + 1e-3)) << R;
     EXPECT_NEAR(p.worst_rate, sampleRate(sig, p), 1e-6 * R);
     EXPECT_LE(p.worst_excess_fine.maxCoeff(), 1e-4);
     EXPECT_GE(sampleMargin(p, lim), -1e-9);
     EXPECT_GT(p.duration_s, free_plan.duration_s);
-    EXPECT_GT(p.duration_s, T_exact * (1.0 - 2e-3)) << R;  // no plan beats the optimum (grid error aside)
-    EXPECT_LT(p.duration_s, T_exact * 1.01) << R << ": rounds " << p.rate_iterations;
-    EXPECT_GT(p.rate_iterations, 1);
+    EXPECT_GT(p.duration_s, exactT(R) * (1.0 - 2e-3)) << R;  // no plan beats the optimum (grid error aside)
+  };
+  for (double R : {20.0, 5.0, 2.0, 0.5}) {
+    PlannerOptions o;
+    o.current_rate_max = R;
+    const Plan p = planTimeOptimal(sig, lim, o);
+    ASSERT_EQ(p.status, PlanStatus::Optimal) << p.message;
+    meetsTheLimits(p, R);
+    EXPECT_LT(p.duration_s, exactT(R) * 1.002) << R << ": rounds " << p.rate_iterations << ", interior point "
+                                               << p.rate_nlp_iterations;
+    EXPECT_GT(p.rate_nlp_iterations, 0) << R;
+    EXPECT_NE(p.message.find("interior point"), std::string::npos) << p.message;
+    PlannerOptions rounds = o;
+    rounds.rate_nlp_iterations_max = 0;
+    const Plan r = planTimeOptimal(sig, lim, rounds);
+    EXPECT_EQ(r.rate_nlp_iterations, 0);
+    if (R >= 5.0) {
+      ASSERT_EQ(r.status, PlanStatus::Optimal) << r.message;
+      meetsTheLimits(r, R);
+      EXPECT_LT(r.duration_s, exactT(R) * 1.01) << R << ": rounds " << r.rate_iterations;
+      EXPECT_GT(r.rate_iterations, 1);
+      EXPECT_LT(p.duration_s, r.duration_s) << R << ": the interior point starts from the rounds' plan";
+    } else if (R == 2.0) {
+      EXPECT_TRUE(r.status != PlanStatus::Optimal || r.duration_s > 1.01 * exactT(R)) << r.message;
+    }
   }
+}
+
+TEST(ReachabilityPlanner, CurrentRateLimitOnThePaperArmCostsWhatTheRampsNeed) {
+  // The paper path on the analytic arm (N = 361, the campaign test's limits):
+  // the rounds alone needed 2.7x the time without the rate at R = 60 A/s and
+  // found no plan at 30; the interior point 1.05x and 1.12x (measured).
+  // R = 8 is below the rate the path's static currents change at at
+  // lambda_max (12 A/s): no plan, and the message says why.
+  const ReferenceArmDynamics model;
+  const PaperPath path;
+  const JointPath base = sampleJointPath(path, model.arm(), paperGrid(0.005, path.duration()));
+  const DynamicsSignature sig = signatureFromModel(model, base);
+  PlannerLimits lim;
+  lim.u_max = (0.8 * (sig.f1 + sig.f2 + sig.f3).cwiseAbs().rowwise().maxCoeff())
+                  .cwiseMax((sig.f1.cwiseAbs().rowwise().maxCoeff().array() + 0.2).matrix());
+  lim.u_min = -lim.u_max;
+  PlannerOptions plain;
+  plain.bend_passes = 0;
+  const Plan free_plan = planTimeOptimal(sig, lim, plain);
+  ASSERT_EQ(free_plan.status, PlanStatus::Optimal) << free_plan.message;
+  for (const auto& [R, ratio] : {std::pair{60.0, 1.06}, std::pair{30.0, 1.13}}) {
+    PlannerOptions o;
+    o.current_rate_max = R;
+    const Plan p = planTimeOptimal(sig, lim, o);
+    ASSERT_EQ(p.status, PlanStatus::Optimal) << p.message;
+    EXPECT_LE(sampleRate(sig, p), R * (1.0 + 1e-3)) << R;
+    EXPECT_LE(p.worst_excess_fine.maxCoeff(), 1e-4) << R;
+    EXPECT_GE(sampleMargin(p, lim), -1e-9) << R;
+    EXPECT_LT(p.duration_s, ratio * free_plan.duration_s) << R;
+    EXPECT_GT(p.duration_s, free_plan.duration_s) << R;
+  }
+  PlannerOptions low;
+  low.current_rate_max = 8.0;
+  const Plan none = planTimeOptimal(sig, lim, low);
+  EXPECT_EQ(none.status, PlanStatus::Infeasible);
+  EXPECT_NE(none.message.find("the interior point found no plan either"), std::string::npos) << none.message;
 }
 
 TEST(ReachabilityPlanner, CurrentRateLimitOnTheTwoLinkArm) {
@@ -1232,6 +1292,14 @@ TEST(ReachabilityPlanner, CurrentRateLimitOnTheTwoLinkArm) {
     ADD_FAILURE() << "NaN rate accepted";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("current_rate_max"), std::string::npos) << e.what();
+  }
+  bad.current_rate_max = 5.0;
+  bad.rate_nlp_iterations_max = -1;
+  try {
+    planTimeOptimal(sig, lim, bad);
+    ADD_FAILURE() << "rate_nlp_iterations_max -1 accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("rate_nlp_iterations_max"), std::string::npos) << e.what();
   }
   PlannerOptions tiny;
   tiny.current_rate_max = 1e-6;

@@ -2,6 +2,7 @@
 #include <charconv>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstddef>
 #include <cstdio>
 #include <limits>
@@ -14,6 +15,8 @@
 #include <vector>
 
 #include "undertow/planner/planner.hpp"
+
+#include "rate_limited_nlp.hpp"
 
 namespace undertow {
 
@@ -1542,6 +1545,10 @@ void ReachabilityPlanner::solve(const DynamicsSignature& sig, const PlannerLimit
     throw std::invalid_argument("undertow::planner: options.rate_iterations_max must be >= 1, got " +
                                 std::to_string(options_.rate_iterations_max));
   }
+  if (options_.rate_nlp_iterations_max < 0) {
+    throw std::invalid_argument("undertow::planner: options.rate_nlp_iterations_max must be >= 0 (0 = the rounds only), got " +
+                                std::to_string(options_.rate_nlp_iterations_max));
+  }
   const bool rate = !std::isinf(R);
   plan.rate_iterations = 0;
   plan.worst_rate = 0.0;
@@ -1678,6 +1685,104 @@ void ReachabilityPlanner::solveOnGrid(const DynamicsSignature& sig, const Planne
 
 void ReachabilityPlanner::solveRateLimited(const DynamicsSignature& sig, const PlannerLimits& lim,
                                            Plan& plan) {
+  solveRateRounds(sig, lim, plan);
+  plan.rate_nlp_iterations = 0;
+  if (options_.rate_nlp_iterations_max <= 0) return;
+  const double R = options_.current_rate_max;
+  const int n = sig.joints();
+  const int N = sig.grid.samples;
+  // The start: the rounds' plan, else the plan without the rate.
+  Eigen::VectorXd start;
+  if (plan.status == PlanStatus::Optimal) {
+    start = plan.lambda.array().square().inverse().matrix();
+  } else {
+    Plan free_plan;
+    solveOnGrid(sig, lim, free_plan);
+    if (free_plan.status != PlanStatus::Optimal) return;
+    // Slowed uniformly to about the rate (a jump's rate falls as the cube of
+    // the slowing): an inner start for the interior point.
+    double free_rate = 0.0;
+    for (int k = 0; k + 1 < N; ++k) {
+      const double dtau = sig.grid.dt * (free_plan.lambda(k) + free_plan.lambda(k + 1)) * 0.5;
+      for (int j = 0; j < n; ++j) free_rate = std::max(free_rate, std::abs(free_plan.u(j, k + 1) - free_plan.u(j, k)) / dtau);
+    }
+    const double slowing = std::max(1.0, 1.2 * std::cbrt(free_rate / R));
+    const double x_floor = 1.0 / (lim.lambda_max * lim.lambda_max);
+    start = (free_plan.lambda.array().square().inverse() / (slowing * slowing)).max(x_floor * (1.0 + 1e-6)).matrix();
+  }
+  Plan boxes;
+  if (!sampleBoxes(sig, lim, boxes)) return;
+  detail::RateNlpResult res =
+      detail::solveRateLimitedNlp(sig, lim, R, x_floor_, x_cap_, start, options_.rate_nlp_iterations_max);
+  plan.rate_nlp_iterations = res.iterations;
+  if (!res.ok) {
+    // Once more from the slowest motion (lambda_max everywhere: the static
+    // currents, inside the limits and far below most rates).
+    const Eigen::VectorXd slowest = (x_floor_.array() * (1.0 + 1e-3)).min(x_cap_.array()).matrix();
+    res = detail::solveRateLimitedNlp(sig, lim, R, x_floor_, x_cap_, slowest, options_.rate_nlp_iterations_max);
+    plan.rate_nlp_iterations += res.iterations;
+  }
+  auto refused = [&](const std::string& why) {
+    if (plan.status != PlanStatus::Optimal) {
+      plan.message += "; the interior point found no plan either (" + why + ")";
+    }
+  };
+  if (!res.ok || res.x.size() != N || !(res.x.array() > 0.0).all() || !res.x.allFinite()) {
+    refused(res.message + " after " + std::to_string(res.iterations) + " iterations");
+    return;
+  }
+  Plan& c = rate_candidate_;
+  c.grid = sig.grid;
+  c.bend.resize(0);
+  planFromStates(sig, res.x, c);
+  evaluatePlan(sig, lim, options_.validation_refinement, options_.binding_tolerance, c);
+  double band = 0.0;
+  for (int j = 0; j < n; ++j) band = std::max(band, lim.u_max(j) - lim.u_min(j));
+  double worst = 0.0;
+  for (int k = 0; k + 1 < N; ++k) {
+    const double dtau = 2.0 * sig.grid.dt / (std::sqrt(res.x(k)) + std::sqrt(res.x(k + 1)));
+    for (int j = 0; j < n; ++j) worst = std::max(worst, std::abs(c.u(j, k + 1) - c.u(j, k)) / dtau);
+  }
+  constexpr double kRateTol = 1e-3;  // as the rounds (planner.hpp)
+  // The check grid may show the small curvature of the sqrt term between
+  // samples (planner.hpp); more than 1e-5 of the band is refused.
+  const double excess = c.worst_excess_fine.maxCoeff();
+  if (!(excess <= 1e-5 * band) || !(worst <= R * (1.0 + kRateTol))) {
+    MessageText m;
+    m << "its plan exceeds the limits by " << excess << " on the check grid or the rate by " << worst / R << " x";
+    refused(std::string(m.buf, m.len));
+    return;
+  }
+  if (plan.status == PlanStatus::Optimal && !(c.duration_s < plan.duration_s)) return;
+  const int rounds = plan.rate_iterations, nlp = plan.rate_nlp_iterations;
+  const bool rounds_failed = plan.status != PlanStatus::Optimal;
+  std::swap(plan, c);
+  plan.status = PlanStatus::Optimal;
+  plan.infeasible_joint = -1;
+  plan.infeasible_time_s = 0.0;
+  plan.rate_iterations = rounds;
+  plan.rate_nlp_iterations = nlp;
+  plan.worst_rate = worst;
+  plan.skipped_island_stages = plan.unbounded_samples = plan.lookahead_stages = plan.tightening_iterations = 0;
+  plan.speed_bound_samples = 0;
+  plan.slow_bound_active = false;
+  const double x_floor = 1.0 / (lim.lambda_max * lim.lambda_max);
+  for (int k = 0; k < N; ++k) {
+    if (!std::isinf(x_speed_cap_(k)) && res.x(k) >= x_speed_cap_(k) * (1.0 - 1e-9)) ++plan.speed_bound_samples;
+    if (res.x(k) <= x_floor * (1.0 + 1e-9)) plan.slow_bound_active = true;
+  }
+  plan.speed_bound_active = plan.speed_bound_samples > 0;
+  MessageText m;
+  m << "Optimal: T = " << plan.duration_s << " s over base T1 = " << sig.grid.duration()
+    << " s with the current-rate limit R = " << R << " /s (interior point, " << nlp << " iterations, from "
+    << (rounds_failed ? "the plan without the rate" : "the rounds' plan") << "), worst margin " << plan.worst_margin
+    << " (fine grid " << plan.worst_margin_fine << "), joint " << plan.binding_joint << " at its limit on "
+    << 100.0 * plan.binding_fraction << "% of the samples";
+  plan.message.assign(m.buf, m.len);
+}
+
+void ReachabilityPlanner::solveRateRounds(const DynamicsSignature& sig, const PlannerLimits& lim,
+                                          Plan& plan) {
   validatePlannerInput(sig, lim);
   const int n = sig.joints();
   const int N = sig.grid.samples;
@@ -1902,3 +2007,4 @@ Plan planTimeOptimal(const DynamicsSignature& signature, const PlannerLimits& li
 }
 
 }  // namespace undertow
+

@@ -294,29 +294,56 @@ struct PlannerOptions {
   ///     dtau_k = 2 dt / (sqrt(x_k) + sqrt(x_{k+1}))   (the interval's exact duration)
   /// for every joint and interval, which removes the bang-bang jumps of u_opt
   /// (a switch from one limit to the other takes at least (u_max - u_min)/R).
-  /// Method (reachability solver, ReachabilityPlanner::solve): an outer
-  /// iteration around the passes (the rate couples three consecutive x, so
-  /// it is not a condition of one interval). Each round solves, then at
-  /// every interval that breaks the rate it moves the two samples' current
-  /// limits (u_min_path / u_max_path) half the excess towards each other,
-  /// never past the static current f1 +/- 1 % of the band; where they cannot
-  /// move further it caps x at both samples by rate / R (a per-sample speed
-  /// cap, never below 1/lambda_max^2). If a round's narrowed limits leave no
-  /// plan, that narrowing is undone and only the caps move from then on.
-  /// What it guarantees: limits only tighten, so a returned plan meets the
-  /// original limits (and the 8x check, Plan::worst_excess_fine against
-  /// them) and the rate above; its T is that of the time-optimal plan of the
-  /// last tightened problem, an upper bound on the rate-limited optimum, not
-  /// the optimum. Measured: jerk-limited double integrator (closed form,
-  /// test_planner, N = 1001) +0.24 / +0.27 / +0.71 % above the exact optimum
-  /// where the switch ramp 2 U / R is 1.7 / 3.4 / 6.7 % of T; it gives up
-  /// (Infeasible) where the ramps take a larger part of the motion (there at
-  /// 11 %). Plan::rate_iterations counts the rounds (one solve each, typically
-  /// 20-150), Plan::worst_rate is the rate reached. Status Infeasible
-  /// (message names the rate limit, the joint and the samples) if the rate
-  /// cannot be met or the rounds run out (rate_iterations_max).
+  /// Method (reachability solver, ReachabilityPlanner::solve), two stages:
+  ///  1. Rounds: an outer iteration around the passes (the rate couples
+  ///     x_{k-1} .. x_{k+2}, so it is not a condition of one interval). Each
+  ///     round solves, then at every interval that breaks the rate it moves
+  ///     the two samples' current limits (u_min_path / u_max_path) half the
+  ///     excess towards each other, never past the static current f1 +/- 1 %
+  ///     of the band; where they cannot move further it caps x at both
+  ///     samples by rate / R (a per-sample speed cap, never below
+  ///     1/lambda_max^2). If a round's narrowed limits leave no plan, that
+  ///     narrowing is undone and only the caps move from then on. Limits only
+  ///     tighten, so a plan of the rounds meets the original limits and the
+  ///     rate, but its T is only an upper bound: the narrowing is local, a
+  ///     ramp longer than a few samples is built by caps, and T grows far
+  ///     beyond the optimum (jerk-limited double integrator, N = 1001: +0.24 /
+  ///     +0.27 / +0.71 % where the switch ramps 2 U / R are 1.7 / 3.4 / 6.7 %
+  ///     of T, no plan from 11 %; the paper path on the analytic arm, N = 361:
+  ///     2.7x the time without the rate at R = 60 A/s, no plan at 30).
+  ///  2. Interior point (rate_nlp_iterations_max > 0, the default): the same
+  ///     problem stated whole, as a nonlinear program in x_0 .. x_{N-1}:
+  ///     minimise T = sum_k 2 dt / (sqrt(x_k) + sqrt(x_{k+1})) within the
+  ///     sample boxes (sampleBoxes), subject to every interval's three
+  ///     first-order-hold conditions per joint (start end, far end, middle
+  ///     point, as the passes; without bends) and the rate between the sample
+  ///     currents above (exact first and second derivatives), solved by Ipopt
+  ///     (Debian's coinor-libipopt-dev with MUMPS) from the rounds' plan, or,
+  ///     where the rounds found none, from the plan without the rate slowed
+  ///     uniformly to about R (a jump's rate falls as the cube of the
+  ///     slowing), then from the slowest motion (lambda_max everywhere). Its
+  ///     plan is re-evaluated like any other (evaluatePlan, the rate on the
+  ///     samples) and kept only if it meets the rate, exceeds the limits on
+  ///     the check grid by at most 1e-5 of the band (the sqrt term's small
+  ///     curvature between samples), and is faster than the rounds' plan.
+  ///     It is a local optimum of the discretised problem: on the double
+  ///     integrator +0.09 .. -0.02 % from the closed form for ramps 1.7 % to
+  ///     half of the motion (N = 1001; the grid's share), on the paper path
+  ///     1.003 / 1.011 / 1.052 / 1.12 / 1.21x the time without the rate at R
+  ///     = 300 / 100 / 60 / 30 / 15 A/s (N = 361). Cost: 20-60 interior-point
+  ///     iterations from the rounds' plan, 50-180 otherwise, 0.4-3 s at N =
+  ///     361-1001 on this 2-core host (the sparse factorisations dominate),
+  ///     against 3-30 ms for the rounds. Plan::rate_nlp_iterations counts them.
+  /// Status Infeasible (message names the rate limit, the joint and the
+  /// samples, and that the interior point found no plan either) where
+  /// neither stage finds a plan, e.g. where the static currents alone change
+  /// faster than R at lambda_max. Plan::rate_iterations counts the rounds (one
+  /// solve each, typically 5-150), Plan::worst_rate is the rate reached.
   double current_rate_max = std::numeric_limits<double>::infinity();
   int rate_iterations_max = 400;  ///< rounds of the rate limit at most (>= 1)
+  /// Interior-point iterations of the rate limit's second stage at most
+  /// (>= 0; 0 = the rounds only, the plan as before).
+  int rate_nlp_iterations_max = 500;
   /// Bend passes (header comment, "Bend correction"): after the first-order-
   /// hold solve, x gets a fixed bend per interval estimated from that plan's
   /// slopes and the passes run again with it (>= 0; 0 = the plain first-
@@ -394,6 +421,7 @@ struct Plan {
   /// iteration, and the largest |u_j(t_{k+1}) - u_j(t_k)| / dtau_k over
   /// joints and intervals [pattern units/s] of the plan; 0 / 0 without.
   int rate_iterations = 0;
+  int rate_nlp_iterations = 0;  ///< the interior point's iterations (PlannerOptions::rate_nlp_iterations_max)
   double worst_rate = 0.0;
   double solve_time_ms = 0.0;     ///< wall time of the whole call [ms]
 };
@@ -600,6 +628,8 @@ class ReachabilityPlanner {
                    const std::string& why);
   void solveOnGrid(const DynamicsSignature& sig, const PlannerLimits& lim, Plan& plan);
   void solveRateLimited(const DynamicsSignature& sig, const PlannerLimits& lim, Plan& plan);
+  void solveRateRounds(const DynamicsSignature& sig, const PlannerLimits& lim, Plan& plan);
+  Plan rate_candidate_;  // the interior point's plan (PlannerOptions::rate_nlp_iterations_max)
   PlannerOptions options_;
   // PlannerOptions::subdivision > 1: the interpolated problem
   DynamicsSignature fine_sig_;
