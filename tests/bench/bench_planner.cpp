@@ -8,7 +8,8 @@
 // `bench_planner --figures` prints instead T on the paper path against its
 // converged optimum (Richardson extrapolation of the plain first-order hold
 // on 32x and 64x finer model signatures), with and without the bend pass,
-// the worst excess on the 8x check and the median solve time.
+// the worst excess on the 8x check and the median solve time;
+// `bench_planner --rate-figures` the current-rate limit's T and time.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -261,11 +262,84 @@ int printFigures() {
   return 0;
 }
 
+// The current-rate limit (PlannerOptions::current_rate_max): T against the
+// closed form on the jerk-limited double integrator, and against the plan
+// without the rate on the paper path, the rounds alone and with the interior
+// point, median wall time of 3 solves.
+int printRateFigures() {
+  auto timed = [](const DynamicsSignature& sig, const PlannerLimits& lim, const PlannerOptions& o, Plan& plan) {
+    std::vector<double> ms;
+    for (int i = 0; i < 3; ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      plan = planTimeOptimal(sig, lim, o);
+      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    }
+    std::sort(ms.begin(), ms.end());
+    return ms[1];
+  };
+  auto row = [&](const char* what, double R, const DynamicsSignature& sig, const PlannerLimits& lim, double ref) {
+    for (int nlp : {0, 500}) {
+      PlannerOptions o;
+      o.current_rate_max = R;
+      o.rate_nlp_iterations_max = nlp;
+      Plan p;
+      const double ms = timed(sig, lim, o, p);
+      if (p.status == PlanStatus::Optimal) {
+        std::printf("%-18s R = %7.2f %-14s T / ref = %8.5f  rounds %3d  iterations %3d  %8.1f ms\n", what, R,
+                    nlp ? "interior point" : "rounds only", p.duration_s / ref, p.rate_iterations, p.rate_nlp_iterations, ms);
+      } else {
+        std::printf("%-18s R = %7.2f %-14s no plan (%s)  %8.1f ms\n", what, R, nlp ? "interior point" : "rounds only",
+                    toString(p.status), ms);
+      }
+    }
+  };
+  {  // u = m q'' along a quintic rest-to-rest move of D, |u| <= U: ref = the closed form
+    const int N = 1001;
+    const double m = 0.8, D = 1.3, U = 0.5;
+    DynamicsSignature sig;
+    sig.grid.samples = N;
+    sig.grid.dt = 1.0 / (N - 1);
+    sig.f1.setZero(1, N);
+    sig.f2.setZero(1, N);
+    sig.f3.resize(1, N);
+    sig.f4.resize(1, N);
+    for (int k = 0; k < N; ++k) {
+      const double tau = k / double(N - 1);
+      sig.f4(0, k) = m * D * 30 * tau * tau * (1 - tau) * (1 - tau);
+      sig.f3(0, k) = m * D * 60 * tau * (1 - tau) * (1 - 2 * tau);
+    }
+    PlannerLimits lim;
+    lim.u_max = Eigen::VectorXd::Constant(1, U);
+    lim.u_min = -lim.u_max;
+    for (double R : {20.0, 5.0, 2.0, 0.5}) {
+      const double tr = U / R, a = U / m;
+      const double t1 = 0.5 * (-3.0 * tr + std::sqrt(tr * tr + 4.0 * D / a));
+      row("double integrator", R, sig, lim, 2.0 * (2.0 * tr + t1));
+    }
+  }
+  {  // the paper path, N = 361: ref = T without the rate
+    const ReferenceArmDynamics model;
+    const PaperPath path;
+    const JointPath base = sampleJointPath(path, model.arm(), paperGrid(0.005, path.duration()));
+    const DynamicsSignature sig = signatureFromModel(model, base);
+    PlannerLimits lim;
+    lim.u_max = (0.8 * (sig.f1 + sig.f2 + sig.f3).cwiseAbs().rowwise().maxCoeff())
+                    .cwiseMax((sig.f1.cwiseAbs().rowwise().maxCoeff().array() + 0.2).matrix());
+    lim.u_min = -lim.u_max;
+    PlannerOptions plain;
+    plain.bend_passes = 0;
+    const double ref = planTimeOptimal(sig, lim, plain).duration_s;
+    for (double R : {300.0, 100.0, 60.0, 30.0, 15.0}) row("paper path N=361", R, sig, lim, ref);
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--figures") == 0) return printFigures();
+    if (std::strcmp(argv[i], "--rate-figures") == 0) return printRateFigures();
   }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
