@@ -1275,9 +1275,10 @@ double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan
                       double gap, double& f_best, int* evaluations) {
   constexpr int kCap = 64, kMaxEvals = 48;
   constexpr double kGold = 0.3819660112501051;  // 2 - golden ratio
-  double P[kCap], F[kCap];
-  int n = 0, evals = 0;
+  double P[kCap], F[kCap];  // the points so far, sorted by P; F[ib] is the first smallest
+  int n = 0, evals = 0, ib = 0;
   auto insert = [&](double w, double c) {
+    const double best = n > 0 ? F[ib] : kInf;
     int i = n++;
     for (; i > 0 && P[i - 1] > w; --i) {
       P[i] = P[i - 1];
@@ -1285,17 +1286,12 @@ double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan
     }
     P[i] = w;
     F[i] = c;
+    if (n > 1 && i <= ib) ++ib;
+    if (c < best || (c == best && i < ib)) ib = i;
   };
   auto evaluate = [&](double w) {
     insert(w, f(w));
     ++evals;
-  };
-  auto bestIndex = [&] {
-    int ib = 0;
-    for (int i = 1; i < n; ++i) {
-      if (F[i] < F[ib]) ib = i;
-    }
-    return ib;
   };
   scan = std::clamp(scan, 1, kCap / 2);
   if (hi - lo > tol) {
@@ -1337,7 +1333,6 @@ double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan
   double width_1 = kInf, width_2 = kInf;  // the bracket one and two steps ago
   bool probe_moved = false;               // the last step was a probe that became the best
   while (evals < kMaxEvals && n < kCap) {
-    const int ib = bestIndex();
     const double m = P[ib];
     const double a = ib > 0 ? P[ib - 1] : m, b = ib + 1 < n ? P[ib + 1] : m;
     const double width = b - a;
@@ -1373,8 +1368,8 @@ double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan
       double unused = 0.0;
       const double q = use_left ? parabola(ib - 2, ib - 1, ib + 1, m, unused) : parabola(ib - 1, ib + 1, ib + 2, m, unused);
       if (std::isfinite(q)) err_p = std::abs(q - F[ib]);
-      int i2 = -1, i3 = -1;  // the second and third best points
-      for (int i = 0; i < n; ++i) {
+      int i2 = -1, i3 = -1;  // the second and third best points among m's three neighbours each side
+      for (int i = std::max(ib - 3, 0); i < std::min(ib + 4, n); ++i) {
         if (i == ib) continue;
         if (i2 < 0 || F[i] < F[i2]) {
           i3 = i2;
@@ -1408,7 +1403,6 @@ double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan
     width_2 = width_1;
     width_1 = width;
   }
-  const int ib = bestIndex();
   if (evaluations != nullptr) *evaluations = evals;
   f_best = F[ib];
   return P[ib];
