@@ -925,6 +925,109 @@ TEST(ReachabilityPlanner, FirstOrderHoldIsFeasibleBetweenSamples) {
   }
 }
 
+// evaluatePlan's figures against every point of the 8x grid (the planner's
+// model of the interval, limits linear in between).
+void expectCheckGridFigures(const DynamicsSignature& sig, const PlannerLimits& lim, Plan& p,
+                            const std::string& info) {
+  evaluatePlan(sig, lim, 8, 1e-3, p);
+  const int n = sig.joints();
+  Eigen::VectorXd excess = Eigen::VectorXd::Zero(n);
+  double worst = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < sig.grid.samples; ++k) {
+    for (int j = 0; j < n; ++j) {
+      const double hi = detail::uMaxAt(lim, j, k), lo = detail::uMinAt(lim, j, k);
+      worst = std::min({worst, p.u(j, k) - lo, hi - p.u(j, k)});
+      excess(j) = std::max({excess(j), p.u(j, k) - hi, lo - p.u(j, k)});
+    }
+  }
+  for (int k = 0; k + 1 < sig.grid.samples; ++k) {
+    for (int m = 0; m <= 8; ++m) {
+      const double tau = m / 8.0;
+      for (int j = 0; j < n; ++j) {
+        const double u = intervalCurrent(sig, p, j, k, tau);
+        const double hi = (1 - tau) * detail::uMaxAt(lim, j, k) + tau * detail::uMaxAt(lim, j, k + 1);
+        const double lo = (1 - tau) * detail::uMinAt(lim, j, k) + tau * detail::uMinAt(lim, j, k + 1);
+        worst = std::min({worst, u - lo, hi - u});
+        excess(j) = std::max({excess(j), u - hi, lo - u});
+      }
+    }
+  }
+  EXPECT_NEAR(p.worst_margin_fine, worst, 1e-12) << info;
+  for (int j = 0; j < n; ++j) EXPECT_NEAR(p.worst_excess_fine(j), excess(j), 1e-12) << info << " joint " << j;
+}
+
+// evaluatePlan skips check points that a bound shows cannot change its
+// figures: the same figures as every point, for plain and bent plans, with
+// wider limits (positive margins), the plan's own and narrower ones (excess),
+// constant and per-sample limits; and made-up plans whose current bulges
+// inside every interval (f3 x: f3 = 3, 1, 3, ..., x = 1, 3, 1, ...; f2
+// sqrt(x)), where the interior points give the figures.
+TEST(ReachabilityPlanner, CheckGridFiguresMatchEveryPoint) {
+  const BaseGrid g = gridOf(241);
+  const DynamicsSignature sig = signatureOf(fullModel(), g, motionOf(g, Profile::Quintic));
+  const PlannerLimits base = symmetric(1.0, 0.5);
+  for (int passes : {0, 1}) {
+    PlannerOptions o;
+    o.bend_passes = passes;
+    Plan p = planTimeOptimal(sig, base, o);
+    ASSERT_EQ(p.status, PlanStatus::Optimal) << p.message;
+    for (int variant = 0; variant < 4; ++variant) {
+      PlannerLimits lim = base;
+      if (variant == 0) lim = symmetric(1.3, 0.65);
+      if (variant == 2) lim = symmetric(0.97, 0.49);
+      if (variant == 3) {  // a limit that varies along the path
+        lim.u_max_path = Eigen::MatrixXd::Constant(2, g.samples, 1.0);
+        for (int k = 0; k < g.samples; ++k) lim.u_max_path(0, k) = 0.95 + 0.1 * std::sin(0.05 * k);
+      }
+      const std::string info = "bend passes " + std::to_string(passes) + ", limits " + std::to_string(variant);
+      expectCheckGridFigures(sig, lim, p, info);
+      if (variant == 0) {
+        EXPECT_GT(p.worst_margin_fine, 0.01) << info;
+      }
+      if (variant == 2) {
+        EXPECT_GT(p.worst_excess_fine.maxCoeff(), 1e-3) << info;
+      }
+    }
+  }
+  DynamicsSignature bulge;
+  bulge.grid = gridOf(11, 1.0);
+  bulge.f1 = Eigen::MatrixXd::Zero(2, 11);
+  bulge.f2 = Eigen::MatrixXd::Constant(2, 11, 0.05);
+  bulge.f3 = Eigen::MatrixXd::Constant(2, 11, 1.0);
+  bulge.f4 = Eigen::MatrixXd::Constant(2, 11, 0.01);
+  Eigen::VectorXd x(11);
+  for (int k = 0; k < 11; ++k) {
+    bulge.f3(0, k) = k % 2 == 0 ? 3.0 : 1.0;
+    x(k) = k % 2 == 0 ? 1.0 : 3.0;
+  }
+  Plan p;
+  planFromStates(bulge, x, p);
+  for (double u_max : {4.5, 3.8}) {
+    // Joint 1 (f3 = 1, u near x) has margins near 0.65 A everywhere: below
+    // joint 0's ends, above its interior.
+    PlannerLimits lim = symmetric(u_max, 3.8);
+    const std::string info = "bulge, u_max " + std::to_string(u_max);
+    expectCheckGridFigures(bulge, lim, p, info);
+    // The interior gives them: the ends are near 3.2 A, the middle 4.17 A.
+    EXPECT_NEAR(p.worst_margin_fine, u_max - 4.171, 0.005) << info;
+  }
+  // The same with the viscous term: f2 = 2, 0, 2, ... against x = 0.01, 4,
+  // 0.01, ... peaks at 1.54 A inside the intervals, ends and samples stay
+  // below 0.2 A (f3 = f4 = 0), joint 1 (u = x) has 0.8 A of margin.
+  DynamicsSignature viscous = bulge;
+  viscous.f3.row(0).setZero();
+  viscous.f4.setZero();
+  viscous.f2.row(1).setZero();
+  for (int k = 0; k < 11; ++k) {
+    viscous.f2(0, k) = k % 2 == 0 ? 2.0 : 0.0;
+    x(k) = k % 2 == 0 ? 0.01 : 4.0;
+  }
+  planFromStates(viscous, x, p);
+  PlannerLimits lim = symmetric(2.0, 4.8);
+  expectCheckGridFigures(viscous, lim, p, "viscous");
+  EXPECT_NEAR(p.worst_margin_fine, 2.0 - 1.534, 0.005);
+}
+
 TEST(ReachabilityPlanner, SubdivisionSolvesTheInterpolatedProblemAndConvergesFaster) {
   // m knots of x per interval = the planner on the signature (and per-sample
   // limits, speed caps) linearly interpolated to m sub-intervals: the same

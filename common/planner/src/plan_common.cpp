@@ -229,6 +229,18 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
     rests[m] = 1.0 - taus[m];
     slopes[m] = 1.0 - 2.0 * taus[m];
   }
+  // Minimum of the quadratic with Bernstein coefficients q0, q1, q2 on
+  // [t_lo, t_hi] within [0, 1].
+  auto quadraticMin = [](double q0, double q1, double q2, double t_lo, double t_hi) {
+    const double c1 = 2.0 * (q1 - q0), c2 = q0 - 2.0 * q1 + q2;
+    auto at = [&](double t) { return q0 + (c1 + c2 * t) * t; };
+    double v = std::min(at(t_lo), at(t_hi));
+    if (c2 > 0.0) {
+      const double t = -0.5 * c1 / c2;
+      if (t > t_lo && t < t_hi) v = std::min(v, at(t));
+    }
+    return v;
+  };
   double x1 = N > 0 ? xAt(0) : 0.0;
   for (int k = 0; k + 1 < N && R > 1; ++k) {
     const double x0 = x1;
@@ -236,10 +248,12 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
     const double half_dx = 0.5 * (x1 - x0) / dt;
     // Bent interval: x(tau) = linear + b tau (1 - tau), x'/2 = half_dx + hb (1 - 2 tau).
     const double b = bend ? bend[k] : 0.0, hb = 0.5 * b / dt;
-    ws[0] = std::sqrt(x0);
-    ws[R] = std::sqrt(x1);
-    const double w_lo = b < 0.0 ? std::sqrt(std::max(std::min(x0, x1) + 0.25 * b, 0.0)) : std::min(ws[0], ws[R]);
-    const double w_hi = b > 0.0 ? std::sqrt(std::max(x0, x1) + 0.25 * b) : std::max(ws[0], ws[R]);
+    const double w0 = std::sqrt(x0), w1 = std::sqrt(x1);
+    const double w_lo = b < 0.0 ? std::sqrt(std::max(std::min(x0, x1) + 0.25 * b, 0.0)) : std::min(w0, w1);
+    const double w_hi = b > 0.0 ? std::sqrt(std::max(x0, x1) + 0.25 * b) : std::max(w0, w1);
+    // Unbent: sqrt(x) minus its chord lies in [0, concave] (the tangent at the
+    // middle bounds it), NaN until a joint needs it.
+    double concave = std::numeric_limits<double>::quiet_NaN();
     bool filled = false;
     for (int j = 0; j < n; ++j) {
       const int c = j + k * n, d = c + n;
@@ -248,13 +262,37 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
       const double a4 = f4[c] * half_dx, b4 = f4[d] * half_dx;
       const double lo0 = loAt(j, k), lo1 = loAt(j, k + 1);
       const double hi0 = hiAt(j, k), hi1 = hiAt(j, k + 1);
-      // A lower bound on the interval's margin (Bernstein hull of the
-      // quadratic part, corner bounds of the sqrt part): where it is above
-      // what the check grid could change (the worst so far and 0, with a
-      // slack far above rounding) the points are not evaluated.
-      // With a bend the part without the sqrt is a cubic: its inner
-      // Bernstein coefficients are blends of the ends and c1 + d1, c1 + d2.
-      {
+      // A lower bound on the interval's margin: where it is above what the
+      // check grid could change (the worst so far and 0, with a slack far
+      // above rounding) the points are not evaluated.
+      const double slack = 1e-9 * (1.0 + std::abs(lo0) + std::abs(lo1) + std::abs(hi0) + std::abs(hi1));
+      const double threshold = std::max(worst_fine, 0.0) + slack;
+      bool ends_only = false;
+      if (b == 0.0) {
+        // Unbent: u without the sqrt term is a quadratic in tau (Bernstein
+        // coefficients from the linear f1, f4 part and f3 x), f2 sqrt(x) is
+        // f2 times the chord of sqrt(x) (a quadratic) plus f2 times [0,
+        // concave]. Its hull bounds the margin on the interval; its minimum on
+        // [1/R, 1 - 1/R] bounds the interior points, which often cannot change
+        // the figures where the ends can (a joint that rides its limit): then
+        // only the ends are evaluated (the same expressions as below).
+        if (std::isnan(concave)) {
+          const double wm = std::sqrt(0.5 * (x0 + x1)), tilt = 0.25 * (x1 - x0) / wm;
+          concave = std::max({wm - tilt - w0, wm + tilt - w1, 0.0});
+        }
+        const double l0 = a1 + a4, l2 = b1 + b4;
+        const double u0 = l0 + a3 * x0 + a2 * w0, u2 = l2 + b3 * x1 + b2 * w1;
+        const double u1 = 0.5 * (l0 + l2 + a3 * x1 + b3 * x0 + a2 * w1 + b2 * w0);
+        const double dn = std::min({a2, b2, 0.0}) * concave, up = std::max({a2, b2, 0.0}) * concave;
+        const double q0 = u0 - lo0, q1 = u1 - 0.5 * (lo0 + lo1), q2 = u2 - lo1;
+        const double r0 = hi0 - u0, r1 = 0.5 * (hi0 + hi1) - u1, r2 = hi1 - u2;
+        if (std::min(std::min({q0, q1, q2}) + dn, std::min({r0, r1, r2}) - up) > threshold) continue;
+        const double t_lo = inv_R, t_hi = 1.0 - inv_R;
+        ends_only = std::min(quadraticMin(q0, q1, q2, t_lo, t_hi) + dn, quadraticMin(r0, r1, r2, t_lo, t_hi) - up) > threshold;
+      } else {
+        // Bent: the part without the sqrt is a cubic, its hull (the inner
+        // Bernstein coefficients are blends of the ends and c1 + d1, c1 + d2),
+        // and corner bounds of the sqrt part.
         const double e0 = f4[c] * hb, e1 = f4[d] * hb;
         const double c0 = a1 + a4 + a3 * x0 + e0, c2 = b1 + b4 + b3 * x1 - e1;
         const double c1 = 0.5 * (a1 + a4 + a3 * x1 + b1 + b4 + b3 * x0);
@@ -264,35 +302,45 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
         const double smin = std::min({p1, p2, p3, p4}), smax = std::max({p1, p2, p3, p4});
         const double bound = std::min({c0 - lo0, c1lo - 0.5 * (lo0 + lo1), c2 - lo1}) + smin;
         const double bound_hi = std::min({hi0 - c0, 0.5 * (hi0 + hi1) - c1hi, hi1 - c2}) - smax;
-        const double slack = 1e-9 * (1.0 + std::abs(lo0) + std::abs(lo1) + std::abs(hi0) + std::abs(hi1));
-        if (std::min(bound, bound_hi) > std::max(worst_fine, 0.0) + slack) continue;
-      }
-      if (!filled) {
-        for (int m = 0; m <= R; ++m) {
-          xs[m] = rests[m] * x0 + taus[m] * x1 + b * taus[m] * rests[m];
-          ws[m] = std::sqrt(xs[m]);
-        }
-        filled = true;
-      }
-      if (b == 0.0) {
-        for (int m = 0; m <= R; ++m) {
-          const double tau = taus[m], rest = rests[m], xm = xs[m], w = ws[m];
-          const double u = rest * (a1 + a2 * w + a3 * xm + a4) + tau * (b1 + b2 * w + b3 * xm + b4);
-          const double l = u - (rest * lo0 + tau * lo1), h = (rest * hi0 + tau * hi1) - u;
-          mg[m] = h < l ? h : l;
-        }
-      } else {
-        const double fc = f4[c], fd = f4[d];
-        for (int m = 0; m <= R; ++m) {
-          const double tau = taus[m], rest = rests[m], xm = xs[m], w = ws[m];
-          const double g = hb * slopes[m];
-          const double u = rest * (a1 + a2 * w + a3 * xm + a4 + fc * g) + tau * (b1 + b2 * w + b3 * xm + b4 + fd * g);
-          const double l = u - (rest * lo0 + tau * lo1), h = (rest * hi0 + tau * hi1) - u;
-          mg[m] = h < l ? h : l;
-        }
+        if (std::min(bound, bound_hi) > threshold) continue;
       }
       double low = std::numeric_limits<double>::infinity();
-      for (int m = 0; m <= R; ++m) low = mg[m] < low ? mg[m] : low;
+      if (ends_only) {
+        for (const int m : {0, R}) {
+          const double tau = taus[m], rest = rests[m];
+          const double xm = rest * x0 + tau * x1 + b * tau * rest, w = std::sqrt(xm);
+          const double u = rest * (a1 + a2 * w + a3 * xm + a4) + tau * (b1 + b2 * w + b3 * xm + b4);
+          const double l = u - (rest * lo0 + tau * lo1), h = (rest * hi0 + tau * hi1) - u;
+          const double mm = h < l ? h : l;
+          low = mm < low ? mm : low;
+        }
+      } else {
+        if (!filled) {
+          for (int m = 0; m <= R; ++m) {
+            xs[m] = rests[m] * x0 + taus[m] * x1 + b * taus[m] * rests[m];
+            ws[m] = std::sqrt(xs[m]);
+          }
+          filled = true;
+        }
+        if (b == 0.0) {
+          for (int m = 0; m <= R; ++m) {
+            const double tau = taus[m], rest = rests[m], xm = xs[m], w = ws[m];
+            const double u = rest * (a1 + a2 * w + a3 * xm + a4) + tau * (b1 + b2 * w + b3 * xm + b4);
+            const double l = u - (rest * lo0 + tau * lo1), h = (rest * hi0 + tau * hi1) - u;
+            mg[m] = h < l ? h : l;
+          }
+        } else {
+          const double fc = f4[c], fd = f4[d];
+          for (int m = 0; m <= R; ++m) {
+            const double tau = taus[m], rest = rests[m], xm = xs[m], w = ws[m];
+            const double g = hb * slopes[m];
+            const double u = rest * (a1 + a2 * w + a3 * xm + a4 + fc * g) + tau * (b1 + b2 * w + b3 * xm + b4 + fd * g);
+            const double l = u - (rest * lo0 + tau * lo1), h = (rest * hi0 + tau * hi1) - u;
+            mg[m] = h < l ? h : l;
+          }
+        }
+        for (int m = 0; m <= R; ++m) low = mg[m] < low ? mg[m] : low;
+      }
       if (low < worst_fine) worst_fine = low;
       if (-low > excess[j]) excess[j] = -low;
     }

@@ -164,10 +164,16 @@
 //       planFromStates    lambda, dlambda and the exact duration (below);
 //       evaluatePlan      validation on the samples and the check grid
 //                         (an interval's points are skipped where a lower
-//                         bound on its margin, Bernstein hull of the f3 x
-//                         part and corner bounds of the sqrt part, shows they
-//                         cannot change the worst margin or excess: same
-//                         figures, fewer evaluations).
+//                         bound on its margin shows they cannot change the
+//                         worst margin or excess: same figures, fewer
+//                         evaluations. Unbent, the Bernstein hull of the
+//                         quadratic part, f3 x and f2 times the chord of
+//                         sqrt(x), with f2 times the chord's distance to the
+//                         tangent at the middle for the rest; where only the
+//                         ends can matter (its minimum over the interior
+//                         points is higher, a joint that rides its limit) the
+//                         two ends alone are evaluated. Bent, the hull of the
+//                         cubic part and corner bounds of the sqrt part).
 //     Cost O(N n^2), no allocation in the passes (ReachabilityPlanner keeps
 //     the workspace, with one ReachJoint per interval and joint).
 //
