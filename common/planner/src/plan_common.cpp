@@ -197,11 +197,11 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
       double ride = m;
       if (k > 0) {
         const double us = base + f4[c] * half_left;
-        ride = std::min({ride, us - lo, hi - us});
+        ride = std::min(ride, std::min(us - lo, hi - us));
       }
       if (k + 1 < N) {
         const double us = base + f4[c] * half_right;
-        ride = std::min({ride, us - lo, hi - us});
+        ride = std::min(ride, std::min(us - lo, hi - us));
       }
       if (ride < binding_tolerance) ++near[j];
     }
@@ -278,15 +278,15 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
         // only the ends are evaluated (the same expressions as below).
         if (std::isnan(concave)) {
           const double wm = std::sqrt(0.5 * (x0 + x1)), tilt = 0.25 * (x1 - x0) / wm;
-          concave = std::max({wm - tilt - w0, wm + tilt - w1, 0.0});
+          concave = std::max(std::max(wm - tilt - w0, wm + tilt - w1), 0.0);
         }
         const double l0 = a1 + a4, l2 = b1 + b4;
         const double u0 = l0 + a3 * x0 + a2 * w0, u2 = l2 + b3 * x1 + b2 * w1;
         const double u1 = 0.5 * (l0 + l2 + a3 * x1 + b3 * x0 + a2 * w1 + b2 * w0);
-        const double dn = std::min({a2, b2, 0.0}) * concave, up = std::max({a2, b2, 0.0}) * concave;
+        const double dn = std::min(std::min(a2, b2), 0.0) * concave, up = std::max(std::max(a2, b2), 0.0) * concave;
         const double q0 = u0 - lo0, q1 = u1 - 0.5 * (lo0 + lo1), q2 = u2 - lo1;
         const double r0 = hi0 - u0, r1 = 0.5 * (hi0 + hi1) - u1, r2 = hi1 - u2;
-        if (std::min(std::min({q0, q1, q2}) + dn, std::min({r0, r1, r2}) - up) > threshold) continue;
+        if (std::min(std::min(q0, std::min(q1, q2)) + dn, std::min(r0, std::min(r1, r2)) - up) > threshold) continue;
         const double t_lo = inv_R, t_hi = 1.0 - inv_R;
         ends_only = std::min(quadraticMin(q0, q1, q2, t_lo, t_hi) + dn, quadraticMin(r0, r1, r2, t_lo, t_hi) - up) > threshold;
       } else {
