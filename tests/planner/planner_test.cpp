@@ -5,8 +5,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -555,7 +557,8 @@ TEST(ReachabilityPlanner, EachPassMatchesItsReference) {
 // chooseState's search (detail::minimizeKinked) against a dense brute-force
 // grid: a kink between curved sides, a smooth minimum, a minimum at the
 // range's end, an infeasible (+inf) part and a second, deeper basin that
-// the scan sees.
+// the scan sees. The same search where f returns only a lower bound above
+// the cutoff (as chooseState's cost may) finds the same point.
 TEST(ReachabilityPlanner, LookAheadSearchMatchesBruteForce) {
   const double kink = 0.3137, vertex = 0.61;
   auto v_shape = [&](double w) {
@@ -575,7 +578,7 @@ TEST(ReachabilityPlanner, LookAheadSearchMatchesBruteForce) {
   };
   struct Case {
     const char* name;
-    detail::FunctionRef f;
+    std::function<double(double)> f;
     double lo, hi;
   };
   const Case cases[] = {{"kink", v_shape, 0.0, 1.0},
@@ -592,18 +595,38 @@ TEST(ReachabilityPlanner, LookAheadSearchMatchesBruteForce) {
         at = w;
       }
     }
-    double f_best = 0.0;
+    int calls = 0, bounds = 0;
+    auto exact = [&](double w, double, bool& is_exact) {
+      ++calls;
+      is_exact = true;
+      return c.f(w);
+    };
+    // Above the cutoff: halfway between it and f (a lower bound of f).
+    auto bounded = [&](double w, double cutoff, bool& is_exact) {
+      const double v = c.f(w);
+      is_exact = !(v > cutoff) || std::isinf(v);
+      bounds += is_exact ? 0 : 1;
+      return is_exact ? v : 0.5 * (cutoff + v);
+    };
+    double f_best = 0.0, f_bounded = 0.0;
     int evals = 0;
-    const double w = detail::minimizeKinked(c.f, c.lo, c.hi, c.f(c.hi), 12, 1e-7, 1e-9, f_best, &evals);
-    const std::string info = std::string(c.name) + ": w - w_grid " + std::to_string(w - at) + ", f - f_grid " +
-                             std::to_string(f_best - brute) + ", " + std::to_string(evals) + " evaluations";
-    EXPECT_EQ(f_best, c.f(w)) << info;
+    const double w = detail::minimizeKinked(exact, c.lo, c.hi, c.f(c.hi), 12, 1e-7, 1e-9, f_best, &evals);
+    std::ostringstream info;
+    info << c.name << ": w - w_grid " << w - at << ", f - f_grid " << f_best - brute << ", " << evals
+         << " evaluations";
+    EXPECT_EQ(evals, calls) << info.str();
+    EXPECT_EQ(f_best, c.f(w)) << info.str();
     // As good as the grid up to the stopping rule (bracket 1e-7 wide, slopes
     // <= 2), and no better than the grid's own resolution allows.
-    EXPECT_LE(f_best, brute + 2e-7) << info;
-    EXPECT_GE(f_best, brute - 2.0 * 5e-6) << info;
-    EXPECT_NEAR(w, at, 1e-4) << info;
-    EXPECT_LE(evals, 30) << info;
+    EXPECT_LE(f_best, brute + 2e-7) << info.str();
+    EXPECT_GE(f_best, brute - 2.0 * 5e-6) << info.str();
+    EXPECT_NEAR(w, at, 1e-4) << info.str();
+    EXPECT_LE(evals, 30) << info.str();
+    EXPECT_EQ(detail::minimizeKinked(bounded, c.lo, c.hi, c.f(c.hi), 12, 1e-7, 1e-9, f_bounded), w) << info.str();
+    EXPECT_EQ(f_bounded, f_best) << info.str();
+    if (std::string(c.name) != "end") {
+      EXPECT_GT(bounds, 0) << info.str();
+    }
   }
 }
 

@@ -1290,16 +1290,51 @@ double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan
     if (c < best || (c == best && i < ib)) ib = i;
   };
   auto evaluate = [&](double w) {
-    insert(w, f(w));
+    bool exact = true;
+    insert(w, f(w, kInf, exact));
     ++evals;
   };
+  // The scan from the top (a low cutoff early); a point that only bounds its
+  // value above the best so far cannot be the best, and the steps below read
+  // the best's two neighbours on either side only: those are made exact and
+  // the other bounds are dropped.
   scan = std::clamp(scan, 1, kCap / 2);
   if (hi - lo > tol) {
-    for (int m = 0; m < scan; ++m) evaluate(lo + (hi - lo) * m / scan);
+    bool exact[kCap];
+    P[scan] = hi;
+    F[scan] = f_hi;
+    exact[scan] = true;
+    double best = f_hi;
+    for (int m = scan - 1; m >= 0; --m) {
+      P[m] = lo + (hi - lo) * m / scan;
+      F[m] = f(P[m], best, exact[m]);
+      ++evals;
+      if (F[m] < best) best = F[m];
+    }
+    n = scan + 1;
+    ib = 0;
+    for (int i = 1; i < n; ++i) {
+      if (F[i] < F[ib]) ib = i;
+    }
+    for (int i = std::max(ib - 2, 0); i <= std::min(ib + 2, scan); ++i) {
+      if (!exact[i]) {
+        F[i] = f(P[i], kInf, exact[i]);
+        ++evals;
+      }
+    }
+    int kept = 0;
+    for (int i = 0; i < n; ++i) {
+      if (!exact[i]) continue;
+      if (i == ib) ib = kept;
+      P[kept] = P[i];
+      F[kept] = F[i];
+      ++kept;
+    }
+    n = kept;
   } else {
     evaluate(lo);
+    insert(hi, f_hi);
   }
-  insert(hi, f_hi);
   auto slope = [&](int i, int j) { return (F[j] - F[i]) / (P[j] - P[i]); };
   auto secant = [&](int i, int j, double w) { return F[i] + slope(i, j) * (w - P[i]); };
   // Lower bound of a convex f on [P[i], P[i+1]]: the larger of the secants of
@@ -1368,8 +1403,8 @@ double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan
       double unused = 0.0;
       const double q = use_left ? parabola(ib - 2, ib - 1, ib + 1, m, unused) : parabola(ib - 1, ib + 1, ib + 2, m, unused);
       if (std::isfinite(q)) err_p = std::abs(q - F[ib]);
-      int i2 = -1, i3 = -1;  // the second and third best points among m's three neighbours each side
-      for (int i = std::max(ib - 3, 0); i < std::min(ib + 4, n); ++i) {
+      int i2 = -1, i3 = -1;  // the second and third best points among m's two neighbours each side
+      for (int i = std::max(ib - 2, 0); i < std::min(ib + 3, n); ++i) {
         if (i == ib) continue;
         if (i2 < 0 || F[i] < F[i2]) {
           i3 = i2;
@@ -1396,7 +1431,8 @@ double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan
       p = m + side * kGold * std::max(b - m, m - a);
     }
     const bool probe = std::abs(p - m) < 0.5 * tol;
-    const double f_p = f(p);
+    bool exact = true;
+    const double f_p = f(p, kInf, exact);
     probe_moved = probe && f_p < F[ib];
     insert(p, f_p);
     ++evals;
@@ -1420,8 +1456,22 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
   const detail::IntervalBend bend_a = bendAt(i), bend_b = i + 2 < N ? bendAt(i + 1) : detail::IntervalBend{};
   const detail::ReachJoint* reach_a = reachRow(sig, i);
   const detail::ReachJoint* reach_b = i + 2 < N ? reachRow(sig, i + 1) : nullptr;
-  auto cost = [&](double v) {
+  // With a finite cutoff it returns instead a lower bound above the cutoff
+  // once it has one (y1 <= the top of K_{i+1}, y2 <= the top of K_{i+2}).
+  const double top1 = std::sqrt(x_hi_(i + 1)), top2 = i + 2 < N ? std::sqrt(x_hi_(i + 2)) : 0.0;
+  auto cost = [&](double v, double cutoff, bool& exact) {
+    const bool bound = cutoff < kInf;
+    cutoff *= 1.0 + 1e-12;  // rounding of the bounds
+    exact = true;
     double y1 = 0.0, y2 = 0.0;
+    if (bound) {
+      const double lb = (std::isnan(prev) ? 0.0 : 2.0 * dt / (std::sqrt(prev) + std::sqrt(v))) +
+                        2.0 * dt / (std::sqrt(v) + top1) + (i + 2 < N ? 2.0 * dt / (top1 + top2) : 0.0);
+      if (lb > cutoff) {
+        exact = false;
+        return lb;
+      }
+    }
     if (!detail::reachHighestFrom(reach_a, sig, lim, i, v, x_lo_(i + 1), x_hi_(i + 1), ws_, y1,
                                   nullptr, bend_a)) {
       return kInf;
@@ -1429,6 +1479,13 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
     double c = (std::isnan(prev) ? 0.0 : 2.0 * dt / (std::sqrt(prev) + std::sqrt(v))) +
                2.0 * dt / (std::sqrt(v) + std::sqrt(y1));
     if (i + 2 < N) {
+      if (bound) {
+        const double lb = c + 2.0 * dt / (std::sqrt(y1) + top2);
+        if (lb > cutoff) {
+          exact = false;
+          return lb;
+        }
+      }
       if (!detail::reachHighestFrom(reach_b, sig, lim, i + 1, y1, x_lo_(i + 2), x_hi_(i + 2), ws_, y2,
                                     nullptr, bend_b)) {
         return kInf;
@@ -1438,12 +1495,13 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
     return c;
   };
   if (!(lo < hi) || std::isinf(hi)) return hi;
-  const double c_hi = cost(hi);
+  bool exact = true;
+  const double c_hi = cost(hi, kInf, exact);
   if (std::isinf(c_hi)) return hi;
   // Monotone here (a slightly smaller x_i is not better): keep the greedy choice.
-  if (!(cost(hi * (1.0 - 1e-4)) < c_hi)) return hi;
+  if (!(cost(hi * (1.0 - 1e-4), kInf, exact) < c_hi)) return hi;
   // In w = sqrt(x_i): a 12-point scan, then the kink or vertex around its best.
-  auto cost_w = [&](double w) { return cost(w * w); };
+  auto cost_w = [&](double w, double cutoff, bool& exact_w) { return cost(w * w, cutoff, exact_w); };
   const double whi = std::sqrt(hi);
   double c_best = 0.0;
   const double w = detail::minimizeKinked(cost_w, std::sqrt(lo), whi, c_hi, 12, 1e-7 * whi, 1e-9, c_best);

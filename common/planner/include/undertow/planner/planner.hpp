@@ -153,12 +153,14 @@
 //                         and only if a slightly smaller x_k is really better
 //                         there, x_k minimises the cost of its interval and
 //                         the next two under the greedy continuation
-//                         (chooseState: in sqrt(x_k) a 12-point scan, then
-//                         steps to the kink of the secants or the parabola's
-//                         vertex until the bracket is 1e-7 sqrt(x_k) wide or
-//                         the cost is within a relative 1e-9 of its convex
-//                         lower bound, detail::minimizeKinked; counted in
-//                         Plan::lookahead_stages);
+//                         (chooseState: in sqrt(x_k) a 12-point scan, a
+//                         point's second reach step skipped where the tops of
+//                         K_{k+1}, K_{k+2} already bound its cost above the
+//                         best so far, then steps to the kink of the secants
+//                         or the parabola's vertex until the bracket is 1e-7
+//                         sqrt(x_k) wide or the cost is within a relative
+//                         1e-9 of its convex lower bound, detail::
+//                         minimizeKinked; counted in Plan::lookahead_stages);
 //       estimateBends     the bends of the next pass from the plan (above);
 //                         controllableSets and greedyForward run again;
 //       planFromStates    lambda, dlambda and the exact duration (below);
@@ -572,35 +574,44 @@ bool singularStage(const DynamicsSignature& signature, int k);
 /// Some joint at t_k has |f4|/(2 dt) < |f3| (stage k is singular iff sample
 /// k or k + 1 is).
 bool singularSample(const DynamicsSignature& signature, int k);
-/// A non-owning reference to a callable double(double) (no allocation; the
-/// callable must outlive the reference).
+/// A non-owning reference to a callable double(double w, double cutoff, bool&
+/// exact) (no allocation; the callable must outlive the reference).
 class FunctionRef {
  public:
   template <class F, class = std::enable_if_t<!std::is_same_v<std::decay_t<F>, FunctionRef>>>
-  FunctionRef(F& f) : object_(&f), call_([](void* o, double w) { return (*static_cast<F*>(o))(w); }) {}
-  double operator()(double w) const { return call_(object_, w); }
+  FunctionRef(F& f)
+      : object_(&f), call_([](void* o, double w, double cutoff, bool& exact) {
+          return (*static_cast<F*>(o))(w, cutoff, exact);
+        }) {}
+  double operator()(double w, double cutoff, bool& exact) const { return call_(object_, w, cutoff, exact); }
 
  private:
   void* object_;
-  double (*call_)(void*, double);
+  double (*call_)(void*, double, double, bool&);
 };
 /// The minimum of f on [lo, hi] for an f that is piecewise smooth with its
 /// minimum at a kink or smooth (ReachabilityPlanner::chooseState's look-ahead
-/// cost; f(hi) = f_hi given, f may be +inf). f at lo + (hi - lo) m / scan,
-/// m = 0 .. scan - 1 (only lo if hi - lo <= tol); then, around the best point
-/// m so far (the bracket: its two neighbours), each step evaluates one point:
-/// the crossing of the secants through the two nearest points on either side
-/// (a kink) or the vertex of the parabola through the three best points (a
-/// smooth minimum), whichever model predicts f(m) better without m (the
-/// secants; the parabola through m's neighbours and the nearer next point);
-/// a golden-section step into the bracket's larger side where the bracket is
-/// not half as wide as two steps before; a point 0.45 tol beside m, on the
-/// larger side, where the model's point is within tol/4 of a known one.
-/// Stops when the bracket is at most tol wide, when f(m) is within gap |f(m)|
-/// of the lower bound a convex f has from those secants extended into the
-/// bracket, or after 48 evaluations. Returns the best point, f_best its value;
-/// evaluations: the calls of f. On the planner's singular stages 7-12 steps
-/// after the scan where 20 golden-section steps left a 100x wider bracket.
+/// cost; f(hi) = f_hi given, f may be +inf). f(w, cutoff, exact) returns f(w)
+/// (exact = true) or, where f(w) > cutoff and a cheaper lower bound above the
+/// cutoff is known, that bound (exact = false); cutoff = +inf asks for f(w).
+/// f at lo + (hi - lo) m / scan, m = scan - 1 .. 0 (only lo if hi - lo <=
+/// tol), each with the best value so far as the cutoff; the bounds are then
+/// made exact within two points of the best and dropped elsewhere (they
+/// cannot be the best, and the steps read no farther). Then, around the best
+/// point m so far (the bracket: its two neighbours), each step evaluates one
+/// point: the crossing of the secants through the two nearest points on
+/// either side (a kink) or the vertex of the parabola through the three best
+/// points within two of m (a smooth minimum), whichever model predicts f(m)
+/// better without m (the secants; the parabola through m's neighbours and the
+/// nearer next point); a golden-section step into the bracket's larger side
+/// where the bracket is not half as wide as two steps before; a point 0.45
+/// tol beside m, on the larger side, where the model's point is within tol/4
+/// of a known one. Stops when the bracket is at most tol wide, when f(m) is
+/// within gap |f(m)| of the lower bound a convex f has from those secants
+/// extended into the bracket, or after 48 evaluations. Returns the best point,
+/// f_best its value; evaluations: the calls of f. On the planner's singular
+/// stages 7-12 steps after the scan where 20 golden-section steps left a 100x
+/// wider bracket.
 double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan, double tol,
                       double gap, double& f_best, int* evaluations = nullptr);
 /// T = sum_k 2 dt / (sqrt(x_k) + sqrt(x_{k+1})) [s]; with bends (samples - 1
