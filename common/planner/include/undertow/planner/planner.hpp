@@ -154,7 +154,7 @@
 //                         there, x_k minimises the cost of its interval and
 //                         the next two under the greedy continuation
 //                         (chooseState: in sqrt(x_k) a 12-point scan, a
-//                         point's second reach step skipped where the tops of
+//                         point's reach steps skipped where the tops of
 //                         K_{k+1}, K_{k+2} already bound its cost above the
 //                         best so far, then steps to the kink of the secants
 //                         or the parabola's vertex until the bracket is 1e-7
