@@ -25,6 +25,8 @@
 #include "undertow/math/reference_arm_dynamics.hpp"
 #include "undertow/planner/planner.hpp"
 
+#include "../support/paper_problem.hpp"
+
 namespace {
 
 using namespace undertow;
@@ -132,15 +134,9 @@ BENCHMARK(BM_ReachabilityNoFineValidation)->Arg(100)->Arg(720)->Arg(2000)->Unit(
 // motion's peak torque (at least the static load + 0.2 N m): T_opt at N and
 // its distance to a 32x finer grid.
 Problem paperProblem(int N) {
-  const ReferenceArmDynamics model;
   const PaperPath path;
-  const JointPath base = sampleJointPath(path, model.arm(), paperGrid(path.duration() / (N - 1), path.duration()));
-  Problem p;
-  p.sig = signatureFromModel(model, base);
-  const Eigen::VectorXd peak = (p.sig.f1 + p.sig.f2 + p.sig.f3).cwiseAbs().rowwise().maxCoeff();
-  p.lim.u_max = (0.8 * peak).cwiseMax((p.sig.f1.cwiseAbs().rowwise().maxCoeff().array() + 0.2).matrix());
-  p.lim.u_min = -p.lim.u_max;
-  return p;
+  test::PlanningProblem q = test::paperPlanningProblem(path.duration() / (N - 1));
+  return {std::move(q.signature), std::move(q.limits)};
 }
 
 // T on the 32x grid (N = 23041) with the limits of N = 721.
@@ -318,14 +314,9 @@ int printRateFigures() {
     }
   }
   {  // the paper path, N = 361: ref = T without the rate
-    const ReferenceArmDynamics model;
-    const PaperPath path;
-    const JointPath base = sampleJointPath(path, model.arm(), paperGrid(0.005, path.duration()));
-    const DynamicsSignature sig = signatureFromModel(model, base);
-    PlannerLimits lim;
-    lim.u_max = (0.8 * (sig.f1 + sig.f2 + sig.f3).cwiseAbs().rowwise().maxCoeff())
-                    .cwiseMax((sig.f1.cwiseAbs().rowwise().maxCoeff().array() + 0.2).matrix());
-    lim.u_min = -lim.u_max;
+    const Problem q = paperProblem(361);
+    const DynamicsSignature& sig = q.sig;
+    const PlannerLimits& lim = q.lim;
     PlannerOptions plain;
     plain.bend_passes = 0;
     const double ref = planTimeOptimal(sig, lim, plain).duration_s;

@@ -21,6 +21,7 @@
 #include "undertow/math/reference_arm_dynamics.hpp"
 #include "undertow/plant/ground_truth.hpp"
 #include "undertow/plant/underwater_arm_plant.hpp"
+#include "../support/paper_problem.hpp"
 #include "../support/test_support.hpp"
 
 namespace {
@@ -317,14 +318,9 @@ TEST(PaperCampaign, FeedforwardDelayIsReadCheckedAndLeadsTheOptimum) {
 // x varies by orders of magnitude within one interval. The campaign uses the
 // motion-time rule exactly when planner.current_rate_max_A_s is set.
 TEST(PaperCampaign, RateLimitedOptimumMeetsTheRateAtEveryControlPeriod) {
-  const ReferenceArmDynamics model;
-  const PaperPath path;
-  const JointPath base = sampleJointPath(path, model.arm(), paperGrid(0.005, path.duration()));
-  const DynamicsSignature sig = signatureFromModel(model, base);
-  PlannerLimits lim;
-  lim.u_max = (0.8 * (sig.f1 + sig.f2 + sig.f3).cwiseAbs().rowwise().maxCoeff())
-                  .cwiseMax((sig.f1.cwiseAbs().rowwise().maxCoeff().array() + 0.2).matrix());
-  lim.u_min = -lim.u_max;
+  const test::PlanningProblem problem = test::paperPlanningProblem(0.005);
+  const DynamicsSignature& sig = problem.signature;
+  const PlannerLimits& lim = problem.limits;
   const double period = 0.001;
   auto worstRate = [&](const Eigen::MatrixXd& u) {
     double worst = 0.0;

@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "../support/paper_problem.hpp"
 #include "analytic_two_link.hpp"
 #include "undertow/math/cartesian_path.hpp"
 #include "undertow/math/reference_arm_dynamics.hpp"
@@ -1338,14 +1339,9 @@ TEST(ReachabilityPlanner, CurrentRateLimitOnThePaperArmCostsWhatTheRampsNeed) {
   // found no plan at 30; the interior point 1.05x and 1.12x (measured).
   // R = 8 is below the rate the path's static currents change at at
   // lambda_max (12 A/s): no plan, and the message says why.
-  const ReferenceArmDynamics model;
-  const PaperPath path;
-  const JointPath base = sampleJointPath(path, model.arm(), paperGrid(0.005, path.duration()));
-  const DynamicsSignature sig = signatureFromModel(model, base);
-  PlannerLimits lim;
-  lim.u_max = (0.8 * (sig.f1 + sig.f2 + sig.f3).cwiseAbs().rowwise().maxCoeff())
-                  .cwiseMax((sig.f1.cwiseAbs().rowwise().maxCoeff().array() + 0.2).matrix());
-  lim.u_min = -lim.u_max;
+  const test::PlanningProblem problem = test::paperPlanningProblem(0.005);
+  const DynamicsSignature& sig = problem.signature;
+  const PlannerLimits& lim = problem.limits;
   PlannerOptions plain;
   plain.bend_passes = 0;
   const Plan free_plan = planTimeOptimal(sig, lim, plain);
