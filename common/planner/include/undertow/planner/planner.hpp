@@ -339,9 +339,14 @@ struct PlannerOptions {
   ///     half of the motion (N = 1001; the grid's share), on the paper path
   ///     1.003 / 1.011 / 1.052 / 1.12 / 1.21x the time without the rate at R
   ///     = 300 / 100 / 60 / 30 / 15 A/s (N = 361). Cost: 20-60 interior-point
-  ///     iterations from the rounds' plan, 50-180 otherwise, 0.4-3 s at N =
-  ///     361-1001 on this 2-core host (the sparse factorisations dominate),
-  ///     against 3-30 ms for the rounds. Plan::rate_nlp_iterations counts them.
+  ///     iterations from the rounds' plan, 50-180 otherwise, 20-35 ms each at
+  ///     N = 1001 on this 2-core host (MUMPS' factorisations and back-solves
+  ///     dominate): 0.4-3 s at N = 361-1001 on the model paths, 3-4 s on the
+  ///     learned paper signature (N = 721) and 19 s there at R = 30 A/s,
+  ///     against 3-30 ms for the rounds. The rate-limited T grows as the grid
+  ///     refines next to the rest ends (the sampled rate sees more of the
+  ///     start and stop: R = 100 A/s on the paper path 1.664 / 1.727 / 1.769 s
+  ///     at N = 361 / 721 / 1441). Plan::rate_nlp_iterations counts them.
   /// Status Infeasible (message names the rate limit, the joint and the
   /// samples, and that the interior point found no plan either) where
   /// neither stage finds a plan, e.g. where the static currents alone change
