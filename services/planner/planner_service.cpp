@@ -16,6 +16,8 @@
 // would. A signature whose recovery failed (failure set) is not
 // planned on: the supervisor rolls that round back. A replacement planner started mid-campaign
 // receives the latched signature and publishes the same plan.
+// Its heartbeat reads working while it plans (a current-rate limit takes
+// seconds), waiting otherwise.
 // Config: planner_service.campaign_config; metrics: (service_metrics.hpp).
 // Metrics: solve time of every plan, T_opt and per-joint limit margin
 // (min over the plan's samples of the distance of u_opt to the nearer
@@ -109,6 +111,8 @@ int serve(ud::ServiceContext& ctx) {
       ctx.log.info("plan request", {{"request", request_id}});
     }
     if (!replan || !signature) continue;
+    // A rate-limited plan takes seconds (planner.hpp): the heartbeat says so meanwhile.
+    heartbeat.setState(idl::HEALTH_OK, idl::ACTIVITY_WORKING, "planning round " + std::to_string(signature->round()));
     idl::Plan out;
     const auto t0 = std::chrono::steady_clock::now();
     try {
