@@ -1162,6 +1162,10 @@ std::string lambdaRange(const PlannerLimits& lim) {
 
 }  // namespace
 
+namespace {
+constexpr double kRateTol = 1e-3;  // relative slack of the current-rate limit (planner.hpp)
+}  // namespace
+
 ReachabilityPlanner::ReachabilityPlanner(PlannerOptions options) : options_(options) {}
 
 Plan ReachabilityPlanner::solve(const DynamicsSignature& signature, const PlannerLimits& limits) {
@@ -1661,7 +1665,6 @@ void ReachabilityPlanner::solve(const DynamicsSignature& sig, const PlannerLimit
 void ReachabilityPlanner::solveOnGrid(const DynamicsSignature& sig, const PlannerLimits& lim,
                                       Plan& plan) {
   validatePlannerInput(sig, lim);
-  const int N = sig.grid.samples;
   prepare(sig);
 
   plan.grid = sig.grid;
@@ -1712,14 +1715,7 @@ void ReachabilityPlanner::solveOnGrid(const DynamicsSignature& sig, const Planne
   plan.grid = sig.grid;
   plan.bend = bend_;
   planFromStates(sig, x_, plan, T_known);
-  const double x_floor = 1.0 / (lim.lambda_max * lim.lambda_max);
-  for (int k = 0; k < N; ++k) {
-    if (!std::isinf(x_speed_cap_(k)) && x_(k) >= x_speed_cap_(k) * (1.0 - 1e-9)) {
-      ++plan.speed_bound_samples;
-    }
-    if (x_(k) <= x_floor * (1.0 + 1e-9)) plan.slow_bound_active = true;
-  }
-  plan.speed_bound_active = plan.speed_bound_samples > 0;
+  markSpeedBounds(x_, lim, plan);
   evaluatePlan(sig, lim, options_.validation_refinement, options_.binding_tolerance, plan);
   // %g (the stream's default format) by std::to_chars: printf's text
   // without its locale and multi-precision conversion per solve.
@@ -1735,6 +1731,32 @@ void ReachabilityPlanner::solveOnGrid(const DynamicsSignature& sig, const Planne
   plan.message.assign(m.buf, m.len);
 }
 
+void ReachabilityPlanner::markSpeedBounds(const Eigen::VectorXd& x, const PlannerLimits& lim, Plan& plan) const {
+  const double x_floor = 1.0 / (lim.lambda_max * lim.lambda_max);
+  plan.speed_bound_samples = 0;
+  plan.slow_bound_active = false;
+  for (Eigen::Index k = 0; k < x.size(); ++k) {
+    if (!std::isinf(x_speed_cap_(k)) && x(k) >= x_speed_cap_(k) * (1.0 - 1e-9)) ++plan.speed_bound_samples;
+    if (x(k) <= x_floor * (1.0 + 1e-9)) plan.slow_bound_active = true;
+  }
+  plan.speed_bound_active = plan.speed_bound_samples > 0;
+}
+
+namespace {
+
+// max over joints and intervals of |u_j(t_{k+1}) - u_j(t_k)| / dtau_k, dtau_k
+// the interval's exact duration (planner.hpp, current_rate_max).
+double worstSampleRate(const Plan& p) {
+  double worst = 0.0;
+  for (Eigen::Index k = 0; k + 1 < p.lambda.size(); ++k) {
+    const double dtau = 2.0 * p.grid.dt / (1.0 / p.lambda(k) + 1.0 / p.lambda(k + 1));
+    worst = std::max(worst, (p.u.col(k + 1) - p.u.col(k)).cwiseAbs().maxCoeff() / dtau);
+  }
+  return worst;
+}
+
+}  // namespace
+
 void ReachabilityPlanner::solveRateLimited(const DynamicsSignature& sig, const PlannerLimits& lim,
                                            Plan& plan) {
   solveRateRounds(sig, lim, plan);
@@ -1744,26 +1766,29 @@ void ReachabilityPlanner::solveRateLimited(const DynamicsSignature& sig, const P
   const int n = sig.joints();
   const int N = sig.grid.samples;
   // The start: the rounds' plan, else the plan without the rate.
+  // The boxes of the original limits (the rounds' last solve had their own).
   Eigen::VectorXd start;
   if (plan.status == PlanStatus::Optimal) {
     start = plan.lambda.array().square().inverse().matrix();
+    Plan boxes;
+    if (!sampleBoxes(sig, lim, boxes)) return;
   } else {
     Plan free_plan;
     solveOnGrid(sig, lim, free_plan);
     if (free_plan.status != PlanStatus::Optimal) return;
     // Slowed uniformly to about the rate (a jump's rate falls as the cube of
     // the slowing): an inner start for the interior point.
+    // (Its rate estimate takes dtau from the mean of lambda, not the exact
+    // duration: only the start, and the factor 1.2 was measured with it.)
     double free_rate = 0.0;
     for (int k = 0; k + 1 < N; ++k) {
       const double dtau = sig.grid.dt * (free_plan.lambda(k) + free_plan.lambda(k + 1)) * 0.5;
-      for (int j = 0; j < n; ++j) free_rate = std::max(free_rate, std::abs(free_plan.u(j, k + 1) - free_plan.u(j, k)) / dtau);
+      free_rate = std::max(free_rate, (free_plan.u.col(k + 1) - free_plan.u.col(k)).cwiseAbs().maxCoeff() / dtau);
     }
     const double slowing = std::max(1.0, 1.2 * std::cbrt(free_rate / R));
     const double x_floor = 1.0 / (lim.lambda_max * lim.lambda_max);
     start = (free_plan.lambda.array().square().inverse() / (slowing * slowing)).max(x_floor * (1.0 + 1e-6)).matrix();
   }
-  Plan boxes;
-  if (!sampleBoxes(sig, lim, boxes)) return;
   detail::RateNlpResult res =
       detail::solveRateLimitedNlp(sig, lim, R, x_floor_, x_cap_, start, options_.rate_nlp_iterations_max);
   plan.rate_nlp_iterations = res.iterations;
@@ -1790,12 +1815,7 @@ void ReachabilityPlanner::solveRateLimited(const DynamicsSignature& sig, const P
   evaluatePlan(sig, lim, options_.validation_refinement, options_.binding_tolerance, c);
   double band = 0.0;
   for (int j = 0; j < n; ++j) band = std::max(band, lim.u_max(j) - lim.u_min(j));
-  double worst = 0.0;
-  for (int k = 0; k + 1 < N; ++k) {
-    const double dtau = 2.0 * sig.grid.dt / (std::sqrt(res.x(k)) + std::sqrt(res.x(k + 1)));
-    for (int j = 0; j < n; ++j) worst = std::max(worst, std::abs(c.u(j, k + 1) - c.u(j, k)) / dtau);
-  }
-  constexpr double kRateTol = 1e-3;  // as the rounds (planner.hpp)
+  const double worst = worstSampleRate(c);
   // The check grid may show the small curvature of the sqrt term between
   // samples (planner.hpp); more than 1e-5 of the band is refused.
   const double excess = c.worst_excess_fine.maxCoeff();
@@ -1816,14 +1836,7 @@ void ReachabilityPlanner::solveRateLimited(const DynamicsSignature& sig, const P
   plan.rate_nlp_iterations = nlp;
   plan.worst_rate = worst;
   plan.skipped_island_stages = plan.unbounded_samples = plan.lookahead_stages = plan.tightening_iterations = 0;
-  plan.speed_bound_samples = 0;
-  plan.slow_bound_active = false;
-  const double x_floor = 1.0 / (lim.lambda_max * lim.lambda_max);
-  for (int k = 0; k < N; ++k) {
-    if (!std::isinf(x_speed_cap_(k)) && res.x(k) >= x_speed_cap_(k) * (1.0 - 1e-9)) ++plan.speed_bound_samples;
-    if (res.x(k) <= x_floor * (1.0 + 1e-9)) plan.slow_bound_active = true;
-  }
-  plan.speed_bound_active = plan.speed_bound_samples > 0;
+  markSpeedBounds(res.x, lim, plan);
   MessageText m;
   m << "Optimal: T = " << plan.duration_s << " s over base T1 = " << sig.grid.duration()
     << " s with the current-rate limit R = " << R << " /s (interior point, " << nlp << " iterations, from "
@@ -1839,7 +1852,6 @@ void ReachabilityPlanner::solveRateRounds(const DynamicsSignature& sig, const Pl
   const int n = sig.joints();
   const int N = sig.grid.samples;
   const double R = options_.current_rate_max;
-  constexpr double kRateTol = 1e-3;  // relative, planner.hpp
   rate_lim_ = lim;
   for (int k = 0; lim.u_min_path.size() == 0 && k < N; ++k) {
     if (k == 0) rate_lim_.u_min_path.resize(n, N);

@@ -651,6 +651,8 @@ class ReachabilityPlanner {
   void solveOnGrid(const DynamicsSignature& sig, const PlannerLimits& lim, Plan& plan);
   void solveRateLimited(const DynamicsSignature& sig, const PlannerLimits& lim, Plan& plan);
   void solveRateRounds(const DynamicsSignature& sig, const PlannerLimits& lim, Plan& plan);
+  // Plan::speed_bound_* and slow_bound_active of states x (x_speed_cap_ of the last sampleBoxes).
+  void markSpeedBounds(const Eigen::VectorXd& x, const PlannerLimits& lim, Plan& plan) const;
   Plan rate_candidate_;  // the interior point's plan (PlannerOptions::rate_nlp_iterations_max)
   PlannerOptions options_;
   // PlannerOptions::subdivision > 1: the interpolated problem
