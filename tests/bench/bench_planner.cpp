@@ -26,6 +26,7 @@
 #include "undertow/planner/planner.hpp"
 
 #include "../support/paper_problem.hpp"
+#include "../support/quintic_problem.hpp"
 
 namespace {
 
@@ -36,31 +37,11 @@ struct Problem {
   PlannerLimits lim;
 };
 
+// The quintic 3-joint move (tests/support/quintic_problem.hpp, shared with
+// tools/toppra_compare).
 Problem makeProblem(int N) {
-  BaseGrid g;
-  g.samples = N;
-  g.dt = 1.8 / (N - 1);
-  JointPath path;
-  path.grid = g;
-  path.q.resize(3, N);
-  path.qd.resize(3, N);
-  path.qdd.resize(3, N);
-  const Eigen::Vector3d q0(-0.9, 0.2, 0.6), dq(0.6, 0.8, -0.5);
-  const double T = g.duration();
-  for (int k = 0; k < N; ++k) {  // quintic rest-to-rest joint move
-    const double tau = std::min(1.0, g.time(k) / T);
-    const double s = tau * tau * tau * (10 - 15 * tau + 6 * tau * tau);
-    const double sd = 30 * tau * tau * (1 - tau) * (1 - tau) / T;
-    const double sdd = 60 * tau * (1 - tau) * (1 - 2 * tau) / (T * T);
-    path.q.col(k) = q0 + dq * s;
-    path.qd.col(k) = dq * sd;
-    path.qdd.col(k) = dq * sdd;
-  }
-  Problem p;
-  p.sig = signatureFromModel(ReferenceArmDynamics(), path);
-  p.lim.u_max = (p.sig.f1.cwiseAbs().rowwise().maxCoeff().array() + 2.0).matrix();
-  p.lim.u_min = -p.lim.u_max;
-  return p;
+  test::PlanningProblem q = test::quinticPlanningProblem(N);
+  return {std::move(q.signature), std::move(q.limits)};
 }
 
 void perPoint(benchmark::State& state, int N) {
