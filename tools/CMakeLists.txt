@@ -18,3 +18,8 @@ undertow_project_options(undertow_bpl_emulator)
 
 # --- undertow_tether NFQUEUE loss/delay tool (owner: tether/netns)
 add_subdirectory(tether)
+
+# --- toppra comparison harness (owner: planner): only with -DUNDERTOW_TOPPRA_DIR=<toppra install prefix>
+if(UNDERTOW_TOPPRA_DIR)
+  add_subdirectory(toppra_compare)
+endif()
