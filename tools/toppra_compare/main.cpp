@@ -23,7 +23,8 @@
 // toppra's initial bound on x is raised from its default 100 (which binds
 // here next to the rest ends) to 1e5 (--x-cap). For reference, the same
 // problem re-solved by a reused TOPPRA object ("re": parameters not
-// recomputed; not what a new problem costs).
+// recomputed; not what a new problem costs), and undertow on bench_planner's
+// own problem ("f2": the viscous term kept; its T is bench_planner's T_opt).
 //
 // Usage: undertow_toppra_compare [--batches B (9)] [--x-cap X (1e5)]
 // Prints per N and method: T [s] (sum 2 dt / (sqrt(x_k) + sqrt(x_k+1)) of
@@ -33,8 +34,9 @@
 // evaluatePlan model; for undertow Plan::worst_excess_fine), x_0, max x, and
 // the median (min, max) over batches of the batch wall time per solve and
 // grid point [us] (batches of 200 / 50 / 20 solves at N = 100 / 720 / 2000,
-// the six methods' batches alternating, their order rotated per batch); then
-// the ratios undertow / toppra of the medians.
+// the eight methods' batches alternating, their order rotated per batch); then
+// the ratios undertow / toppra of the medians (also undertow's f2 rows over
+// toppra's f2 = 0 ones).
 #include <toppra/algorithm/toppra.hpp>
 #include <toppra/constraint.hpp>
 #include <toppra/geometric_path.hpp>
@@ -233,26 +235,30 @@ int main(int argc, char** argv) {
     const PlannerLimits& lim = prob.limits;
     const double dt = sig.grid.dt;
 
-    // undertow: the reused planners of bench_planner's runReachability, one warm-up solve.
+    // undertow: the reused planners of bench_planner's runReachability, one
+    // warm-up solve; also on bench_planner's own problem (f2 kept), for
+    // reference against its figures.
+    test::PlanningProblem bench = test::quinticPlanningProblem(N);
     PlannerOptions plain_opt;
     plain_opt.bend_passes = 0;
-    ReachabilityPlanner plain(plain_opt), bend;
-    Plan plan_plain, plan_bend;
-    plain.solve(sig, lim, plan_plain);
-    bend.solve(sig, lim, plan_bend);
-    if (plan_plain.status != PlanStatus::Optimal || plan_bend.status != PlanStatus::Optimal) {
-      std::fprintf(stderr, "N = %d undertow: %s / %s\n", N, plan_plain.message.c_str(), plan_bend.message.c_str());
-      return 1;
+    ReachabilityPlanner plain(plain_opt), bend, plain_f2(plain_opt), bend_f2;
+    Plan plan_plain, plan_bend, plan_plain_f2, plan_bend_f2;
+    Method m_plain{"undertow plain"}, m_bend{"undertow bend"}, m_plain_f2{"undertow plain f2"},
+        m_bend_f2{"undertow bend f2"};
+    for (auto [m, planner, plan, pp] : {std::make_tuple(&m_plain, &plain, &plan_plain, &prob),
+                                         std::make_tuple(&m_bend, &bend, &plan_bend, &prob),
+                                         std::make_tuple(&m_plain_f2, &plain_f2, &plan_plain_f2, &bench),
+                                         std::make_tuple(&m_bend_f2, &bend_f2, &plan_bend_f2, &bench)}) {
+      planner->solve(pp->signature, pp->limits, *plan);
+      if (plan->status != PlanStatus::Optimal) {
+        std::fprintf(stderr, "N = %d %s: %s\n", N, m->name.c_str(), plan->message.c_str());
+        return 1;
+      }
+      m->T = plan->duration_s;
+      m->excess = plan->worst_excess_fine.maxCoeff();
+      m->x_max = planner->states().maxCoeff();
+      m->x0 = planner->states()(0);
     }
-    Method m_plain{"undertow plain"}, m_bend{"undertow bend"};
-    m_plain.T = plan_plain.duration_s;
-    m_plain.excess = plan_plain.worst_excess_fine.maxCoeff();
-    m_plain.x_max = plain.states().maxCoeff();
-    m_plain.x0 = plain.states()(0);
-    m_bend.T = plan_bend.duration_s;
-    m_bend.excess = plan_bend.worst_excess_fine.maxCoeff();
-    m_bend.x_max = bend.states().maxCoeff();
-    m_bend.x0 = bend.states()(0);
     const double plain_own_excess = worstExcess(sig, lim, plain.states(), 8);
 
     const ToppraSetup& ts = setup;
@@ -301,6 +307,14 @@ int main(int argc, char** argv) {
         {&m_plain, [&] { plain.solve(sig, lim, plan_plain); sink = sink + plan_plain.duration_s; }},
         {&m_int, [&] { solveToppra(sig, lim, toppra::Interpolation, ts, x); sink = sink + x(N / 2); }},
         {&m_bend, [&] { bend.solve(sig, lim, plan_bend); sink = sink + plan_bend.duration_s; }},
+        {&m_plain_f2, [&] {
+           plain_f2.solve(bench.signature, bench.limits, plan_plain_f2);
+           sink = sink + plan_plain_f2.duration_s;
+         }},
+        {&m_bend_f2, [&] {
+           bend_f2.solve(bench.signature, bench.limits, plan_bend_f2);
+           sink = sink + plan_bend_f2.duration_s;
+         }},
         {&m_col_re, [&] {
            algo_col->computePathParametrization(ts.vel_start, ts.vel_end);
            sink = sink + algo_col->getParameterizationData().parametrization(N / 2);
@@ -322,19 +336,23 @@ int main(int argc, char** argv) {
                 cs.reps, plain_own_excess);
     std::printf("  %-17s %10s %10s %10s %10s %10s %9s %8s %8s\n", "method", "T [s]", "T toppra", "excess", "x_0",
                 "x max", "us/point", "min", "max");
-    for (const Method* m : {&m_col, &m_int, &m_plain, &m_bend, &m_col_re, &m_int_re}) {
+    for (const Method* m : {&m_col, &m_int, &m_plain, &m_bend, &m_col_re, &m_int_re, &m_plain_f2, &m_bend_f2}) {
       std::printf("  %-17s %10.7f %10.7f %10.2e %10.3f %10.3f %9.4f %8.4f %8.4f\n", m->name.c_str(), m->T, m->T_own,
                   m->excess, m->x0, m->x_max, median(m->us), *std::min_element(m->us.begin(), m->us.end()),
                   *std::max_element(m->us.begin(), m->us.end()));
     }
-    const double c = median(m_col.us), i = median(m_int.us), p = median(m_plain.us), bd = median(m_bend.us);
-    char line[256];
-    std::snprintf(line, sizeof line,
-                  "  N = %4d  plain/colloc %.3f  plain/interp %.3f  bend/colloc %.3f  bend/interp %.3f", N, p / c,
-                  p / i, bd / c, bd / i);
-    ratio_lines.emplace_back(line);
+    const double c = median(m_col.us), i = median(m_int.us);
+    for (auto [tag, p, bd] : {std::make_tuple("     ", median(m_plain.us), median(m_bend.us)),
+                              std::make_tuple("   f2", median(m_plain_f2.us), median(m_bend_f2.us))}) {
+      char line[256];
+      std::snprintf(line, sizeof line,
+                    "  N = %4d %s  plain/colloc %.3f  plain/interp %.3f  bend/colloc %.3f  bend/interp %.3f", N, tag,
+                    p / c, p / i, bd / c, bd / i);
+      ratio_lines.emplace_back(line);
+    }
   }
-  std::printf("\nratios undertow / toppra, new problem each solve (medians of us per point)\n");
+  std::printf("\nratios undertow / toppra, new problem each solve (medians of us per point; f2: undertow on\n"
+              "bench_planner's problem with f2, toppra on f2 = 0)\n");
   for (const std::string& l : ratio_lines) std::printf("%s\n", l.c_str());
   std::printf("load at end %s\n", loadavg().c_str());
   return 0;
