@@ -1450,16 +1450,22 @@ double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan
 
 }  // namespace detail
 
+bool ReachabilityPlanner::singularStage(int k) const {
+  return singular_[static_cast<std::size_t>(k)] || singular_[static_cast<std::size_t>(k) + 1];
+}
+
 double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const PlannerLimits& lim,
-                                        int i, double lo, double hi, double prev, int& lookahead) {
+                                        const detail::ReachJoint* rows, int i, double lo, double hi, double prev,
+                                        int& lookahead) {
   const int N = sig.grid.samples;
   const double dt = sig.grid.dt;
   // Cost of intervals i-1 .. i+1 with x_i = v and the greedy continuation;
   // infinite where the step from v fails (K_i is exact at its top only, the
   // chords of the sqrt terms, so an interior v may have no exact successor).
   const detail::IntervalBend bend_a = bendAt(i), bend_b = i + 2 < N ? bendAt(i + 1) : detail::IntervalBend{};
-  const detail::ReachJoint* reach_a = reachRow(sig, i);
-  const detail::ReachJoint* reach_b = i + 2 < N ? reachRow(sig, i + 1) : nullptr;
+  const std::ptrdiff_t n = sig.joints();
+  const detail::ReachJoint* reach_a = rows + i * n;
+  const detail::ReachJoint* reach_b = i + 2 < N ? rows + (i + 1) * n : nullptr;
   // With a finite cutoff it returns instead a lower bound above the cutoff
   // once it has one (y1 <= the top of K_{i+1}, y2 <= the top of K_{i+2}).
   const double top1 = std::sqrt(x_hi_(i + 1)), top2 = i + 2 < N ? std::sqrt(x_hi_(i + 2)) : 0.0;
@@ -1516,20 +1522,98 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
 void ReachabilityPlanner::greedyForward(const DynamicsSignature& sig, const PlannerLimits& lim,
                                         Plan& plan) {
   const int N = sig.grid.samples;
+  const std::ptrdiff_t n = sig.joints();
   const double none = std::numeric_limits<double>::quiet_NaN();
+  const detail::ReachJoint* rows = reach_rows_.data();
+  std::fill(below_.begin(), below_.end(), 0);
   x_(0) = x_hi_(0);
-  auto singularStage = [&](int k) { return singular_[static_cast<std::size_t>(k)] || singular_[static_cast<std::size_t>(k) + 1]; };
   if (N > 2 && singularStage(0)) {
-    x_(0) = chooseState(sig, lim, 0, x_lo_(0), x_hi_(0), none, plan.lookahead_stages);
+    x_(0) = chooseState(sig, lim, rows, 0, x_lo_(0), x_hi_(0), none, plan.lookahead_stages);
+    below_[0] = x_(0) < x_hi_(0);
   }
   for (int k = 0; k + 1 < N; ++k) {
     double y = 0.0, y_low = 0.0;
     const bool singular = k + 2 < N && singularStage(k + 1);
-    detail::reachHighestFrom(reachRow(sig, k), sig, lim, k, x_(k), x_lo_(k + 1), x_hi_(k + 1), ws_, y,
+    detail::reachHighestFrom(rows + k * n, sig, lim, k, x_(k), x_lo_(k + 1), x_hi_(k + 1), ws_, y,
                              singular ? &y_low : nullptr, bendAt(k));
     if (singular) {
-      y = chooseState(sig, lim, k + 1, y_low, y, x_(k), plan.lookahead_stages);
+      const double highest = y;
+      y = chooseState(sig, lim, rows, k + 1, y_low, y, x_(k), plan.lookahead_stages);
+      below_[static_cast<std::size_t>(k) + 1] = y < highest;
     }
+    x_(k + 1) = y;
+  }
+}
+
+void ReachabilityPlanner::bentSets(const DynamicsSignature& sig, const PlannerLimits& lim) {
+  const int N = sig.grid.samples;
+  constexpr int kUpstream = 4;  // stages before a ridden top (the bent forward steps may meet it earlier)
+  // The stages from kUpstream before each sample where the first plan rides
+  // the top of its set down to where that top is the sample's box (x_cap_:
+  // from there on the next set does not matter).
+  window_.assign(static_cast<std::size_t>(N), 0);
+  for (int k = 0; k < N; ++k) {
+    if (!(x_(k) >= x_hi_(k) * (1.0 - 1e-9))) continue;
+    for (int i = std::max(0, k - kUpstream); i < k; ++i) window_[static_cast<std::size_t>(i)] = 1;
+    int i = k;
+    for (; i < N - 1; ++i) {
+      window_[static_cast<std::size_t>(i)] = 1;
+      if (x_hi_(i) >= x_cap_(i) * (1.0 - 1e-9)) break;
+    }
+    k = std::max(k, i - 1);
+  }
+  for (int k = N - 2; k >= 0; --k) {
+    if (!window_[static_cast<std::size_t>(k)]) continue;
+    if (!window_[static_cast<std::size_t>(k) + 1]) {  // a window's last stage: no hints from the stage after it
+      ws_.chord_hint_omega = ws_.chord_hint_nu = ws_.chord_hint_omega_prev = ws_.chord_hint_nu_prev = 0.0;
+      ws_.chord_slope_omega = 0.0;
+      ws_.structure = {};
+    }
+    double lo = 0.0, hi = 0.0;
+    if (!detail::controllableStage(sig, lim, k, x_lo_(k + 1), x_hi_(k + 1), x_floor_(k), x_cap_(k), ws_, lo, hi, -1,
+                                   nullptr, bendAt(k))) {
+      continue;
+    }
+    // The union with the set without bends (from which the unbent step reaches
+    // the unbent set of k + 1, inside this one): one interval where they meet.
+    if (lo <= x_hi_(k) && x_lo_(k) <= hi) {
+      x_lo_(k) = std::min(lo, x_lo_(k));
+      x_hi_(k) = std::max(hi, x_hi_(k));
+    }
+  }
+}
+
+void ReachabilityPlanner::bentForward(const DynamicsSignature& sig, const PlannerLimits& lim, Plan& plan) {
+  const int N = sig.grid.samples;
+  const int n = sig.joints();
+  detail::ReachJoint* bent = ws_.reach.data();
+  // x_0 and, at the singular stages where the first pass looked ahead to a
+  // state below the highest, the nearest reachable state to its choice
+  // (x_first_); elsewhere the highest bent step.
+  x_(0) = below_[0] ? std::clamp(x_first_(0), x_lo_(0), x_hi_(0)) : x_hi_(0);
+  for (int k = 0; k + 1 < N; ++k) {
+    const bool follow = k + 2 < N && below_[static_cast<std::size_t>(k) + 1];
+    const detail::IntervalBend b = bendAt(k);
+    const detail::ReachJoint* row = reachRow(sig, k);
+    if (b.beta != 0.0) {
+      // controllableSets' coefficients with the bend moving the limits
+      // (reachCoefficients with the bend gives the same).
+      for (int j = 0; j < n; ++j) {
+        detail::ReachJoint& c = bent[j];
+        c = row[j];
+        detail::bendLimits(sig, k, j, b, c.A1, c.B1, c.A2, c.B2, c.Am, c.Bm);
+      }
+    }
+    double y = 0.0, y_low = 0.0;
+    if (!detail::reachHighestFrom(b.beta != 0.0 ? bent : row, sig, lim, k, x_(k), x_lo_(k + 1), x_hi_(k + 1), ws_, y,
+                                  follow ? &y_low : nullptr, b)) {
+      // No bent step inside K_{k+1}: the sets' own model (no bend) has one.
+      bend_(k) = 0.0;
+      detail::reachHighestFrom(row, sig, lim, k, x_(k), x_lo_(k + 1), x_hi_(k + 1), ws_, y,
+                               follow ? &y_low : nullptr);
+      ++plan.unbent_intervals;
+    }
+    if (follow) y = std::clamp(x_first_(k + 1), y_low, y);
     x_(k + 1) = y;
   }
 }
@@ -1548,6 +1632,7 @@ void ReachabilityPlanner::prepare(const DynamicsSignature& sig) {
   const std::size_t rows = static_cast<std::size_t>(std::max(N - 1, 0)) * static_cast<std::size_t>(sig.joints());
   if (reach_rows_.size() != rows) reach_rows_.resize(rows);
   if (singular_.size() != static_cast<std::size_t>(N)) singular_.resize(static_cast<std::size_t>(N));
+  if (below_.size() != static_cast<std::size_t>(N)) below_.resize(static_cast<std::size_t>(N));
 }
 
 void ReachabilityPlanner::fail(Plan& plan, const DynamicsSignature& sig, PlanStatus status, int k,
@@ -1678,6 +1763,7 @@ void ReachabilityPlanner::solveOnGrid(const DynamicsSignature& sig, const Planne
   plan.skipped_island_stages = 0;
   plan.unbounded_samples = 0;
   plan.lookahead_stages = 0;
+  plan.unbent_intervals = 0;
   plan.tightening_iterations = 0;
 
   bend_.resize(0);
@@ -1693,24 +1779,28 @@ void ReachabilityPlanner::solveOnGrid(const DynamicsSignature& sig, const Planne
     const double T_prev = std::isnan(T_known) ? detail::exactDuration(x_, sig.grid.dt, &bend_) : T_known;
     T_known = T_prev;
     x_first_ = x_;
-    const int islands = plan.skipped_island_stages, lookahead = plan.lookahead_stages;
+    const int lookahead = plan.lookahead_stages, unbent = plan.unbent_intervals;
     if (!estimateBends(sig)) break;
-    plan.skipped_island_stages = plan.lookahead_stages = 0;
-    bool ok = controllableSets(sig, lim, plan);
-    if (ok) greedyForward(sig, lim, plan);
-    const double T_new = ok ? detail::exactDuration(x_, sig.grid.dt, &bend_) : T_prev;
-    if (ok && T_new < T_prev) T_known = T_new;
-    if (!ok || !(T_new < T_prev)) {
+    plan.lookahead_stages = plan.unbent_intervals = 0;
+    // Every pass's sets contain the first pass's (bentForward's fallback).
+    if (pass == 0) {
+      x_lo_unbent_ = x_lo_;
+      x_hi_unbent_ = x_hi_;
+    } else {
+      x_lo_ = x_lo_unbent_;
+      x_hi_ = x_hi_unbent_;
+    }
+    bentSets(sig, lim);
+    bentForward(sig, lim, plan);
+    const double T_new = detail::exactDuration(x_, sig.grid.dt, &bend_);
+    if (!(T_new < T_prev)) {
       bend_ = bend_prev_;
       x_ = x_first_;
-      plan.status = PlanStatus::Optimal;
-      plan.message.clear();
-      plan.infeasible_joint = -1;
-      plan.infeasible_time_s = 0.0;
-      plan.skipped_island_stages = islands;
       plan.lookahead_stages = lookahead;
+      plan.unbent_intervals = unbent;
       break;
     }
+    T_known = T_new;
   }
   plan.grid = sig.grid;
   plan.bend = bend_;
@@ -1835,7 +1925,7 @@ void ReachabilityPlanner::solveRateLimited(const DynamicsSignature& sig, const P
   plan.rate_iterations = rounds;
   plan.rate_nlp_iterations = nlp;
   plan.worst_rate = worst;
-  plan.skipped_island_stages = plan.unbounded_samples = plan.lookahead_stages = plan.tightening_iterations = 0;
+  plan.skipped_island_stages = plan.unbounded_samples = plan.lookahead_stages = plan.unbent_intervals = plan.tightening_iterations = 0;
   markSpeedBounds(res.x, lim, plan);
   MessageText m;
   m << "Optimal: T = " << plan.duration_s << " s over base T1 = " << sig.grid.duration()

@@ -428,6 +428,9 @@ struct Plan {
   /// Samples where greedyForward chose x_k below the greedy maximum because
   /// the stage was singular (header comment), reachability only.
   int lookahead_stages = 0;
+  /// Intervals of the bend pass whose bent step found nothing in the sets
+  /// built without bends and that run unbent (Plan::bend 0), reachability only.
+  int unbent_intervals = 0;
   /// Always 0: no tightening re-plans since the first-order hold.
   int tightening_iterations = 0;
   /// With PlannerOptions::current_rate_max: the solves of its outer
@@ -637,6 +640,17 @@ class ReachabilityPlanner {
   bool sampleBoxes(const DynamicsSignature& signature, const PlannerLimits& limits, Plan& plan);
   bool controllableSets(const DynamicsSignature& signature, const PlannerLimits& limits, Plan& plan);
   void greedyForward(const DynamicsSignature& signature, const PlannerLimits& limits, Plan& plan);
+  /// The bend pass's forward pass (header comment, "Bend correction"): the
+  /// steps of greedyForward with each interval's bend (Plan::bend) inside the
+  /// sets controllableSets built without bends; where a bent step finds
+  /// nothing in K_{k+1}, the unbent one (always exists) and that bend is 0.
+  /// No look-ahead: where greedyForward's chose a state below the highest,
+  /// the reachable state nearest to that choice (states() before the call).
+  void bentForward(const DynamicsSignature& signature, const PlannerLimits& limits, Plan& plan);
+  /// The bend pass's sets: next to the samples where the first plan rides the
+  /// top of its set, K_k again with interval k's bend, united with the set
+  /// without bends (header comment, "Bend correction").
+  void bentSets(const DynamicsSignature& signature, const PlannerLimits& limits);
   const Eigen::VectorXd& setLower() const { return x_lo_; }   ///< K_k lower ends
   const Eigen::VectorXd& setUpper() const { return x_hi_; }   ///< K_k upper ends
   const Eigen::VectorXd& states() const { return x_; }        ///< x_k of the forward pass
@@ -644,8 +658,10 @@ class ReachabilityPlanner {
   void prepare(const DynamicsSignature& signature);
 
  private:
-  double chooseState(const DynamicsSignature& sig, const PlannerLimits& lim, int i, double lo,
-                     double hi, double prev, int& lookahead);
+  // rows: per interval and joint (k n + j) the coefficients of the steps (reach_rows_ or bent_rows_)
+  double chooseState(const DynamicsSignature& sig, const PlannerLimits& lim, const detail::ReachJoint* rows,
+                     int i, double lo, double hi, double prev, int& lookahead);
+  bool singularStage(int k) const;  // singular_ at k or k + 1
   static void fail(Plan& plan, const DynamicsSignature& sig, PlanStatus status, int k, int joint,
                    const std::string& why);
   void solveOnGrid(const DynamicsSignature& sig, const PlannerLimits& lim, Plan& plan);
@@ -663,6 +679,8 @@ class ReachabilityPlanner {
   Eigen::VectorXd rate_cap_;
   // PlannerOptions::bend_passes: per interval bend and middle x (empty = none)
   Eigen::VectorXd bend_, bend_xm_, bend_root_, bend_prev_, bend_next_, x_first_;
+  // the first pass's K_k (controllableSets without bends), kept for later bend passes
+  Eigen::VectorXd x_lo_unbent_, x_hi_unbent_;
   detail::IntervalBend bendAt(int k) const {
     return bend_.size() == 0 ? detail::IntervalBend{} : detail::IntervalBend{bend_(k), bend_xm_(k), bend_root_(k)};
   }
@@ -674,6 +692,10 @@ class ReachabilityPlanner {
   std::vector<detail::ReachJoint> reach_rows_;
   // per sample: detail::singularSample (sampleBoxes), read by greedyForward
   std::vector<char> singular_;
+  // per sample: greedyForward's look-ahead chose x_k below the highest state
+  std::vector<char> below_;
+  // per stage: bentSets recomputes K_k with the bend
+  std::vector<char> window_;
   const detail::ReachJoint* reachRow(const DynamicsSignature& sig, int k) const {
     return reach_rows_.data() + static_cast<std::ptrdiff_t>(k) * sig.joints();
   }
