@@ -1174,6 +1174,101 @@ TEST(ReachabilityPlanner, BendPassReachesTheConvergedOptimum) {
   }
 }
 
+// The bend pass's passes against brute force (planner.hpp, "Bend
+// correction"): bentSets' sets contain controllableSets' and every state in
+// them (41 per set, ends included) has a successor in the next set, with its
+// interval's bend or without (the best margin over x_{k+1}, maximised by
+// golden section: the worst condition is unimodal in x_{k+1}), so the bent
+// forward steps can never be stranded; somewhere they are larger (the bends
+// buy speed). bentForward's states stay in them and meet every condition
+// with the bends it reports. The windows (stages next to the ridden tops)
+// give the plan of all stages rebuilt, to 1e-9 in T.
+TEST(ReachabilityPlanner, BendPassSetsKeepASuccessorForEveryState) {
+  const Eigen::Vector2d q0(-0.4, 0.3), delta(1.6, 1.2);
+  struct Case {
+    const char* name;
+    bool through;
+  };
+  for (const Case& c : {Case{"through", true}, Case{"rest to rest", false}}) {
+    const BaseGrid g = gridOf(41);
+    const DynamicsSignature sig =
+        signatureOf(fullModel(), g, c.through ? movingThrough(g, q0, delta) : motionOf(g, Profile::Cosine));
+    const PlannerLimits lim = symmetric(1.0, 0.5);
+    const int N = g.samples;
+    ReachabilityPlanner planner;
+    planner.prepare(sig);
+    Plan plan;
+    ASSERT_TRUE(planner.sampleBoxes(sig, lim, plan));
+    ASSERT_TRUE(planner.controllableSets(sig, lim, plan)) << plan.message;
+    const Eigen::VectorXd lo1 = planner.setLower(), hi1 = planner.setUpper();
+    planner.greedyForward(sig, lim, plan);
+    const Eigen::VectorXd x1 = planner.states();
+    ASSERT_TRUE(planner.estimateBends(sig)) << c.name;
+    const Eigen::VectorXd bend = planner.bends();
+    planner.bentSets(sig, lim);
+    const Eigen::VectorXd lo2 = planner.setLower(), hi2 = planner.setUpper();
+    double larger = 0.0;
+    for (int k = 0; k < N; ++k) {
+      EXPECT_LE(lo2(k), lo1(k)) << c.name << " sample " << k;
+      EXPECT_GE(hi2(k), hi1(k)) << c.name << " sample " << k;
+      larger = std::max(larger, hi2(k) / hi1(k) - 1.0);
+    }
+    EXPECT_GT(larger, 1e-3) << c.name;
+    auto bestMargin = [&](int k, double s, const detail::IntervalBend& b) {
+      auto m = [&](double y) { return detail::intervalMargin(sig, lim, k, s, y, -1, b); };
+      double a = lo2(k + 1), z = hi2(k + 1);
+      double best = std::max(m(a), m(z));
+      const double r = 0.5 * (std::sqrt(5.0) - 1.0);
+      double p = z - r * (z - a), q = a + r * (z - a), mp = m(p), mq = m(q);
+      for (int it = 0; it < 200 && z - a > 1e-15 * (1.0 + z); ++it) {
+        if (mp < mq) {
+          a = p;
+          p = q;
+          mp = mq;
+          q = a + r * (z - a);
+          mq = m(q);
+        } else {
+          z = q;
+          q = p;
+          mq = mp;
+          p = z - r * (z - a);
+          mp = m(p);
+        }
+      }
+      return std::max({best, mp, mq});
+    };
+    double worst = std::numeric_limits<double>::infinity();
+    for (int k = 0; k + 1 < N; ++k) {
+      const detail::IntervalBend b{bend(k), 0.5 * (x1(k) + x1(k + 1))};
+      for (int i = 0; i <= 40; ++i) {
+        const double s = lo2(k) + (hi2(k) - lo2(k)) * i / 40.0;
+        worst = std::min(worst, std::max(bestMargin(k, s, b), bestMargin(k, s, {})));
+      }
+    }
+    EXPECT_GE(worst, -1e-9) << c.name;
+    planner.bentForward(sig, lim, plan);
+    const Eigen::VectorXd x2 = planner.states(), used = planner.bends();
+    for (int k = 0; k + 1 < N; ++k) {
+      EXPECT_GE(x2(k), lo2(k) * (1 - 1e-12)) << c.name << " sample " << k;
+      EXPECT_LE(x2(k), hi2(k) * (1 + 1e-12)) << c.name << " sample " << k;
+      const detail::IntervalBend b{used(k), 0.5 * (x1(k) + x1(k + 1))};
+      EXPECT_GE(detail::intervalMargin(sig, lim, k, x2(k), x2(k + 1), -1, b), -1e-9) << c.name << " interval " << k;
+    }
+    const double T_windows = detail::exactDuration(x2, g.dt, &used);
+    EXPECT_LT(T_windows, detail::exactDuration(x1, g.dt) * (1 - 1e-3)) << c.name;
+    // All stages rebuilt, from the same first pass.
+    ReachabilityPlanner all;
+    all.prepare(sig);
+    ASSERT_TRUE(all.sampleBoxes(sig, lim, plan));
+    ASSERT_TRUE(all.controllableSets(sig, lim, plan));
+    all.greedyForward(sig, lim, plan);
+    ASSERT_TRUE(all.estimateBends(sig));
+    all.bentSets(sig, lim, true);
+    all.bentForward(sig, lim, plan);
+    EXPECT_NEAR(detail::exactDuration(all.states(), g.dt, &all.bends()), T_windows, 1e-9 * T_windows) << c.name;
+  }
+}
+
 // ------------------------------------------------------------------ reuse, arm
 
 TEST(ReachabilityPlanner, ReusedWorkspaceGivesIdenticalResults) {

@@ -1545,14 +1545,14 @@ void ReachabilityPlanner::greedyForward(const DynamicsSignature& sig, const Plan
   }
 }
 
-void ReachabilityPlanner::bentSets(const DynamicsSignature& sig, const PlannerLimits& lim) {
+void ReachabilityPlanner::bentSets(const DynamicsSignature& sig, const PlannerLimits& lim, bool every_stage) {
   const int N = sig.grid.samples;
   constexpr int kUpstream = 4;  // stages before a ridden top (the bent forward steps may meet it earlier)
   // The stages from kUpstream before each sample where the first plan rides
   // the top of its set down to where that top is the sample's box (x_cap_:
   // from there on the next set does not matter).
-  window_.assign(static_cast<std::size_t>(N), 0);
-  for (int k = 0; k < N; ++k) {
+  window_.assign(static_cast<std::size_t>(N), every_stage ? 1 : 0);
+  for (int k = 0; k < N && !every_stage; ++k) {
     if (!(x_(k) >= x_hi_(k) * (1.0 - 1e-9))) continue;
     for (int i = std::max(0, k - kUpstream); i < k; ++i) window_[static_cast<std::size_t>(i)] = 1;
     int i = k;
@@ -1587,6 +1587,7 @@ void ReachabilityPlanner::bentForward(const DynamicsSignature& sig, const Planne
   const int N = sig.grid.samples;
   const int n = sig.joints();
   detail::ReachJoint* bent = ws_.reach.data();
+  x_first_ = x_;
   // x_0 and, at the singular stages where the first pass looked ahead to a
   // state below the highest, the nearest reachable state to its choice
   // (x_first_); elsewhere the highest bent step.
@@ -1778,7 +1779,6 @@ void ReachabilityPlanner::solveOnGrid(const DynamicsSignature& sig, const Planne
     bend_prev_ = bend_;
     const double T_prev = std::isnan(T_known) ? detail::exactDuration(x_, sig.grid.dt, &bend_) : T_known;
     T_known = T_prev;
-    x_first_ = x_;
     const int lookahead = plan.lookahead_stages, unbent = plan.unbent_intervals;
     if (!estimateBends(sig)) break;
     plan.lookahead_stages = plan.unbent_intervals = 0;

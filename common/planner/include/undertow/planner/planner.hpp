@@ -640,17 +640,28 @@ class ReachabilityPlanner {
   bool sampleBoxes(const DynamicsSignature& signature, const PlannerLimits& limits, Plan& plan);
   bool controllableSets(const DynamicsSignature& signature, const PlannerLimits& limits, Plan& plan);
   void greedyForward(const DynamicsSignature& signature, const PlannerLimits& limits, Plan& plan);
-  /// The bend pass's forward pass (header comment, "Bend correction"): the
-  /// steps of greedyForward with each interval's bend (Plan::bend) inside the
-  /// sets controllableSets built without bends; where a bent step finds
-  /// nothing in K_{k+1}, the unbent one (always exists) and that bend is 0.
-  /// No look-ahead: where greedyForward's chose a state below the highest,
-  /// the reachable state nearest to that choice (states() before the call).
+  /// The bend pass (header comment, "Bend correction"), after greedyForward
+  /// or an earlier bend pass: each interval's bend from states() (false if
+  /// there is none to make, N < 4 or x straight everywhere).
+  bool estimateBends(const DynamicsSignature& signature);
+  /// The bend pass's sets: setLower() / setUpper() must be controllableSets'
+  /// (without bends). From kUpstream (4) stages before each sample where
+  /// states() ride the top of its set down to the first sample where that
+  /// top is the sample's box (from there on the next set cannot raise it),
+  /// K_k again with interval k's bend from the bent K_{k+1}, united with the
+  /// set without bends where they meet (else that one): every state of these
+  /// sets has a successor in the next one, with its bend or, from the unbent
+  /// set, without. every_stage: all stages (tests: what the windows skip).
+  void bentSets(const DynamicsSignature& signature, const PlannerLimits& limits, bool every_stage = false);
+  /// The bend pass's forward pass: greedyForward's steps with each interval's
+  /// bend inside bentSets' sets, from K_0's top (or the earlier x_0 where
+  /// greedyForward looked ahead below it); where a bent step finds nothing in
+  /// K_{k+1}, the unbent one, and that interval's bend is 0 (Plan::
+  /// unbent_intervals). No look-ahead: where greedyForward's chose a state
+  /// below the highest, the reachable state nearest to that choice.
   void bentForward(const DynamicsSignature& signature, const PlannerLimits& limits, Plan& plan);
-  /// The bend pass's sets: next to the samples where the first plan rides the
-  /// top of its set, K_k again with interval k's bend, united with the set
-  /// without bends (header comment, "Bend correction").
-  void bentSets(const DynamicsSignature& signature, const PlannerLimits& limits);
+  /// Each interval's bend (Plan::bend; empty before estimateBends).
+  const Eigen::VectorXd& bends() const { return bend_; }
   const Eigen::VectorXd& setLower() const { return x_lo_; }   ///< K_k lower ends
   const Eigen::VectorXd& setUpper() const { return x_hi_; }   ///< K_k upper ends
   const Eigen::VectorXd& states() const { return x_; }        ///< x_k of the forward pass
@@ -684,7 +695,6 @@ class ReachabilityPlanner {
   detail::IntervalBend bendAt(int k) const {
     return bend_.size() == 0 ? detail::IntervalBend{} : detail::IntervalBend{bend_(k), bend_xm_(k), bend_root_(k)};
   }
-  bool estimateBends(const DynamicsSignature& sig);
   // per sample: K_k, box, speed cap (lambda_min / velocity), forward states
   Eigen::VectorXd x_lo_, x_hi_, x_cap_, x_floor_, x_speed_cap_, x_;
   // per interval and joint (k n + j): reachCoefficients, written by
