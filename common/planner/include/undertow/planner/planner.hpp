@@ -75,7 +75,7 @@
 //     necessary); PlannerOptions::subdivision = m puts m knots of x in every
 //     interval: +0.12 / +0.053 / +0.027 % at m = 2 / 4 / 6 against the 32x
 //     grid, m times the cost. The bend pass below removes the first-order
-//     term at twice the cost (the default).
+//     term at 1.4x the cost of the plain hold (the default).
 //
 //     Bend correction (PlannerOptions::bend_passes, ReachabilityPlanner::
 //     estimateBends): x gets a fixed bend b_k per interval,
@@ -85,14 +85,26 @@
 //     (detail::bendLimits: the start current gains c_k b_k, the far one
 //     loses c_{k+1} b_k, c = f4 / (2 dt); the cubic u(tau) keeps the hull
 //     through the middle condition with its limits moved by the inner
-//     Bernstein shares), so the same passes solve it exactly. After the
-//     first solve, b_k = -d_k dt / 2 with d_k the change of chord slope
+//     Bernstein shares), so the same stage and step functions apply. After
+//     the first solve, b_k = -d_k dt / 2 with d_k the change of chord slope
 //     between neighbouring intervals (minmod of the one-sided differences:
 //     0 at a switch; the next two at the path's ends; 0 where x varies by
 //     more than 2x on the interval, |b_k| <= x / 4), i.e. -x'' dt^2 / 2 of
 //     the plan: an arc that rides a limit meets it with the right slope at
-//     both ends (trapezoid instead of explicit Euler), and the passes run
-//     again with these bends (kept if T is lower, else the first plan). The
+//     both ends (trapezoid instead of explicit Euler). The bent plan is not
+//     a second solve: the forward steps run again with these bends
+//     (bentForward) inside sets that contain the first pass's sets K_k, so a
+//     state without a bent step still has the unbent one into K_{k+1} (that
+//     interval then stays straight). Where the first plan rides the top of a
+//     set (from 4 stages before down to the first sample whose set top is its
+//     box, beyond which the next set cannot matter), bentSets builds K_k
+//     again with the bend from the bent K_{k+1} and unites it with the
+//     unbent K_k (on the paper path and the benchmark 19-24 % of the stages;
+//     all of them on a path that brakes at its limit throughout); elsewhere
+//     the first pass's sets stand, their tops above the plan. Kept if T is
+//     lower, else the first plan. Against rebuilding every stage with its
+//     bend (the design until session 12: 2x the plain cost) T is the same to
+//     8 digits on the paper path and to 1e-9 in the test. The
 //     plan stays feasible between samples on its own model (Plan::bend, the
 //     check grid and campaign::planTimeScale use it). Paper path: T +0.22 /
 //     +0.030 / +0.006 % above the converged optimum at N = 201 / 721 / 2001
@@ -161,8 +173,15 @@
 //                         sqrt(x_k) wide or the cost is within a relative
 //                         1e-9 of its convex lower bound, detail::
 //                         minimizeKinked; counted in Plan::lookahead_stages);
-//       estimateBends     the bends of the next pass from the plan (above);
-//                         controllableSets and greedyForward run again;
+//       estimateBends     the bends from the plan (above);
+//       bentSets          K_k again with the bend next to the ridden tops,
+//                         united with the unbent sets (above);
+//       bentForward       greedyForward's steps with the bends inside them,
+//                         unbent where a bent step finds nothing (Plan::
+//                         unbent_intervals), without the look-ahead: at the
+//                         singular stages where greedyForward chose a state
+//                         below the highest, the reachable state nearest to
+//                         its choice;
 //       planFromStates    lambda, dlambda and the exact duration (below);
 //       evaluatePlan      validation on the samples and the check grid
 //                         (an interval's points are skipped where a lower
@@ -359,8 +378,10 @@ struct PlannerOptions {
   int rate_nlp_iterations_max = 500;
   /// Bend passes (header comment, "Bend correction"): after the first-order-
   /// hold solve, x gets a fixed bend per interval estimated from that plan's
-  /// slopes and the passes run again with it (>= 0; 0 = the plain first-
-  /// order hold, Plan::bend empty). Ignored with current_rate_max finite.
+  /// slopes and the forward steps run again with it, inside the sets rebuilt
+  /// with the bends where the plan rides their tops (>= 0; 0 = the plain
+  /// first-order hold, Plan::bend empty). Ignored with current_rate_max
+  /// finite.
   int bend_passes = 1;
 };
 
