@@ -241,14 +241,14 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
     }
     return v;
   };
-  double x1 = N > 0 ? xAt(0) : 0.0;
+  double x1 = N > 0 ? xAt(0) : 0.0, w1 = std::sqrt(x1);
   for (int k = 0; k + 1 < N && R > 1; ++k) {
-    const double x0 = x1;
+    const double x0 = x1, w0 = w1;
     x1 = xAt(k + 1);
+    w1 = std::sqrt(x1);
     const double half_dx = 0.5 * (x1 - x0) / dt;
     // Bent interval: x(tau) = linear + b tau (1 - tau), x'/2 = half_dx + hb (1 - 2 tau).
     const double b = bend ? bend[k] : 0.0, hb = 0.5 * b / dt;
-    const double w0 = std::sqrt(x0), w1 = std::sqrt(x1);
     const double w_lo = b < 0.0 ? std::sqrt(std::max(std::min(x0, x1) + 0.25 * b, 0.0)) : std::min(w0, w1);
     const double w_hi = b > 0.0 ? std::sqrt(std::max(x0, x1) + 0.25 * b) : std::max(w0, w1);
     // Unbent: sqrt(x) minus its chord lies in [0, concave] (the tangent at the
@@ -308,7 +308,7 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
       if (ends_only) {
         for (const int m : {0, R}) {
           const double tau = taus[m], rest = rests[m];
-          const double xm = rest * x0 + tau * x1 + b * tau * rest, w = std::sqrt(xm);
+          const double xm = m == 0 ? x0 : x1, w = m == 0 ? w0 : w1;  // the ends: x_k, x_{k+1}
           const double u = rest * (a1 + a2 * w + a3 * xm + a4) + tau * (b1 + b2 * w + b3 * xm + b4);
           const double l = u - (rest * lo0 + tau * lo1), h = (rest * hi0 + tau * hi1) - u;
           const double mm = h < l ? h : l;
