@@ -511,6 +511,15 @@ TEST(ReachabilityPlanner, EveryLimitMatchesExhaustiveSearch) {
   }
 }
 
+// The first plan's passes one by one: prepare, sampleBoxes, controllableSets,
+// greedyForward (setLower / setUpper keep controllableSets' sets).
+void runFirstPasses(ReachabilityPlanner& planner, const DynamicsSignature& sig, const PlannerLimits& lim, Plan& plan) {
+  planner.prepare(sig);
+  ASSERT_TRUE(planner.sampleBoxes(sig, lim, plan));
+  ASSERT_TRUE(planner.controllableSets(sig, lim, plan)) << plan.message;
+  planner.greedyForward(sig, lim, plan);
+}
+
 // The passes one by one (planner.hpp) on a tiny problem with limits of every
 // kind: sampleBoxes gives the per-sample box written out by hand,
 // controllableSets gives K_k whose ends are the lowest / highest x_k from which
@@ -525,12 +534,9 @@ TEST(ReachabilityPlanner, EachPassMatchesItsReference) {
   lim.lambda_min = 0.25;
   lim.x_end_max = 4.0;
   ReachabilityPlanner planner;
-  planner.prepare(sig);
   Plan plan;
-  ASSERT_TRUE(planner.sampleBoxes(sig, lim, plan));
-  ASSERT_TRUE(planner.controllableSets(sig, lim, plan)) << plan.message;
+  ASSERT_NO_FATAL_FAILURE(runFirstPasses(planner, sig, lim, plan));
   const Eigen::VectorXd lo = planner.setLower(), hi = planner.setUpper();
-  planner.greedyForward(sig, lim, plan);
   const Eigen::VectorXd x = planner.states();
   // The last set is the box: x in [1/lambda_max^2, min(1/lambda_min^2, x_end_max)].
   EXPECT_DOUBLE_EQ(lo(g.samples - 1), 1.0 / (40.0 * 40.0));
@@ -1196,12 +1202,9 @@ TEST(ReachabilityPlanner, BendPassSetsKeepASuccessorForEveryState) {
     const PlannerLimits lim = symmetric(1.0, 0.5);
     const int N = g.samples;
     ReachabilityPlanner planner;
-    planner.prepare(sig);
     Plan plan;
-    ASSERT_TRUE(planner.sampleBoxes(sig, lim, plan));
-    ASSERT_TRUE(planner.controllableSets(sig, lim, plan)) << plan.message;
+    ASSERT_NO_FATAL_FAILURE(runFirstPasses(planner, sig, lim, plan));
     const Eigen::VectorXd lo1 = planner.setLower(), hi1 = planner.setUpper();
-    planner.greedyForward(sig, lim, plan);
     const Eigen::VectorXd x1 = planner.states();
     ASSERT_TRUE(planner.estimateBends(sig)) << c.name;
     const Eigen::VectorXd bend = planner.bends();
@@ -1258,10 +1261,7 @@ TEST(ReachabilityPlanner, BendPassSetsKeepASuccessorForEveryState) {
     EXPECT_LT(T_windows, detail::exactDuration(x1, g.dt) * (1 - 1e-3)) << c.name;
     // All stages rebuilt, from the same first pass.
     ReachabilityPlanner all;
-    all.prepare(sig);
-    ASSERT_TRUE(all.sampleBoxes(sig, lim, plan));
-    ASSERT_TRUE(all.controllableSets(sig, lim, plan));
-    all.greedyForward(sig, lim, plan);
+    ASSERT_NO_FATAL_FAILURE(runFirstPasses(all, sig, lim, plan));
     ASSERT_TRUE(all.estimateBends(sig));
     all.bentSets(sig, lim, true);
     all.bentForward(sig, lim, plan);
