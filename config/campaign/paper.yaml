@@ -79,7 +79,7 @@ campaign:
     solver: reachability               # reachability (default) | grid (the paper's search)
     # subdivision: 6                    # knots of x per base interval: T error / m, cost x m (planner.hpp)
     # A bent x per interval (planner.hpp "Bend correction"): the plan 0.26 -> 0.03 % above the
-    # converged optimum at this grid, twice the solve (0.4 -> 0.9 ms); T* 0.5100 -> 0.5093 s,
+    # converged optimum at this grid, 1.4x the solve's instructions; T* 0.5100 -> 0.5093 s,
     # T_opt / T* and the true peak within their targets (README, "bend pass"). 0 = the plain hold.
     bend_passes: 1
     # current_rate_max_A_s: 300         # |du/dt| <= R [A/s] on the plan's samples: no bang-bang jumps, T cost (planner.hpp)

@@ -351,6 +351,12 @@ TEST(PaperCampaign, RateLimitedOptimumMeetsTheRateAtEveryControlPeriod) {
       paperWith({{"    bend_passes: 1\n", "    bend_passes: 0\n    current_rate_max_A_s: 300\n"}});
   EXPECT_EQ(campaign::optimumFeedforward(unlimited, rate), campaign::optimumFeedforward(unlimited, period, 0.0, true));
   EXPECT_EQ(campaign::optimumFeedforward(unlimited, paperWith({})), campaign::optimumFeedforward(unlimited, period, 0.0));
+  // The shipped rate-limited campaign: paper.yaml with 100 A/s and no bends.
+  const campaign::CampaignSettings shipped =
+      campaign::CampaignSettings::loadFile(sourceDir() + "/config/campaign/paper_rate_limited.yaml");
+  EXPECT_EQ(shipped.planner_options.current_rate_max, 100.0);
+  EXPECT_EQ(shipped.planner_options.bend_passes, 0);
+  EXPECT_EQ(shipped.base_dt_s, paperWith({}).base_dt_s);
 }
 
 TEST(PaperCampaign, ViscousStructureIsReadAndChecked) {
