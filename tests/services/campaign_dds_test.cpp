@@ -1,20 +1,27 @@
 // The whole campaign across five processes over localhost DDS, and a planner
 // replaced mid-campaign (the newcomer gets the latched signature), wrong-size
-// samples dropped by the services without crashing them. Domains
-// 140..149. Bounded: each run has a 120 s limit and kills what it started.
+// samples dropped by the services without crashing them, a current-rate
+// limited PlanRequest answered by the planner service. Domains 140..149.
+// Bounded: each run has a 120 s limit and kills what it started.
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <regex>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include "../support/paper_problem.hpp"
 #include "child_process.hpp"
 #include "dds_test_support.hpp"
+#include "undertow/dds_runtime/conversions.hpp"
 #include "undertow/dds_runtime/heartbeat.hpp"
 #include "undertow/dds_runtime/runtime.hpp"
 #include "undertow/dds_runtime/topics.hpp"
@@ -212,6 +219,72 @@ TEST(CampaignOverDds, WrongSizeSamplesAreDroppedAndNobodyCrashes) {
     p->signal(SIGTERM);
     EXPECT_EQ(p->wait(10s), 0) << p->output();
   }
+}
+
+// The planner service answers a PlanRequest with a current-rate limit
+// (planner.hpp, current_rate_max; its interior point takes seconds, the
+// heartbeat says working meanwhile): the paper path's model signature at the
+// campaign grid, R = 100 per second; the Plan it publishes meets the limits at
+// its samples and the rate between them (in the motion's own time, within the
+// planner's relative 1e-3), and is slower than the plan without the rate.
+TEST(CampaignOverDds, PlannerAnswersARateLimitedRequest) {
+  const std::string work = ::testing::TempDir() + "/campaign_144";
+  fs::create_directories(work);
+  test::ChildProcess planner(exe("planner"), {"--config", config("planner"), "--domain", "144"}, work + "/planner.log");
+  Runtime rt(test::clientOptions(144));
+  HealthMonitor health(rt, 1000ms);
+  auto& sig = rt.makeWriter<idl::DynamicsSignature>(topics::kSignature, topics::kProfileLatched);
+  auto& req = rt.makeWriter<idl::PlanRequest>(topics::kPlanRequest, topics::kProfileLatched);
+  auto& plans = rt.makeReader<idl::Plan>(topics::kPlan, topics::kProfileLatched);
+  ASSERT_TRUE(health.waitAlive({"planner"}, 20s)) << planner.output();
+  ASSERT_TRUE(sig.waitForReaders(1, 20s));
+  ASSERT_TRUE(req.waitForReaders(1, 20s));
+  const undertow::test::PlanningProblem problem = undertow::test::paperPlanningProblem(0.0025);
+  const PlannerLimits& lim = problem.limits;
+  const double R = 100.0;
+  auto request = [&](unsigned long long id, double rate) {
+    idl::PlanRequest r;
+    r.request_id(id);
+    r.current_min_A(std::vector<double>(lim.u_min.data(), lim.u_min.data() + lim.u_min.size()));
+    r.current_max_A(std::vector<double>(lim.u_max.data(), lim.u_max.data() + lim.u_max.size()));
+    r.lambda_max(10.0);
+    r.current_rate_max_A_s(rate);
+    r.bend_passes(0);
+    return r;
+  };
+  auto planFor = [&](unsigned long long id) -> std::optional<idl::Plan> {
+    const auto end = std::chrono::steady_clock::now() + 90s;
+    while (std::chrono::steady_clock::now() < end) {
+      if (auto p = plans.take(100ms); p && p->request_id() == id) return p;
+    }
+    return std::nullopt;
+  };
+  ASSERT_TRUE(req.write(request(1, 0.0)));
+  ASSERT_TRUE(sig.write(toIdl(problem.signature, "paper")));
+  const std::optional<idl::Plan> free = planFor(1);
+  ASSERT_TRUE(free.has_value()) << planner.output();
+  ASSERT_EQ(free->status(), idl::PLAN_OPTIMAL) << free->reason();
+  ASSERT_TRUE(req.write(request(2, R)));
+  const std::optional<idl::Plan> limited = planFor(2);
+  ASSERT_TRUE(limited.has_value()) << planner.output();
+  ASSERT_EQ(limited->status(), idl::PLAN_OPTIMAL) << limited->reason();
+  const Eigen::MatrixXd u = toEigen(limited->u_opt_A(), "Plan.u_opt_A");
+  const std::vector<double>& lambda = limited->lambda_opt();
+  ASSERT_EQ(u.cols(), static_cast<Eigen::Index>(lambda.size()));
+  double worst_rate = 0.0, worst_excess = 0.0;
+  for (Eigen::Index k = 0; k < u.cols(); ++k) {
+    worst_excess = std::max({worst_excess, (u.col(k) - lim.u_max).maxCoeff(), (lim.u_min - u.col(k)).maxCoeff()});
+    if (k + 1 == u.cols()) break;
+    const double dtau = 2.0 * 0.0025 / (1.0 / lambda[static_cast<std::size_t>(k)] + 1.0 / lambda[static_cast<std::size_t>(k) + 1]);
+    worst_rate = std::max(worst_rate, (u.col(k + 1) - u.col(k)).cwiseAbs().maxCoeff() / dtau);
+  }
+  EXPECT_LE(worst_rate, R * (1.0 + 1e-3) + 1e-9);
+  EXPECT_GT(worst_rate, 0.9 * R);  // the rate binds somewhere
+  EXPECT_LE(worst_excess, 1e-9);
+  EXPECT_GT(limited->t_opt_s(), free->t_opt_s() * 1.001);
+  EXPECT_LT(limited->t_opt_s(), free->t_opt_s() * 1.10);
+  planner.signal(SIGTERM);
+  EXPECT_EQ(planner.wait(10s), 0) << planner.output();
 }
 
 }  // namespace
