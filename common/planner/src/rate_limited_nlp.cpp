@@ -346,6 +346,14 @@ RateNlpResult solveRateLimitedNlp(const DynamicsSignature& sig, const PlannerLim
   app->Options()->SetIntegerValue("max_iter", max_iterations);
   app->Options()->SetStringValue("mu_strategy", "adaptive");
   app->Options()->SetStringValue("honor_original_bounds", "yes");
+  // MUMPS costs about 1.5 us per row of the KKT system (N + 2 m = 9001 rows
+  // at N = 1001, one joint) whatever its structure: a tridiagonal system of
+  // that size also takes 13-16 ms to factor. AMD orders this banded system
+  // with less overhead than the default (METIS), and one back-solve without
+  // the forced refinement step is accurate enough (Ipopt still refines when
+  // the residual asks for it).
+  app->Options()->SetIntegerValue("mumps_pivot_order", 0);
+  app->Options()->SetIntegerValue("min_refinement_steps", 0);
   if (app->Initialize() != Ipopt::Solve_Succeeded) {
     out.message = "Ipopt did not initialise";
     return out;
