@@ -1459,6 +1459,30 @@ TEST(ReachabilityPlanner, CurrentRateLimitOnThePaperArmCostsWhatTheRampsNeed) {
   EXPECT_NE(none.message.find("the interior point found no plan either"), std::string::npos) << none.message;
 }
 
+// The rate limit's banded interior point against Ipopt on the same problem
+// (PlannerOptions::rate_nlp_banded false): the paper path at R = 100 / 60 /
+// 30 (the rounds find a plan at 100, none at 30: both starts) lands within
+// 1e-5 relative of Ipopt's T and meets the same rate and limits (the banded
+// solver stopped after 8 iterations and taken as it is fails it).
+TEST(ReachabilityPlanner, RateLimitBandedSolverMatchesIpopt) {
+  const test::PlanningProblem problem = test::paperPlanningProblem(0.005);
+  const DynamicsSignature& sig = problem.signature;
+  const PlannerLimits& lim = problem.limits;
+  for (double R : {100.0, 60.0, 30.0}) {
+    PlannerOptions banded, ipopt;
+    banded.current_rate_max = ipopt.current_rate_max = R;
+    ipopt.rate_nlp_banded = false;
+    const Plan a = planTimeOptimal(sig, lim, banded), b = planTimeOptimal(sig, lim, ipopt);
+    ASSERT_EQ(a.status, PlanStatus::Optimal) << R << ": " << a.message;
+    ASSERT_EQ(b.status, PlanStatus::Optimal) << R << ": " << b.message;
+    EXPECT_GT(a.rate_nlp_iterations, 0) << R;
+    EXPECT_NEAR(a.duration_s / b.duration_s, 1.0, 1e-5) << R;
+    EXPECT_LE(sampleRate(sig, a), R * (1.0 + 1e-3)) << R;
+    EXPECT_GE(sampleMargin(a, lim), -1e-9) << R;
+    EXPECT_LE(a.worst_excess_fine.maxCoeff(), 1e-4) << R;
+  }
+}
+
 TEST(ReachabilityPlanner, CurrentRateLimitOnTheTwoLinkArm) {
   // The arm with viscous terms: R = infinity reproduces the plan bit for bit,
   // an R far above every rate the plan without bend passes (the rate

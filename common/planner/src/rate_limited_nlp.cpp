@@ -801,11 +801,11 @@ class BandedInteriorPoint {
 
 RateNlpResult solveRateLimitedNlp(const DynamicsSignature& sig, const PlannerLimits& lim, double R,
                                   const Eigen::VectorXd& x_floor, const Eigen::VectorXd& x_cap,
-                                  const Eigen::VectorXd& x_start, int max_iterations) {
+                                  const Eigen::VectorXd& x_start, int max_iterations, bool banded_first) {
   RateNlpResult out;
   Ipopt::SmartPtr<RateNlp> nlp = new RateNlp(sig, lim, R, x_floor, x_cap, x_start);
   const int N = sig.grid.samples;
-  {
+  if (banded_first) {
     // The banded interior point first, from the start moved strictly inside
     // (towards the slowest motion, 1.001 x_floor) when it is not; when no
     // point on that line is, from the start itself (the interior point's

@@ -28,9 +28,10 @@ struct RateNlpResult {
 /// neighbouring samples, so each iteration factors one banded N x N matrix;
 /// it starts from x_start moved strictly inside, towards 1.001 x_floor, and
 /// stops at Ipopt's tolerance 1e-9 or its acceptable level 1e-6), then, if
-/// that fails, by Ipopt (MUMPS) from x_start. iterations counts both.
+/// that fails (or without banded_first), by Ipopt (MUMPS) from x_start.
+/// iterations counts both.
 RateNlpResult solveRateLimitedNlp(const DynamicsSignature& signature, const PlannerLimits& limits, double R,
                                   const Eigen::VectorXd& x_floor, const Eigen::VectorXd& x_cap,
-                                  const Eigen::VectorXd& x_start, int max_iterations);
+                                  const Eigen::VectorXd& x_start, int max_iterations, bool banded_first = true);
 
 }  // namespace undertow::detail

@@ -1880,13 +1880,15 @@ void ReachabilityPlanner::solveRateLimited(const DynamicsSignature& sig, const P
     start = (free_plan.lambda.array().square().inverse() / (slowing * slowing)).max(x_floor * (1.0 + 1e-6)).matrix();
   }
   detail::RateNlpResult res =
-      detail::solveRateLimitedNlp(sig, lim, R, x_floor_, x_cap_, start, options_.rate_nlp_iterations_max);
+      detail::solveRateLimitedNlp(sig, lim, R, x_floor_, x_cap_, start, options_.rate_nlp_iterations_max,
+                                  options_.rate_nlp_banded);
   plan.rate_nlp_iterations = res.iterations;
   if (!res.ok) {
     // Once more from the slowest motion (lambda_max everywhere: the static
     // currents, inside the limits and far below most rates).
     const Eigen::VectorXd slowest = (x_floor_.array() * (1.0 + 1e-3)).min(x_cap_.array()).matrix();
-    res = detail::solveRateLimitedNlp(sig, lim, R, x_floor_, x_cap_, slowest, options_.rate_nlp_iterations_max);
+    res = detail::solveRateLimitedNlp(sig, lim, R, x_floor_, x_cap_, slowest, options_.rate_nlp_iterations_max,
+                                      options_.rate_nlp_banded);
     plan.rate_nlp_iterations += res.iterations;
   }
   auto refused = [&](const std::string& why) {

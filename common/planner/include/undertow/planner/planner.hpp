@@ -344,11 +344,22 @@ struct PlannerOptions {
   ///     sample boxes (sampleBoxes), subject to every interval's three
   ///     first-order-hold conditions per joint (start end, far end, middle
   ///     point, as the passes; without bends) and the rate between the sample
-  ///     currents above (exact first and second derivatives), solved by Ipopt
-  ///     (Debian's coinor-libipopt-dev with MUMPS) from the rounds' plan, or,
+  ///     currents above (exact first and second derivatives), from the
+  ///     rounds' plan, or,
   ///     where the rounds found none, from the plan without the rate slowed
   ///     uniformly to about R (a jump's rate falls as the cube of the
-  ///     slowing), then from the slowest motion (lambda_max everywhere). Its
+  ///     slowing), then from the slowest motion (lambda_max everywhere).
+  ///     Solver: a primal-dual interior point on the banded system first
+  ///     (every row couples at most four neighbouring samples: with the
+  ///     slacks and multipliers eliminated each Newton step factors one
+  ///     banded N x N matrix; iterates strictly inside every band, barrier
+  ///     merit, Ipopt's monotone barrier rule; stops at Ipopt's tolerance 1e-9
+  ///     or its acceptable level 1e-6), Ipopt (Debian's coinor-libipopt-dev,
+  ///     MUMPS) from the same start where it fails or with rate_nlp_banded
+  ///     false. Both give T within 1.1e-6 relative of each other on the bench
+  ///     paths (test RateLimitBandedSolverMatchesIpopt); Ipopt's KKT system
+  ///     has N + 2m rows and MUMPS costs ~1.5 us per row whatever its
+  ///     structure (10-20 ms per factorisation at 9001 rows). Its
   ///     plan is re-evaluated like any other (evaluatePlan, the rate on the
   ///     samples) and kept only if it meets the rate, exceeds the limits on
   ///     the check grid by at most 1e-5 of the band (the sqrt term's small
@@ -357,12 +368,11 @@ struct PlannerOptions {
   ///     integrator +0.09 .. -0.02 % from the closed form for ramps 1.7 % to
   ///     half of the motion (N = 1001; the grid's share), on the paper path
   ///     1.003 / 1.011 / 1.052 / 1.12 / 1.21x the time without the rate at R
-  ///     = 300 / 100 / 60 / 30 / 15 A/s (N = 361). Cost: 20-60 interior-point
-  ///     iterations from the rounds' plan, 50-180 otherwise, 20-35 ms each at
-  ///     N = 1001 on this 2-core host (MUMPS' factorisations and back-solves
-  ///     dominate): 0.4-3 s at N = 361-1001 on the model paths, 3-4 s on the
-  ///     learned paper signature (N = 721) and 19 s there at R = 30 A/s,
-  ///     against 3-30 ms for the rounds. The rate-limited T grows as the grid
+  ///     = 300 / 100 / 60 / 30 / 15 A/s (N = 361). Cost (`bench_planner
+  ///     --rate-figures`): 27-83 banded iterations of ~1 ms at N = 361-1001,
+  ///     40-111 ms per solve on the model paths (Ipopt alone: 0.4-2.3 s; the
+  ///     rounds: 3-30 ms); where both solvers fail (an infeasible rate) Ipopt
+  ///     still runs to its failure (2-13 s). The rate-limited T grows as the grid
   ///     refines next to the rest ends (the sampled rate sees more of the
   ///     start and stop: R = 100 A/s on the paper path 1.664 / 1.727 / 1.769 s
   ///     at N = 361 / 721 / 1441). Plan::rate_nlp_iterations counts them.
@@ -376,6 +386,9 @@ struct PlannerOptions {
   /// Interior-point iterations of the rate limit's second stage at most
   /// (>= 0; 0 = the rounds only, the plan as before).
   int rate_nlp_iterations_max = 500;
+  /// The interior point's solver: the banded one first, Ipopt where it fails
+  /// (true), or Ipopt alone (false: the reference, 10-40x slower).
+  bool rate_nlp_banded = true;
   /// Bend passes (header comment, "Bend correction"): after the first-order-
   /// hold solve, x gets a fixed bend per interval estimated from that plan's
   /// slopes and the forward steps run again with it, inside the sets rebuilt
