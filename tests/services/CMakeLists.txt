@@ -68,7 +68,7 @@ endif()
 
 undertow_add_campaign_test(campaign_dds_test
   SOURCES campaign_dds_test.cpp
-  LIBS undertow::dds_runtime undertow::planner undertow::math
+  LIBS undertow::dds_runtime undertow::dds_convert undertow::planner undertow::math
   LABELS dds integration TIMEOUT 300)
 
 # Crash and resume (docs/operations.md section 3): kill -9 of each topside service under the
