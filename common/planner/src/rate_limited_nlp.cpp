@@ -434,30 +434,20 @@ class BandedInteriorPoint {
       double f = 0.0;
       nlp.eval_f(n, xx.data(), true, f);
       double b = 0.0;
-      for (Index r = 0; r < m; ++r) {
-        if (finite(gl_[r])) {
-          const double s = gg[r] - gl_[r];
-          if (!(s > 0.0)) return false;
-          b -= std::log(s);
-        }
-        if (finite(gu_[r])) {
-          const double s = gu_[r] - gg[r];
-          if (!(s > 0.0)) return false;
-          b -= std::log(s);
-        }
+      bool inside_all = true;
+      auto term = [&](double s) {  // one slack's barrier term (false outside)
+        inside_all = inside_all && s > 0.0;
+        b -= std::log(s);
+      };
+      for (Index r = 0; r < m && inside_all; ++r) {
+        if (finite(gl_[r])) term(gg[r] - gl_[r]);
+        if (finite(gu_[r])) term(gu_[r] - gg[r]);
       }
-      for (Index k = 0; k < n; ++k) {
-        if (finite(xl_[k])) {
-          const double s = xx[k] - xl_[k];
-          if (!(s > 0.0)) return false;
-          b -= std::log(s);
-        }
-        if (finite(xu_[k])) {
-          const double s = xu_[k] - xx[k];
-          if (!(s > 0.0)) return false;
-          b -= std::log(s);
-        }
+      for (Index k = 0; k < n && inside_all; ++k) {
+        if (finite(xl_[k])) term(xx[k] - xl_[k]);
+        if (finite(xu_[k])) term(xu_[k] - xx[k]);
       }
+      if (!inside_all) return false;
       phi = f + mu_ * b;
       return std::isfinite(phi);
     };
@@ -585,33 +575,20 @@ class BandedInteriorPoint {
       auto ftb = [&](double s, double ds, double& a) {
         if (ds < 0.0) a = std::min(a, -tau * s / ds);
       };
+      // One side of a band or bound: its slack s moves by ds, its multiplier z
+      // takes the Newton step dz; both stay off the boundary.
+      auto side = [&](double s, double ds, double z, double& dz) {
+        ftb(s, ds, amax);
+        dz = mu / s - z - z / s * ds;
+        ftb(z, dz, azmax);
+      };
       for (Index r = 0; r < m; ++r) {
-        if (finite(gl_[r])) {
-          const double s = g[r] - gl_[r];
-          ftb(s, dg[r], amax);
-          dzl[r] = mu / s - zl[r] - zl[r] / s * dg[r];
-          ftb(zl[r], dzl[r], azmax);
-        }
-        if (finite(gu_[r])) {
-          const double s = gu_[r] - g[r];
-          ftb(s, -dg[r], amax);
-          dzu[r] = mu / s - zu[r] + zu[r] / s * dg[r];
-          ftb(zu[r], dzu[r], azmax);
-        }
+        if (finite(gl_[r])) side(g[r] - gl_[r], dg[r], zl[r], dzl[r]);
+        if (finite(gu_[r])) side(gu_[r] - g[r], -dg[r], zu[r], dzu[r]);
       }
       for (Index k = 0; k < n; ++k) {
-        if (finite(xl_[k])) {
-          const double s = x[k] - xl_[k];
-          ftb(s, dx[k], amax);
-          dzxl[k] = mu / s - zxl[k] - zxl[k] / s * dx[k];
-          ftb(zxl[k], dzxl[k], azmax);
-        }
-        if (finite(xu_[k])) {
-          const double s = xu_[k] - x[k];
-          ftb(s, -dx[k], amax);
-          dzxu[k] = mu / s - zxu[k] + zxu[k] / s * dx[k];
-          ftb(zxu[k], dzxu[k], azmax);
-        }
+        if (finite(xl_[k])) side(x[k] - xl_[k], dx[k], zxl[k], dzxl[k]);
+        if (finite(xu_[k])) side(xu_[k] - x[k], -dx[k], zxu[k], dzxu[k]);
       }
       // Backtracking on the barrier function, strictly inside.
       double phi = 0.0;
