@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "../support/paper_problem.hpp"
+#include "../support/quintic_problem.hpp"
 #include "analytic_two_link.hpp"
 #include "undertow/math/cartesian_path.hpp"
 #include "undertow/math/reference_arm_dynamics.hpp"
@@ -566,6 +567,43 @@ TEST(ReachabilityPlanner, EachPassMatchesItsReference) {
 // range's end, an infeasible (+inf) part and a second, deeper basin that
 // the scan sees. The same search where f returns only a lower bound above
 // the cutoff (as chooseState's cost may) finds the same point.
+// The look-ahead's choice of x_0 (greedyForward at a singular first stage)
+// against brute force: on the benchmark's quintic move at N = 100 (rest ends
+// with zero acceleration, a deeper basin far below the top of K_0) its cost,
+// the first two intervals with the greedy continuation, is within 1e-9 of the
+// least of 4000 states spread over K_0 in sqrt(x). With a 12-point scan at
+// that stage the search stayed in the shallower basin (T 2.8e-4 higher).
+TEST(ReachabilityPlanner, FirstStateLookAheadFindsTheDeepestBasin) {
+  const test::PlanningProblem problem = test::quinticPlanningProblem(100);
+  const DynamicsSignature& sig = problem.signature;
+  const PlannerLimits& lim = problem.limits;
+  ReachabilityPlanner planner;
+  Plan plan;
+  ASSERT_NO_FATAL_FAILURE(runFirstPasses(planner, sig, lim, plan));
+  ASSERT_TRUE(detail::singularStage(sig, 0));
+  const Eigen::VectorXd lo = planner.setLower(), hi = planner.setUpper();
+  const double dt = sig.grid.dt;
+  detail::StageWorkspace ws;
+  ws.reserve(sig.joints());
+  auto cost = [&](double v) {
+    double y1 = 0.0, y2 = 0.0;
+    if (!detail::reachHighest(sig, lim, 0, v, lo(1), hi(1), ws, y1)) return std::numeric_limits<double>::infinity();
+    if (!detail::reachHighest(sig, lim, 1, y1, lo(2), hi(2), ws, y2)) return std::numeric_limits<double>::infinity();
+    return 2.0 * dt / (std::sqrt(v) + std::sqrt(y1)) + 2.0 * dt / (std::sqrt(y1) + std::sqrt(y2));
+  };
+  double brute = std::numeric_limits<double>::infinity(), at = 0.0;
+  for (int m = 0; m <= 4000; ++m) {
+    const double w = std::sqrt(lo(0)) + (std::sqrt(hi(0)) - std::sqrt(lo(0))) * m / 4000.0;
+    if (cost(w * w) < brute) {
+      brute = cost(w * w);
+      at = w * w;
+    }
+  }
+  const double x0 = planner.states()(0);
+  EXPECT_LT(x0, hi(0) * 0.99) << "the basin is below the top of K_0";
+  EXPECT_LE(cost(x0), brute * (1.0 + 1e-9)) << "chosen x_0 " << x0 << ", brute force " << at;
+}
+
 TEST(ReachabilityPlanner, LookAheadSearchMatchesBruteForce) {
   const double kink = 0.3137, vertex = 0.61;
   auto v_shape = [&](double w) {

@@ -1514,7 +1514,7 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
   auto cost_w = [&](double w, double cutoff, bool& exact_w) { return cost(w * w, cutoff, exact_w); };
   const double whi = std::sqrt(hi);
   double c_best = 0.0;
-  const double w = detail::minimizeKinked(cost_w, std::sqrt(lo), whi, c_hi, 12, 1e-7 * whi, 1e-9, c_best);
+  const double w = detail::minimizeKinked(cost_w, std::sqrt(lo), whi, c_hi, i == 0 ? 16 : 12, 1e-7 * whi, 1e-9, c_best);
   ++lookahead;
   return w * w;
 }

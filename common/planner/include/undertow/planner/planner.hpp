@@ -165,7 +165,10 @@
 //                         and only if a slightly smaller x_k is really better
 //                         there, x_k minimises the cost of its interval and
 //                         the next two under the greedy continuation
-//                         (chooseState: in sqrt(x_k) a 12-point scan, a
+//                         (chooseState: in sqrt(x_k) a 12-point scan, 16 at
+//                         the first stage (12 missed a deeper basin there on
+//                         the benchmark path at N = 100, test
+//                         FirstStateLookAheadFindsTheDeepestBasin), a
 //                         point's reach steps skipped where the tops of
 //                         K_{k+1}, K_{k+2} already bound its cost above the
 //                         best so far, then steps to the kink of the secants
