@@ -1307,6 +1307,28 @@ TEST(ReachabilityPlanner, BendPassSetsKeepASuccessorForEveryState) {
   }
 }
 
+// A second bend pass (PlannerOptions::bend_passes 2: bends re-estimated from
+// the first bent plan, the sets rebuilt from the unbent ones again) on the
+// paper path at N = 201 / 721: faster than one pass (measured 0.023 / 0.0037 %),
+// never by more than one pass gained over the plain hold, feasible on its own
+// model (8x check) and T its model's duration.
+TEST(ReachabilityPlanner, SecondBendPassRefinesTheFirst) {
+  for (double dt : {0.009, 0.0025}) {
+    const test::PlanningProblem problem = test::paperPlanningProblem(dt);
+    PlannerOptions plain, two;
+    plain.bend_passes = 0;
+    two.bend_passes = 2;
+    const Plan p0 = planTimeOptimal(problem.signature, problem.limits, plain);
+    const Plan p1 = planTimeOptimal(problem.signature, problem.limits);
+    const Plan p2 = planTimeOptimal(problem.signature, problem.limits, two);
+    ASSERT_EQ(p2.status, PlanStatus::Optimal) << p2.message;
+    EXPECT_LT(p2.duration_s, p1.duration_s) << dt;
+    EXPECT_LT(p1.duration_s - p2.duration_s, p0.duration_s - p1.duration_s) << dt;
+    EXPECT_LE(p2.worst_excess_fine.maxCoeff(), 1e-4) << dt;
+    EXPECT_NEAR(p2.duration_s, modelDuration(p2), 1e-10) << dt;
+  }
+}
+
 // ------------------------------------------------------------------ reuse, arm
 
 TEST(ReachabilityPlanner, ReusedWorkspaceGivesIdenticalResults) {
