@@ -275,7 +275,7 @@ TEST(CampaignOverDds, PlannerAnswersARateLimitedRequest) {
   for (Eigen::Index k = 0; k < u.cols(); ++k) {
     worst_excess = std::max({worst_excess, (u.col(k) - lim.u_max).maxCoeff(), (lim.u_min - u.col(k)).maxCoeff()});
     if (k + 1 == u.cols()) break;
-    const double dtau = 2.0 * 0.0025 / (1.0 / lambda[static_cast<std::size_t>(k)] + 1.0 / lambda[static_cast<std::size_t>(k) + 1]);
+    const double dtau = 2.0 * limited->grid().dt_s() / (1.0 / lambda[static_cast<std::size_t>(k)] + 1.0 / lambda[static_cast<std::size_t>(k) + 1]);
     worst_rate = std::max(worst_rate, (u.col(k + 1) - u.col(k)).cwiseAbs().maxCoeff() / dtau);
   }
   EXPECT_LE(worst_rate, R * (1.0 + 1e-3) + 1e-9);

@@ -139,7 +139,8 @@ bool solveToppra(const DynamicsSignature& sig, const PlannerLimits& lim, toppra:
 
 // Worst excess over the limits of states x (x linear in t on each interval,
 // f1, f3, f4 linear between samples, `refine` + 1 points per interval: the
-// model of undertow's 8x check grid without bends).
+// model of undertow's 8x check grid without bends). Not evaluatePlan: toppra's
+// x is 0 at the rest ends, where lambda = 1/sqrt(x) is not finite.
 double worstExcess(const DynamicsSignature& sig, const PlannerLimits& lim, const Eigen::VectorXd& x, int refine) {
   const double dt = sig.grid.dt;
   double worst = 0.0;
@@ -156,12 +157,6 @@ double worstExcess(const DynamicsSignature& sig, const PlannerLimits& lim, const
     }
   }
   return worst;
-}
-
-double durationOf(const Eigen::VectorXd& x, double dt) {
-  double T = 0.0;
-  for (Eigen::Index k = 0; k + 1 < x.size(); ++k) T += 2.0 * dt / (std::sqrt(x(k)) + std::sqrt(x(k + 1)));
-  return T;
 }
 
 double toppraOwnDuration(const DynamicsSignature& sig, const Eigen::VectorXd& x) {
@@ -272,7 +267,7 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "N = %d %s: %s\n", N, m->name.c_str(), err.c_str());
         return 1;
       }
-      m->T = durationOf(x, dt);
+      m->T = detail::exactDuration(x, dt);
       m->T_own = toppraOwnDuration(sig, x);
       m->x_max = x.maxCoeff();
       m->x0 = x(0);
@@ -297,8 +292,8 @@ int main(int argc, char** argv) {
       re->x0 = m->x0;
       re->x_max = m->x_max;
     }
-    m_col_re.T = durationOf(algo_col->getParameterizationData().parametrization, dt);
-    m_int_re.T = durationOf(algo_int->getParameterizationData().parametrization, dt);
+    m_col_re.T = detail::exactDuration(algo_col->getParameterizationData().parametrization, dt);
+    m_int_re.T = detail::exactDuration(algo_int->getParameterizationData().parametrization, dt);
 
     volatile double sink = 0.0;
     Eigen::VectorXd x;

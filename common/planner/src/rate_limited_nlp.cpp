@@ -422,6 +422,8 @@ class BandedInteriorPoint {
     const double mu_min = 0.1 * tol;
     // Multipliers: z = mu / slack (on the central path).
     std::vector<double> zl(m, 0.0), zu(m, 0.0), zxl(n, 0.0), zxu(n, 0.0);
+    // Their Newton steps (only the sides with a finite bound are read).
+    std::vector<double> dzl(m, 0.0), dzu(m, 0.0), dzxl(n, 0.0), dzxu(n, 0.0);
     for (Index r = 0; r < m; ++r) {
       if (finite(gl_[r])) zl[r] = mu / (g[r] - gl_[r]);
       if (finite(gu_[r])) zu[r] = mu / (gu_[r] - g[r]);
@@ -571,7 +573,6 @@ class BandedInteriorPoint {
         for (int t = rstart_[r]; t < rstart_[r + 1]; ++t) d += jv[rent_[t]] * dx[jc_[rent_[t]]];
         dg[r] = d;
       }
-      std::vector<double> dzl(m, 0.0), dzu(m, 0.0), dzxl(n, 0.0), dzxu(n, 0.0);
       auto ftb = [&](double s, double ds, double& a) {
         if (ds < 0.0) a = std::min(a, -tau * s / ds);
       };

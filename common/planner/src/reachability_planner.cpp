@@ -1450,22 +1450,16 @@ double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan
 
 }  // namespace detail
 
-bool ReachabilityPlanner::singularStage(int k) const {
-  return singular_[static_cast<std::size_t>(k)] || singular_[static_cast<std::size_t>(k) + 1];
-}
-
 double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const PlannerLimits& lim,
-                                        const detail::ReachJoint* rows, int i, double lo, double hi, double prev,
-                                        int& lookahead) {
+                                        int i, double lo, double hi, double prev, int& lookahead) {
   const int N = sig.grid.samples;
   const double dt = sig.grid.dt;
   // Cost of intervals i-1 .. i+1 with x_i = v and the greedy continuation;
   // infinite where the step from v fails (K_i is exact at its top only, the
   // chords of the sqrt terms, so an interior v may have no exact successor).
   const detail::IntervalBend bend_a = bendAt(i), bend_b = i + 2 < N ? bendAt(i + 1) : detail::IntervalBend{};
-  const std::ptrdiff_t n = sig.joints();
-  const detail::ReachJoint* reach_a = rows + i * n;
-  const detail::ReachJoint* reach_b = i + 2 < N ? rows + (i + 1) * n : nullptr;
+  const detail::ReachJoint* reach_a = reachRow(sig, i);
+  const detail::ReachJoint* reach_b = i + 2 < N ? reachRow(sig, i + 1) : nullptr;
   // With a finite cutoff it returns instead a lower bound above the cutoff
   // once it has one (y1 <= the top of K_{i+1}, y2 <= the top of K_{i+2}).
   const double top1 = std::sqrt(x_hi_(i + 1)), top2 = i + 2 < N ? std::sqrt(x_hi_(i + 2)) : 0.0;
@@ -1522,23 +1516,22 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
 void ReachabilityPlanner::greedyForward(const DynamicsSignature& sig, const PlannerLimits& lim,
                                         Plan& plan) {
   const int N = sig.grid.samples;
-  const std::ptrdiff_t n = sig.joints();
   const double none = std::numeric_limits<double>::quiet_NaN();
-  const detail::ReachJoint* rows = reach_rows_.data();
   std::fill(below_.begin(), below_.end(), 0);
   x_(0) = x_hi_(0);
+  auto singularStage = [&](int k) { return singular_[static_cast<std::size_t>(k)] || singular_[static_cast<std::size_t>(k) + 1]; };
   if (N > 2 && singularStage(0)) {
-    x_(0) = chooseState(sig, lim, rows, 0, x_lo_(0), x_hi_(0), none, plan.lookahead_stages);
+    x_(0) = chooseState(sig, lim, 0, x_lo_(0), x_hi_(0), none, plan.lookahead_stages);
     below_[0] = x_(0) < x_hi_(0);
   }
   for (int k = 0; k + 1 < N; ++k) {
     double y = 0.0, y_low = 0.0;
     const bool singular = k + 2 < N && singularStage(k + 1);
-    detail::reachHighestFrom(rows + k * n, sig, lim, k, x_(k), x_lo_(k + 1), x_hi_(k + 1), ws_, y,
+    detail::reachHighestFrom(reachRow(sig, k), sig, lim, k, x_(k), x_lo_(k + 1), x_hi_(k + 1), ws_, y,
                              singular ? &y_low : nullptr, bendAt(k));
     if (singular) {
       const double highest = y;
-      y = chooseState(sig, lim, rows, k + 1, y_low, y, x_(k), plan.lookahead_stages);
+      y = chooseState(sig, lim, k + 1, y_low, y, x_(k), plan.lookahead_stages);
       below_[static_cast<std::size_t>(k) + 1] = y < highest;
     }
     x_(k + 1) = y;
@@ -1782,10 +1775,13 @@ void ReachabilityPlanner::solveOnGrid(const DynamicsSignature& sig, const Planne
     const int lookahead = plan.lookahead_stages, unbent = plan.unbent_intervals;
     if (!estimateBends(sig)) break;
     plan.lookahead_stages = plan.unbent_intervals = 0;
-    // Every pass's sets contain the first pass's (bentForward's fallback).
+    // Every pass's sets contain the first pass's (bentForward's fallback);
+    // kept only where a later pass needs them again.
     if (pass == 0) {
-      x_lo_unbent_ = x_lo_;
-      x_hi_unbent_ = x_hi_;
+      if (options_.bend_passes > 1) {
+        x_lo_unbent_ = x_lo_;
+        x_hi_unbent_ = x_hi_;
+      }
     } else {
       x_lo_ = x_lo_unbent_;
       x_hi_ = x_hi_unbent_;

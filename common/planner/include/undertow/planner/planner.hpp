@@ -706,10 +706,8 @@ class ReachabilityPlanner {
   void prepare(const DynamicsSignature& signature);
 
  private:
-  // rows: per interval and joint (k n + j) the coefficients of the steps (reach_rows_ or bent_rows_)
-  double chooseState(const DynamicsSignature& sig, const PlannerLimits& lim, const detail::ReachJoint* rows,
-                     int i, double lo, double hi, double prev, int& lookahead);
-  bool singularStage(int k) const;  // singular_ at k or k + 1
+  double chooseState(const DynamicsSignature& sig, const PlannerLimits& lim, int i, double lo,
+                     double hi, double prev, int& lookahead);
   static void fail(Plan& plan, const DynamicsSignature& sig, PlanStatus status, int k, int joint,
                    const std::string& why);
   void solveOnGrid(const DynamicsSignature& sig, const PlannerLimits& lim, Plan& plan);
@@ -727,7 +725,7 @@ class ReachabilityPlanner {
   Eigen::VectorXd rate_cap_;
   // PlannerOptions::bend_passes: per interval bend and middle x (empty = none)
   Eigen::VectorXd bend_, bend_xm_, bend_root_, bend_prev_, bend_next_, x_first_;
-  // the first pass's K_k (controllableSets without bends), kept for later bend passes
+  // the first pass's K_k (controllableSets without bends), kept for bend passes after the first
   Eigen::VectorXd x_lo_unbent_, x_hi_unbent_;
   detail::IntervalBend bendAt(int k) const {
     return bend_.size() == 0 ? detail::IntervalBend{} : detail::IntervalBend{bend_(k), bend_xm_(k), bend_root_(k)};
