@@ -5,6 +5,8 @@
 // T_opt and the worst excess over the limits on the 8x check grid.
 // BM_ReachabilityNewLimits re-solves a stored signature with limits that
 // change every iteration (the service's PlanRequest case).
+// BM_ReachabilityNoViscous(Plain) solve it with f2 = 0, the problem
+// tools/toppra_compare times against toppra.
 // `bench_planner --figures` prints instead T on the paper path against its
 // converged optimum (Richardson extrapolation of the plain first-order hold
 // on 32x and 64x finer model signatures), with and without the bend pass,
@@ -76,6 +78,30 @@ void BM_ReachabilityPlain(benchmark::State& state) {
   runReachability(state, o);
 }
 BENCHMARK(BM_ReachabilityPlain)->Arg(100)->Arg(720)->Arg(2000)->Unit(benchmark::kMicrosecond);
+
+// The same problem with f2 = 0: what tools/toppra_compare times against
+// toppra, which has no sqrt(x) term.
+void runReachabilityNoViscous(benchmark::State& state, const PlannerOptions& options) {
+  const int N = static_cast<int>(state.range(0));
+  Problem p = makeProblem(N);
+  p.sig.f2.setZero();
+  ReachabilityPlanner planner(options);
+  Plan plan;
+  for (auto _ : state) {
+    planner.solve(p.sig, p.lim, plan);
+    benchmark::DoNotOptimize(std::as_const(plan).duration_s);
+  }
+  if (plan.status != PlanStatus::Optimal) state.SkipWithError(plan.message.c_str());
+  perPoint(state, N);
+}
+void BM_ReachabilityNoViscous(benchmark::State& state) { runReachabilityNoViscous(state, {}); }
+BENCHMARK(BM_ReachabilityNoViscous)->Arg(100)->Arg(720)->Arg(2000)->Unit(benchmark::kMicrosecond);
+void BM_ReachabilityNoViscousPlain(benchmark::State& state) {
+  PlannerOptions o;
+  o.bend_passes = 0;
+  runReachabilityNoViscous(state, o);
+}
+BENCHMARK(BM_ReachabilityNoViscousPlain)->Arg(100)->Arg(720)->Arg(2000)->Unit(benchmark::kMicrosecond);
 
 void BM_ReachabilityNewLimits(benchmark::State& state) {
   const int N = static_cast<int>(state.range(0));
