@@ -580,24 +580,39 @@ void StageWorkspace::reserve(int joints) {
   sets.resize(bounds * bounds + static_cast<std::size_t>(6 * joints));
 }
 
-void bendLimits(const DynamicsSignature& sig, int k, int j, const IntervalBend& b, double& A1,
-                double& B1, double& A2, double& B2, double& Am, double& Bm) {
-  if (b.beta == 0.0) return;
-  const double inv2dt = 0.5 / sig.grid.dt;
-  const double c1 = sig.f4(j, k) * inv2dt, c2 = sig.f4(j, k + 1) * inv2dt;
+namespace {
+
+// bendLimits from the interval's c_k, c_{k+1}, f3 at both ends and the mean f2.
+inline void shiftLimits(double c1, double c2, double f3a, double f3b, double f2m, const IntervalBend& b, double& A1,
+                        double& B1, double& A2, double& B2, double& Am, double& Bm) {
   A1 -= c1 * b.beta;
   B1 -= c1 * b.beta;
   A2 += c2 * b.beta;
   B2 += c2 * b.beta;
-  const double d1 = 0.5 * b.beta * ((c2 - c1) + sig.f3(j, k));
-  const double d2 = 0.5 * b.beta * ((c2 - c1) + sig.f3(j, k + 1));
-  const double df2 = b.xm > 0.0 ? 0.5 * (sig.f2(j, k) + sig.f2(j, k + 1)) *
-                                      (std::isnan(b.root_shift)
-                                           ? std::sqrt(std::max(b.xm + 0.25 * b.beta, 0.0)) - std::sqrt(b.xm)
-                                           : b.root_shift)
+  const double d1 = 0.5 * b.beta * ((c2 - c1) + f3a);
+  const double d2 = 0.5 * b.beta * ((c2 - c1) + f3b);
+  const double df2 = b.xm > 0.0 ? f2m * (std::isnan(b.root_shift)
+                                             ? std::sqrt(std::max(b.xm + 0.25 * b.beta, 0.0)) - std::sqrt(b.xm)
+                                             : b.root_shift)
                                 : 0.0;
   Am -= std::min(d1, d2) + df2;
   Bm -= std::max(d1, d2) + df2;
+}
+
+}  // namespace
+
+void bendLimits(const DynamicsSignature& sig, int k, int j, const IntervalBend& b, double& A1,
+                double& B1, double& A2, double& B2, double& Am, double& Bm) {
+  if (b.beta == 0.0) return;
+  const double inv2dt = 0.5 / sig.grid.dt;
+  shiftLimits(sig.f4(j, k) * inv2dt, sig.f4(j, k + 1) * inv2dt, sig.f3(j, k), sig.f3(j, k + 1),
+              0.5 * (sig.f2(j, k) + sig.f2(j, k + 1)), b, A1, B1, A2, B2, Am, Bm);
+}
+
+ReachLimits bentReachLimits(const ReachJoint& c, const DynamicsSignature& sig, int k, int j, const IntervalBend& b) {
+  ReachLimits l{c.A1, c.B1, c.A2, c.B2, c.Am, c.Bm};
+  if (b.beta != 0.0) shiftLimits(c.c1, c.c2, c.f3a, sig.f3(j, k + 1), c.bm, b, l.A1, l.B1, l.A2, l.B2, l.Am, l.Bm);
+  return l;
 }
 
 double intervalMargin(const DynamicsSignature& sig, const PlannerLimits& lim, int k, double s,
@@ -932,17 +947,30 @@ bool reachHighest(const DynamicsSignature& sig, const PlannerLimits& lim, int k,
   return reachHighestFrom(ws.reach.data(), sig, lim, k, s, L, H, ws, y, y_low, bend);
 }
 
-bool reachHighestFrom(const ReachJoint* rc, const DynamicsSignature& sig, const PlannerLimits& lim,
+namespace {
+
+// reachHighestFrom with the rows' limits (kOwnLimits) or limits_of's.
+template <bool kOwnLimits>
+bool reachHighestImpl(const ReachJoint* rc, const DynamicsSignature& sig, const PlannerLimits& lim,
                       int k, double s, double L, double H, StageWorkspace& ws, double& y,
-                      double* y_low, const IntervalBend& bend) {
+                      double* y_low, const IntervalBend& bend, const ReachLimits* limits_of) {
   const int n = sig.joints();
   const double w = std::sqrt(s);
+  auto limitsOf = [&](int j) {
+    if constexpr (kOwnLimits) {
+      const ReachJoint& c = rc[j];
+      return ReachLimits{c.A1, c.B1, c.A2, c.B2, c.Am, c.Bm};
+    } else {
+      return limits_of[j];
+    }
+  };
   double ylo = L, yhi = H;
   for (int j = 0; j < n; ++j) {
     const ReachJoint& c = rc[j];
     if (c.c1 == 0.0) continue;
+    const ReachLimits l = limitsOf(j);
     const double g = c.f3a * s + c.f2a * w + c.f1a;
-    const double ya = s + (c.A1 - g) / c.c1, yb = s + (c.B1 - g) / c.c1;
+    const double ya = s + (l.A1 - g) / c.c1, yb = s + (l.B1 - g) / c.c1;
     ylo = std::max(ylo, std::min(ya, yb));
     yhi = std::min(yhi, std::max(ya, yb));
   }
@@ -957,7 +985,8 @@ bool reachHighestFrom(const ReachJoint* rc, const DynamicsSignature& sig, const 
       bool moved = false;
       for (int j = 0; j < n; ++j) {
         const ReachJoint& c = rc[j];
-        const double al = c.al, be = c.be, A2 = c.A2, B2 = c.B2;
+        const ReachLimits l = limitsOf(j);
+        const double al = c.al, be = c.be, A2 = l.A2, B2 = l.B2;
         const double ga = c.f1b - c.c2 * s;
         const double v = (al * cur + be) * cur + ga;
         bool step = false;
@@ -976,7 +1005,7 @@ bool reachHighestFrom(const ReachJoint* rc, const DynamicsSignature& sig, const 
           }
         }
         moved = moved || step;
-        const double am = c.am, bm = c.bm, Am = c.Am, Bm = c.Bm;
+        const double am = c.am, bm = c.bm, Am = l.Am, Bm = l.Bm;
         const double gm = c.f1m - 2.0 * c.cm * s + c.f3d * s;
         const double vm = (am * nc + bm) * nc + gm;
         step = false;
@@ -1009,18 +1038,19 @@ bool reachHighestFrom(const ReachJoint* rc, const DynamicsSignature& sig, const 
   if (ylo <= yhi) {
     for (int j = 0; j < n; ++j) {
       const ReachJoint& c = rc[j];
+      const ReachLimits l = limitsOf(j);
       const double al = c.al, be = c.be;
       const double ga = c.f1b - c.c2 * s;
       // A set that is all of the range constrains nothing: not stored.
       auto keep = [&](const IntervalPair& e, double lo, double hi) { return !(e.n == 1 && e.a0 == lo && e.b0 == hi); };
-      for (const IntervalPair& e : {quadraticSet(al, be, ga - c.A2, olo, ohi),
-                                    quadraticSet(-al, -be, c.B2 - ga, olo, ohi)}) {
+      for (const IntervalPair& e : {quadraticSet(al, be, ga - l.A2, olo, ohi),
+                                    quadraticSet(-al, -be, l.B2 - ga, olo, ohi)}) {
         if (keep(e, olo, ohi)) ws.sets[static_cast<std::size_t>(count++)] = e;
       }
       // Midpoint in nu = sqrt((s + y)/2), mapped to omega = sqrt(2 nu^2 - s).
       const double am = c.am, bm = c.bm;
       const double gm = c.f1m - 2.0 * c.cm * s + c.f3d * s;
-      const double Am = c.Am, Bm = c.Bm;
+      const double Am = l.Am, Bm = l.Bm;
       const double nlo = std::sqrt(0.5 * (s + std::max(ylo, 0.0))), nhi = std::sqrt(0.5 * (s + std::max(yhi, 0.0)));
       for (const IntervalPair& e : {quadraticSet(am, bm, gm - Am, nlo, nhi), quadraticSet(-am, -bm, Bm - gm, nlo, nhi)}) {
         if (!keep(e, nlo, nhi)) continue;
@@ -1060,10 +1090,11 @@ bool reachHighestFrom(const ReachJoint* rc, const DynamicsSignature& sig, const 
   const double oL = std::sqrt(L), oH = std::sqrt(Hc);
   for (int j = 0; j < n; ++j) {
     const ReachJoint& c = rc[j];
+    const ReachLimits l = limitsOf(j);
     const double al = c.al, be = c.be;
     const double ga = c.f1b - c.c2 * s;
-    for (const IntervalPair& e : {quadraticSet(al, be, ga - c.A2, oL, oH),
-                                  quadraticSet(-al, -be, c.B2 - ga, oL, oH)}) {
+    for (const IntervalPair& e : {quadraticSet(al, be, ga - l.A2, oL, oH),
+                                  quadraticSet(-al, -be, l.B2 - ga, oL, oH)}) {
       if (e.n > 0) {
         consider(e.a0 * e.a0);
         consider(e.b0 * e.b0);
@@ -1076,6 +1107,15 @@ bool reachHighestFrom(const ReachJoint* rc, const DynamicsSignature& sig, const 
   }
   if (y_low != nullptr) *y_low = y;
   return false;
+}
+
+}  // namespace
+
+bool reachHighestFrom(const ReachJoint* rc, const DynamicsSignature& sig, const PlannerLimits& lim,
+                      int k, double s, double L, double H, StageWorkspace& ws, double& y,
+                      double* y_low, const IntervalBend& bend, const ReachLimits* limits_of) {
+  return limits_of == nullptr ? reachHighestImpl<true>(rc, sig, lim, k, s, L, H, ws, y, y_low, bend, nullptr)
+                              : reachHighestImpl<false>(rc, sig, lim, k, s, L, H, ws, y, y_low, bend, limits_of);
 }
 
 bool singularSample(const DynamicsSignature& sig, int k) {
@@ -1579,7 +1619,8 @@ void ReachabilityPlanner::bentSets(const DynamicsSignature& sig, const PlannerLi
 void ReachabilityPlanner::bentForward(const DynamicsSignature& sig, const PlannerLimits& lim, Plan& plan) {
   const int N = sig.grid.samples;
   const int n = sig.joints();
-  detail::ReachJoint* bent = ws_.reach.data();
+  bent_limits_.resize(static_cast<std::size_t>(n));
+  detail::ReachLimits* bent = bent_limits_.data();
   x_first_ = x_;
   // x_0 and, at the singular stages where the first pass looked ahead to a
   // state below the highest, the nearest reachable state to its choice
@@ -1590,17 +1631,13 @@ void ReachabilityPlanner::bentForward(const DynamicsSignature& sig, const Planne
     const detail::IntervalBend b = bendAt(k);
     const detail::ReachJoint* row = reachRow(sig, k);
     if (b.beta != 0.0) {
-      // controllableSets' coefficients with the bend moving the limits
+      // controllableSets' coefficients, the bend moving the limits
       // (reachCoefficients with the bend gives the same).
-      for (int j = 0; j < n; ++j) {
-        detail::ReachJoint& c = bent[j];
-        c = row[j];
-        detail::bendLimits(sig, k, j, b, c.A1, c.B1, c.A2, c.B2, c.Am, c.Bm);
-      }
+      for (int j = 0; j < n; ++j) bent[j] = detail::bentReachLimits(row[j], sig, k, j, b);
     }
     double y = 0.0, y_low = 0.0;
-    if (!detail::reachHighestFrom(b.beta != 0.0 ? bent : row, sig, lim, k, x_(k), x_lo_(k + 1), x_hi_(k + 1), ws_, y,
-                                  follow ? &y_low : nullptr, b)) {
+    if (!detail::reachHighestFrom(row, sig, lim, k, x_(k), x_lo_(k + 1), x_hi_(k + 1), ws_, y,
+                                  follow ? &y_low : nullptr, b, b.beta != 0.0 ? bent : nullptr)) {
       // No bent step inside K_{k+1}: the sets' own model (no bend) has one.
       bend_(k) = 0.0;
       detail::reachHighestFrom(row, sig, lim, k, x_(k), x_lo_(k + 1), x_hi_(k + 1), ws_, y,

@@ -576,6 +576,14 @@ struct IntervalBend {
 /// f2_m (sqrt(xm + b/4) - sqrt(xm))): the limits move by minus these.
 void bendLimits(const DynamicsSignature& signature, int k, int j, const IntervalBend& b, double& A1,
                 double& B1, double& A2, double& B2, double& Am, double& Bm);
+/// A ReachJoint's six limits (start end, far end, middle point).
+struct ReachLimits {
+  double A1 = 0, B1 = 0, A2 = 0, B2 = 0, Am = 0, Bm = 0;
+};
+/// bendLimits applied to the limits of interval k's row `c` of joint j (the
+/// same values, from the row's coefficients and f3 at t_{k+1}).
+ReachLimits bentReachLimits(const ReachJoint& c, const DynamicsSignature& signature, int k, int j,
+                            const IntervalBend& b);
 /// Effective limits of joint j at sample k (PlannerLimits::u_*_path).
 inline double uMinAt(const PlannerLimits& limits, int j, int k) {
   return limits.u_min_path.size() == 0 ? limits.u_min(j) : std::max(limits.u_min(j), limits.u_min_path(j, k));
@@ -607,11 +615,12 @@ bool reachHighest(const DynamicsSignature& signature, const PlannerLimits& limit
 void reachCoefficients(const DynamicsSignature& signature, const PlannerLimits& limits, int k,
                        ReachJoint* out, const IntervalBend& bend = {});
 /// reachHighest with the coefficients of interval k given (reachCoefficients
-/// with the same bend).
+/// with the same bend); with `limits_of` (joints entries) its limits instead
+/// of the rows' (bentReachLimits: the rows without the bend, the limits with it).
 bool reachHighestFrom(const ReachJoint* coef, const DynamicsSignature& signature,
                       const PlannerLimits& limits, int k, double s, double L, double H,
                       StageWorkspace& ws, double& y, double* y_low = nullptr,
-                      const IntervalBend& bend = {});
+                      const IntervalBend& bend = {}, const ReachLimits* limits_of = nullptr);
 /// Stage k may be singular: for some joint at t_k or t_{k+1} the inertia
 /// coefficient |f4|/(2 dt) is below |f3|, so a larger x_k can lower the
 /// largest reachable x_{k+1} (near rest points with zero acceleration).
@@ -741,6 +750,8 @@ class ReachabilityPlanner {
   std::vector<char> below_;
   // per stage: bentSets recomputes K_k with the bend
   std::vector<char> window_;
+  // per joint: bentForward's limits of the current interval with its bend
+  std::vector<detail::ReachLimits> bent_limits_;
   const detail::ReachJoint* reachRow(const DynamicsSignature& sig, int k) const {
     return reach_rows_.data() + static_cast<std::ptrdiff_t>(k) * sig.joints();
   }
