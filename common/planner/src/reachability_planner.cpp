@@ -1140,8 +1140,11 @@ double exactDuration(const Eigen::VectorXd& x, double dt, const Eigen::VectorXd*
                                         0.2393143352496832, 0.1184634425280945};
   const bool bent = bend != nullptr && bend->size() + 1 == x.size();
   double sum = 0.0;
+  double w1 = x.size() > 0 ? std::sqrt(x(0)) : 0.0;
   for (int k = 0; k + 1 < x.size(); ++k) {
-    sum += 2.0 / (std::sqrt(x(k)) + std::sqrt(x(k + 1)));
+    const double w0 = w1;
+    w1 = std::sqrt(x(k + 1));
+    sum += 2.0 / (w0 + w1);
     const double b = bent ? (*bend)(k) : 0.0;
     if (b == 0.0) continue;
     for (int i = 0; i < 5; ++i) {
@@ -2160,13 +2163,16 @@ bool ReachabilityPlanner::estimateBends(const DynamicsSignature& sig) {
     bend_xm_.setZero(N - 1);
   }
   const double dt = sig.grid.dt;
-  // The previous plan's slopes x'(t) at both ends of each interval.
-  auto startSlope = [&](int k) { return (x(k + 1) - x(k) + bend_(k)) / dt; };
-  auto endSlope = [&](int k) { return (x(k + 1) - x(k) - bend_(k)) / dt; };
+  // The previous plan's chord slopes: the mean of x'(t) at both ends of each interval.
+  Eigen::VectorXd& chords = bend_chord_;
+  chords.resize(N - 1);
+  for (int k = 0; k + 1 < N; ++k) {
+    chords(k) = 0.5 * ((x(k + 1) - x(k) + bend_(k)) / dt + (x(k + 1) - x(k) - bend_(k)) / dt);
+  }
   bool any = false;
   Eigen::VectorXd& next = bend_next_;
   next.setZero(N - 1);
-  auto chord = [&](int k) { return 0.5 * (startSlope(k) + endSlope(k)); };
+  auto chord = [&](int k) { return chords(k); };
   for (int k = 0; k + 1 < N; ++k) {
     // Change of x' across interval k from the neighbours' chord slopes:
     // minmod of the one-sided differences (at the ends: the next two), 0 at
@@ -2184,7 +2190,7 @@ bool ReachabilityPlanner::estimateBends(const DynamicsSignature& sig) {
   for (int k = 0; k + 1 < N; ++k) {
     bend_xm_(k) = 0.5 * (x(k) + x(k + 1));
     const double xm = bend_xm_(k);
-    bend_root_(k) = xm > 0.0 ? std::sqrt(std::max(xm + 0.25 * bend_(k), 0.0)) - std::sqrt(xm) : 0.0;
+    bend_root_(k) = xm > 0.0 && bend_(k) != 0.0 ? std::sqrt(std::max(xm + 0.25 * bend_(k), 0.0)) - std::sqrt(xm) : 0.0;
   }
   return any;
 }
