@@ -1312,6 +1312,48 @@ TEST(ReachabilityPlanner, BendPassSetsKeepASuccessorForEveryState) {
 // paper path at N = 201 / 721: faster than one pass (measured 0.023 / 0.0037 %),
 // never by more than one pass gained over the plain hold, feasible on its own
 // model (8x check) and T its model's duration.
+// bentForward's limits (detail::bentReachLimits on the unbent rows) are
+// exactly bendLimits on reachCoefficients' limits, bends of both signs,
+// with viscous terms and per-sample limits.
+TEST(ReachabilityPlanner, BentReachLimitsAreTheBentRowsLimits) {
+  test::PlanningProblem p = test::paperPlanningProblem(PaperPath().duration() / 60);
+  const DynamicsSignature& sig = p.signature;
+  const int n = sig.joints(), N = sig.grid.samples;
+  p.limits.u_max_path = (0.9 * p.limits.u_max).replicate(1, N);
+  for (int k = 0; k < N; ++k) p.limits.u_max_path.col(k) *= 1.0 + 0.05 * std::sin(0.3 * k);
+  ASSERT_GT(sig.f2.cwiseAbs().maxCoeff(), 0.0);
+  std::vector<detail::ReachJoint> row(static_cast<std::size_t>(n)), bent(static_cast<std::size_t>(n));
+  int compared = 0, bent_compared = 0, moved = 0;
+  for (int k = 0; k + 1 < N; k += 3) {
+    for (const double beta : {0.0, 0.03, -0.02}) {
+      detail::IntervalBend b;
+      b.beta = beta;
+      b.xm = 1.5;
+      if (k % 2 == 0) b.root_shift = std::sqrt(b.xm + 0.25 * beta) - std::sqrt(b.xm);
+      detail::reachCoefficients(sig, p.limits, k, row.data());
+      detail::reachCoefficients(sig, p.limits, k, bent.data(), b);
+      for (int j = 0; j < n; ++j) {
+        const detail::ReachLimits l = detail::bentReachLimits(row[static_cast<std::size_t>(j)], sig, k, j, b);
+        const detail::ReachJoint& r = bent[static_cast<std::size_t>(j)];
+        EXPECT_EQ(l.A1, r.A1) << k << " " << j << " " << beta;
+        EXPECT_EQ(l.B1, r.B1) << k << " " << j << " " << beta;
+        EXPECT_EQ(l.A2, r.A2) << k << " " << j << " " << beta;
+        EXPECT_EQ(l.B2, r.B2) << k << " " << j << " " << beta;
+        EXPECT_EQ(l.Am, r.Am) << k << " " << j << " " << beta;
+        EXPECT_EQ(l.Bm, r.Bm) << k << " " << j << " " << beta;
+        const detail::ReachJoint& u = row[static_cast<std::size_t>(j)];
+        if (beta != 0.0) {
+          ++bent_compared;
+          moved += l.A1 != u.A1 || l.A2 != u.A2 || l.Am != u.Am;
+        }
+        ++compared;
+      }
+    }
+  }
+  EXPECT_GT(compared, 50);
+  EXPECT_GT(moved, bent_compared * 9 / 10);  // the bends do move the limits
+}
+
 TEST(ReachabilityPlanner, SecondBendPassRefinesTheFirst) {
   for (double dt : {0.009, 0.0025}) {
     const test::PlanningProblem problem = test::paperPlanningProblem(dt);
