@@ -145,19 +145,30 @@ void validatePlannerInput(const DynamicsSignature& signature, const PlannerLimit
   }
 }
 
-void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
-                  int validation_refinement, double binding_tolerance, Plan& plan) {
+namespace {
+
+// evaluatePlan's passes; kPath: per-sample limits, kViscous: f2 not all 0.
+template <bool kPath, bool kViscous>
+void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int validation_refinement,
+                  double binding_tolerance, Plan& plan, int* near, double* work) {
+  // work: 5 n doubles (per-joint slack and extremes).
   const int n = sig.joints();
   const int N = sig.grid.samples;
   const double dt = sig.grid.dt;
-  if (plan.u.rows() != n || plan.u.cols() != N) plan.u.resize(n, N);
-  if (plan.worst_excess_fine.size() != n) plan.worst_excess_fine.resize(n);
-  plan.worst_excess_fine.setZero();
+  double* excess = plan.worst_excess_fine.data();
+  // Per joint (constant limits): extremes of u at the samples, and with the one-sided currents.
+  double* slack = work;
+  double* u_lo = slack + n;
+  double* u_hi = u_lo + n;
+  double* a_lo = u_hi + n;
+  double* a_hi = a_lo + n;
+  for (int j = 0; j < n; ++j) {
+    u_lo[j] = a_lo[j] = std::numeric_limits<double>::infinity();
+    u_hi[j] = a_hi[j] = -std::numeric_limits<double>::infinity();
+  }
   double worst = std::numeric_limits<double>::infinity();
-  int near_small[16] = {};
-  std::vector<int> near_big;
-  if (n > 16) near_big.assign(static_cast<std::size_t>(n), 0);
-  int* near = n > 16 ? near_big.data() : near_small;
+  double worst_fine = worst;
+  const int R = validation_refinement < 1 ? 1 : validation_refinement;
   // Raw column-major views (the stores to plan.u cannot alias them).
   const double* f1 = sig.f1.data();
   const double* f2 = sig.f2.data();
@@ -166,53 +177,92 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
   const double* lambda = plan.lambda.data();
   const double* dlambda = plan.dlambda.data();
   double* u_out = plan.u.data();
-  double* excess = plan.worst_excess_fine.data();
   const double* u_min = limits.u_min.data();
   const double* u_max = limits.u_max.data();
   const double* lo_path = limits.u_min_path.size() != 0 ? limits.u_min_path.data() : nullptr;
   const double* hi_path = limits.u_max_path.size() != 0 ? limits.u_max_path.data() : nullptr;
-  auto loAt = [&](int j, int k) { return lo_path ? std::max(u_min[j], lo_path[j + k * n]) : u_min[j]; };
-  auto hiAt = [&](int j, int k) { return hi_path ? std::min(u_max[j], hi_path[j + k * n]) : u_max[j]; };
+  auto loAt = [&](int j, int k) { return kPath && lo_path ? std::max(u_min[j], lo_path[j + k * n]) : u_min[j]; };
+  auto hiAt = [&](int j, int k) { return kPath && hi_path ? std::min(u_max[j], hi_path[j + k * n]) : u_max[j]; };
   auto xAt = [&](int k) { return 1.0 / (lambda[k] * lambda[k]); };
   const double* bend = plan.bend.size() == N - 1 && N > 1 ? plan.bend.data() : nullptr;
+  // The one-sided currents at t_k are the check grid's interval ends: with
+  // R > 1 they enter the fine figures here (+inf: they do not).
+  const double ends_off = R > 1 ? 0.0 : std::numeric_limits<double>::infinity();
   double x_prev = 0.0, x = N > 0 ? xAt(0) : 0.0;
   for (int k = 0; k < N; ++k) {
     const double l = lambda[k];
     const double inv = 1.0 / l;
     const double acc = -dlambda[k] * x * inv;  // -lambda'/lambda^3 = x'/2
     const double x_next = k + 1 < N ? xAt(k + 1) : 0.0;
-    // The one-sided x'/2 of the intervals meeting at t_k.
-    const double half_left = k > 0 ? 0.5 * (x - x_prev - (bend ? bend[k - 1] : 0.0)) / dt : 0.0;
-    const double half_right = k + 1 < N ? 0.5 * (x_next - x + (bend ? bend[k] : 0.0)) / dt : 0.0;
-    for (int j = 0; j < n; ++j) {
-      const int c = j + k * n;
-      const double base = f1[c] + f2[c] * inv + f3[c] * x;
-      const double u = base + f4[c] * acc;
-      u_out[c] = u;
-      const double lo = loAt(j, k), hi = hiAt(j, k);
-      const double m = std::min(u - lo, hi - u);
-      if (m < worst) worst = m;
-      if (-m > excess[j]) excess[j] = -m;
-      // Riding: either one-sided current (the intervals' ends) near a limit.
-      double ride = m;
-      if (k > 0) {
-        const double us = base + f4[c] * half_left;
-        ride = std::min(ride, std::min(us - lo, hi - us));
+    // The one-sided x'/2 of the intervals meeting at t_k (a missing side
+    // repeats the other; acc alone without intervals).
+    double half_left = k > 0 ? 0.5 * (x - x_prev - (bend ? bend[k - 1] : 0.0)) / dt : 0.0;
+    double half_right = k + 1 < N ? 0.5 * (x_next - x + (bend ? bend[k] : 0.0)) / dt : 0.0;
+    if (k == 0) half_left = N > 1 ? half_right : acc;
+    if (k + 1 == N) half_right = N > 1 ? half_left : acc;
+    const double* f1k = f1 + k * n;
+    const double* f2k = f2 + k * n;
+    const double* f3k = f3 + k * n;
+    const double* f4k = f4 + k * n;
+    double* uk = u_out + k * n;
+    if (kPath) {
+      for (int j = 0; j < n; ++j) {
+        const double base = f1k[j] + f2k[j] * inv + f3k[j] * x;
+        const double u = base + f4k[j] * acc;
+        uk[j] = u;
+        const double lo = loAt(j, k), hi = hiAt(j, k);
+        const double m = std::min(u - lo, hi - u);
+        const double ul = base + f4k[j] * half_left, ur = base + f4k[j] * half_right;
+        const double ends = std::min(std::min(ul - lo, hi - ul), std::min(ur - lo, hi - ur));
+        worst = m < worst ? m : worst;
+        const double fine = ends + ends_off;
+        worst_fine = fine < worst_fine ? fine : worst_fine;
+        const double e = -m > excess[j] ? -m : excess[j];
+        excess[j] = -fine > e ? -fine : e;
+        // Riding: either one-sided current (the intervals' ends) near a limit.
+        near[j] += std::min(m, ends) < binding_tolerance ? 1 : 0;
       }
-      if (k + 1 < N) {
-        const double us = base + f4[c] * half_right;
-        ride = std::min(ride, std::min(us - lo, hi - us));
+    } else {
+      // Constant limits: the extremes of u (and with the ends) per joint
+      // give the same margins (rounding is monotone).
+      for (int j = 0; j < n; ++j) {
+        const double base = f1k[j] + f2k[j] * inv + f3k[j] * x;
+        const double u = base + f4k[j] * acc;
+        uk[j] = u;
+        const double ul = base + f4k[j] * half_left, ur = base + f4k[j] * half_right;
+        const double e_min = ul < ur ? ul : ur, e_max = ul > ur ? ul : ur;
+        const double a_min = u < e_min ? u : e_min, a_max = u > e_max ? u : e_max;
+        u_lo[j] = u < u_lo[j] ? u : u_lo[j];
+        u_hi[j] = u > u_hi[j] ? u : u_hi[j];
+        a_lo[j] = a_min < a_lo[j] ? a_min : a_lo[j];
+        a_hi[j] = a_max > a_hi[j] ? a_max : a_hi[j];
+        // Riding: either one-sided current (the intervals' ends) near a limit.
+        near[j] += std::min(a_min - u_min[j], u_max[j] - a_max) < binding_tolerance ? 1 : 0;
       }
-      if (ride < binding_tolerance) ++near[j];
     }
     x_prev = x;
     x = x_next;
   }
-  double worst_fine = worst;
-  const int R = validation_refinement < 1 ? 1 : validation_refinement;
+  if (!kPath) {
+    for (int j = 0; j < n; ++j) {
+      const double m = std::min(u_lo[j] - u_min[j], u_max[j] - u_hi[j]);
+      const double fine = std::min(a_lo[j] - u_min[j], u_max[j] - a_hi[j]) + ends_off;
+      worst = m < worst ? m : worst;
+      worst_fine = fine < worst_fine ? fine : worst_fine;
+      const double e = -m > excess[j] ? -m : excess[j];
+      excess[j] = -fine > e ? -fine : e;
+    }
+  }
+  worst_fine = worst < worst_fine ? worst : worst_fine;
+  plan.worst_margin = worst;
+  if (R < 2 || N < 2) {
+    plan.worst_margin_fine = worst_fine;
+    return;
+  }
+  // The interior points m = 1 .. R - 1 of every interval. Per-point constants
+  // (tau, 1 - tau, 1 - 2 tau), x and sqrt(x) of the interval, and the margins
+  // of one joint (reduced after the loop, which vectorises).
   const double inv_R = 1.0 / R;
-  // Per-point constants of the check grid (tau, 1 - tau, 1 - 2 tau) and the
-  // per-point margins of one joint (reduced after the loop, which vectorises).
   constexpr int kStack = 64;
   double small[6][kStack + 1];
   std::vector<double> big;
@@ -229,124 +279,145 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
     rests[m] = 1.0 - taus[m];
     slopes[m] = 1.0 - 2.0 * taus[m];
   }
-  // Minimum of the quadratic with Bernstein coefficients q0, q1, q2 on
-  // [t_lo, t_hi] within [0, 1].
-  auto quadraticMin = [](double q0, double q1, double q2, double t_lo, double t_hi) {
-    const double c1 = 2.0 * (q1 - q0), c2 = q0 - 2.0 * q1 + q2;
-    auto at = [&](double t) { return q0 + (c1 + c2 * t) * t; };
-    double v = std::min(at(t_lo), at(t_hi));
-    if (c2 > 0.0) {
-      const double t = -0.5 * c1 / c2;
-      if (t > t_lo && t < t_hi) v = std::min(v, at(t));
-    }
-    return v;
+  // The interior is tau = 1/2 + s, |s| <= h.
+  const double h = 0.5 - inv_R, h2 = h * h, h3 = h2 * h;
+  auto slackOf = [](double lo0, double lo1, double hi0, double hi1) {
+    return 1e-9 * (1.0 + std::abs(lo0) + std::abs(lo1) + std::abs(hi0) + std::abs(hi1));
   };
-  double x1 = N > 0 ? xAt(0) : 0.0, w1 = std::sqrt(x1);
-  for (int k = 0; k + 1 < N && R > 1; ++k) {
+  if (!kPath) {
+    for (int j = 0; j < n; ++j) slack[j] = slackOf(u_min[j], u_min[j], u_max[j], u_max[j]);
+  }
+  double x1 = xAt(0), w1 = std::sqrt(x1);
+  for (int k = 0; k + 1 < N; ++k) {
     const double x0 = x1, w0 = w1;
     x1 = xAt(k + 1);
     w1 = std::sqrt(x1);
     const double half_dx = 0.5 * (x1 - x0) / dt;
     // Bent interval: x(tau) = linear + b tau (1 - tau), x'/2 = half_dx + hb (1 - 2 tau).
     const double b = bend ? bend[k] : 0.0, hb = 0.5 * b / dt;
-    const double w_lo = b < 0.0 ? std::sqrt(std::max(std::min(x0, x1) + 0.25 * b, 0.0)) : std::min(w0, w1);
-    const double w_hi = b > 0.0 ? std::sqrt(std::max(x0, x1) + 0.25 * b) : std::max(w0, w1);
-    // Unbent: sqrt(x) minus its chord lies in [0, concave] (the tangent at the
-    // middle bounds it), NaN until a joint needs it.
-    double concave = std::numeric_limits<double>::quiet_NaN();
+    const double hp = half_dx + hb, hm = half_dx - hb;
+    // sqrt(x) minus its chord lies in [e_lo, e_hi]. b >= 0: sqrt(x) concave,
+    // above its chord, below the tangent at the middle. b < 0: that of the
+    // linear x plus the bend's b tau (1 - tau) / (sqrt(x) + sqrt(x_linear)),
+    // in [b / 4 / (w_lo + min w), 0]. Not finite: no bound.
+    double e_lo = 0.0, e_hi = 0.0;
+    if (kViscous) {
+      const double wm = std::sqrt(0.5 * (x0 + x1) + (b > 0.0 ? 0.25 * b : 0.0));
+      const double tilt = 0.25 * (x1 - x0) / wm;
+      e_hi = std::max(std::max(wm - tilt - w0, wm + tilt - w1), 0.0);
+      e_lo = b < 0.0 ? 0.25 * b / (std::sqrt(std::max(std::min(x0, x1) + 0.25 * b, 0.0)) + std::min(w0, w1)) : 0.0;
+      if (!(wm > 0.0) || !(e_lo > -std::numeric_limits<double>::infinity()) || !(e_hi < std::numeric_limits<double>::infinity())) {
+        e_lo = -std::numeric_limits<double>::infinity();
+        e_hi = std::numeric_limits<double>::infinity();
+      }
+    }
     bool filled = false;
     for (int j = 0; j < n; ++j) {
       const int c = j + k * n, d = c + n;
-      const double a1 = f1[c], b1 = f1[d], a2 = f2[c], b2 = f2[d];
-      const double a3 = f3[c], b3 = f3[d];
-      const double a4 = f4[c] * half_dx, b4 = f4[d] * half_dx;
-      const double lo0 = loAt(j, k), lo1 = loAt(j, k + 1);
-      const double hi0 = hiAt(j, k), hi1 = hiAt(j, k + 1);
-      // A lower bound on the interval's margin: where it is above what the
-      // check grid could change (the worst so far and 0, with a slack far
-      // above rounding) the points are not evaluated.
-      const double slack = 1e-9 * (1.0 + std::abs(lo0) + std::abs(lo1) + std::abs(hi0) + std::abs(hi1));
-      const double threshold = std::max(worst_fine, 0.0) + slack;
-      bool ends_only = false;
-      if (b == 0.0) {
-        // Unbent: u without the sqrt term is a quadratic in tau (Bernstein
-        // coefficients from the linear f1, f4 part and f3 x), f2 sqrt(x) is
-        // f2 times the chord of sqrt(x) (a quadratic) plus f2 times [0,
-        // concave]. Its hull bounds the margin on the interval; its minimum on
-        // [1/R, 1 - 1/R] bounds the interior points, which often cannot change
-        // the figures where the ends can (a joint that rides its limit): then
-        // only the ends are evaluated (the same expressions as below).
-        if (std::isnan(concave)) {
-          const double wm = std::sqrt(0.5 * (x0 + x1)), tilt = 0.25 * (x1 - x0) / wm;
-          concave = std::max(std::max(wm - tilt - w0, wm + tilt - w1), 0.0);
-        }
-        const double l0 = a1 + a4, l2 = b1 + b4;
-        const double u0 = l0 + a3 * x0 + a2 * w0, u2 = l2 + b3 * x1 + b2 * w1;
-        const double u1 = 0.5 * (l0 + l2 + a3 * x1 + b3 * x0 + a2 * w1 + b2 * w0);
-        const double dn = std::min(std::min(a2, b2), 0.0) * concave, up = std::max(std::max(a2, b2), 0.0) * concave;
-        const double q0 = u0 - lo0, q1 = u1 - 0.5 * (lo0 + lo1), q2 = u2 - lo1;
-        const double r0 = hi0 - u0, r1 = 0.5 * (hi0 + hi1) - u1, r2 = hi1 - u2;
-        if (std::min(std::min(q0, std::min(q1, q2)) + dn, std::min(r0, std::min(r1, r2)) - up) > threshold) continue;
-        const double t_lo = inv_R, t_hi = 1.0 - inv_R;
-        ends_only = std::min(quadraticMin(q0, q1, q2, t_lo, t_hi) + dn, quadraticMin(r0, r1, r2, t_lo, t_hi) - up) > threshold;
-      } else {
-        // Bent: the part without the sqrt is a cubic, its hull (the inner
-        // Bernstein coefficients are blends of the ends and c1 + d1, c1 + d2),
-        // and corner bounds of the sqrt part.
-        const double e0 = f4[c] * hb, e1 = f4[d] * hb;
-        const double c0 = a1 + a4 + a3 * x0 + e0, c2 = b1 + b4 + b3 * x1 - e1;
-        const double c1 = 0.5 * (a1 + a4 + a3 * x1 + b1 + b4 + b3 * x0);
-        const double d1 = 0.5 * ((e1 - e0) + b * a3), d2 = 0.5 * ((e1 - e0) + b * b3);
-        const double c1lo = c1 + std::min(d1, d2), c1hi = c1 + std::max(d1, d2);
-        const double p1 = a2 * w_lo, p2 = a2 * w_hi, p3 = b2 * w_lo, p4 = b2 * w_hi;
-        const double smin = std::min({p1, p2, p3, p4}), smax = std::max({p1, p2, p3, p4});
-        const double bound = std::min({c0 - lo0, c1lo - 0.5 * (lo0 + lo1), c2 - lo1}) + smin;
-        const double bound_hi = std::min({hi0 - c0, 0.5 * (hi0 + hi1) - c1hi, hi1 - c2}) - smax;
-        if (std::min(bound, bound_hi) > threshold) continue;
+      const double a1 = f1[c], b1 = f1[d], a3 = f3[c], b3 = f3[d], fc = f4[c], fd = f4[d];
+      const double a2 = kViscous ? f2[c] : 0.0, b2 = kViscous ? f2[d] : 0.0;
+      const double lo0 = loAt(j, k), lo1 = kPath ? loAt(j, k + 1) : lo0;
+      const double hi0 = hiAt(j, k), hi1 = kPath ? hiAt(j, k + 1) : hi0;
+      const double threshold = std::max(worst_fine, -excess[j]) + (kPath ? slackOf(lo0, lo1, hi0, hi1) : slack[j]);
+      // u on the interval: the cubic P(tau) (Bernstein coefficients p0..p3:
+      // f1, f4 x'/2, f3 x and f2 times the chord of sqrt(x)) plus f2 times
+      // sqrt(x) minus its chord, in [s_lo, s_hi].
+      double s_lo = 0.0, s_hi = 0.0;
+      double q0 = a1 + fc * hp + a3 * x0;
+      double q2 = b1 + fd * hm + b3 * x1;
+      double q1 = a1 + b1 + fc * hm + fd * hp + a3 * x1 + b3 * x0;
+      if (kViscous) {
+        q0 += a2 * w0;
+        q2 += b2 * w1;
+        q1 += a2 * w1 + b2 * w0;
+        const double t1 = a2 * e_lo, t2 = a2 * e_hi, t3 = b2 * e_lo, t4 = b2 * e_hi;
+        s_lo = std::min(std::min(t1, t2), std::min(t3, t4));
+        s_hi = std::max(std::max(t1, t2), std::max(t3, t4));
+        if (!(s_lo <= s_hi)) s_lo = -std::numeric_limits<double>::infinity();
       }
-      double low = std::numeric_limits<double>::infinity();
-      if (ends_only) {
-        for (const int m : {0, R}) {
-          const double tau = taus[m], rest = rests[m];
-          const double xm = m == 0 ? x0 : x1, w = m == 0 ? w0 : w1;  // the ends: x_k, x_{k+1}
-          const double u = rest * (a1 + a2 * w + a3 * xm + a4) + tau * (b1 + b2 * w + b3 * xm + b4);
-          const double l = u - (rest * lo0 + tau * lo1), h = (rest * hi0 + tau * hi1) - u;
-          const double mm = h < l ? h : l;
-          low = mm < low ? mm : low;
-        }
+      // (q1 is twice the quadratic's middle coefficient.)
+      const double p0 = q0, p1 = (q0 + q1 + b * a3) * (1.0 / 3.0);
+      const double p2 = (q1 + q2 + b * b3) * (1.0 / 3.0), p3 = q2;
+      // The hull on [0, 1].
+      double low, high;
+      if (kPath) {
+        const double dlo = (lo1 - lo0) * (1.0 / 3.0), dhi = (hi1 - hi0) * (1.0 / 3.0);
+        low = std::min(std::min(p0 - lo0, p1 - (lo0 + dlo)), std::min(p2 - (lo1 - dlo), p3 - lo1));
+        high = std::min(std::min(hi0 - p0, (hi0 + dhi) - p1), std::min((hi1 - dhi) - p2, hi1 - p3));
       } else {
-        if (!filled) {
-          for (int m = 0; m <= R; ++m) {
-            xs[m] = rests[m] * x0 + taus[m] * x1 + b * taus[m] * rests[m];
-            ws[m] = std::sqrt(xs[m]);
-          }
-          filled = true;
-        }
-        if (b == 0.0) {
-          for (int m = 0; m <= R; ++m) {
-            const double tau = taus[m], rest = rests[m], xm = xs[m], w = ws[m];
-            const double u = rest * (a1 + a2 * w + a3 * xm + a4) + tau * (b1 + b2 * w + b3 * xm + b4);
-            const double l = u - (rest * lo0 + tau * lo1), h = (rest * hi0 + tau * hi1) - u;
-            mg[m] = h < l ? h : l;
-          }
-        } else {
-          const double fc = f4[c], fd = f4[d];
-          for (int m = 0; m <= R; ++m) {
-            const double tau = taus[m], rest = rests[m], xm = xs[m], w = ws[m];
-            const double g = hb * slopes[m];
-            const double u = rest * (a1 + a2 * w + a3 * xm + a4 + fc * g) + tau * (b1 + b2 * w + b3 * xm + b4 + fd * g);
-            const double l = u - (rest * lo0 + tau * lo1), h = (rest * hi0 + tau * hi1) - u;
-            mg[m] = h < l ? h : l;
-          }
-        }
-        for (int m = 0; m <= R; ++m) low = mg[m] < low ? mg[m] : low;
+        low = std::min(std::min(p0, p1), std::min(p2, p3)) - lo0;
+        high = hi0 - std::max(std::max(p0, p1), std::max(p2, p3));
       }
-      if (low < worst_fine) worst_fine = low;
-      if (-low > excess[j]) excess[j] = -low;
+      if (std::min(low + s_lo, high - s_hi) > threshold) continue;
+      // The hull on the interior's span: P(1/2 + s) = d0 + d1 s + d2 s^2 +
+      // d3 s^3, its Bernstein coefficients there E -+ O, M -+ N.
+      const double d0 = (p0 + p3 + 3.0 * (p1 + p2)) * 0.125, d1 = 0.75 * ((p3 + p2) - (p1 + p0));
+      const double d2 = 1.5 * ((p0 + p3) - (p1 + p2)), d3 = (p3 - p0) + 3.0 * (p1 - p2);
+      const double E = d0 + h2 * d2, O = h * d1 + h3 * d3;
+      const double M = d0 - h2 * (1.0 / 3.0) * d2, Nn = h * (1.0 / 3.0) * d1 - h3 * d3;
+      if (kPath) {
+        const double lm = 0.5 * (lo0 + lo1), ls = lo1 - lo0, hm_ = 0.5 * (hi0 + hi1), hs = hi1 - hi0;
+        low = std::min(E - lm - std::abs(O - h * ls), M - lm - std::abs(Nn - h * (1.0 / 3.0) * ls));
+        high = std::min(hm_ - E - std::abs(h * hs - O), hm_ - M - std::abs(h * (1.0 / 3.0) * hs - Nn));
+      } else {
+        const double ao = std::abs(O), an = std::abs(Nn);
+        low = std::min(E - ao, M - an) - lo0;
+        high = hi0 - std::max(E + ao, M + an);
+      }
+      if (std::min(low + s_lo, high - s_hi) > threshold) continue;
+      if (!filled) {
+        for (int m = 1; m < R; ++m) {
+          xs[m] = rests[m] * x0 + taus[m] * x1 + b * taus[m] * rests[m];
+          ws[m] = std::sqrt(xs[m]);
+        }
+        filled = true;
+      }
+      const double a4 = fc * half_dx, b4 = fd * half_dx;
+      const double a2p = f2[c], b2p = f2[d];
+      for (int m = 1; m < R; ++m) {
+        const double tau = taus[m], rest = rests[m], xm = xs[m], w = ws[m];
+        const double g = hb * slopes[m];
+        const double u = rest * (a1 + a2p * w + a3 * xm + a4 + fc * g) + tau * (b1 + b2p * w + b3 * xm + b4 + fd * g);
+        const double lm = u - (rest * lo0 + tau * lo1), hm2 = (rest * hi0 + tau * hi1) - u;
+        mg[m] = hm2 < lm ? hm2 : lm;
+      }
+      double mn = std::numeric_limits<double>::infinity();
+      for (int m = 1; m < R; ++m) mn = mg[m] < mn ? mg[m] : mn;
+      if (mn < worst_fine) worst_fine = mn;
+      if (-mn > excess[j]) excess[j] = -mn;
     }
   }
-  plan.worst_margin = worst;
   plan.worst_margin_fine = worst_fine;
+}
+
+}  // namespace
+
+void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
+                  int validation_refinement, double binding_tolerance, Plan& plan) {
+  const int n = sig.joints();
+  const int N = sig.grid.samples;
+  if (plan.u.rows() != n || plan.u.cols() != N) plan.u.resize(n, N);
+  if (plan.worst_excess_fine.size() != n) plan.worst_excess_fine.resize(n);
+  plan.worst_excess_fine.setZero();
+  int near_small[16] = {};
+  double work_small[5 * 16];
+  std::vector<int> near_big;
+  std::vector<double> work_big;
+  if (n > 16) {
+    near_big.assign(static_cast<std::size_t>(n), 0);
+    work_big.resize(static_cast<std::size_t>(5 * n));
+  }
+  int* near = n > 16 ? near_big.data() : near_small;
+  double* work = n > 16 ? work_big.data() : work_small;
+  const bool path = limits.u_min_path.size() != 0 || limits.u_max_path.size() != 0;
+  const bool viscous = (sig.f2.array() != 0.0).any();
+  if (path) {
+    if (viscous) evaluateImpl<true, true>(sig, limits, validation_refinement, binding_tolerance, plan, near, work);
+    else evaluateImpl<true, false>(sig, limits, validation_refinement, binding_tolerance, plan, near, work);
+  } else {
+    if (viscous) evaluateImpl<false, true>(sig, limits, validation_refinement, binding_tolerance, plan, near, work);
+    else evaluateImpl<false, false>(sig, limits, validation_refinement, binding_tolerance, plan, near, work);
+  }
   int best = 0;
   for (int j = 1; j < n; ++j) {
     if (near[j] > near[best]) best = j;

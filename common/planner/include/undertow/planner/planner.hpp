@@ -187,17 +187,18 @@
 //                         its choice;
 //       planFromStates    lambda, dlambda and the exact duration (below);
 //       evaluatePlan      validation on the samples and the check grid
-//                         (an interval's points are skipped where a lower
-//                         bound on its margin shows they cannot change the
-//                         worst margin or excess: same figures, fewer
-//                         evaluations. Unbent, the Bernstein hull of the
-//                         quadratic part, f3 x and f2 times the chord of
-//                         sqrt(x), with f2 times the chord's distance to the
-//                         tangent at the middle for the rest; where only the
-//                         ends can matter (its minimum over the interior
-//                         points is higher, a joint that rides its limit) the
-//                         two ends alone are evaluated. Bent, the hull of the
-//                         cubic part and corner bounds of the sqrt part).
+//                         (the check grid's interval ends are the one-sided
+//                         currents of the sample pass; an interval's interior
+//                         points are skipped where a lower bound on their
+//                         margin shows they cannot change the worst margin or
+//                         excess: same figures, fewer evaluations. The bound:
+//                         the Bernstein hull of the cubic part, f1, f4 x'/2,
+//                         f3 x and f2 times the chord of sqrt(x), on the
+//                         interval, else on the interior points' span [1/R,
+//                         1 - 1/R] (a joint that rides its limit at the
+//                         ends), plus f2 times bounds of sqrt(x) minus its
+//                         chord: the tangent at the middle, and the bend's
+//                         share where b < 0).
 //     Cost O(N n^2), no allocation in the passes (ReachabilityPlanner keeps
 //     the workspace, with one ReachJoint per interval and joint).
 //
