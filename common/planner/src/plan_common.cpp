@@ -284,8 +284,20 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
   auto slackOf = [](double lo0, double lo1, double hi0, double hi1) {
     return 1e-9 * (1.0 + std::abs(lo0) + std::abs(lo1) + std::abs(hi0) + std::abs(hi1));
   };
+  // Constant limits: u above lo_thr and below hi_thr on the interior cannot
+  // change the figures (the extremes' arrays are free now).
+  double* lo_thr = u_lo;
+  double* hi_thr = u_hi;
+  auto refresh = [&] {
+    for (int j = 0; j < n; ++j) {
+      const double t = std::max(worst_fine, -excess[j]) + slack[j];
+      lo_thr[j] = u_min[j] + t;
+      hi_thr[j] = u_max[j] - t;
+    }
+  };
   if (!kPath) {
     for (int j = 0; j < n; ++j) slack[j] = slackOf(u_min[j], u_min[j], u_max[j], u_max[j]);
+    refresh();
   }
   double x1 = xAt(0), w1 = std::sqrt(x1);
   for (int k = 0; k + 1 < N; ++k) {
@@ -295,7 +307,7 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
     const double half_dx = 0.5 * (x1 - x0) / dt;
     // Bent interval: x(tau) = linear + b tau (1 - tau), x'/2 = half_dx + hb (1 - 2 tau).
     const double b = bend ? bend[k] : 0.0, hb = 0.5 * b / dt;
-    const double hp = half_dx + hb, hm = half_dx - hb;
+    const double hp = half_dx + hb, hm = half_dx - hb, dx = x1 - x0, db = b / dt, dw = w1 - w0;
     // sqrt(x) minus its chord lies in [e_lo, e_hi]. b >= 0: sqrt(x) concave,
     // above its chord, below the tangent at the middle. b < 0: that of the
     // linear x plus the bend's b tau (1 - tau) / (sqrt(x) + sqrt(x_linear)),
@@ -318,37 +330,41 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
       const double a2 = kViscous ? f2[c] : 0.0, b2 = kViscous ? f2[d] : 0.0;
       const double lo0 = loAt(j, k), lo1 = kPath ? loAt(j, k + 1) : lo0;
       const double hi0 = hiAt(j, k), hi1 = kPath ? hiAt(j, k + 1) : hi0;
-      const double threshold = std::max(worst_fine, -excess[j]) + (kPath ? slackOf(lo0, lo1, hi0, hi1) : slack[j]);
       // u on the interval: the cubic P(tau) (Bernstein coefficients p0..p3:
       // f1, f4 x'/2, f3 x and f2 times the chord of sqrt(x)) plus f2 times
       // sqrt(x) minus its chord, in [s_lo, s_hi].
       double s_lo = 0.0, s_hi = 0.0;
       double q0 = a1 + fc * hp + a3 * x0;
       double q2 = b1 + fd * hm + b3 * x1;
-      double q1 = a1 + b1 + fc * hm + fd * hp + a3 * x1 + b3 * x0;
       if (kViscous) {
         q0 += a2 * w0;
         q2 += b2 * w1;
-        q1 += a2 * w1 + b2 * w0;
-        const double t1 = a2 * e_lo, t2 = a2 * e_hi, t3 = b2 * e_lo, t4 = b2 * e_hi;
-        s_lo = std::min(std::min(t1, t2), std::min(t3, t4));
-        s_hi = std::max(std::max(t1, t2), std::max(t3, t4));
+        // e_lo <= 0 <= e_hi: the extremes of f2 e are at two corners.
+        const double f_lo = std::min(a2, b2), f_hi = std::max(a2, b2);
+        s_lo = std::min(f_hi * e_lo, f_lo * e_hi);
+        s_hi = std::max(f_lo * e_lo, f_hi * e_hi);
         if (!(s_lo <= s_hi)) s_lo = -std::numeric_limits<double>::infinity();
       }
-      // (q1 is twice the quadratic's middle coefficient.)
-      const double p0 = q0, p1 = (q0 + q1 + b * a3) * (1.0 / 3.0);
-      const double p2 = (q1 + q2 + b * b3) * (1.0 / 3.0), p3 = q2;
-      // The hull on [0, 1].
+      // Twice the quadratic's middle coefficient, and 3 p1, 3 p2.
+      double q1 = q0 + q2 + (fd - fc) * db + (a3 - b3) * dx;
+      if (kViscous) q1 += (a2 - b2) * dw;
+      const double s1 = q0 + q1 + b * a3, s2 = q1 + q2 + b * b3;
+      if (!kPath) {
+        const double lt = lo_thr[j] - s_lo, ht = hi_thr[j] - s_hi;
+        const double ok = std::min(std::min(std::min(q0, q2) - lt, std::min(s1, s2) - 3.0 * lt),
+                                   std::min(ht - std::max(q0, q2), 3.0 * ht - std::max(s1, s2)));
+        if (ok > 0.0) continue;
+      }
+      const double threshold = std::max(worst_fine, -excess[j]) + (kPath ? slackOf(lo0, lo1, hi0, hi1) : slack[j]);
+      const double p0 = q0, p1 = s1 * (1.0 / 3.0), p2 = s2 * (1.0 / 3.0), p3 = q2;
+      // The hull on [0, 1] (tested above with constant limits).
       double low, high;
       if (kPath) {
         const double dlo = (lo1 - lo0) * (1.0 / 3.0), dhi = (hi1 - hi0) * (1.0 / 3.0);
         low = std::min(std::min(p0 - lo0, p1 - (lo0 + dlo)), std::min(p2 - (lo1 - dlo), p3 - lo1));
         high = std::min(std::min(hi0 - p0, (hi0 + dhi) - p1), std::min((hi1 - dhi) - p2, hi1 - p3));
-      } else {
-        low = std::min(std::min(p0, p1), std::min(p2, p3)) - lo0;
-        high = hi0 - std::max(std::max(p0, p1), std::max(p2, p3));
+        if (std::min(low + s_lo, high - s_hi) > threshold) continue;
       }
-      if (std::min(low + s_lo, high - s_hi) > threshold) continue;
       // The hull on the interior's span: P(1/2 + s) = d0 + d1 s + d2 s^2 +
       // d3 s^3, its Bernstein coefficients there E -+ O, M -+ N.
       const double d0 = (p0 + p3 + 3.0 * (p1 + p2)) * 0.125, d1 = 0.75 * ((p3 + p2) - (p1 + p0));
@@ -385,6 +401,7 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
       for (int m = 1; m < R; ++m) mn = mg[m] < mn ? mg[m] : mn;
       if (mn < worst_fine) worst_fine = mn;
       if (-mn > excess[j]) excess[j] = -mn;
+      if (!kPath) refresh();
     }
   }
   plan.worst_margin_fine = worst_fine;
