@@ -147,28 +147,17 @@ void validatePlannerInput(const DynamicsSignature& signature, const PlannerLimit
 
 namespace {
 
-// evaluatePlan's passes; kPath: per-sample limits, kViscous: f2 not all 0.
+// evaluatePlan in one pass over the samples, interval k - 1 checked at
+// sample k; kPath: per-sample limits, kViscous: f2 not all 0. work: 8 n doubles.
 template <bool kPath, bool kViscous>
 void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int validation_refinement,
                   double binding_tolerance, Plan& plan, int* near, double* work) {
-  // work: 5 n doubles (per-joint slack and extremes).
+  constexpr double kInf = std::numeric_limits<double>::infinity();
   const int n = sig.joints();
   const int N = sig.grid.samples;
   const double dt = sig.grid.dt;
-  double* excess = plan.worst_excess_fine.data();
-  // Per joint (constant limits): extremes of u at the samples, and with the one-sided currents.
-  double* slack = work;
-  double* u_lo = slack + n;
-  double* u_hi = u_lo + n;
-  double* a_lo = u_hi + n;
-  double* a_hi = a_lo + n;
-  for (int j = 0; j < n; ++j) {
-    u_lo[j] = a_lo[j] = std::numeric_limits<double>::infinity();
-    u_hi[j] = a_hi[j] = -std::numeric_limits<double>::infinity();
-  }
-  double worst = std::numeric_limits<double>::infinity();
-  double worst_fine = worst;
   const int R = validation_refinement < 1 ? 1 : validation_refinement;
+  double* excess = plan.worst_excess_fine.data();
   // Raw column-major views (the stores to plan.u cannot alias them).
   const double* f1 = sig.f1.data();
   const double* f2 = sig.f2.data();
@@ -185,81 +174,31 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
   auto hiAt = [&](int j, int k) { return kPath && hi_path ? std::min(u_max[j], hi_path[j + k * n]) : u_max[j]; };
   auto xAt = [&](int k) { return 1.0 / (lambda[k] * lambda[k]); };
   const double* bend = plan.bend.size() == N - 1 && N > 1 ? plan.bend.data() : nullptr;
-  // The one-sided currents at t_k are the check grid's interval ends: with
-  // R > 1 they enter the fine figures here (+inf: they do not).
-  const double ends_off = R > 1 ? 0.0 : std::numeric_limits<double>::infinity();
-  double x_prev = 0.0, x = N > 0 ? xAt(0) : 0.0;
-  for (int k = 0; k < N; ++k) {
-    const double l = lambda[k];
-    const double inv = 1.0 / l;
-    const double acc = -dlambda[k] * x * inv;  // -lambda'/lambda^3 = x'/2
-    const double x_next = k + 1 < N ? xAt(k + 1) : 0.0;
-    // The one-sided x'/2 of the intervals meeting at t_k (a missing side
-    // repeats the other; acc alone without intervals).
-    double half_left = k > 0 ? 0.5 * (x - x_prev - (bend ? bend[k - 1] : 0.0)) / dt : 0.0;
-    double half_right = k + 1 < N ? 0.5 * (x_next - x + (bend ? bend[k] : 0.0)) / dt : 0.0;
-    if (k == 0) half_left = N > 1 ? half_right : acc;
-    if (k + 1 == N) half_right = N > 1 ? half_left : acc;
-    const double* f1k = f1 + k * n;
-    const double* f2k = f2 + k * n;
-    const double* f3k = f3 + k * n;
-    const double* f4k = f4 + k * n;
-    double* uk = u_out + k * n;
-    if (kPath) {
-      for (int j = 0; j < n; ++j) {
-        const double base = f1k[j] + f2k[j] * inv + f3k[j] * x;
-        const double u = base + f4k[j] * acc;
-        uk[j] = u;
-        const double lo = loAt(j, k), hi = hiAt(j, k);
-        const double m = std::min(u - lo, hi - u);
-        const double ul = base + f4k[j] * half_left, ur = base + f4k[j] * half_right;
-        const double ends = std::min(std::min(ul - lo, hi - ul), std::min(ur - lo, hi - ur));
-        worst = m < worst ? m : worst;
-        const double fine = ends + ends_off;
-        worst_fine = fine < worst_fine ? fine : worst_fine;
-        const double e = -m > excess[j] ? -m : excess[j];
-        excess[j] = -fine > e ? -fine : e;
-        // Riding: either one-sided current (the intervals' ends) near a limit.
-        near[j] += std::min(m, ends) < binding_tolerance ? 1 : 0;
-      }
-    } else {
-      // Constant limits: the extremes of u (and with the ends) per joint
-      // give the same margins (rounding is monotone).
-      for (int j = 0; j < n; ++j) {
-        const double base = f1k[j] + f2k[j] * inv + f3k[j] * x;
-        const double u = base + f4k[j] * acc;
-        uk[j] = u;
-        const double ul = base + f4k[j] * half_left, ur = base + f4k[j] * half_right;
-        const double e_min = ul < ur ? ul : ur, e_max = ul > ur ? ul : ur;
-        const double a_min = u < e_min ? u : e_min, a_max = u > e_max ? u : e_max;
-        u_lo[j] = u < u_lo[j] ? u : u_lo[j];
-        u_hi[j] = u > u_hi[j] ? u : u_hi[j];
-        a_lo[j] = a_min < a_lo[j] ? a_min : a_lo[j];
-        a_hi[j] = a_max > a_hi[j] ? a_max : a_hi[j];
-        // Riding: either one-sided current (the intervals' ends) near a limit.
-        near[j] += std::min(a_min - u_min[j], u_max[j] - a_max) < binding_tolerance ? 1 : 0;
-      }
-    }
-    x_prev = x;
-    x = x_next;
+  // Slack of the bounds against the points' rounding.
+  auto slackOf = [](double lo0, double lo1, double hi0, double hi1) {
+    return 1e-9 * (1.0 + std::abs(lo0) + std::abs(lo1) + std::abs(hi0) + std::abs(hi1));
+  };
+  // Per joint: the extremes of u at the samples and with the one-sided
+  // currents (constant limits: the same margins, rounding is monotone), the
+  // last right-hand current, the limits moved in by the slack.
+  double* u_lo = work;
+  double* u_hi = work + n;
+  double* a_lo = work + 2 * n;
+  double* a_hi = work + 3 * n;
+  double* q_prev = work + 4 * n;
+  double* lo_s = work + 5 * n;
+  double* hi_s = work + 6 * n;
+  for (int j = 0; j < n; ++j) {
+    u_lo[j] = a_lo[j] = kInf;
+    u_hi[j] = a_hi[j] = -kInf;
+    const double slack = slackOf(u_min[j], u_min[j], u_max[j], u_max[j]);
+    lo_s[j] = u_min[j] + slack;
+    hi_s[j] = u_max[j] - slack;
   }
-  if (!kPath) {
-    for (int j = 0; j < n; ++j) {
-      const double m = std::min(u_lo[j] - u_min[j], u_max[j] - u_hi[j]);
-      const double fine = std::min(a_lo[j] - u_min[j], u_max[j] - a_hi[j]) + ends_off;
-      worst = m < worst ? m : worst;
-      worst_fine = fine < worst_fine ? fine : worst_fine;
-      const double e = -m > excess[j] ? -m : excess[j];
-      excess[j] = -fine > e ? -fine : e;
-    }
-  }
-  worst_fine = worst < worst_fine ? worst : worst_fine;
-  plan.worst_margin = worst;
-  if (R < 2 || N < 2) {
-    plan.worst_margin_fine = worst_fine;
-    return;
-  }
-  // The interior points m = 1 .. R - 1 of every interval. Per-point constants
+  double worst = kInf, worst_fine = kInf, worst_inner = kInf;
+  // The lowest margin so far bounds the final worst margin above.
+  double lowest = kInf;
+  // The interior check points tau = m / R, 0 < m < R: per-point constants
   // (tau, 1 - tau, 1 - 2 tau), x and sqrt(x) of the interval, and the margins
   // of one joint (reduced after the loop, which vectorises).
   const double inv_R = 1.0 / R;
@@ -281,106 +220,57 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
   }
   // The interior is tau = 1/2 + s, |s| <= h.
   const double h = 0.5 - inv_R, h2 = h * h, h3 = h2 * h;
-  auto slackOf = [](double lo0, double lo1, double hi0, double hi1) {
-    return 1e-9 * (1.0 + std::abs(lo0) + std::abs(lo1) + std::abs(hi0) + std::abs(hi1));
-  };
-  // Constant limits: u above lo_thr and below hi_thr on the interior cannot
-  // change the figures (the extremes' arrays are free now).
-  double* lo_thr = u_lo;
-  double* hi_thr = u_hi;
-  auto refresh = [&] {
-    for (int j = 0; j < n; ++j) {
-      const double t = std::max(worst_fine, -excess[j]) + slack[j];
-      lo_thr[j] = u_min[j] + t;
-      hi_thr[j] = u_max[j] - t;
-    }
-  };
-  if (!kPath) {
-    for (int j = 0; j < n; ++j) slack[j] = slackOf(u_min[j], u_min[j], u_max[j], u_max[j]);
-    refresh();
-  }
-  double x1 = xAt(0), w1 = std::sqrt(x1);
-  for (int k = 0; k + 1 < N; ++k) {
-    const double x0 = x1, w0 = w1;
-    x1 = xAt(k + 1);
-    w1 = std::sqrt(x1);
-    const double half_dx = 0.5 * (x1 - x0) / dt;
-    // Bent interval: x(tau) = linear + b tau (1 - tau), x'/2 = half_dx + hb (1 - 2 tau).
-    const double b = bend ? bend[k] : 0.0, hb = 0.5 * b / dt;
-    const double hp = half_dx + hb, hm = half_dx - hb, dx = x1 - x0, db = b / dt, dw = w1 - w0;
-    // sqrt(x) minus its chord lies in [e_lo, e_hi]. b >= 0: sqrt(x) concave,
-    // above its chord, below the tangent at the middle. b < 0: that of the
-    // linear x plus the bend's b tau (1 - tau) / (sqrt(x) + sqrt(x_linear)),
-    // in [b / 4 / (w_lo + min w), 0]. Not finite: no bound.
+  // The one-sided currents at t_k are the check grid's interval ends: with
+  // R > 1 they enter the fine figures (+inf: they do not).
+  const double ends_off = R > 1 ? 0.0 : kInf;
+  double x_prev = 0.0, x = N > 0 ? xAt(0) : 0.0, w_prev = 0.0;
+  for (int k = 0; k < N; ++k) {
+    const double l = lambda[k];
+    const double inv = 1.0 / l;
+    const double acc = -dlambda[k] * x * inv;  // -lambda'/lambda^3 = x'/2
+    const double x_next = k + 1 < N ? xAt(k + 1) : 0.0;
+    // The one-sided x'/2 of the intervals meeting at t_k (a missing side
+    // repeats the other; acc alone without intervals).
+    double half_left = k > 0 ? 0.5 * (x - x_prev - (bend ? bend[k - 1] : 0.0)) / dt : 0.0;
+    double half_right = k + 1 < N ? 0.5 * (x_next - x + (bend ? bend[k] : 0.0)) / dt : 0.0;
+    if (k == 0) half_left = N > 1 ? half_right : acc;
+    if (k + 1 == N) half_right = N > 1 ? half_left : acc;
+    // Interval k - 1: x(tau) = linear + b tau (1 - tau), sqrt(x) there minus
+    // its chord in [e_lo, e_hi]. b >= 0: sqrt(x) concave, above its chord,
+    // below the tangent at the middle. b < 0: that of the linear x plus the
+    // bend's b tau (1 - tau) / (sqrt(x) + sqrt(x_linear)), in [b / 4 / (w_lo
+    // + min w), 0]. Not finite: no bound.
+    const bool inner = R > 1 && k > 0;
+    const double x0 = x_prev, x1 = x, w0 = w_prev, w1 = inv;
+    const double b = inner && bend ? bend[k - 1] : 0.0;
+    const double db = b / dt, dx = x1 - x0, dw = w1 - w0;
     double e_lo = 0.0, e_hi = 0.0;
-    if (kViscous) {
+    if (kViscous && inner) {
       const double wm = std::sqrt(0.5 * (x0 + x1) + (b > 0.0 ? 0.25 * b : 0.0));
-      const double tilt = 0.25 * (x1 - x0) / wm;
+      const double tilt = 0.25 * dx / wm;
       e_hi = std::max(std::max(wm - tilt - w0, wm + tilt - w1), 0.0);
       e_lo = b < 0.0 ? 0.25 * b / (std::sqrt(std::max(std::min(x0, x1) + 0.25 * b, 0.0)) + std::min(w0, w1)) : 0.0;
-      if (!(wm > 0.0) || !(e_lo > -std::numeric_limits<double>::infinity()) || !(e_hi < std::numeric_limits<double>::infinity())) {
-        e_lo = -std::numeric_limits<double>::infinity();
-        e_hi = std::numeric_limits<double>::infinity();
+      if (!(wm > 0.0) || !(e_lo > -kInf) || !(e_hi < kInf)) {
+        e_lo = -kInf;
+        e_hi = kInf;
       }
     }
     bool filled = false;
-    for (int j = 0; j < n; ++j) {
-      const int c = j + k * n, d = c + n;
-      const double a1 = f1[c], b1 = f1[d], a3 = f3[c], b3 = f3[d], fc = f4[c], fd = f4[d];
-      const double a2 = kViscous ? f2[c] : 0.0, b2 = kViscous ? f2[d] : 0.0;
-      const double lo0 = loAt(j, k), lo1 = kPath ? loAt(j, k + 1) : lo0;
-      const double hi0 = hiAt(j, k), hi1 = kPath ? hiAt(j, k + 1) : hi0;
-      // u on the interval: the cubic P(tau) (Bernstein coefficients p0..p3:
-      // f1, f4 x'/2, f3 x and f2 times the chord of sqrt(x)) plus f2 times
-      // sqrt(x) minus its chord, in [s_lo, s_hi].
-      double s_lo = 0.0, s_hi = 0.0;
-      double q0 = a1 + fc * hp + a3 * x0;
-      double q2 = b1 + fd * hm + b3 * x1;
-      if (kViscous) {
-        q0 += a2 * w0;
-        q2 += b2 * w1;
-        // e_lo <= 0 <= e_hi: the extremes of f2 e are at two corners.
-        const double f_lo = std::min(a2, b2), f_hi = std::max(a2, b2);
-        s_lo = std::min(f_hi * e_lo, f_lo * e_hi);
-        s_hi = std::max(f_lo * e_lo, f_hi * e_hi);
-        if (!(s_lo <= s_hi)) s_lo = -std::numeric_limits<double>::infinity();
-      }
-      // Twice the quadratic's middle coefficient, and 3 p1, 3 p2.
-      double q1 = q0 + q2 + (fd - fc) * db + (a3 - b3) * dx;
-      if (kViscous) q1 += (a2 - b2) * dw;
-      const double s1 = q0 + q1 + b * a3, s2 = q1 + q2 + b * b3;
-      if (!kPath) {
-        const double lt = lo_thr[j] - s_lo, ht = hi_thr[j] - s_hi;
-        const double ok = std::min(std::min(std::min(q0, q2) - lt, std::min(s1, s2) - 3.0 * lt),
-                                   std::min(ht - std::max(q0, q2), 3.0 * ht - std::max(s1, s2)));
-        if (ok > 0.0) continue;
-      }
-      const double threshold = std::max(worst_fine, -excess[j]) + (kPath ? slackOf(lo0, lo1, hi0, hi1) : slack[j]);
+    // Interval k - 1's interior points of joint j where the hull of its
+    // cubic part on [1/R, 1 - 1/R] does not clear the threshold.
+    auto interior = [&](int j, double q0, double s1, double s2, double q2, double s_lo, double s_hi,
+                        double lo0, double lo1, double hi0, double hi1, double threshold) {
       const double p0 = q0, p1 = s1 * (1.0 / 3.0), p2 = s2 * (1.0 / 3.0), p3 = q2;
-      // The hull on [0, 1] (tested above with constant limits).
-      double low, high;
-      if (kPath) {
-        const double dlo = (lo1 - lo0) * (1.0 / 3.0), dhi = (hi1 - hi0) * (1.0 / 3.0);
-        low = std::min(std::min(p0 - lo0, p1 - (lo0 + dlo)), std::min(p2 - (lo1 - dlo), p3 - lo1));
-        high = std::min(std::min(hi0 - p0, (hi0 + dhi) - p1), std::min((hi1 - dhi) - p2, hi1 - p3));
-        if (std::min(low + s_lo, high - s_hi) > threshold) continue;
-      }
-      // The hull on the interior's span: P(1/2 + s) = d0 + d1 s + d2 s^2 +
-      // d3 s^3, its Bernstein coefficients there E -+ O, M -+ N.
+      // P(1/2 + s) = d0 + d1 s + d2 s^2 + d3 s^3, its Bernstein coefficients
+      // on the span E -+ O, M -+ N.
       const double d0 = (p0 + p3 + 3.0 * (p1 + p2)) * 0.125, d1 = 0.75 * ((p3 + p2) - (p1 + p0));
       const double d2 = 1.5 * ((p0 + p3) - (p1 + p2)), d3 = (p3 - p0) + 3.0 * (p1 - p2);
       const double E = d0 + h2 * d2, O = h * d1 + h3 * d3;
       const double M = d0 - h2 * (1.0 / 3.0) * d2, Nn = h * (1.0 / 3.0) * d1 - h3 * d3;
-      if (kPath) {
-        const double lm = 0.5 * (lo0 + lo1), ls = lo1 - lo0, hm_ = 0.5 * (hi0 + hi1), hs = hi1 - hi0;
-        low = std::min(E - lm - std::abs(O - h * ls), M - lm - std::abs(Nn - h * (1.0 / 3.0) * ls));
-        high = std::min(hm_ - E - std::abs(h * hs - O), hm_ - M - std::abs(h * (1.0 / 3.0) * hs - Nn));
-      } else {
-        const double ao = std::abs(O), an = std::abs(Nn);
-        low = std::min(E - ao, M - an) - lo0;
-        high = hi0 - std::max(E + ao, M + an);
-      }
-      if (std::min(low + s_lo, high - s_hi) > threshold) continue;
+      const double lm = 0.5 * (lo0 + lo1), ls = lo1 - lo0, hm = 0.5 * (hi0 + hi1), hs = hi1 - hi0;
+      const double low = std::min(E - lm - std::abs(O - h * ls), M - lm - std::abs(Nn - h * (1.0 / 3.0) * ls));
+      const double high = std::min(hm - E - std::abs(h * hs - O), hm - M - std::abs(h * (1.0 / 3.0) * hs - Nn));
+      if (std::min(low + s_lo, high - s_hi) > threshold) return;
       if (!filled) {
         for (int m = 1; m < R; ++m) {
           xs[m] = rests[m] * x0 + taus[m] * x1 + b * taus[m] * rests[m];
@@ -388,22 +278,117 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
         }
         filled = true;
       }
+      const int c = j + (k - 1) * n, d = c + n;
+      const double a1 = f1[c], b1 = f1[d], a2 = f2[c], b2 = f2[d], a3 = f3[c], b3 = f3[d];
+      const double fc = f4[c], fd = f4[d];
+      const double half_dx = 0.5 * (x1 - x0) / dt, hb = 0.5 * b / dt;
       const double a4 = fc * half_dx, b4 = fd * half_dx;
-      const double a2p = f2[c], b2p = f2[d];
       for (int m = 1; m < R; ++m) {
         const double tau = taus[m], rest = rests[m], xm = xs[m], w = ws[m];
         const double g = hb * slopes[m];
-        const double u = rest * (a1 + a2p * w + a3 * xm + a4 + fc * g) + tau * (b1 + b2p * w + b3 * xm + b4 + fd * g);
-        const double lm = u - (rest * lo0 + tau * lo1), hm2 = (rest * hi0 + tau * hi1) - u;
-        mg[m] = hm2 < lm ? hm2 : lm;
+        const double u = rest * (a1 + a2 * w + a3 * xm + a4 + fc * g) + tau * (b1 + b2 * w + b3 * xm + b4 + fd * g);
+        const double ml = u - (rest * lo0 + tau * lo1), mh = (rest * hi0 + tau * hi1) - u;
+        mg[m] = mh < ml ? mh : ml;
       }
-      double mn = std::numeric_limits<double>::infinity();
+      double mn = kInf;
       for (int m = 1; m < R; ++m) mn = mg[m] < mn ? mg[m] : mn;
-      if (mn < worst_fine) worst_fine = mn;
+      if (mn < worst_inner) worst_inner = mn;
+      if (mn < lowest) lowest = mn;
       if (-mn > excess[j]) excess[j] = -mn;
-      if (!kPath) refresh();
+    };
+    const double t0 = std::max(lowest, 0.0);
+    const double* f1k = f1 + k * n;
+    const double* f2k = f2 + k * n;
+    const double* f3k = f3 + k * n;
+    const double* f4k = f4 + k * n;
+    double* uk = u_out + k * n;
+    for (int j = 0; j < n; ++j) {
+      const double base = f1k[j] + f2k[j] * inv + f3k[j] * x;
+      const double u = base + f4k[j] * acc;
+      uk[j] = u;
+      const double ul = base + f4k[j] * half_left, ur = base + f4k[j] * half_right;
+      double ride;
+      if (kPath) {
+        const double lo = loAt(j, k), hi = hiAt(j, k);
+        const double m = std::min(u - lo, hi - u);
+        const double ends = std::min(std::min(ul - lo, hi - ul), std::min(ur - lo, hi - ur));
+        worst = m < worst ? m : worst;
+        const double fine = ends + ends_off;
+        worst_fine = fine < worst_fine ? fine : worst_fine;
+        const double e = -m > excess[j] ? -m : excess[j];
+        excess[j] = -fine > e ? -fine : e;
+        ride = std::min(m, ends);
+      } else {
+        const double e_min = ul < ur ? ul : ur, e_max = ul > ur ? ul : ur;
+        const double a_min = u < e_min ? u : e_min, a_max = u > e_max ? u : e_max;
+        u_lo[j] = u < u_lo[j] ? u : u_lo[j];
+        u_hi[j] = u > u_hi[j] ? u : u_hi[j];
+        a_lo[j] = a_min < a_lo[j] ? a_min : a_lo[j];
+        a_hi[j] = a_max > a_hi[j] ? a_max : a_hi[j];
+        ride = std::min(a_min - u_min[j], u_max[j] - a_max);
+      }
+      // Riding: either one-sided current (the intervals' ends) near a limit.
+      near[j] += ride < binding_tolerance ? 1 : 0;
+      lowest = ride < lowest ? ride : lowest;
+      if (inner) {
+        // Interval k - 1's cubic part, u(0) = q0, u(1) = q2, and 3 p1, 3 p2
+        // (q1: twice the quadratic's middle coefficient); f2 times sqrt(x)
+        // minus its chord in [s_lo, s_hi].
+        const int c = j + (k - 1) * n;
+        const double fc = f4[c], fd = f4k[j], a3 = f3[c], b3 = f3k[j];
+        const double q0 = q_prev[j], q2 = ul;
+        double q1 = q0 + q2 + (fd - fc) * db + (a3 - b3) * dx;
+        double s_lo = 0.0, s_hi = 0.0;
+        if (kViscous) {
+          const double a2 = f2[c], b2 = f2k[j];
+          q1 += (a2 - b2) * dw;
+          // e_lo <= 0 <= e_hi: the extremes of f2 e are at two corners.
+          const double f_lo = std::min(a2, b2), f_hi = std::max(a2, b2);
+          s_lo = std::min(f_hi * e_lo, f_lo * e_hi);
+          s_hi = std::max(f_lo * e_lo, f_hi * e_hi);
+          if (!(s_lo <= s_hi)) s_lo = -kInf;
+        }
+        const double s1 = q0 + q1 + b * a3, s2 = q1 + q2 + b * b3;
+        if (kPath) {
+          const double lo0 = loAt(j, k - 1), lo1 = loAt(j, k), hi0 = hiAt(j, k - 1), hi1 = hiAt(j, k);
+          const double threshold = t0 + slackOf(lo0, lo1, hi0, hi1);
+          const double p1 = s1 * (1.0 / 3.0), p2 = s2 * (1.0 / 3.0);
+          const double dlo = (lo1 - lo0) * (1.0 / 3.0), dhi = (hi1 - hi0) * (1.0 / 3.0);
+          const double low = std::min(std::min(q0 - lo0, p1 - (lo0 + dlo)), std::min(p2 - (lo1 - dlo), q2 - lo1));
+          const double high = std::min(std::min(hi0 - q0, (hi0 + dhi) - p1), std::min((hi1 - dhi) - p2, hi1 - q2));
+          if (!(std::min(low + s_lo, high - s_hi) > threshold)) {
+            interior(j, q0, s1, s2, q2, s_lo, s_hi, lo0, lo1, hi0, hi1, threshold);
+          }
+        } else {
+          // The hull on [0, 1] inside the limits moved in by t0 and the slack.
+          const double lt = lo_s[j] + t0 - s_lo, ht = hi_s[j] - t0 - s_hi;
+          const double ok = std::min(std::min(std::min(q0, q2) - lt, std::min(s1, s2) - 3.0 * lt),
+                                     std::min(ht - std::max(q0, q2), 3.0 * ht - std::max(s1, s2)));
+          if (!(ok > 0.0)) {
+            const double lo = u_min[j], hi = u_max[j];
+            interior(j, q0, s1, s2, q2, s_lo, s_hi, lo, lo, hi, hi, t0 + (lo_s[j] - lo));
+          }
+        }
+      }
+      q_prev[j] = ur;
+    }
+    x_prev = x;
+    x = x_next;
+    w_prev = inv;
+  }
+  if (!kPath) {
+    for (int j = 0; j < n; ++j) {
+      const double m = std::min(u_lo[j] - u_min[j], u_max[j] - u_hi[j]);
+      const double fine = std::min(a_lo[j] - u_min[j], u_max[j] - a_hi[j]) + ends_off;
+      worst = m < worst ? m : worst;
+      worst_fine = fine < worst_fine ? fine : worst_fine;
+      const double e = -m > excess[j] ? -m : excess[j];
+      excess[j] = -fine > e ? -fine : e;
     }
   }
+  worst_fine = worst < worst_fine ? worst : worst_fine;
+  worst_fine = worst_inner < worst_fine ? worst_inner : worst_fine;
+  plan.worst_margin = worst;
   plan.worst_margin_fine = worst_fine;
 }
 
@@ -417,12 +402,12 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
   if (plan.worst_excess_fine.size() != n) plan.worst_excess_fine.resize(n);
   plan.worst_excess_fine.setZero();
   int near_small[16] = {};
-  double work_small[5 * 16];
+  double work_small[8 * 16];
   std::vector<int> near_big;
   std::vector<double> work_big;
   if (n > 16) {
     near_big.assign(static_cast<std::size_t>(n), 0);
-    work_big.resize(static_cast<std::size_t>(5 * n));
+    work_big.resize(static_cast<std::size_t>(8 * n));
   }
   int* near = n > 16 ? near_big.data() : near_small;
   double* work = n > 16 ? work_big.data() : work_small;
