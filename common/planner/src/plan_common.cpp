@@ -147,11 +147,20 @@ void validatePlannerInput(const DynamicsSignature& signature, const PlannerLimit
 
 namespace {
 
+// Per joint: the extremes of u at the samples and with the one-sided
+// currents (constant limits: the same margins, rounding is monotone), the
+// last right-hand current, the limits and them moved in by the bounds' slack,
+// the samples riding a limit.
+struct JointTrack {
+  double u_lo, u_hi, a_lo, a_hi, q_prev, lo, hi, lo_s, hi_s;
+  int near;
+};
+
 // evaluatePlan in one pass over the samples, interval k - 1 checked at
-// sample k; kPath: per-sample limits, kViscous: f2 not all 0. work: 8 n doubles.
+// sample k; kPath: per-sample limits, kViscous: f2 not all 0.
 template <bool kPath, bool kViscous>
 void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int validation_refinement,
-                  double binding_tolerance, Plan& plan, int* near, double* work) {
+                  double binding_tolerance, Plan& plan, JointTrack* track) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const int n = sig.joints();
   const int N = sig.grid.samples;
@@ -178,22 +187,17 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
   auto slackOf = [](double lo0, double lo1, double hi0, double hi1) {
     return 1e-9 * (1.0 + std::abs(lo0) + std::abs(lo1) + std::abs(hi0) + std::abs(hi1));
   };
-  // Per joint: the extremes of u at the samples and with the one-sided
-  // currents (constant limits: the same margins, rounding is monotone), the
-  // last right-hand current, the limits moved in by the slack.
-  double* u_lo = work;
-  double* u_hi = work + n;
-  double* a_lo = work + 2 * n;
-  double* a_hi = work + 3 * n;
-  double* q_prev = work + 4 * n;
-  double* lo_s = work + 5 * n;
-  double* hi_s = work + 6 * n;
   for (int j = 0; j < n; ++j) {
-    u_lo[j] = a_lo[j] = kInf;
-    u_hi[j] = a_hi[j] = -kInf;
-    const double slack = slackOf(u_min[j], u_min[j], u_max[j], u_max[j]);
-    lo_s[j] = u_min[j] + slack;
-    hi_s[j] = u_max[j] - slack;
+    JointTrack& t = track[j];
+    t.u_lo = t.a_lo = kInf;
+    t.u_hi = t.a_hi = -kInf;
+    t.q_prev = 0.0;
+    t.lo = u_min[j];
+    t.hi = u_max[j];
+    const double slack = slackOf(t.lo, t.lo, t.hi, t.hi);
+    t.lo_s = t.lo + slack;
+    t.hi_s = t.hi - slack;
+    t.near = 0;
   }
   double worst = kInf, worst_fine = kInf, worst_inner = kInf;
   // The lowest margin so far bounds the final worst margin above.
@@ -297,16 +301,13 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
       if (-mn > excess[j]) excess[j] = -mn;
     };
     const double t0 = std::max(lowest, 0.0);
-    const double* f1k = f1 + k * n;
-    const double* f2k = f2 + k * n;
-    const double* f3k = f3 + k * n;
-    const double* f4k = f4 + k * n;
-    double* uk = u_out + k * n;
     for (int j = 0; j < n; ++j) {
-      const double base = f1k[j] + f2k[j] * inv + f3k[j] * x;
-      const double u = base + f4k[j] * acc;
-      uk[j] = u;
-      const double ul = base + f4k[j] * half_left, ur = base + f4k[j] * half_right;
+      JointTrack& t = track[j];
+      const int c = j + k * n;
+      const double base = f1[c] + f2[c] * inv + f3[c] * x;
+      const double u = base + f4[c] * acc;
+      u_out[c] = u;
+      const double ul = base + f4[c] * half_left, ur = base + f4[c] * half_right;
       double ride;
       if (kPath) {
         const double lo = loAt(j, k), hi = hiAt(j, k);
@@ -321,26 +322,26 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
       } else {
         const double e_min = ul < ur ? ul : ur, e_max = ul > ur ? ul : ur;
         const double a_min = u < e_min ? u : e_min, a_max = u > e_max ? u : e_max;
-        u_lo[j] = u < u_lo[j] ? u : u_lo[j];
-        u_hi[j] = u > u_hi[j] ? u : u_hi[j];
-        a_lo[j] = a_min < a_lo[j] ? a_min : a_lo[j];
-        a_hi[j] = a_max > a_hi[j] ? a_max : a_hi[j];
-        ride = std::min(a_min - u_min[j], u_max[j] - a_max);
+        t.u_lo = u < t.u_lo ? u : t.u_lo;
+        t.u_hi = u > t.u_hi ? u : t.u_hi;
+        t.a_lo = a_min < t.a_lo ? a_min : t.a_lo;
+        t.a_hi = a_max > t.a_hi ? a_max : t.a_hi;
+        ride = std::min(a_min - t.lo, t.hi - a_max);
       }
       // Riding: either one-sided current (the intervals' ends) near a limit.
-      near[j] += ride < binding_tolerance ? 1 : 0;
+      t.near += ride < binding_tolerance ? 1 : 0;
       lowest = ride < lowest ? ride : lowest;
       if (inner) {
         // Interval k - 1's cubic part, u(0) = q0, u(1) = q2, and 3 p1, 3 p2
         // (q1: twice the quadratic's middle coefficient); f2 times sqrt(x)
         // minus its chord in [s_lo, s_hi].
-        const int c = j + (k - 1) * n;
-        const double fc = f4[c], fd = f4k[j], a3 = f3[c], b3 = f3k[j];
-        const double q0 = q_prev[j], q2 = ul;
+        const int p = c - n;
+        const double fc = f4[p], fd = f4[c], a3 = f3[p], b3 = f3[c];
+        const double q0 = t.q_prev, q2 = ul;
         double q1 = q0 + q2 + (fd - fc) * db + (a3 - b3) * dx;
         double s_lo = 0.0, s_hi = 0.0;
         if (kViscous) {
-          const double a2 = f2[c], b2 = f2k[j];
+          const double a2 = f2[p], b2 = f2[c];
           q1 += (a2 - b2) * dw;
           // e_lo <= 0 <= e_hi: the extremes of f2 e are at two corners.
           const double f_lo = std::min(a2, b2), f_hi = std::max(a2, b2);
@@ -361,16 +362,15 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
           }
         } else {
           // The hull on [0, 1] inside the limits moved in by t0 and the slack.
-          const double lt = lo_s[j] + t0 - s_lo, ht = hi_s[j] - t0 - s_hi;
+          const double lt = t.lo_s + t0 - s_lo, ht = t.hi_s - t0 - s_hi;
           const double ok = std::min(std::min(std::min(q0, q2) - lt, std::min(s1, s2) - 3.0 * lt),
                                      std::min(ht - std::max(q0, q2), 3.0 * ht - std::max(s1, s2)));
           if (!(ok > 0.0)) {
-            const double lo = u_min[j], hi = u_max[j];
-            interior(j, q0, s1, s2, q2, s_lo, s_hi, lo, lo, hi, hi, t0 + (lo_s[j] - lo));
+            interior(j, q0, s1, s2, q2, s_lo, s_hi, t.lo, t.lo, t.hi, t.hi, t0 + (t.lo_s - t.lo));
           }
         }
       }
-      q_prev[j] = ur;
+      t.q_prev = ur;
     }
     x_prev = x;
     x = x_next;
@@ -378,8 +378,9 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
   }
   if (!kPath) {
     for (int j = 0; j < n; ++j) {
-      const double m = std::min(u_lo[j] - u_min[j], u_max[j] - u_hi[j]);
-      const double fine = std::min(a_lo[j] - u_min[j], u_max[j] - a_hi[j]) + ends_off;
+      const JointTrack& t = track[j];
+      const double m = std::min(t.u_lo - t.lo, t.hi - t.u_hi);
+      const double fine = std::min(t.a_lo - t.lo, t.hi - t.a_hi) + ends_off;
       worst = m < worst ? m : worst;
       worst_fine = fine < worst_fine ? fine : worst_fine;
       const double e = -m > excess[j] ? -m : excess[j];
@@ -401,31 +402,25 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
   if (plan.u.rows() != n || plan.u.cols() != N) plan.u.resize(n, N);
   if (plan.worst_excess_fine.size() != n) plan.worst_excess_fine.resize(n);
   plan.worst_excess_fine.setZero();
-  int near_small[16] = {};
-  double work_small[8 * 16];
-  std::vector<int> near_big;
-  std::vector<double> work_big;
-  if (n > 16) {
-    near_big.assign(static_cast<std::size_t>(n), 0);
-    work_big.resize(static_cast<std::size_t>(8 * n));
-  }
-  int* near = n > 16 ? near_big.data() : near_small;
-  double* work = n > 16 ? work_big.data() : work_small;
+  JointTrack track_small[16];
+  std::vector<JointTrack> track_big;
+  if (n > 16) track_big.resize(static_cast<std::size_t>(n));
+  JointTrack* track = n > 16 ? track_big.data() : track_small;
   const bool path = limits.u_min_path.size() != 0 || limits.u_max_path.size() != 0;
-  const bool viscous = (sig.f2.array() != 0.0).any();
+  const bool viscous = sig.f2.lpNorm<Eigen::Infinity>() != 0.0;
   if (path) {
-    if (viscous) evaluateImpl<true, true>(sig, limits, validation_refinement, binding_tolerance, plan, near, work);
-    else evaluateImpl<true, false>(sig, limits, validation_refinement, binding_tolerance, plan, near, work);
+    if (viscous) evaluateImpl<true, true>(sig, limits, validation_refinement, binding_tolerance, plan, track);
+    else evaluateImpl<true, false>(sig, limits, validation_refinement, binding_tolerance, plan, track);
   } else {
-    if (viscous) evaluateImpl<false, true>(sig, limits, validation_refinement, binding_tolerance, plan, near, work);
-    else evaluateImpl<false, false>(sig, limits, validation_refinement, binding_tolerance, plan, near, work);
+    if (viscous) evaluateImpl<false, true>(sig, limits, validation_refinement, binding_tolerance, plan, track);
+    else evaluateImpl<false, false>(sig, limits, validation_refinement, binding_tolerance, plan, track);
   }
   int best = 0;
   for (int j = 1; j < n; ++j) {
-    if (near[j] > near[best]) best = j;
+    if (track[j].near > track[best].near) best = j;
   }
   plan.binding_joint = best;
-  plan.binding_fraction = static_cast<double>(near[best]) / N;
+  plan.binding_fraction = static_cast<double>(track[best].near) / N;
 }
 
 }  // namespace undertow
