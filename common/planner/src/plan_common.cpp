@@ -240,24 +240,21 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
     if (k == 0) half_left = N > 1 ? half_right : acc;
     if (k + 1 == N) half_right = N > 1 ? half_left : acc;
     // Interval k - 1: x(tau) = linear + b tau (1 - tau), sqrt(x) there minus
-    // its chord in [e_lo, e_hi]. b >= 0: sqrt(x) concave, above its chord,
-    // below the tangent at the middle. b < 0: that of the linear x plus the
-    // bend's b tau (1 - tau) / (sqrt(x) + sqrt(x_linear)), in [b / 4 / (w_lo
-    // + min w), 0]. Not finite: no bound.
+    // its chord in [e_lo, e_hi]. b >= 0: sqrt(x) concave, above its chord and
+    // less above it than twice its middle's height. b < 0: that of the linear
+    // x plus the bend's b tau (1 - tau) / (sqrt(x) + sqrt(x_linear)), in
+    // [b / 4 max lambda, 0]. Not finite: no bound.
     const bool inner = R > 1 && k > 0;
     const double x0 = x_prev, x1 = x, w0 = w_prev, w1 = inv;
     const double b = inner && bend ? bend[k - 1] : 0.0;
     const double db = b / dt, dx = x1 - x0, dw = w1 - w0;
     double e_lo = 0.0, e_hi = 0.0;
+    bool no_bound = false;
     if (kViscous && inner) {
       const double wm = std::sqrt(0.5 * (x0 + x1) + (b > 0.0 ? 0.25 * b : 0.0));
-      const double tilt = 0.25 * dx / wm;
-      e_hi = std::max(std::max(wm - tilt - w0, wm + tilt - w1), 0.0);
-      e_lo = b < 0.0 ? 0.25 * b / (std::sqrt(std::max(std::min(x0, x1) + 0.25 * b, 0.0)) + std::min(w0, w1)) : 0.0;
-      if (!(wm > 0.0) || !(e_lo > -kInf) || !(e_hi < kInf)) {
-        e_lo = -kInf;
-        e_hi = kInf;
-      }
+      e_hi = std::max(2.0 * (wm - 0.5 * (w0 + w1)), 0.0);
+      e_lo = b < 0.0 ? 0.25 * b * std::max(lambda[k - 1], l) : 0.0;
+      no_bound = !(e_hi < kInf) || !(e_lo > -kInf);
     }
     bool filled = false;
     // Interval k - 1's interior points of joint j where the hull of its
@@ -271,9 +268,16 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
       const double d2 = 1.5 * ((p0 + p3) - (p1 + p2)), d3 = (p3 - p0) + 3.0 * (p1 - p2);
       const double E = d0 + h2 * d2, O = h * d1 + h3 * d3;
       const double M = d0 - h2 * (1.0 / 3.0) * d2, Nn = h * (1.0 / 3.0) * d1 - h3 * d3;
-      const double lm = 0.5 * (lo0 + lo1), ls = lo1 - lo0, hm = 0.5 * (hi0 + hi1), hs = hi1 - hi0;
-      const double low = std::min(E - lm - std::abs(O - h * ls), M - lm - std::abs(Nn - h * (1.0 / 3.0) * ls));
-      const double high = std::min(hm - E - std::abs(h * hs - O), hm - M - std::abs(h * (1.0 / 3.0) * hs - Nn));
+      double low, high;
+      if (kPath) {
+        const double lm = 0.5 * (lo0 + lo1), ls = lo1 - lo0, hm = 0.5 * (hi0 + hi1), hs = hi1 - hi0;
+        low = std::min(E - lm - std::abs(O - h * ls), M - lm - std::abs(Nn - h * (1.0 / 3.0) * ls));
+        high = std::min(hm - E - std::abs(h * hs - O), hm - M - std::abs(h * (1.0 / 3.0) * hs - Nn));
+      } else {
+        const double ao = std::abs(O), an = std::abs(Nn);
+        low = std::min(E - ao, M - an) - lo0;
+        high = hi0 - std::max(E + ao, M + an);
+      }
       if (std::min(low + s_lo, high - s_hi) > threshold) return;
       if (!filled) {
         for (int m = 1; m < R; ++m) {
@@ -347,7 +351,10 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
           const double f_lo = std::min(a2, b2), f_hi = std::max(a2, b2);
           s_lo = std::min(f_hi * e_lo, f_lo * e_hi);
           s_hi = std::max(f_lo * e_lo, f_hi * e_hi);
-          if (!(s_lo <= s_hi)) s_lo = -kInf;
+          if (no_bound) {
+            s_lo = -kInf;
+            s_hi = kInf;
+          }
         }
         const double s1 = q0 + q1 + b * a3, s2 = q1 + q2 + b * b3;
         if (kPath) {
