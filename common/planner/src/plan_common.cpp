@@ -164,7 +164,7 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const int n = sig.joints();
   const int N = sig.grid.samples;
-  const double dt = sig.grid.dt;
+  const double dt = sig.grid.dt, inv_dt = 1.0 / dt;
   const int R = validation_refinement < 1 ? 1 : validation_refinement;
   double* excess = plan.worst_excess_fine.data();
   // Raw column-major views (the stores to plan.u cannot alias them).
@@ -223,7 +223,7 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
     slopes[m] = 1.0 - 2.0 * taus[m];
   }
   // The interior is tau = 1/2 + s, |s| <= h.
-  const double h = 0.5 - inv_R, h2 = h * h, h3 = h2 * h;
+  const double h = 0.5 - inv_R, h2 = h * h, h3 = h2 * h, h2_3 = h2 * (1.0 / 3.0), h_3 = h * (1.0 / 3.0);
   // The one-sided currents at t_k are the check grid's interval ends: with
   // R > 1 they enter the fine figures (+inf: they do not).
   const double ends_off = R > 1 ? 0.0 : kInf;
@@ -247,7 +247,7 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
     const bool inner = R > 1 && k > 0;
     const double x0 = x_prev, x1 = x, w0 = w_prev, w1 = inv;
     const double b = inner && bend ? bend[k - 1] : 0.0;
-    const double db = b / dt, dx = x1 - x0, dw = w1 - w0;
+    const double db = b * inv_dt, dx = x1 - x0, dw = w1 - w0;
     double e_lo = 0.0, e_hi = 0.0;
     bool no_bound = false;
     if (kViscous && inner) {
@@ -261,13 +261,14 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
     // cubic part on [1/R, 1 - 1/R] does not clear the threshold.
     auto interior = [&](int j, double q0, double s1, double s2, double q2, double s_lo, double s_hi,
                         double lo0, double lo1, double hi0, double hi1, double threshold) {
-      const double p0 = q0, p1 = s1 * (1.0 / 3.0), p2 = s2 * (1.0 / 3.0), p3 = q2;
-      // P(1/2 + s) = d0 + d1 s + d2 s^2 + d3 s^3, its Bernstein coefficients
-      // on the span E -+ O, M -+ N.
-      const double d0 = (p0 + p3 + 3.0 * (p1 + p2)) * 0.125, d1 = 0.75 * ((p3 + p2) - (p1 + p0));
-      const double d2 = 1.5 * ((p0 + p3) - (p1 + p2)), d3 = (p3 - p0) + 3.0 * (p1 - p2);
+      // P(1/2 + s) = d0 + d1 s + d2 s^2 + d3 s^3 (Bernstein p0 = q0, p1 =
+      // s1 / 3, p2 = s2 / 3, p3 = q2), its Bernstein coefficients on the span
+      // E -+ O, M -+ N.
+      const double ends = q0 + q2, rise = q2 - q0, mid = s1 + s2, tilt = s2 - s1;
+      const double d0 = 0.125 * (ends + mid), d1 = 0.75 * rise + 0.25 * tilt;
+      const double d2 = 1.5 * ends - 0.5 * mid, d3 = rise - tilt;
       const double E = d0 + h2 * d2, O = h * d1 + h3 * d3;
-      const double M = d0 - h2 * (1.0 / 3.0) * d2, Nn = h * (1.0 / 3.0) * d1 - h3 * d3;
+      const double M = d0 - h2_3 * d2, Nn = h_3 * d1 - h3 * d3;
       double low, high;
       if (kPath) {
         const double lm = 0.5 * (lo0 + lo1), ls = lo1 - lo0, hm = 0.5 * (hi0 + hi1), hs = hi1 - hi0;
