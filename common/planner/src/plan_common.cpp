@@ -223,6 +223,7 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
     slopes[m] = 1.0 - 2.0 * taus[m];
   }
   // The interior is tau = 1/2 + s, |s| <= h.
+  const double end_weight = (1.0 - inv_R) * (1.0 - inv_R) * (1.0 - inv_R) + inv_R * inv_R * inv_R;
   const double h = 0.5 - inv_R, h2 = h * h, h3 = h2 * h, h2_3 = h2 * (1.0 / 3.0), h_3 = h * (1.0 / 3.0);
   // The one-sided currents at t_k are the check grid's interval ends: with
   // R > 1 they enter the fine figures (+inf: they do not).
@@ -369,10 +370,15 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
             interior(j, q0, s1, s2, q2, s_lo, s_hi, lo0, lo1, hi0, hi1, threshold);
           }
         } else {
-          // The hull on [0, 1] inside the limits moved in by t0 and the slack.
-          const double lt = t.lo_s + t0 - s_lo, ht = t.hi_s - t0 - s_hi;
-          const double ok = std::min(std::min(std::min(q0, q2) - lt, std::min(s1, s2) - 3.0 * lt),
-                                     std::min(ht - std::max(q0, q2), 3.0 * ht - std::max(s1, s2)));
+          // On the span P is within the inner coefficients' range widened
+          // by at most the ends' weights' sum (1 - al)^3 + al^3 times the
+          // ends' excess over it; that inside the limits moved in by t0 and
+          // the slack.
+          const double p1 = s1 * (1.0 / 3.0), p2 = s2 * (1.0 / 3.0);
+          const double p_hi = std::max(p1, p2), p_lo = std::min(p1, p2);
+          const double top = p_hi + end_weight * std::max(std::max(q0, q2) - p_hi, 0.0);
+          const double bottom = p_lo - end_weight * std::max(p_lo - std::min(q0, q2), 0.0);
+          const double ok = std::min(bottom + s_lo - (t.lo_s + t0), (t.hi_s - t0) - (top + s_hi));
           if (!(ok > 0.0)) {
             interior(j, q0, s1, s2, q2, s_lo, s_hi, t.lo, t.lo, t.hi, t.hi, t0 + (t.lo_s - t.lo));
           }
