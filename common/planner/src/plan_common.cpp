@@ -250,12 +250,13 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
     const double b = inner && bend ? bend[k - 1] : 0.0;
     const double db = b * inv_dt, dx = x1 - x0, dw = w1 - w0;
     double e_lo = 0.0, e_hi = 0.0;
-    bool no_bound = false;
+    double e_abs = 0.0;
     if (kViscous && inner) {
       const double wm = std::sqrt(0.5 * (x0 + x1) + (b > 0.0 ? 0.25 * b : 0.0));
       e_hi = std::max(2.0 * (wm - 0.5 * (w0 + w1)), 0.0);
       e_lo = b < 0.0 ? 0.25 * b * std::max(lambda[k - 1], l) : 0.0;
-      no_bound = !(e_hi < kInf) || !(e_lo > -kInf);
+      e_abs = std::max(e_hi, -e_lo);
+      if (!(e_abs < kInf)) e_abs = kInf;  // NaN too: no bound
     }
     bool filled = false;
     // Interval k - 1's interior points of joint j where the hull of its
@@ -349,14 +350,9 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
         if (kViscous) {
           const double a2 = f2[p], b2 = f2[c];
           q1 += (a2 - b2) * dw;
-          // e_lo <= 0 <= e_hi: the extremes of f2 e are at two corners.
-          const double f_lo = std::min(a2, b2), f_hi = std::max(a2, b2);
-          s_lo = std::min(f_hi * e_lo, f_lo * e_hi);
-          s_hi = std::max(f_lo * e_lo, f_hi * e_hi);
-          if (no_bound) {
-            s_lo = -kInf;
-            s_hi = kInf;
-          }
+          // |f2 e| <= max |f2| max |e|.
+          s_hi = std::max(std::abs(a2), std::abs(b2)) * e_abs;
+          s_lo = -s_hi;
         }
         const double s1 = q0 + q1 + b * a3, s2 = q1 + q2 + b * b3;
         if (kPath) {
