@@ -240,27 +240,26 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
     double half_right = k + 1 < N ? 0.5 * (x_next - x + (bend ? bend[k] : 0.0)) / dt : 0.0;
     if (k == 0) half_left = N > 1 ? half_right : acc;
     if (k + 1 == N) half_right = N > 1 ? half_left : acc;
-    // Interval k - 1: x(tau) = linear + b tau (1 - tau), sqrt(x) there minus
-    // its chord in [e_lo, e_hi]. b >= 0: sqrt(x) concave, above its chord and
-    // less above it than twice its middle's height. b < 0: that of the linear
-    // x plus the bend's b tau (1 - tau) / (sqrt(x) + sqrt(x_linear)), in
-    // [b / 4 max lambda, 0]. Not finite: no bound.
+    // Interval k - 1: x(tau) = linear + b tau (1 - tau); sqrt(x) there is
+    // within e_abs of its chord: concave (b >= 0; the unbent x's where b <
+    // 0), above it by at most twice its middle's height; b < 0 adds the
+    // bend's b tau (1 - tau) / (sqrt(x) + sqrt(x_linear)) >= b / 4 max
+    // lambda. Not finite: no bound.
     const bool inner = R > 1 && k > 0;
     const double x0 = x_prev, x1 = x, w0 = w_prev, w1 = inv;
     const double b = inner && bend ? bend[k - 1] : 0.0;
     const double db = b * inv_dt, dx = x1 - x0, dw = w1 - w0;
-    double e_lo = 0.0, e_hi = 0.0;
     double e_abs = 0.0;
     if (kViscous && inner) {
       const double wm = std::sqrt(0.5 * (x0 + x1) + (b > 0.0 ? 0.25 * b : 0.0));
-      e_hi = std::max(2.0 * (wm - 0.5 * (w0 + w1)), 0.0);
-      e_lo = b < 0.0 ? 0.25 * b * std::max(lambda[k - 1], l) : 0.0;
+      const double e_hi = std::max(2.0 * (wm - 0.5 * (w0 + w1)), 0.0);
+      const double e_lo = b < 0.0 ? 0.25 * b * std::max(lambda[k - 1], l) : 0.0;
       e_abs = std::max(e_hi, -e_lo);
       if (!(e_abs < kInf)) e_abs = kInf;  // NaN too: no bound
     }
     bool filled = false;
-    // Interval k - 1's interior points of joint j where the hull of its
-    // cubic part on [1/R, 1 - 1/R] does not clear the threshold.
+    // Interval k - 1's interior points of joint j where the first bound does
+    // not clear the threshold: the span's Bernstein hull, else the points.
     auto interior = [&](int j, double q0, double s1, double s2, double q2, double s_lo, double s_hi,
                         double lo0, double lo1, double hi0, double hi1, double threshold) {
       // P(1/2 + s) = d0 + d1 s + d2 s^2 + d3 s^3 (Bernstein p0 = q0, p1 =

@@ -186,19 +186,22 @@
 //                         below the highest, the reachable state nearest to
 //                         its choice;
 //       planFromStates    lambda, dlambda and the exact duration (below);
-//       evaluatePlan      validation on the samples and the check grid
-//                         (the check grid's interval ends are the one-sided
-//                         currents of the sample pass; an interval's interior
-//                         points are skipped where a lower bound on their
-//                         margin shows they cannot change the worst margin or
-//                         excess: same figures, fewer evaluations. The bound:
-//                         the Bernstein hull of the cubic part, f1, f4 x'/2,
-//                         f3 x and f2 times the chord of sqrt(x), on the
-//                         interval, else on the interior points' span [1/R,
-//                         1 - 1/R] (a joint that rides its limit at the
-//                         ends), plus f2 times bounds of sqrt(x) minus its
-//                         chord: the tangent at the middle, and the bend's
-//                         share where b < 0).
+//       evaluatePlan      validation on the samples and the check grid in
+//                         one pass (the check grid's interval ends are the
+//                         one-sided currents at the samples; an interval's
+//                         interior points are skipped where a lower bound on
+//                         their margin shows they cannot change the worst
+//                         margin or excess: same figures, fewer evaluations.
+//                         The bound: u's cubic part, f1, f4 x'/2, f3 x and f2
+//                         times the chord of sqrt(x), on the interior points'
+//                         span [1/R, 1 - 1/R] within its inner Bernstein
+//                         coefficients' range widened by the ends' weight
+//                         (1 - 1/R)^3 + 1/R^3 times the ends' excess over it
+//                         (per-sample limits: the interval's hull), else the
+//                         span's own Bernstein hull; plus max |f2| times a
+//                         bound of sqrt(x)'s distance to its chord: twice its
+//                         middle's height over it (of the unbent x's where
+//                         b < 0, plus the bend's share b / 4 max lambda)).
 //     Cost O(N n^2), no allocation in the passes (ReachabilityPlanner keeps
 //     the workspace, with one ReachJoint per interval and joint).
 //
