@@ -4,6 +4,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -157,15 +158,16 @@ struct JointTrack {
 };
 
 // evaluatePlan in one pass over the samples, interval k - 1 checked at
-// sample k; kPath: per-sample limits, kViscous: f2 not all 0.
-template <bool kPath, bool kViscous>
+// sample k; kPath: per-sample limits, kViscous: f2 not all 0, kInner: the
+// check grid has interior points (validation_refinement > 1).
+template <bool kPath, bool kViscous, bool kInner>
 void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int validation_refinement,
                   double binding_tolerance, Plan& plan, JointTrack* track) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const int n = sig.joints();
   const int N = sig.grid.samples;
   const double dt = sig.grid.dt, inv_dt = 1.0 / dt;
-  const int R = validation_refinement < 1 ? 1 : validation_refinement;
+  const int R = kInner ? validation_refinement : 1;
   double* excess = plan.worst_excess_fine.data();
   // Raw column-major views (the stores to plan.u cannot alias them).
   const double* f1 = sig.f1.data();
@@ -245,7 +247,7 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
     // 0), above it by at most twice its middle's height; b < 0 adds the
     // bend's b tau (1 - tau) / (sqrt(x) + sqrt(x_linear)) >= b / 4 max
     // lambda. Not finite: no bound.
-    const bool inner = R > 1 && k > 0;
+    const bool inner = kInner && k > 0;
     const double x0 = x_prev, x1 = x, w0 = w_prev, w1 = inv;
     const double b = inner && bend ? bend[k - 1] : 0.0;
     const double db = b * inv_dt, dx = x1 - x0, dw = w1 - w0;
@@ -330,12 +332,15 @@ void evaluateImpl(const DynamicsSignature& sig, const PlannerLimits& limits, int
         const double a_min = u < e_min ? u : e_min, a_max = u > e_max ? u : e_max;
         t.u_lo = u < t.u_lo ? u : t.u_lo;
         t.u_hi = u > t.u_hi ? u : t.u_hi;
-        t.a_lo = a_min < t.a_lo ? a_min : t.a_lo;
-        t.a_hi = a_max > t.a_hi ? a_max : t.a_hi;
+        if (kInner) {
+          t.a_lo = a_min < t.a_lo ? a_min : t.a_lo;
+          t.a_hi = a_max > t.a_hi ? a_max : t.a_hi;
+        }
         ride = std::min(a_min - t.lo, t.hi - a_max);
       }
       // Riding: either one-sided current (the intervals' ends) near a limit.
       t.near += ride < binding_tolerance ? 1 : 0;
+      if (!kInner) continue;
       lowest = ride < lowest ? ride : lowest;
       if (inner) {
         // Interval k - 1's cubic part, u(0) = q0, u(1) = q2, and 3 p1, 3 p2
@@ -417,12 +422,22 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
   JointTrack* track = n > 16 ? track_big.data() : track_small;
   const bool path = limits.u_min_path.size() != 0 || limits.u_max_path.size() != 0;
   const bool viscous = sig.f2.lpNorm<Eigen::Infinity>() != 0.0;
+  auto run = [&](auto path_t, auto viscous_t) {
+    constexpr bool kPath = decltype(path_t)::value, kViscous = decltype(viscous_t)::value;
+    if (validation_refinement > 1) {
+      evaluateImpl<kPath, kViscous, true>(sig, limits, validation_refinement, binding_tolerance, plan, track);
+    } else {
+      evaluateImpl<kPath, kViscous, false>(sig, limits, validation_refinement, binding_tolerance, plan, track);
+    }
+  };
+  using Yes = std::true_type;
+  using No = std::false_type;
   if (path) {
-    if (viscous) evaluateImpl<true, true>(sig, limits, validation_refinement, binding_tolerance, plan, track);
-    else evaluateImpl<true, false>(sig, limits, validation_refinement, binding_tolerance, plan, track);
+    if (viscous) run(Yes{}, Yes{});
+    else run(Yes{}, No{});
   } else {
-    if (viscous) evaluateImpl<false, true>(sig, limits, validation_refinement, binding_tolerance, plan, track);
-    else evaluateImpl<false, false>(sig, limits, validation_refinement, binding_tolerance, plan, track);
+    if (viscous) run(No{}, Yes{});
+    else run(No{}, No{});
   }
   int best = 0;
   for (int j = 1; j < n; ++j) {
