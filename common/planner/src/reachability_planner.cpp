@@ -1389,10 +1389,11 @@ double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan
   // bound and where it is attained.
   auto segmentBound = [&](int i, double& at) {
     const bool left = i >= 1, right = i + 2 < n;
+    const double sl = left ? slope(i - 1, i) : 0.0, sr = right ? slope(i + 1, i + 2) : 0.0;
     auto model = [&](double w) {
       double v = -kInf;
-      if (left) v = std::max(v, secant(i - 1, i, w));
-      if (right) v = std::max(v, secant(i + 1, i + 2, w));
+      if (left) v = std::max(v, F[i - 1] + sl * (w - P[i - 1]));
+      if (right) v = std::max(v, F[i + 1] + sr * (w - P[i + 1]));
       return v;
     };
     double bound = model(P[i]);
@@ -1406,7 +1407,6 @@ double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan
     };
     consider(P[i + 1]);
     if (left && right) {
-      const double sl = slope(i - 1, i), sr = slope(i + 1, i + 2);
       const double x = (F[i + 1] - F[i] + sl * P[i] - sr * P[i + 1]) / (sl - sr);
       if (x > P[i] && x < P[i + 1]) consider(x);
     }
@@ -1506,14 +1506,16 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
   // With a finite cutoff it returns instead a lower bound above the cutoff
   // once it has one (y1 <= the top of K_{i+1}, y2 <= the top of K_{i+2}).
   const double top1 = std::sqrt(x_hi_(i + 1)), top2 = i + 2 < N ? std::sqrt(x_hi_(i + 2)) : 0.0;
+  const double sqrt_prev = std::isnan(prev) ? 0.0 : std::sqrt(prev);
   auto cost = [&](double v, double cutoff, bool& exact) {
     const bool bound = cutoff < kInf;
     cutoff *= 1.0 + 1e-12;  // rounding of the bounds
     exact = true;
     double y1 = 0.0, y2 = 0.0;
+    const double sv = std::sqrt(v);
+    const double c0 = std::isnan(prev) ? 0.0 : 2.0 * dt / (sqrt_prev + sv);
     if (bound) {
-      const double lb = (std::isnan(prev) ? 0.0 : 2.0 * dt / (std::sqrt(prev) + std::sqrt(v))) +
-                        2.0 * dt / (std::sqrt(v) + top1) + (i + 2 < N ? 2.0 * dt / (top1 + top2) : 0.0);
+      const double lb = c0 + 2.0 * dt / (sv + top1) + (i + 2 < N ? 2.0 * dt / (top1 + top2) : 0.0);
       if (lb > cutoff) {
         exact = false;
         return lb;
@@ -1523,11 +1525,11 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
                                   nullptr, bend_a)) {
       return kInf;
     }
-    double c = (std::isnan(prev) ? 0.0 : 2.0 * dt / (std::sqrt(prev) + std::sqrt(v))) +
-               2.0 * dt / (std::sqrt(v) + std::sqrt(y1));
+    const double s1 = std::sqrt(y1);
+    double c = c0 + 2.0 * dt / (sv + s1);
     if (i + 2 < N) {
       if (bound) {
-        const double lb = c + 2.0 * dt / (std::sqrt(y1) + top2);
+        const double lb = c + 2.0 * dt / (s1 + top2);
         if (lb > cutoff) {
           exact = false;
           return lb;
@@ -1537,7 +1539,7 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
                                     nullptr, bend_b)) {
         return kInf;
       }
-      c += 2.0 * dt / (std::sqrt(y1) + std::sqrt(y2));
+      c += 2.0 * dt / (s1 + std::sqrt(y2));
     }
     return c;
   };
