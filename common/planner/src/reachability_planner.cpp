@@ -1547,13 +1547,19 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
   bool exact = true;
   const double c_hi = cost(hi, kInf, exact);
   if (std::isinf(c_hi)) return hi;
+  const double whi = std::sqrt(hi), wlo = std::sqrt(lo), tol = 1e-7 * whi;
+  // A range within the search's tolerance: the better end.
+  if (whi - wlo <= tol) {
+    if (!(cost(lo, kInf, exact) <= c_hi)) return hi;
+    ++lookahead;
+    return lo;
+  }
   // Monotone here (a slightly smaller x_i is not better): keep the greedy choice.
   if (!(cost(hi * (1.0 - 1e-4), kInf, exact) < c_hi)) return hi;
   // In w = sqrt(x_i): a 12-point scan, then the kink or vertex around its best.
   auto cost_w = [&](double w, double cutoff, bool& exact_w) { return cost(w * w, cutoff, exact_w); };
-  const double whi = std::sqrt(hi);
   double c_best = 0.0;
-  const double w = detail::minimizeKinked(cost_w, std::sqrt(lo), whi, c_hi, i == 0 ? 16 : 12, 1e-7 * whi, 1e-9, c_best);
+  const double w = detail::minimizeKinked(cost_w, wlo, whi, c_hi, i == 0 ? 16 : 12, tol, 1e-9, c_best);
   ++lookahead;
   return w * w;
 }
