@@ -1556,10 +1556,13 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
   }
   // Monotone here (a slightly smaller x_i is not better): keep the greedy choice.
   if (!(cost(hi * (1.0 - 1e-4), kInf, exact) < c_hi)) return hi;
-  // In w = sqrt(x_i): a 12-point scan, then the kink or vertex around its best.
+  // In w = sqrt(x_i): a scan (16 points at the first stage, else 12, fewer
+  // where the range is narrow: spacing at most sqrt(hi) / 48, at least 6
+  // points), then the kink or vertex around its best.
+  const int scan = i == 0 ? 16 : std::clamp(static_cast<int>(std::ceil(48.0 * (whi - wlo) / whi)), 6, 12);
   auto cost_w = [&](double w, double cutoff, bool& exact_w) { return cost(w * w, cutoff, exact_w); };
   double c_best = 0.0;
-  const double w = detail::minimizeKinked(cost_w, wlo, whi, c_hi, i == 0 ? 16 : 12, tol, 1e-9, c_best);
+  const double w = detail::minimizeKinked(cost_w, wlo, whi, c_hi, scan, tol, 1e-9, c_best);
   ++lookahead;
   return w * w;
 }

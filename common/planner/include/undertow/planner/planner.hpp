@@ -168,8 +168,13 @@
 //                         (chooseState: in sqrt(x_k) a 12-point scan, 16 at
 //                         the first stage (12 missed a deeper basin there on
 //                         the benchmark path at N = 100, test
-//                         FirstStateLookAheadFindsTheDeepestBasin), a
-//                         point's reach steps skipped where the tops of
+//                         FirstStateLookAheadFindsTheDeepestBasin), fewer
+//                         where the range is narrow (spacing at most
+//                         sqrt(x_k's top) / 48, at least 6 points: on the
+//                         bench path the look-ahead near its end, cost within
+//                         3e-10 of the 12-point scan's, T within 1.1e-11),
+//                         only its two ends where it is within the tolerance
+//                         below, a point's reach steps skipped where the tops of
 //                         K_{k+1}, K_{k+2} already bound its cost above the
 //                         best so far, then steps to the kink of the secants
 //                         or the parabola's vertex until the bracket is 1e-7
