@@ -572,11 +572,11 @@ TEST(ReachabilityPlanner, EachPassMatchesItsReference) {
 // with zero acceleration, a deeper basin far below the top of K_0) its cost,
 // the first two intervals with the greedy continuation, is within 1e-9 of the
 // least of 4000 states spread over K_0 in sqrt(x). With a 12-point scan at
-// that stage the search stayed in the shallower basin (T 2.8e-4 higher). On
-// the paper path at N = 201 the deepest basin lies within the scan's top
-// segment, narrower than its spacing (without the top segment's own search:
-// that cost 9.6 % higher, T 2.6e-4 higher).
-void expectFirstStateAtDeepestBasin(const DynamicsSignature& sig, const PlannerLimits& lim, bool below_top) {
+// that stage the search stayed in the shallower basin (T 2.8e-4 higher).
+TEST(ReachabilityPlanner, FirstStateLookAheadFindsTheDeepestBasin) {
+  const test::PlanningProblem problem = test::quinticPlanningProblem(100);
+  const DynamicsSignature& sig = problem.signature;
+  const PlannerLimits& lim = problem.limits;
   ReachabilityPlanner planner;
   Plan plan;
   ASSERT_NO_FATAL_FAILURE(runFirstPasses(planner, sig, lim, plan));
@@ -600,23 +600,8 @@ void expectFirstStateAtDeepestBasin(const DynamicsSignature& sig, const PlannerL
     }
   }
   const double x0 = planner.states()(0);
-  if (below_top) {
-    EXPECT_LT(x0, hi(0) * 0.99) << "the basin is below the top of K_0";
-  }
+  EXPECT_LT(x0, hi(0) * 0.99) << "the basin is below the top of K_0";
   EXPECT_LE(cost(x0), brute * (1.0 + 1e-9)) << "chosen x_0 " << x0 << ", brute force " << at;
-}
-
-TEST(ReachabilityPlanner, FirstStateLookAheadFindsTheDeepestBasin) {
-  {
-    const test::PlanningProblem problem = test::quinticPlanningProblem(100);
-    SCOPED_TRACE("quintic move, N = 100");
-    expectFirstStateAtDeepestBasin(problem.signature, problem.limits, true);
-  }
-  {
-    const test::PlanningProblem problem = test::paperPlanningProblem(PaperPath().duration() / 200);
-    SCOPED_TRACE("paper path, N = 201");
-    expectFirstStateAtDeepestBasin(problem.signature, problem.limits, false);
-  }
 }
 
 TEST(ReachabilityPlanner, LookAheadSearchMatchesBruteForce) {

@@ -1559,20 +1559,10 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
   // In w = sqrt(x_i): a scan (16 points at the first stage, else 12, fewer
   // where the range is narrow: spacing at most sqrt(hi) / 48, at least 6
   // points), then the kink or vertex around its best.
-  auto points = [](double a, double b) { return std::clamp(static_cast<int>(std::ceil(48.0 * (b - a) / b)), 6, 12); };
-  const int scan = i == 0 ? 16 : points(wlo, whi);
+  const int scan = i == 0 ? 16 : std::clamp(static_cast<int>(std::ceil(48.0 * (whi - wlo) / whi)), 6, 12);
   auto cost_w = [&](double w, double cutoff, bool& exact_w) { return cost(w * w, cutoff, exact_w); };
   double c_best = 0.0;
-  double w = detail::minimizeKinked(cost_w, wlo, whi, c_hi, scan, tol, 1e-9, c_best);
-  // The first stage's top segment again where the best lies below it (the
-  // cost falls below the top, and a basin narrower than the spacing can lie
-  // there).
-  const double top = whi - (whi - wlo) / scan;
-  if (i == 0 && w < top - 0.5 * (whi - wlo) / scan) {
-    double c_top = 0.0;
-    const double w_top = detail::minimizeKinked(cost_w, top, whi, c_hi, 12, tol, 1e-9, c_top);
-    if (c_top < c_best) w = w_top;
-  }
+  const double w = detail::minimizeKinked(cost_w, wlo, whi, c_hi, scan, tol, 1e-9, c_best);
   ++lookahead;
   return w * w;
 }

@@ -168,13 +168,7 @@
 //                         (chooseState: in sqrt(x_k) a 12-point scan, 16 at
 //                         the first stage (12 missed a deeper basin there on
 //                         the benchmark path at N = 100, test
-//                         FirstStateLookAheadFindsTheDeepestBasin; there
-//                         also the scan's top segment again with 12 points
-//                         where the best lies below it: on the paper path a
-//                         basin narrower than the spacing lies there, 9.6 %
-//                         lower, T -2.6e-4 / -3.8e-5 / -8e-6 at N = 201 /
-//                         721 / 2001 for +290 / +80 / +30 instructions per
-//                         point), fewer
+//                         FirstStateLookAheadFindsTheDeepestBasin), fewer
 //                         where the range is narrow (spacing at most
 //                         sqrt(x_k's top) / 48, at least 6 points: on the
 //                         bench path the look-ahead near its end, cost within
