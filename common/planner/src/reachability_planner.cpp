@@ -189,14 +189,34 @@ namespace {
 // top itself satisfies all pairs. False: undecided (the caller builds all
 // pair sets instead).
 bool activeSetComponent(const StageWorkspace& ws, int nl, int nu, int single_sets, double wlo,
-                        double whi, double w_hint, double w_warm, double& a, double& b,
-                        int& pair_lower, int& pair_upper, double& sa_out) {
+                        double whi, double w_hint, double w_warm, int pred_lower, int pred_upper, double& a,
+                        double& b, int& pair_lower, int& pair_upper, double& sa_out) {
   pair_lower = pair_upper = -1;
   double sa = wlo, sb = whi;
   if (single_sets > 0 && !lowestComponent(ws.sets.data(), single_sets, wlo, whi, sa, sb)) return false;
   sa_out = sa;
   int im = -1, ip = -1;
   if (nu == 0) return false;
+  // The predicted pair's first crossing above sa, certified by the gap at sa
+  // and just below it (one sweep for both).
+  if (pred_lower >= 0 && pred_upper >= 0) {
+    const YBound& lb = ws.lower[static_cast<std::size_t>(pred_lower)];
+    const YBound& ub = ws.upper[static_cast<std::size_t>(pred_upper)];
+    const IntervalPair f = quadraticSet(ub.p - lb.p, ub.q - lb.q, ub.r - lb.r, sa, sb);
+    if (f.n > 0 && f.a0 <= sa && f.b0 < sb) {
+      const double used = std::max(sa, f.b0 * (1.0 - kShrink));
+      double g0 = 0.0;
+      const double g_used = gapSweep<true>(ws, nl, nu, sa, used, g0, im, ip);
+      if (!(g0 >= 0.0)) return false;
+      if (g_used >= 0.0) {
+        a = sa;
+        b = f.b0;
+        pair_lower = pred_lower;
+        pair_upper = pred_upper;
+        return true;
+      }
+    }
+  }
   // A violated point above sa (just above the previous round's top w_warm,
   // else from the hint, growing), or all of [sa, sb]; sa and w_warm in one sweep.
   const bool warm = w_warm > sa && w_warm < sb;
@@ -236,6 +256,22 @@ bool activeSetComponent(const StageWorkspace& ws, int nl, int nu, int single_set
     }
   }
   return false;
+}
+
+// The index of the bound of `source` among the first `count` (-1: none),
+// tried first where controllableStage puts it when every joint has all its
+// bounds (`start_ends` start-end bounds from index `first`).
+int boundIndex(const std::vector<YBound>& v, int count, int source, int first, int start_ends) {
+  int guess = 0;
+  if (source >= 0) {
+    const int j = source / 3, r = source % 3;
+    guess = first + (r == 0 ? j : start_ends + 2 * j + r - 1);
+  }
+  if (guess < count && v[static_cast<std::size_t>(guess)].source == source) return guess;
+  for (int m = 0; m < count; ++m) {
+    if (v[static_cast<std::size_t>(m)].source == source) return m;
+  }
+  return -1;
 }
 
 // The bound of `source` (YBound::source) in the role lower (or upper) with
@@ -787,8 +823,18 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
                                                                   : 0.0;
     int pair_lower = -1, pair_upper = -1;
     double sa = wlo;
-    used_full = !activeSetComponent(ws, nl, nu_bounds, count, wlo, whi, 1.1 * omega, w_warm, a, b,
-                                    pair_lower, pair_upper, sa);
+    // The last walk's pair (neighbouring stages and rounds are alike).
+    const bool pred = st.walk_valid && only_joint < 0;
+    const int pred_lower = pred ? boundIndex(ws.lower, nl, st.walk_lower, 1, nl0 - 1) : -1;
+    const int pred_upper =
+        pred_lower >= 0 ? boundIndex(ws.upper, nu_bounds, st.walk_upper, nu0 - nl0 + 1, nl0 - 1) : -1;
+    used_full = !activeSetComponent(ws, nl, nu_bounds, count, wlo, whi, 1.1 * omega, w_warm, pred_lower,
+                                    pred_upper, a, b, pair_lower, pair_upper, sa);
+    if (!used_full && pair_lower >= 0 && only_joint < 0) {
+      st.walk_lower = ws.lower[static_cast<std::size_t>(pair_lower)].source;
+      st.walk_upper = ws.upper[static_cast<std::size_t>(pair_upper)].source;
+      st.walk_valid = true;
+    }
     if (used_full) {
     // 1-D Helly: the y intervals have a common point in [L, H] iff every
     // lower bound is below every upper bound.

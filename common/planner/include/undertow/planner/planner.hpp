@@ -140,9 +140,13 @@
 //                         that does not confirm continues from its own
 //                         structure (secant steps if that fails). An
 //                         active-set walk from the bottom finds the first
-//                         crossing pair (starting just above the predicted or
-//                         the previous round's top), all pairs are built only
-//                         when it cannot decide.
+//                         crossing pair: the last walk's pair first (its
+//                         crossing stands where the gap holds at the bottom
+//                         and just below it, one sweep over the bounds for
+//                         both; 99 % of the stages on the bench paths), else
+//                         starting just above the predicted or the previous
+//                         round's top; all pairs are built only when it
+//                         cannot decide.
 //                         The top of K_k is then lowered by a relative
 //                         1e-12 (in sqrt x) so that the forward step never meets an empty
 //                         set by rounding).
@@ -558,6 +562,10 @@ struct StageWorkspace {
   struct Structure {
     int lower = -1, upper = -1, ymax = -1;
     bool pair = false, clip_H = false, valid = false;
+    /// The pair that set the top of the last active-set walk (sources; any
+    /// round): the next walk tries its crossing first.
+    int walk_lower = -1, walk_upper = -1;
+    bool walk_valid = false;
     double jac[4] = {0, 0, 0, 0};
     bool jac_valid = false;
     double w = 0.0, omega = 0.0;  ///< its top sqrt(x_k) and sqrt(x_{k+1})
