@@ -110,71 +110,50 @@ bool highestComponent(const IntervalPair* sets, int count, double lo, double hi,
   return a <= b;
 }
 
-inline double boundAt(const YBound& v, double w) { return (v.p * w + v.q) * w + v.r; }
-
-// min over upper bounds - max over lower bounds at w, and the extreme ones;
-// with kTwo also the gap alone at w0 in g0, in the same sweep (the same
-// comparisons per point). controllableStage stores the bounds as lower[0] =
-// L, upper[0] = H (if finite), then one lower / upper pair per condition with
-// the same p and q (lower[i] and upper[i - 1 + nu - nl + 1]): the pair shares
-// (p w + q) w.
-template <bool kTwo>
-inline double gapSweep(const StageWorkspace& ws, int nl, int nu, double w0, double w, double& g0, int& im,
-                       int& ip) {
-  const YBound* lower = ws.lower.data();
-  const YBound* upper = ws.upper.data();
-  const int off = nu - nl + 1;  // 1 with the H bound, else 0
+// min over upper bounds - max over lower bounds at w, and (kIndex) the
+// indices of the extreme ones; with kTwo also the gap alone at w0 in g0, in
+// the same sweep. controllableStage stores bound 0 = [L, H] (hi infinite
+// with H), then the start ends, from index nq on the chord bounds (q = 0:
+// the same values as (p w + q) w but for the sign of a zero).
+template <bool kTwo, bool kIndex>
+inline double gapSweep(const YPair* bd, int nq, int nc, double w0, double w, double& g0, int& im, int& ip) {
   double lo0 = -kInf, hi0 = kInf, lo = -kInf, hi = kInf;
-  im = ip = -1;
-  if (nl > 0) {
+  if constexpr (kIndex) im = ip = -1;
+  auto visit = [&](const YPair& c, double t0, double t, int m) {
     if constexpr (kTwo) {
-      const double v0 = boundAt(lower[0], w0);
-      if (v0 > lo0) lo0 = v0;
+      lo0 = std::max(lo0, t0 + c.lo);
+      hi0 = std::min(hi0, t0 + c.hi);
     }
-    const double v = boundAt(lower[0], w);
-    if (v > lo) {
-      lo = v;
-      im = 0;
+    const double vl = t + c.lo, vu = t + c.hi;
+    if constexpr (kIndex) {
+      if (vl > lo) {
+        lo = vl;
+        im = m;
+      }
+      if (vu < hi) {
+        hi = vu;
+        ip = m;
+      }
+    } else {
+      lo = std::max(lo, vl);
+      hi = std::min(hi, vu);
     }
+  };
+  for (int m = 0; m < nq; ++m) {
+    const YPair& c = bd[m];
+    visit(c, kTwo ? (c.p * w0 + c.q) * w0 : 0.0, (c.p * w + c.q) * w, m);
   }
-  if (off == 1) {
-    if constexpr (kTwo) {
-      const double v0 = boundAt(upper[0], w0);
-      if (v0 < hi0) hi0 = v0;
-    }
-    const double v = boundAt(upper[0], w);
-    if (v < hi) {
-      hi = v;
-      ip = 0;
-    }
-  }
-  for (int m = 1; m < nl; ++m) {
-    const YBound& l = lower[m];
-    const double ur = upper[m - 1 + off].r;
-    if constexpr (kTwo) {
-      const double t0 = (l.p * w0 + l.q) * w0;
-      const double vl0 = t0 + l.r, vu0 = t0 + ur;
-      if (vl0 > lo0) lo0 = vl0;
-      if (vu0 < hi0) hi0 = vu0;
-    }
-    const double t = (l.p * w + l.q) * w;
-    const double vl = t + l.r, vu = t + ur;
-    if (vl > lo) {
-      lo = vl;
-      im = m;
-    }
-    if (vu < hi) {
-      hi = vu;
-      ip = m - 1 + off;
-    }
+  for (int m = nq; m < nc; ++m) {
+    const YPair& c = bd[m];
+    visit(c, kTwo ? c.p * w0 * w0 : 0.0, c.p * w * w, m);
   }
   if constexpr (kTwo) g0 = hi0 - lo0;
   return hi - lo;
 }
 
-inline double gapAt(const StageWorkspace& ws, int nl, int nu, double w, int& im, int& ip) {
+inline double gapAt(const YPair* bd, int nq, int nc, double w, int& im, int& ip) {
   double unused = 0.0;
-  return gapSweep<false>(ws, nl, nu, 0.0, w, unused, im, ip);
+  return gapSweep<false, true>(bd, nq, nc, 0.0, w, unused, im, ip);
 }
 
 }  // namespace
@@ -188,7 +167,7 @@ namespace {
 // shrink the top to the first crossing of the most violated pair until the
 // top itself satisfies all pairs. False: undecided (the caller builds all
 // pair sets instead).
-bool activeSetComponent(const StageWorkspace& ws, int nl, int nu, int single_sets, double wlo,
+bool activeSetComponent(const StageWorkspace& ws, int nq, int nc, bool has_upper, int single_sets, double wlo,
                         double whi, double w_hint, double w_warm, int pred_lower, int pred_upper, double& a,
                         double& b, int& pair_lower, int& pair_upper, double& sa_out) {
   pair_lower = pair_upper = -1;
@@ -196,17 +175,18 @@ bool activeSetComponent(const StageWorkspace& ws, int nl, int nu, int single_set
   if (single_sets > 0 && !lowestComponent(ws.sets.data(), single_sets, wlo, whi, sa, sb)) return false;
   sa_out = sa;
   int im = -1, ip = -1;
-  if (nu == 0) return false;
+  if (!has_upper) return false;
+  const YPair* bd = ws.bounds.data();
   // The predicted pair's first crossing above sa, certified by the gap at sa
   // and just below it (one sweep for both).
   if (pred_lower >= 0 && pred_upper >= 0) {
-    const YBound& lb = ws.lower[static_cast<std::size_t>(pred_lower)];
-    const YBound& ub = ws.upper[static_cast<std::size_t>(pred_upper)];
-    const IntervalPair f = quadraticSet(ub.p - lb.p, ub.q - lb.q, ub.r - lb.r, sa, sb);
+    const YPair& lb = bd[pred_lower];
+    const YPair& ub = bd[pred_upper];
+    const IntervalPair f = quadraticSet(ub.p - lb.p, ub.q - lb.q, ub.hi - lb.lo, sa, sb);
     if (f.n > 0 && f.a0 <= sa && f.b0 < sb) {
       const double used = std::max(sa, f.b0 * (1.0 - kShrink));
       double g0 = 0.0;
-      const double g_used = gapSweep<true>(ws, nl, nu, sa, used, g0, im, ip);
+      const double g_used = gapSweep<true, false>(bd, nq, nc, sa, used, g0, im, ip);
       if (!(g0 >= 0.0)) return false;
       if (g_used >= 0.0) {
         a = sa;
@@ -221,35 +201,35 @@ bool activeSetComponent(const StageWorkspace& ws, int nl, int nu, int single_set
   // else from the hint, growing), or all of [sa, sb]; sa and w_warm in one sweep.
   const bool warm = w_warm > sa && w_warm < sb;
   double g_sa = 0.0;
-  const double g_warm = warm ? gapSweep<true>(ws, nl, nu, sa, w_warm, g_sa, im, ip) : 0.0;
-  if (!warm) g_sa = gapAt(ws, nl, nu, sa, im, ip);
+  const double g_warm = warm ? gapSweep<true, true>(bd, nq, nc, sa, w_warm, g_sa, im, ip) : 0.0;
+  if (!warm) g_sa = gapAt(bd, nq, nc, sa, im, ip);
   if (!(g_sa >= 0.0)) return false;
   double top = sb;
   if (warm && g_warm < 0.0) {
     top = w_warm;
-  } else if (!std::isinf(top) && gapAt(ws, nl, nu, top, im, ip) >= 0.0) {
+  } else if (!std::isinf(top) && gapAt(bd, nq, nc, top, im, ip) >= 0.0) {
     a = sa;
     b = top;
     return true;
   } else if (std::isinf(top)) {
     top = std::max(w_hint, 1.01 * sa + 1e-9);
     int grow = 0;
-    while (gapAt(ws, nl, nu, top, im, ip) >= 0.0) {
+    while (gapAt(bd, nq, nc, top, im, ip) >= 0.0) {
       if (++grow > 60) return false;
       top *= 1.5;
     }
   }
   for (int it = 0; it < 12; ++it) {
-    const YBound& lb = ws.lower[static_cast<std::size_t>(im)];
-    const YBound& ub = ws.upper[static_cast<std::size_t>(ip)];
-    const IntervalPair f = quadraticSet(ub.p - lb.p, ub.q - lb.q, ub.r - lb.r, sa, top);
+    const YPair& lb = bd[im];
+    const YPair& ub = bd[ip];
+    const IntervalPair f = quadraticSet(ub.p - lb.p, ub.q - lb.q, ub.hi - lb.lo, sa, top);
     if (f.n == 0 || f.a0 > sa) return false;
     top = f.b0;
     pair_lower = im;
     pair_upper = ip;
     if (std::isinf(top)) return false;
     const double used = std::max(sa, top * (1.0 - kShrink));
-    if (gapAt(ws, nl, nu, used, im, ip) >= 0.0) {
+    if (gapAt(bd, nq, nc, used, im, ip) >= 0.0) {
       a = sa;
       b = top;
       return true;
@@ -260,16 +240,16 @@ bool activeSetComponent(const StageWorkspace& ws, int nl, int nu, int single_set
 
 // The index of the bound of `source` among the first `count` (-1: none),
 // tried first where controllableStage puts it when every joint has all its
-// bounds (`start_ends` start-end bounds from index `first`).
-int boundIndex(const std::vector<YBound>& v, int count, int source, int first, int start_ends) {
+// bounds (`start_ends` start-end bounds after bound 0).
+int boundIndex(const YPair* bd, int count, int source, int start_ends) {
   int guess = 0;
   if (source >= 0) {
     const int j = source / 3, r = source % 3;
-    guess = first + (r == 0 ? j : start_ends + 2 * j + r - 1);
+    guess = 1 + (r == 0 ? j : start_ends + 2 * j + r - 1);
   }
-  if (guess < count && v[static_cast<std::size_t>(guess)].source == source) return guess;
+  if (guess < count && bd[guess].source == source) return guess;
   for (int m = 0; m < count; ++m) {
-    if (v[static_cast<std::size_t>(m)].source == source) return m;
+    if (bd[m].source == source) return m;
   }
   return -1;
 }
@@ -277,14 +257,15 @@ int boundIndex(const std::vector<YBound>& v, int count, int source, int first, i
 // The bound of `source` (YBound::source) in the role lower (or upper) with
 // the chord points omega (far end) and nu (midpoint), as controllableStage's
 // rounds build it; the chord-free ones are looked up among the first `fixed`
-// bounds of that role. False if it is not a bound (a vanishing coefficient).
+// bounds. False if it is not a bound (a vanishing coefficient, or H infinite).
 bool stageBound(const StageWorkspace& ws, int source, bool lower, int fixed, double root_L,
                 double root_m, double omega, double nu, YBound& out) {
   if (source < 0 || source % 3 == 0) {
-    const std::vector<YBound>& v = lower ? ws.lower : ws.upper;
     for (int m = 0; m < fixed; ++m) {
-      if (v[static_cast<std::size_t>(m)].source == source) {
-        out = v[static_cast<std::size_t>(m)];
+      const YPair& c = ws.bounds[static_cast<std::size_t>(m)];
+      if (c.source == source) {
+        if (!lower && m == 0 && std::isinf(c.hi)) return false;
+        out = {c.p, c.q, lower ? c.lo : c.hi, source};
         return true;
       }
     }
@@ -321,14 +302,14 @@ bool stageBound(const StageWorkspace& ws, int source, bool lower, int fixed, dou
 struct ChordMap {
   const StageWorkspace& ws;
   const StageWorkspace::Structure& st;
-  int nl0, nu0;
+  int nc0;
   double root_L, root_m, L, H, sa, whi, b_fixed;
   bool operator()(double o, double n, double& o2, double& n2) const {
     double b = b_fixed;
     if (st.pair) {
       YBound lb, ub;
-      if (!stageBound(ws, st.lower, true, nl0, root_L, root_m, o, n, lb) ||
-          !stageBound(ws, st.upper, false, nu0, root_L, root_m, o, n, ub)) {
+      if (!stageBound(ws, st.lower, true, nc0, root_L, root_m, o, n, lb) ||
+          !stageBound(ws, st.upper, false, nc0, root_L, root_m, o, n, ub)) {
         return false;
       }
       const IntervalPair f = quadraticSet(ub.p - lb.p, ub.q - lb.q, ub.r - lb.r, sa, whi);
@@ -338,7 +319,7 @@ struct ChordMap {
     double ystar = H;
     if (!st.clip_H) {
       YBound yb;
-      if (!stageBound(ws, st.ymax, true, nl0, root_L, root_m, o, n, yb)) return false;
+      if (!stageBound(ws, st.ymax, true, nc0, root_L, root_m, o, n, yb)) return false;
       ystar = std::max(L, (yb.p * b + yb.q) * b + yb.r);
       if (!std::isinf(H)) ystar = std::min(ystar, H);
     }
@@ -608,12 +589,11 @@ bool lowestComponent(const IntervalPair* sets, int count, double lo, double hi, 
 
 
 void StageWorkspace::reserve(int joints) {
-  const std::size_t bounds = static_cast<std::size_t>(3 * joints + 1);
+  const std::size_t count = static_cast<std::size_t>(3 * joints + 1);
   joint.resize(static_cast<std::size_t>(joints));
   reach.resize(static_cast<std::size_t>(joints));
-  lower.resize(bounds);
-  upper.resize(bounds);
-  sets.resize(bounds * bounds + static_cast<std::size_t>(6 * joints));
+  bounds.resize(count);
+  sets.resize(count * count + static_cast<std::size_t>(6 * joints));
 }
 
 namespace {
@@ -706,24 +686,35 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
   // Round-invariant parts: the bounds on x_{k+1} from K_{k+1} and from the
   // start ends (no sqrt of x_{k+1}), the sets where a coefficient vanishes,
   // and the per-joint coefficients of the far end and the middle point.
-  int nl0 = 0, nu0 = 0, count0 = 0;
-  ws.lower[static_cast<std::size_t>(nl0++)] = {0.0, 0.0, L, -1};
-  if (!std::isinf(H)) ws.upper[static_cast<std::size_t>(nu0++)] = {0.0, 0.0, H, -1};
+  YPair* bd = ws.bounds.data();
+  bd[0] = {0.0, 0.0, L, H, -1};
+  int nc0 = 1, count0 = 0;
   int active = 0;
-  for (int j = 0; j < n; ++j) {
-    viscous = viscous || F2[j] != 0.0 || F2[j + n] != 0.0;
-    if (only_joint >= 0 && j != only_joint) continue;
+  const int j_begin = only_joint < 0 ? 0 : only_joint, j_end = only_joint < 0 ? n : only_joint + 1;
+  if (only_joint >= 0) {
+    for (int j = 0; j < n; ++j) viscous = viscous || F2[j] != 0.0 || F2[j + n] != 0.0;
+  }
+  for (int j = j_begin; j < j_end; ++j) {
     const double c1 = F4[j] * inv2dt;
     const double f3a = F3[j], f2a = F2[j], f1a = F1[j];
-    double A1 = col.lo(j, 0), B1 = col.hi(j, 0), A2 = col.lo(j, 1), B2 = col.hi(j, 1);
+    const double f2b = F2[j + n];
+    viscous = viscous || f2a != 0.0 || f2b != 0.0;
+    double A1 = col.u_min[j], B1 = col.u_max[j], A2 = A1, B2 = B1;
+    if (col.p_min != nullptr) {
+      A1 = std::max(A1, col.p_min[j]);
+      A2 = std::max(A2, col.p_min[j + n]);
+    }
+    if (col.p_max != nullptr) {
+      B1 = std::min(B1, col.p_max[j]);
+      B2 = std::min(B2, col.p_max[j + n]);
+    }
     double Am = 0.5 * (A1 + A2), Bm = 0.5 * (B1 + B2);
     if (bend.beta != 0.0) bendLimits(sig, k, j, bend, A1, B1, A2, B2, Am, Bm);
     if (c1 != 0.0) {
       const double ic = 1.0 / c1;
-      const double p = 1.0 - f3a * ic, q = -f2a * ic;
-      const YBound ba{p, q, (A1 - f1a) * ic, 3 * j}, bb{p, q, (B1 - f1a) * ic, 3 * j};
-      ws.lower[static_cast<std::size_t>(nl0++)] = c1 > 0.0 ? ba : bb;
-      ws.upper[static_cast<std::size_t>(nu0++)] = c1 > 0.0 ? bb : ba;
+      const double rA = (A1 - f1a) * ic, rB = (B1 - f1a) * ic;
+      const bool pos = c1 > 0.0;
+      bd[nc0++] = {1.0 - f3a * ic, -f2a * ic, pos ? rA : rB, pos ? rB : rA, 3 * j};
     } else {
       ws.sets[static_cast<std::size_t>(count0++)] = quadraticSet(f3a, f2a, f1a - A1, wlo, whi);
       ws.sets[static_cast<std::size_t>(count0++)] = quadraticSet(-f3a, -f2a, B1 - f1a, wlo, whi);
@@ -732,13 +723,13 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     c.j = j;
     c.c2 = F4[j + n] * inv2dt;
     c.f3b = F3[j + n];
-    c.f2b = F2[j + n];
+    c.f2b = f2b;
     c.f1b = F1[j + n];
     c.A2 = A2;
     c.B2 = B2;
     c.cm = 0.5 * (c1 + c.c2);
     c.f3a = f3a;
-    c.f2m = 0.5 * (f2a + c.f2b);
+    c.f2m = 0.5 * (f2a + f2b);
     c.f1m = 0.5 * (f1a + c.f1b);
     c.Am = Am;
     c.Bm = Bm;
@@ -750,7 +741,7 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     if (reach_out != nullptr && only_joint < 0) {  // reachCoefficients' values, in its order
       const double cm = 0.5 * (F4[j] + F4[j + n]) * inv2dt;
       reach_out[j] = ReachJoint{c1, f3a, f2a, f1a, A1, B1,
-                                c.c2, c.c2 + c.f3b, c.f2b, c.f1b, A2, B2,
+                                c.c2, c.c2 + c.f3b, f2b, c.f1b, A2, B2,
                                 cm, 2.0 * cm + f3a, c.f2m, c.f1m, 0.5 * (c.f3b - f3a), Am, Bm};
     }
   }
@@ -769,24 +760,16 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
   } else if (predict && st.valid) {
     double sa0 = wlo, sb0 = whi;
     if (count0 == 0 || lowestComponent(ws.sets.data(), count0, wlo, whi, sa0, sb0)) {
-      const ChordMap map{ws, st, nl0, nu0, root_L, root_m, L, H, sa0, whi, sb0};
+      const ChordMap map{ws, st, nc0, root_L, root_m, L, H, sa0, whi, sb0};
       chordFixedPoint(map, st, omega, nu);
     }
   }
   for (int round = 0; round < kRounds; ++round) {
-    int nl = nl0, nu_count = nu0;
+    int nc = nc0;
     count = count0;
-    YBound* lower_out = ws.lower.data();
-    YBound* upper_out = ws.upper.data();
     auto add = [&](double alpha, double p, double rA, double rB, int source) {
       const bool pos = alpha > 0.0;
-      YBound& l = lower_out[nl++];
-      YBound& u = upper_out[nu_count++];
-      l.p = u.p = p;
-      l.q = u.q = 0.0;
-      l.r = pos ? rA : rB;
-      u.r = pos ? rB : rA;
-      l.source = u.source = source;
+      bd[nc++] = {p, 0.0, pos ? rA : rB, pos ? rB : rA, source};
     };
     const double sigma2 = 1.0 / (root_L + omega), iota2 = root_L * omega * sigma2;
     const double sigma3 = 1.0 / (root_m + nu), iota3 = root_m * nu * sigma3;
@@ -814,7 +797,6 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
         ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(-gamma3, 0.0, c.Bm - beta3, wlo, whi);
       }
     }
-    const int nu_bounds = nu_count;
     // Fast path: from the lowest feasible w, follow the active (lower, upper)
     // pair to the first crossing; the full construction below if in doubt.
     // A point just above the previous round's top starts the walk.
@@ -825,36 +807,36 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     double sa = wlo;
     // The last walk's pair (neighbouring stages and rounds are alike).
     const bool pred = st.walk_valid && only_joint < 0;
-    const int pred_lower = pred ? boundIndex(ws.lower, nl, st.walk_lower, 1, nl0 - 1) : -1;
-    const int pred_upper =
-        pred_lower >= 0 ? boundIndex(ws.upper, nu_bounds, st.walk_upper, nu0 - nl0 + 1, nl0 - 1) : -1;
-    used_full = !activeSetComponent(ws, nl, nu_bounds, count, wlo, whi, 1.1 * omega, w_warm, pred_lower,
+    const int pred_lower = pred ? boundIndex(bd, nc, st.walk_lower, nc0 - 1) : -1;
+    const int pred_upper = pred_lower >= 0 ? boundIndex(bd, nc, st.walk_upper, nc0 - 1) : -1;
+    const bool has_upper = nc > 1 || !std::isinf(H);
+    used_full = !activeSetComponent(ws, nc0, nc, has_upper, count, wlo, whi, 1.1 * omega, w_warm, pred_lower,
                                     pred_upper, a, b, pair_lower, pair_upper, sa);
     if (!used_full && pair_lower >= 0 && only_joint < 0) {
-      st.walk_lower = ws.lower[static_cast<std::size_t>(pair_lower)].source;
-      st.walk_upper = ws.upper[static_cast<std::size_t>(pair_upper)].source;
+      st.walk_lower = bd[pair_lower].source;
+      st.walk_upper = bd[pair_upper].source;
       st.walk_valid = true;
     }
     if (used_full) {
-    // 1-D Helly: the y intervals have a common point in [L, H] iff every
-    // lower bound is below every upper bound.
-    for (int m = 0; m < nl; ++m) {
-      const YBound& lb = ws.lower[static_cast<std::size_t>(m)];
-      for (int p = 0; p < nu_bounds; ++p) {
-        const YBound& ub = ws.upper[static_cast<std::size_t>(p)];
-        if (lb.source == ub.source) continue;
-        ws.sets[static_cast<std::size_t>(count++)] =
-            quadraticSet(ub.p - lb.p, ub.q - lb.q, ub.r - lb.r, wlo, whi);
+      // 1-D Helly: the y intervals have a common point in [L, H] iff every
+      // lower bound is below every upper bound.
+      for (int m = 0; m < nc; ++m) {
+        const YPair& lb = bd[m];
+        for (int u = std::isinf(H) ? 1 : 0; u < nc; ++u) {
+          if (u == m) continue;
+          const YPair& ub = bd[u];
+          ws.sets[static_cast<std::size_t>(count++)] =
+              quadraticSet(ub.p - lb.p, ub.q - lb.q, ub.hi - lb.lo, wlo, whi);
+        }
       }
-    }
-    if (!lowestComponent(ws.sets.data(), count, wlo, whi, a, b)) return false;
+      if (!lowestComponent(ws.sets.data(), count, wlo, whi, a, b)) return false;
     }
     if (!viscous || std::isinf(b)) break;
     double ystar = L;
     int ymax = 0;
-    for (int m = 0; m < nl; ++m) {
-      const YBound& lb = ws.lower[static_cast<std::size_t>(m)];
-      const double v = (lb.p * b + lb.q) * b + lb.r;
+    for (int m = 0; m < nc; ++m) {
+      const YPair& lb = bd[m];
+      const double v = (lb.p * b + lb.q) * b + lb.lo;
       if (v > ystar) {
         ystar = v;
         ymax = m;
@@ -865,15 +847,14 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     // This round's active structure (valid if the walk decided it).
     if (predict) {
       const bool same = st.valid && st.pair == (pair_lower >= 0) && st.clip_H == clip_H &&
-                        st.ymax == ws.lower[static_cast<std::size_t>(ymax)].source &&
-                        (!st.pair || (st.lower == ws.lower[static_cast<std::size_t>(pair_lower)].source &&
-                                      st.upper == ws.upper[static_cast<std::size_t>(pair_upper)].source));
+                        st.ymax == bd[ymax].source &&
+                        (!st.pair || (st.lower == bd[pair_lower].source && st.upper == bd[pair_upper].source));
       if (!same) st.jac_valid = false;
       st.valid = !used_full;
       st.pair = pair_lower >= 0;
-      st.lower = st.pair ? ws.lower[static_cast<std::size_t>(pair_lower)].source : -1;
-      st.upper = st.pair ? ws.upper[static_cast<std::size_t>(pair_upper)].source : -1;
-      st.ymax = ws.lower[static_cast<std::size_t>(ymax)].source;
+      st.lower = st.pair ? bd[pair_lower].source : -1;
+      st.upper = st.pair ? bd[pair_upper].source : -1;
+      st.ymax = bd[ymax].source;
       st.clip_H = clip_H;
       st.w = b;
       st.omega = std::sqrt(std::max(ystar, 0.0));
@@ -916,7 +897,7 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     // The structure this round found, solved for its fixed point; the secant
     // step if that fails.
     if (predict && st.valid) {
-      const ChordMap map{ws, st, nl0, nu0, root_L, root_m, L, H, sa, whi, b};
+      const ChordMap map{ws, st, nc0, root_L, root_m, L, H, sa, whi, b};
       double o = omega, n_ = nu;
       if ((st.pair && st.ymax == st.lower && pairTop(ws, st, root_L, root_m, L, H, st.w, st.omega, o, n_, w_pred)) ||
           chordFixedPoint(map, st, o, n_)) {

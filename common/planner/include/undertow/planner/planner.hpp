@@ -540,11 +540,20 @@ struct ReachJoint {
   double c2 = 0, al = 0, be = 0, f1b = 0, A2 = 0, B2 = 0;
   double cm = 0, am = 0, bm = 0, f1m = 0, f3d = 0, Am = 0, Bm = 0;
 };
+/// The lower and upper bound on x_{k+1} of one condition of interval k as
+/// functions of w = sqrt(x_k): p w^2 + q w + lo <= x_{k+1} <= p w^2 + q w + hi
+/// (hi = +inf: none).
+struct YPair {
+  double p = 0, q = 0, lo = 0, hi = 0;
+  int source = -1;  ///< as YBound::source
+};
 struct StageWorkspace {
   std::vector<StageJoint> joint;
   /// reachHighest's coefficients (scratch).
   std::vector<ReachJoint> reach;
-  std::vector<YBound> lower, upper;
+  /// controllableStage's bounds: [L, H], the start ends, the far ends and
+  /// middle points (q = 0).
+  std::vector<YPair> bounds;
   std::vector<IntervalPair> sets;
   /// controllableStage's last converged chord points / sqrt(top of K_{k+1})
   /// (0 = none): the next stage's first guess.
