@@ -14,6 +14,10 @@
 #include <utility>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "undertow/planner/planner.hpp"
 
 #include "rate_limited_nlp.hpp"
@@ -110,50 +114,94 @@ bool highestComponent(const IntervalPair* sets, int count, double lo, double hi,
   return a <= b;
 }
 
-// min over upper bounds - max over lower bounds at w, and (kIndex) the
-// indices of the extreme ones; with kTwo also the gap alone at w0 in g0, in
-// the same sweep. controllableStage stores bound 0 = [L, H] (hi infinite
-// with H), then the start ends, from index nq on the chord bounds (q = 0:
-// the same values as (p w + q) w but for the sign of a zero).
-template <bool kTwo, bool kIndex>
-inline double gapSweep(const YPair* bd, int nq, int nc, double w0, double w, double& g0, int& im, int& ip) {
+// controllableStage's bounds (StageWorkspace::bound_*): bound 0 = [L, H] (hi
+// infinite with H), then the start ends, from index nq on the chord bounds
+// (q = 0), after the last one a neutral bound (p = q = 0, [-inf, inf]) that
+// pads the sweep to whole pairs.
+struct Bounds {
+  double *p, *q, *lo, *hi;
+  int* source;
+  explicit Bounds(StageWorkspace& ws)
+      : p(ws.bound_p.data()), q(ws.bound_q.data()), lo(ws.bound_lo.data()), hi(ws.bound_hi.data()),
+        source(ws.bound_source.data()) {}
+  void set(int m, double p_m, double q_m, double lo_m, double hi_m, int source_m) const {
+    p[m] = p_m;
+    q[m] = q_m;
+    lo[m] = lo_m;
+    hi[m] = hi_m;
+    source[m] = source_m;
+  }
+};
+
+// min over upper bounds - max over lower bounds at w, and the indices of the
+// extreme ones; with kTwo also the gap alone at w0 in g0, in the same sweep.
+// (On the chord bounds (p w) w: the value of (p w + q) w but for the sign of
+// a zero.)
+template <bool kTwo>
+inline double gapSweep(const Bounds& bd, int nq, int nc, double w0, double w, double& g0, int& im, int& ip) {
   double lo0 = -kInf, hi0 = kInf, lo = -kInf, hi = kInf;
-  if constexpr (kIndex) im = ip = -1;
-  auto visit = [&](const YPair& c, double t0, double t, int m) {
+  im = ip = -1;
+  auto visit = [&](int m, double t0, double t) {
     if constexpr (kTwo) {
-      lo0 = std::max(lo0, t0 + c.lo);
-      hi0 = std::min(hi0, t0 + c.hi);
+      lo0 = std::max(lo0, t0 + bd.lo[m]);
+      hi0 = std::min(hi0, t0 + bd.hi[m]);
     }
-    const double vl = t + c.lo, vu = t + c.hi;
-    if constexpr (kIndex) {
-      if (vl > lo) {
-        lo = vl;
-        im = m;
-      }
-      if (vu < hi) {
-        hi = vu;
-        ip = m;
-      }
-    } else {
-      lo = std::max(lo, vl);
-      hi = std::min(hi, vu);
+    const double vl = t + bd.lo[m], vu = t + bd.hi[m];
+    if (vl > lo) {
+      lo = vl;
+      im = m;
+    }
+    if (vu < hi) {
+      hi = vu;
+      ip = m;
     }
   };
   for (int m = 0; m < nq; ++m) {
-    const YPair& c = bd[m];
-    visit(c, kTwo ? (c.p * w0 + c.q) * w0 : 0.0, (c.p * w + c.q) * w, m);
+    visit(m, kTwo ? (bd.p[m] * w0 + bd.q[m]) * w0 : 0.0, (bd.p[m] * w + bd.q[m]) * w);
   }
-  for (int m = nq; m < nc; ++m) {
-    const YPair& c = bd[m];
-    visit(c, kTwo ? c.p * w0 * w0 : 0.0, c.p * w * w, m);
-  }
+  for (int m = nq; m < nc; ++m) visit(m, kTwo ? bd.p[m] * w0 * w0 : 0.0, bd.p[m] * w * w);
   if constexpr (kTwo) g0 = hi0 - lo0;
   return hi - lo;
 }
 
-inline double gapAt(const YPair* bd, int nq, int nc, double w, int& im, int& ip) {
+inline double gapAt(const Bounds& bd, int nq, int nc, double w, int& im, int& ip) {
   double unused = 0.0;
-  return gapSweep<false, true>(bd, nq, nc, 0.0, w, unused, im, ip);
+  return gapSweep<false>(bd, nq, nc, 0.0, w, unused, im, ip);
+}
+
+// The gaps alone at w0 (g0) and w (returned), two bounds at a time (the
+// neutral bound pads an odd count). The extremes are order-free: the same
+// values as gapSweep's (a zero's sign aside, which no test of a gap sees).
+inline double gapPair(const Bounds& bd, int nc, double w0, double w, double& g0) {
+#if defined(__SSE2__)
+  const __m128d W0 = _mm_set1_pd(w0), W = _mm_set1_pd(w);
+  __m128d lo0 = _mm_set1_pd(-kInf), hi0 = _mm_set1_pd(kInf), lo = lo0, hi = hi0;
+  for (int m = 0; m < nc; m += 2) {
+    const __m128d P = _mm_loadu_pd(bd.p + m), Q = _mm_loadu_pd(bd.q + m);
+    const __m128d Lo = _mm_loadu_pd(bd.lo + m), Hi = _mm_loadu_pd(bd.hi + m);
+    const __m128d t0 = _mm_mul_pd(_mm_add_pd(_mm_mul_pd(P, W0), Q), W0);
+    const __m128d t = _mm_mul_pd(_mm_add_pd(_mm_mul_pd(P, W), Q), W);
+    lo0 = _mm_max_pd(_mm_add_pd(t0, Lo), lo0);
+    hi0 = _mm_min_pd(_mm_add_pd(t0, Hi), hi0);
+    lo = _mm_max_pd(_mm_add_pd(t, Lo), lo);
+    hi = _mm_min_pd(_mm_add_pd(t, Hi), hi);
+  }
+  const __m128d d0 = _mm_sub_pd(_mm_min_pd(hi0, _mm_unpackhi_pd(hi0, hi0)), _mm_max_pd(lo0, _mm_unpackhi_pd(lo0, lo0)));
+  const __m128d d = _mm_sub_pd(_mm_min_pd(hi, _mm_unpackhi_pd(hi, hi)), _mm_max_pd(lo, _mm_unpackhi_pd(lo, lo)));
+  g0 = _mm_cvtsd_f64(d0);
+  return _mm_cvtsd_f64(d);
+#else
+  double lo0 = -kInf, hi0 = kInf, lo = -kInf, hi = kInf;
+  for (int m = 0; m < nc; ++m) {
+    const double t0 = (bd.p[m] * w0 + bd.q[m]) * w0, t = (bd.p[m] * w + bd.q[m]) * w;
+    lo0 = std::max(lo0, t0 + bd.lo[m]);
+    hi0 = std::min(hi0, t0 + bd.hi[m]);
+    lo = std::max(lo, t + bd.lo[m]);
+    hi = std::min(hi, t + bd.hi[m]);
+  }
+  g0 = hi0 - lo0;
+  return hi - lo;
+#endif
 }
 
 }  // namespace
@@ -167,26 +215,24 @@ namespace {
 // shrink the top to the first crossing of the most violated pair until the
 // top itself satisfies all pairs. False: undecided (the caller builds all
 // pair sets instead).
-bool activeSetComponent(const StageWorkspace& ws, int nq, int nc, bool has_upper, int single_sets, double wlo,
-                        double whi, double w_hint, double w_warm, int pred_lower, int pred_upper, double& a,
-                        double& b, int& pair_lower, int& pair_upper, double& sa_out) {
+bool activeSetComponent(const Bounds& bd, const IntervalPair* sets, int nq, int nc, bool has_upper,
+                        int single_sets, double wlo, double whi, double w_hint, double w_warm, int pred_lower,
+                        int pred_upper, double& a, double& b, int& pair_lower, int& pair_upper, double& sa_out) {
   pair_lower = pair_upper = -1;
   double sa = wlo, sb = whi;
-  if (single_sets > 0 && !lowestComponent(ws.sets.data(), single_sets, wlo, whi, sa, sb)) return false;
+  if (single_sets > 0 && !lowestComponent(sets, single_sets, wlo, whi, sa, sb)) return false;
   sa_out = sa;
   int im = -1, ip = -1;
   if (!has_upper) return false;
-  const YPair* bd = ws.bounds.data();
   // The predicted pair's first crossing above sa, certified by the gap at sa
   // and just below it (one sweep for both).
   if (pred_lower >= 0 && pred_upper >= 0) {
-    const YPair& lb = bd[pred_lower];
-    const YPair& ub = bd[pred_upper];
-    const IntervalPair f = quadraticSet(ub.p - lb.p, ub.q - lb.q, ub.hi - lb.lo, sa, sb);
+    const int l = pred_lower, u = pred_upper;
+    const IntervalPair f = quadraticSet(bd.p[u] - bd.p[l], bd.q[u] - bd.q[l], bd.hi[u] - bd.lo[l], sa, sb);
     if (f.n > 0 && f.a0 <= sa && f.b0 < sb) {
       const double used = std::max(sa, f.b0 * (1.0 - kShrink));
       double g0 = 0.0;
-      const double g_used = gapSweep<true, false>(bd, nq, nc, sa, used, g0, im, ip);
+      const double g_used = gapPair(bd, nc, sa, used, g0);
       if (!(g0 >= 0.0)) return false;
       if (g_used >= 0.0) {
         a = sa;
@@ -201,7 +247,7 @@ bool activeSetComponent(const StageWorkspace& ws, int nq, int nc, bool has_upper
   // else from the hint, growing), or all of [sa, sb]; sa and w_warm in one sweep.
   const bool warm = w_warm > sa && w_warm < sb;
   double g_sa = 0.0;
-  const double g_warm = warm ? gapSweep<true, true>(bd, nq, nc, sa, w_warm, g_sa, im, ip) : 0.0;
+  const double g_warm = warm ? gapSweep<true>(bd, nq, nc, sa, w_warm, g_sa, im, ip) : 0.0;
   if (!warm) g_sa = gapAt(bd, nq, nc, sa, im, ip);
   if (!(g_sa >= 0.0)) return false;
   double top = sb;
@@ -220,9 +266,7 @@ bool activeSetComponent(const StageWorkspace& ws, int nq, int nc, bool has_upper
     }
   }
   for (int it = 0; it < 12; ++it) {
-    const YPair& lb = bd[im];
-    const YPair& ub = bd[ip];
-    const IntervalPair f = quadraticSet(ub.p - lb.p, ub.q - lb.q, ub.hi - lb.lo, sa, top);
+    const IntervalPair f = quadraticSet(bd.p[ip] - bd.p[im], bd.q[ip] - bd.q[im], bd.hi[ip] - bd.lo[im], sa, top);
     if (f.n == 0 || f.a0 > sa) return false;
     top = f.b0;
     pair_lower = im;
@@ -241,15 +285,15 @@ bool activeSetComponent(const StageWorkspace& ws, int nq, int nc, bool has_upper
 // The index of the bound of `source` among the first `count` (-1: none),
 // tried first where controllableStage puts it when every joint has all its
 // bounds (`start_ends` start-end bounds after bound 0).
-int boundIndex(const YPair* bd, int count, int source, int start_ends) {
+int boundIndex(const Bounds& bd, int count, int source, int start_ends) {
   int guess = 0;
   if (source >= 0) {
     const int j = source / 3, r = source % 3;
     guess = 1 + (r == 0 ? j : start_ends + 2 * j + r - 1);
   }
-  if (guess < count && bd[guess].source == source) return guess;
+  if (guess < count && bd.source[guess] == source) return guess;
   for (int m = 0; m < count; ++m) {
-    if (bd[m].source == source) return m;
+    if (bd.source[m] == source) return m;
   }
   return -1;
 }
@@ -262,34 +306,35 @@ bool stageBound(const StageWorkspace& ws, int source, bool lower, int fixed, dou
                 double root_m, double omega, double nu, YBound& out) {
   if (source < 0 || source % 3 == 0) {
     for (int m = 0; m < fixed; ++m) {
-      const YPair& c = ws.bounds[static_cast<std::size_t>(m)];
-      if (c.source == source) {
-        if (!lower && m == 0 && std::isinf(c.hi)) return false;
-        out = {c.p, c.q, lower ? c.lo : c.hi, source};
+      const std::size_t i = static_cast<std::size_t>(m);
+      if (ws.bound_source[i] == source) {
+        if (!lower && m == 0 && std::isinf(ws.bound_hi[i])) return false;
+        out = {ws.bound_p[i], ws.bound_q[i], lower ? ws.bound_lo[i] : ws.bound_hi[i], source};
         return true;
       }
     }
     return false;
   }
   const StageJoint& c = ws.joint[static_cast<std::size_t>(source / 3)];
+  const ReachJoint& r = *c.r;
   double alpha = 0.0, p = 0.0, beta = 0.0, A = 0.0, B = 0.0;
   if (source % 3 == 1) {
     const double sigma2 = 1.0 / (root_L + omega), iota2 = root_L * omega * sigma2;
-    alpha = c.c2 + c.f3b + c.f2b * sigma2;
-    beta = c.f1b + c.f2b * iota2;
+    alpha = r.al + r.be * sigma2;
+    beta = r.f1b + r.be * iota2;
     if (alpha == 0.0) return false;
-    p = c.c2 / alpha;
-    A = c.A2;
-    B = c.B2;
+    p = r.c2 / alpha;
+    A = r.A2;
+    B = r.B2;
   } else {
     const double sigma3 = 1.0 / (root_m + nu), iota3 = root_m * nu * sigma3;
-    alpha = c.cm + 0.5 * c.f3a + 0.5 * c.f2m * sigma3;
-    const double gamma3 = -c.cm + 0.5 * c.f3b + 0.5 * c.f2m * sigma3;
-    beta = c.f1m + c.f2m * iota3;
+    alpha = c.cm + 0.5 * r.f3a + 0.5 * r.bm * sigma3;
+    const double gamma3 = -c.cm + 0.5 * c.f3b + 0.5 * r.bm * sigma3;
+    beta = r.f1m + r.bm * iota3;
     if (alpha == 0.0) return false;
     p = -gamma3 / alpha;
-    A = c.Am;
-    B = c.Bm;
+    A = r.Am;
+    B = r.Bm;
   }
   const double ia = 1.0 / alpha;
   const bool use_A = (alpha > 0.0) == lower;
@@ -344,34 +389,35 @@ bool exactCondition(const StageWorkspace& ws, int source, bool lower, double roo
     return lower || !std::isinf(H);
   }
   const StageJoint& c = ws.joint[static_cast<std::size_t>(source / 3)];
+  const ReachJoint& r = *c.r;
   switch (source % 3) {
     case 0: {
-      if (c.c1 == 0.0) return false;
-      const double U = (c.c1 > 0.0) == lower ? c.A1 : c.B1;
-      E = c.c1 * (y - x) + c.f3a * x + c.f2a * w + c.f1a - U;
-      dw = -2.0 * c.c1 * w + 2.0 * c.f3a * w + c.f2a;
-      dO = 2.0 * c.c1 * o;
+      if (r.c1 == 0.0) return false;
+      const double U = (r.c1 > 0.0) == lower ? r.A1 : r.B1;
+      E = r.c1 * (y - x) + r.f3a * x + r.f2a * w + r.f1a - U;
+      dw = -2.0 * r.c1 * w + 2.0 * r.f3a * w + r.f2a;
+      dO = 2.0 * r.c1 * o;
       return true;
     }
     case 1: {
-      const double alpha = c.c2 + c.f3b + c.f2b / (root_L + o);
+      const double alpha = r.al + r.be / (root_L + o);
       if (alpha == 0.0) return false;
-      const double U = (alpha > 0.0) == lower ? c.A2 : c.B2;
-      E = c.c2 * (y - x) + c.f3b * y + c.f2b * o + c.f1b - U;
-      dw = -2.0 * c.c2 * w;
-      dO = 2.0 * (c.c2 + c.f3b) * o + c.f2b;
+      const double U = (alpha > 0.0) == lower ? r.A2 : r.B2;
+      E = r.c2 * (y - x) + c.f3b * y + r.be * o + r.f1b - U;
+      dw = -2.0 * r.c2 * w;
+      dO = 2.0 * r.al * o + r.be;
       return true;
     }
     default: {
-      const double alpha = c.cm + 0.5 * c.f3a + 0.5 * c.f2m / (root_m + n);
+      const double alpha = c.cm + 0.5 * r.f3a + 0.5 * r.bm / (root_m + n);
       if (alpha == 0.0) return false;
-      const double U = (alpha > 0.0) == lower ? c.Am : c.Bm;
+      const double U = (alpha > 0.0) == lower ? r.Am : r.Bm;
       const double nu = std::sqrt(0.5 * (x + y));
       if (!(nu > 0.0)) return false;
-      const double h = 0.5 * c.f2m / nu;
-      E = c.cm * (y - x) + 0.5 * (c.f3a * y + c.f3b * x) + c.f2m * nu + c.f1m - U;
+      const double h = 0.5 * r.bm / nu;
+      E = c.cm * (y - x) + 0.5 * (r.f3a * y + c.f3b * x) + r.bm * nu + r.f1m - U;
       dw = (-2.0 * c.cm + c.f3b + h) * w;
-      dO = (2.0 * c.cm + c.f3a + h) * o;
+      dO = (2.0 * c.cm + r.f3a + h) * o;
       return true;
     }
   }
@@ -592,7 +638,9 @@ void StageWorkspace::reserve(int joints) {
   const std::size_t count = static_cast<std::size_t>(3 * joints + 1);
   joint.resize(static_cast<std::size_t>(joints));
   reach.resize(static_cast<std::size_t>(joints));
-  bounds.resize(count);
+  stage_reach.resize(static_cast<std::size_t>(joints));
+  for (std::vector<double>* v : {&bound_p, &bound_q, &bound_lo, &bound_hi}) v->resize(count + 1);
+  bound_source.resize(count + 1);
   sets.resize(count * count + static_cast<std::size_t>(6 * joints));
 }
 
@@ -664,7 +712,6 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
   const double wlo = std::sqrt(s_lo), whi = std::sqrt(s_hi);
   const IntervalColumns col(sig, lim, k);
   const double *F1 = col.f1, *F2 = col.f2, *F3 = col.f3, *F4 = col.f4;
-  bool viscous = false;  // some f2 != 0 (all joints, also with only_joint)
   // Chords of sqrt(y) (far end) from y = L to omega^2 and of sqrt((x_k + y)/2)
   // (midpoint) from the bottom to nu^2: exact at the bottom and, after the
   // later rounds, at the optimum's y (planner.hpp).
@@ -686,19 +733,24 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
   // Round-invariant parts: the bounds on x_{k+1} from K_{k+1} and from the
   // start ends (no sqrt of x_{k+1}), the sets where a coefficient vanishes,
   // and the per-joint coefficients of the far end and the middle point.
-  YPair* bd = ws.bounds.data();
-  bd[0] = {0.0, 0.0, L, H, -1};
+  const Bounds bd(ws);
+  bd.set(0, 0.0, 0.0, L, H, -1);
   int nc0 = 1, count0 = 0;
   int active = 0;
   const int j_begin = only_joint < 0 ? 0 : only_joint, j_end = only_joint < 0 ? n : only_joint + 1;
+  // |f2| at both ends, largest (viscous iff > 0), over all joints.
+  double f2_abs = 0.0;
   if (only_joint >= 0) {
-    for (int j = 0; j < n; ++j) viscous = viscous || F2[j] != 0.0 || F2[j + n] != 0.0;
+    for (int j = 0; j < n; ++j) f2_abs = std::max(f2_abs, std::max(std::abs(F2[j]), std::abs(F2[j + n])));
   }
+  // The joints' ReachJoint rows (reachCoefficients' values) hold most of
+  // the stage's coefficients.
+  ReachJoint* rows = reach_out != nullptr && only_joint < 0 ? reach_out : ws.stage_reach.data();
   for (int j = j_begin; j < j_end; ++j) {
     const double c1 = F4[j] * inv2dt;
     const double f3a = F3[j], f2a = F2[j], f1a = F1[j];
-    const double f2b = F2[j + n];
-    viscous = viscous || f2a != 0.0 || f2b != 0.0;
+    const double f2b = F2[j + n], f3b = F3[j + n], f1b = F1[j + n], c2 = F4[j + n] * inv2dt;
+    f2_abs = std::max(f2_abs, std::max(std::abs(f2a), std::abs(f2b)));
     double A1 = col.u_min[j], B1 = col.u_max[j], A2 = A1, B2 = B1;
     if (col.p_min != nullptr) {
       A1 = std::max(A1, col.p_min[j]);
@@ -709,42 +761,36 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
       B2 = std::min(B2, col.p_max[j + n]);
     }
     double Am = 0.5 * (A1 + A2), Bm = 0.5 * (B1 + B2);
-    if (bend.beta != 0.0) bendLimits(sig, k, j, bend, A1, B1, A2, B2, Am, Bm);
+    if (bend.beta != 0.0) {
+      double l[6] = {A1, B1, A2, B2, Am, Bm};
+      bendLimits(sig, k, j, bend, l[0], l[1], l[2], l[3], l[4], l[5]);
+      A1 = l[0];
+      B1 = l[1];
+      A2 = l[2];
+      B2 = l[3];
+      Am = l[4];
+      Bm = l[5];
+    }
     if (c1 != 0.0) {
       const double ic = 1.0 / c1;
       const double rA = (A1 - f1a) * ic, rB = (B1 - f1a) * ic;
       const bool pos = c1 > 0.0;
-      bd[nc0++] = {1.0 - f3a * ic, -f2a * ic, pos ? rA : rB, pos ? rB : rA, 3 * j};
+      bd.set(nc0++, 1.0 - f3a * ic, -f2a * ic, pos ? rA : rB, pos ? rB : rA, 3 * j);
     } else {
       ws.sets[static_cast<std::size_t>(count0++)] = quadraticSet(f3a, f2a, f1a - A1, wlo, whi);
       ws.sets[static_cast<std::size_t>(count0++)] = quadraticSet(-f3a, -f2a, B1 - f1a, wlo, whi);
     }
+    const double cm = 0.5 * (F4[j] + F4[j + n]) * inv2dt;
+    ReachJoint& r = rows[j];
+    r = ReachJoint{c1, f3a, f2a, f1a, A1, B1, c2, c2 + f3b, f2b, f1b, A2, B2,
+                   cm, 2.0 * cm + f3a, 0.5 * (f2a + f2b), 0.5 * (f1a + f1b), 0.5 * (f3b - f3a), Am, Bm};
     StageJoint& c = ws.joint[static_cast<std::size_t>(active++)];
+    c.r = &r;
     c.j = j;
-    c.c2 = F4[j + n] * inv2dt;
-    c.f3b = F3[j + n];
-    c.f2b = f2b;
-    c.f1b = F1[j + n];
-    c.A2 = A2;
-    c.B2 = B2;
-    c.cm = 0.5 * (c1 + c.c2);
-    c.f3a = f3a;
-    c.f2m = 0.5 * (f2a + f2b);
-    c.f1m = 0.5 * (f1a + c.f1b);
-    c.Am = Am;
-    c.Bm = Bm;
-    c.c1 = c1;
-    c.f2a = f2a;
-    c.f1a = f1a;
-    c.A1 = A1;
-    c.B1 = B1;
-    if (reach_out != nullptr && only_joint < 0) {  // reachCoefficients' values, in its order
-      const double cm = 0.5 * (F4[j] + F4[j + n]) * inv2dt;
-      reach_out[j] = ReachJoint{c1, f3a, f2a, f1a, A1, B1,
-                                c.c2, c.c2 + c.f3b, f2b, c.f1b, A2, B2,
-                                cm, 2.0 * cm + f3a, c.f2m, c.f1m, 0.5 * (c.f3b - f3a), Am, Bm};
-    }
+    c.f3b = f3b;
+    c.cm = 0.5 * (c1 + c2);
   }
+  const bool viscous = f2_abs > 0.0;  // some f2 != 0 (all joints, also with only_joint)
   // Chord points from the previous stage's active structure, solved for this
   // stage's coefficients; the first round then only confirms them.
   StageWorkspace::Structure& st = ws.structure;
@@ -769,32 +815,33 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     count = count0;
     auto add = [&](double alpha, double p, double rA, double rB, int source) {
       const bool pos = alpha > 0.0;
-      bd[nc++] = {p, 0.0, pos ? rA : rB, pos ? rB : rA, source};
+      bd.set(nc++, p, 0.0, pos ? rA : rB, pos ? rB : rA, source);
     };
     const double sigma2 = 1.0 / (root_L + omega), iota2 = root_L * omega * sigma2;
     const double sigma3 = 1.0 / (root_m + nu), iota3 = root_m * nu * sigma3;
     for (int i = 0; i < active; ++i) {
       const StageJoint& c = ws.joint[static_cast<std::size_t>(i)];
-      const double alpha = c.c2 + c.f3b + c.f2b * sigma2;
-      const double beta = c.f1b + c.f2b * iota2;
+      const ReachJoint& r = *c.r;
+      const double alpha = r.al + r.be * sigma2;
+      const double beta = r.f1b + r.be * iota2;
       if (alpha != 0.0) {
         const double ia = 1.0 / alpha;
-        add(alpha, c.c2 * ia, (c.A2 - beta) * ia, (c.B2 - beta) * ia, 3 * c.j + 1);
+        add(alpha, r.c2 * ia, (r.A2 - beta) * ia, (r.B2 - beta) * ia, 3 * c.j + 1);
       } else {
-        ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(-c.c2, 0.0, beta - c.A2, wlo, whi);
-        ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(c.c2, 0.0, c.B2 - beta, wlo, whi);
+        ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(-r.c2, 0.0, beta - r.A2, wlo, whi);
+        ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(r.c2, 0.0, r.B2 - beta, wlo, whi);
       }
       // Middle control point: u = cm (y - s) + (f3_k y + f3_{k+1} s)/2 +
       // f2m sqrt((s + y)/2) + f1m.
-      const double alpha3 = c.cm + 0.5 * c.f3a + 0.5 * c.f2m * sigma3;
-      const double gamma3 = -c.cm + 0.5 * c.f3b + 0.5 * c.f2m * sigma3;
-      const double beta3 = c.f1m + c.f2m * iota3;
+      const double alpha3 = c.cm + 0.5 * r.f3a + 0.5 * r.bm * sigma3;
+      const double gamma3 = -c.cm + 0.5 * c.f3b + 0.5 * r.bm * sigma3;
+      const double beta3 = r.f1m + r.bm * iota3;
       if (alpha3 != 0.0) {
         const double ia = 1.0 / alpha3;
-        add(alpha3, -gamma3 * ia, (c.Am - beta3) * ia, (c.Bm - beta3) * ia, 3 * c.j + 2);
+        add(alpha3, -gamma3 * ia, (r.Am - beta3) * ia, (r.Bm - beta3) * ia, 3 * c.j + 2);
       } else {
-        ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(gamma3, 0.0, beta3 - c.Am, wlo, whi);
-        ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(-gamma3, 0.0, c.Bm - beta3, wlo, whi);
+        ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(gamma3, 0.0, beta3 - r.Am, wlo, whi);
+        ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(-gamma3, 0.0, r.Bm - beta3, wlo, whi);
       }
     }
     // Fast path: from the lowest feasible w, follow the active (lower, upper)
@@ -810,23 +857,22 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     const int pred_lower = pred ? boundIndex(bd, nc, st.walk_lower, nc0 - 1) : -1;
     const int pred_upper = pred_lower >= 0 ? boundIndex(bd, nc, st.walk_upper, nc0 - 1) : -1;
     const bool has_upper = nc > 1 || !std::isinf(H);
-    used_full = !activeSetComponent(ws, nc0, nc, has_upper, count, wlo, whi, 1.1 * omega, w_warm, pred_lower,
-                                    pred_upper, a, b, pair_lower, pair_upper, sa);
+    bd.set(nc, 0.0, 0.0, -kInf, kInf, -2);  // the sweep's pad
+    used_full = !activeSetComponent(bd, ws.sets.data(), nc0, nc, has_upper, count, wlo, whi, 1.1 * omega, w_warm,
+                                    pred_lower, pred_upper, a, b, pair_lower, pair_upper, sa);
     if (!used_full && pair_lower >= 0 && only_joint < 0) {
-      st.walk_lower = bd[pair_lower].source;
-      st.walk_upper = bd[pair_upper].source;
+      st.walk_lower = bd.source[pair_lower];
+      st.walk_upper = bd.source[pair_upper];
       st.walk_valid = true;
     }
     if (used_full) {
       // 1-D Helly: the y intervals have a common point in [L, H] iff every
       // lower bound is below every upper bound.
       for (int m = 0; m < nc; ++m) {
-        const YPair& lb = bd[m];
         for (int u = std::isinf(H) ? 1 : 0; u < nc; ++u) {
           if (u == m) continue;
-          const YPair& ub = bd[u];
           ws.sets[static_cast<std::size_t>(count++)] =
-              quadraticSet(ub.p - lb.p, ub.q - lb.q, ub.hi - lb.lo, wlo, whi);
+              quadraticSet(bd.p[u] - bd.p[m], bd.q[u] - bd.q[m], bd.hi[u] - bd.lo[m], wlo, whi);
         }
       }
       if (!lowestComponent(ws.sets.data(), count, wlo, whi, a, b)) return false;
@@ -835,8 +881,7 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     double ystar = L;
     int ymax = 0;
     for (int m = 0; m < nc; ++m) {
-      const YPair& lb = bd[m];
-      const double v = (lb.p * b + lb.q) * b + lb.lo;
+      const double v = (bd.p[m] * b + bd.q[m]) * b + bd.lo[m];
       if (v > ystar) {
         ystar = v;
         ymax = m;
@@ -847,14 +892,14 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     // This round's active structure (valid if the walk decided it).
     if (predict) {
       const bool same = st.valid && st.pair == (pair_lower >= 0) && st.clip_H == clip_H &&
-                        st.ymax == bd[ymax].source &&
-                        (!st.pair || (st.lower == bd[pair_lower].source && st.upper == bd[pair_upper].source));
+                        st.ymax == bd.source[ymax] &&
+                        (!st.pair || (st.lower == bd.source[pair_lower] && st.upper == bd.source[pair_upper]));
       if (!same) st.jac_valid = false;
       st.valid = !used_full;
       st.pair = pair_lower >= 0;
-      st.lower = st.pair ? bd[pair_lower].source : -1;
-      st.upper = st.pair ? bd[pair_upper].source : -1;
-      st.ymax = bd[ymax].source;
+      st.lower = st.pair ? bd.source[pair_lower] : -1;
+      st.upper = st.pair ? bd.source[pair_upper] : -1;
+      st.ymax = bd.source[ymax];
       st.clip_H = clip_H;
       st.w = b;
       st.omega = std::sqrt(std::max(ystar, 0.0));

@@ -525,13 +525,15 @@ struct YBound {
   double p = 0, q = 0, r = 0;
   int source = -1;  ///< 3 j (start end), 3 j + 1 (far end), 3 j + 2 (midpoint), -1 (K_{k+1})
 };
-/// controllableStage's per-joint coefficients of the far end and the middle
-/// point of interval k (the same in every chord round).
+struct ReachJoint;
+/// controllableStage's per-joint coefficients of interval k (the same in
+/// every chord round): the joint's ReachJoint (reach_out or
+/// StageWorkspace::stage_reach) and what it does not hold.
 struct StageJoint {
+  const ReachJoint* r = nullptr;
   int j = 0;
-  double c2 = 0, f3b = 0, f2b = 0, f1b = 0, A2 = 0, B2 = 0;
-  double cm = 0, f3a = 0, f2m = 0, f1m = 0, Am = 0, Bm = 0;
-  double c1 = 0, f2a = 0, f1a = 0, A1 = 0, B1 = 0;  ///< start end
+  double f3b = 0;  ///< f3 at t_{k+1}
+  double cm = 0;   ///< (c1 + c2) / 2 (ReachJoint::cm rounds (f4_k + f4_{k+1}) / (4 dt))
 };
 /// reachHighest's per-joint coefficients of interval k (start end, far end,
 /// middle point; the same for every x_k).
@@ -540,20 +542,18 @@ struct ReachJoint {
   double c2 = 0, al = 0, be = 0, f1b = 0, A2 = 0, B2 = 0;
   double cm = 0, am = 0, bm = 0, f1m = 0, f3d = 0, Am = 0, Bm = 0;
 };
-/// The lower and upper bound on x_{k+1} of one condition of interval k as
-/// functions of w = sqrt(x_k): p w^2 + q w + lo <= x_{k+1} <= p w^2 + q w + hi
-/// (hi = +inf: none).
-struct YPair {
-  double p = 0, q = 0, lo = 0, hi = 0;
-  int source = -1;  ///< as YBound::source
-};
 struct StageWorkspace {
   std::vector<StageJoint> joint;
   /// reachHighest's coefficients (scratch).
   std::vector<ReachJoint> reach;
-  /// controllableStage's bounds: [L, H], the start ends, the far ends and
-  /// middle points (q = 0).
-  std::vector<YPair> bounds;
+  /// controllableStage's rows where it has no reach_out (scratch).
+  std::vector<ReachJoint> stage_reach;
+  /// controllableStage's bounds on x_{k+1} as functions of w = sqrt(x_k), one
+  /// per condition m: p_m w^2 + q_m w + lo_m <= x_{k+1} <= p_m w^2 + q_m w +
+  /// hi_m (hi_m = +inf: none); m = 0 is [L, H], then the start ends, the far
+  /// ends and middle points (q = 0); sources as YBound::source.
+  std::vector<double> bound_p, bound_q, bound_lo, bound_hi;
+  std::vector<int> bound_source;
   std::vector<IntervalPair> sets;
   /// controllableStage's last converged chord points / sqrt(top of K_{k+1})
   /// (0 = none): the next stage's first guess.
