@@ -282,16 +282,10 @@ bool activeSetComponent(const Bounds& bd, const IntervalPair* sets, int nq, int 
   return false;
 }
 
-// The index of the bound of `source` among the first `count` (-1: none),
-// tried first where controllableStage puts it when every joint has all its
-// bounds (`start_ends` start-end bounds after bound 0).
-int boundIndex(const Bounds& bd, int count, int source, int start_ends) {
-  int guess = 0;
-  if (source >= 0) {
-    const int j = source / 3, r = source % 3;
-    guess = 1 + (r == 0 ? j : start_ends + 2 * j + r - 1);
-  }
-  if (guess < count && bd.source[guess] == source) return guess;
+// The index of the bound of `source` among the first `count`: `at` if it is
+// there (where the last walk found it), else the first (-1: none).
+int boundIndex(const Bounds& bd, int count, int source, int at) {
+  if (at < count && bd.source[at] == source) return at;
   for (int m = 0; m < count; ++m) {
     if (bd.source[m] == source) return m;
   }
@@ -853,9 +847,9 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     int pair_lower = -1, pair_upper = -1;
     double sa = wlo;
     // The last walk's pair (neighbouring stages and rounds are alike).
-    const bool pred = st.walk_valid && only_joint < 0;
-    const int pred_lower = pred ? boundIndex(bd, nc, st.walk_lower, nc0 - 1) : -1;
-    const int pred_upper = pred_lower >= 0 ? boundIndex(bd, nc, st.walk_upper, nc0 - 1) : -1;
+    const bool pred = st.walk_lower_at >= 0 && only_joint < 0;
+    const int pred_lower = pred ? boundIndex(bd, nc, st.walk_lower, st.walk_lower_at) : -1;
+    const int pred_upper = pred_lower >= 0 ? boundIndex(bd, nc, st.walk_upper, st.walk_upper_at) : -1;
     const bool has_upper = nc > 1 || !std::isinf(H);
     bd.set(nc, 0.0, 0.0, -kInf, kInf, -2);  // the sweep's pad
     used_full = !activeSetComponent(bd, ws.sets.data(), nc0, nc, has_upper, count, wlo, whi, 1.1 * omega, w_warm,
@@ -863,7 +857,8 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     if (!used_full && pair_lower >= 0 && only_joint < 0) {
       st.walk_lower = bd.source[pair_lower];
       st.walk_upper = bd.source[pair_upper];
-      st.walk_valid = true;
+      st.walk_lower_at = pair_lower;
+      st.walk_upper_at = pair_upper;
     }
     if (used_full) {
       // 1-D Helly: the y intervals have a common point in [L, H] iff every

@@ -571,10 +571,9 @@ struct StageWorkspace {
   struct Structure {
     int lower = -1, upper = -1, ymax = -1;
     bool pair = false, clip_H = false, valid = false;
-    /// The pair that set the top of the last active-set walk (sources; any
-    /// round): the next walk tries its crossing first.
-    int walk_lower = -1, walk_upper = -1;
-    bool walk_valid = false;
+    /// The pair that set the top of the last active-set walk (sources and
+    /// indices, -1 = none; any round): the next walk tries its crossing first.
+    int walk_lower = -1, walk_upper = -1, walk_lower_at = -1, walk_upper_at = -1;
     double jac[4] = {0, 0, 0, 0};
     bool jac_valid = false;
     double w = 0.0, omega = 0.0;  ///< its top sqrt(x_k) and sqrt(x_{k+1})
