@@ -371,51 +371,72 @@ struct ChordMap {
 // The exact condition of `source` in the role lower / upper at the top
 // (w = sqrt(x_k), o = sqrt(x_{k+1})), E = 0 on its boundary, and its
 // gradient; the side (u_min or u_max) as the chord bound with chord points
-// (o, n) has it. False if the source is not a condition of a joint or L / H.
-bool exactCondition(const StageWorkspace& ws, int source, bool lower, double root_L, double root_m,
-                    double L, double H, double w, double o, double n, double& E, double& dw,
-                    double& dO) {
-  const double x = w * w, y = o * o;
-  if (source < 0) {
-    E = y - (lower ? L : H);
-    dw = 0.0;
-    dO = 2.0 * o;
-    return lower || !std::isinf(H);
-  }
-  const StageJoint& c = ws.joint[static_cast<std::size_t>(source / 3)];
-  const ReachJoint& r = *c.r;
-  switch (source % 3) {
-    case 0: {
-      if (r.c1 == 0.0) return false;
-      const double U = (r.c1 > 0.0) == lower ? r.A1 : r.B1;
-      E = r.c1 * (y - x) + r.f3a * x + r.f2a * w + r.f1a - U;
-      dw = -2.0 * r.c1 * w + 2.0 * r.f3a * w + r.f2a;
-      dO = 2.0 * r.c1 * o;
-      return true;
+// (o, n) has it. resolve: false if the source is not a condition of a joint
+// or L / H (what does not change with (w, o) is chosen there); eval: false
+// where it vanishes at (w, o).
+struct ExactCondition {
+  int kind = 0;  // 0: L / H, 1: start end, 2: far end, 3: middle point
+  bool lower = true;
+  const ReachJoint* r = nullptr;
+  double f3b = 0.0, cm = 0.0, U = 0.0, root_L = 0.0;
+  bool resolve(const StageWorkspace& ws, int source, bool lower_, double root_L_, double root_m, double L,
+               double H, double n) {
+    lower = lower_;
+    root_L = root_L_;
+    if (source < 0) {
+      kind = 0;
+      U = lower ? L : H;
+      return lower || !std::isinf(H);
     }
-    case 1: {
-      const double alpha = r.al + r.be / (root_L + o);
+    const StageJoint& c = ws.joint[static_cast<std::size_t>(source / 3)];
+    r = c.r;
+    f3b = c.f3b;
+    cm = c.cm;
+    kind = 1 + source % 3;
+    if (kind == 1) {
+      if (r->c1 == 0.0) return false;
+      U = (r->c1 > 0.0) == lower ? r->A1 : r->B1;
+    } else if (kind == 3) {
+      const double alpha = cm + 0.5 * r->f3a + 0.5 * r->bm / (root_m + n);
       if (alpha == 0.0) return false;
-      const double U = (alpha > 0.0) == lower ? r.A2 : r.B2;
-      E = r.c2 * (y - x) + c.f3b * y + r.be * o + r.f1b - U;
-      dw = -2.0 * r.c2 * w;
-      dO = 2.0 * r.al * o + r.be;
-      return true;
+      U = (alpha > 0.0) == lower ? r->Am : r->Bm;
     }
-    default: {
-      const double alpha = c.cm + 0.5 * r.f3a + 0.5 * r.bm / (root_m + n);
-      if (alpha == 0.0) return false;
-      const double U = (alpha > 0.0) == lower ? r.Am : r.Bm;
-      const double nu = std::sqrt(0.5 * (x + y));
-      if (!(nu > 0.0)) return false;
-      const double h = 0.5 * r.bm / nu;
-      E = c.cm * (y - x) + 0.5 * (r.f3a * y + c.f3b * x) + r.bm * nu + r.f1m - U;
-      dw = (-2.0 * c.cm + c.f3b + h) * w;
-      dO = (2.0 * c.cm + r.f3a + h) * o;
-      return true;
+    return true;
+  }
+  bool eval(double w, double o, double& E, double& dw, double& dO) const {
+    const double x = w * w, y = o * o;
+    switch (kind) {
+      case 0:
+        E = y - U;
+        dw = 0.0;
+        dO = 2.0 * o;
+        return true;
+      case 1:
+        E = r->c1 * (y - x) + r->f3a * x + r->f2a * w + r->f1a - U;
+        dw = -2.0 * r->c1 * w + 2.0 * r->f3a * w + r->f2a;
+        dO = 2.0 * r->c1 * o;
+        return true;
+      case 2: {
+        const double alpha = r->al + r->be / (root_L + o);
+        if (alpha == 0.0) return false;
+        const double U2 = (alpha > 0.0) == lower ? r->A2 : r->B2;
+        E = r->c2 * (y - x) + f3b * y + r->be * o + r->f1b - U2;
+        dw = -2.0 * r->c2 * w;
+        dO = 2.0 * r->al * o + r->be;
+        return true;
+      }
+      default: {
+        const double nu = std::sqrt(0.5 * (x + y));
+        if (!(nu > 0.0)) return false;
+        const double h = 0.5 * r->bm / nu;
+        E = cm * (y - x) + 0.5 * (r->f3a * y + f3b * x) + r->bm * nu + r->f1m - U;
+        dw = (-2.0 * cm + f3b + h) * w;
+        dO = (2.0 * cm + r->f3a + h) * o;
+        return true;
+      }
     }
   }
-}
+};
 
 // The top of a pair structure exactly: Newton on its two conditions in
 // (w, o) from the previous stage's top; omega = o, nu = sqrt((w^2 + o^2)/2)
@@ -425,12 +446,14 @@ bool pairTop(const StageWorkspace& ws, const StageWorkspace::Structure& st, doub
              double& w_top) {
   double w = w0, o = o0;
   if (!(w > 0.0) || !(o > 0.0)) return false;
+  ExactCondition lo, up;
+  if (!lo.resolve(ws, st.lower, true, root_L, root_m, L, H, nu) ||
+      !up.resolve(ws, st.upper, false, root_L, root_m, L, H, nu)) {
+    return false;
+  }
   for (int it = 0; it < 10; ++it) {
     double E1 = 0, a1 = 0, b1 = 0, E2 = 0, a2 = 0, b2 = 0;
-    if (!exactCondition(ws, st.lower, true, root_L, root_m, L, H, w, o, nu, E1, a1, b1) ||
-        !exactCondition(ws, st.upper, false, root_L, root_m, L, H, w, o, nu, E2, a2, b2)) {
-      return false;
-    }
+    if (!lo.eval(w, o, E1, a1, b1) || !up.eval(w, o, E2, a2, b2)) return false;
     const double det = a1 * b2 - b1 * a2;
     if (!(std::abs(det) > 0.0) || !std::isfinite(det)) return false;
     const double dw = (E1 * b2 - b1 * E2) / det, dO = (a1 * E2 - E1 * a2) / det;
