@@ -143,10 +143,11 @@
 //                         crossing pair: the last walk's pair first (its
 //                         crossing stands where the gap holds at the bottom
 //                         and just below it, one sweep over the bounds for
-//                         both; 99 % of the stages on the bench paths), else
-//                         starting just above the predicted or the previous
-//                         round's top; all pairs are built only when it
-//                         cannot decide.
+//                         both, two bounds at a time; 98-99 % of the walks on
+//                         the bench and paper paths at N >= 720, 92 % at
+//                         N = 100), else starting just above the predicted or
+//                         the previous round's top; all pairs are built only
+//                         when it cannot decide.
 //                         The top of K_k is then lowered by a relative
 //                         1e-12 (in sqrt x) so that the forward step never meets an empty
 //                         set by rounding).
@@ -551,7 +552,8 @@ struct StageWorkspace {
   /// controllableStage's bounds on x_{k+1} as functions of w = sqrt(x_k), one
   /// per condition m: p_m w^2 + q_m w + lo_m <= x_{k+1} <= p_m w^2 + q_m w +
   /// hi_m (hi_m = +inf: none); m = 0 is [L, H], then the start ends, the far
-  /// ends and middle points (q = 0); sources as YBound::source.
+  /// ends and middle points (q = 0), then a neutral pad (0, [-inf, inf]);
+  /// sources as YBound::source.
   std::vector<double> bound_p, bound_q, bound_lo, bound_hi;
   std::vector<int> bound_source;
   std::vector<IntervalPair> sets;
