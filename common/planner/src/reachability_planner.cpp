@@ -215,6 +215,33 @@ namespace {
 // shrink the top to the first crossing of the most violated pair until the
 // top itself satisfies all pairs. False: undecided (the caller builds all
 // pair sets instead).
+// The top of quadraticSet(al, be, ga, lo, hi)'s first interval where that
+// interval starts at lo and ends below hi (the same arithmetic; a crossing
+// from lo); false otherwise.
+bool firstCrossing(double al, double be, double ga, double lo, double hi, double& b0) {
+  if (al == 0.0) {
+    if (!(be < 0.0)) return false;  // all of [lo, hi], nothing, or up to hi
+    const double r = -ga / be;
+    if (!(lo <= r && r < hi)) return false;
+    b0 = r;
+    return true;
+  }
+  if (!std::isinf(hi)) {
+    const double vlo = (al * lo + be) * lo + ga, vhi = (al * hi + be) * hi + ga;
+    if (vlo >= 0.0 && vhi >= 0.0 && (al < 0.0 || 2.0 * al * lo + be >= 0.0 || 2.0 * al * hi + be <= 0.0)) {
+      return false;
+    }
+  }
+  const double disc = be * be - 4.0 * al * ga;
+  if (!(disc > 0.0)) return false;
+  double ra = 0.0, rb = 0.0;
+  orderedRoots(al, be, ga, disc, ra, rb);
+  const double r = al > 0.0 ? ra : rb;
+  if (!(lo <= r && r < hi) || (al < 0.0 && !(ra <= lo))) return false;
+  b0 = r;
+  return true;
+}
+
 bool activeSetComponent(const Bounds& bd, const IntervalPair* sets, int nq, int nc, bool has_upper,
                         int single_sets, double wlo, double whi, double w_hint, double w_warm, int pred_lower,
                         int pred_upper, double& a, double& b, int& pair_lower, int& pair_upper, double& sa_out) {
@@ -228,15 +255,15 @@ bool activeSetComponent(const Bounds& bd, const IntervalPair* sets, int nq, int 
   // and just below it (one sweep for both).
   if (pred_lower >= 0 && pred_upper >= 0) {
     const int l = pred_lower, u = pred_upper;
-    const IntervalPair f = quadraticSet(bd.p[u] - bd.p[l], bd.q[u] - bd.q[l], bd.hi[u] - bd.lo[l], sa, sb);
-    if (f.n > 0 && f.a0 <= sa && f.b0 < sb) {
-      const double used = std::max(sa, f.b0 * (1.0 - kShrink));
+    double top = 0.0;
+    if (firstCrossing(bd.p[u] - bd.p[l], bd.q[u] - bd.q[l], bd.hi[u] - bd.lo[l], sa, sb, top)) {
+      const double used = std::max(sa, top * (1.0 - kShrink));
       double g0 = 0.0;
       const double g_used = gapPair(bd, nc, sa, used, g0);
       if (!(g0 >= 0.0)) return false;
       if (g_used >= 0.0) {
         a = sa;
-        b = f.b0;
+        b = top;
         pair_lower = pred_lower;
         pair_upper = pred_upper;
         return true;
