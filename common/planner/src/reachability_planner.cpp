@@ -431,8 +431,21 @@ struct ExactCondition {
     return true;
   }
   bool eval(double w, double o, double& E, double& dw, double& dO) const {
-    const double x = w * w, y = o * o;
     switch (kind) {
+      case 0:
+        return evalKind<0>(w, o, E, dw, dO);
+      case 1:
+        return evalKind<1>(w, o, E, dw, dO);
+      case 2:
+        return evalKind<2>(w, o, E, dw, dO);
+      default:
+        return evalKind<3>(w, o, E, dw, dO);
+    }
+  }
+  template <int kKind>
+  bool evalKind(double w, double o, double& E, double& dw, double& dO) const {
+    const double x = w * w, y = o * o;
+    switch (kKind) {
       case 0:
         E = y - U;
         dw = 0.0;
@@ -465,6 +478,10 @@ struct ExactCondition {
   }
 };
 
+template <int kLower, int kUpper>
+bool pairNewton(const ExactCondition& lo, const ExactCondition& up, double w, double o, double& omega, double& nu,
+                double& w_top);
+
 // The top of a pair structure exactly: Newton on its two conditions in
 // (w, o) from the previous stage's top; omega = o, nu = sqrt((w^2 + o^2)/2)
 // are then the converged chord points. False if it does not converge.
@@ -478,9 +495,29 @@ bool pairTop(const StageWorkspace& ws, const StageWorkspace::Structure& st, doub
       !up.resolve(ws, st.upper, false, root_L, root_m, L, H, nu)) {
     return false;
   }
+  // The frequent kinds with their evaluations fixed at compile time.
+  switch (lo.kind * 4 + up.kind) {
+    case 2 * 4 + 0:
+      return pairNewton<2, 0>(lo, up, w, o, omega, nu, w_top);
+    case 2 * 4 + 1:
+      return pairNewton<2, 1>(lo, up, w, o, omega, nu, w_top);
+    case 1 * 4 + 1:
+      return pairNewton<1, 1>(lo, up, w, o, omega, nu, w_top);
+    default:
+      return pairNewton<-1, -1>(lo, up, w, o, omega, nu, w_top);
+  }
+}
+
+// pairTop's Newton steps; kinds < 0: evaluated by ExactCondition::eval.
+template <int kLower, int kUpper>
+bool pairNewton(const ExactCondition& lo, const ExactCondition& up, double w, double o, double& omega, double& nu,
+                double& w_top) {
   for (int it = 0; it < 10; ++it) {
     double E1 = 0, a1 = 0, b1 = 0, E2 = 0, a2 = 0, b2 = 0;
-    if (!lo.eval(w, o, E1, a1, b1) || !up.eval(w, o, E2, a2, b2)) return false;
+    const bool ok1 = kLower < 0 ? lo.eval(w, o, E1, a1, b1) : lo.evalKind<kLower < 0 ? 0 : kLower>(w, o, E1, a1, b1);
+    if (!ok1) return false;
+    const bool ok2 = kUpper < 0 ? up.eval(w, o, E2, a2, b2) : up.evalKind<kUpper < 0 ? 0 : kUpper>(w, o, E2, a2, b2);
+    if (!ok2) return false;
     const double det = a1 * b2 - b1 * a2;
     if (!(std::abs(det) > 0.0) || !std::isfinite(det)) return false;
     const double dw = (E1 * b2 - b1 * E2) / det, dO = (a1 * E2 - E1 * a2) / det;
