@@ -210,11 +210,6 @@ IntervalPair quadraticSet(double al, double be, double ga, double lo, double hi)
 
 namespace {
 
-// The lowest component of the Helly conditions by an active-set walk: start
-// at the lowest w the single-w sets allow (must satisfy all pairs), then
-// shrink the top to the first crossing of the most violated pair until the
-// top itself satisfies all pairs. False: undecided (the caller builds all
-// pair sets instead).
 // The top of quadraticSet(al, be, ga, lo, hi)'s first interval where that
 // interval starts at lo and ends below hi (the same arithmetic; a crossing
 // from lo); false otherwise.
@@ -242,6 +237,12 @@ bool firstCrossing(double al, double be, double ga, double lo, double hi, double
   return true;
 }
 
+// The lowest component of the Helly conditions by an active-set walk: start
+// at the lowest w the single-w sets allow (must satisfy all pairs); the
+// predicted pair's first crossing is the top where all pairs hold just below
+// it; else shrink the top to the first crossing of the most violated pair
+// until the top itself satisfies all pairs. False: undecided (the caller
+// builds all pair sets instead).
 bool activeSetComponent(const Bounds& bd, const IntervalPair* sets, int nq, int nc, bool has_upper,
                         int single_sets, double wlo, double whi, double w_hint, double w_warm, int pred_lower,
                         int pred_upper, double& a, double& b, int& pair_lower, int& pair_upper, double& sa_out) {
