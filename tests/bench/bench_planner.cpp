@@ -51,9 +51,12 @@ void perPoint(benchmark::State& state, int N) {
       static_cast<double>(N), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
-void runReachability(benchmark::State& state, const PlannerOptions& options) {
+// viscous = false: the same problem with f2 = 0, what tools/toppra_compare
+// times against toppra (which has no sqrt(x) term).
+void runReachability(benchmark::State& state, const PlannerOptions& options, bool viscous = true) {
   const int N = static_cast<int>(state.range(0));
-  const Problem p = makeProblem(N);
+  Problem p = makeProblem(N);
+  if (!viscous) p.sig.f2.setZero();
   ReachabilityPlanner planner(options);
   Plan plan;
   planner.solve(p.sig, p.lim, plan);
@@ -69,38 +72,19 @@ void runReachability(benchmark::State& state, const PlannerOptions& options) {
                  std::to_string(plan.worst_excess_fine.maxCoeff()));
   perPoint(state, N);
 }
+PlannerOptions plainHold() {
+  PlannerOptions o;
+  o.bend_passes = 0;
+  return o;
+}
 // The default (one bend pass) and the plain first-order hold (bend_passes 0).
 void BM_Reachability(benchmark::State& state) { runReachability(state, {}); }
 BENCHMARK(BM_Reachability)->Arg(100)->Arg(720)->Arg(2000)->Unit(benchmark::kMicrosecond);
-void BM_ReachabilityPlain(benchmark::State& state) {
-  PlannerOptions o;
-  o.bend_passes = 0;
-  runReachability(state, o);
-}
+void BM_ReachabilityPlain(benchmark::State& state) { runReachability(state, plainHold()); }
 BENCHMARK(BM_ReachabilityPlain)->Arg(100)->Arg(720)->Arg(2000)->Unit(benchmark::kMicrosecond);
-
-// The same problem with f2 = 0: what tools/toppra_compare times against
-// toppra, which has no sqrt(x) term.
-void runReachabilityNoViscous(benchmark::State& state, const PlannerOptions& options) {
-  const int N = static_cast<int>(state.range(0));
-  Problem p = makeProblem(N);
-  p.sig.f2.setZero();
-  ReachabilityPlanner planner(options);
-  Plan plan;
-  for (auto _ : state) {
-    planner.solve(p.sig, p.lim, plan);
-    benchmark::DoNotOptimize(std::as_const(plan).duration_s);
-  }
-  if (plan.status != PlanStatus::Optimal) state.SkipWithError(plan.message.c_str());
-  perPoint(state, N);
-}
-void BM_ReachabilityNoViscous(benchmark::State& state) { runReachabilityNoViscous(state, {}); }
+void BM_ReachabilityNoViscous(benchmark::State& state) { runReachability(state, {}, false); }
 BENCHMARK(BM_ReachabilityNoViscous)->Arg(100)->Arg(720)->Arg(2000)->Unit(benchmark::kMicrosecond);
-void BM_ReachabilityNoViscousPlain(benchmark::State& state) {
-  PlannerOptions o;
-  o.bend_passes = 0;
-  runReachabilityNoViscous(state, o);
-}
+void BM_ReachabilityNoViscousPlain(benchmark::State& state) { runReachability(state, plainHold(), false); }
 BENCHMARK(BM_ReachabilityNoViscousPlain)->Arg(100)->Arg(720)->Arg(2000)->Unit(benchmark::kMicrosecond);
 
 void BM_ReachabilityNewLimits(benchmark::State& state) {
