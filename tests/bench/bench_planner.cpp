@@ -5,7 +5,7 @@
 // T_opt and the worst excess over the limits on the 8x check grid.
 // BM_ReachabilityNewLimits re-solves a stored signature with limits that
 // change every iteration (the service's PlanRequest case).
-// BM_ReachabilityNoViscous(Plain) solve it with f2 = 0, the problem
+// BM_ReachabilityNoViscous(Plain) solve the same problem with f2 = 0, the one
 // tools/toppra_compare times against toppra.
 // `bench_planner --figures` prints instead T on the paper path against its
 // converged optimum (Richardson extrapolation of the plain first-order hold
