@@ -1104,41 +1104,36 @@ bool reachHighest(const DynamicsSignature& sig, const PlannerLimits& lim, int k,
 
 namespace {
 
-// reachHighestFrom with the rows' limits (kOwnLimits) or limits_of's.
+// Row j's limits: its own (kOwnLimits) or limits_of's.
 template <bool kOwnLimits>
-bool reachHighestImpl(const ReachJoint* rc, const DynamicsSignature& sig, const PlannerLimits& lim,
-                      int k, double s, double L, double H, StageWorkspace& ws, double& y,
-                      double* y_low, const IntervalBend& bend, const ReachLimits* limits_of) {
-  const int n = sig.joints();
-  const double w = std::sqrt(s);
-  auto limitsOf = [&](int j) {
-    if constexpr (kOwnLimits) {
-      const ReachJoint& c = rc[j];
-      return ReachLimits{c.A1, c.B1, c.A2, c.B2, c.Am, c.Bm};
-    } else {
-      return limits_of[j];
-    }
-  };
-  double ylo = L, yhi = H;
-  for (int j = 0; j < n; ++j) {
+inline decltype(auto) rowLimits(const ReachJoint* rc, const ReachLimits* limits_of, int j) {
+  if constexpr (kOwnLimits) {
     const ReachJoint& c = rc[j];
-    if (c.c1 == 0.0) continue;
-    const ReachLimits l = limitsOf(j);
-    const double g = c.f3a * s + c.f2a * w + c.f1a;
-    const double ya = s + (l.A1 - g) / c.c1, yb = s + (l.B1 - g) / c.c1;
-    ylo = std::max(ylo, std::min(ya, yb));
-    yhi = std::min(yhi, std::max(ya, yb));
+    return ReachLimits{c.A1, c.B1, c.A2, c.B2, c.Am, c.Bm};
+  } else {
+    return static_cast<const ReachLimits&>(limits_of[j]);
   }
+}
+
+// reachHighestImpl past its check at the top: the lazy walk from joint j0
+// (the joints before it hold at the top; j0 < 0: no walk), then the sets.
+template <bool kOwnLimits>
+[[gnu::noinline]] bool reachHighestRest(const ReachJoint* rc, const DynamicsSignature& sig, const PlannerLimits& lim,
+                                        int k, double s, double L, double H, StageWorkspace& ws, double& y,
+                                        double* y_low, const IntervalBend& bend, const ReachLimits* limits_of,
+                                        double ylo, double yhi, int j0) {
+  const int n = sig.joints();
+  auto limitsOf = [&](int j) { return rowLimits<kOwnLimits>(rc, limits_of, j); };
   const double olo = std::sqrt(std::max(ylo, 0.0)), ohi = std::sqrt(std::max(yhi, 0.0));
   // Lazily: from the top, lower omega to the highest point of each condition
   // it violates until all hold (the sets are built only for those).
-  if (ylo <= yhi && y_low == nullptr && !std::isinf(ohi)) {
+  if (j0 >= 0) {
     double cur = ohi, nc = std::sqrt(0.5 * (s + cur * cur));
     double nlo = -1.0;  // sqrt((s + max(ylo, 0))/2), when first needed
     bool empty = false;
     for (int pass = 0; pass <= 4 * n + 1 && !empty; ++pass) {
       bool moved = false;
-      for (int j = 0; j < n; ++j) {
+      for (int j = pass == 0 ? j0 : 0; j < n; ++j) {
         const ReachJoint& c = rc[j];
         const ReachLimits l = limitsOf(j);
         const double al = c.al, be = c.be, A2 = l.A2, B2 = l.B2;
@@ -1262,6 +1257,45 @@ bool reachHighestImpl(const ReachJoint* rc, const DynamicsSignature& sig, const 
   }
   if (y_low != nullptr) *y_low = y;
   return false;
+}
+
+// reachHighestFrom with the rows' limits (kOwnLimits) or limits_of's: the
+// start end's range, then every condition at its top (most steps end there).
+template <bool kOwnLimits>
+inline bool reachHighestImpl(const ReachJoint* rc, const DynamicsSignature& sig, const PlannerLimits& lim,
+                             int k, double s, double L, double H, StageWorkspace& ws, double& y,
+                             double* y_low, const IntervalBend& bend, const ReachLimits* limits_of) {
+  const int n = sig.joints();
+  const double w = std::sqrt(s);
+  double ylo = L, yhi = H;
+  for (int j = 0; j < n; ++j) {
+    const ReachJoint& c = rc[j];
+    if (c.c1 == 0.0) continue;
+    const ReachLimits& l = rowLimits<kOwnLimits>(rc, limits_of, j);
+    const double g = c.f3a * s + c.f2a * w + c.f1a;
+    const double ya = s + (l.A1 - g) / c.c1, yb = s + (l.B1 - g) / c.c1;
+    ylo = std::max(ylo, std::min(ya, yb));
+    yhi = std::min(yhi, std::max(ya, yb));
+  }
+  int j0 = -1;
+  if (ylo <= yhi && y_low == nullptr) {
+    const double cur = std::sqrt(std::max(yhi, 0.0));
+    if (!std::isinf(cur)) {
+      const double nc = std::sqrt(0.5 * (s + cur * cur));
+      for (j0 = 0; j0 < n; ++j0) {
+        const ReachJoint& c = rc[j0];
+        const ReachLimits& l = rowLimits<kOwnLimits>(rc, limits_of, j0);
+        const double v = (c.al * cur + c.be) * cur + (c.f1b - c.c2 * s);
+        const double vm = (c.am * nc + c.bm) * nc + (c.f1m - 2.0 * c.cm * s + c.f3d * s);
+        if (v < l.A2 || v > l.B2 || vm < l.Am || vm > l.Bm) break;
+      }
+      if (j0 == n) {
+        y = cur * cur;
+        return true;
+      }
+    }
+  }
+  return reachHighestRest<kOwnLimits>(rc, sig, lim, k, s, L, H, ws, y, y_low, bend, limits_of, ylo, yhi, j0);
 }
 
 }  // namespace
