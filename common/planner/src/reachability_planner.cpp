@@ -653,12 +653,11 @@ bool quadraticTop(double al, double be, double ga, double lo, double hi, double&
     top = std::min(r, hi);
     return lo <= top;
   }
-  if (!std::isinf(hi)) {
-    const double vlo = (al * lo + be) * lo + ga, vhi = (al * hi + be) * hi + ga;
-    if (vlo >= 0.0 && vhi >= 0.0 && (al < 0.0 || 2.0 * al * lo + be >= 0.0 || 2.0 * al * hi + be <= 0.0)) {
-      top = hi;
-      return lo <= hi;
-    }
+  // (hi first: the walk asks where the condition fails at hi.)
+  if (!std::isinf(hi) && (al * hi + be) * hi + ga >= 0.0 && (al * lo + be) * lo + ga >= 0.0 &&
+      (al < 0.0 || 2.0 * al * lo + be >= 0.0 || 2.0 * al * hi + be <= 0.0)) {
+    top = hi;
+    return lo <= hi;
   }
   const double disc = be * be - 4.0 * al * ga;
   if (!(disc > 0.0)) {
@@ -729,20 +728,35 @@ void StageWorkspace::reserve(int joints) {
 namespace {
 
 // bendLimits from the interval's c_k, c_{k+1}, f3 at both ends and the mean f2.
-inline void shiftLimits(double c1, double c2, double f3a, double f3b, double f2m, const IntervalBend& b, double& A1,
-                        double& B1, double& A2, double& B2, double& Am, double& Bm) {
+// The bend's viscous share per unit f2 at the middle point (IntervalBend::root_shift).
+inline double rootShift(const IntervalBend& b) {
+  return b.xm > 0.0 ? (std::isnan(b.root_shift) ? std::sqrt(std::max(b.xm + 0.25 * b.beta, 0.0)) - std::sqrt(b.xm)
+                                                : b.root_shift)
+                    : 0.0;
+}
+
+// bendLimits' moves: the start end's limits, then the far end's and the
+// middle point's (root = rootShift(b)).
+inline void shiftStart(double c1, const IntervalBend& b, double& A1, double& B1) {
   A1 -= c1 * b.beta;
   B1 -= c1 * b.beta;
+}
+inline void shiftEnd(double c1, double c2, double f3a, double f3b, double f2m, const IntervalBend& b, double root,
+                     double& A2, double& B2, double& Am, double& Bm) {
   A2 += c2 * b.beta;
   B2 += c2 * b.beta;
   const double d1 = 0.5 * b.beta * ((c2 - c1) + f3a);
   const double d2 = 0.5 * b.beta * ((c2 - c1) + f3b);
-  const double df2 = b.xm > 0.0 ? f2m * (std::isnan(b.root_shift)
-                                             ? std::sqrt(std::max(b.xm + 0.25 * b.beta, 0.0)) - std::sqrt(b.xm)
-                                             : b.root_shift)
-                                : 0.0;
+  const double df2 = b.xm > 0.0 ? f2m * root : 0.0;
   Am -= std::min(d1, d2) + df2;
   Bm -= std::max(d1, d2) + df2;
+}
+
+// bendLimits from the interval's c_k, c_{k+1}, f3 at both ends and the mean f2.
+inline void shiftLimits(double c1, double c2, double f3a, double f3b, double f2m, const IntervalBend& b, double& A1,
+                        double& B1, double& A2, double& B2, double& Am, double& Bm) {
+  shiftStart(c1, b, A1, B1);
+  shiftEnd(c1, c2, f3a, f3b, f2m, b, rootShift(b), A2, B2, Am, Bm);
 }
 
 }  // namespace
@@ -1104,18 +1118,7 @@ bool reachHighest(const DynamicsSignature& sig, const PlannerLimits& lim, int k,
 
 namespace {
 
-// Row j's limits: its own (kOwnLimits) or limits_of's.
-template <bool kOwnLimits>
-inline decltype(auto) rowLimits(const ReachJoint* rc, const ReachLimits* limits_of, int j) {
-  if constexpr (kOwnLimits) {
-    const ReachJoint& c = rc[j];
-    return ReachLimits{c.A1, c.B1, c.A2, c.B2, c.Am, c.Bm};
-  } else {
-    return static_cast<const ReachLimits&>(limits_of[j]);
-  }
-}
-
-// reachHighestImpl past its check at the top: the lazy walk from joint j0
+// reachHighestWith past its check at the top: the lazy walk from joint j0
 // (the joints before it hold at the top; j0 < 0: no walk), then the sets.
 template <bool kOwnLimits>
 [[gnu::noinline]] bool reachHighestRest(const ReachJoint* rc, const DynamicsSignature& sig, const PlannerLimits& lim,
@@ -1123,7 +1126,14 @@ template <bool kOwnLimits>
                                         double* y_low, const IntervalBend& bend, const ReachLimits* limits_of,
                                         double ylo, double yhi, int j0) {
   const int n = sig.joints();
-  auto limitsOf = [&](int j) { return rowLimits<kOwnLimits>(rc, limits_of, j); };
+  auto limitsOf = [&](int j) {
+    if constexpr (kOwnLimits) {
+      const ReachJoint& c = rc[j];
+      return ReachLimits{c.A1, c.B1, c.A2, c.B2, c.Am, c.Bm};
+    } else {
+      return limits_of[j];
+    }
+  };
   const double olo = std::sqrt(std::max(ylo, 0.0)), ohi = std::sqrt(std::max(yhi, 0.0));
   // Lazily: from the top, lower omega to the highest point of each condition
   // it violates until all hold (the sets are built only for those).
@@ -1131,7 +1141,11 @@ template <bool kOwnLimits>
     double cur = ohi, nc = std::sqrt(0.5 * (s + cur * cur));
     double nlo = -1.0;  // sqrt((s + max(ylo, 0))/2), when first needed
     bool empty = false;
-    for (int pass = 0; pass <= 4 * n + 1 && !empty; ++pass) {
+    // Checks in a row that moved nothing (the joints before j0 at the top):
+    // after 2 n of them the rest of the walk would move nothing either.
+    const int checks = 2 * n;
+    int still = 2 * j0;
+    for (int pass = 0; pass <= 4 * n + 1 && !empty && still < checks; ++pass) {
       bool moved = false;
       for (int j = pass == 0 ? j0 : 0; j < n; ++j) {
         const ReachJoint& c = rc[j];
@@ -1155,6 +1169,8 @@ template <bool kOwnLimits>
           }
         }
         moved = moved || step;
+        still = step ? 0 : still + 1;
+        if (still == checks) break;
         const double am = c.am, bm = c.bm, Am = l.Am, Bm = l.Bm;
         const double gm = c.f1m - 2.0 * c.cm * s + c.f3d * s;
         const double vm = (am * nc + bm) * nc + gm;
@@ -1176,6 +1192,8 @@ template <bool kOwnLimits>
           }
         }
         moved = moved || step;
+        still = step ? 0 : still + 1;
+        if (still == checks) break;
       }
       if (!moved) break;
     }
@@ -1259,21 +1277,85 @@ template <bool kOwnLimits>
   return false;
 }
 
-// reachHighestFrom with the rows' limits (kOwnLimits) or limits_of's: the
-// start end's range, then every condition at its top (most steps end there).
-template <bool kOwnLimits>
-inline bool reachHighestImpl(const ReachJoint* rc, const DynamicsSignature& sig, const PlannerLimits& lim,
-                             int k, double s, double L, double H, StageWorkspace& ws, double& y,
-                             double* y_low, const IntervalBend& bend, const ReachLimits* limits_of) {
+// Where reachHighestWith's check at the top takes interval k's limits from:
+// the rows (OwnLimits), limits_of (GivenLimits), or bentReachLimits's as it
+// needs them (BentLimits, shiftLimits' parts); all() = reachHighestRest's
+// limits_of.
+struct OwnLimits {
+  static constexpr bool kOwn = true;
+  const ReachJoint* rc;
+  void start(int j, double& A1, double& B1) const {
+    A1 = rc[j].A1;
+    B1 = rc[j].B1;
+  }
+  void end(int j, double& A2, double& B2, double& Am, double& Bm) const {
+    const ReachJoint& c = rc[j];
+    A2 = c.A2;
+    B2 = c.B2;
+    Am = c.Am;
+    Bm = c.Bm;
+  }
+  const ReachLimits* all() const { return nullptr; }
+};
+struct GivenLimits {
+  static constexpr bool kOwn = false;
+  const ReachLimits* l;
+  void start(int j, double& A1, double& B1) const {
+    A1 = l[j].A1;
+    B1 = l[j].B1;
+  }
+  void end(int j, double& A2, double& B2, double& Am, double& Bm) const {
+    A2 = l[j].A2;
+    B2 = l[j].B2;
+    Am = l[j].Am;
+    Bm = l[j].Bm;
+  }
+  const ReachLimits* all() const { return l; }
+};
+struct BentLimits {
+  static constexpr bool kOwn = false;
+  const ReachJoint* rc;
+  const DynamicsSignature& sig;
+  int k;
+  const IntervalBend& b;
+  ReachLimits* out;  // all(): every joint's
+  const double* f3b = sig.f3.data() + static_cast<std::ptrdiff_t>(k + 1) * sig.joints();
+  double root = rootShift(b);
+  void start(int j, double& A1, double& B1) const {
+    A1 = rc[j].A1;
+    B1 = rc[j].B1;
+    shiftStart(rc[j].c1, b, A1, B1);
+  }
+  void end(int j, double& A2, double& B2, double& Am, double& Bm) const {
+    const ReachJoint& c = rc[j];
+    A2 = c.A2;
+    B2 = c.B2;
+    Am = c.Am;
+    Bm = c.Bm;
+    shiftEnd(c.c1, c.c2, c.f3a, f3b[j], c.bm, b, root, A2, B2, Am, Bm);
+  }
+  const ReachLimits* all() const {
+    for (int j = 0; j < sig.joints(); ++j) out[j] = bentReachLimits(rc[j], sig, k, j, b);
+    return out;
+  }
+};
+
+// reachHighestFrom with `lims`: the start end's range, then every condition
+// at its top (most steps end there).
+template <class Limits>
+inline bool reachHighestWith(const Limits& lims, const ReachJoint* rc, const DynamicsSignature& sig,
+                             const PlannerLimits& lim, int k, double s, double L, double H, StageWorkspace& ws,
+                             double& y, double* y_low, const IntervalBend& bend) {
   const int n = sig.joints();
   const double w = std::sqrt(s);
   double ylo = L, yhi = H;
   for (int j = 0; j < n; ++j) {
     const ReachJoint& c = rc[j];
     if (c.c1 == 0.0) continue;
-    const ReachLimits& l = rowLimits<kOwnLimits>(rc, limits_of, j);
+    double A1 = 0.0, B1 = 0.0;
+    lims.start(j, A1, B1);
     const double g = c.f3a * s + c.f2a * w + c.f1a;
-    const double ya = s + (l.A1 - g) / c.c1, yb = s + (l.B1 - g) / c.c1;
+    const double ya = s + (A1 - g) / c.c1, yb = s + (B1 - g) / c.c1;
     ylo = std::max(ylo, std::min(ya, yb));
     yhi = std::min(yhi, std::max(ya, yb));
   }
@@ -1284,10 +1366,11 @@ inline bool reachHighestImpl(const ReachJoint* rc, const DynamicsSignature& sig,
       const double nc = std::sqrt(0.5 * (s + cur * cur));
       for (j0 = 0; j0 < n; ++j0) {
         const ReachJoint& c = rc[j0];
-        const ReachLimits& l = rowLimits<kOwnLimits>(rc, limits_of, j0);
+        double A2 = 0.0, B2 = 0.0, Am = 0.0, Bm = 0.0;
+        lims.end(j0, A2, B2, Am, Bm);
         const double v = (c.al * cur + c.be) * cur + (c.f1b - c.c2 * s);
         const double vm = (c.am * nc + c.bm) * nc + (c.f1m - 2.0 * c.cm * s + c.f3d * s);
-        if (v < l.A2 || v > l.B2 || vm < l.Am || vm > l.Bm) break;
+        if (v < A2 || v > B2 || vm < Am || vm > Bm) break;
       }
       if (j0 == n) {
         y = cur * cur;
@@ -1295,7 +1378,7 @@ inline bool reachHighestImpl(const ReachJoint* rc, const DynamicsSignature& sig,
       }
     }
   }
-  return reachHighestRest<kOwnLimits>(rc, sig, lim, k, s, L, H, ws, y, y_low, bend, limits_of, ylo, yhi, j0);
+  return reachHighestRest<Limits::kOwn>(rc, sig, lim, k, s, L, H, ws, y, y_low, bend, lims.all(), ylo, yhi, j0);
 }
 
 }  // namespace
@@ -1303,9 +1386,23 @@ inline bool reachHighestImpl(const ReachJoint* rc, const DynamicsSignature& sig,
 bool reachHighestFrom(const ReachJoint* rc, const DynamicsSignature& sig, const PlannerLimits& lim,
                       int k, double s, double L, double H, StageWorkspace& ws, double& y,
                       double* y_low, const IntervalBend& bend, const ReachLimits* limits_of) {
-  return limits_of == nullptr ? reachHighestImpl<true>(rc, sig, lim, k, s, L, H, ws, y, y_low, bend, nullptr)
-                              : reachHighestImpl<false>(rc, sig, lim, k, s, L, H, ws, y, y_low, bend, limits_of);
+  return limits_of == nullptr
+             ? reachHighestWith(OwnLimits{rc}, rc, sig, lim, k, s, L, H, ws, y, y_low, bend)
+             : reachHighestWith(GivenLimits{limits_of}, rc, sig, lim, k, s, L, H, ws, y, y_low, bend);
 }
+
+namespace {
+
+// bentForward's step: reachHighestFrom with limits_of = bentReachLimits of
+// every joint (written to `bent` only if the check at the top does not end it).
+bool reachHighestBent(const ReachJoint* rc, const DynamicsSignature& sig, const PlannerLimits& lim, int k,
+                      double s, double L, double H, StageWorkspace& ws, double& y, double* y_low,
+                      const IntervalBend& bend, ReachLimits* bent) {
+  if (bend.beta == 0.0) return reachHighestWith(OwnLimits{rc}, rc, sig, lim, k, s, L, H, ws, y, y_low, bend);
+  return reachHighestWith(BentLimits{rc, sig, k, bend, bent}, rc, sig, lim, k, s, L, H, ws, y, y_low, bend);
+}
+
+}  // namespace
 
 bool singularSample(const DynamicsSignature& sig, int k) {
   const double two_dt = 2.0 * sig.grid.dt;
@@ -1833,14 +1930,11 @@ void ReachabilityPlanner::bentForward(const DynamicsSignature& sig, const Planne
     const bool follow = k + 2 < N && below_[static_cast<std::size_t>(k) + 1];
     const detail::IntervalBend b = bendAt(k);
     const detail::ReachJoint* row = reachRow(sig, k);
-    if (b.beta != 0.0) {
-      // controllableSets' coefficients, the bend moving the limits
-      // (reachCoefficients with the bend gives the same).
-      for (int j = 0; j < n; ++j) bent[j] = detail::bentReachLimits(row[j], sig, k, j, b);
-    }
+    // controllableSets' coefficients, the bend moving the limits
+    // (reachCoefficients with the bend gives the same).
     double y = 0.0, y_low = 0.0;
-    if (!detail::reachHighestFrom(row, sig, lim, k, x_(k), x_lo_(k + 1), x_hi_(k + 1), ws_, y,
-                                  follow ? &y_low : nullptr, b, b.beta != 0.0 ? bent : nullptr)) {
+    if (!detail::reachHighestBent(row, sig, lim, k, x_(k), x_lo_(k + 1), x_hi_(k + 1), ws_, y,
+                                  follow ? &y_low : nullptr, b, bent)) {
       // No bent step inside K_{k+1}: the sets' own model (no bend) has one.
       bend_(k) = 0.0;
       detail::reachHighestFrom(row, sig, lim, k, x_(k), x_lo_(k + 1), x_hi_(k + 1), ws_, y,
