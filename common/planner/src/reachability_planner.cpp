@@ -1281,37 +1281,31 @@ template <bool kOwnLimits>
 // the rows (OwnLimits), limits_of (GivenLimits), or bentReachLimits's as it
 // needs them (BentLimits, shiftLimits' parts); all() = reachHighestRest's
 // limits_of.
-struct OwnLimits {
-  static constexpr bool kOwn = true;
-  const ReachJoint* rc;
+template <class Row, bool kOwnRows>
+struct RowLimits {
+  static constexpr bool kOwn = kOwnRows;
+  const Row* r;
   void start(int j, double& A1, double& B1) const {
-    A1 = rc[j].A1;
-    B1 = rc[j].B1;
+    A1 = r[j].A1;
+    B1 = r[j].B1;
   }
   void end(int j, double& A2, double& B2, double& Am, double& Bm) const {
-    const ReachJoint& c = rc[j];
+    const Row& c = r[j];
     A2 = c.A2;
     B2 = c.B2;
     Am = c.Am;
     Bm = c.Bm;
   }
-  const ReachLimits* all() const { return nullptr; }
-};
-struct GivenLimits {
-  static constexpr bool kOwn = false;
-  const ReachLimits* l;
-  void start(int j, double& A1, double& B1) const {
-    A1 = l[j].A1;
-    B1 = l[j].B1;
+  const ReachLimits* all() const {
+    if constexpr (kOwnRows) {
+      return nullptr;
+    } else {
+      return r;
+    }
   }
-  void end(int j, double& A2, double& B2, double& Am, double& Bm) const {
-    A2 = l[j].A2;
-    B2 = l[j].B2;
-    Am = l[j].Am;
-    Bm = l[j].Bm;
-  }
-  const ReachLimits* all() const { return l; }
 };
+using OwnLimits = RowLimits<ReachJoint, true>;
+using GivenLimits = RowLimits<ReachLimits, false>;
 struct BentLimits {
   static constexpr bool kOwn = false;
   const ReachJoint* rc;
@@ -1322,16 +1316,12 @@ struct BentLimits {
   const double* f3b = sig.f3.data() + static_cast<std::ptrdiff_t>(k + 1) * sig.joints();
   double root = rootShift(b);
   void start(int j, double& A1, double& B1) const {
-    A1 = rc[j].A1;
-    B1 = rc[j].B1;
+    OwnLimits{rc}.start(j, A1, B1);
     shiftStart(rc[j].c1, b, A1, B1);
   }
   void end(int j, double& A2, double& B2, double& Am, double& Bm) const {
     const ReachJoint& c = rc[j];
-    A2 = c.A2;
-    B2 = c.B2;
-    Am = c.Am;
-    Bm = c.Bm;
+    OwnLimits{rc}.end(j, A2, B2, Am, Bm);
     shiftEnd(c.c1, c.c2, c.f3a, f3b[j], c.bm, b, root, A2, B2, Am, Bm);
   }
   const ReachLimits* all() const {
