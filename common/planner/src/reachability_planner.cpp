@@ -857,16 +857,7 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
       B2 = std::min(B2, col.p_max[j + n]);
     }
     double Am = 0.5 * (A1 + A2), Bm = 0.5 * (B1 + B2);
-    if (bend.beta != 0.0) {
-      double l[6] = {A1, B1, A2, B2, Am, Bm};
-      bendLimits(sig, k, j, bend, l[0], l[1], l[2], l[3], l[4], l[5]);
-      A1 = l[0];
-      B1 = l[1];
-      A2 = l[2];
-      B2 = l[3];
-      Am = l[4];
-      Bm = l[5];
-    }
+    if (bend.beta != 0.0) shiftLimits(c1, c2, f3a, f3b, 0.5 * (f2a + f2b), bend, A1, B1, A2, B2, Am, Bm);
     if (c1 != 0.0) {
       const double ic = 1.0 / c1;
       const double rA = (A1 - f1a) * ic, rB = (B1 - f1a) * ic;
