@@ -2433,39 +2433,51 @@ bool ReachabilityPlanner::estimateBends(const DynamicsSignature& sig) {
   const int N = sig.grid.samples;
   if (N < 4) return false;
   const Eigen::VectorXd& x = x_;
-  if (bend_.size() != N - 1) {
-    bend_.setZero(N - 1);
-    bend_xm_.setZero(N - 1);
+  const bool straight = bend_.size() != N - 1;  // no bends yet: x' = (x_{k+1} - x_k) / dt at both ends
+  if (straight) {
+    bend_.resize(N - 1);
+    bend_xm_.resize(N - 1);
   }
+  if (bend_root_.size() != N - 1) bend_root_.resize(N - 1);
   const double dt = sig.grid.dt;
   // The previous plan's chord slopes: the mean of x'(t) at both ends of each interval.
-  Eigen::VectorXd& chords = bend_chord_;
-  chords.resize(N - 1);
-  for (int k = 0; k + 1 < N; ++k) {
-    chords(k) = 0.5 * ((x(k + 1) - x(k) + bend_(k)) / dt + (x(k + 1) - x(k) - bend_(k)) / dt);
+  bend_chord_.resize(N - 1);
+  double* chord = bend_chord_.data();
+  double* bend = bend_.data();
+  const double* xs = x.data();
+  if (straight) {
+    for (int k = 0; k + 1 < N; ++k) chord[k] = (xs[k + 1] - xs[k]) / dt;
+  } else {
+    for (int k = 0; k + 1 < N; ++k) {
+      chord[k] = 0.5 * ((xs[k + 1] - xs[k] + bend[k]) / dt + (xs[k + 1] - xs[k] - bend[k]) / dt);
+    }
   }
   bool any = false;
-  Eigen::VectorXd& next = bend_next_;
-  next.setZero(N - 1);
-  auto chord = [&](int k) { return chords(k); };
-  for (int k = 0; k + 1 < N; ++k) {
-    // Change of x' across interval k from the neighbours' chord slopes:
-    // minmod of the one-sided differences (at the ends: the next two), 0 at
-    // a switch.
-    const int c = std::clamp(k, 1, N - 3);
-    const double dl = chord(c) - chord(c - 1), dr = chord(c + 1) - chord(c);
+  double* xm_of = bend_xm_.data();
+  double* root = bend_root_.data();
+  auto set = [&](int k, double d) {
+    const double x0 = xs[k], x1 = xs[k + 1];
+    const double xmin = std::min(x0, x1), xmax = std::max(x0, x1);
+    double bk = 0.0;
+    if (d != 0.0 && xmin >= 0.5 * xmax) {
+      bk = std::clamp(-0.5 * d * dt, -0.25 * xmin, 0.25 * xmin);
+      any = true;
+    }
+    bend[k] = bk;
+    const double xm = 0.5 * (x0 + x1);
+    xm_of[k] = xm;
+    root[k] = xm > 0.0 && bk != 0.0 ? std::sqrt(std::max(xm + 0.25 * bk, 0.0)) - std::sqrt(xm) : 0.0;
+  };
+  // Change of x' across interval k from the neighbours' chord slopes: minmod
+  // of the one-sided differences (at the ends: the next two), 0 at a switch.
+  double dl = chord[1] - chord[0];
+  for (int c = 1; c + 2 < N; ++c) {
+    const double dr = chord[c + 1] - chord[c];
     const double d = dl * dr > 0.0 ? (std::abs(dl) < std::abs(dr) ? dl : dr) : 0.0;
-    const double xmin = std::min(x(k), x(k + 1)), xmax = std::max(x(k), x(k + 1));
-    if (d == 0.0 || !(xmin >= 0.5 * xmax)) continue;
-    next(k) = std::clamp(-0.5 * d * dt, -0.25 * xmin, 0.25 * xmin);
-    any = true;
-  }
-  bend_.swap(next);
-  if (bend_root_.size() != N - 1) bend_root_.resize(N - 1);
-  for (int k = 0; k + 1 < N; ++k) {
-    bend_xm_(k) = 0.5 * (x(k) + x(k + 1));
-    const double xm = bend_xm_(k);
-    bend_root_(k) = xm > 0.0 && bend_(k) != 0.0 ? std::sqrt(std::max(xm + 0.25 * bend_(k), 0.0)) - std::sqrt(xm) : 0.0;
+    if (c == 1) set(0, d);
+    set(c, d);
+    if (c + 3 == N) set(N - 2, d);
+    dl = dr;
   }
   return any;
 }

@@ -760,7 +760,7 @@ class ReachabilityPlanner {
   PlannerLimits rate_lim_;
   Eigen::VectorXd rate_cap_;
   // PlannerOptions::bend_passes: per interval bend and middle x (empty = none)
-  Eigen::VectorXd bend_, bend_xm_, bend_root_, bend_prev_, bend_next_, bend_chord_, x_first_;
+  Eigen::VectorXd bend_, bend_xm_, bend_root_, bend_prev_, bend_chord_, x_first_;
   // the first pass's K_k (controllableSets without bends), kept for bend passes after the first
   Eigen::VectorXd x_lo_unbent_, x_hi_unbent_;
   detail::IntervalBend bendAt(int k) const {
