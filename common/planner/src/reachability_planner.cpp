@@ -1490,18 +1490,29 @@ bool ReachabilityPlanner::sampleBoxes(const DynamicsSignature& sig, const Planne
   const int N = sig.grid.samples;
   const double floor_all = 1.0 / (lim.lambda_max * lim.lambda_max);
   const double cap_all = lim.lambda_min > 0.0 ? 1.0 / (lim.lambda_min * lim.lambda_min) : kInf;
+  const double two_dt = 2.0 * sig.grid.dt;
+  const double *F3 = sig.f3.data(), *F4 = sig.f4.data();
+  char* singular = singular_.data();
   for (int k = 0; k < N; ++k) {
-    singular_[static_cast<std::size_t>(k)] = detail::singularSample(sig, k);
+    bool s = false;
+    for (int j = 0; j < n; ++j) s |= std::abs(F4[j]) < two_dt * std::abs(F3[j]);
+    singular[k] = s;
+    F3 += n;
+    F4 += n;
+  }
+  const double* min_samples = lim.lambda_min_samples.size() != 0 ? lim.lambda_min_samples.data() : nullptr;
+  const double* v_max = lim.joint_velocity_max ? lim.joint_velocity_max->data() : nullptr;
+  const double* v_base = v_max != nullptr ? lim.base_joint_velocity.data() : nullptr;
+  double *speed_cap = x_speed_cap_.data(), *floors = x_floor_.data(), *caps = x_cap_.data();
+  for (int k = 0; k < N; ++k) {
     double cap = cap_all, flo = floor_all;
-    if (lim.lambda_min_samples.size() != 0) {
-      cap = std::min(cap, 1.0 / (lim.lambda_min_samples(k) * lim.lambda_min_samples(k)));
-    }
+    if (min_samples != nullptr) cap = std::min(cap, 1.0 / (min_samples[k] * min_samples[k]));
     int cap_joint = -1;
-    if (lim.joint_velocity_max) {
+    if (v_max != nullptr) {
       for (int j = 0; j < n; ++j) {
-        const double v = std::abs(lim.base_joint_velocity(j, k));
+        const double v = std::abs(v_base[static_cast<std::ptrdiff_t>(k) * n + j]);
         if (v > 0.0) {
-          const double r = (*lim.joint_velocity_max)(j) / v;
+          const double r = v_max[j] / v;
           if (r * r < cap) {
             cap = r * r;
             cap_joint = j;
@@ -1509,7 +1520,7 @@ bool ReachabilityPlanner::sampleBoxes(const DynamicsSignature& sig, const Planne
         }
       }
     }
-    x_speed_cap_(k) = cap;
+    speed_cap[k] = cap;
     const char* which = "the speed cap";
     if (k == 0 || k == N - 1) {
       const double bmin = k == 0 ? lim.x_start_min : lim.x_end_min;
@@ -1521,8 +1532,8 @@ bool ReachabilityPlanner::sampleBoxes(const DynamicsSignature& sig, const Planne
         which = k == 0 ? "x_start" : "x_end";
       }
     }
-    x_floor_(k) = flo;
-    x_cap_(k) = cap;
+    floors[k] = flo;
+    caps[k] = cap;
     if (!(flo <= cap)) {
       std::ostringstream os;
       if (cap_joint >= 0) {
