@@ -2448,14 +2448,28 @@ void planFromStates(const DynamicsSignature& sig, const Eigen::VectorXd& x, Plan
     plan.dlambda.resize(N);
   }
   const bool bent = plan.bend.size() == N - 1;
-  auto bendOf = [&](int k) { return bent ? plan.bend(k) : 0.0; };
-  for (int k = 0; k < N; ++k) plan.lambda(k) = 1.0 / std::sqrt(x(k));
-  for (int k = 0; k < N; ++k) {
+  const double* xs = x.data();
+  double *lambda = plan.lambda.data(), *dlambda = plan.dlambda.data();
+  for (int k = 0; k < N; ++k) lambda[k] = 1.0 / std::sqrt(xs[k]);
+  auto slopes = [&](auto bendOf) {
     // x' at the far end of interval k - 1 and at the start of interval k.
-    const double left = k > 0 ? (x(k) - x(k - 1) - bendOf(k - 1)) / dt : (x(1) - x(0) + bendOf(0)) / dt;
-    const double right = k + 1 < N ? (x(k + 1) - x(k) + bendOf(k)) / dt : left;
-    const double l = plan.lambda(k);
-    plan.dlambda(k) = -l * l * l * 0.25 * (left + right);
+    auto at = [&](int k, double left, double right) {
+      const double l = lambda[k];
+      dlambda[k] = -l * l * l * 0.25 * (left + right);
+    };
+    const double start = (xs[1] - xs[0] + bendOf(0)) / dt;
+    at(0, start, start);
+    for (int k = 1; k + 1 < N; ++k) {
+      at(k, (xs[k] - xs[k - 1] - bendOf(k - 1)) / dt, (xs[k + 1] - xs[k] + bendOf(k)) / dt);
+    }
+    const double end = (xs[N - 1] - xs[N - 2] - bendOf(N - 2)) / dt;
+    at(N - 1, end, end);
+  };
+  if (bent) {
+    const double* b = plan.bend.data();
+    slopes([b](int k) { return b[k]; });
+  } else {
+    slopes([](int) { return 0.0; });
   }
   plan.duration_s = std::isnan(duration_s) ? detail::exactDuration(x, dt, bent ? &plan.bend : nullptr) : duration_s;
 }
