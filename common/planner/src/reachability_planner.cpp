@@ -1405,26 +1405,25 @@ double exactDuration(const Eigen::VectorXd& x, double dt, const Eigen::VectorXd*
                                       0.7692346550528415, 0.9530899229693320};
   static constexpr double kWeight[5] = {0.1184634425280945, 0.2393143352496832, 0.2844444444444444,
                                         0.2393143352496832, 0.1184634425280945};
-  const bool bent = bend != nullptr && bend->size() + 1 == x.size();
+  const int N = static_cast<int>(x.size());
+  const double* xs = x.data();
+  const double* bs = bend != nullptr && bend->size() + 1 == x.size() ? bend->data() : nullptr;
   double sum = 0.0;
-  double w1 = x.size() > 0 ? std::sqrt(x(0)) : 0.0;
-  for (int k = 0; k + 1 < x.size(); ++k) {
-    const double w0 = w1;
-    w1 = std::sqrt(x(k + 1));
-    sum += 2.0 / (w0 + w1);
-    const double b = bent ? (*bend)(k) : 0.0;
-    if (b == 0.0) continue;
+  // Interval k's bent share, added to sum node by node.
+  auto bentShare = [&](int k) {
+    const double b = bs != nullptr ? bs[k] : 0.0;
+    if (b == 0.0) return;
     // 1/sqrt(xb) - 1/sqrt(xl) without cancellation at node i.
     auto term = [&](int i) {
       const double tau = kNode[i];
-      const double xl = (1.0 - tau) * x(k) + tau * x(k + 1);
+      const double xl = (1.0 - tau) * xs[k] + tau * xs[k + 1];
       const double xb = xl + b * tau * (1.0 - tau);
       const double rl = std::sqrt(xl), rb = std::sqrt(xb);
       return kWeight[i] * (xl - xb) / (rl * rb * (rl + rb));
     };
 #if defined(__SSE2__)
     // Nodes 0, 1 and 3, 4 in pairs: the same operations lane by lane.
-    const __m128d X0 = _mm_set1_pd(x(k)), X1 = _mm_set1_pd(x(k + 1)), B = _mm_set1_pd(b);
+    const __m128d X0 = _mm_set1_pd(xs[k]), X1 = _mm_set1_pd(xs[k + 1]), B = _mm_set1_pd(b);
     auto pair = [&](int i) {
       const __m128d tau = _mm_loadu_pd(kNode + i), rest = _mm_sub_pd(_mm_set1_pd(1.0), tau);
       const __m128d xl = _mm_add_pd(_mm_mul_pd(rest, X0), _mm_mul_pd(tau, X1));
@@ -1442,6 +1441,30 @@ double exactDuration(const Eigen::VectorXd& x, double dt, const Eigen::VectorXd*
 #else
     for (int i = 0; i < 5; ++i) sum += term(i);
 #endif
+  };
+  int k = 0;
+  double w1 = N > 0 ? std::sqrt(xs[0]) : 0.0;
+#if defined(__SSE2__)
+  // Two intervals at a time: sqrt(x) at t_{k+1}, t_{k+2} and both straight
+  // shares in pairs, added in order.
+  __m128d w_last = _mm_set1_pd(w1);  // high lane: sqrt(x_k)
+  for (; k + 2 < N; k += 2) {
+    const __m128d w = _mm_sqrt_pd(_mm_loadu_pd(xs + k + 1));
+    const __m128d w_prev = _mm_shuffle_pd(w_last, w, 1);
+    const __m128d share = _mm_div_pd(_mm_set1_pd(2.0), _mm_add_pd(w_prev, w));
+    sum += _mm_cvtsd_f64(share);
+    bentShare(k);
+    sum += _mm_cvtsd_f64(_mm_unpackhi_pd(share, share));
+    bentShare(k + 1);
+    w_last = w;
+  }
+  w1 = _mm_cvtsd_f64(_mm_unpackhi_pd(w_last, w_last));
+#endif
+  for (; k + 1 < N; ++k) {
+    const double w0 = w1;
+    w1 = std::sqrt(xs[k + 1]);
+    sum += 2.0 / (w0 + w1);
+    bentShare(k);
   }
   return sum * dt;
 }
