@@ -1536,9 +1536,19 @@ bool ReachabilityPlanner::sampleBoxes(const DynamicsSignature& sig, const Planne
   const double two_dt = 2.0 * sig.grid.dt;
   const double *F3 = sig.f3.data(), *F4 = sig.f4.data();
   char* singular = singular_.data();
+#if defined(__SSE2__)
+  const __m128d magnitude = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL)), scale = _mm_set1_pd(two_dt);
+#endif
   for (int k = 0; k < N; ++k) {
+    int j = 0;
     bool s = false;
-    for (int j = 0; j < n; ++j) s |= std::abs(F4[j]) < two_dt * std::abs(F3[j]);
+#if defined(__SSE2__)
+    for (; j + 1 < n; j += 2) {
+      const __m128d a4 = _mm_and_pd(_mm_loadu_pd(F4 + j), magnitude), a3 = _mm_and_pd(_mm_loadu_pd(F3 + j), magnitude);
+      s |= _mm_movemask_pd(_mm_cmplt_pd(a4, _mm_mul_pd(scale, a3))) != 0;
+    }
+#endif
+    for (; j < n; ++j) s |= std::abs(F4[j]) < two_dt * std::abs(F3[j]);
     singular[k] = s;
     F3 += n;
     F4 += n;
@@ -1547,7 +1557,8 @@ bool ReachabilityPlanner::sampleBoxes(const DynamicsSignature& sig, const Planne
   const double* v_max = lim.joint_velocity_max ? lim.joint_velocity_max->data() : nullptr;
   const double* v_base = v_max != nullptr ? lim.base_joint_velocity.data() : nullptr;
   double *speed_cap = x_speed_cap_.data(), *floors = x_floor_.data(), *caps = x_cap_.data();
-  for (int k = 0; k < N; ++k) {
+  // Sample k's box (false: empty, plan failed).
+  auto box = [&](int k) {
     double cap = cap_all, flo = floor_all;
     if (min_samples != nullptr) cap = std::min(cap, 1.0 / (min_samples[k] * min_samples[k]));
     int cap_joint = -1;
@@ -1589,6 +1600,18 @@ bool ReachabilityPlanner::sampleBoxes(const DynamicsSignature& sig, const Planne
       fail(plan, sig, PlanStatus::Infeasible, k, cap_joint, os.str());
       return false;
     }
+    return true;
+  };
+  if (min_samples == nullptr && v_max == nullptr && N > 2) {
+    // The interior samples' boxes are all sample 1's.
+    if (!box(0) || !box(1)) return false;
+    std::fill(speed_cap + 2, speed_cap + N - 1, speed_cap[1]);
+    std::fill(floors + 2, floors + N - 1, floors[1]);
+    std::fill(caps + 2, caps + N - 1, caps[1]);
+    return box(N - 1);
+  }
+  for (int k = 0; k < N; ++k) {
+    if (!box(k)) return false;
   }
   return true;
 }
