@@ -1413,16 +1413,10 @@ double exactDuration(const Eigen::VectorXd& x, double dt, const Eigen::VectorXd*
   auto bentShare = [&](int k) {
     const double b = bs != nullptr ? bs[k] : 0.0;
     if (b == 0.0) return;
-    // 1/sqrt(xb) - 1/sqrt(xl) without cancellation at node i.
-    auto term = [&](int i) {
-      const double tau = kNode[i];
-      const double xl = (1.0 - tau) * xs[k] + tau * xs[k + 1];
-      const double xb = xl + b * tau * (1.0 - tau);
-      const double rl = std::sqrt(xl), rb = std::sqrt(xb);
-      return kWeight[i] * (xl - xb) / (rl * rb * (rl + rb));
-    };
+    // 1/sqrt(xb) - 1/sqrt(xl) without cancellation at each node.
 #if defined(__SSE2__)
-    // Nodes 0, 1 and 3, 4 in pairs: the same operations lane by lane.
+    // Nodes 0, 1 and 3, 4 in pairs, node 2 in the low lane of a third: the
+    // same operations lane by lane.
     const __m128d X0 = _mm_set1_pd(xs[k]), X1 = _mm_set1_pd(xs[k + 1]), B = _mm_set1_pd(b);
     auto pair = [&](int i) {
       const __m128d tau = _mm_loadu_pd(kNode + i), rest = _mm_sub_pd(_mm_set1_pd(1.0), tau);
@@ -1432,14 +1426,20 @@ double exactDuration(const Eigen::VectorXd& x, double dt, const Eigen::VectorXd*
       return _mm_div_pd(_mm_mul_pd(_mm_loadu_pd(kWeight + i), _mm_sub_pd(xl, xb)),
                         _mm_mul_pd(_mm_mul_pd(rl, rb), _mm_add_pd(rl, rb)));
     };
-    const __m128d t01 = pair(0), t34 = pair(3);
+    const __m128d t01 = pair(0), t23 = pair(2), t34 = pair(3);
     sum += _mm_cvtsd_f64(t01);
     sum += _mm_cvtsd_f64(_mm_unpackhi_pd(t01, t01));
-    sum += term(2);
+    sum += _mm_cvtsd_f64(t23);
     sum += _mm_cvtsd_f64(t34);
     sum += _mm_cvtsd_f64(_mm_unpackhi_pd(t34, t34));
 #else
-    for (int i = 0; i < 5; ++i) sum += term(i);
+    for (int i = 0; i < 5; ++i) {
+      const double tau = kNode[i];
+      const double xl = (1.0 - tau) * xs[k] + tau * xs[k + 1];
+      const double xb = xl + b * tau * (1.0 - tau);
+      const double rl = std::sqrt(xl), rb = std::sqrt(xb);
+      sum += kWeight[i] * (xl - xb) / (rl * rb * (rl + rb));
+    }
 #endif
   };
   int k = 0;
