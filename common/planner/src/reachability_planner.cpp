@@ -1536,22 +1536,35 @@ bool ReachabilityPlanner::sampleBoxes(const DynamicsSignature& sig, const Planne
   const double two_dt = 2.0 * sig.grid.dt;
   const double *F3 = sig.f3.data(), *F4 = sig.f4.data();
   char* singular = singular_.data();
+  // Sample k is singular iff some joint has |f4| < 2 dt |f3| (singularSample);
+  // the joints in SSE2 pairs, their count fixed at compile time for small arms.
+  auto rows = [&](auto joints) {
+    const int m = decltype(joints)::value > 0 ? static_cast<int>(decltype(joints)::value) : n;
 #if defined(__SSE2__)
-  const __m128d magnitude = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL)), scale = _mm_set1_pd(two_dt);
+    const __m128d magnitude = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL)), scale = _mm_set1_pd(two_dt);
 #endif
-  for (int k = 0; k < N; ++k) {
-    int j = 0;
-    bool s = false;
+    for (int k = 0; k < N; ++k) {
+      int j = 0;
+      bool s = false;
 #if defined(__SSE2__)
-    for (; j + 1 < n; j += 2) {
-      const __m128d a4 = _mm_and_pd(_mm_loadu_pd(F4 + j), magnitude), a3 = _mm_and_pd(_mm_loadu_pd(F3 + j), magnitude);
-      s |= _mm_movemask_pd(_mm_cmplt_pd(a4, _mm_mul_pd(scale, a3))) != 0;
+      for (; j + 1 < m; j += 2) {
+        const __m128d a4 = _mm_and_pd(_mm_loadu_pd(F4 + j), magnitude), a3 = _mm_and_pd(_mm_loadu_pd(F3 + j), magnitude);
+        s |= _mm_movemask_pd(_mm_cmplt_pd(a4, _mm_mul_pd(scale, a3))) != 0;
+      }
+#endif
+      for (; j < m; ++j) s |= std::abs(F4[j]) < two_dt * std::abs(F3[j]);
+      singular[k] = s;
+      F3 += m;
+      F4 += m;
     }
-#endif
-    for (; j < n; ++j) s |= std::abs(F4[j]) < two_dt * std::abs(F3[j]);
-    singular[k] = s;
-    F3 += n;
-    F4 += n;
+  };
+  switch (n) {
+    case 1: rows(std::integral_constant<int, 1>{}); break;
+    case 2: rows(std::integral_constant<int, 2>{}); break;
+    case 3: rows(std::integral_constant<int, 3>{}); break;
+    case 4: rows(std::integral_constant<int, 4>{}); break;
+    case 6: rows(std::integral_constant<int, 6>{}); break;
+    default: rows(std::integral_constant<int, 0>{}); break;
   }
   const double* min_samples = lim.lambda_min_samples.size() != 0 ? lim.lambda_min_samples.data() : nullptr;
   const double* v_max = lim.joint_velocity_max ? lim.joint_velocity_max->data() : nullptr;
