@@ -18,6 +18,13 @@
 #include <emmintrin.h>
 #endif
 
+// A branch the hot paths rarely take, laid out away from them.
+#if defined(__GNUC__)
+#define UNDERTOW_RARELY(condition) __builtin_expect(static_cast<long>(condition), 0L)
+#else
+#define UNDERTOW_RARELY(condition) (condition)
+#endif
+
 #include "undertow/planner/planner.hpp"
 
 #include "rate_limited_nlp.hpp"
@@ -857,7 +864,9 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
       B2 = std::min(B2, col.p_max[j + n]);
     }
     double Am = 0.5 * (A1 + A2), Bm = 0.5 * (B1 + B2);
-    if (bend.beta != 0.0) shiftLimits(c1, c2, f3a, f3b, 0.5 * (f2a + f2b), bend, A1, B1, A2, B2, Am, Bm);
+    if (UNDERTOW_RARELY(bend.beta != 0.0)) {
+      shiftLimits(c1, c2, f3a, f3b, 0.5 * (f2a + f2b), bend, A1, B1, A2, B2, Am, Bm);
+    }
     if (c1 != 0.0) {
       const double ic = 1.0 / c1;
       const double rA = (A1 - f1a) * ic, rB = (B1 - f1a) * ic;
@@ -1548,7 +1557,8 @@ bool ReachabilityPlanner::sampleBoxes(const DynamicsSignature& sig, const Planne
       bool s = false;
 #if defined(__SSE2__)
       for (; j + 1 < m; j += 2) {
-        const __m128d a4 = _mm_and_pd(_mm_loadu_pd(F4 + j), magnitude), a3 = _mm_and_pd(_mm_loadu_pd(F3 + j), magnitude);
+        const __m128d a4 = _mm_and_pd(_mm_loadu_pd(F4 + j), magnitude);
+        const __m128d a3 = _mm_and_pd(_mm_loadu_pd(F3 + j), magnitude);
         s |= _mm_movemask_pd(_mm_cmplt_pd(a4, _mm_mul_pd(scale, a3))) != 0;
       }
 #endif
