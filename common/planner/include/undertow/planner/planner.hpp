@@ -75,7 +75,7 @@
 //     necessary); PlannerOptions::subdivision = m puts m knots of x in every
 //     interval: +0.12 / +0.053 / +0.027 % at m = 2 / 4 / 6 against the 32x
 //     grid, m times the cost. The bend pass below removes the first-order
-//     term at 1.4x the cost of the plain hold (the default).
+//     term at 1.3-1.5x the cost of the plain hold (the default).
 //
 //     Bend correction (PlannerOptions::bend_passes, ReachabilityPlanner::
 //     estimateBends): x gets a fixed bend b_k per interval,
