@@ -734,7 +734,6 @@ void StageWorkspace::reserve(int joints) {
 
 namespace {
 
-// bendLimits from the interval's c_k, c_{k+1}, f3 at both ends and the mean f2.
 // The bend's viscous share per unit f2 at the middle point (IntervalBend::root_shift).
 inline double rootShift(const IntervalBend& b) {
   return b.xm > 0.0 ? (std::isnan(b.root_shift) ? std::sqrt(std::max(b.xm + 0.25 * b.beta, 0.0)) - std::sqrt(b.xm)
