@@ -1117,21 +1117,66 @@ bool reachHighest(const DynamicsSignature& sig, const PlannerLimits& lim, int k,
 
 namespace {
 
+// Where a forward step takes interval k's limits from: the rows (OwnLimits),
+// given ones (GivenLimits), or bentReachLimits's as the check at the top
+// needs them (BentLimits, shiftLimits' parts); all(): the source for
+// reachHighestRest (every joint's at once).
+template <class Row>
+struct RowLimits {
+  const Row* r;
+  void start(int j, double& A1, double& B1) const {
+    A1 = r[j].A1;
+    B1 = r[j].B1;
+  }
+  void end(int j, double& A2, double& B2, double& Am, double& Bm) const {
+    const Row& c = r[j];
+    A2 = c.A2;
+    B2 = c.B2;
+    Am = c.Am;
+    Bm = c.Bm;
+  }
+  const RowLimits& all() const { return *this; }
+};
+using OwnLimits = RowLimits<ReachJoint>;
+using GivenLimits = RowLimits<ReachLimits>;
+struct BentLimits {
+  const ReachJoint* rc;
+  const DynamicsSignature& sig;
+  int k;
+  const IntervalBend& b;
+  ReachLimits* out;  // all(): every joint's
+  const double* f3b = sig.f3.data() + static_cast<std::ptrdiff_t>(k + 1) * sig.joints();
+  double root = rootShift(b);
+  void start(int j, double& A1, double& B1) const {
+    OwnLimits{rc}.start(j, A1, B1);
+    shiftStart(rc[j].c1, b, A1, B1);
+  }
+  void end(int j, double& A2, double& B2, double& Am, double& Bm) const {
+    const ReachJoint& c = rc[j];
+    OwnLimits{rc}.end(j, A2, B2, Am, Bm);
+    shiftEnd(c.c1, c.c2, c.f3a, f3b[j], c.bm, b, root, A2, B2, Am, Bm);
+  }
+  GivenLimits all() const {
+    for (int j = 0; j < sig.joints(); ++j) out[j] = bentReachLimits(rc[j], sig, k, j, b);
+    return GivenLimits{out};
+  }
+};
+
+
 // reachHighestWith past its check at the top: the lazy walk from joint j0
-// (the joints before it hold at the top; j0 < 0: no walk), then the sets.
-template <bool kOwnLimits>
+// (the joints before it hold at the top; j0 < 0: no walk), then the sets;
+// the limits from `src` (OwnLimits or GivenLimits).
+template <class Source>
 [[gnu::noinline]] bool reachHighestRest(const ReachJoint* rc, const DynamicsSignature& sig, const PlannerLimits& lim,
                                         int k, double s, double L, double H, StageWorkspace& ws, double& y,
-                                        double* y_low, const IntervalBend& bend, const ReachLimits* limits_of,
+                                        double* y_low, const IntervalBend& bend, const Source& src,
                                         double ylo, double yhi, int j0) {
   const int n = sig.joints();
   auto limitsOf = [&](int j) {
-    if constexpr (kOwnLimits) {
-      const ReachJoint& c = rc[j];
-      return ReachLimits{c.A1, c.B1, c.A2, c.B2, c.Am, c.Bm};
-    } else {
-      return limits_of[j];
-    }
+    ReachLimits l;
+    src.start(j, l.A1, l.B1);
+    src.end(j, l.A2, l.B2, l.Am, l.Bm);
+    return l;
   };
   const double olo = std::sqrt(std::max(ylo, 0.0)), ohi = std::sqrt(std::max(yhi, 0.0));
   // Lazily: from the top, lower omega to the highest point of each condition
@@ -1276,59 +1321,6 @@ template <bool kOwnLimits>
   return false;
 }
 
-// Where reachHighestWith's check at the top takes interval k's limits from:
-// the rows (OwnLimits), limits_of (GivenLimits), or bentReachLimits's as it
-// needs them (BentLimits, shiftLimits' parts); all() = reachHighestRest's
-// limits_of.
-template <class Row, bool kOwnRows>
-struct RowLimits {
-  static constexpr bool kOwn = kOwnRows;
-  const Row* r;
-  void start(int j, double& A1, double& B1) const {
-    A1 = r[j].A1;
-    B1 = r[j].B1;
-  }
-  void end(int j, double& A2, double& B2, double& Am, double& Bm) const {
-    const Row& c = r[j];
-    A2 = c.A2;
-    B2 = c.B2;
-    Am = c.Am;
-    Bm = c.Bm;
-  }
-  const ReachLimits* all() const {
-    if constexpr (kOwnRows) {
-      return nullptr;
-    } else {
-      return r;
-    }
-  }
-};
-using OwnLimits = RowLimits<ReachJoint, true>;
-using GivenLimits = RowLimits<ReachLimits, false>;
-struct BentLimits {
-  static constexpr bool kOwn = false;
-  const ReachJoint* rc;
-  const DynamicsSignature& sig;
-  int k;
-  const IntervalBend& b;
-  ReachLimits* out;  // all(): every joint's
-  const double* f3b = sig.f3.data() + static_cast<std::ptrdiff_t>(k + 1) * sig.joints();
-  double root = rootShift(b);
-  void start(int j, double& A1, double& B1) const {
-    OwnLimits{rc}.start(j, A1, B1);
-    shiftStart(rc[j].c1, b, A1, B1);
-  }
-  void end(int j, double& A2, double& B2, double& Am, double& Bm) const {
-    const ReachJoint& c = rc[j];
-    OwnLimits{rc}.end(j, A2, B2, Am, Bm);
-    shiftEnd(c.c1, c.c2, c.f3a, f3b[j], c.bm, b, root, A2, B2, Am, Bm);
-  }
-  const ReachLimits* all() const {
-    for (int j = 0; j < sig.joints(); ++j) out[j] = bentReachLimits(rc[j], sig, k, j, b);
-    return out;
-  }
-};
-
 // reachHighestFrom with `lims`: the start end's range, then every condition
 // at its top (most steps end there).
 template <class Limits>
@@ -1367,23 +1359,22 @@ inline bool reachHighestWith(const Limits& lims, const ReachJoint* rc, const Dyn
       }
     }
   }
-  return reachHighestRest<Limits::kOwn>(rc, sig, lim, k, s, L, H, ws, y, y_low, bend, lims.all(), ylo, yhi, j0);
+  return reachHighestRest(rc, sig, lim, k, s, L, H, ws, y, y_low, bend, lims.all(), ylo, yhi, j0);
 }
 
 }  // namespace
 
 bool reachHighestFrom(const ReachJoint* rc, const DynamicsSignature& sig, const PlannerLimits& lim,
                       int k, double s, double L, double H, StageWorkspace& ws, double& y,
-                      double* y_low, const IntervalBend& bend, const ReachLimits* limits_of) {
-  return limits_of == nullptr
-             ? reachHighestWith(OwnLimits{rc}, rc, sig, lim, k, s, L, H, ws, y, y_low, bend)
-             : reachHighestWith(GivenLimits{limits_of}, rc, sig, lim, k, s, L, H, ws, y, y_low, bend);
+                      double* y_low, const IntervalBend& bend) {
+  return reachHighestWith(OwnLimits{rc}, rc, sig, lim, k, s, L, H, ws, y, y_low, bend);
 }
 
 namespace {
 
-// bentForward's step: reachHighestFrom with limits_of = bentReachLimits of
-// every joint (written to `bent` only if the check at the top does not end it).
+// bentForward's step: reachHighestFrom with the limits moved by the bend
+// (bentReachLimits; every joint's written to `bent` only if the check at the
+// top does not end the step).
 bool reachHighestBent(const ReachJoint* rc, const DynamicsSignature& sig, const PlannerLimits& lim, int k,
                       double s, double L, double H, StageWorkspace& ws, double& y, double* y_low,
                       const IntervalBend& bend, ReachLimits* bent) {
@@ -1541,40 +1532,7 @@ bool ReachabilityPlanner::sampleBoxes(const DynamicsSignature& sig, const Planne
   const int N = sig.grid.samples;
   const double floor_all = 1.0 / (lim.lambda_max * lim.lambda_max);
   const double cap_all = lim.lambda_min > 0.0 ? 1.0 / (lim.lambda_min * lim.lambda_min) : kInf;
-  const double two_dt = 2.0 * sig.grid.dt;
-  const double *F3 = sig.f3.data(), *F4 = sig.f4.data();
-  char* singular = singular_.data();
-  // Sample k is singular iff some joint has |f4| < 2 dt |f3| (singularSample);
-  // the joints in SSE2 pairs, their count fixed at compile time for small arms.
-  auto rows = [&](auto joints) {
-    const int m = decltype(joints)::value > 0 ? static_cast<int>(decltype(joints)::value) : n;
-#if defined(__SSE2__)
-    const __m128d magnitude = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL)), scale = _mm_set1_pd(two_dt);
-#endif
-    for (int k = 0; k < N; ++k) {
-      int j = 0;
-      bool s = false;
-#if defined(__SSE2__)
-      for (; j + 1 < m; j += 2) {
-        const __m128d a4 = _mm_and_pd(_mm_loadu_pd(F4 + j), magnitude);
-        const __m128d a3 = _mm_and_pd(_mm_loadu_pd(F3 + j), magnitude);
-        s |= _mm_movemask_pd(_mm_cmplt_pd(a4, _mm_mul_pd(scale, a3))) != 0;
-      }
-#endif
-      for (; j < m; ++j) s |= std::abs(F4[j]) < two_dt * std::abs(F3[j]);
-      singular[k] = s;
-      F3 += m;
-      F4 += m;
-    }
-  };
-  switch (n) {
-    case 1: rows(std::integral_constant<int, 1>{}); break;
-    case 2: rows(std::integral_constant<int, 2>{}); break;
-    case 3: rows(std::integral_constant<int, 3>{}); break;
-    case 4: rows(std::integral_constant<int, 4>{}); break;
-    case 6: rows(std::integral_constant<int, 6>{}); break;
-    default: rows(std::integral_constant<int, 0>{}); break;
-  }
+  for (int k = 0; k < N; ++k) singular_[static_cast<std::size_t>(k)] = detail::singularSample(sig, k);
   const double* min_samples = lim.lambda_min_samples.size() != 0 ? lim.lambda_min_samples.data() : nullptr;
   const double* v_max = lim.joint_velocity_max ? lim.joint_velocity_max->data() : nullptr;
   const double* v_base = v_max != nullptr ? lim.base_joint_velocity.data() : nullptr;
@@ -2579,7 +2537,7 @@ bool ReachabilityPlanner::estimateBends(const DynamicsSignature& sig) {
     bend[k] = bk;
     const double xm = 0.5 * (x0 + x1);
     xm_of[k] = xm;
-    root[k] = xm > 0.0 && bk != 0.0 ? std::sqrt(std::max(xm + 0.25 * bk, 0.0)) - std::sqrt(xm) : 0.0;
+    root[k] = bk != 0.0 ? detail::rootShift(detail::IntervalBend{bk, xm}) : 0.0;
   };
   // Change of x' across interval k from the neighbours' chord slopes: minmod
   // of the one-sided differences (at the ends: the next two), 0 at a switch.

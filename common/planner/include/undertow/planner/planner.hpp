@@ -642,12 +642,11 @@ bool reachHighest(const DynamicsSignature& signature, const PlannerLimits& limit
 void reachCoefficients(const DynamicsSignature& signature, const PlannerLimits& limits, int k,
                        ReachJoint* out, const IntervalBend& bend = {});
 /// reachHighest with the coefficients of interval k given (reachCoefficients
-/// with the same bend); with `limits_of` (joints entries) its limits instead
-/// of the rows' (bentReachLimits: the rows without the bend, the limits with it).
+/// with the same bend).
 bool reachHighestFrom(const ReachJoint* coef, const DynamicsSignature& signature,
                       const PlannerLimits& limits, int k, double s, double L, double H,
                       StageWorkspace& ws, double& y, double* y_low = nullptr,
-                      const IntervalBend& bend = {}, const ReachLimits* limits_of = nullptr);
+                      const IntervalBend& bend = {});
 /// Stage k may be singular: for some joint at t_k or t_{k+1} the inertia
 /// coefficient |f4|/(2 dt) is below |f3|, so a larger x_k can lower the
 /// largest reachable x_{k+1} (near rest points with zero acceleration).
