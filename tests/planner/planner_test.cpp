@@ -1307,11 +1307,6 @@ TEST(ReachabilityPlanner, BendPassSetsKeepASuccessorForEveryState) {
   }
 }
 
-// A second bend pass (PlannerOptions::bend_passes 2: bends re-estimated from
-// the first bent plan, the sets rebuilt from the unbent ones again) on the
-// paper path at N = 201 / 721: faster than one pass (measured 0.023 / 0.0037 %),
-// never by more than one pass gained over the plain hold, feasible on its own
-// model (8x check) and T its model's duration.
 // bentForward's limits (detail::bentReachLimits on the unbent rows) are
 // exactly bendLimits on reachCoefficients' limits, bends of both signs,
 // with viscous terms and per-sample limits.
@@ -1354,6 +1349,50 @@ TEST(ReachabilityPlanner, BentReachLimitsAreTheBentRowsLimits) {
   EXPECT_GT(moved, bent_compared * 9 / 10);  // the bends do move the limits
 }
 
+// The forward steps' start-end range of x_{k+1} (the rows' bound form,
+// ReachJoint::p1 .. y1hi, shifted by -beta for a bend) puts the start end's
+// current exactly on its two limits: paper path, viscous terms, per-sample
+// limits, bends of both signs.
+TEST(ReachabilityPlanner, ReachRowsStartRangeMeetsTheStartLimits) {
+  test::PlanningProblem p = test::paperPlanningProblem(PaperPath().duration() / 60);
+  const DynamicsSignature& sig = p.signature;
+  const int n = sig.joints(), N = sig.grid.samples;
+  p.limits.u_min_path = (0.8 * p.limits.u_min).replicate(1, N);
+  for (int k = 0; k < N; ++k) p.limits.u_min_path.col(k) *= 1.0 + 0.05 * std::cos(0.2 * k);
+  std::vector<detail::ReachJoint> row(static_cast<std::size_t>(n));
+  int checked = 0;
+  for (int k = 0; k + 1 < N; k += 2) {
+    detail::reachCoefficients(sig, p.limits, k, row.data());
+    for (const double beta : {0.0, 0.03, -0.02}) {
+      for (const double s : {0.3, 2.0, 9.0}) {
+        const double w = std::sqrt(s);
+        for (int j = 0; j < n; ++j) {
+          const detail::ReachJoint& r = row[static_cast<std::size_t>(j)];
+          const double t = (r.p1 * w + r.q1) * w - beta;
+          const double ylo = t + r.y1lo, yhi = t + r.y1hi;
+          if (r.c1 == 0.0) {
+            EXPECT_TRUE(std::isinf(ylo) && ylo < 0.0 && std::isinf(yhi) && yhi > 0.0) << k << " " << j;
+            continue;
+          }
+          EXPECT_LT(ylo, yhi) << k << " " << j;
+          auto current = [&](double y) { return r.c1 * (y - s + beta) + r.f3a * s + r.f2a * w + r.f1a; };
+          const double lo = std::min(current(ylo), current(yhi)), hi = std::max(current(ylo), current(yhi));
+          const double tol = 1e-12 * (1.0 + std::abs(r.c1) * (std::abs(ylo) + std::abs(yhi) + s));
+          EXPECT_NEAR(lo, r.A1, tol) << k << " " << j << " " << beta << " " << s;
+          EXPECT_NEAR(hi, r.B1, tol) << k << " " << j << " " << beta << " " << s;
+          ++checked;
+        }
+      }
+    }
+  }
+  EXPECT_GT(checked, 200);
+}
+
+// A second bend pass (PlannerOptions::bend_passes 2: bends re-estimated from
+// the first bent plan, the sets rebuilt from the unbent ones again) on the
+// paper path at N = 201 / 721: faster than one pass (measured 0.023 / 0.0037 %),
+// never by more than one pass gained over the plain hold, feasible on its own
+// model (8x check) and T its model's duration.
 TEST(ReachabilityPlanner, SecondBendPassRefinesTheFirst) {
   for (double dt : {0.009, 0.0025}) {
     const test::PlanningProblem problem = test::paperPlanningProblem(dt);

@@ -866,11 +866,16 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     if (UNDERTOW_RARELY(bend.beta != 0.0)) {
       shiftLimits(c1, c2, f3a, f3b, 0.5 * (f2a + f2b), bend, A1, B1, A2, B2, Am, Bm);
     }
+    double p1 = 0.0, q1 = 0.0, y1lo = -kInf, y1hi = kInf;
     if (c1 != 0.0) {
       const double ic = 1.0 / c1;
       const double rA = (A1 - f1a) * ic, rB = (B1 - f1a) * ic;
       const bool pos = c1 > 0.0;
-      bd.set(nc0++, 1.0 - f3a * ic, -f2a * ic, pos ? rA : rB, pos ? rB : rA, 3 * j);
+      p1 = 1.0 - f3a * ic;
+      q1 = -f2a * ic;
+      y1lo = pos ? rA : rB;
+      y1hi = pos ? rB : rA;
+      bd.set(nc0++, p1, q1, y1lo, y1hi, 3 * j);
     } else {
       ws.sets[static_cast<std::size_t>(count0++)] = quadraticSet(f3a, f2a, f1a - A1, wlo, whi);
       ws.sets[static_cast<std::size_t>(count0++)] = quadraticSet(-f3a, -f2a, B1 - f1a, wlo, whi);
@@ -878,7 +883,8 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     const double cm = 0.5 * (F4[j] + F4[j + n]) * inv2dt;
     ReachJoint& r = rows[j];
     r = ReachJoint{c1, f3a, f2a, f1a, A1, B1, c2, c2 + f3b, f2b, f1b, A2, B2,
-                   cm, 2.0 * cm + f3a, 0.5 * (f2a + f2b), 0.5 * (f1a + f1b), 0.5 * (f3b - f3a), Am, Bm};
+                   cm, 2.0 * cm + f3a, 0.5 * (f2a + f2b), 0.5 * (f1a + f1b), 0.5 * (f3b - f3a), Am, Bm,
+                   p1, q1, y1lo, y1hi};
     StageJoint& c = ws.joint[static_cast<std::size_t>(active++)];
     c.r = &r;
     c.j = j;
@@ -1104,6 +1110,17 @@ void reachCoefficients(const DynamicsSignature& sig, const PlannerLimits& lim, i
     c.Am = 0.5 * (c.A1 + c.A2);
     c.Bm = 0.5 * (c.B1 + c.B2);
     if (bend.beta != 0.0) bendLimits(sig, k, j, bend, c.A1, c.B1, c.A2, c.B2, c.Am, c.Bm);
+    c.p1 = c.q1 = 0.0;
+    c.y1lo = -kInf;
+    c.y1hi = kInf;
+    if (c.c1 != 0.0) {
+      const double ic = 1.0 / c.c1;
+      const double rA = (c.A1 - c.f1a) * ic, rB = (c.B1 - c.f1a) * ic;
+      c.p1 = 1.0 - c.f3a * ic;
+      c.q1 = -c.f2a * ic;
+      c.y1lo = c.c1 > 0.0 ? rA : rB;
+      c.y1hi = c.c1 > 0.0 ? rB : rA;
+    }
   }
 }
 
@@ -1136,6 +1153,7 @@ struct RowLimits {
     Bm = c.Bm;
   }
   const RowLimits& all() const { return *this; }
+  double startShift() const { return 0.0; }  // of the start end's range of x_{k+1}
 };
 using OwnLimits = RowLimits<ReachJoint>;
 using GivenLimits = RowLimits<ReachLimits>;
@@ -1156,6 +1174,7 @@ struct BentLimits {
     OwnLimits{rc}.end(j, A2, B2, Am, Bm);
     shiftEnd(c.c1, c.c2, c.f3a, f3b[j], c.bm, b, root, A2, B2, Am, Bm);
   }
+  double startShift() const { return -b.beta; }  // shiftStart: both limits by -c1 beta
   GivenLimits all() const {
     for (int j = 0; j < sig.joints(); ++j) out[j] = bentReachLimits(rc[j], sig, k, j, b);
     return GivenLimits{out};
@@ -1321,8 +1340,9 @@ template <class Source>
   return false;
 }
 
-// reachHighestFrom with `lims`: the start end's range, then every condition
-// at its top (most steps end there).
+// reachHighestFrom with `lims`: the start end's range (the rows' bound form,
+// no division; a bend shifts it by -beta), then every condition at its top
+// (most steps end there).
 template <class Limits>
 inline bool reachHighestWith(const Limits& lims, const ReachJoint* rc, const DynamicsSignature& sig,
                              const PlannerLimits& lim, int k, double s, double L, double H, StageWorkspace& ws,
@@ -1330,15 +1350,12 @@ inline bool reachHighestWith(const Limits& lims, const ReachJoint* rc, const Dyn
   const int n = sig.joints();
   const double w = std::sqrt(s);
   double ylo = L, yhi = H;
+  const double shift = lims.startShift();
   for (int j = 0; j < n; ++j) {
     const ReachJoint& c = rc[j];
-    if (c.c1 == 0.0) continue;
-    double A1 = 0.0, B1 = 0.0;
-    lims.start(j, A1, B1);
-    const double g = c.f3a * s + c.f2a * w + c.f1a;
-    const double ya = s + (A1 - g) / c.c1, yb = s + (B1 - g) / c.c1;
-    ylo = std::max(ylo, std::min(ya, yb));
-    yhi = std::min(yhi, std::max(ya, yb));
+    const double t = (c.p1 * w + c.q1) * w + shift;
+    ylo = std::max(ylo, t + c.y1lo);
+    yhi = std::min(yhi, t + c.y1hi);
   }
   int j0 = -1;
   if (ylo <= yhi && y_low == nullptr) {

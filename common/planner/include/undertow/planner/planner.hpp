@@ -542,6 +542,12 @@ struct ReachJoint {
   double c1 = 0, f3a = 0, f2a = 0, f1a = 0, A1 = 0, B1 = 0;
   double c2 = 0, al = 0, be = 0, f1b = 0, A2 = 0, B2 = 0;
   double cm = 0, am = 0, bm = 0, f1m = 0, f3d = 0, Am = 0, Bm = 0;
+  /// The start end's range of x_{k+1} in w = sqrt(x_k), as controllableStage's
+  /// bound of it: (p1 w + q1) w + y1lo <= x_{k+1} <= (p1 w + q1) w + y1hi
+  /// (p1 = 1 - f3a / c1, q1 = -f2a / c1, the limits A1, B1 in the order the
+  /// sign of c1 gives; where c1 = 0: 0, 0, -inf, +inf, the joint's start end
+  /// bounds nothing in x_{k+1}).
+  double p1 = 0, q1 = 0, y1lo = 0, y1hi = 0;
 };
 struct StageWorkspace {
   std::vector<StageJoint> joint;
