@@ -1345,10 +1345,9 @@ template <class Source>
 // (most steps end there).
 template <class Limits>
 inline bool reachHighestWith(const Limits& lims, const ReachJoint* rc, const DynamicsSignature& sig,
-                             const PlannerLimits& lim, int k, double s, double L, double H, StageWorkspace& ws,
-                             double& y, double* y_low, const IntervalBend& bend) {
+                             const PlannerLimits& lim, int k, double s, double w, double L, double H,
+                             StageWorkspace& ws, double& y, double& wy, double* y_low, const IntervalBend& bend) {
   const int n = sig.joints();
-  const double w = std::sqrt(s);
   double ylo = L, yhi = H;
   const double shift = lims.startShift();
   for (int j = 0; j < n; ++j) {
@@ -1372,11 +1371,14 @@ inline bool reachHighestWith(const Limits& lims, const ReachJoint* rc, const Dyn
       }
       if (j0 == n) {
         y = cur * cur;
+        wy = cur;  // sqrt(cur * cur) == cur in IEEE arithmetic
         return true;
       }
     }
   }
-  return reachHighestRest(rc, sig, lim, k, s, L, H, ws, y, y_low, bend, lims.all(), ylo, yhi, j0);
+  const bool reached = reachHighestRest(rc, sig, lim, k, s, L, H, ws, y, y_low, bend, lims.all(), ylo, yhi, j0);
+  wy = std::sqrt(y);
+  return reached;
 }
 
 }  // namespace
@@ -1384,7 +1386,14 @@ inline bool reachHighestWith(const Limits& lims, const ReachJoint* rc, const Dyn
 bool reachHighestFrom(const ReachJoint* rc, const DynamicsSignature& sig, const PlannerLimits& lim,
                       int k, double s, double L, double H, StageWorkspace& ws, double& y,
                       double* y_low, const IntervalBend& bend) {
-  return reachHighestWith(OwnLimits{rc}, rc, sig, lim, k, s, L, H, ws, y, y_low, bend);
+  double wy = 0.0;
+  return reachHighestWith(OwnLimits{rc}, rc, sig, lim, k, s, std::sqrt(s), L, H, ws, y, wy, y_low, bend);
+}
+
+bool reachHighestFromRoot(const ReachJoint* rc, const DynamicsSignature& sig, const PlannerLimits& lim, int k,
+                          double s, double w, double L, double H, StageWorkspace& ws, double& y, double& wy,
+                          double* y_low, const IntervalBend& bend) {
+  return reachHighestWith(OwnLimits{rc}, rc, sig, lim, k, s, w, L, H, ws, y, wy, y_low, bend);
 }
 
 namespace {
@@ -1393,10 +1402,10 @@ namespace {
 // (bentReachLimits; every joint's written to `bent` only if the check at the
 // top does not end the step).
 bool reachHighestBent(const ReachJoint* rc, const DynamicsSignature& sig, const PlannerLimits& lim, int k,
-                      double s, double L, double H, StageWorkspace& ws, double& y, double* y_low,
-                      const IntervalBend& bend, ReachLimits* bent) {
-  if (bend.beta == 0.0) return reachHighestWith(OwnLimits{rc}, rc, sig, lim, k, s, L, H, ws, y, y_low, bend);
-  return reachHighestWith(BentLimits{rc, sig, k, bend, bent}, rc, sig, lim, k, s, L, H, ws, y, y_low, bend);
+                      double s, double w, double L, double H, StageWorkspace& ws, double& y, double& wy,
+                      double* y_low, const IntervalBend& bend, ReachLimits* bent) {
+  if (bend.beta == 0.0) return reachHighestWith(OwnLimits{rc}, rc, sig, lim, k, s, w, L, H, ws, y, wy, y_low, bend);
+  return reachHighestWith(BentLimits{rc, sig, k, bend, bent}, rc, sig, lim, k, s, w, L, H, ws, y, wy, y_low, bend);
 }
 
 }  // namespace
@@ -1919,17 +1928,21 @@ void ReachabilityPlanner::greedyForward(const DynamicsSignature& sig, const Plan
     x_(0) = chooseState(sig, lim, 0, x_lo_(0), x_hi_(0), none, plan.lookahead_stages);
     below_[0] = x_(0) < x_hi_(0);
   }
+  // The steps carry w = sqrt(x_k) from the step before (the step's own root).
+  double w = std::sqrt(x_(0));
   for (int k = 0; k + 1 < N; ++k) {
-    double y = 0.0, y_low = 0.0;
+    double y = 0.0, wy = 0.0, y_low = 0.0;
     const bool singular = k + 2 < N && singularStage(k + 1);
-    detail::reachHighestFrom(reachRow(sig, k), sig, lim, k, x_(k), x_lo_(k + 1), x_hi_(k + 1), ws_, y,
-                             singular ? &y_low : nullptr, bendAt(k));
+    detail::reachHighestFromRoot(reachRow(sig, k), sig, lim, k, x_(k), w, x_lo_(k + 1), x_hi_(k + 1), ws_, y, wy,
+                                 singular ? &y_low : nullptr, bendAt(k));
     if (singular) {
       const double highest = y;
       y = chooseState(sig, lim, k + 1, y_low, y, x_(k), plan.lookahead_stages);
       below_[static_cast<std::size_t>(k) + 1] = y < highest;
+      if (y != highest) wy = std::sqrt(y);
     }
     x_(k + 1) = y;
+    w = wy;
   }
 }
 
@@ -1981,23 +1994,29 @@ void ReachabilityPlanner::bentForward(const DynamicsSignature& sig, const Planne
   // state below the highest, the nearest reachable state to its choice
   // (x_first_); elsewhere the highest bent step.
   x_(0) = below_[0] ? std::clamp(x_first_(0), x_lo_(0), x_hi_(0)) : x_hi_(0);
+  double w = std::sqrt(x_(0));  // sqrt(x_k), carried from the step before
   for (int k = 0; k + 1 < N; ++k) {
     const bool follow = k + 2 < N && below_[static_cast<std::size_t>(k) + 1];
     const detail::IntervalBend b = bendAt(k);
     const detail::ReachJoint* row = reachRow(sig, k);
     // controllableSets' coefficients, the bend moving the limits
     // (reachCoefficients with the bend gives the same).
-    double y = 0.0, y_low = 0.0;
-    if (!detail::reachHighestBent(row, sig, lim, k, x_(k), x_lo_(k + 1), x_hi_(k + 1), ws_, y,
+    double y = 0.0, wy = 0.0, y_low = 0.0;
+    if (!detail::reachHighestBent(row, sig, lim, k, x_(k), w, x_lo_(k + 1), x_hi_(k + 1), ws_, y, wy,
                                   follow ? &y_low : nullptr, b, bent)) {
       // No bent step inside K_{k+1}: the sets' own model (no bend) has one.
       bend_(k) = 0.0;
-      detail::reachHighestFrom(row, sig, lim, k, x_(k), x_lo_(k + 1), x_hi_(k + 1), ws_, y,
-                               follow ? &y_low : nullptr);
+      detail::reachHighestFromRoot(row, sig, lim, k, x_(k), w, x_lo_(k + 1), x_hi_(k + 1), ws_, y, wy,
+                                   follow ? &y_low : nullptr);
       ++plan.unbent_intervals;
     }
-    if (follow) y = std::clamp(x_first_(k + 1), y_low, y);
+    if (follow) {
+      const double highest = y;
+      y = std::clamp(x_first_(k + 1), y_low, y);
+      if (y != highest) wy = std::sqrt(y);
+    }
     x_(k + 1) = y;
+    w = wy;
   }
 }
 

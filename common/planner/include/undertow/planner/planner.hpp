@@ -653,6 +653,13 @@ bool reachHighestFrom(const ReachJoint* coef, const DynamicsSignature& signature
                       const PlannerLimits& limits, int k, double s, double L, double H,
                       StageWorkspace& ws, double& y, double* y_low = nullptr,
                       const IntervalBend& bend = {});
+/// reachHighestFrom with w = sqrt(s) given and wy = sqrt(y) returned: the
+/// forward passes carry the root from step to step (one square root fewer
+/// on their chain of dependent steps; the same y as reachHighestFrom's).
+bool reachHighestFromRoot(const ReachJoint* coef, const DynamicsSignature& signature,
+                          const PlannerLimits& limits, int k, double s, double w, double L, double H,
+                          StageWorkspace& ws, double& y, double& wy, double* y_low = nullptr,
+                          const IntervalBend& bend = {});
 /// Stage k may be singular: for some joint at t_k or t_{k+1} the inertia
 /// coefficient |f4|/(2 dt) is below |f3|, so a larger x_k can lower the
 /// largest reachable x_{k+1} (near rest points with zero acceleration).
