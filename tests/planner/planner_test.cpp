@@ -1225,8 +1225,9 @@ TEST(ReachabilityPlanner, BendPassReachesTheConvergedOptimum) {
 // golden section: the worst condition is unimodal in x_{k+1}), so the bent
 // forward steps can never be stranded; somewhere they are larger (the bends
 // buy speed). bentForward's states stay in them and meet every condition
-// with the bends it reports. The windows (stages next to the ridden tops)
-// give the plan of all stages rebuilt, to 1e-9 in T.
+// with the bends it reports, and the duration it sums as it goes is
+// exactDuration's of them bit for bit. The windows (stages next to the
+// ridden tops) give the plan of all stages rebuilt, to 1e-9 in T.
 TEST(ReachabilityPlanner, BendPassSetsKeepASuccessorForEveryState) {
   const Eigen::Vector2d q0(-0.4, 0.3), delta(1.6, 1.2);
   struct Case {
@@ -1296,6 +1297,7 @@ TEST(ReachabilityPlanner, BendPassSetsKeepASuccessorForEveryState) {
       EXPECT_GE(detail::intervalMargin(sig, lim, k, x2(k), x2(k + 1), -1, b), -1e-9) << c.name << " interval " << k;
     }
     const double T_windows = detail::exactDuration(x2, g.dt, &used);
+    EXPECT_EQ(planner.bentDuration(), T_windows) << c.name;  // the same sum, in the same order
     EXPECT_LT(T_windows, detail::exactDuration(x1, g.dt) * (1 - 1e-3)) << c.name;
     // All stages rebuilt, from the same first pass.
     ReachabilityPlanner all;

@@ -1423,49 +1423,58 @@ bool singularSample(const DynamicsSignature& sig, int k) {
 
 bool singularStage(const DynamicsSignature& sig, int k) { return singularSample(sig, k) || singularSample(sig, k + 1); }
 
+namespace {
+
+// 5-point Gauss-Legendre on [0, 1] for a bent interval's share (smooth:
+// estimateBends bends only where x stays within a factor 2 on the interval).
+constexpr double kGaussNode[5] = {0.04691007703066800, 0.2307653449471585, 0.5, 0.7692346550528415,
+                                  0.9530899229693320};
+constexpr double kGaussWeight[5] = {0.1184634425280945, 0.2393143352496832, 0.2844444444444444,
+                                    0.2393143352496832, 0.1184634425280945};
+
+// The bent share of an interval from x0 to x1 with bend b (its duration in
+// units of dt less the straight 2 / (sqrt x0 + sqrt x1)), added to sum node by
+// node: 1/sqrt(xb) - 1/sqrt(xl) without cancellation at each node.
+inline void addBentShare(double& sum, double x0, double x1, double b) {
+  if (b == 0.0) return;
+#if defined(__SSE2__)
+  // Nodes 0, 1 and 3, 4 in pairs, node 2 in the low lane of a third: the
+  // same operations lane by lane.
+  const __m128d X0 = _mm_set1_pd(x0), X1 = _mm_set1_pd(x1), B = _mm_set1_pd(b);
+  auto pair = [&](int i) {
+    const __m128d tau = _mm_loadu_pd(kGaussNode + i), rest = _mm_sub_pd(_mm_set1_pd(1.0), tau);
+    const __m128d xl = _mm_add_pd(_mm_mul_pd(rest, X0), _mm_mul_pd(tau, X1));
+    const __m128d xb = _mm_add_pd(xl, _mm_mul_pd(_mm_mul_pd(B, tau), rest));
+    const __m128d rl = _mm_sqrt_pd(xl), rb = _mm_sqrt_pd(xb);
+    return _mm_div_pd(_mm_mul_pd(_mm_loadu_pd(kGaussWeight + i), _mm_sub_pd(xl, xb)),
+                      _mm_mul_pd(_mm_mul_pd(rl, rb), _mm_add_pd(rl, rb)));
+  };
+  const __m128d t01 = pair(0), t23 = pair(2), t34 = pair(3);
+  sum += _mm_cvtsd_f64(t01);
+  sum += _mm_cvtsd_f64(_mm_unpackhi_pd(t01, t01));
+  sum += _mm_cvtsd_f64(t23);
+  sum += _mm_cvtsd_f64(t34);
+  sum += _mm_cvtsd_f64(_mm_unpackhi_pd(t34, t34));
+#else
+  for (int i = 0; i < 5; ++i) {
+    const double tau = kGaussNode[i];
+    const double xl = (1.0 - tau) * x0 + tau * x1;
+    const double xb = xl + b * tau * (1.0 - tau);
+    const double rl = std::sqrt(xl), rb = std::sqrt(xb);
+    sum += kGaussWeight[i] * (xl - xb) / (rl * rb * (rl + rb));
+  }
+#endif
+}
+
+}  // namespace
+
 double exactDuration(const Eigen::VectorXd& x, double dt, const Eigen::VectorXd* bend) {
-  // 5-point Gauss-Legendre on [0, 1] for a bent interval's share (smooth:
-  // estimateBends bends only where x stays within a factor 2 on the interval).
-  static constexpr double kNode[5] = {0.04691007703066800, 0.2307653449471585, 0.5,
-                                      0.7692346550528415, 0.9530899229693320};
-  static constexpr double kWeight[5] = {0.1184634425280945, 0.2393143352496832, 0.2844444444444444,
-                                        0.2393143352496832, 0.1184634425280945};
   const int N = static_cast<int>(x.size());
   const double* xs = x.data();
   const double* bs = bend != nullptr && bend->size() + 1 == x.size() ? bend->data() : nullptr;
   double sum = 0.0;
-  // Interval k's bent share, added to sum node by node.
   auto bentShare = [&](int k) {
-    const double b = bs != nullptr ? bs[k] : 0.0;
-    if (b == 0.0) return;
-    // 1/sqrt(xb) - 1/sqrt(xl) without cancellation at each node.
-#if defined(__SSE2__)
-    // Nodes 0, 1 and 3, 4 in pairs, node 2 in the low lane of a third: the
-    // same operations lane by lane.
-    const __m128d X0 = _mm_set1_pd(xs[k]), X1 = _mm_set1_pd(xs[k + 1]), B = _mm_set1_pd(b);
-    auto pair = [&](int i) {
-      const __m128d tau = _mm_loadu_pd(kNode + i), rest = _mm_sub_pd(_mm_set1_pd(1.0), tau);
-      const __m128d xl = _mm_add_pd(_mm_mul_pd(rest, X0), _mm_mul_pd(tau, X1));
-      const __m128d xb = _mm_add_pd(xl, _mm_mul_pd(_mm_mul_pd(B, tau), rest));
-      const __m128d rl = _mm_sqrt_pd(xl), rb = _mm_sqrt_pd(xb);
-      return _mm_div_pd(_mm_mul_pd(_mm_loadu_pd(kWeight + i), _mm_sub_pd(xl, xb)),
-                        _mm_mul_pd(_mm_mul_pd(rl, rb), _mm_add_pd(rl, rb)));
-    };
-    const __m128d t01 = pair(0), t23 = pair(2), t34 = pair(3);
-    sum += _mm_cvtsd_f64(t01);
-    sum += _mm_cvtsd_f64(_mm_unpackhi_pd(t01, t01));
-    sum += _mm_cvtsd_f64(t23);
-    sum += _mm_cvtsd_f64(t34);
-    sum += _mm_cvtsd_f64(_mm_unpackhi_pd(t34, t34));
-#else
-    for (int i = 0; i < 5; ++i) {
-      const double tau = kNode[i];
-      const double xl = (1.0 - tau) * xs[k] + tau * xs[k + 1];
-      const double xb = xl + b * tau * (1.0 - tau);
-      const double rl = std::sqrt(xl), rb = std::sqrt(xb);
-      sum += kWeight[i] * (xl - xb) / (rl * rb * (rl + rb));
-    }
-#endif
+    if (bs != nullptr) addBentShare(sum, xs[k], xs[k + 1], bs[k]);
   };
   int k = 0;
   double w1 = N > 0 ? std::sqrt(xs[0]) : 0.0;
@@ -1995,6 +2004,9 @@ void ReachabilityPlanner::bentForward(const DynamicsSignature& sig, const Planne
   // (x_first_); elsewhere the highest bent step.
   x_(0) = below_[0] ? std::clamp(x_first_(0), x_lo_(0), x_hi_(0)) : x_hi_(0);
   double w = std::sqrt(x_(0));  // sqrt(x_k), carried from the step before
+  // exactDuration's sum, interval by interval in its order (its work then
+  // overlaps the chain of dependent steps).
+  double duration = 0.0;
   for (int k = 0; k + 1 < N; ++k) {
     const bool follow = k + 2 < N && below_[static_cast<std::size_t>(k) + 1];
     const detail::IntervalBend b = bendAt(k);
@@ -2016,8 +2028,11 @@ void ReachabilityPlanner::bentForward(const DynamicsSignature& sig, const Planne
       if (y != highest) wy = std::sqrt(y);
     }
     x_(k + 1) = y;
+    duration += 2.0 / (w + wy);
+    detail::addBentShare(duration, x_(k), y, bend_(k));
     w = wy;
   }
+  bent_duration_ = duration * sig.grid.dt;
 }
 
 void ReachabilityPlanner::prepare(const DynamicsSignature& sig) {
@@ -2196,7 +2211,7 @@ void ReachabilityPlanner::solveOnGrid(const DynamicsSignature& sig, const Planne
     }
     bentSets(sig, lim);
     bentForward(sig, lim, plan);
-    const double T_new = detail::exactDuration(x_, sig.grid.dt, &bend_);
+    const double T_new = bent_duration_;
     if (!(T_new < T_prev)) {
       bend_ = bend_prev_;
       x_ = x_first_;

@@ -743,10 +743,14 @@ class ReachabilityPlanner {
   /// greedyForward looked ahead below it); where a bent step finds nothing in
   /// K_{k+1}, the unbent one, and that interval's bend is 0 (Plan::
   /// unbent_intervals). No look-ahead: where greedyForward's chose a state
-  /// below the highest, the reachable state nearest to that choice.
+  /// below the highest, the reachable state nearest to that choice. Also
+  /// the bent plan's duration (bentDuration: detail::exactDuration's value,
+  /// summed as the steps go).
   void bentForward(const DynamicsSignature& signature, const PlannerLimits& limits, Plan& plan);
   /// Each interval's bend (Plan::bend; empty before estimateBends).
   const Eigen::VectorXd& bends() const { return bend_; }
+  /// bentForward's plan's duration [s] (exactDuration of states() with bends()).
+  double bentDuration() const { return bent_duration_; }
   const Eigen::VectorXd& setLower() const { return x_lo_; }   ///< K_k lower ends
   const Eigen::VectorXd& setUpper() const { return x_hi_; }   ///< K_k upper ends
   const Eigen::VectorXd& states() const { return x_; }        ///< x_k of the forward pass
@@ -773,6 +777,7 @@ class ReachabilityPlanner {
   Eigen::VectorXd rate_cap_;
   // PlannerOptions::bend_passes: per interval bend and middle x (empty = none)
   Eigen::VectorXd bend_, bend_xm_, bend_root_, bend_prev_, bend_chord_, x_first_;
+  double bent_duration_ = 0.0;  // bentForward's T
   // the first pass's K_k (controllableSets without bends), kept for bend passes after the first
   Eigen::VectorXd x_lo_unbent_, x_hi_unbent_;
   detail::IntervalBend bendAt(int k) const {
