@@ -805,10 +805,38 @@ double intervalMargin(const DynamicsSignature& sig, const PlannerLimits& lim, in
   return worst;
 }
 
+namespace {
+
+// Joint j's start-end bound on x_{k+1} (controllableStage's bound nc0), or
+// its two sets in w where c1 vanishes (sets count0, count0 + 1), from its row
+// r; the bound is also the row's (ReachJoint::p1 .. y1hi).
+inline void startEnd(const Bounds& bd, StageWorkspace& ws, int j, ReachJoint& r, double wlo, double whi, int& nc0,
+                     int& count0) {
+  const double c1 = r.c1, f3a = r.f3a, f2a = r.f2a, f1a = r.f1a, A1 = r.A1, B1 = r.B1;
+  r.p1 = r.q1 = 0.0;
+  r.y1lo = -kInf;
+  r.y1hi = kInf;
+  if (c1 != 0.0) {
+    const double ic = 1.0 / c1;
+    const double rA = (A1 - f1a) * ic, rB = (B1 - f1a) * ic;
+    const bool pos = c1 > 0.0;
+    r.p1 = 1.0 - f3a * ic;
+    r.q1 = -f2a * ic;
+    r.y1lo = pos ? rA : rB;
+    r.y1hi = pos ? rB : rA;
+    bd.set(nc0++, r.p1, r.q1, r.y1lo, r.y1hi, 3 * j);
+  } else {
+    ws.sets[static_cast<std::size_t>(count0++)] = quadraticSet(f3a, f2a, f1a - A1, wlo, whi);
+    ws.sets[static_cast<std::size_t>(count0++)] = quadraticSet(-f3a, -f2a, B1 - f1a, wlo, whi);
+  }
+}
+
+}  // namespace
+
 bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, int k, double L,
                        double H, double s_lo, double s_hi, StageWorkspace& ws, double& lo,
                        double& hi, int only_joint, bool* island, const IntervalBend& bend,
-                       ReachJoint* reach_out) {
+                       ReachJoint* reach_out, const ReachJoint* reach_in) {
   const int n = sig.joints();
   const double inv2dt = 0.5 / sig.grid.dt;
   const double wlo = std::sqrt(s_lo), whi = std::sqrt(s_hi);
@@ -846,50 +874,58 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     for (int j = 0; j < n; ++j) f2_abs = std::max(f2_abs, std::max(std::abs(F2[j]), std::abs(F2[j + n])));
   }
   // The joints' ReachJoint rows (reachCoefficients' values) hold most of
-  // the stage's coefficients.
+  // the stage's coefficients: from the columns, or the given unbent rows
+  // with their limits moved by the bend.
   ReachJoint* rows = reach_out != nullptr && only_joint < 0 ? reach_out : ws.stage_reach.data();
-  for (int j = j_begin; j < j_end; ++j) {
-    const double c1 = F4[j] * inv2dt;
-    const double f3a = F3[j], f2a = F2[j], f1a = F1[j];
-    const double f2b = F2[j + n], f3b = F3[j + n], f1b = F1[j + n], c2 = F4[j + n] * inv2dt;
-    f2_abs = std::max(f2_abs, std::max(std::abs(f2a), std::abs(f2b)));
-    double A1 = col.u_min[j], B1 = col.u_max[j], A2 = A1, B2 = B1;
-    if (col.p_min != nullptr) {
-      A1 = std::max(A1, col.p_min[j]);
-      A2 = std::max(A2, col.p_min[j + n]);
+  if (reach_in != nullptr && only_joint < 0) {
+    const bool bent = bend.beta != 0.0;
+    const double root = bent ? rootShift(bend) : 0.0;
+    for (int j = 0; j < n; ++j) {
+      ReachJoint& r = rows[j];
+      r = reach_in[j];
+      const double f3b = F3[j + n];
+      if (bent) {
+        shiftStart(r.c1, bend, r.A1, r.B1);
+        shiftEnd(r.c1, r.c2, r.f3a, f3b, r.bm, bend, root, r.A2, r.B2, r.Am, r.Bm);
+      }
+      f2_abs = std::max(f2_abs, std::max(std::abs(r.f2a), std::abs(r.be)));
+      startEnd(bd, ws, j, r, wlo, whi, nc0, count0);
+      StageJoint& c = ws.joint[static_cast<std::size_t>(active++)];
+      c.r = &r;
+      c.j = j;
+      c.f3b = f3b;
+      c.cm = 0.5 * (r.c1 + r.c2);
     }
-    if (col.p_max != nullptr) {
-      B1 = std::min(B1, col.p_max[j]);
-      B2 = std::min(B2, col.p_max[j + n]);
+  } else {
+    for (int j = j_begin; j < j_end; ++j) {
+      const double c1 = F4[j] * inv2dt;
+      const double f3a = F3[j], f2a = F2[j], f1a = F1[j];
+      const double f2b = F2[j + n], f3b = F3[j + n], f1b = F1[j + n], c2 = F4[j + n] * inv2dt;
+      f2_abs = std::max(f2_abs, std::max(std::abs(f2a), std::abs(f2b)));
+      double A1 = col.u_min[j], B1 = col.u_max[j], A2 = A1, B2 = B1;
+      if (col.p_min != nullptr) {
+        A1 = std::max(A1, col.p_min[j]);
+        A2 = std::max(A2, col.p_min[j + n]);
+      }
+      if (col.p_max != nullptr) {
+        B1 = std::min(B1, col.p_max[j]);
+        B2 = std::min(B2, col.p_max[j + n]);
+      }
+      double Am = 0.5 * (A1 + A2), Bm = 0.5 * (B1 + B2);
+      if (UNDERTOW_RARELY(bend.beta != 0.0)) {
+        shiftLimits(c1, c2, f3a, f3b, 0.5 * (f2a + f2b), bend, A1, B1, A2, B2, Am, Bm);
+      }
+      const double cm = 0.5 * (F4[j] + F4[j + n]) * inv2dt;
+      ReachJoint& r = rows[j];
+      r = ReachJoint{c1, f3a, f2a, f1a, A1, B1, c2, c2 + f3b, f2b, f1b, A2, B2,
+                     cm, 2.0 * cm + f3a, 0.5 * (f2a + f2b), 0.5 * (f1a + f1b), 0.5 * (f3b - f3a), Am, Bm};
+      startEnd(bd, ws, j, r, wlo, whi, nc0, count0);
+      StageJoint& c = ws.joint[static_cast<std::size_t>(active++)];
+      c.r = &r;
+      c.j = j;
+      c.f3b = f3b;
+      c.cm = 0.5 * (c1 + c2);
     }
-    double Am = 0.5 * (A1 + A2), Bm = 0.5 * (B1 + B2);
-    if (UNDERTOW_RARELY(bend.beta != 0.0)) {
-      shiftLimits(c1, c2, f3a, f3b, 0.5 * (f2a + f2b), bend, A1, B1, A2, B2, Am, Bm);
-    }
-    double p1 = 0.0, q1 = 0.0, y1lo = -kInf, y1hi = kInf;
-    if (c1 != 0.0) {
-      const double ic = 1.0 / c1;
-      const double rA = (A1 - f1a) * ic, rB = (B1 - f1a) * ic;
-      const bool pos = c1 > 0.0;
-      p1 = 1.0 - f3a * ic;
-      q1 = -f2a * ic;
-      y1lo = pos ? rA : rB;
-      y1hi = pos ? rB : rA;
-      bd.set(nc0++, p1, q1, y1lo, y1hi, 3 * j);
-    } else {
-      ws.sets[static_cast<std::size_t>(count0++)] = quadraticSet(f3a, f2a, f1a - A1, wlo, whi);
-      ws.sets[static_cast<std::size_t>(count0++)] = quadraticSet(-f3a, -f2a, B1 - f1a, wlo, whi);
-    }
-    const double cm = 0.5 * (F4[j] + F4[j + n]) * inv2dt;
-    ReachJoint& r = rows[j];
-    r = ReachJoint{c1, f3a, f2a, f1a, A1, B1, c2, c2 + f3b, f2b, f1b, A2, B2,
-                   cm, 2.0 * cm + f3a, 0.5 * (f2a + f2b), 0.5 * (f1a + f1b), 0.5 * (f3b - f3a), Am, Bm,
-                   p1, q1, y1lo, y1hi};
-    StageJoint& c = ws.joint[static_cast<std::size_t>(active++)];
-    c.r = &r;
-    c.j = j;
-    c.f3b = f3b;
-    c.cm = 0.5 * (c1 + c2);
   }
   const bool viscous = f2_abs > 0.0;  // some f2 != 0 (all joints, also with only_joint)
   // Chord points from the previous stage's active structure, solved for this
@@ -1981,7 +2017,7 @@ void ReachabilityPlanner::bentSets(const DynamicsSignature& sig, const PlannerLi
     }
     double lo = 0.0, hi = 0.0;
     if (!detail::controllableStage(sig, lim, k, x_lo_(k + 1), x_hi_(k + 1), x_floor_(k), x_cap_(k), ws_, lo, hi, -1,
-                                   nullptr, bendAt(k))) {
+                                   nullptr, bendAt(k), nullptr, reachRow(sig, k))) {
       continue;
     }
     // The union with the set without bends (from which the unbent step reaches

@@ -634,11 +634,15 @@ double intervalMargin(const DynamicsSignature& signature, const PlannerLimits& l
 /// set if a disjoint faster component exists. False if empty. reach_out
 /// (joints entries, or null; only_joint < 0): interval k's ReachJoint, as
 /// reachCoefficients with the same bend gives it (a by-product: the forward
-/// pass reuses the backward pass's coefficients).
+/// pass reuses the backward pass's coefficients). reach_in (joints entries,
+/// or null; only_joint < 0): interval k's ReachJoint without bend
+/// (reachCoefficients' or an earlier stage's reach_out), taken instead of
+/// the signature's columns (the bend moves its limits; the same values).
 bool controllableStage(const DynamicsSignature& signature, const PlannerLimits& limits, int k,
                        double L, double H, double s_lo, double s_hi, StageWorkspace& ws,
                        double& lo, double& hi, int only_joint = -1, bool* island = nullptr,
-                       const IntervalBend& bend = {}, ReachJoint* reach_out = nullptr);
+                       const IntervalBend& bend = {}, ReachJoint* reach_out = nullptr,
+                       const ReachJoint* reach_in = nullptr);
 /// One forward step: y = the largest x_{k+1} in [L, H] reachable from x_k = s
 /// (exact). False (y = the nearest bound) if none is, e.g. by rounding.
 bool reachHighest(const DynamicsSignature& signature, const PlannerLimits& limits, int k, double s,
