@@ -188,10 +188,10 @@ inline double gapPair(const Bounds& bd, int nc, double w0, double w, double& g0)
     const __m128d Lo = _mm_loadu_pd(bd.lo + m), Hi = _mm_loadu_pd(bd.hi + m);
     const __m128d t0 = _mm_mul_pd(_mm_add_pd(_mm_mul_pd(P, W0), Q), W0);
     const __m128d t = _mm_mul_pd(_mm_add_pd(_mm_mul_pd(P, W), Q), W);
-    lo0 = _mm_max_pd(_mm_add_pd(t0, Lo), lo0);
-    hi0 = _mm_min_pd(_mm_add_pd(t0, Hi), hi0);
-    lo = _mm_max_pd(_mm_add_pd(t, Lo), lo);
-    hi = _mm_min_pd(_mm_add_pd(t, Hi), hi);
+    lo0 = _mm_max_pd(lo0, _mm_add_pd(t0, Lo));
+    hi0 = _mm_min_pd(hi0, _mm_add_pd(t0, Hi));
+    lo = _mm_max_pd(lo, _mm_add_pd(t, Lo));
+    hi = _mm_min_pd(hi, _mm_add_pd(t, Hi));
   }
   const __m128d d0 = _mm_sub_pd(_mm_min_pd(hi0, _mm_unpackhi_pd(hi0, hi0)), _mm_max_pd(lo0, _mm_unpackhi_pd(lo0, lo0)));
   const __m128d d = _mm_sub_pd(_mm_min_pd(hi, _mm_unpackhi_pd(hi, hi)), _mm_max_pd(lo, _mm_unpackhi_pd(lo, lo)));
@@ -344,8 +344,8 @@ bool stageBound(const StageWorkspace& ws, int source, bool lower, int fixed, dou
     }
     return false;
   }
-  const StageJoint& c = ws.joint[static_cast<std::size_t>(source / 3)];
-  const ReachJoint& r = *c.r;
+  const std::size_t j = static_cast<std::size_t>(source / 3);
+  const ReachJoint& r = ws.stage_rows[j];
   double alpha = 0.0, p = 0.0, beta = 0.0, A = 0.0, B = 0.0;
   if (source % 3 == 1) {
     const double sigma2 = 1.0 / (root_L + omega), iota2 = root_L * omega * sigma2;
@@ -357,8 +357,9 @@ bool stageBound(const StageWorkspace& ws, int source, bool lower, int fixed, dou
     B = r.B2;
   } else {
     const double sigma3 = 1.0 / (root_m + nu), iota3 = root_m * nu * sigma3;
-    alpha = c.cm + 0.5 * r.f3a + 0.5 * r.bm * sigma3;
-    const double gamma3 = -c.cm + 0.5 * c.f3b + 0.5 * r.bm * sigma3;
+    const double cm = 0.5 * (r.c1 + r.c2);
+    alpha = cm + 0.5 * r.f3a + 0.5 * r.bm * sigma3;
+    const double gamma3 = -cm + 0.5 * ws.stage_f3b[j] + 0.5 * r.bm * sigma3;
     beta = r.f1m + r.bm * iota3;
     if (alpha == 0.0) return false;
     p = -gamma3 / alpha;
@@ -423,10 +424,10 @@ struct ExactCondition {
       U = lower ? L : H;
       return lower || !std::isinf(H);
     }
-    const StageJoint& c = ws.joint[static_cast<std::size_t>(source / 3)];
-    r = c.r;
-    f3b = c.f3b;
-    cm = c.cm;
+    const std::size_t j = static_cast<std::size_t>(source / 3);
+    r = ws.stage_rows + j;
+    f3b = ws.stage_f3b[j];
+    cm = 0.5 * (r->c1 + r->c2);
     kind = 1 + source % 3;
     if (kind == 1) {
       if (r->c1 == 0.0) return false;
@@ -724,7 +725,6 @@ bool lowestComponent(const IntervalPair* sets, int count, double lo, double hi, 
 
 void StageWorkspace::reserve(int joints) {
   const std::size_t count = static_cast<std::size_t>(3 * joints + 1);
-  joint.resize(static_cast<std::size_t>(joints));
   reach.resize(static_cast<std::size_t>(joints));
   stage_reach.resize(static_cast<std::size_t>(joints));
   for (std::vector<double>* v : {&bound_p, &bound_q, &bound_lo, &bound_hi}) v->resize(count + 1);
@@ -866,7 +866,6 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
   const Bounds bd(ws);
   bd.set(0, 0.0, 0.0, L, H, -1);
   int nc0 = 1, count0 = 0;
-  int active = 0;
   const int j_begin = only_joint < 0 ? 0 : only_joint, j_end = only_joint < 0 ? n : only_joint + 1;
   // |f2| at both ends, largest (viscous iff > 0), over all joints.
   double f2_abs = 0.0;
@@ -890,61 +889,62 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
       }
       f2_abs = std::max(f2_abs, std::max(std::abs(r.f2a), std::abs(r.be)));
       startEnd(bd, ws, j, r, wlo, whi, nc0, count0);
-      StageJoint& c = ws.joint[static_cast<std::size_t>(active++)];
-      c.r = &r;
-      c.j = j;
-      c.f3b = f3b;
-      c.cm = 0.5 * (r.c1 + r.c2);
     }
   } else {
-    for (int j = j_begin; j < j_end; ++j) {
-      const double c1 = F4[j] * inv2dt;
-      const double f3a = F3[j], f2a = F2[j], f1a = F1[j];
-      const double f2b = F2[j + n], f3b = F3[j + n], f1b = F1[j + n], c2 = F4[j + n] * inv2dt;
-      f2_abs = std::max(f2_abs, std::max(std::abs(f2a), std::abs(f2b)));
-      double A1 = col.u_min[j], B1 = col.u_max[j], A2 = A1, B2 = B1;
-      if (col.p_min != nullptr) {
-        A1 = std::max(A1, col.p_min[j]);
-        A2 = std::max(A2, col.p_min[j + n]);
+    // The columns' rows, with and without the bend's limit moves.
+    auto column_rows = [&](auto bent) {
+      for (int j = j_begin; j < j_end; ++j) {
+        const double c1 = F4[j] * inv2dt;
+        const double f3a = F3[j], f2a = F2[j], f1a = F1[j];
+        const double f2b = F2[j + n], f3b = F3[j + n], f1b = F1[j + n], c2 = F4[j + n] * inv2dt;
+        f2_abs = std::max(f2_abs, std::max(std::abs(f2a), std::abs(f2b)));
+        double A1 = col.u_min[j], B1 = col.u_max[j], A2 = A1, B2 = B1;
+        if (col.p_min != nullptr) {
+          A1 = std::max(A1, col.p_min[j]);
+          A2 = std::max(A2, col.p_min[j + n]);
+        }
+        if (col.p_max != nullptr) {
+          B1 = std::min(B1, col.p_max[j]);
+          B2 = std::min(B2, col.p_max[j + n]);
+        }
+        double Am = 0.5 * (A1 + A2), Bm = 0.5 * (B1 + B2);
+        if constexpr (decltype(bent)::value) {
+          shiftLimits(c1, c2, f3a, f3b, 0.5 * (f2a + f2b), bend, A1, B1, A2, B2, Am, Bm);
+        }
+        const double cm = 0.5 * (F4[j] + F4[j + n]) * inv2dt;
+        rows[j] = ReachJoint{c1, f3a, f2a, f1a, A1, B1, c2, c2 + f3b, f2b, f1b, A2, B2,
+                             cm, 2.0 * cm + f3a, 0.5 * (f2a + f2b), 0.5 * (f1a + f1b), 0.5 * (f3b - f3a), Am, Bm};
+        startEnd(bd, ws, j, rows[j], wlo, whi, nc0, count0);
       }
-      if (col.p_max != nullptr) {
-        B1 = std::min(B1, col.p_max[j]);
-        B2 = std::min(B2, col.p_max[j + n]);
-      }
-      double Am = 0.5 * (A1 + A2), Bm = 0.5 * (B1 + B2);
-      if (UNDERTOW_RARELY(bend.beta != 0.0)) {
-        shiftLimits(c1, c2, f3a, f3b, 0.5 * (f2a + f2b), bend, A1, B1, A2, B2, Am, Bm);
-      }
-      const double cm = 0.5 * (F4[j] + F4[j + n]) * inv2dt;
-      ReachJoint& r = rows[j];
-      r = ReachJoint{c1, f3a, f2a, f1a, A1, B1, c2, c2 + f3b, f2b, f1b, A2, B2,
-                     cm, 2.0 * cm + f3a, 0.5 * (f2a + f2b), 0.5 * (f1a + f1b), 0.5 * (f3b - f3a), Am, Bm};
-      startEnd(bd, ws, j, r, wlo, whi, nc0, count0);
-      StageJoint& c = ws.joint[static_cast<std::size_t>(active++)];
-      c.r = &r;
-      c.j = j;
-      c.f3b = f3b;
-      c.cm = 0.5 * (c1 + c2);
+    };
+    if (UNDERTOW_RARELY(bend.beta != 0.0)) {
+      column_rows(std::true_type{});
+    } else {
+      column_rows(std::false_type{});
     }
   }
+  ws.stage_rows = rows;
+  ws.stage_f3b = F3 + n;
   const bool viscous = f2_abs > 0.0;  // some f2 != 0 (all joints, also with only_joint)
   // Chord points from the previous stage's active structure, solved for this
   // stage's coefficients; the first round then only confirms them.
   StageWorkspace::Structure& st = ws.structure;
-  const bool predict = viscous && only_joint < 0 && active == n;
+  const bool predict = viscous && only_joint < 0;
   double w_pred = 0.0;  // the predicted top (0: none)
-  // Newton starts from the previous top, extrapolated linearly where the two
-  // previous stages converged in turn (one iteration fewer).
-  const bool extrapolate = st.k_last == k + 1 && st.k_older == k + 2 && st.w_last == st.w && st.omega_last == st.omega;
-  if (predict && st.valid && st.pair && st.ymax == st.lower &&
-      ((extrapolate && pairTop(ws, st, root_L, root_m, L, H, 2.0 * st.w - st.w_older,
-                               2.0 * st.omega - st.omega_older, omega, nu, w_pred)) ||
-       pairTop(ws, st, root_L, root_m, L, H, st.w, st.omega, omega, nu, w_pred))) {
-  } else if (predict && st.valid) {
-    double sa0 = wlo, sb0 = whi;
-    if (count0 == 0 || lowestComponent(ws.sets.data(), count0, wlo, whi, sa0, sb0)) {
-      const ChordMap map{ws, st, nc0, root_L, root_m, L, H, sa0, whi, sb0};
-      chordFixedPoint(map, st, omega, nu);
+  if (predict && st.valid) {
+    // Newton starts from the previous top, extrapolated linearly where the
+    // two previous stages converged in turn (one iteration fewer).
+    const bool extrapolate =
+        st.k_last == k + 1 && st.k_older == k + 2 && st.w_last == st.w && st.omega_last == st.omega;
+    if (!(st.pair && st.ymax == st.lower &&
+          ((extrapolate && pairTop(ws, st, root_L, root_m, L, H, 2.0 * st.w - st.w_older,
+                                   2.0 * st.omega - st.omega_older, omega, nu, w_pred)) ||
+           pairTop(ws, st, root_L, root_m, L, H, st.w, st.omega, omega, nu, w_pred)))) {
+      double sa0 = wlo, sb0 = whi;
+      if (count0 == 0 || lowestComponent(ws.sets.data(), count0, wlo, whi, sa0, sb0)) {
+        const ChordMap map{ws, st, nc0, root_L, root_m, L, H, sa0, whi, sb0};
+        chordFixedPoint(map, st, omega, nu);
+      }
     }
   }
   for (int round = 0; round < kRounds; ++round) {
@@ -956,26 +956,26 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
     };
     const double sigma2 = 1.0 / (root_L + omega), iota2 = root_L * omega * sigma2;
     const double sigma3 = 1.0 / (root_m + nu), iota3 = root_m * nu * sigma3;
-    for (int i = 0; i < active; ++i) {
-      const StageJoint& c = ws.joint[static_cast<std::size_t>(i)];
-      const ReachJoint& r = *c.r;
+    for (int j = j_begin; j < j_end; ++j) {
+      const ReachJoint& r = rows[j];
       const double alpha = r.al + r.be * sigma2;
       const double beta = r.f1b + r.be * iota2;
       if (alpha != 0.0) {
         const double ia = 1.0 / alpha;
-        add(alpha, r.c2 * ia, (r.A2 - beta) * ia, (r.B2 - beta) * ia, 3 * c.j + 1);
+        add(alpha, r.c2 * ia, (r.A2 - beta) * ia, (r.B2 - beta) * ia, 3 * j + 1);
       } else {
         ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(-r.c2, 0.0, beta - r.A2, wlo, whi);
         ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(r.c2, 0.0, r.B2 - beta, wlo, whi);
       }
       // Middle control point: u = cm (y - s) + (f3_k y + f3_{k+1} s)/2 +
       // f2m sqrt((s + y)/2) + f1m.
-      const double alpha3 = c.cm + 0.5 * r.f3a + 0.5 * r.bm * sigma3;
-      const double gamma3 = -c.cm + 0.5 * c.f3b + 0.5 * r.bm * sigma3;
+      const double cm = 0.5 * (r.c1 + r.c2);
+      const double alpha3 = cm + 0.5 * r.f3a + 0.5 * r.bm * sigma3;
+      const double gamma3 = -cm + 0.5 * F3[j + n] + 0.5 * r.bm * sigma3;
       const double beta3 = r.f1m + r.bm * iota3;
       if (alpha3 != 0.0) {
         const double ia = 1.0 / alpha3;
-        add(alpha3, -gamma3 * ia, (r.Am - beta3) * ia, (r.Bm - beta3) * ia, 3 * c.j + 2);
+        add(alpha3, -gamma3 * ia, (r.Am - beta3) * ia, (r.Bm - beta3) * ia, 3 * j + 2);
       } else {
         ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(gamma3, 0.0, beta3 - r.Am, wlo, whi);
         ws.sets[static_cast<std::size_t>(count++)] = quadraticSet(-gamma3, 0.0, r.Bm - beta3, wlo, whi);

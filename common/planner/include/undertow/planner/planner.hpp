@@ -526,16 +526,6 @@ struct YBound {
   double p = 0, q = 0, r = 0;
   int source = -1;  ///< 3 j (start end), 3 j + 1 (far end), 3 j + 2 (midpoint), -1 (K_{k+1})
 };
-struct ReachJoint;
-/// controllableStage's per-joint coefficients of interval k (the same in
-/// every chord round): the joint's ReachJoint (reach_out or
-/// StageWorkspace::stage_reach) and what it does not hold.
-struct StageJoint {
-  const ReachJoint* r = nullptr;
-  int j = 0;
-  double f3b = 0;  ///< f3 at t_{k+1}
-  double cm = 0;   ///< (c1 + c2) / 2 (ReachJoint::cm rounds (f4_k + f4_{k+1}) / (4 dt))
-};
 /// reachHighest's per-joint coefficients of interval k (start end, far end,
 /// middle point; the same for every x_k).
 struct ReachJoint {
@@ -550,7 +540,13 @@ struct ReachJoint {
   double p1 = 0, q1 = 0, y1lo = 0, y1hi = 0;
 };
 struct StageWorkspace {
-  std::vector<StageJoint> joint;
+  /// controllableStage's per-joint coefficients of interval k (the same in
+  /// every chord round): the joints' ReachJoint rows (reach_out or
+  /// stage_reach) and f3 at t_{k+1} (the signature's column); the midpoint's
+  /// inertia term is (c1 + c2) / 2 there (ReachJoint::cm rounds (f4_k +
+  /// f4_{k+1}) / (4 dt) differently).
+  const ReachJoint* stage_rows = nullptr;
+  const double* stage_f3b = nullptr;
   /// reachHighest's coefficients (scratch).
   std::vector<ReachJoint> reach;
   /// controllableStage's rows where it has no reach_out (scratch).
