@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -9,6 +10,10 @@
 #include <vector>
 
 #include "undertow/planner/planner.hpp"
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace undertow {
 
@@ -30,6 +35,30 @@ namespace {
   throw std::invalid_argument("undertow::planner: " + what);
 }
 
+// True when the sum of a[0 .. size) is finite, which every entry then is (an
+// inf or NaN makes any sum inf or NaN); false also when a finite sum
+// overflows.
+bool sumFinite(const double* a, Eigen::Index size) {
+  double sum = 0.0;
+  Eigen::Index i = 0;
+#if defined(__SSE2__)
+  // Eight at a time into four aligned pairs (the first entry alone when a is
+  // not 16-byte aligned).
+  if (size > 0 && (reinterpret_cast<std::uintptr_t>(a) & 15) != 0) sum = a[i++];
+  __m128d s0 = _mm_setzero_pd(), s1 = s0, s2 = s0, s3 = s0;
+  for (; i + 8 <= size; i += 8) {
+    s0 = _mm_add_pd(s0, _mm_load_pd(a + i));
+    s1 = _mm_add_pd(s1, _mm_load_pd(a + i + 2));
+    s2 = _mm_add_pd(s2, _mm_load_pd(a + i + 4));
+    s3 = _mm_add_pd(s3, _mm_load_pd(a + i + 6));
+  }
+  const __m128d s = _mm_add_pd(_mm_add_pd(s0, s1), _mm_add_pd(s2, s3));
+  sum += _mm_cvtsd_f64(s) + _mm_cvtsd_f64(_mm_unpackhi_pd(s, s));
+#endif
+  for (; i < size; ++i) sum += a[i];
+  return std::isfinite(sum);
+}
+
 void checkMatrix(const Eigen::MatrixXd& m, const char* name, int joints, int samples) {
   if (m.rows() != joints || m.cols() != samples) {
     std::ostringstream os;
@@ -37,8 +66,7 @@ void checkMatrix(const Eigen::MatrixXd& m, const char* name, int joints, int sam
        << samples << " (joints x samples)";
     fail(os.str());
   }
-  // x * 0 is 0 for finite x, NaN otherwise: one vectorised pass.
-  if ((m.array() * 0.0).sum() == 0.0) return;
+  if (sumFinite(m.data(), m.size())) return;
   for (int k = 0; k < samples; ++k) {
     for (int j = 0; j < joints; ++j) {
       if (!std::isfinite(m(j, k))) {

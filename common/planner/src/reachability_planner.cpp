@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <cstddef>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -1557,16 +1558,20 @@ void clearPlan(Plan& plan) {
   plan.binding_fraction = 0.0;
 }
 
-// A short message in a fixed buffer: text, %g doubles and %d ints as
-// snprintf writes them (std::to_chars' printf-style general format).
+// A short message in a fixed buffer: string literals (copied whole), %g
+// doubles and %d ints as snprintf writes them (std::to_chars' printf-style
+// general format).
 struct MessageText {
   char buf[512];
   std::size_t len = 0;
-  MessageText& operator<<(const char* s) {
-    while (*s != '\0' && len + 1 < sizeof buf) buf[len++] = *s++;
+  template <std::size_t L>
+  MessageText& operator<<(const char (&s)[L]) {
+    const std::size_t count = std::min(L - 1, sizeof buf - 1 - len);
+    std::memcpy(buf + len, s, count);
+    len += count;
     return *this;
   }
-  template <class T>
+  template <class T, class = std::enable_if_t<std::is_arithmetic_v<T>>>
   MessageText& operator<<(T v) {
     const std::to_chars_result r = std::is_floating_point_v<T>
                                        ? std::to_chars(buf + len, buf + sizeof buf - 1, static_cast<double>(v),
@@ -2386,8 +2391,13 @@ void ReachabilityPlanner::solveRateLimited(const DynamicsSignature& sig, const P
   markSpeedBounds(res.x, lim, plan);
   MessageText m;
   m << "Optimal: T = " << plan.duration_s << " s over base T1 = " << sig.grid.duration()
-    << " s with the current-rate limit R = " << R << " /s (interior point, " << nlp << " iterations, from "
-    << (rounds_failed ? "the plan without the rate" : "the rounds' plan") << "), worst margin " << plan.worst_margin
+    << " s with the current-rate limit R = " << R << " /s (interior point, " << nlp << " iterations, from ";
+  if (rounds_failed) {
+    m << "the plan without the rate";
+  } else {
+    m << "the rounds' plan";
+  }
+  m << "), worst margin " << plan.worst_margin
     << " (fine grid " << plan.worst_margin_fine << "), joint " << plan.binding_joint << " at its limit on "
     << 100.0 * plan.binding_fraction << "% of the samples";
   plan.message.assign(m.buf, m.len);
