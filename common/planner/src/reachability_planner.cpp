@@ -1907,6 +1907,10 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
   // once it has one (y1 <= the top of K_{i+1}, y2 <= the top of K_{i+2}).
   const double top1 = std::sqrt(x_hi_(i + 1)), top2 = i + 2 < N ? std::sqrt(x_hi_(i + 2)) : 0.0;
   const double sqrt_prev = std::isnan(prev) ? 0.0 : std::sqrt(prev);
+  const ReachStep reuse = next_step_;
+  next_step_.k = -1;
+  // The last exact evaluation's state and reach steps (x_{i+1}, x_{i+2}).
+  double last_v = -1.0, last_y1 = 0.0, last_y2 = 0.0;
   auto cost = [&](double v, double cutoff, bool& exact) {
     const bool bound = cutoff < kInf;
     cutoff *= 1.0 + 1e-12;  // rounding of the bounds
@@ -1921,8 +1925,10 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
         return lb;
       }
     }
-    if (!detail::reachHighestFrom(reach_a, sig, lim, i, v, x_lo_(i + 1), x_hi_(i + 1), ws_, y1,
-                                  nullptr, bend_a)) {
+    if (v == reuse.from && i == reuse.k) {
+      y1 = reuse.to;
+    } else if (!detail::reachHighestFrom(reach_a, sig, lim, i, v, x_lo_(i + 1), x_hi_(i + 1), ws_, y1, nullptr,
+                                         bend_a)) {
       return kInf;
     }
     const double s1 = std::sqrt(y1);
@@ -1941,21 +1947,35 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
       }
       c += 2.0 * dt / (s1 + std::sqrt(y2));
     }
+    last_v = v;
+    last_y1 = y1;
+    last_y2 = y2;
     return c;
+  };
+  // The state chosen: its second reach step for stage i + 1's first (its
+  // exact evaluation is the last one where it is hi or lo).
+  auto chosen = [&](double v) {
+    if (v == last_v && i + 2 < N) next_step_ = {i + 1, last_y1, last_y2};
+    return v;
   };
   if (!(lo < hi) || std::isinf(hi)) return hi;
   bool exact = true;
   const double c_hi = cost(hi, kInf, exact);
   if (std::isinf(c_hi)) return hi;
+  const double y1_hi = last_y1, y2_hi = last_y2;
+  auto chosenHi = [&] {
+    if (i + 2 < N) next_step_ = {i + 1, y1_hi, y2_hi};
+    return hi;
+  };
   const double whi = std::sqrt(hi), wlo = std::sqrt(lo), tol = 1e-7 * whi;
   // A range within the search's tolerance: the better end.
   if (whi - wlo <= tol) {
-    if (!(cost(lo, kInf, exact) <= c_hi)) return hi;
+    if (!(cost(lo, kInf, exact) <= c_hi)) return chosenHi();
     ++lookahead;
-    return lo;
+    return chosen(lo);
   }
   // Monotone here (a slightly smaller x_i is not better): keep the greedy choice.
-  if (!(cost(hi * (1.0 - 1e-4), kInf, exact) < c_hi)) return hi;
+  if (!(cost(hi * (1.0 - 1e-4), kInf, exact) < c_hi)) return chosenHi();
   // In w = sqrt(x_i): a scan (16 points at the first stage, else 12, fewer
   // where the range is narrow: spacing at most sqrt(hi) / 48, at least 6
   // points), then the kink or vertex around its best.
@@ -1972,6 +1992,7 @@ void ReachabilityPlanner::greedyForward(const DynamicsSignature& sig, const Plan
   const int N = sig.grid.samples;
   const double none = std::numeric_limits<double>::quiet_NaN();
   std::fill(below_.begin(), below_.end(), 0);
+  next_step_.k = -1;
   x_(0) = x_hi_(0);
   auto singularStage = [&](int k) { return singular_[static_cast<std::size_t>(k)] || singular_[static_cast<std::size_t>(k) + 1]; };
   if (N > 2 && singularStage(0)) {

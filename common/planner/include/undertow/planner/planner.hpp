@@ -185,7 +185,10 @@
 //                         or the parabola's vertex until the bracket is 1e-7
 //                         sqrt(x_k) wide or the cost is within a relative
 //                         1e-9 of its convex lower bound, detail::
-//                         minimizeKinked; counted in Plan::lookahead_stages);
+//                         minimizeKinked; a stage's first reach step from its
+//                         top is the previous stage's second where the state
+//                         kept there reaches exactly that top (the same call,
+//                         not repeated); counted in Plan::lookahead_stages);
 //       estimateBends     the bends from the plan (above);
 //       bentSets          K_k again with the bend next to the ridden tops,
 //                         united with the unbent sets (above);
@@ -792,6 +795,14 @@ class ReachabilityPlanner {
   std::vector<char> singular_;
   // per sample: greedyForward's look-ahead chose x_k below the highest state
   std::vector<char> below_;
+  // chooseState's last reach step from the state it chose (interval k from
+  // x_k = from to to; k = -1: none), the next stage's first where its top is
+  // that step's start
+  struct ReachStep {
+    int k = -1;
+    double from = 0, to = 0;
+  };
+  ReachStep next_step_;
   // per stage: bentSets recomputes K_k with the bend
   std::vector<char> window_;
   // per joint: bentForward's limits of the current interval with its bend
