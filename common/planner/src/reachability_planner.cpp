@@ -1240,63 +1240,85 @@ template <class Source>
   if (j0 >= 0) {
     double cur = ohi, nc = std::sqrt(0.5 * (s + cur * cur));
     double nlo = -1.0;  // sqrt((s + max(ylo, 0))/2), when first needed
-    bool empty = false;
+    int bound_by = -1;  // the condition of the last move: 2 j (far end) or 2 j + 1 (middle point)
+    // Joint j's far-end / middle-point condition at cur: 1 if it lowered
+    // cur to its highest point below, 0 if it holds, -1 if it has none.
+    auto endStep = [&](int j) {
+      const ReachJoint& c = rc[j];
+      const ReachLimits l = limitsOf(j);
+      const double al = c.al, be = c.be, A2 = l.A2, B2 = l.B2;
+      const double ga = c.f1b - c.c2 * s;
+      const double v = (al * cur + be) * cur + ga;
+      if (!(v < A2 || v > B2)) return 0;
+      double top = 0.0;
+      const bool any = v < A2 ? quadraticTop(al, be, ga - A2, olo, cur, top)
+                              : quadraticTop(-al, -be, B2 - ga, olo, cur, top);
+      if (!any) return -1;
+      if (!(top < cur)) return 0;
+      cur = top;
+      nc = std::sqrt(0.5 * (s + cur * cur));
+      bound_by = 2 * j;
+      return 1;
+    };
+    auto midStep = [&](int j) {
+      const ReachJoint& c = rc[j];
+      const ReachLimits l = limitsOf(j);
+      const double am = c.am, bm = c.bm, Am = l.Am, Bm = l.Bm;
+      const double gm = c.f1m - 2.0 * c.cm * s + c.f3d * s;
+      const double vm = (am * nc + bm) * nc + gm;
+      if (!(vm < Am || vm > Bm)) return 0;
+      if (nlo < 0.0) nlo = std::sqrt(0.5 * (s + std::max(ylo, 0.0)));
+      double t = 0.0;
+      const bool any = vm < Am ? quadraticTop(am, bm, gm - Am, nlo, nc, t)
+                               : quadraticTop(-am, -bm, Bm - gm, nlo, nc, t);
+      if (!any) return -1;
+      const double top = std::clamp(std::sqrt(std::max(2.0 * t * t - s, 0.0)), olo, ohi);
+      if (!(top < cur)) return 0;
+      cur = top;
+      nc = std::sqrt(0.5 * (s + cur * cur));
+      bound_by = 2 * j + 1;
+      return 1;
+    };
     // Checks in a row that moved nothing (the joints before j0 at the top):
     // after 2 n of them the rest of the walk would move nothing either.
     const int checks = 2 * n;
     int still = 2 * j0;
+    bool empty = false;
+    // The condition that ended the last walk of this interval first (the
+    // look-ahead's steps from neighbouring states end alike); if it moves
+    // the top, every condition is checked again from there.
+    StageWorkspace::WalkHint& hint = ws.walk_hint[k & 1];
+    if (hint.k == k && hint.condition >= 0 && hint.condition < checks) {
+      const int moved = hint.condition & 1 ? midStep(hint.condition >> 1) : endStep(hint.condition >> 1);
+      empty = moved < 0;
+      if (moved > 0) {
+        j0 = 0;
+        still = 0;
+      }
+    }
     for (int pass = 0; pass <= 4 * n + 1 && !empty && still < checks; ++pass) {
       bool moved = false;
       for (int j = pass == 0 ? j0 : 0; j < n; ++j) {
-        const ReachJoint& c = rc[j];
-        const ReachLimits l = limitsOf(j);
-        const double al = c.al, be = c.be, A2 = l.A2, B2 = l.B2;
-        const double ga = c.f1b - c.c2 * s;
-        const double v = (al * cur + be) * cur + ga;
-        bool step = false;
-        if (v < A2 || v > B2) {
-          double top = 0.0;
-          const bool any = v < A2 ? quadraticTop(al, be, ga - A2, olo, cur, top)
-                                  : quadraticTop(-al, -be, B2 - ga, olo, cur, top);
-          if (!any) {
-            empty = true;
-            break;
-          }
-          if (top < cur) {
-            cur = top;
-            nc = std::sqrt(0.5 * (s + cur * cur));
-            step = true;
-          }
+        int step = endStep(j);
+        if (step < 0) {
+          empty = true;
+          break;
         }
-        moved = moved || step;
-        still = step ? 0 : still + 1;
+        moved = moved || step > 0;
+        still = step > 0 ? 0 : still + 1;
         if (still == checks) break;
-        const double am = c.am, bm = c.bm, Am = l.Am, Bm = l.Bm;
-        const double gm = c.f1m - 2.0 * c.cm * s + c.f3d * s;
-        const double vm = (am * nc + bm) * nc + gm;
-        step = false;
-        if (vm < Am || vm > Bm) {
-          if (nlo < 0.0) nlo = std::sqrt(0.5 * (s + std::max(ylo, 0.0)));
-          double t = 0.0;
-          const bool any = vm < Am ? quadraticTop(am, bm, gm - Am, nlo, nc, t)
-                                   : quadraticTop(-am, -bm, Bm - gm, nlo, nc, t);
-          if (!any) {
-            empty = true;
-            break;
-          }
-          const double top = std::clamp(std::sqrt(std::max(2.0 * t * t - s, 0.0)), olo, ohi);
-          if (top < cur) {
-            cur = top;
-            nc = std::sqrt(0.5 * (s + cur * cur));
-            step = true;
-          }
+        step = midStep(j);
+        if (step < 0) {
+          empty = true;
+          break;
         }
-        moved = moved || step;
-        still = step ? 0 : still + 1;
+        moved = moved || step > 0;
+        still = step > 0 ? 0 : still + 1;
         if (still == checks) break;
       }
       if (!moved) break;
     }
+    if (bound_by >= 0) hint = {k, bound_by};
     if (!empty && cur >= olo) {
       y = cur * cur;
       return true;

@@ -589,6 +589,15 @@ struct StageWorkspace {
     int k_last = -1, k_older = -1;
     double w_last = 0.0, omega_last = 0.0, w_older = 0.0, omega_older = 0.0;
   } structure;
+  /// The condition whose highest point ended a forward step's walk (the lazy
+  /// walk below the top, detail::reachHighestFrom) of interval k: 2 j for
+  /// joint j's far end, 2 j + 1 for its middle point (-1 = none), one slot
+  /// per parity of k (the look-ahead alternates two intervals); the next
+  /// walk of that interval checks it first.
+  struct WalkHint {
+    int k = -1, condition = -1;
+  };
+  WalkHint walk_hint[2];
   void reserve(int joints);
 };
 /// The fixed bend of one interval (Plan::bend) and the x at its middle the
