@@ -1390,6 +1390,52 @@ TEST(ReachabilityPlanner, ReachRowsStartRangeMeetsTheStartLimits) {
   EXPECT_GT(checked, 200);
 }
 
+// The forward step's walk checks the condition that ended the last walk of
+// the interval first (StageWorkspace::walk_hint); whichever condition the
+// hint names, the step reaches the same x_{k+1} as from a fresh workspace,
+// bit for bit, and that x_{k+1} is the highest the interval's conditions
+// allow (a finer scan above it finds no feasible point): paper path, viscous
+// terms, states across each set.
+TEST(ReachabilityPlanner, WalkHintDoesNotChangeTheStep) {
+  const test::PlanningProblem p = test::paperPlanningProblem(PaperPath().duration() / 80);
+  const DynamicsSignature& sig = p.signature;
+  const int n = sig.joints(), N = sig.grid.samples;
+  ReachabilityPlanner planner;
+  Plan plan;
+  ASSERT_NO_FATAL_FAILURE(runFirstPasses(planner, sig, p.limits, plan));
+  const Eigen::VectorXd lo = planner.setLower(), hi = planner.setUpper();
+  std::vector<detail::ReachJoint> row(static_cast<std::size_t>(n));
+  int walks = 0, compared = 0;
+  for (int k = 0; k + 1 < N; ++k) {
+    detail::reachCoefficients(sig, p.limits, k, row.data());
+    for (int m = 0; m <= 6; ++m) {
+      const double s = lo(k) + (hi(k) - lo(k)) * m / 6.0;
+      detail::StageWorkspace fresh;
+      fresh.reserve(n);
+      double y0 = 0.0;
+      if (!detail::reachHighestFrom(row.data(), sig, p.limits, k, s, lo(k + 1), hi(k + 1), fresh, y0)) continue;
+      const detail::StageWorkspace::WalkHint ended = fresh.walk_hint[k & 1];
+      if (ended.k == k) {
+        ++walks;
+        EXPECT_GE(detail::intervalMargin(sig, p.limits, k, s, y0), -1e-9) << k << " " << s;
+        EXPECT_LT(detail::intervalMargin(sig, p.limits, k, s, std::min(hi(k + 1), y0 * (1.0 + 1e-6))), 0.0)
+            << k << " " << s;
+      }
+      for (int c = 0; c < 2 * n; ++c) {
+        detail::StageWorkspace ws;
+        ws.reserve(n);
+        ws.walk_hint[k & 1] = {k, c};
+        double y = 0.0;
+        EXPECT_TRUE(detail::reachHighestFrom(row.data(), sig, p.limits, k, s, lo(k + 1), hi(k + 1), ws, y));
+        EXPECT_EQ(y, y0) << k << " " << s << " hint " << c;
+        ++compared;
+      }
+    }
+  }
+  EXPECT_GT(walks, 20);
+  EXPECT_GT(compared, 500);
+}
+
 // A second bend pass (PlannerOptions::bend_passes 2: bends re-estimated from
 // the first bent plan, the sets rebuilt from the unbent ones again) on the
 // paper path at N = 201 / 721: faster than one pass (measured 0.023 / 0.0037 %),
