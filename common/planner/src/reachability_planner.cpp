@@ -892,30 +892,46 @@ bool controllableStage(const DynamicsSignature& sig, const PlannerLimits& lim, i
       startEnd(bd, ws, j, r, wlo, whi, nc0, count0);
     }
   } else {
-    // The columns' rows, with and without the bend's limit moves.
+    // The columns' rows, with and without the bend's limit moves (the start
+    // end's values first: fewer live at once).
     auto column_rows = [&](auto bent) {
+      const double root = decltype(bent)::value ? rootShift(bend) : 0.0;
       for (int j = j_begin; j < j_end; ++j) {
+        ReachJoint& r = rows[j];
         const double c1 = F4[j] * inv2dt;
         const double f3a = F3[j], f2a = F2[j], f1a = F1[j];
+        const double A1u = col.p_min != nullptr ? std::max(col.u_min[j], col.p_min[j]) : col.u_min[j];
+        const double B1u = col.p_max != nullptr ? std::min(col.u_max[j], col.p_max[j]) : col.u_max[j];
+        double A1 = A1u, B1 = B1u;
+        if constexpr (decltype(bent)::value) shiftStart(c1, bend, A1, B1);
+        r.c1 = c1;
+        r.f3a = f3a;
+        r.f2a = f2a;
+        r.f1a = f1a;
+        r.A1 = A1;
+        r.B1 = B1;
+        startEnd(bd, ws, j, r, wlo, whi, nc0, count0);
         const double f2b = F2[j + n], f3b = F3[j + n], f1b = F1[j + n], c2 = F4[j + n] * inv2dt;
         f2_abs = std::max(f2_abs, std::max(std::abs(f2a), std::abs(f2b)));
-        double A1 = col.u_min[j], B1 = col.u_max[j], A2 = A1, B2 = B1;
-        if (col.p_min != nullptr) {
-          A1 = std::max(A1, col.p_min[j]);
-          A2 = std::max(A2, col.p_min[j + n]);
-        }
-        if (col.p_max != nullptr) {
-          B1 = std::min(B1, col.p_max[j]);
-          B2 = std::min(B2, col.p_max[j + n]);
-        }
-        double Am = 0.5 * (A1 + A2), Bm = 0.5 * (B1 + B2);
-        if constexpr (decltype(bent)::value) {
-          shiftLimits(c1, c2, f3a, f3b, 0.5 * (f2a + f2b), bend, A1, B1, A2, B2, Am, Bm);
-        }
+        double A2 = col.p_min != nullptr ? std::max(col.u_min[j], col.p_min[j + n]) : col.u_min[j];
+        double B2 = col.p_max != nullptr ? std::min(col.u_max[j], col.p_max[j + n]) : col.u_max[j];
+        double Am = 0.5 * (A1u + A2), Bm = 0.5 * (B1u + B2);
+        const double bm = 0.5 * (f2a + f2b);
+        if constexpr (decltype(bent)::value) shiftEnd(c1, c2, f3a, f3b, bm, bend, root, A2, B2, Am, Bm);
+        r.c2 = c2;
+        r.al = c2 + f3b;
+        r.be = f2b;
+        r.f1b = f1b;
+        r.A2 = A2;
+        r.B2 = B2;
         const double cm = 0.5 * (F4[j] + F4[j + n]) * inv2dt;
-        rows[j] = ReachJoint{c1, f3a, f2a, f1a, A1, B1, c2, c2 + f3b, f2b, f1b, A2, B2,
-                             cm, 2.0 * cm + f3a, 0.5 * (f2a + f2b), 0.5 * (f1a + f1b), 0.5 * (f3b - f3a), Am, Bm};
-        startEnd(bd, ws, j, rows[j], wlo, whi, nc0, count0);
+        r.cm = cm;
+        r.am = 2.0 * cm + f3a;
+        r.bm = bm;
+        r.f1m = 0.5 * (f1a + f1b);
+        r.f3d = 0.5 * (f3b - f3a);
+        r.Am = Am;
+        r.Bm = Bm;
       }
     };
     if (UNDERTOW_RARELY(bend.beta != 0.0)) {
