@@ -191,7 +191,8 @@
 //                         not repeated); counted in Plan::lookahead_stages);
 //       estimateBends     the bends from the plan (above);
 //       bentSets          K_k again with the bend next to the ridden tops,
-//                         united with the unbent sets (above);
+//                         united with the unbent sets (above); its stages
+//                         start from controllableSets' rows (reach_in);
 //       bentForward       greedyForward's steps with the bends inside them,
 //                         unbent where a bent step finds nothing (Plan::
 //                         unbent_intervals), without the look-ahead: at the
