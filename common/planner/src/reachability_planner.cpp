@@ -2057,7 +2057,7 @@ void ReachabilityPlanner::greedyForward(const DynamicsSignature& sig, const Plan
 
 void ReachabilityPlanner::bentSets(const DynamicsSignature& sig, const PlannerLimits& lim, bool every_stage) {
   const int N = sig.grid.samples;
-  constexpr int kUpstream = 4;  // stages before a ridden top (the bent forward steps may meet it earlier)
+  constexpr int kUpstream = 2;  // stages before a ridden top (the bent forward steps may meet it earlier; 1 gave the same plans, 0 did not)
   // The stages from kUpstream before each sample where the first plan rides
   // the top of its set down to where that top is the sample's box (x_cap_:
   // from there on the next set does not matter).

@@ -96,7 +96,7 @@
 //     (bentForward) inside sets that contain the first pass's sets K_k, so a
 //     state without a bent step still has the unbent one into K_{k+1} (that
 //     interval then stays straight). Where the first plan rides the top of a
-//     set (from 4 stages before down to the first sample whose set top is its
+//     set (from 2 stages before down to the first sample whose set top is its
 //     box, beyond which the next set cannot matter), bentSets builds K_k
 //     again with the bend from the bent K_{k+1} and unites it with the
 //     unbent K_k (on the paper path and the benchmark 19-24 % of the stages;
@@ -743,7 +743,7 @@ class ReachabilityPlanner {
   /// there is none to make, N < 4 or x straight everywhere).
   bool estimateBends(const DynamicsSignature& signature);
   /// The bend pass's sets: setLower() / setUpper() must be controllableSets'
-  /// (without bends). From kUpstream (4) stages before each sample where
+  /// (without bends). From kUpstream (2) stages before each sample where
   /// states() ride the top of its set down to the first sample where that
   /// top is the sample's box (from there on the next set cannot raise it),
   /// K_k again with interval k's bend from the bent K_{k+1}, united with the
