@@ -160,10 +160,17 @@
 //                         controllableSets wrote as a by-product of its stage:
 //                         detail::controllableStage's reach_out;
 //                         the far end is a quadratic in sqrt(x_{k+1}), the
-//                         middle one in sqrt((x_k + x_{k+1})/2); from the top
-//                         of the start end's range it moves down to the
-//                         highest point of each condition it breaks until all
-//                         hold, building those conditions' sets only). At a
+//                         middle one in sqrt((x_k + x_{k+1})/2); the start
+//                         end's range is the stage's own bound of it, stored
+//                         in the row (ReachJoint::p1 .. y1hi: no division per
+//                         step; a bend shifts it by -b_k); every condition is
+//                         checked at its top first; below it the step moves
+//                         down to the highest point of each condition it
+//                         breaks until all hold, the condition that ended the
+//                         interval's last walk first (StageWorkspace::
+//                         walk_hint), building those conditions' sets only;
+//                         the passes carry sqrt(x_k) from step to step,
+//                         detail::reachHighestFromRoot). At a
 //                         singular stage (detail::singularStage: near rest
 //                         points with zero acceleration, where |f4|/(2 dt) <
 //                         |f3|, a larger x_k can lower the reachable x_{k+1})
@@ -227,7 +234,9 @@
 //                         unbent_intervals), without the look-ahead: at the
 //                         singular stages where greedyForward chose a state
 //                         below the highest, the reachable state nearest to
-//                         its choice;
+//                         its choice; it sums the bent plan's exact duration
+//                         as it goes (exactDuration's terms in its order, so
+//                         its square roots overlap the steps);
 //       planFromStates    lambda, dlambda and the exact duration (below);
 //       evaluatePlan      validation on the samples and the check grid in
 //                         one pass (the check grid's interval ends are the
