@@ -239,11 +239,14 @@
 //                         its square roots overlap the steps);
 //       planFromStates    lambda, dlambda and the exact duration (below);
 //       evaluatePlan      validation on the samples and the check grid in
-//                         one pass (the check grid's interval ends are the
-//                         one-sided currents at the samples; an interval's
-//                         interior points are skipped where a lower bound on
-//                         their margin shows they cannot change the worst
-//                         margin or excess: same figures, fewer evaluations.
+//                         one pass, two samples at a time in SSE2 pairs (the
+//                         same operations lane by lane; the check grid's
+//                         interval ends are the one-sided currents at the
+//                         samples; an interval's interior points are skipped
+//                         where a lower bound on their margin shows they
+//                         cannot change the worst margin or excess (above the
+//                         lowest margin found so far and 0): same figures,
+//                         fewer evaluations.
 //                         The bound: u's cubic part, f1, f4 x'/2, f3 x and f2
 //                         times the chord of sqrt(x), on the interior points'
 //                         span [1/R, 1 - 1/R] within its inner Bernstein
