@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -64,6 +65,28 @@ bool sumFinite(const double* a, Eigen::Index size) {
 #endif
   for (; i < size; ++i) sum += a[i];
   return std::isfinite(sum);
+}
+
+// True when every entry of a[0 .. size) is 0 (either sign).
+bool allZero(const double* a, Eigen::Index size) {
+  std::uint64_t bits = 0;
+  Eigen::Index i = 0;
+  auto add = [&](double v) {
+    std::uint64_t b = 0;
+    std::memcpy(&b, &v, sizeof b);
+    bits |= b;
+  };
+#if defined(__SSE2__)
+  // Four at a time, the bits or-ed in two aligned pairs (the first entry
+  // alone when a is not 16-byte aligned).
+  if (size > 0 && (reinterpret_cast<std::uintptr_t>(a) & 15) != 0) add(a[i++]);
+  __m128d any = _mm_setzero_pd();
+  for (; i + 4 <= size; i += 4) any = _mm_or_pd(any, _mm_or_pd(_mm_load_pd(a + i), _mm_load_pd(a + i + 2)));
+  add(_mm_cvtsd_f64(any));
+  add(_mm_cvtsd_f64(_mm_unpackhi_pd(any, any)));
+#endif
+  for (; i < size; ++i) add(a[i]);
+  return (bits << 1) == 0;
 }
 
 void checkMatrix(const Eigen::MatrixXd& m, const char* name, int joints, int samples) {
@@ -622,7 +645,7 @@ void evaluatePlan(const DynamicsSignature& sig, const PlannerLimits& limits,
   if (n > kSmall) track_big.resize(static_cast<std::size_t>(n));
   JointTrack* track = n > kSmall ? track_big.data() : track_small;
   const bool path = limits.u_min_path.size() != 0 || limits.u_max_path.size() != 0;
-  const bool viscous = sig.f2.lpNorm<Eigen::Infinity>() != 0.0;
+  const bool viscous = !allZero(sig.f2.data(), sig.f2.size());
   auto run = [&](auto path_t, auto viscous_t) {
     constexpr bool kPath = decltype(path_t)::value, kViscous = decltype(viscous_t)::value;
     if (validation_refinement > 1) {
