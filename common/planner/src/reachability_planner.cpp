@@ -1483,17 +1483,20 @@ bool reachHighestBent(const ReachJoint* rc, const DynamicsSignature& sig, const 
   return reachHighestWith(BentLimits{rc, sig, k, bend, bent}, rc, sig, lim, k, s, w, L, H, ws, y, wy, y_low, bend);
 }
 
-}  // namespace
-
-bool singularSample(const DynamicsSignature& sig, int k) {
-  const double two_dt = 2.0 * sig.grid.dt;
-  const int n = sig.joints();
-  const double* F3 = sig.f3.data() + static_cast<std::ptrdiff_t>(k) * n;
-  const double* F4 = sig.f4.data() + static_cast<std::ptrdiff_t>(k) * n;
+// singularSample on a sample's columns F3, F4 of n joints, two_dt = 2 dt.
+bool singularColumns(const double* F3, const double* F4, int n, double two_dt) {
   for (int j = 0; j < n; ++j) {
     if (std::abs(F4[j]) < two_dt * std::abs(F3[j])) return true;
   }
   return false;
+}
+
+}  // namespace
+
+bool singularSample(const DynamicsSignature& sig, int k) {
+  const int n = sig.joints();
+  const std::ptrdiff_t at = static_cast<std::ptrdiff_t>(k) * n;
+  return singularColumns(sig.f3.data() + at, sig.f4.data() + at, n, 2.0 * sig.grid.dt);
 }
 
 bool singularStage(const DynamicsSignature& sig, int k) { return singularSample(sig, k) || singularSample(sig, k + 1); }
@@ -1646,7 +1649,14 @@ bool ReachabilityPlanner::sampleBoxes(const DynamicsSignature& sig, const Planne
   const int N = sig.grid.samples;
   const double floor_all = 1.0 / (lim.lambda_max * lim.lambda_max);
   const double cap_all = lim.lambda_min > 0.0 ? 1.0 / (lim.lambda_min * lim.lambda_min) : kInf;
-  for (int k = 0; k < N; ++k) singular_[static_cast<std::size_t>(k)] = detail::singularSample(sig, k);
+  {
+    // detail::singularSample with the columns' pointers read once (the flags'
+    // stores may alias the signature).
+    const double *F3 = sig.f3.data(), *F4 = sig.f4.data();
+    const double two_dt = 2.0 * sig.grid.dt;
+    char* flags = singular_.data();
+    for (int k = 0; k < N; ++k, F3 += n, F4 += n) flags[k] = detail::singularColumns(F3, F4, n, two_dt);
+  }
   const double* min_samples = lim.lambda_min_samples.size() != 0 ? lim.lambda_min_samples.data() : nullptr;
   const double* v_max = lim.joint_velocity_max ? lim.joint_velocity_max->data() : nullptr;
   const double* v_base = v_max != nullptr ? lim.base_joint_velocity.data() : nullptr;
@@ -2880,6 +2890,7 @@ bool ReachabilityPlanner::estimateBends(const DynamicsSignature& sig) {
   bool any = false;
   double* xm_of = bend_xm_.data();
   double* root = bend_root_.data();
+  // Interval k's bend from d, its change of x' (below).
   auto set = [&](int k, double d) {
     const double x0 = xs[k], x1 = xs[k + 1];
     const double xmin = std::min(x0, x1), xmax = std::max(x0, x1);
@@ -2894,16 +2905,42 @@ bool ReachabilityPlanner::estimateBends(const DynamicsSignature& sig) {
     root[k] = bk != 0.0 ? detail::rootShift(detail::IntervalBend{bk, xm}) : 0.0;
   };
   // Change of x' across interval k from the neighbours' chord slopes: minmod
-  // of the one-sided differences (at the ends: the next two), 0 at a switch.
+  // of the one-sided differences (at the ends: the next two), 0 at a switch;
+  // kept in bend until set.
   double dl = chord[1] - chord[0];
   for (int c = 1; c + 2 < N; ++c) {
     const double dr = chord[c + 1] - chord[c];
-    const double d = dl * dr > 0.0 ? (std::abs(dl) < std::abs(dr) ? dl : dr) : 0.0;
-    if (c == 1) set(0, d);
-    set(c, d);
-    if (c + 3 == N) set(N - 2, d);
+    bend[c] = dl * dr > 0.0 ? (std::abs(dl) < std::abs(dr) ? dl : dr) : 0.0;
     dl = dr;
   }
+  bend[0] = bend[1];
+  bend[N - 2] = bend[N - 3];
+  int k = 0;
+#if defined(__SSE2__)
+  // Two intervals at a time: set's operations lane by lane (std::min(a, b)
+  // is minpd(b, a), std::clamp(v, lo, hi) v < lo ? lo : minpd(hi, v)).
+  const __m128d zero = _mm_setzero_pd(), half = _mm_set1_pd(0.5), quarter = _mm_set1_pd(0.25);
+  const __m128d step = _mm_set1_pd(-0.5), DT = _mm_set1_pd(dt), minus_quarter = _mm_set1_pd(-0.25);
+  __m128d bent = zero;
+  auto select = [](__m128d m, __m128d a, __m128d b) { return _mm_or_pd(_mm_and_pd(m, a), _mm_andnot_pd(m, b)); };
+  for (; k + 2 <= N - 1; k += 2) {
+    const __m128d x0 = _mm_loadu_pd(xs + k), x1 = _mm_loadu_pd(xs + k + 1), d = _mm_loadu_pd(bend + k);
+    const __m128d xmin = _mm_min_pd(x1, x0), xmax = _mm_max_pd(x1, x0);
+    const __m128d bends = _mm_and_pd(_mm_cmpneq_pd(d, zero), _mm_cmpge_pd(xmin, _mm_mul_pd(half, xmax)));
+    const __m128d v = _mm_mul_pd(_mm_mul_pd(step, d), DT), lo = _mm_mul_pd(minus_quarter, xmin);
+    const __m128d clamped = select(_mm_cmplt_pd(v, lo), lo, _mm_min_pd(_mm_mul_pd(quarter, xmin), v));
+    const __m128d bk = _mm_and_pd(bends, clamped);
+    bent = _mm_or_pd(bent, bends);
+    _mm_storeu_pd(bend + k, bk);
+    const __m128d xm = _mm_mul_pd(half, _mm_add_pd(x0, x1));
+    _mm_storeu_pd(xm_of + k, xm);
+    // detail::rootShift where bk != 0 and xm > 0, else 0.
+    const __m128d shift = _mm_sub_pd(_mm_sqrt_pd(_mm_max_pd(zero, _mm_add_pd(xm, _mm_mul_pd(quarter, bk)))), _mm_sqrt_pd(xm));
+    _mm_storeu_pd(root + k, _mm_and_pd(_mm_and_pd(_mm_cmpneq_pd(bk, zero), _mm_cmpgt_pd(xm, zero)), shift));
+  }
+  any = _mm_movemask_pd(bent) != 0;
+#endif
+  for (; k < N - 1; ++k) set(k, bend[k]);
   return any;
 }
 
