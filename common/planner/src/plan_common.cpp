@@ -284,8 +284,8 @@ struct JointTrack {
 
 // The quantities of samples k, k + 1 (or k in both lanes) that every joint
 // uses: 1 / lambda, x, x'/2 at the sample and of the intervals meeting there
-// (left, right), interval k - 1's (k's) bend b, b / dt, dx, d(1 / lambda) and
-// the bound of f2's chord error, and its x at both ends.
+// (left, right); of the interval ending there: its bend b, b / dt, dx,
+// d(1 / lambda), the bound of f2's chord error and x at its start (x0).
 struct SampleTerms {
   Pair inv, x, acc, left, right, b, db, dx, dw, e_abs, x0;
 };
