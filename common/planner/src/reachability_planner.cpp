@@ -19,13 +19,7 @@
 #include <emmintrin.h>
 #endif
 
-// A branch the hot paths rarely take, laid out away from them.
-#if defined(__GNUC__)
-#define UNDERTOW_RARELY(condition) __builtin_expect(static_cast<long>(condition), 0L)
-#else
-#define UNDERTOW_RARELY(condition) (condition)
-#endif
-
+#include "branch_hints.hpp"
 #include "undertow/planner/planner.hpp"
 
 #include "rate_limited_nlp.hpp"
