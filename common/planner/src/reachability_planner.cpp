@@ -1971,7 +1971,7 @@ double quadraticRoot(double a, double b, double c, int root) {
 }
 
 // x_{k+1} where condition `code` binds, from x_k = s (NaN where it has no root).
-[[gnu::always_inline]] inline double bindingTop(const detail::ReachJoint* rc, double s, double H, int code) {
+double bindingTop(const detail::ReachJoint* rc, double s, double H, int code) {
   if (code == -1) return H;
   const int root = code & 1, kind = (code >> 1) % 5;
   const detail::ReachJoint& r = rc[(code >> 1) / 5];
