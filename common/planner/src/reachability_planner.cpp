@@ -2039,13 +2039,14 @@ int walkBinding(const detail::ReachJoint* rc, double s, double y, double H, int 
   return err <= 1e-13 * y ? best : -3;
 }
 
-// A root of h in [a, b] where fa = h(a), fb = h(b) differ in sign (regula falsi with
+// A root of h in [a, b] where h(a), h(b) differ in sign (regula falsi with
 // the Anderson-Bjoerck weights until |h| <= 1e-15 scale or the bracket is a
 // relative 1e-14 wide, at most 12 steps: where a condition's quadratic is
 // near a double root they converge slowly, and the point is only a step's
 // proposal; NaN without a sign change).
 template <class H>
-double bracketRoot(const H& h, double a, double b, double fa, double fb, double scale) {
+double bracketRoot(const H& h, double a, double b, double scale) {
+  double fa = h(a), fb = h(b);
   if (!(fa * fb <= 0.0)) return std::numeric_limits<double>::quiet_NaN();
   if (fa == 0.0) return a;
   for (int it = 0; it < 12 && std::abs(b - a) > 1e-14 * std::abs(b) && std::abs(fb) > 1e-15 * scale; ++it) {
@@ -2230,7 +2231,6 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
       }
       return k;
     }
-    // At the ends the evaluated steps' x give their own condition's top.
     double locate(double a, double b) {
       const double none = std::numeric_limits<double>::quiet_NaN();
       auto *pa = find_(a), *pb = find_(b);
@@ -2238,8 +2238,7 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
       if (pa->b1 != pb->b1) {
         const int ca = pa->b1, cb = pb->b1;
         auto h = [&](double w) { return bindingTop(ra, w * w, H1, ca) - bindingTop(ra, w * w, H1, cb); };
-        return bracketRoot(h, a, b, pa->y1 - bindingTop(ra, a * a, H1, cb), bindingTop(ra, b * b, H1, ca) - pb->y1,
-                           std::max(pa->y1, pb->y1));
+        return bracketRoot(h, a, b, std::max(pa->y1, pb->y1));
       }
       if (!two || !codes_(pa, true) || !codes_(pb, true) || pa->b2 == pb->b2) return none;
       const int c1 = pa->b1, ca = pa->b2, cb = pb->b2;
@@ -2247,8 +2246,7 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
         const double y1 = bindingTop(ra, w * w, H1, c1);
         return bindingTop(rb, y1, H2, ca) - bindingTop(rb, y1, H2, cb);
       };
-      return bracketRoot(h, a, b, pa->y2 - bindingTop(rb, pa->y1, H2, cb), bindingTop(rb, pb->y1, H2, ca) - pb->y2,
-                         std::max(pa->y2, pb->y2));
+      return bracketRoot(h, a, b, std::max(pa->y2, pb->y2));
     }
     bool bottomAt(double a, double m, double b) override {
       auto *pa = find_(a), *pm = find_(m), *pb = find_(b);
