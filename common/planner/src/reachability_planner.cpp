@@ -1987,56 +1987,37 @@ double bindingTop(const detail::ReachJoint* rc, double s, double H, int code) {
   return nu >= 0.0 ? 2.0 * nu * nu - s : std::numeric_limits<double>::quiet_NaN();
 }
 
-// bindingOf's residuals of one joint's conditions (codes from base) against
-// err so far (best its code): the least.
-inline double jointBinding(const detail::ReachJoint& r, int base, double om, double nu, double ws, double s, double y,
-                           double err, int& best) {
-  auto consider = [&](double e, int code) {
-    if (e < err) {
-      err = e;
-      best = code;
-    }
-  };
-  if (r.c1 != 0.0) {
-    const double u = r.c1 * (y - s) + r.f3a * s + r.f2a * ws + r.f1a;
-    consider(std::abs(u - (r.c1 > 0.0 ? r.B1 : r.A1)) / std::abs(r.c1), base);
-  }
-  const double v = (r.al * om + r.be) * om + r.f1b - r.c2 * s, dv = 2.0 * r.al * om + r.be;
-  const int rv = (dv >= 0.0) == (r.al > 0.0) ? 1 : 0;
-  const double sv = 2.0 * om / std::abs(dv);
-  consider(std::abs(v - r.A2) * sv, base + 2 + rv);
-  consider(std::abs(v - r.B2) * sv, base + 4 + rv);
-  const double vm = (r.am * nu + r.bm) * nu + r.f1m - 2.0 * r.cm * s + r.f3d * s, dm = 2.0 * r.am * nu + r.bm;
-  const int rm = (dm >= 0.0) == (r.am > 0.0) ? 1 : 0;
-  const double sm = 4.0 * nu / std::abs(dm);
-  consider(std::abs(vm - r.Am) * sm, base + 6 + rm);
-  consider(std::abs(vm - r.Bm) * sm, base + 8 + rm);
-  return err;
-}
-
 // The condition binding at the step s -> y (the least residual in x_{k+1};
 // -2 if none is within a relative 1e-9).
 int bindingOf(const detail::ReachJoint* rc, int n, double s, double y, double H) {
   int best = -1;
   double err = std::abs(H - y);
   const double om = std::sqrt(y), nu = std::sqrt(0.5 * (s + y)), ws = std::sqrt(s);
-  for (int j = 0; j < n; ++j) err = jointBinding(rc[j], 10 * j, om, nu, ws, s, y, err, best);
+  auto consider = [&](double e, int code) {
+    if (e < err) {
+      err = e;
+      best = code;
+    }
+  };
+  for (int j = 0; j < n; ++j) {
+    const detail::ReachJoint& r = rc[j];
+    const int base = 10 * j;
+    if (r.c1 != 0.0) {
+      const double u = r.c1 * (y - s) + r.f3a * s + r.f2a * ws + r.f1a;
+      consider(std::abs(u - (r.c1 > 0.0 ? r.B1 : r.A1)) / std::abs(r.c1), base);
+    }
+    const double v = (r.al * om + r.be) * om + r.f1b - r.c2 * s, dv = 2.0 * r.al * om + r.be;
+    const int rv = (dv >= 0.0) == (r.al > 0.0) ? 1 : 0;
+    const double sv = 2.0 * om / std::abs(dv);
+    consider(std::abs(v - r.A2) * sv, base + 2 + rv);
+    consider(std::abs(v - r.B2) * sv, base + 4 + rv);
+    const double vm = (r.am * nu + r.bm) * nu + r.f1m - 2.0 * r.cm * s + r.f3d * s, dm = 2.0 * r.am * nu + r.bm;
+    const int rm = (dm >= 0.0) == (r.am > 0.0) ? 1 : 0;
+    const double sm = 4.0 * nu / std::abs(dm);
+    consider(std::abs(vm - r.Am) * sm, base + 6 + rm);
+    consider(std::abs(vm - r.Bm) * sm, base + 8 + rm);
+  }
   return err <= 1e-9 * y ? best : -2;
-}
-
-// bindingOf over joint j's conditions only and the top H, where the walk
-// that ended the step lowered it last on one of joint j's (`walk`:
-// StageWorkspace::WalkHint::condition, j = walk / 2): that code if its
-// residual is within a relative 1e-13 (the other joints' then do not bind
-// but where two bind at once), -1 where y is H, else -3 (bindingOf then).
-int walkBinding(const detail::ReachJoint* rc, double s, double y, double H, int walk) {
-  if (y == H) return -1;
-  if (walk < 0) return -3;
-  const int j = walk >> 1;
-  int best = -1;
-  const double err = jointBinding(rc[j], 10 * j, std::sqrt(y), std::sqrt(0.5 * (s + y)), std::sqrt(s), s, y,
-                                  std::abs(H - y), best);
-  return err <= 1e-13 * y ? best : -3;
 }
 
 // A root of h in [a, b] where h(a), h(b) differ in sign (regula falsi with
@@ -2090,20 +2071,11 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
   struct Point {
     double w, y1, y2, c;
     int b1, b2;
-    int walk1, walk2;  // the conditions that ended its steps' walks (-1 = none known)
   };
   constexpr int kPoints = 72;
   Point points[kPoints];
   int n_points = 0;
   double last_y1 = 0.0, last_y2 = 0.0;
-  int last_walk1 = -1, last_walk2 = -1;
-  // The condition that ended the walk of a step of interval k, if its walk
-  // moved (the hint it leaves, changed by the step or not: then checked by
-  // its residual).
-  auto walkOf = [&](int k) {
-    const detail::StageWorkspace::WalkHint& h = ws_.walk_hint[k & 1];
-    return h.k == k ? h.condition : -1;
-  };
   auto cost0 = [&](double v, double cutoff, bool& exact) {
     const bool bound = cutoff < kInf;
     cutoff *= 1.0 + 1e-12;  // rounding of the bounds
@@ -2120,12 +2092,9 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
     }
     if (v == reuse.from && i == reuse.k) {
       y1 = reuse.to;
-      last_walk1 = -1;
     } else if (!detail::reachHighestFrom(reach_a, sig, lim, i, v, x_lo_(i + 1), x_hi_(i + 1), ws_, y1, nullptr,
                                          bend_a)) {
       return kInf;
-    } else {
-      last_walk1 = walkOf(i);
     }
     const double s1 = std::sqrt(y1);
     double c = c0 + 2.0 * dt / (sv + s1);
@@ -2141,7 +2110,6 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
                                     nullptr, bend_b)) {
         return kInf;
       }
-      last_walk2 = walkOf(i + 1);
       c += 2.0 * dt / (s1 + std::sqrt(y2));
     }
     last_y1 = y1;
@@ -2150,7 +2118,7 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
   };
   auto costAt = [&](double w, double v, double cutoff, bool& exact) {
     const double c = cost0(v, cutoff, exact);
-    if (exact && std::isfinite(c) && n_points < kPoints) points[n_points++] = {w, last_y1, last_y2, c, -3, -3, last_walk1, last_walk2};
+    if (exact && std::isfinite(c) && n_points < kPoints) points[n_points++] = {w, last_y1, last_y2, c, -3, -3};
     return c;
   };
   auto cost = [&](double v, double cutoff, bool& exact) { return costAt(std::sqrt(v), v, cutoff, exact); };
@@ -2189,15 +2157,8 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
   // p's binding conditions, each identified once when first asked (step 2's
   // only if `both`); false where one is unknown.
   auto codes = [&](Point* p, bool both) {
-    if (p->b1 == -3) {
-      const double v = p->w * p->w;
-      p->b1 = walkBinding(reach_a, v, p->y1, H1, p->walk1);
-      if (p->b1 == -3) p->b1 = bindingOf(reach_a, n, v, p->y1, H1);
-    }
-    if (both && p->b2 == -3) {
-      p->b2 = i + 2 < N ? walkBinding(reach_b, p->y1, p->y2, H2, p->walk2) : -1;
-      if (p->b2 == -3) p->b2 = bindingOf(reach_b, n, p->y1, p->y2, H2);
-    }
+    if (p->b1 == -3) p->b1 = bindingOf(reach_a, n, p->w * p->w, p->y1, H1);
+    if (both && p->b2 == -3) p->b2 = i + 2 < N ? bindingOf(reach_b, n, p->y1, p->y2, H2) : -1;
     return p->b1 >= -1 && (!both || p->b2 >= -1);
   };
   // The cost with the binding conditions of p (NaN where one has no root).
