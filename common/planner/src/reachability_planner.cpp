@@ -2148,9 +2148,9 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
   // Monotone here (a slightly smaller x_i is not better): keep the greedy choice.
   if (!(cost(hi * (1.0 - 1e-4), kInf, exact) < c_hi)) return chosen(hi, whi);
   // In w = sqrt(x_i): a scan (16 points at the first stage, else 12, fewer
-  // where the range is narrow: spacing at most sqrt(hi) / 24, at least 3
+  // where the range is narrow: spacing at most sqrt(hi) / 48, at least 6
   // points), then the kink or vertex around its best.
-  const int scan = i == 0 ? 16 : std::clamp(static_cast<int>(std::ceil(24.0 * (whi - wlo) / whi)), 3, 12);
+  const int scan = i == 0 ? 16 : std::clamp(static_cast<int>(std::ceil(48.0 * (whi - wlo) / whi)), 6, 12);
   auto cost_w = [&](double w, double cutoff, bool& exact_w) { return costAt(w, w * w, cutoff, exact_w); };
   const int n = sig.joints();
   const double H1 = x_hi_(i + 1), H2 = i + 2 < N ? x_hi_(i + 2) : 0.0;

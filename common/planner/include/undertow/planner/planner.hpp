@@ -182,11 +182,9 @@
 //                         the benchmark path at N = 100, test
 //                         FirstStateLookAheadFindsTheDeepestBasin), fewer
 //                         where the range is narrow (spacing at most
-//                         sqrt(x_k's top) / 24, at least 3 points: on the
-//                         bench path the look-ahead near its end; against
-//                         sqrt(x_k's top) / 48 and 6 points T within 3.3e-14
-//                         relative on the bench and paper paths at N = 41 ..
-//                         2000, 16 of 72 cases moved),
+//                         sqrt(x_k's top) / 48, at least 6 points: on the
+//                         bench path the look-ahead near its end, cost within
+//                         3e-10 of the 12-point scan's, T within 1.1e-11),
 //                         only its two ends where it is within the tolerance
 //                         below, a point's reach steps skipped where the tops of
 //                         K_{k+1}, K_{k+2} already bound its cost above the
