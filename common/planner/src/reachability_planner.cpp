@@ -1917,13 +1917,12 @@ double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan
     auto clear = [&](double x) { return x - a >= 0.25 * tol && b - x >= 0.25 * tol && std::abs(x - m) >= 0.25 * tol; };
     double located = none;
     if (pieces != nullptr) {
-      // The side with the lower bound first; the other only where that one
-      // has no kink clear of the points.
-      const bool left_first = lb_l <= lb_r;
-      for (int side_i = 0; side_i < 2 && std::isnan(located); ++side_i) {
-        const bool left = (side_i == 0) == left_first;
-        const double k = left ? (ib > 0 ? pieces->kinkBetween(a, m) : none) : (ib + 1 < n ? pieces->kinkBetween(m, b) : none);
-        if (clear(k)) located = k;
+      const double kl = ib > 0 ? pieces->kinkBetween(a, m) : none, kr = ib + 1 < n ? pieces->kinkBetween(m, b) : none;
+      const bool ok_l = clear(kl), ok_r = clear(kr);
+      if (ok_l && ok_r) {
+        located = lb_l <= lb_r ? kl : kr;
+      } else if (ok_l || ok_r) {
+        located = ok_l ? kl : kr;
       }
     }
     const bool progress = !(width > 0.5 * width_2);
