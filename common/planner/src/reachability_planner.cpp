@@ -1761,7 +1761,7 @@ bool ReachabilityPlanner::controllableSets(const DynamicsSignature& sig, const P
 namespace detail {
 
 double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan, double tol,
-                      double gap, double& f_best, int* evaluations, KinkModel* pieces) {
+                      double gap, double& f_best, int* evaluations) {
   constexpr int kCap = 64, kMaxEvals = 48;
   constexpr double kGold = 0.3819660112501051;  // 2 - golden ratio
   double P[kCap], F[kCap];  // the points so far, sorted by P; F[ib] is the first smallest
@@ -1856,7 +1856,6 @@ double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan
   };
   double width_1 = kInf, width_2 = kInf;  // the bracket one and two steps ago
   bool probe_moved = false;               // the last step was a probe that became the best
-  bool located_best = false;              // the last step was a located kink that became the best
   while (evals < kMaxEvals && n < kCap) {
     const double m = P[ib];
     const double a = ib > 0 ? P[ib - 1] : m, b = ib + 1 < n ? P[ib + 1] : m;
@@ -1866,7 +1865,6 @@ double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan
     const double lb_l = ib > 0 ? segmentBound(ib - 1, at_l) : kInf;
     const double lb_r = ib + 1 < n ? segmentBound(ib, at_r) : kInf;
     if (F[ib] - std::min(lb_l, lb_r) <= gap * std::abs(F[ib])) break;
-    if (located_best && ib > 0 && ib + 1 < n && pieces->bottomAt(a, m, b)) break;
     // Two models of f near the best point m: a kink (the crossing of the
     // secants through the two nearest points on either side) and a smooth
     // minimum (the vertex of the parabola through the three best points).
@@ -1914,22 +1912,9 @@ double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan
     double p = !std::isnan(kink) && (err_v <= err_p || std::isnan(vertex)) ? kink : vertex;
     if (std::isnan(p)) p = lb_l <= lb_r ? at_l : at_r;  // the lower bound's own minimum
     const double side = b - m >= m - a ? 1.0 : -1.0;    // towards the larger side
-    auto clear = [&](double x) { return x - a >= 0.25 * tol && b - x >= 0.25 * tol && std::abs(x - m) >= 0.25 * tol; };
-    double located = none;
-    if (pieces != nullptr) {
-      const double kl = ib > 0 ? pieces->kinkBetween(a, m) : none, kr = ib + 1 < n ? pieces->kinkBetween(m, b) : none;
-      const bool ok_l = clear(kl), ok_r = clear(kr);
-      if (ok_l && ok_r) {
-        located = lb_l <= lb_r ? kl : kr;
-      } else if (ok_l || ok_r) {
-        located = ok_l ? kl : kr;
-      }
-    }
     const bool progress = !(width > 0.5 * width_2);
     const bool crowded = std::abs(p - m) < 0.25 * tol || p - a < 0.25 * tol || b - p < 0.25 * tol;
-    if (!std::isnan(located)) {
-      p = located;  // where the binding condition changes
-    } else if (crowded && !probe_moved) {
+    if (crowded && !probe_moved) {
       p = m + side * 0.45 * tol;  // converged model: close the bracket's far side
     } else if (crowded || !progress) {
       p = m + side * kGold * std::max(b - m, m - a);
@@ -1938,7 +1923,6 @@ double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan
     bool exact = true;
     const double f_p = f(p, kInf, exact);
     probe_moved = probe && f_p < F[ib];
-    located_best = !std::isnan(located) && f_p < F[ib];
     insert(p, f_p);
     ++evals;
     width_2 = width_1;
@@ -1950,104 +1934,6 @@ double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan
 }
 
 }  // namespace detail
-
-namespace {
-
-// chooseState's kink locator. A reach step's binding condition (the one whose
-// top is the step's highest x_{k+1}) as a code: -1 the top of K_{k+1}; else
-// 2 (5 j + kind) + root with kind 0 joint j's start end, 1 / 2 its far end's
-// lower / upper limit, 3 / 4 its middle point's, root 1 the larger root of
-// the condition's quadratic.
-
-// The smaller (root 0) or larger root of a t^2 + b t + c.
-double quadraticRoot(double a, double b, double c, int root) {
-  if (a == 0.0) return b != 0.0 ? -c / b : std::numeric_limits<double>::quiet_NaN();
-  const double d = b * b - 4.0 * a * c;
-  if (d < 0.0) return std::numeric_limits<double>::quiet_NaN();
-  const double q = -0.5 * (b + std::copysign(std::sqrt(d), b));
-  const double r1 = q / a, r2 = q != 0.0 ? c / q : r1;
-  return root == 1 ? std::max(r1, r2) : std::min(r1, r2);
-}
-
-// x_{k+1} where condition `code` binds, from x_k = s (NaN where it has no root).
-double bindingTop(const detail::ReachJoint* rc, double s, double H, int code) {
-  if (code == -1) return H;
-  const int root = code & 1, kind = (code >> 1) % 5;
-  const detail::ReachJoint& r = rc[(code >> 1) / 5];
-  if (kind == 0) {
-    const double g = r.f3a * s + r.f2a * std::sqrt(s) + r.f1a;
-    return s + ((r.c1 > 0.0 ? r.B1 : r.A1) - g) / r.c1;
-  }
-  if (kind <= 2) {
-    const double om = quadraticRoot(r.al, r.be, r.f1b - r.c2 * s - (kind == 1 ? r.A2 : r.B2), root);
-    return om >= 0.0 ? om * om : std::numeric_limits<double>::quiet_NaN();
-  }
-  const double nu = quadraticRoot(r.am, r.bm, r.f1m - 2.0 * r.cm * s + r.f3d * s - (kind == 3 ? r.Am : r.Bm), root);
-  return nu >= 0.0 ? 2.0 * nu * nu - s : std::numeric_limits<double>::quiet_NaN();
-}
-
-// The condition binding at the step s -> y (the least residual in x_{k+1};
-// -2 if none is within a relative 1e-9).
-int bindingOf(const detail::ReachJoint* rc, int n, double s, double y, double H) {
-  int best = -1;
-  double err = std::abs(H - y);
-  const double om = std::sqrt(y), nu = std::sqrt(0.5 * (s + y)), ws = std::sqrt(s);
-  auto consider = [&](double e, int code) {
-    if (e < err) {
-      err = e;
-      best = code;
-    }
-  };
-  for (int j = 0; j < n; ++j) {
-    const detail::ReachJoint& r = rc[j];
-    const int base = 10 * j;
-    if (r.c1 != 0.0) {
-      const double u = r.c1 * (y - s) + r.f3a * s + r.f2a * ws + r.f1a;
-      consider(std::abs(u - (r.c1 > 0.0 ? r.B1 : r.A1)) / std::abs(r.c1), base);
-    }
-    const double v = (r.al * om + r.be) * om + r.f1b - r.c2 * s, dv = 2.0 * r.al * om + r.be;
-    const int rv = (dv >= 0.0) == (r.al > 0.0) ? 1 : 0;
-    const double sv = 2.0 * om / std::abs(dv);
-    consider(std::abs(v - r.A2) * sv, base + 2 + rv);
-    consider(std::abs(v - r.B2) * sv, base + 4 + rv);
-    const double vm = (r.am * nu + r.bm) * nu + r.f1m - 2.0 * r.cm * s + r.f3d * s, dm = 2.0 * r.am * nu + r.bm;
-    const int rm = (dm >= 0.0) == (r.am > 0.0) ? 1 : 0;
-    const double sm = 4.0 * nu / std::abs(dm);
-    consider(std::abs(vm - r.Am) * sm, base + 6 + rm);
-    consider(std::abs(vm - r.Bm) * sm, base + 8 + rm);
-  }
-  return err <= 1e-9 * y ? best : -2;
-}
-
-// A root of h in [a, b] where h(a), h(b) differ in sign (regula falsi with
-// the Anderson-Bjoerck weights until |h| <= 1e-15 scale or the bracket is a
-// relative 1e-14 wide, at most 12 steps: where a condition's quadratic is
-// near a double root they converge slowly, and the point is only a step's
-// proposal; NaN without a sign change).
-template <class H>
-double bracketRoot(const H& h, double a, double b, double scale) {
-  double fa = h(a), fb = h(b);
-  if (!(fa * fb <= 0.0)) return std::numeric_limits<double>::quiet_NaN();
-  if (fa == 0.0) return a;
-  for (int it = 0; it < 12 && std::abs(b - a) > 1e-14 * std::abs(b) && std::abs(fb) > 1e-15 * scale; ++it) {
-    double c = b - fb * (b - a) / (fb - fa);
-    if (!(c > std::min(a, b) && c < std::max(a, b))) c = 0.5 * (a + b);
-    const double fc = h(c);
-    if (!std::isfinite(fc)) return std::numeric_limits<double>::quiet_NaN();
-    if ((fc < 0.0) != (fb < 0.0)) {
-      a = b;
-      fa = fb;
-    } else {
-      const double m = 1.0 - fc / fb;
-      fa *= m > 0.0 ? m : 0.5;
-    }
-    b = c;
-    fb = fc;
-  }
-  return std::abs(fa) < std::abs(fb) ? a : b;
-}
-
-}  // namespace
 
 double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const PlannerLimits& lim,
                                         int i, double lo, double hi, double prev, int& lookahead) {
@@ -2065,17 +1951,9 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
   const double sqrt_prev = std::isnan(prev) ? 0.0 : std::sqrt(prev);
   const ReachStep reuse = next_step_;
   next_step_.k = -1;
-  // The exactly evaluated points (w = sqrt(x_i), their reach steps' x_{i+1},
-  // x_{i+2} and binding conditions, -3 until asked), for the kink locator.
-  struct Point {
-    double w, y1, y2, c;
-    int b1, b2;
-  };
-  constexpr int kPoints = 72;
-  Point points[kPoints];
-  int n_points = 0;
-  double last_y1 = 0.0, last_y2 = 0.0;
-  auto cost0 = [&](double v, double cutoff, bool& exact) {
+  // The last exact evaluation's state and reach steps (x_{i+1}, x_{i+2}).
+  double last_v = -1.0, last_y1 = 0.0, last_y2 = 0.0;
+  auto cost = [&](double v, double cutoff, bool& exact) {
     const bool bound = cutoff < kInf;
     cutoff *= 1.0 + 1e-12;  // rounding of the bounds
     exact = true;
@@ -2111,120 +1989,44 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
       }
       c += 2.0 * dt / (s1 + std::sqrt(y2));
     }
+    last_v = v;
     last_y1 = y1;
     last_y2 = y2;
     return c;
   };
-  auto costAt = [&](double w, double v, double cutoff, bool& exact) {
-    const double c = cost0(v, cutoff, exact);
-    if (exact && std::isfinite(c) && n_points < kPoints) points[n_points++] = {w, last_y1, last_y2, c, -3, -3};
-    return c;
-  };
-  auto cost = [&](double v, double cutoff, bool& exact) { return costAt(std::sqrt(v), v, cutoff, exact); };
-  auto find = [&](double w) -> Point* {
-    for (int p = n_points - 1; p >= 0; --p) {
-      if (points[p].w == w) return &points[p];
-    }
-    return nullptr;
-  };
-  // The state chosen, v = w^2: its second reach step for stage i + 1's first.
-  auto chosen = [&](double v, double w) {
-    const Point* p = find(w);
-    if (p != nullptr && i + 2 < N) next_step_ = {i + 1, p->y1, p->y2};
+  // The state chosen: its second reach step for stage i + 1's first (its
+  // exact evaluation is the last one where it is hi or lo).
+  auto chosen = [&](double v) {
+    if (v == last_v && i + 2 < N) next_step_ = {i + 1, last_y1, last_y2};
     return v;
   };
   if (!(lo < hi) || std::isinf(hi)) return hi;
   bool exact = true;
   const double c_hi = cost(hi, kInf, exact);
   if (std::isinf(c_hi)) return hi;
+  const double y1_hi = last_y1, y2_hi = last_y2;
+  auto chosenHi = [&] {
+    if (i + 2 < N) next_step_ = {i + 1, y1_hi, y2_hi};
+    return hi;
+  };
   const double whi = std::sqrt(hi), wlo = std::sqrt(lo), tol = 1e-7 * whi;
   // A range within the search's tolerance: the better end.
   if (whi - wlo <= tol) {
-    if (!(cost(lo, kInf, exact) <= c_hi)) return chosen(hi, whi);
+    if (!(cost(lo, kInf, exact) <= c_hi)) return chosenHi();
     ++lookahead;
-    return chosen(lo, wlo);
+    return chosen(lo);
   }
   // Monotone here (a slightly smaller x_i is not better): keep the greedy choice.
-  if (!(cost(hi * (1.0 - 1e-4), kInf, exact) < c_hi)) return chosen(hi, whi);
+  if (!(cost(hi * (1.0 - 1e-4), kInf, exact) < c_hi)) return chosenHi();
   // In w = sqrt(x_i): a scan (16 points at the first stage, else 12, fewer
   // where the range is narrow: spacing at most sqrt(hi) / 48, at least 6
   // points), then the kink or vertex around its best.
   const int scan = i == 0 ? 16 : std::clamp(static_cast<int>(std::ceil(48.0 * (whi - wlo) / whi)), 6, 12);
-  auto cost_w = [&](double w, double cutoff, bool& exact_w) { return costAt(w, w * w, cutoff, exact_w); };
-  const int n = sig.joints();
-  const double H1 = x_hi_(i + 1), H2 = i + 2 < N ? x_hi_(i + 2) : 0.0;
-  // p's binding conditions, each identified once when first asked (step 2's
-  // only if `both`); false where one is unknown.
-  auto codes = [&](Point* p, bool both) {
-    if (p->b1 == -3) p->b1 = bindingOf(reach_a, n, p->w * p->w, p->y1, H1);
-    if (both && p->b2 == -3) p->b2 = i + 2 < N ? bindingOf(reach_b, n, p->y1, p->y2, H2) : -1;
-    return p->b1 >= -1 && (!both || p->b2 >= -1);
-  };
-  // The cost with the binding conditions of p (NaN where one has no root).
-  auto pieceCost = [&](const Point& p, double w) {
-    const double y1 = bindingTop(reach_a, w * w, H1, p.b1), s1 = std::sqrt(y1);
-    double c = (std::isnan(prev) ? 0.0 : 2.0 * dt / (sqrt_prev + w)) + 2.0 * dt / (w + s1);
-    if (i + 2 < N) c += 2.0 * dt / (s1 + std::sqrt(bindingTop(reach_b, y1, H2, p.b2)));
-    return c;
-  };
-  struct Model final : detail::KinkModel {
-    decltype(find)& find_;
-    decltype(codes)& codes_;
-    decltype(pieceCost)& piece_;
-    const detail::ReachJoint *ra, *rb;
-    double H1, H2;
-    bool two;
-    double cache_a[16], cache_b[16], cache_k[16];
-    int cached = 0;
-    Model(decltype(find)& f, decltype(codes)& c, decltype(pieceCost)& pc, const detail::ReachJoint* a,
-          const detail::ReachJoint* b, double h1, double h2, bool t)
-        : find_(f), codes_(c), piece_(pc), ra(a), rb(b), H1(h1), H2(h2), two(t) {}
-    double kinkBetween(double a, double b) override {
-      for (int c = 0; c < cached; ++c) {
-        if (cache_a[c] == a && cache_b[c] == b) return cache_k[c];
-      }
-      const double k = locate(a, b);
-      if (cached < 16) {
-        cache_a[cached] = a;
-        cache_b[cached] = b;
-        cache_k[cached++] = k;
-      }
-      return k;
-    }
-    double locate(double a, double b) {
-      const double none = std::numeric_limits<double>::quiet_NaN();
-      auto *pa = find_(a), *pb = find_(b);
-      if (pa == nullptr || pb == nullptr || !codes_(pa, false) || !codes_(pb, false)) return none;
-      if (pa->b1 != pb->b1) {
-        const int ca = pa->b1, cb = pb->b1;
-        auto h = [&](double w) { return bindingTop(ra, w * w, H1, ca) - bindingTop(ra, w * w, H1, cb); };
-        return bracketRoot(h, a, b, std::max(pa->y1, pb->y1));
-      }
-      if (!two || !codes_(pa, true) || !codes_(pb, true) || pa->b2 == pb->b2) return none;
-      const int c1 = pa->b1, ca = pa->b2, cb = pb->b2;
-      auto h = [&](double w) {
-        const double y1 = bindingTop(ra, w * w, H1, c1);
-        return bindingTop(rb, y1, H2, ca) - bindingTop(rb, y1, H2, cb);
-      };
-      return bracketRoot(h, a, b, std::max(pa->y2, pb->y2));
-    }
-    bool bottomAt(double a, double m, double b) override {
-      auto *pa = find_(a), *pm = find_(m), *pb = find_(b);
-      if (pa == nullptr || pm == nullptr || pb == nullptr || !codes_(pa, true) || !codes_(pb, true)) return false;
-      if (pa->b1 == pb->b1 && pa->b2 == pb->b2) return false;
-      // The neighbours' pieces (their binding conditions) meet m's evaluated
-      // cost at m and rise away from it.
-      const double fm_l = piece_(*pa, m), fm_r = piece_(*pb, m), d = 1e-8 * m;
-      const double f_m = pm->c;
-      if (!(std::abs(fm_l - f_m) <= 1e-12 * f_m && std::abs(fm_r - f_m) <= 1e-12 * f_m)) return false;
-      return piece_(*pa, m - d) > fm_l && piece_(*pb, m + d) > fm_r;
-    }
-  };
-  Model model(find, codes, pieceCost, reach_a, reach_b, H1, H2, i + 2 < N);
+  auto cost_w = [&](double w, double cutoff, bool& exact_w) { return cost(w * w, cutoff, exact_w); };
   double c_best = 0.0;
-  const double w = detail::minimizeKinked(cost_w, wlo, whi, c_hi, scan, tol, 1e-9, c_best, nullptr, &model);
+  const double w = detail::minimizeKinked(cost_w, wlo, whi, c_hi, scan, tol, 1e-9, c_best);
   ++lookahead;
-  return chosen(w * w, w);
+  return w * w;
 }
 
 void ReachabilityPlanner::greedyForward(const DynamicsSignature& sig, const PlannerLimits& lim,

@@ -188,43 +188,14 @@
 //                         only its two ends where it is within the tolerance
 //                         below, a point's reach steps skipped where the tops of
 //                         K_{k+1}, K_{k+2} already bound its cost above the
-//                         best so far, then steps from the scan's best
-//                         (detail::minimizeKinked with a detail::KinkModel):
-//                         the cost is piecewise smooth with its kinks where
-//                         the binding condition of a reach step changes (the
-//                         condition whose top is the step's highest x: the
-//                         top of K, a joint's start end, or a root of its far
-//                         end's or middle point's quadratic; told apart at an
-//                         evaluated step by the least residual). Where the
-//                         best point's neighbour on a side binds another
-//                         condition than the best, the step goes to where
-//                         the two conditions' closed-form tops cross (regula
-//                         falsi, Anderson-Bjoerck, to a relative 1e-15 in x,
-//                         at most 12 steps: the kink itself, not a bracket
-//                         around it), else to the kink of the secants or the
-//                         parabola's vertex;
-//                         it stops where the best point is such a crossing
-//                         with the cost rising away from it on both sides
-//                         (the neighbours' closed forms at 1e-8 sqrt(x_k),
-//                         which match the evaluated cost there to 1e-12), or
-//                         the bracket is 1e-7 sqrt(x_k) wide, or the cost is
-//                         within a relative 1e-9 of its convex lower bound.
-//                         On the bench path at N = 100: 3 and 1 steps after
-//                         the scans instead of 20 and 8; the look-ahead cost
-//                         of every searched stage lower (by up to 4.4e-8
-//                         relative) or within 3.3e-15 on the bench and paper
-//                         paths at N = 41 .. 2000, T within +-3e-9 relative
-//                         of the bracketing search's, of either sign (the
-//                         greedy continuation beyond the two intervals has
-//                         kinks of its own: their cost is a proxy of T; the
-//                         bracketing search with half its tolerance moved T
-//                         as much). At N = 720 the steps cost more than they
-//                         save (the located kinks miss more often, a smooth
-//                         minimum at the last stage). A stage's
-//                         first reach step from its top is the previous
-//                         stage's second where the state chosen there reaches
-//                         exactly that top (the same call, not repeated).
-//                         Counted in Plan::lookahead_stages);
+//                         best so far, then steps to the kink of the secants
+//                         or the parabola's vertex until the bracket is 1e-7
+//                         sqrt(x_k) wide or the cost is within a relative
+//                         1e-9 of its convex lower bound, detail::
+//                         minimizeKinked; a stage's first reach step from its
+//                         top is the previous stage's second where the state
+//                         kept there reaches exactly that top (the same call,
+//                         not repeated); counted in Plan::lookahead_stages);
 //       estimateBends     the bends from the plan (above);
 //       bentSets          K_k again with the bend next to the ridden tops,
 //                         united with the unbent sets (above); its stages
@@ -736,19 +707,6 @@ class FunctionRef {
   void* object_;
   double (*call_)(void*, double, double, bool&);
 };
-/// What minimizeKinked may know of f's pieces beyond its values (chooseState:
-/// the binding conditions of the reach steps at the points evaluated).
-class KinkModel {
- public:
-  /// Where f has a kink between its evaluated points a < b (NaN: none known).
-  virtual double kinkBetween(double a, double b) = 0;
-  /// m (evaluated, between its evaluated neighbours a < m < b) is a kink
-  /// where f falls towards m on either side.
-  virtual bool bottomAt(double a, double m, double b) = 0;
-
- protected:
-  ~KinkModel() = default;
-};
 /// The minimum of f on [lo, hi] for an f that is piecewise smooth with its
 /// minimum at a kink or smooth (ReachabilityPlanner::chooseState's look-ahead
 /// cost; f(hi) = f_hi given, f may be +inf). f(w, cutoff, exact) returns f(w)
@@ -768,17 +726,12 @@ class KinkModel {
 /// tol beside m, on the larger side, where the model's point is within tol/4
 /// of a known one. Stops when the bracket is at most tol wide, when f(m) is
 /// within gap |f(m)| of the lower bound a convex f has from those secants
-/// extended into the bracket, or after 48 evaluations. With `pieces`, a step
-/// goes first to pieces->kinkBetween of a side of the bracket (m's neighbour
-/// and m) where that lies at least tol/4 from the known points (of both, the
-/// side with the lower bound), and it also stops where the best point came
-/// from such a step and pieces->bottomAt holds. Returns the best point,
+/// extended into the bracket, or after 48 evaluations. Returns the best point,
 /// f_best its value; evaluations: the calls of f. On the planner's singular
-/// stages without `pieces` 7-20 steps after the scan where 20 golden-section
-/// steps left a 100x wider bracket, with them (chooseState) 1-3.
+/// stages 7-12 steps after the scan where 20 golden-section steps left a 100x
+/// wider bracket.
 double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan, double tol,
-                      double gap, double& f_best, int* evaluations = nullptr,
-                      KinkModel* pieces = nullptr);
+                      double gap, double& f_best, int* evaluations = nullptr);
 /// T = sum_k 2 dt / (sqrt(x_k) + sqrt(x_{k+1})) [s]; with bends (samples - 1
 /// entries) plus each bent interval's share (header comment, "Duration").
 double exactDuration(const Eigen::VectorXd& x, double dt, const Eigen::VectorXd* bend = nullptr);
