@@ -99,8 +99,9 @@
 //     set (from 2 stages before down to the first sample whose set top is its
 //     box, beyond which the next set cannot matter), bentSets builds K_k
 //     again with the bend from the bent K_{k+1} and unites it with the
-//     unbent K_k (on the paper path and the benchmark 19-24 % of the stages;
-//     all of them on a path that brakes at its limit throughout); elsewhere
+//     unbent K_k (18 % of the stages on the paper path, 32-33 % on the
+//     benchmark path at N = 100 .. 2000; all of them on a path that brakes at
+//     its limit throughout); elsewhere
 //     the first pass's sets stand, their tops above the plan. Kept if T is
 //     lower, else the first plan. Against rebuilding every stage with its
 //     bend (the design until session 12: 2x the plain cost) T is the same to
