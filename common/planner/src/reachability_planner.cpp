@@ -805,20 +805,27 @@ namespace {
 // Joint j's start-end bound on x_{k+1} (controllableStage's bound nc0), or
 // its two sets in w where c1 vanishes (sets count0, count0 + 1), from its row
 // r; the bound is also the row's (ReachJoint::p1 .. y1hi).
-inline void startEnd(const Bounds& bd, StageWorkspace& ws, int j, ReachJoint& r, double wlo, double whi, int& nc0,
-                     int& count0) {
-  const double c1 = r.c1, f3a = r.f3a, f2a = r.f2a, f1a = r.f1a, A1 = r.A1, B1 = r.B1;
+// The row's start-end range of x_{k+1} (ReachJoint::p1 .. y1hi) from its
+// c1, f3a, f2a, f1a, A1, B1.
+inline void setStartRange(ReachJoint& r) {
   r.p1 = r.q1 = 0.0;
   r.y1lo = -kInf;
   r.y1hi = kInf;
+  if (r.c1 == 0.0) return;
+  const double ic = 1.0 / r.c1;
+  const double rA = (r.A1 - r.f1a) * ic, rB = (r.B1 - r.f1a) * ic;
+  const bool pos = r.c1 > 0.0;
+  r.p1 = 1.0 - r.f3a * ic;
+  r.q1 = -r.f2a * ic;
+  r.y1lo = pos ? rA : rB;
+  r.y1hi = pos ? rB : rA;
+}
+
+inline void startEnd(const Bounds& bd, StageWorkspace& ws, int j, ReachJoint& r, double wlo, double whi, int& nc0,
+                     int& count0) {
+  const double c1 = r.c1, f3a = r.f3a, f2a = r.f2a, f1a = r.f1a, A1 = r.A1, B1 = r.B1;
+  setStartRange(r);
   if (c1 != 0.0) {
-    const double ic = 1.0 / c1;
-    const double rA = (A1 - f1a) * ic, rB = (B1 - f1a) * ic;
-    const bool pos = c1 > 0.0;
-    r.p1 = 1.0 - f3a * ic;
-    r.q1 = -f2a * ic;
-    r.y1lo = pos ? rA : rB;
-    r.y1hi = pos ? rB : rA;
     bd.set(nc0++, r.p1, r.q1, r.y1lo, r.y1hi, 3 * j);
   } else {
     ws.sets[static_cast<std::size_t>(count0++)] = quadraticSet(f3a, f2a, f1a - A1, wlo, whi);
@@ -1157,17 +1164,7 @@ void reachCoefficients(const DynamicsSignature& sig, const PlannerLimits& lim, i
     c.Am = 0.5 * (c.A1 + c.A2);
     c.Bm = 0.5 * (c.B1 + c.B2);
     if (bend.beta != 0.0) bendLimits(sig, k, j, bend, c.A1, c.B1, c.A2, c.B2, c.Am, c.Bm);
-    c.p1 = c.q1 = 0.0;
-    c.y1lo = -kInf;
-    c.y1hi = kInf;
-    if (c.c1 != 0.0) {
-      const double ic = 1.0 / c.c1;
-      const double rA = (c.A1 - c.f1a) * ic, rB = (c.B1 - c.f1a) * ic;
-      c.p1 = 1.0 - c.f3a * ic;
-      c.q1 = -c.f2a * ic;
-      c.y1lo = c.c1 > 0.0 ? rA : rB;
-      c.y1hi = c.c1 > 0.0 ? rB : rA;
-    }
+    setStartRange(c);
   }
 }
 
