@@ -12,11 +12,12 @@
 
 #include "undertow/planner/planner.hpp"
 
-#if defined(__SSE2__)
+#include "compiler_support.hpp"
+
+#if UNDERTOW_SSE2
 #include <emmintrin.h>
 #endif
 
-#include "branch_hints.hpp"
 
 namespace undertow {
 
@@ -44,7 +45,7 @@ namespace {
 bool sumFinite(const double* a, Eigen::Index size) {
   double sum = 0.0;
   Eigen::Index i = 0;
-#if defined(__SSE2__)
+#if UNDERTOW_SSE2
   // Eight at a time into four aligned pairs (the first entry alone when a is
   // not 16-byte aligned).
   if (size > 0 && (reinterpret_cast<std::uintptr_t>(a) & 15) != 0) sum = a[i++];
@@ -71,7 +72,7 @@ bool allZero(const double* a, Eigen::Index size) {
     std::memcpy(&b, &v, sizeof b);
     bits |= b;
   };
-#if defined(__SSE2__)
+#if UNDERTOW_SSE2
   // Four at a time, the bits or-ed in two aligned pairs (the first entry
   // alone when a is not 16-byte aligned).
   if (size > 0 && (reinterpret_cast<std::uintptr_t>(a) & 15) != 0) add(a[i++]);
@@ -205,7 +206,7 @@ namespace {
 // (the same operations either way). vmin(a, b) is a < b ? a : b and vmax(a,
 // b) is a > b ? a : b, lane by lane (minsd / maxsd); std::min(a, b) is
 // vmin(b, a) and std::max(a, b) vmax(b, a), NaN and signed zeros included.
-#if defined(__SSE2__)
+#if UNDERTOW_SSE2
 struct Pair {
   __m128d v;
 };

@@ -15,11 +15,12 @@
 #include <utility>
 #include <vector>
 
-#if defined(__SSE2__)
+#include "compiler_support.hpp"
+
+#if UNDERTOW_SSE2
 #include <emmintrin.h>
 #endif
 
-#include "branch_hints.hpp"
 #include "undertow/planner/planner.hpp"
 
 #include "rate_limited_nlp.hpp"
@@ -175,7 +176,7 @@ inline double gapAt(const Bounds& bd, int nq, int nc, double w, int& im, int& ip
 // neutral bound pads an odd count). The extremes are order-free: the same
 // values as gapSweep's (a zero's sign aside, which no test of a gap sees).
 inline double gapPair(const Bounds& bd, int nc, double w0, double w, double& g0) {
-#if defined(__SSE2__)
+#if UNDERTOW_SSE2
   const __m128d W0 = _mm_set1_pd(w0), W = _mm_set1_pd(w);
   __m128d lo0 = _mm_set1_pd(-kInf), hi0 = _mm_set1_pd(kInf), lo = lo0, hi = hi0;
   for (int m = 0; m < nc; m += 2) {
@@ -1506,7 +1507,7 @@ constexpr double kGaussWeight[5] = {0.1184634425280945, 0.2393143352496832, 0.28
 // node: 1/sqrt(xb) - 1/sqrt(xl) without cancellation at each node.
 inline void addBentShare(double& sum, double x0, double x1, double b) {
   if (b == 0.0) return;
-#if defined(__SSE2__)
+#if UNDERTOW_SSE2
   // Nodes 0, 1 and 3, 4 in pairs, node 2 in the low lane of a third: the
   // same operations lane by lane.
   const __m128d X0 = _mm_set1_pd(x0), X1 = _mm_set1_pd(x1), B = _mm_set1_pd(b);
@@ -1547,7 +1548,7 @@ double exactDuration(const Eigen::VectorXd& x, double dt, const Eigen::VectorXd*
   };
   int k = 0;
   double w1 = N > 0 ? std::sqrt(xs[0]) : 0.0;
-#if defined(__SSE2__)
+#if UNDERTOW_SSE2
   // Two intervals at a time: sqrt(x) at t_{k+1}, t_{k+2} and both straight
   // shares in pairs, added in order.
   __m128d w_last = _mm_set1_pd(w1);  // high lane: sqrt(x_k)
@@ -2709,7 +2710,7 @@ bool ReachabilityPlanner::estimateBends(const DynamicsSignature& sig) {
   bend[0] = bend[1];
   bend[N - 2] = bend[N - 3];
   int k = 0;
-#if defined(__SSE2__)
+#if UNDERTOW_SSE2
   // Two intervals at a time: set's operations lane by lane (std::min(a, b)
   // is minpd(b, a), std::clamp(v, lo, hi) v < lo ? lo : minpd(hi, v)).
   const __m128d zero = _mm_setzero_pd(), half = _mm_set1_pd(0.5), quarter = _mm_set1_pd(0.25);
