@@ -1186,10 +1186,6 @@ namespace {
 template <class Row>
 struct RowLimits {
   const Row* r;
-  void start(int j, double& A1, double& B1) const {
-    A1 = r[j].A1;
-    B1 = r[j].B1;
-  }
   void end(int j, double& A2, double& B2, double& Am, double& Bm) const {
     const Row& c = r[j];
     A2 = c.A2;
@@ -1210,10 +1206,6 @@ struct BentLimits {
   ReachLimits* out;  // all(): every joint's
   const double* f3b = sig.f3.data() + static_cast<std::ptrdiff_t>(k + 1) * sig.joints();
   double root = rootShift(b);
-  void start(int j, double& A1, double& B1) const {
-    OwnLimits{rc}.start(j, A1, B1);
-    shiftStart(rc[j].c1, b, A1, B1);
-  }
   void end(int j, double& A2, double& B2, double& Am, double& Bm) const {
     const ReachJoint& c = rc[j];
     OwnLimits{rc}.end(j, A2, B2, Am, Bm);
@@ -1236,9 +1228,8 @@ template <class Source>
                                         double* y_low, const IntervalBend& bend, const Source& src,
                                         double ylo, double yhi, int j0) {
   const int n = sig.joints();
-  auto limitsOf = [&](int j) {
+  auto limitsOf = [&](int j) {  // the far end's and the middle point's (the start end's: ylo, yhi)
     ReachLimits l;
-    src.start(j, l.A1, l.B1);
     src.end(j, l.A2, l.B2, l.Am, l.Bm);
     return l;
   };
@@ -1304,6 +1295,9 @@ template <class Source>
         still = 0;
       }
     }
+    // Both conditions of a joint spelled out: one loop over the 2 n
+    // conditions, or a shared counting lambda, cost +50 instructions per
+    // point at N = 100 (callgrind, BM_ReachabilityNoViscous).
     for (int pass = 0; pass <= 4 * n + 1 && !empty && still < checks; ++pass) {
       bool moved = false;
       for (int j = pass == 0 ? j0 : 0; j < n; ++j) {
