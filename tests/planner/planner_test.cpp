@@ -604,6 +604,55 @@ TEST(ReachabilityPlanner, FirstStateLookAheadFindsTheDeepestBasin) {
   EXPECT_LE(cost(x0), brute * (1.0 + 1e-9)) << "chosen x_0 " << x0 << ", brute force " << at;
 }
 
+// x_0 after the look-ahead (raiseFirstState) on the paper path at N = 100,
+// whose first three stages are singular: stage 1's own look-ahead keeps x_1
+// below its highest, so x_0 has room the look-ahead's cost did not see. It
+// rises to the highest state of K_0 that still meets x_1 (a dense scan of
+// the interval's margin finds none higher), nothing after it moves, and the
+// plan's T is within 2e-5 of the best plan with x_0 fixed anywhere in K_0
+// (a 240-point scan: it was 7.4e-4 above before the raise). On the quintic
+// move x_0 binds interval 0 already and stays.
+TEST(ReachabilityPlanner, FirstStateRisesToTheHighestThatMeetsTheNextState) {
+  const test::PlanningProblem p = test::paperPlanningProblem(PaperPath().duration() / 99);
+  const DynamicsSignature& sig = p.signature;
+  ReachabilityPlanner planner;
+  Plan plan;
+  ASSERT_NO_FATAL_FAILURE(runFirstPasses(planner, sig, p.limits, plan));
+  const Eigen::VectorXd before = planner.states();
+  const double top = planner.setUpper()(0);
+  ASSERT_TRUE(planner.raiseFirstState(sig, p.limits));
+  const Eigen::VectorXd after = planner.states();
+  const double x0 = after(0);
+  EXPECT_GT(x0, 2.0 * before(0));
+  EXPECT_LE(x0, top);
+  for (int k = 1; k < after.size(); ++k) ASSERT_EQ(after(k), before(k)) << k;
+  EXPECT_GE(detail::intervalMargin(sig, p.limits, 0, x0, after(1)), -1e-12);
+  for (int m = 1; m <= 2000; ++m) {
+    const double s = x0 + (top - x0) * m / 2000.0;
+    if (s > x0 * (1.0 + 1e-9)) {
+      ASSERT_LT(detail::intervalMargin(sig, p.limits, 0, s, after(1)), 0.0) << s;
+    }
+  }
+  PlannerOptions plain;
+  plain.bend_passes = 0;
+  const Plan raised = planTimeOptimal(sig, p.limits, plain);
+  ASSERT_EQ(raised.status, PlanStatus::Optimal);
+  double best = std::numeric_limits<double>::infinity();
+  for (int m = 0; m <= 240; ++m) {
+    PlannerLimits fixed = p.limits;
+    fixed.x_start_min = fixed.x_start_max = top * (0.2 + 0.8 * m / 240.0);
+    const Plan q = planTimeOptimal(sig, fixed, plain);
+    if (q.status == PlanStatus::Optimal) best = std::min(best, q.duration_s);
+  }
+  EXPECT_LE(raised.duration_s, best * (1.0 + 2e-5)) << raised.duration_s << " " << best;
+
+  const test::PlanningProblem q = test::quinticPlanningProblem(100);
+  ReachabilityPlanner quintic;
+  Plan quintic_plan;
+  ASSERT_NO_FATAL_FAILURE(runFirstPasses(quintic, q.signature, q.limits, quintic_plan));
+  EXPECT_FALSE(quintic.raiseFirstState(q.signature, q.limits));
+}
+
 TEST(ReachabilityPlanner, LookAheadSearchMatchesBruteForce) {
   const double kink = 0.3137, vertex = 0.61;
   auto v_shape = [&](double w) {

@@ -2051,6 +2051,41 @@ void ReachabilityPlanner::greedyForward(const DynamicsSignature& sig, const Plan
   }
 }
 
+bool ReachabilityPlanner::raiseFirstState(const DynamicsSignature& sig, const PlannerLimits& lim) {
+  const int N = sig.grid.samples;
+  if (N < 2 || !below_[0]) return false;
+  auto margin = [&](double s) { return detail::intervalMargin(sig, lim, 0, s, x_(1), -1); };
+  const double s0 = x_(0), hi = x_hi_(0);
+  if (!(hi > s0) || !(margin(s0 + 1e-9 * (hi - s0)) >= 0.0)) return false;
+  // The highest s in [s0, hi] with margin >= 0: hi itself, else regula falsi
+  // (Illinois) on the margin in the bracket [ok, bad], to 1e-12 hi.
+  double ok = s0, bad = hi, m_ok = std::max(margin(s0), 0.0), m_bad = margin(hi);
+  if (m_bad >= 0.0) {
+    ok = hi;
+  } else {
+    int side = 0;
+    for (int it = 0; it < 64 && bad - ok > 1e-12 * hi; ++it) {
+      double s = ok + (bad - ok) * m_ok / (m_ok - m_bad);
+      if (!(s > ok && s < bad) || it % 8 == 7) s = 0.5 * (ok + bad);  // bisection now and then
+      const double m = margin(s);
+      if (m >= 0.0) {
+        ok = s;
+        m_ok = m;
+        if (side == 1) m_bad *= 0.5;
+        side = 1;
+      } else {
+        bad = s;
+        m_bad = m;
+        if (side == -1) m_ok *= 0.5;
+        side = -1;
+      }
+    }
+  }
+  if (!(ok > s0)) return false;
+  x_(0) = ok;
+  return true;
+}
+
 void ReachabilityPlanner::bentSets(const DynamicsSignature& sig, const PlannerLimits& lim, bool every_stage) {
   const int N = sig.grid.samples;
   constexpr int kUpstream = 2;  // stages before a ridden top (the bent forward steps may meet it earlier; 1 gave the same plans, 0 did not)
@@ -2282,6 +2317,7 @@ void ReachabilityPlanner::solveOnGrid(const DynamicsSignature& sig, const Planne
   bend_.resize(0);
   if (!sampleBoxes(sig, lim, plan) || !controllableSets(sig, lim, plan)) return;
   greedyForward(sig, lim, plan);
+  raiseFirstState(sig, lim);
   // Bend passes: the same passes with each interval's bend estimated from the
   // previous plan; kept only where they give a feasible, faster plan.
   const bool bends = options_.bend_passes > 0 && std::isinf(options_.current_rate_max);

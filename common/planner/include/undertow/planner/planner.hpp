@@ -197,6 +197,19 @@
 //                         top is the previous stage's second where the state
 //                         kept there reaches exactly that top (the same call,
 //                         not repeated); counted in Plan::lookahead_stages);
+//       raiseFirstState   where the look-ahead chose x_0 below the top of
+//                         K_0: x_0 raised to the highest state of K_0 that
+//                         still meets the chosen x_1 (regula falsi on
+//                         detail::intervalMargin of interval 0; x_1 and all
+//                         after it kept). The look-ahead's cost assumes the
+//                         greedy (highest) continuation, but where the next
+//                         stages are singular too their own look-aheads keep
+//                         x_1 lower, which leaves x_0 room: on the paper path
+//                         T -0.074 / -0.026 / -0.0038 / -0.0008 % at N = 100
+//                         / 201 / 721 / 2000 (plain hold; with f2 = 0 about
+//                         twice that), at N = 41 -0.31 %; no change on the
+//                         quintic bench path or the paper campaign, whose x_0
+//                         binds interval 0 already;
 //       estimateBends     the bends from the plan (above);
 //       bentSets          K_k again with the bend next to the ridden tops,
 //                         united with the unbent sets (above); its stages
@@ -751,6 +764,14 @@ class ReachabilityPlanner {
   bool sampleBoxes(const DynamicsSignature& signature, const PlannerLimits& limits, Plan& plan);
   bool controllableSets(const DynamicsSignature& signature, const PlannerLimits& limits, Plan& plan);
   void greedyForward(const DynamicsSignature& signature, const PlannerLimits& limits, Plan& plan);
+  /// After greedyForward, where its look-ahead chose x_0 below the top of
+  /// K_0: x_0 raised to the highest value in K_0 from which interval 0 still
+  /// meets the chosen x_1 (x_1 and everything after it kept, so the first
+  /// interval's time falls and no other changes). x_0 has no interval before
+  /// it; the look-ahead's cost (its three intervals with the greedy
+  /// continuation) cannot see that stage 1's own look-ahead may keep x_1
+  /// below its highest, which leaves x_0 room. True if x_0 rose.
+  bool raiseFirstState(const DynamicsSignature& signature, const PlannerLimits& limits);
   /// The bend pass (header comment, "Bend correction"), after greedyForward
   /// or an earlier bend pass: each interval's bend from states() (false if
   /// there is none to make, N < 4 or x straight everywhere).
