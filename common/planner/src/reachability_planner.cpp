@@ -2054,7 +2054,8 @@ void ReachabilityPlanner::greedyForward(const DynamicsSignature& sig, const Plan
 bool ReachabilityPlanner::raiseFirstState(const DynamicsSignature& sig, const PlannerLimits& lim) {
   const int N = sig.grid.samples;
   if (N < 2 || !below_[0]) return false;
-  auto margin = [&](double s) { return detail::intervalMargin(sig, lim, 0, s, x_(1), -1); };
+  const detail::IntervalBend bend = bendAt(0);
+  auto margin = [&](double s) { return detail::intervalMargin(sig, lim, 0, s, x_(1), -1, bend); };
   const double s0 = x_(0), hi = x_hi_(0);
   if (!(hi > s0) || !(margin(s0 + 1e-9 * (hi - s0)) >= 0.0)) return false;
   // The highest s in [s0, hi] with margin >= 0: hi itself, else regula falsi
@@ -2317,7 +2318,6 @@ void ReachabilityPlanner::solveOnGrid(const DynamicsSignature& sig, const Planne
   bend_.resize(0);
   if (!sampleBoxes(sig, lim, plan) || !controllableSets(sig, lim, plan)) return;
   greedyForward(sig, lim, plan);
-  raiseFirstState(sig, lim);
   // Bend passes: the same passes with each interval's bend estimated from the
   // previous plan; kept only where they give a feasible, faster plan.
   const bool bends = options_.bend_passes > 0 && std::isinf(options_.current_rate_max);
@@ -2353,6 +2353,7 @@ void ReachabilityPlanner::solveOnGrid(const DynamicsSignature& sig, const Planne
     }
     T_known = T_new;
   }
+  if (raiseFirstState(sig, lim)) T_known = std::numeric_limits<double>::quiet_NaN();
   plan.grid = sig.grid;
   plan.bend = bend_;
   planFromStates(sig, x_, plan, T_known);

@@ -197,19 +197,6 @@
 //                         top is the previous stage's second where the state
 //                         kept there reaches exactly that top (the same call,
 //                         not repeated); counted in Plan::lookahead_stages);
-//       raiseFirstState   where the look-ahead chose x_0 below the top of
-//                         K_0: x_0 raised to the highest state of K_0 that
-//                         still meets the chosen x_1 (regula falsi on
-//                         detail::intervalMargin of interval 0; x_1 and all
-//                         after it kept). The look-ahead's cost assumes the
-//                         greedy (highest) continuation, but where the next
-//                         stages are singular too their own look-aheads keep
-//                         x_1 lower, which leaves x_0 room: on the paper path
-//                         T -0.074 / -0.026 / -0.0038 / -0.0008 % at N = 100
-//                         / 201 / 721 / 2000 (plain hold; with f2 = 0 about
-//                         twice that), at N = 41 -0.31 %; no change on the
-//                         quintic bench path or the paper campaign, whose x_0
-//                         binds interval 0 already;
 //       estimateBends     the bends from the plan (above);
 //       bentSets          K_k again with the bend next to the ridden tops,
 //                         united with the unbent sets (above); its stages
@@ -222,6 +209,26 @@
 //                         its choice; it sums the bent plan's exact duration
 //                         as it goes (exactDuration's terms in its order, so
 //                         its square roots overlap the steps);
+//       raiseFirstState   last, on the plan kept (bent or not), where the
+//                         look-ahead chose x_0 below the top of K_0: x_0
+//                         raised to the highest state of K_0 that still meets
+//                         the plan's x_1 (regula falsi on detail::
+//                         intervalMargin of interval 0 with its bend; x_1 and
+//                         all after it kept, so only interval 0 shortens and
+//                         the plan is the one before with a faster start).
+//                         The look-ahead's cost assumes the greedy (highest)
+//                         continuation, but where the next stages are
+//                         singular too their own look-aheads keep x_1 lower,
+//                         which leaves x_0 room: on the paper path T -0.074 /
+//                         -0.026 / -0.0038 / -0.0008 % at N = 100 / 201 / 721
+//                         / 2000 (plain hold; with f2 = 0 about twice that),
+//                         at N = 41 -0.31 %; no change on the quintic bench
+//                         path or the paper campaign, whose x_0 binds
+//                         interval 0 already. Last, so that the bends and
+//                         the bend passes' choice are those of the plan before
+//                         (raised before them, the bends near the start moved
+//                         and the refined analytic campaign ended 1.5e-4
+//                         slower);
 //       planFromStates    lambda, dlambda and the exact duration (below);
 //       evaluatePlan      validation on the samples and the check grid in
 //                         one pass, two samples at a time in SSE2 pairs (the
@@ -764,13 +771,14 @@ class ReachabilityPlanner {
   bool sampleBoxes(const DynamicsSignature& signature, const PlannerLimits& limits, Plan& plan);
   bool controllableSets(const DynamicsSignature& signature, const PlannerLimits& limits, Plan& plan);
   void greedyForward(const DynamicsSignature& signature, const PlannerLimits& limits, Plan& plan);
-  /// After greedyForward, where its look-ahead chose x_0 below the top of
-  /// K_0: x_0 raised to the highest value in K_0 from which interval 0 still
-  /// meets the chosen x_1 (x_1 and everything after it kept, so the first
-  /// interval's time falls and no other changes). x_0 has no interval before
-  /// it; the look-ahead's cost (its three intervals with the greedy
-  /// continuation) cannot see that stage 1's own look-ahead may keep x_1
-  /// below its highest, which leaves x_0 room. True if x_0 rose.
+  /// After the forward passes (greedyForward, and bentForward where its plan
+  /// is kept), where greedyForward's look-ahead chose x_0 below the top of
+  /// K_0: x_0 raised to the highest value in K_0 from which interval 0 (with
+  /// its bend) still meets the plan's x_1 (x_1 and everything after it kept,
+  /// so the first interval's time falls and nothing else changes). x_0 has
+  /// no interval before it; the look-ahead's cost (its intervals with the
+  /// greedy continuation) cannot see that stage 1's own look-ahead may keep
+  /// x_1 below its highest, which leaves x_0 room. True if x_0 rose.
   bool raiseFirstState(const DynamicsSignature& signature, const PlannerLimits& limits);
   /// The bend pass (header comment, "Bend correction"), after greedyForward
   /// or an earlier bend pass: each interval's bend from states() (false if
