@@ -2353,7 +2353,18 @@ void ReachabilityPlanner::solveOnGrid(const DynamicsSignature& sig, const Planne
     }
     T_known = T_new;
   }
-  if (raiseFirstState(sig, lim)) T_known = std::numeric_limits<double>::quiet_NaN();
+  const double x0_kept = x_(0);
+  if (raiseFirstState(sig, lim) && !std::isnan(T_known)) {
+    // Only interval 0 changed: its share of T replaced (the rest of the sum
+    // as computed; equal to exactDuration's to rounding).
+    const double b0 = bend_.size() == sig.grid.samples - 1 ? bend_(0) : 0.0;
+    auto share = [&](double x0) {
+      double t = 2.0 / (std::sqrt(x0) + std::sqrt(x_(1)));
+      detail::addBentShare(t, x0, x_(1), b0);
+      return t;
+    };
+    T_known += (share(x_(0)) - share(x0_kept)) * sig.grid.dt;
+  }
   plan.grid = sig.grid;
   plan.bend = bend_;
   planFromStates(sig, x_, plan, T_known);

@@ -228,7 +228,10 @@
 //                         the bend passes' choice are those of the plan before
 //                         (raised before them, the bends near the start moved
 //                         and the refined analytic campaign ended 1.5e-4
-//                         slower);
+//                         slower); T keeps the forward passes' sum with
+//                         interval 0's share replaced (exactDuration's to
+//                         rounding; summed again it cost 80 instructions per
+//                         point at N = 2000, where x_0 rises by 1.4e-8);
 //       planFromStates    lambda, dlambda and the exact duration (below);
 //       evaluatePlan      validation on the samples and the check grid in
 //                         one pass, two samples at a time in SSE2 pairs (the
