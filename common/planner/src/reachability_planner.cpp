@@ -803,9 +803,6 @@ double intervalMargin(const DynamicsSignature& sig, const PlannerLimits& lim, in
 
 namespace {
 
-// Joint j's start-end bound on x_{k+1} (controllableStage's bound nc0), or
-// its two sets in w where c1 vanishes (sets count0, count0 + 1), from its row
-// r; the bound is also the row's (ReachJoint::p1 .. y1hi).
 // The row's start-end range of x_{k+1} (ReachJoint::p1 .. y1hi) from its
 // c1, f3a, f2a, f1a, A1, B1.
 inline void setStartRange(ReachJoint& r) {
@@ -822,6 +819,9 @@ inline void setStartRange(ReachJoint& r) {
   r.y1hi = pos ? rB : rA;
 }
 
+// Joint j's start-end bound on x_{k+1} (controllableStage's bound nc0), or
+// its two sets in w where c1 vanishes (sets count0, count0 + 1), from its row
+// r; the bound is also the row's (ReachJoint::p1 .. y1hi).
 inline void startEnd(const Bounds& bd, StageWorkspace& ws, int j, ReachJoint& r, double wlo, double whi, int& nc0,
                      int& count0) {
   const double c1 = r.c1, f3a = r.f3a, f2a = r.f2a, f1a = r.f1a, A1 = r.A1, B1 = r.B1;
@@ -2357,7 +2357,7 @@ void ReachabilityPlanner::solveOnGrid(const DynamicsSignature& sig, const Planne
   if (raiseFirstState(sig, lim) && !std::isnan(T_known)) {
     // Only interval 0 changed: its share of T replaced (the rest of the sum
     // as computed; equal to exactDuration's to rounding).
-    const double b0 = bend_.size() == sig.grid.samples - 1 ? bend_(0) : 0.0;
+    const double b0 = bendAt(0).beta;
     auto share = [&](double x0) {
       double t = 2.0 / (std::sqrt(x0) + std::sqrt(x_(1)));
       detail::addBentShare(t, x0, x_(1), b0);
