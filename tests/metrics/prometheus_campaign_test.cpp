@@ -15,6 +15,7 @@
 #include <sys/socket.h>
 
 #include <random>
+#include <sstream>
 
 #include "prometheus_harness.hpp"
 
@@ -108,6 +109,13 @@ TEST(PrometheusLiveCampaign, EveryPanelQueryReturnsDataFromTheFiveServicesOfACam
         << s << " did not serve its metrics";
   }
   if (HasFailure()) {
+    // Every service's metrics lines (a bind failure, "metrics not served", is
+    // logged at start-up, before the tails below).
+    std::cout << "--- metrics lines of both launchers ---\n";
+    std::istringstream lines(log);
+    for (std::string line; std::getline(lines, line);) {
+      if (line.find("metrics") != std::string::npos) std::cout << line << "\n";
+    }
     std::cout << "--- supervisor launcher (tail) ---\n" << tail(launcher->log()) << "\n--- worker launcher (tail) ---\n"
               << tail(workers->log()) << "\n";
   }
