@@ -463,13 +463,22 @@ void GatewayService::recordTrial(const gateway::TrialRequest& request) {
   }
 }
 
+void GatewayService::publishResult(const idl::TrialResult& result) {
+  constexpr std::chrono::milliseconds kMatchWait{2000};
+  if (results_.matchedReaders() == 0 && !results_.waitForReaders(1, kMatchWait)) {
+    ctx_.log.warn("trial result published with no reader matched",
+                  {{"trial_id", result.trial_id()}, {"waited_ms", static_cast<int>(kMatchWait.count())}});
+  }
+  std::string why;
+  if (!results_.write(result, &why)) ctx_.log.error("cannot publish trial result", {{"trial_id", result.trial_id()}, {"error", why}});
+}
+
 idl::TrialResult GatewayService::handle(const idl::TrialRequest& request) {
   for (const auto& done : recent_) {
     if (done.trial_id() == request.trial_id() && request.trial_id() != 0) {
       ctx_.log.info("duplicate trial request: result sent again, not executed",
                     {{"trial_id", request.trial_id()}, {"status", static_cast<int>(done.status())}});
-      std::string why;
-      if (!results_.write(done, &why)) ctx_.log.error("cannot publish trial result", {{"trial_id", request.trial_id()}, {"error", why}});
+      publishResult(done);
       return done;
     }
   }
@@ -516,7 +525,7 @@ idl::TrialResult GatewayService::handle(const idl::TrialRequest& request) {
     rejected.campaign_id(request.campaign_id());
     rejected.claim_refusal(dds::toIdl(claim.refusal));
     rejected.claimed_by(claim.accepted ? 0 : claim.holder);
-    results_.write(rejected);
+    publishResult(rejected);
     return rejected;
   }
   heartbeat_.setState(idl::HEALTH_OK, idl::ACTIVITY_WORKING, "running trial " + std::to_string(request.trial_id()));
@@ -566,8 +575,7 @@ idl::TrialResult GatewayService::handle(const idl::TrialRequest& request) {
   out.campaign_id(request.campaign_id());
   recent_.push_back(out);
   while (recent_.size() > 8) recent_.pop_front();
-  std::string why;
-  if (!results_.write(out, &why)) ctx_.log.error("cannot publish trial result", {{"trial_id", request.trial_id()}, {"error", why}});
+  publishResult(out);
   const int done = result_.samples_completed;
   if (done > 0) {
     last_q_ = result_.q.col(done - 1);

@@ -153,6 +153,12 @@ class GatewayService {
   void publishState(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const Eigen::VectorXd& u,
                     unsigned long long trial_id, bool running, double time_s);
   void recordTrial(const gateway::TrialRequest& request);
+  /// Publishes a trial's result (executed, rejected or sent again). The
+  /// requester's result reader can match this writer a little after its
+  /// request arrived (discovery is not symmetric in time, and the topic is
+  /// volatile: a result written before the match never reaches that reader),
+  /// so with no reader matched it first waits up to 2 s for one.
+  void publishResult(const idl::TrialResult& result);
   void reject(const std::string& reason_label);
   void setBackendState(bool running);
   void onCommand(const idl::CampaignCommand& c);

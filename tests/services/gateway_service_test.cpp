@@ -3,8 +3,8 @@
 // are refused with exit code 2 and a message naming file and key; SIGTERM
 // shuts down cleanly; the link watchdog and an e-stop stop a running trial
 // into the safe hold; a duplicate request is answered from the cache, not run
-// again; one campaign at a time by claim, other arms' requests ignored.
-// Domains 130..139.
+// again; one campaign at a time by claim, other arms' requests ignored; an
+// answer waits for the requester's reader to match. Domains 130..139.
 
 #include <gtest/gtest.h>
 
@@ -145,6 +145,34 @@ std::string writeConfig(const std::string& name, const std::string& text) {
   const std::string path = ::testing::TempDir() + "/" + name;
   std::ofstream(path) << text;
   return path;
+}
+
+// A requester's result reader that matches the gateway's result writer only
+// after its request arrived still gets the answer: the topic is volatile, so
+// a result written before the match would never reach it (discovery is not
+// symmetric in time; session 16's CI run lost rejection_metrics_test's first
+// answer so). Here the reader is created 300 ms after the request, which the
+// gateway refuses at once; it waits up to 2 s for a matched reader (without
+// that wait this test failed 4 of 4 runs, with it it passed 5 of 5).
+TEST(GatewayService, AnAnswerWaitsForTheRequestersReaderToMatch) {
+  const int domain = 137;
+  test::ChildProcess gw(kGateway, {"--config", gatewayConfig(), "--domain", std::to_string(domain)},
+                        ::testing::TempDir() + "/gateway_137.log");
+  ASSERT_GT(gw.pid(), 0);
+  Runtime client(test::clientOptions(domain));
+  auto& requests = client.makeWriter<idl::TrialRequest>(topics::kTrialRequest, topics::kProfileTrial);
+  ASSERT_TRUE(requests.waitForReaders(1, 20s)) << gw.output();
+  auto malformed = holdRequest(171);
+  malformed.feedforward_A(constant(3, 199, {0, 0, 0}));
+  ASSERT_TRUE(requests.write(malformed));
+  std::this_thread::sleep_for(300ms);
+  auto& results = client.makeReader<idl::TrialResult>(topics::kTrialResult, topics::kProfileTrial);
+  auto res = results.takeIf([](const idl::TrialResult& x) { return x.trial_id() == 171; }, 5s);
+  ASSERT_TRUE(res.has_value()) << gw.output();
+  EXPECT_EQ(res->status(), idl::TRIAL_REJECTED) << res->reason();
+  gw.signal(SIGTERM);
+  EXPECT_EQ(gw.wait(20s), 0) << gw.output();
+  EXPECT_EQ(gw.output().find("trial result published with no reader matched"), std::string::npos) << gw.output();
 }
 
 TEST(GatewayService, BadYamlKeyIsRefusedWithExitCode2NamingFileAndKey) {
