@@ -465,7 +465,7 @@ void GatewayService::recordTrial(const gateway::TrialRequest& request) {
 
 void GatewayService::publishResult(const idl::TrialResult& result) {
   constexpr std::chrono::milliseconds kMatchWait{2000};
-  if (results_.matchedReaders() == 0 && !results_.waitForReaders(1, kMatchWait)) {
+  if (!results_.waitForReaders(1, kMatchWait)) {  // at once where one is matched
     ctx_.log.warn("trial result published with no reader matched",
                   {{"trial_id", result.trial_id()}, {"waited_ms", static_cast<int>(kMatchWait.count())}});
   }
