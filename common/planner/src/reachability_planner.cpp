@@ -1927,6 +1927,14 @@ double minimizeKinked(FunctionRef f, double lo, double hi, double f_hi, int scan
 
 }  // namespace detail
 
+namespace {
+
+// chooseState's stopping rule (planner.hpp: the bracket in sqrt(x_k) relative
+// to sqrt of the range's top, the gap to the convex lower bound relative to the cost).
+constexpr double kLookAheadTol = 1e-5, kLookAheadGap = 1e-6;
+
+}  // namespace
+
 double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const PlannerLimits& lim,
                                         int i, double lo, double hi, double prev, int& lookahead) {
   const int N = sig.grid.samples;
@@ -2001,7 +2009,7 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
     if (i + 2 < N) next_step_ = {i + 1, y1_hi, y2_hi};
     return hi;
   };
-  const double whi = std::sqrt(hi), wlo = std::sqrt(lo), tol = 1e-7 * whi;
+  const double whi = std::sqrt(hi), wlo = std::sqrt(lo), tol = kLookAheadTol * whi;
   // A range within the search's tolerance: the better end.
   if (whi - wlo <= tol) {
     if (!(cost(lo, kInf, exact) <= c_hi)) return chosenHi();
@@ -2016,7 +2024,7 @@ double ReachabilityPlanner::chooseState(const DynamicsSignature& sig, const Plan
   const int scan = i == 0 ? 16 : std::clamp(static_cast<int>(std::ceil(48.0 * (whi - wlo) / whi)), 6, 12);
   auto cost_w = [&](double w, double cutoff, bool& exact_w) { return cost(w * w, cutoff, exact_w); };
   double c_best = 0.0;
-  const double w = detail::minimizeKinked(cost_w, wlo, whi, c_hi, scan, tol, 1e-9, c_best);
+  const double w = detail::minimizeKinked(cost_w, wlo, whi, c_hi, scan, tol, kLookAheadGap, c_best);
   ++lookahead;
   return w * w;
 }

@@ -190,10 +190,21 @@
 //                         below, a point's reach steps skipped where the tops of
 //                         K_{k+1}, K_{k+2} already bound its cost above the
 //                         best so far, then steps to the kink of the secants
-//                         or the parabola's vertex until the bracket is 1e-7
+//                         or the parabola's vertex until the bracket is 1e-5
 //                         sqrt(x_k) wide or the cost is within a relative
-//                         1e-9 of its convex lower bound, detail::
-//                         minimizeKinked; a stage's first reach step from its
+//                         1e-6 of its convex lower bound (detail::
+//                         minimizeKinked; against 1e-7 and 1e-9 until session
+//                         16: 41 instead of 50 evaluations per solve on the
+//                         bench path at N = 100, the solve 7 % faster there;
+//                         T lower on 42 of 72 problems, the quintic and paper
+//                         paths at N = 41 .. 2000, f2 as is and 0, 0 .. 2 bend
+//                         passes, by up to a relative 9.2e-6, higher on 30 by
+//                         up to 3.9e-6 (8e-7 with one bend pass), the paper
+//                         campaign's T 7.3e-6 s lower; 1e-4 and 1e-5 saved 9
+//                         more evaluations but left a two-link plan 1e-7
+//                         above the current-rate solver's: the cost is a
+//                         two-interval proxy of T, so its exact minimum is
+//                         not the best T either); a stage's first reach step from its
 //                         top is the previous stage's second where the state
 //                         kept there reaches exactly that top (the same call,
 //                         not repeated); counted in Plan::lookahead_stages);
