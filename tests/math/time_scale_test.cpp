@@ -7,6 +7,7 @@
 
 #include <Eigen/Dense>
 
+#include "undertow/math/bent_interval.hpp"
 #include "undertow/math/cartesian_path.hpp"
 #include "undertow/math/resampling.hpp"
 #include "undertow/math/time_scale.hpp"
@@ -85,11 +86,17 @@ TEST(TimeScale, SquaredSpeedWithBends) {
     const double tau = (t - g.time(k)) / g.dt;
     return x[k] + (x[k + 1] - x[k]) * tau + bend[k] * tau * (1 - tau);
   };
-  double r = 0.0;
+  // The dense integral (midpoint rule, 2e5 steps: error ~1e-12) at the end and
+  // inside intervals (r is exact there too: bent_interval.hpp).
   const int steps = 200000;
   const double h = g.duration() / steps;
-  for (int i = 0; i < steps; ++i) r += h / std::sqrt(xAt((i + 0.5) * h));
-  EXPECT_NEAR(s.r(g.duration()), r, 1e-9);
+  auto dense = [&](double t_end) {
+    double r = 0.0;
+    const int n = static_cast<int>(std::lround(t_end / h));
+    for (int i = 0; i < n; ++i) r += h / std::sqrt(xAt((i + 0.5) * h));
+    return r;
+  };
+  for (double t : {0.02, 0.37, 0.55, 0.91, 1.0}) EXPECT_NEAR(s.r(t), dense(t), 1e-11) << t;
   EXPECT_NEAR(s.lambda(0.37), 1.0 / std::sqrt(xAt(0.37)), 1e-14);
   const double e = 1e-6;
   EXPECT_NEAR(s.dlambda(0.37), (s.lambda(0.37 + e) - s.lambda(0.37 - e)) / (2 * e), 1e-6);
@@ -101,6 +108,45 @@ TEST(TimeScale, SquaredSpeedWithBends) {
   Eigen::VectorXd bad = bend;
   bad[4] = -4.0 * std::min(x[4], x[5]) - 1.0;  // x <= 0 inside the interval
   expectThrowsWith([&] { TimeScale::fromSquaredSpeedSamples(g, x, bad); }, "bend[4]");
+}
+
+// A bent interval's duration (bent_interval.hpp) against composite Simpson
+// quadrature (2e5 panels, long double): where the planner bends (|z| <= 1/16,
+// the series), beyond it (atan, atanh), a straight interval (0) and a stop at
+// one end (x0 = 0); the series meets the closed form at |z| = 1/16.
+TEST(BentInterval, DurationIsExact) {
+  struct Case {
+    double x0, x1, b;
+  };
+  const Case cases[] = {{1.0, 2.0, 0.25},   {1.0, 2.0, -0.25}, {100.0, 101.0, 1.0}, {3.0, 3.0, -0.7},
+                        {1.0, 0.5, 0.125},  {1.0, 4.0, 2.5},   {1.0, 4.0, -4.0},    {2.0, 2.0, -7.0},
+                        {0.0, 2.0, 0.4},    {5.0, 5.0, 0.0}};
+  for (const Case& c : cases) {
+    auto f = [&](long double tau) {
+      return 1.0L / std::sqrt((1.0L - tau) * c.x0 + tau * c.x1 + c.b * tau * (1.0L - tau));
+    };
+    // x0 = 0: 1/sqrt(x) ~ tau^(-1/2) at 0; u = tau^2 removes it.
+    const bool stop = c.x0 == 0.0;
+    const int panels = 200000;
+    long double sum = 0.0L;
+    for (int i = 0; i <= 2 * panels; ++i) {
+      const long double v = static_cast<long double>(i) / (2 * panels);
+      const long double w = i == 0 || i == 2 * panels ? 1.0L : (i % 2 == 1 ? 4.0L : 2.0L);
+      sum += w * (stop ? (v == 0.0L ? 2.0L / std::sqrt(static_cast<long double>(c.x1 + c.b)) : 2.0L * v * f(v * v)) : f(v));
+    }
+    const double quad = static_cast<double>(sum / (6.0L * panels));
+    const double S = std::sqrt(c.x0) + std::sqrt(c.x1), z = c.b / (S * S);
+    const double exact = 2.0 / S * (1.0 + bentShareFactor(z));
+    EXPECT_NEAR(exact / quad - 1.0, 0.0, 1e-13) << c.x0 << " " << c.x1 << " " << c.b << " z " << z;
+  }
+  EXPECT_EQ(bentShareFactor(0.0), 0.0);
+  for (double z : {0.0625, -0.0625}) {
+    const double r = std::sqrt(std::abs(z));
+    const double closed = z > 0.0 ? std::atan(r) / r - 1.0 : std::atanh(r) / r - 1.0;
+    EXPECT_NEAR(bentShareFactor(z), closed, 1e-16) << z;
+  }
+  EXPECT_TRUE(std::isinf(bentShareFactor(-1.0)));
+  EXPECT_TRUE(std::isnan(bentShareFactor(-1.5)));
 }
 
 TEST(TimeScale, ValidationErrorsNameTheProblem) {

@@ -1,5 +1,7 @@
 #include "undertow/math/time_scale.hpp"
 
+#include "undertow/math/bent_interval.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -230,18 +232,17 @@ TimeScale TimeScale::fromSquaredSpeedSamples(const BaseGrid& grid, const Eigen::
 double TimeScale::bendShare(int k, double u) const {
   const double b = bendAt(k);
   if (b == 0.0 || u <= 0.0) return 0.0;
-  static constexpr double kNode[5] = {0.04691007703066800, 0.2307653449471585, 0.5, 0.7692346550528415,
-                                      0.9530899229693320};
-  static constexpr double kWeight[5] = {0.1184634425280945, 0.2393143352496832, 0.2844444444444444,
-                                        0.2393143352496832, 0.1184634425280945};
-  double sum = 0.0;
-  for (int i = 0; i < 5; ++i) {
-    const double tau = kNode[i] * u / grid_.dt;
-    const double xl = x_[k] + (x_[k + 1] - x_[k]) * tau, xb = xl + b * tau * (1.0 - tau);
-    const double rl = std::sqrt(xl), rb = std::sqrt(xb);
-    sum += kWeight[i] * (xl - xb) / (rl * rb * (rl + rb));
-  }
-  return sum * u;
+  // [t_k, t_k + u] is a bent interval from x_k to the bent x there, with bend
+  // b sigma^2 (bent_interval.hpp); less the straight part to the straight x.
+  const double sigma = u / grid_.dt;
+  const double w0 = std::sqrt(x_[k]);
+  const double xl = x_[k] + (x_[k + 1] - x_[k]) * sigma, xb = xl + b * sigma * (1.0 - sigma);
+  const double rl = std::sqrt(xl), rb = std::sqrt(xb);
+  const double S = w0 + rb, S_l = w0 + rl;
+  const double bent = (2.0 / S) * bentShareFactor(b * sigma * sigma / (S * S));
+  // 2 / S - 2 / S_l without cancellation: sqrt(xb) - sqrt(xl) = (xb - xl) / (rb + rl).
+  const double moved = -2.0 * (b * sigma * (1.0 - sigma) / (rb + rl)) / (S * S_l);
+  return (bent + moved) * u;
 }
 
 std::string TimeScale::describe() const {

@@ -21,6 +21,7 @@
 #include <emmintrin.h>
 #endif
 
+#include "undertow/math/bent_interval.hpp"
 #include "undertow/planner/planner.hpp"
 
 #include "rate_limited_nlp.hpp"
@@ -1489,45 +1490,12 @@ bool singularStage(const DynamicsSignature& sig, int k) { return singularSample(
 
 namespace {
 
-// 5-point Gauss-Legendre on [0, 1] for a bent interval's share (smooth:
-// estimateBends bends only where x stays within a factor 2 on the interval).
-constexpr double kGaussNode[5] = {0.04691007703066800, 0.2307653449471585, 0.5, 0.7692346550528415,
-                                  0.9530899229693320};
-constexpr double kGaussWeight[5] = {0.1184634425280945, 0.2393143352496832, 0.2844444444444444,
-                                    0.2393143352496832, 0.1184634425280945};
-
-// The bent share of an interval from x0 to x1 with bend b (its duration in
-// units of dt less the straight 2 / (sqrt x0 + sqrt x1)), added to sum node by
-// node: 1/sqrt(xb) - 1/sqrt(xl) without cancellation at each node.
-inline void addBentShare(double& sum, double x0, double x1, double b) {
+// The bent share of an interval (its duration in units of dt less the
+// straight 2 / S, S = sqrt x0 + sqrt x1), added to sum: straight = 2 / S,
+// the share straight * bentShareFactor(b / S^2) (undertow/math/bent_interval.hpp).
+inline void addBentShare(double& sum, double straight, double b) {
   if (b == 0.0) return;
-#if UNDERTOW_SSE2
-  // Nodes 0, 1 and 3, 4 in pairs, node 2 in the low lane of a third: the
-  // same operations lane by lane.
-  const __m128d X0 = _mm_set1_pd(x0), X1 = _mm_set1_pd(x1), B = _mm_set1_pd(b);
-  auto pair = [&](int i) {
-    const __m128d tau = _mm_loadu_pd(kGaussNode + i), rest = _mm_sub_pd(_mm_set1_pd(1.0), tau);
-    const __m128d xl = _mm_add_pd(_mm_mul_pd(rest, X0), _mm_mul_pd(tau, X1));
-    const __m128d xb = _mm_add_pd(xl, _mm_mul_pd(_mm_mul_pd(B, tau), rest));
-    const __m128d rl = _mm_sqrt_pd(xl), rb = _mm_sqrt_pd(xb);
-    return _mm_div_pd(_mm_mul_pd(_mm_loadu_pd(kGaussWeight + i), _mm_sub_pd(xl, xb)),
-                      _mm_mul_pd(_mm_mul_pd(rl, rb), _mm_add_pd(rl, rb)));
-  };
-  const __m128d t01 = pair(0), t23 = pair(2), t34 = pair(3);
-  sum += _mm_cvtsd_f64(t01);
-  sum += _mm_cvtsd_f64(_mm_unpackhi_pd(t01, t01));
-  sum += _mm_cvtsd_f64(t23);
-  sum += _mm_cvtsd_f64(t34);
-  sum += _mm_cvtsd_f64(_mm_unpackhi_pd(t34, t34));
-#else
-  for (int i = 0; i < 5; ++i) {
-    const double tau = kGaussNode[i];
-    const double xl = (1.0 - tau) * x0 + tau * x1;
-    const double xb = xl + b * tau * (1.0 - tau);
-    const double rl = std::sqrt(xl), rb = std::sqrt(xb);
-    sum += kGaussWeight[i] * (xl - xb) / (rl * rb * (rl + rb));
-  }
-#endif
+  sum += straight * bentShareFactor(0.25 * b * straight * straight);
 }
 
 }  // namespace
@@ -1537,8 +1505,8 @@ double exactDuration(const Eigen::VectorXd& x, double dt, const Eigen::VectorXd*
   const double* xs = x.data();
   const double* bs = bend != nullptr && bend->size() + 1 == x.size() ? bend->data() : nullptr;
   double sum = 0.0;
-  auto bentShare = [&](int k) {
-    if (bs != nullptr) addBentShare(sum, xs[k], xs[k + 1], bs[k]);
+  auto bentShare = [&](int k, double straight) {
+    if (bs != nullptr) addBentShare(sum, straight, bs[k]);
   };
   int k = 0;
   double w1 = N > 0 ? std::sqrt(xs[0]) : 0.0;
@@ -1550,10 +1518,11 @@ double exactDuration(const Eigen::VectorXd& x, double dt, const Eigen::VectorXd*
     const __m128d w = _mm_sqrt_pd(_mm_loadu_pd(xs + k + 1));
     const __m128d w_prev = _mm_shuffle_pd(w_last, w, 1);
     const __m128d share = _mm_div_pd(_mm_set1_pd(2.0), _mm_add_pd(w_prev, w));
-    sum += _mm_cvtsd_f64(share);
-    bentShare(k);
-    sum += _mm_cvtsd_f64(_mm_unpackhi_pd(share, share));
-    bentShare(k + 1);
+    const double share0 = _mm_cvtsd_f64(share), share1 = _mm_cvtsd_f64(_mm_unpackhi_pd(share, share));
+    sum += share0;
+    bentShare(k, share0);
+    sum += share1;
+    bentShare(k + 1, share1);
     w_last = w;
   }
   w1 = _mm_cvtsd_f64(_mm_unpackhi_pd(w_last, w_last));
@@ -1561,8 +1530,9 @@ double exactDuration(const Eigen::VectorXd& x, double dt, const Eigen::VectorXd*
   for (; k + 1 < N; ++k) {
     const double w0 = w1;
     w1 = std::sqrt(xs[k + 1]);
-    sum += 2.0 / (w0 + w1);
-    bentShare(k);
+    const double straight = 2.0 / (w0 + w1);
+    sum += straight;
+    bentShare(k, straight);
   }
   return sum * dt;
 }
@@ -2168,8 +2138,9 @@ void ReachabilityPlanner::bentForward(const DynamicsSignature& sig, const Planne
       if (y != highest) wy = std::sqrt(y);
     }
     x_(k + 1) = y;
-    duration += 2.0 / (w + wy);
-    detail::addBentShare(duration, x_(k), y, bend_(k));
+    const double straight = 2.0 / (w + wy);
+    duration += straight;
+    detail::addBentShare(duration, straight, bend_(k));
     w = wy;
   }
   bent_duration_ = duration * sig.grid.dt;
@@ -2368,7 +2339,7 @@ void ReachabilityPlanner::solveOnGrid(const DynamicsSignature& sig, const Planne
     const double b0 = bendAt(0).beta;
     auto share = [&](double x0) {
       double t = 2.0 / (std::sqrt(x0) + std::sqrt(x_(1)));
-      detail::addBentShare(t, x0, x_(1), b0);
+      detail::addBentShare(t, t, b0);
       return t;
     };
     T_known += (share(x_(0)) - share(x0_kept)) * sig.grid.dt;

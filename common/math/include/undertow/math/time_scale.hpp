@@ -67,10 +67,9 @@ class TimeScale {
   /// As above with a bend per interval (the planner's Plan::bend, samples - 1
   /// entries, or empty = none): x(t_k + tau dt) = (1 - tau) x_k + tau x_{k+1}
   /// + bend_k tau (1 - tau), lambda' = -x'/(2 x^(3/2)) with that x'; on a bent
-  /// interval r is the linear rule plus the bend's share by 5-point Gauss-
-  /// Legendre (as the planner's duration; to better than 1e-9 relative where
-  /// x stays within a factor 2 on the interval and |bend| <= x / 4, which is
-  /// where the planner bends) and t(s) is found by Newton steps.
+  /// interval r is exact (undertow/math/bent_interval.hpp: [t_k, t] is itself
+  /// a bent interval; the planner's duration is the same sum) and t(s) is
+  /// found by Newton steps.
   /// Throws std::invalid_argument for a bend of another size, not finite, or
   /// one that makes x <= 0 inside an interval.
   static TimeScale fromSquaredSpeedSamples(const BaseGrid& grid, const Eigen::VectorXd& x,
@@ -114,7 +113,7 @@ class TimeScale {
     return x_[k] + (x_[k + 1] - x_[k]) * tau + (bend_.size() == 0 ? 0.0 : bend_[k] * tau * (1.0 - tau));
   }
   double bendAt(int k) const { return bend_.size() == 0 ? 0.0 : bend_[k]; }
-  // The bend's share of r over [t_k, t_k + u] (5-point Gauss-Legendre).
+  // The bend's share of r over [t_k, t_k + u] (exact, bent_interval.hpp).
   double bendShare(int k, double u) const;
 
   Kind kind_ = Kind::Uniform;

@@ -269,8 +269,12 @@
 //     Duration: with x linear in t on an interval, lambda = 1/sqrt(x) and
 //         T = sum_k 2 dt / (sqrt(x_k) + sqrt(x_{k+1}))   (detail::exactDuration)
 //     exactly; finite where x = 0 at one end (a stop), no lambda_max needed.
-//     A bent interval adds the integral of 1/sqrt(x) - 1/sqrt(x_linear) by
-//     5-point Gauss-Legendre (smooth there: x within 2x, |b| <= x / 4).
+//     A bent interval's time is exact too: dt (2 / S) (1 + h(b / S^2)), S =
+//     sqrt(x_k) + sqrt(x_{k+1}), h(z) = atan(sqrt z)/sqrt z - 1 (undertow/math/
+//     bent_interval.hpp; a series to z^12 where |z| <= 1/16, which |b| <= x / 4
+//     ensures). Until session 16 its share was summed by 5-point Gauss-Legendre:
+//     up to 5e-8 relative off on an interval where x doubles, T up to 5e-9
+//     higher on the paper path at N = 41, and 5 % of the solve at N = 100.
 //
 //     Plan::lambda_k = 1/sqrt(x_k); Plan::dlambda_k = -lambda_k^3 x'_k / 2 with
 //     x'_k the mean of the slopes x' of the two intervals meeting at t_k, at
