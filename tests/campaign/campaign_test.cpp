@@ -85,11 +85,12 @@ TEST(PaperCampaign, LearnsPlansAndExecutesCloseToTheModelBasedOptimum) {
   EXPECT_LT(r.plan.duration_s, 0.5 * r.T_base_s);
   EXPECT_LT(std::abs(r.plan.duration_s / r.truth_plan->duration_s - 1.0), 0.10);
   // The planner's optimum on the true model (T*, no learning in it) is no
-  // slower than measured in session 13 (0.5092994983 s, the README's
-  // figure): a look-ahead at the rest ends that lands in a worse basin shows
-  // here (a kink-locating search once gave 0.5093516678 s, +1.0e-4, while
-  // the planner's own test problems moved by 3e-9 only).
-  EXPECT_LE(r.truth_plan->duration_s, 0.5092994983 * (1.0 + 1e-7));
+  // slower than measured in session 17 (0.5092919831 s, the README's
+  // figure; 0.5092994983 s from session 13 to 16): a look-ahead at the rest
+  // ends that lands in a worse basin shows here (a kink-locating search once
+  // gave 0.5093516678 s, +1.0e-4, while the planner's own test problems moved
+  // by 3e-9 only).
+  EXPECT_LE(r.truth_plan->duration_s, 0.5092919831 * (1.0 + 1e-7));
 
   // The executed pattern stays inside the planner's limits at every sample.
   const Eigen::VectorXd peak = r.u_opt_motion.cwiseAbs().rowwise().maxCoeff();
