@@ -200,7 +200,9 @@
 //                         paths at N = 41 .. 2000, f2 as is and 0, 0 .. 2 bend
 //                         passes, by up to a relative 9.2e-6, higher on 30 by
 //                         up to 3.9e-6 (8e-7 with one bend pass), the paper
-//                         campaign's T 7.3e-6 s lower; 1e-4 and 1e-5 saved 9
+//                         campaign's T 7.3e-6 s lower, compact4's and
+//                         six_joint's 1e-6 relative higher (docs/maths.md,
+//                         "What the speed target ..."); 1e-4 and 1e-5 saved 9
 //                         more evaluations but left a two-link plan 1e-7
 //                         above the current-rate solver's: the cost is a
 //                         two-interval proxy of T, so its exact minimum is
