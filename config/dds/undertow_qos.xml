@@ -44,7 +44,7 @@
        keep last 16 (unkeyed topics: one trial runs at a time, so 16 is ample and
        the writer never blocks). Volatile: a restarted gateway must not re-run old
        requests; the requester waits for a matched reader before writing, the
-       gateway (up to 2 s) before it answers. -->
+       gateway and the synthesis service (up to 2 s) before they answer. -->
     <data_writer profile_name="trial_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>

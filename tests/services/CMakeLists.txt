@@ -1,7 +1,7 @@
 # DDS layer tests (label dds). Each test uses its own DDS domain ids:
 #   dds_runtime_test 110-129, dds_conversions_test (none), gateway_service_test 130-139,
 #   campaign_dds_test 140-149, resume_dds_test 170-179, any_arm_dds_test 228-230, bench_dds 200, refinement_dds_test 210-214,
-#   safe_stop_test 220-223 and 104, operator_cli_test 224-225, 103, 105 and 106, ownership_test 226-227, rejection_metrics_test 231, arms_dds_test 100-101, stage_timeout_dds_test 102. Shared-memory checks look only at the
+#   safe_stop_test 220-223 and 104, operator_cli_test 224-225, 103, 105 and 106, ownership_test 226-227, rejection_metrics_test 231, synthesis_service_test 107, arms_dds_test 100-101, stage_timeout_dds_test 102. Shared-memory checks look only at the
 #   /dev/shm files the process under test had mapped (tests run in parallel).
 # undertow_add_campaign_test(<name> SOURCES ... LIBS ... LABELS ... TIMEOUT s
 #                            [DEFINITIONS ...] [DEPENDS ...])
@@ -51,6 +51,17 @@ if(TARGET undertow_gateway_service)
     UNDERTOW_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     UNDERTOW_GATEWAY_EXE="$<TARGET_FILE:undertow_gateway_service>")
   add_dependencies(gateway_service_test undertow_gateway_service)
+endif()
+
+if(TARGET undertow_synthesis_service)
+  undertow_add_gtest(synthesis_service_test
+    SOURCES synthesis_service_test.cpp
+    LIBS undertow::dds_runtime
+    LABELS dds integration TIMEOUT 60)
+  target_compile_definitions(synthesis_service_test PRIVATE
+    UNDERTOW_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    UNDERTOW_SYNTHESIS_EXE="$<TARGET_FILE:undertow_synthesis_service>")
+  add_dependencies(synthesis_service_test undertow_synthesis_service)
 endif()
 
 # Every counted rejection on the gateway's path read from its /metrics page
