@@ -43,6 +43,10 @@ if(TARGET undertow_launch AND TARGET undertow_supervisor_service)
     UNDERTOW_LAUNCHER="$<TARGET_FILE:undertow_launch>")
   add_dependencies(prometheus_campaign_test undertow_launch undertow_gateway_service undertow_learning_service
                    undertow_synthesis_service undertow_planner_service undertow_supervisor_service)
+  # It and console_browser_test each pick a random block of loopback ports in
+  # 20000-32000 and check it is free, but the services bind it seconds later:
+  # under ctest -j they could pick overlapping blocks. Never at once.
+  set_tests_properties(prometheus_campaign_test PROPERTIES RESOURCE_LOCK loopback_port_block)
 endif()
 
 # The console templates (the dashboard without Grafana) in headless chromium
@@ -52,7 +56,8 @@ if(TARGET undertow_launch AND TARGET undertow_supervisor_service)
   add_test(NAME console_browser_test
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/console_browser_test.sh ${PROJECT_SOURCE_DIR}
             $<TARGET_FILE:undertow_launch> ${CMAKE_CURRENT_BINARY_DIR}/console_browser)
-  set_tests_properties(console_browser_test PROPERTIES LABELS "browser;prometheus;dds;integration" TIMEOUT 120)
+  set_tests_properties(console_browser_test PROPERTIES LABELS "browser;prometheus;dds;integration" TIMEOUT 120
+                       RESOURCE_LOCK loopback_port_block)
 endif()
 
 if(TARGET undertow::campaign_metrics)
