@@ -464,13 +464,14 @@ void GatewayService::recordTrial(const gateway::TrialRequest& request) {
 }
 
 void GatewayService::publishResult(const idl::TrialResult& result) {
-  constexpr std::chrono::milliseconds kMatchWait{2000};
-  if (!results_.waitForReaders(1, kMatchWait)) {  // at once where one is matched
-    ctx_.log.warn("trial result published with no reader matched",
-                  {{"trial_id", result.trial_id()}, {"waited_ms", static_cast<int>(kMatchWait.count())}});
-  }
+  bool unmatched = false;
   std::string why;
-  if (!results_.write(result, &why)) ctx_.log.error("cannot publish trial result", {{"trial_id", result.trial_id()}, {"error", why}});
+  const bool sent = results_.writeAnswer(result, dds::topics::kAnswerMatchWait, &unmatched, &why);
+  if (unmatched) {
+    ctx_.log.warn("trial result published with no reader matched",
+                  {{"trial_id", result.trial_id()}, {"waited_ms", static_cast<int>(dds::topics::kAnswerMatchWait.count())}});
+  }
+  if (!sent) ctx_.log.error("cannot publish trial result", {{"trial_id", result.trial_id()}, {"error", why}});
 }
 
 idl::TrialResult GatewayService::handle(const idl::TrialRequest& request) {

@@ -153,11 +153,9 @@ class GatewayService {
   void publishState(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const Eigen::VectorXd& u,
                     unsigned long long trial_id, bool running, double time_s);
   void recordTrial(const gateway::TrialRequest& request);
-  /// Publishes a trial's result (executed, rejected or sent again). The
-  /// requester's result reader can match this writer a little after its
-  /// request arrived (discovery is not symmetric in time, and the topic is
-  /// volatile: a result written before the match never reaches that reader),
-  /// so with no reader matched it first waits up to 2 s for one.
+  /// Publishes a trial's result (executed, rejected or sent again) by
+  /// Writer::writeAnswer: with no result reader matched yet it first waits
+  /// up to topics::kAnswerMatchWait for one; logs a write error.
   void publishResult(const idl::TrialResult& result);
   void reject(const std::string& reason_label);
   void setBackendState(bool running);

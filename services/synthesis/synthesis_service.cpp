@@ -245,17 +245,14 @@ int serve(ud::ServiceContext& ctx) {
         answer.reason(e.what());
       }
       m_duration.observe(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-      // As the gateway's trial results: the topic is volatile and the
-      // requester's reader may not be matched on this side yet; up to 2 s.
-      constexpr std::chrono::milliseconds kMatchWait{2000};
-      if (!answers.waitForReaders(1, kMatchWait)) {  // at once where one is matched
-        ctx.log.warn("synthesis answer published with no reader matched",
-                     {{"request", r->request_id()}, {"waited_ms", static_cast<int>(kMatchWait.count())}});
-      }
+      bool unmatched = false;
       std::string why;
-      if (!answers.write(answer, &why)) {
-        ctx.log.error("cannot publish synthesis answer", {{"request", r->request_id()}, {"error", why}});
+      const bool sent = answers.writeAnswer(answer, ud::topics::kAnswerMatchWait, &unmatched, &why);
+      if (unmatched) {
+        ctx.log.warn("synthesis answer published with no reader matched",
+                     {{"request", r->request_id()}, {"waited_ms", static_cast<int>(ud::topics::kAnswerMatchWait.count())}});
       }
+      if (!sent) ctx.log.error("cannot publish synthesis answer", {{"request", r->request_id()}, {"error", why}});
       ctx.log.info("synthesis answered", {{"request", r->request_id()}, {"ok", answer.ok()}, {"reason", answer.reason()}});
     }
   }

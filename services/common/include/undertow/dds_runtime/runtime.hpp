@@ -205,6 +205,20 @@ class Writer : public EndpointBase, private eprosima::fastdds::dds::DataWriterLi
     return writeAsIs(sample, reason);
   }
 
+  /// Sends an answer on a volatile request/answer topic (trial results,
+  /// synthesis answers). The requester's reader can match this writer a
+  /// little after its request arrived (discovery is not symmetric in time),
+  /// and an answer written before that match never reaches it: with no
+  /// reader matched this first waits up to `match_wait` for one (at once
+  /// where one is), then writes as write() does. *unmatched: none came (the
+  /// answer was written anyway; the caller logs it).
+  bool writeAnswer(const T& sample, std::chrono::milliseconds match_wait, bool* unmatched,
+                   std::string* reason = nullptr) {
+    const bool matched = waitForReaders(1, match_wait);
+    if (unmatched != nullptr) *unmatched = !matched;
+    return write(sample, reason);
+  }
+
   /// Waits until at least `readers` remote readers are matched.
   bool waitForReaders(int readers, std::chrono::milliseconds timeout) {
     std::unique_lock<std::mutex> lock(match_mutex_);

@@ -2,6 +2,8 @@
 // Topic names and the QoS profile (config/dds/undertow_qos.xml) each uses.
 // Writer profile "<profile>_writer", reader profile "<profile>_reader".
 
+#include <chrono>
+
 namespace undertow::dds::topics {
 
 // name                                       QoS profile       sample type
@@ -25,5 +27,9 @@ inline constexpr const char* kProfileTrial = "trial";
 inline constexpr const char* kProfileLatched = "latched";
 inline constexpr const char* kProfileCommand = "command";
 inline constexpr const char* kProfileHeartbeat = "heartbeat";
+
+/// How long a responder waits for the requester's reader before it answers
+/// anyway (Writer::writeAnswer; docs/architecture.md, QoS table).
+inline constexpr std::chrono::milliseconds kAnswerMatchWait{2000};
 
 }  // namespace undertow::dds::topics
